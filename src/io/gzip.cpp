@@ -1,0 +1,95 @@
+#include "io/gzip.hpp"
+
+#include <zlib.h>
+
+#include "core/error.hpp"
+#include "core/file_util.hpp"
+
+namespace vseg {
+namespace {
+
+// window_bits: 15 + 16 = gzip, 15 = zlib; + 32 = auto-detect on inflate.
+std::vector<std::uint8_t> inflate_all(const std::uint8_t* data, std::size_t n, int window_bits,
+                                      const std::string& what, std::size_t expected) {
+  std::vector<std::uint8_t> out(expected ? expected : std::max<std::size_t>(n * 4, 1024));
+  z_stream s{};
+  if (inflateInit2(&s, window_bits) != Z_OK) fail(what, "zlib initialisation failed");
+  s.next_in = const_cast<Bytef*>(data);
+  std::size_t in_left = n, produced = 0;
+  int rc = Z_OK;
+  for (;;) {
+    if (produced == out.size()) out.resize(out.size() * 2);
+    uInt in_chunk = uInt(std::min<std::size_t>(in_left, 1u << 30));
+    uInt out_chunk = uInt(std::min<std::size_t>(out.size() - produced, 1u << 30));
+    s.avail_in = in_chunk;
+    s.next_out = out.data() + produced;
+    s.avail_out = out_chunk;
+    rc = inflate(&s, Z_NO_FLUSH);
+    in_left -= in_chunk - s.avail_in;
+    produced += out_chunk - s.avail_out;
+    if (rc == Z_STREAM_END) {
+      // gzip files may hold several concatenated members.
+      if (in_left > 0 && (window_bits & 16) && s.next_in[0] == 0x1f) {
+        inflateReset(&s);
+        continue;
+      }
+      break;
+    }
+    if (rc != Z_OK && rc != Z_BUF_ERROR) {
+      inflateEnd(&s);
+      fail(what, std::string("corrupt compressed data (") + (s.msg ? s.msg : "zlib error") + ")");
+    }
+    if (rc == Z_BUF_ERROR && in_left == 0 && s.avail_out != 0) {
+      inflateEnd(&s);
+      fail(what, "truncated compressed data");
+    }
+  }
+  inflateEnd(&s);
+  out.resize(produced);
+  return out;
+}
+
+std::vector<std::uint8_t> deflate_all(const std::uint8_t* data, std::size_t n, int level, int window_bits) {
+  z_stream s{};
+  if (deflateInit2(&s, level, Z_DEFLATED, window_bits, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+    throw Error("zlib initialisation failed");
+  std::vector<std::uint8_t> out(deflateBound(&s, uLong(n)) + 64);
+  s.next_in = const_cast<Bytef*>(data);
+  s.avail_in = uInt(n);
+  s.next_out = out.data();
+  s.avail_out = uInt(out.size());
+  int rc = deflate(&s, Z_FINISH);
+  std::size_t produced = out.size() - s.avail_out;
+  deflateEnd(&s);
+  if (rc != Z_STREAM_END) throw Error("zlib compression failed");
+  out.resize(produced);
+  return out;
+}
+
+}  // namespace
+
+bool is_gzip(const std::uint8_t* data, std::size_t n) { return n >= 2 && data[0] == 0x1f && data[1] == 0x8b; }
+
+std::vector<std::uint8_t> gunzip(const std::uint8_t* data, std::size_t n, const std::string& what) {
+  return inflate_all(data, n, 15 + 16, what, 0);
+}
+std::vector<std::uint8_t> gzip(const std::uint8_t* data, std::size_t n, int level) {
+  if (n > (std::size_t(1) << 31)) throw Error("gzip: buffer larger than 2 GiB not supported");
+  return deflate_all(data, n, level, 15 + 16);
+}
+std::vector<std::uint8_t> zlib_compress(const std::uint8_t* data, std::size_t n, int level) {
+  if (n > (std::size_t(1) << 31)) throw Error("zlib: buffer larger than 2 GiB not supported");
+  return deflate_all(data, n, level, 15);
+}
+std::vector<std::uint8_t> zlib_decompress(const std::uint8_t* data, std::size_t n, const std::string& what,
+                                          std::size_t expected_size) {
+  return inflate_all(data, n, 15, what, expected_size);
+}
+
+std::vector<std::uint8_t> read_maybe_gzipped(const std::string& path) {
+  auto bytes = read_file_bytes(path);
+  if (is_gzip(bytes.data(), bytes.size())) return gunzip(bytes.data(), bytes.size(), path);
+  return bytes;
+}
+
+}  // namespace vseg
