@@ -1,0 +1,349 @@
+// Marching cubes with a case table generated at start-up from first principles (no
+// hand-typed table): for each of the 256 corner patterns and each choice for its ambiguous
+// faces, the surface/cube-boundary intersection is traced as loops of face segments.
+//
+// Cube corners c = dx + 2 dy + 4 dz. Edges 0-3 run along x at (dy, dz) = (0,0) (1,0) (0,1)
+// (1,1); edges 4-7 along y at (dx, dz) in the same order; edges 8-11 along z at (dx, dy).
+// On each face, seen from outside the cube, the corners are taken counter-clockwise. Walking
+// that way, an edge is "in->out" or "out->in". The segment of a face starts at an in->out
+// crossing and ends at an out->in crossing, so the inside region is on its left: with two
+// crossings there is one segment; with four (ambiguous) the in->out crossing at edge i pairs
+// with the out->in crossing at i+1 (inside corners joined) or i-1 (inside corners separated).
+// Every crossing edge is in->out on one of its two faces and out->in on the other, so the
+// segments form closed loops.
+#include "surface/marching_cubes.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+namespace vseg {
+namespace {
+
+constexpr int kCentroid = 12;  // triangle codes >= 12 name a centroid vertex
+constexpr std::uint32_t kExtraFlag = 0x80000000u;  // layer-local id of a centroid vertex
+constexpr int kEdgeCorners[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
+                                     {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+
+struct CaseTable {
+  std::array<std::array<std::uint8_t, 4>, 6> face_corners{};  // ccw seen from outside
+  std::array<std::array<std::uint8_t, 4>, 6> face_edges{};    // edge between corner q and q+1
+  std::array<std::uint8_t, 256> ambiguous{};                  // bit f: face f is ambiguous
+  // triangles for (case, face-decision mask): edges, 3 per triangle
+  std::array<std::uint32_t, 256 * 64 + 1> offset{};
+  std::vector<std::uint8_t> tri_edges;
+  // loops fanned around a centroid vertex: [n, e_0 .. e_{n-1}] per loop, per entry
+  std::array<std::uint32_t, 256 * 64 + 1> centroid_offset{};
+  std::vector<std::uint8_t> centroid_loop_edges;
+  int centroid_loops_in_entry = 0;
+  bool share_face[12][12] = {};
+
+  CaseTable() {
+    build_faces();
+    for (int c = 0; c < 256; ++c) ambiguous[c] = ambiguous_faces(c);
+    for (int c = 0; c < 256; ++c)
+      for (int mask = 0; mask < 64; ++mask) {
+        offset[c * 64 + mask] = std::uint32_t(tri_edges.size());
+        centroid_offset[c * 64 + mask] = std::uint32_t(centroid_loop_edges.size());
+        centroid_loops_in_entry = 0;
+        if ((mask & ~ambiguous[c]) != 0) continue;  // only masks over ambiguous faces are used
+        trace(c, mask);
+      }
+    offset[256 * 64] = std::uint32_t(tri_edges.size());
+    centroid_offset[256 * 64] = std::uint32_t(centroid_loop_edges.size());
+  }
+
+  static int corner_coord(int corner, int axis) { return (corner >> axis) & 1; }
+
+  void build_faces() {
+    for (int axis = 0; axis < 3; ++axis)
+      for (int side = 0; side < 2; ++side) {
+        int f = 2 * axis + side;
+        int u = (axis + 1) % 3, v = (axis + 2) % 3;  // e_u x e_v = e_axis
+        // counter-clockwise around +e_axis in the (u, v) plane: (0,0) (1,0) (1,1) (0,1)
+        const int uv[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+        std::array<std::uint8_t, 4> corners{};
+        for (int q = 0; q < 4; ++q)
+          corners[q] = std::uint8_t((side << axis) | (uv[q][0] << u) | (uv[q][1] << v));
+        if (side == 0) std::swap(corners[1], corners[3]);  // outward normal is -e_axis
+        face_corners[f] = corners;
+        for (int q = 0; q < 4; ++q) {
+          int a = corners[q], b = corners[(q + 1) % 4];
+          for (int e = 0; e < 12; ++e)
+            if ((kEdgeCorners[e][0] == a && kEdgeCorners[e][1] == b) ||
+                (kEdgeCorners[e][0] == b && kEdgeCorners[e][1] == a))
+              face_edges[f][q] = std::uint8_t(e);
+        }
+        for (int q = 0; q < 4; ++q)
+          for (int r = 0; r < 4; ++r) share_face[face_edges[f][q]][face_edges[f][r]] = true;
+      }
+  }
+
+  std::uint8_t ambiguous_faces(int c) const {
+    std::uint8_t m = 0;
+    for (int f = 0; f < 6; ++f) {
+      int in[4];
+      for (int q = 0; q < 4; ++q) in[q] = (c >> face_corners[f][q]) & 1;
+      if (in[0] == in[2] && in[1] == in[3] && in[0] != in[1]) m |= std::uint8_t(1 << f);
+    }
+    return m;
+  }
+
+  void trace(int c, int mask) {
+    int next[12];
+    std::fill(next, next + 12, -1);
+    for (int f = 0; f < 6; ++f) {
+      int in[4];
+      for (int q = 0; q < 4; ++q) in[q] = (c >> face_corners[f][q]) & 1;
+      bool join = (mask >> f) & 1;
+      int crossings = 0;
+      for (int q = 0; q < 4; ++q) crossings += in[q] != in[(q + 1) % 4];
+      for (int q = 0; q < 4; ++q) {
+        if (!(in[q] && !in[(q + 1) % 4])) continue;  // not an in->out crossing
+        int partner = -1;
+        if (crossings == 2) {
+          for (int r = 1; r < 4; ++r) {
+            int p = (q + r) % 4;
+            if (!in[p] && in[(p + 1) % 4]) partner = p;
+          }
+        } else {
+          partner = join ? (q + 1) % 4 : (q + 3) % 4;
+        }
+        next[face_edges[f][q]] = face_edges[f][partner];
+      }
+    }
+    bool seen[12] = {};
+    for (int e = 0; e < 12; ++e) {
+      if (next[e] < 0 || seen[e]) continue;
+      int loop[12], n = 0;
+      for (int x = e; !seen[x]; x = next[x]) {
+        seen[x] = true;
+        loop[n++] = x;
+      }
+      // The loop runs with the inside on its left seen from outside the cube, i.e. it turns
+      // clockwise around the outward surface normal; triangles are emitted reversed so they
+      // are counter-clockwise seen from outside the object.
+      int apex = fan_apex(loop, n);
+      if (apex >= 0) {
+        for (int t = 1; t + 1 < n; ++t) {
+          tri_edges.push_back(std::uint8_t(loop[apex]));
+          tri_edges.push_back(std::uint8_t(loop[(apex + t + 1) % n]));
+          tri_edges.push_back(std::uint8_t(loop[(apex + t) % n]));
+        }
+      } else {
+        // No diagonal-safe apex: fan around a new vertex at the loop's centroid (code
+        // kCentroid + index of the loop among this entry's centroid loops).
+        int which = centroid_loops_in_entry++;
+        centroid_loop_edges.push_back(std::uint8_t(n));
+        for (int t = 0; t < n; ++t) centroid_loop_edges.push_back(std::uint8_t(loop[t]));
+        for (int t = 0; t < n; ++t) {
+          tri_edges.push_back(std::uint8_t(kCentroid + which));
+          tri_edges.push_back(std::uint8_t(loop[(t + 1) % n]));
+          tri_edges.push_back(std::uint8_t(loop[t]));
+        }
+      }
+    }
+  }
+
+  // Two cube edges "share a face" when some face of the cube contains both. A fan diagonal
+  // between such edges would lie in that face, where the neighbouring cube may use the same
+  // diagonal: the edge would get four triangles. A fan apex is usable when none of its
+  // diagonals joins two such edges; -1 when no vertex of the loop qualifies.
+  int fan_apex(const int* loop, int n) const {
+    if (n == 3) return 0;
+    for (int a = 0; a < n; ++a) {
+      bool ok = true;
+      for (int t = 2; t + 1 < n && ok; ++t) ok = !share_face[loop[a]][loop[(a + t) % n]];
+      if (ok) return a;
+    }
+    return -1;
+  }
+};
+
+const CaseTable& case_table() {
+  static const CaseTable table;
+  return table;
+}
+
+inline bool inside(float v, float iso) { return v > iso; }
+
+// Vertex ids of the crossing edges owned by plane s: x- and y-edges lying in the plane and
+// z-edges from plane s to s + 1. Numbering: rows j in order, within a row i in order, and
+// per grid point the x-, y-, z-edge in that order, offset by row_base[s * ny + j].
+struct PlaneIds {
+  std::vector<std::uint32_t> ex, ey, ez;  // nx * ny each
+  std::vector<std::uint8_t> square;       // inside bits of the 4 corners of square (i, j)
+};
+
+}  // namespace
+
+TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* stats) {
+  const CaseTable& T = case_table();
+  TriMesh mesh;
+  const std::int64_t nx = vol.nx(), ny = vol.ny(), nz = vol.nz();
+  if (nx < 2 || ny < 2 || nz < 2) return mesh;
+  const float* v = vol.data.data();
+  const std::size_t plane = std::size_t(nx * ny);
+  auto at = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return v[i + nx * (j + ny * k)]; };
+
+  // Pass 1: count crossing edges owned by each row (j, s).
+  std::vector<std::uint32_t> row_base(std::size_t(nz * ny) + 1, 0);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t s = 0; s < nz; ++s)
+    for (std::int64_t j = 0; j < ny; ++j) {
+      std::uint32_t count = 0;
+      for (std::int64_t i = 0; i < nx; ++i) {
+        bool a = inside(at(i, j, s), iso);
+        if (i + 1 < nx) count += a != inside(at(i + 1, j, s), iso);
+        if (j + 1 < ny) count += a != inside(at(i, j + 1, s), iso);
+        if (s + 1 < nz) count += a != inside(at(i, j, s + 1), iso);
+      }
+      row_base[std::size_t(s * ny + j) + 1] = count;
+    }
+  for (std::size_t r = 1; r < row_base.size(); ++r) row_base[r] += row_base[r - 1];
+  const std::size_t num_vertices = row_base.back();
+  mesh.points.resize(num_vertices);
+  const Mat3 A = vol.index_to_world_matrix();
+  const Vec3 origin = vol.origin;
+
+  // Numbers (and, when `write` is set, places) the vertices owned by plane s.
+  auto scan_plane = [&](std::int64_t s, PlaneIds& ids, bool write) {
+    for (std::int64_t j = 0; j < ny; ++j) {
+      std::uint32_t id = row_base[std::size_t(s * ny + j)];
+      for (std::int64_t i = 0; i < nx; ++i) {
+        const float a = at(i, j, s);
+        const bool ia = inside(a, iso);
+        const std::size_t p = std::size_t(i + nx * j);
+        auto place = [&](std::int64_t i2, std::int64_t j2, std::int64_t s2, float b) {
+          if (write) {
+            double t = double(iso - a) / double(b - a);
+            if (!(t >= 0)) t = 0;  // guards NaN and round-off
+            if (t > 1) t = 1;
+            Vec3 q{i + t * double(i2 - i), j + t * double(j2 - j), s + t * double(s2 - s)};
+            mesh.points.set(id, A * q + origin);
+          }
+          return id++;
+        };
+        if (i + 1 < nx) {
+          float b = at(i + 1, j, s);
+          if (ia != inside(b, iso)) ids.ex[p] = place(i + 1, j, s, b);
+        }
+        if (j + 1 < ny) {
+          float b = at(i, j + 1, s);
+          if (ia != inside(b, iso)) ids.ey[p] = place(i, j + 1, s, b);
+        }
+        if (s + 1 < nz) {
+          float b = at(i, j, s + 1);
+          if (ia != inside(b, iso)) ids.ez[p] = place(i, j, s + 1, b);
+        }
+      }
+      if (j + 1 < ny)
+        for (std::int64_t i = 0; i + 1 < nx; ++i) {
+          std::size_t p = std::size_t(i + nx * j);
+          ids.square[p] = std::uint8_t(inside(v[s * plane + p], iso) | (inside(v[s * plane + p + 1], iso) << 1) |
+                                       (inside(v[s * plane + p + nx], iso) << 2) |
+                                       (inside(v[s * plane + p + nx + 1], iso) << 3));
+        }
+    }
+  };
+
+  std::vector<std::vector<std::uint32_t>> layer_tris(std::size_t(nz - 1));
+  std::vector<std::vector<Vec3>> layer_extra(std::size_t(nz - 1));  // centroid vertices
+  // Crossing point on edge e of cube (i, j, k), in index coordinates.
+  auto edge_point = [&](std::int64_t i, std::int64_t j, std::int64_t k, int e) {
+    int c0 = kEdgeCorners[e][0], c1 = kEdgeCorners[e][1];
+    Vec3 p0{double(i + (c0 & 1)), double(j + ((c0 >> 1) & 1)), double(k + ((c0 >> 2) & 1))};
+    Vec3 p1{double(i + (c1 & 1)), double(j + ((c1 >> 1) & 1)), double(k + ((c1 >> 2) & 1))};
+    float a = at(std::int64_t(p0.x), std::int64_t(p0.y), std::int64_t(p0.z));
+    float b = at(std::int64_t(p1.x), std::int64_t(p1.y), std::int64_t(p1.z));
+    double t = double(iso - a) / double(b - a);
+    if (!(t >= 0)) t = 0;
+    if (t > 1) t = 1;
+    return p0 + t * (p1 - p0);
+  };
+  std::size_t active_total = 0, ambiguous_total = 0;
+
+#pragma omp parallel reduction(+ : active_total, ambiguous_total)
+  {
+    PlaneIds lo, hi;
+    for (PlaneIds* p : {&lo, &hi}) {
+      p->ex.assign(plane, 0);
+      p->ey.assign(plane, 0);
+      p->ez.assign(plane, 0);
+      p->square.assign(plane, 0);
+    }
+    std::int64_t have_hi = -1;  // plane held in `hi` from the previous layer of this thread
+#pragma omp for schedule(static)
+    for (std::int64_t k = 0; k < nz - 1; ++k) {
+      // Plane 0 is placed by layer 0, plane s >= 1 by layer s - 1, so each vertex is written
+      // by exactly one thread.
+      if (have_hi == k) std::swap(lo, hi);
+      else scan_plane(k, lo, k == 0);
+      scan_plane(k + 1, hi, true);
+      have_hi = k + 1;
+      std::vector<std::uint32_t>& out = layer_tris[std::size_t(k)];
+      for (std::int64_t j = 0; j + 1 < ny; ++j)
+        for (std::int64_t i = 0; i + 1 < nx; ++i) {
+          const std::size_t p = std::size_t(i + nx * j);
+          const int c = lo.square[p] | (hi.square[p] << 4);
+          if (c == 0 || c == 255) continue;
+          ++active_total;
+          int mask = 0;
+          if (std::uint8_t amb = T.ambiguous[c]) {
+            float val[8];
+            for (int q = 0; q < 8; ++q) val[q] = at(i + (q & 1), j + ((q >> 1) & 1), k + ((q >> 2) & 1)) - iso;
+            for (int f = 0; f < 6; ++f) {
+              if (!((amb >> f) & 1)) continue;
+              ++ambiguous_total;
+              const auto& fc = T.face_corners[f];
+              double d02 = double(val[fc[0]]) * double(val[fc[2]]);
+              double d13 = double(val[fc[1]]) * double(val[fc[3]]);
+              bool corner0_in = (c >> fc[0]) & 1;
+              double in_prod = corner0_in ? d02 : d13, out_prod = corner0_in ? d13 : d02;
+              if (in_prod > out_prod) mask |= 1 << f;
+            }
+          }
+          auto vertex = [&](int e) -> std::uint32_t {
+            if (e < 4) return ((e >> 1) ? hi : lo).ex[p + std::size_t(nx * (e & 1))];
+            if (e < 8) return ((e >> 1 & 1) ? hi : lo).ey[p + std::size_t(e & 1)];
+            int dx = e & 1, dy = (e >> 1) & 1;
+            return lo.ez[p + std::size_t(dx + nx * dy)];
+          };
+          const int entry = c * 64 + mask;
+          const std::uint32_t extra_base = std::uint32_t(layer_extra[std::size_t(k)].size());
+          for (std::uint32_t q = T.centroid_offset[entry]; q < T.centroid_offset[entry + 1];) {
+            int n = T.centroid_loop_edges[q];
+            Vec3 sum{0, 0, 0};
+            for (int e = 0; e < n; ++e) sum += edge_point(i, j, k, T.centroid_loop_edges[q + 1 + std::uint32_t(e)]);
+            layer_extra[std::size_t(k)].push_back(A * (sum / double(n)) + origin);
+            q += std::uint32_t(n) + 1;
+          }
+          for (std::uint32_t t = T.offset[entry]; t < T.offset[entry + 1]; ++t) {
+            int code = T.tri_edges[t];
+            out.push_back(code < kCentroid ? vertex(code) : (kExtraFlag | (extra_base + std::uint32_t(code - kCentroid))));
+          }
+        }
+    }
+  }
+  // Centroid vertices go after the edge vertices, layer by layer.
+  std::size_t total = 0, next_extra = num_vertices;
+  for (std::size_t l = 0; l < layer_tris.size(); ++l) {
+    for (std::uint32_t& id : layer_tris[l])
+      if (id & kExtraFlag) id = std::uint32_t(next_extra + (id & ~kExtraFlag));
+    for (Vec3 p : layer_extra[l]) mesh.points.push_back(p);
+    next_extra += layer_extra[l].size();
+    total += layer_tris[l].size();
+  }
+  mesh.tri.reserve(total);
+  for (auto& l : layer_tris) mesh.tri.insert(mesh.tri.end(), l.begin(), l.end());
+  if (stats) {
+    stats->active_cubes = active_total;
+    stats->ambiguous_faces = ambiguous_total;
+  }
+  return mesh;
+}
+
+}  // namespace vseg
