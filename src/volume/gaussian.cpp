@@ -1,0 +1,147 @@
+// Separable Gaussian smoothing [thesis ch. 5, step 1 pre-smoothing; Canny's first stage].
+//
+//   G_s(t) = exp(-t^2 / (2 s^2)) / Z,  t = -R..R voxels,  s = sigma_mm[a] / spacing[a],
+//   R = floor(4 s + 1/2) (the kernel is truncated at 4 sigma), Z = sum_t exp(-t^2/(2 s^2)),
+// so the discrete kernel sums to one exactly and a constant image stays constant.
+// Borders replicate the edge voxel (Neumann): I(-1) = I(0), I(n) = I(n-1).
+//
+// Layout of the passes (x fastest, index = i + nx*(j + ny*k)):
+//  - x pass: each line (j, k) is copied with R replicated voxels on each side into a
+//    per-thread buffer, then out[i] = w0 b[i] + sum_{t>=1} w_t (b[i-t] + b[i+t]); the line
+//    sits in L1 and the inner loop over i vectorises.
+//  - y and z passes: every output row (all i at one (j, k)) is a weighted sum of whole input
+//    rows at j±t (resp. k±t) with the row index clamped, so the inner loop is again
+//    contiguous in i and vectorises; no transposition is needed.
+// Each output voxel is computed by exactly one thread with a fixed summation order, so the
+// result does not depend on the number of threads.
+#include "volume/gaussian.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace vseg {
+
+namespace {
+
+// Half kernel w[0..R] (w[t] = G(t) = G(-t)), normalised over the full support -R..R.
+std::vector<float> gaussian_half_kernel(double sigma_vox) {
+  const int R = int(std::floor(4.0 * sigma_vox + 0.5));
+  std::vector<double> w(std::size_t(R) + 1);
+  double z = 0;
+  for (int t = 0; t <= R; ++t) {
+    w[std::size_t(t)] = std::exp(-0.5 * double(t) * double(t) / (sigma_vox * sigma_vox));
+    z += (t == 0 ? 1.0 : 2.0) * w[std::size_t(t)];
+  }
+  std::vector<float> out(w.size());
+  for (std::size_t t = 0; t < w.size(); ++t) out[t] = float(w[t] / z);
+  return out;
+}
+
+// One line of nx floats along x: dst = w * src with replicated borders; `b` is scratch of
+// nx + 2R floats.
+inline void smooth_line_x(const float* src, float* dst, std::int64_t nx, const std::vector<float>& w,
+                          float* scratch) {
+  const int R = int(w.size()) - 1;
+  if (R == 0) {
+    std::copy(src, src + nx, dst);
+    return;
+  }
+  float* b = scratch + R;  // b[-R .. nx-1+R]
+  std::copy(src, src + nx, b);
+  for (int t = 1; t <= R; ++t) {
+    b[-t] = src[0];
+    b[nx - 1 + t] = src[nx - 1];
+  }
+  const float w0 = w[0];
+  for (std::int64_t i = 0; i < nx; ++i) dst[i] = w0 * b[i];
+  for (int t = 1; t <= R; ++t) {
+    const float wt = w[std::size_t(t)];
+    const float* lo = b - t;
+    const float* hi = b + t;
+    for (std::int64_t i = 0; i < nx; ++i) dst[i] += wt * (lo[i] + hi[i]);
+  }
+}
+
+// Output row r (nx floats) of a stack of n rows at base + r*stride, smoothed across rows
+// with clamped row indices.
+inline void smooth_row_across(const float* base, std::int64_t stride, std::int64_t n, std::int64_t r,
+                              float* dst, std::int64_t nx, const std::vector<float>& w) {
+  const int R = int(w.size()) - 1;
+  const float* c = base + r * stride;
+  const float w0 = w[0];
+  for (std::int64_t i = 0; i < nx; ++i) dst[i] = w0 * c[i];
+  for (int t = 1; t <= R; ++t) {
+    const float wt = w[std::size_t(t)];
+    const float* lo = base + std::max<std::int64_t>(r - t, 0) * stride;
+    const float* hi = base + std::min<std::int64_t>(r + t, n - 1) * stride;
+    for (std::int64_t i = 0; i < nx; ++i) dst[i] += wt * (lo[i] + hi[i]);
+  }
+}
+
+// x and y passes fused per z-slice: the x-smoothed slice lives in a per-thread buffer
+// (nx*ny floats, 256 KB for 256^2, in L2), so the volume is read once and written once
+// for both axes (-8% at 1 thread against three separate passes, 256^3, sigma 1 voxel).
+void smooth_xy(const float* in, float* out, std::int64_t nx, std::int64_t ny, std::int64_t nz,
+               const std::vector<float>& wx, const std::vector<float>& wy) {
+#pragma omp parallel
+  {
+    std::vector<float> slice(std::size_t(nx * ny));
+    std::vector<float> scratch(std::size_t(nx) + 2 * wx.size());
+#pragma omp for schedule(static)
+    for (std::int64_t k = 0; k < nz; ++k) {
+      const float* src = in + k * nx * ny;
+      float* dst = out + k * nx * ny;
+      float* xs = wy.size() > 1 ? slice.data() : dst;
+      for (std::int64_t j = 0; j < ny; ++j) smooth_line_x(src + j * nx, xs + j * nx, nx, wx, scratch.data());
+      if (wy.size() > 1)
+        for (std::int64_t j = 0; j < ny; ++j) smooth_row_across(xs, nx, ny, j, dst + j * nx, nx, wy);
+    }
+  }
+}
+
+// z pass: output row (j, k) from input rows (j, k±t). Consecutive iterations of one thread
+// are consecutive k at the same j, so 2R of the 2R+1 rows they read are still in cache.
+void smooth_z(const float* in, float* out, std::int64_t nx, std::int64_t ny, std::int64_t nz,
+              const std::vector<float>& wz) {
+  const std::int64_t total = ny * nz;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t q = 0; q < total; ++q) {
+    const std::int64_t j = q / nz, k = q % nz;
+    smooth_row_across(in + j * nx, nx * ny, nz, k, out + j * nx + k * nx * ny, nx, wz);
+  }
+}
+
+}  // namespace
+
+Volume<float> gaussian_filter(const Volume<float>& in, Vec3 sigma_mm) {
+  for (int a = 0; a < 3; ++a) {
+    if (!(sigma_mm[a] >= 0) || !std::isfinite(sigma_mm[a]))
+      throw Error("gaussian_filter: sigma along axis " + std::to_string(a) +
+                  " must be finite and >= 0, got " + std::to_string(sigma_mm[a]));
+  }
+  if (in.data.size() != in.num_voxels())
+    throw Error("gaussian_filter: volume data size does not match its dimensions");
+  const std::int64_t nx = in.nx(), ny = in.ny(), nz = in.nz();
+  if (in.data.empty()) return in;
+  std::vector<float> w[3];
+  for (int a = 0; a < 3; ++a)
+    w[a] = sigma_mm[a] > 0 ? gaussian_half_kernel(sigma_mm[a] / in.spacing[a]) : std::vector<float>{1.f};
+  // A kernel of size 1 (sigma 0, or < 1/8 voxel so that R = 0) is the identity.
+  if (w[0].size() == 1 && w[1].size() == 1 && w[2].size() == 1) return in;
+  Volume<float> cur(in.grid());
+  if (w[0].size() > 1 || w[1].size() > 1)
+    smooth_xy(in.data.data(), cur.data.data(), nx, ny, nz, w[0], w[1]);
+  else
+    cur.data = in.data;
+  if (w[2].size() > 1) {
+    Volume<float> tmp(in.grid());
+    smooth_z(cur.data.data(), tmp.data.data(), nx, ny, nz, w[2]);
+    return tmp;
+  }
+  return cur;
+}
+
+}  // namespace vseg
