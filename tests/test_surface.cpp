@@ -123,3 +123,177 @@ TEST_CASE("vertex_adjacency: a tetrahedron surface has every vertex adjacent to 
   m.tri[0] = 1, m.tri[2] = 0;  // flip one face
   CHECK(analyze_topology(m).inconsistent_edges == 3);
 }
+
+#include "surface/decimate.hpp"
+#include "surface/smoothing.hpp"
+#include "surface/surface_distance.hpp"
+
+namespace {
+
+// Brute-force twin of the BVH: the nearest of all triangles.
+double brute_distance(const TriMesh& m, Vec3 p) {
+  double best = 1e300;
+  for (std::size_t f = 0; f < m.num_faces(); ++f)
+    best = std::min(best, point_triangle_distance2(p, m.points[m.tri[3 * f]], m.points[m.tri[3 * f + 1]],
+                                                   m.points[m.tri[3 * f + 2]]));
+  return std::sqrt(best);
+}
+
+// Signed volume-preserving flip check: every face normal of `after` agrees with the
+// direction from the centre (sphere-like inputs only).
+std::size_t inward_faces(const TriMesh& m, Vec3 centre) {
+  std::size_t bad = 0;
+  for (std::size_t f = 0; f < m.num_faces(); ++f) {
+    Vec3 a = m.points[m.tri[3 * f]], b = m.points[m.tri[3 * f + 1]], c = m.points[m.tri[3 * f + 2]];
+    if (dot(cross(b - a, c - a), (a + b + c) / 3.0 - centre) <= 0) ++bad;
+  }
+  return bad;
+}
+
+}  // namespace
+
+TEST_CASE("point_triangle_distance2: every Voronoi region against dense sampling of the triangle") {
+  Vec3 a{0, 0, 0}, b{2, 0, 0}, c{0.5, 1.5, 0};
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-2, 3);
+  for (int q = 0; q < 300; ++q) {
+    Vec3 p{u(rng), u(rng), u(rng) * 0.5};
+    double d = std::sqrt(point_triangle_distance2(p, a, b, c));
+    double best = 1e300;
+    for (int s = 0; s <= 200; ++s)
+      for (int t = 0; s + t <= 200; ++t) {
+        Vec3 x = a + (s / 200.0) * (b - a) + (t / 200.0) * (c - a);
+        best = std::min(best, norm(p - x));
+      }
+    CHECK(d <= best + 1e-12);
+    CHECK(d >= best - 0.02);  // grid resolution
+  }
+}
+
+TEST_CASE("TriangleBvh: distances equal the brute-force twin on a marching-cubes mesh") {
+  auto vol = ball_distance(20, 6.3);
+  TriMesh m = marching_cubes(vol, 0.0f);
+  TriangleBvh bvh(m);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-3, 23);
+  for (int q = 0; q < 400; ++q) {
+    Vec3 p{u(rng), u(rng), u(rng)};
+    CHECK(std::sqrt(bvh.distance2(p)) == doctest::Approx(brute_distance(m, p)).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("metro_distance: identical meshes are at distance zero, a shifted copy at the shift") {
+  auto vol = ball_distance(24, 8.0);
+  TriMesh a = marching_cubes(vol, 0.0f);
+  MetroResult same = metro_distance(a, a, 20000);
+  CHECK(same.hausdorff < 1e-12);
+  CHECK(same.forward.samples == doctest::Approx(20000).epsilon(0.02));
+  // a sphere of radius 8 against concentric radius 8.5 (distance field iso 0.5 -> r = 7.5)
+  TriMesh inner = marching_cubes(vol, 0.5f);
+  MetroResult r = metro_distance(a, inner, 20000);
+  CHECK(r.forward.mean == doctest::Approx(0.5).epsilon(0.05));
+  CHECK(r.backward.mean == doctest::Approx(0.5).epsilon(0.05));
+  CHECK(r.hausdorff < 0.6);
+  std::size_t hist_total = 0;
+  for (auto c : r.forward.histogram) hist_total += c;
+  CHECK(hist_total == r.forward.samples);
+}
+
+TEST_CASE("sdf_distance: the exact sphere SDF matches the analytic distance of sampled points") {
+  // Triangles of an octahedron inscribed in the unit sphere: the sampled distance of a
+  // point q on a face to the sphere is 1 - |q|; the mean over area equals a closed-form value
+  // that we check against a direct high-sample estimate.
+  TriMesh m;
+  for (Vec3 p : {Vec3{1, 0, 0}, Vec3{-1, 0, 0}, Vec3{0, 1, 0}, Vec3{0, -1, 0}, Vec3{0, 0, 1}, Vec3{0, 0, -1}})
+    m.points.push_back(p);
+  m.tri = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
+  auto sdf = [](Vec3 p) { return norm(p) - 1.0; };
+  DistanceStats s = sdf_distance(m, sdf, 200000, 3);
+  // vertices touch the sphere; face centres are at 1/sqrt(3) from the origin
+  CHECK(s.max == doctest::Approx(1 - 1 / std::sqrt(3.0)).epsilon(0.01));
+  CHECK(s.area == doctest::Approx(8 * std::sqrt(3.0) / 2).epsilon(1e-12));
+  Points pts = sample_surface(m, 50000, 9);
+  double mean = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) mean += 1 - norm(pts[i]);
+  mean /= double(pts.size());
+  CHECK(s.mean == doctest::Approx(mean).epsilon(0.01));
+}
+
+TEST_CASE("taubin_smooth: keeps the volume of a noisy sphere while reducing its roughness") {
+  auto vol = ball_distance(40, 14.0);
+  TriMesh m = marching_cubes(vol, 0.0f);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 0.15);
+  for (std::size_t p = 0; p < m.num_points(); ++p) m.points.set(p, m.points[p] + Vec3{g(rng), g(rng), g(rng)});
+  auto radial_error = [](const TriMesh& x) {
+    double e = 0;
+    for (std::size_t p = 0; p < x.num_points(); ++p) e += std::abs(norm(x.points[p] - Vec3{19.5, 19.5, 19.5}) - 14.0);
+    return e / double(x.num_points());
+  };
+  double before = radial_error(m), vol_before = signed_volume(m);
+  TriMesh lap = m;
+  laplacian_smooth(lap, 0.5, 20);
+  taubin_smooth(m);
+  CHECK(radial_error(m) < 0.5 * before);
+  CHECK(signed_volume(m) == doctest::Approx(vol_before).epsilon(0.01));
+  CHECK(signed_volume(lap) < 0.98 * vol_before);  // plain Laplacian shrinks; Taubin does not
+}
+
+TEST_CASE("hc_smooth: one step lowers the noise and keeps the sphere's volume within 1%") {
+  auto vol = ball_distance(40, 14.0);
+  TriMesh m = marching_cubes(vol, 0.0f);
+  std::mt19937 rng(6);
+  std::normal_distribution<double> g(0, 0.15);
+  for (std::size_t p = 0; p < m.num_points(); ++p) m.points.set(p, m.points[p] + Vec3{g(rng), g(rng), g(rng)});
+  double vol_before = signed_volume(m);
+  double rough_before = 0, rough_after = 0;
+  for (std::size_t p = 0; p < m.num_points(); ++p) rough_before += std::abs(norm(m.points[p] - Vec3{19.5, 19.5, 19.5}) - 14.0);
+  hc_smooth(m, {0.0, 0.5, 2});
+  for (std::size_t p = 0; p < m.num_points(); ++p) rough_after += std::abs(norm(m.points[p] - Vec3{19.5, 19.5, 19.5}) - 14.0);
+  CHECK(rough_after < 0.7 * rough_before);
+  CHECK(signed_volume(m) == doctest::Approx(vol_before).epsilon(0.01));
+}
+
+TEST_CASE("decimate_qem: a closed sphere stays a closed outward manifold at the target face count") {
+  auto vol = ball_distance(48, 18.0);
+  TriMesh m = marching_cubes(vol, 0.0f);
+  REQUIRE(m.num_faces() > 10000);
+  for (std::size_t target : {4000u, 1000u, 200u}) {
+    CAPTURE(target);
+    TriMesh d = m;
+    DecimateParams p;
+    p.target_faces = target;
+    DecimateStats st;
+    decimate_qem(d, p, &st);
+    CHECK(std::abs(double(d.num_faces()) - double(target)) <= 0.01 * double(target) + 1);
+    TopologyReport t = analyze_topology(d);
+    CHECK(t.closed_manifold());
+    CHECK(t.euler == 2);
+    CHECK(inward_faces(d, {23.5, 23.5, 23.5}) == 0);
+    // quadric placement keeps the surface on the sphere
+    MetroResult r = metro_distance(d, m, 20000);
+    CHECK(r.forward.mean < (target >= 1000 ? 0.05 : 0.2));
+  }
+}
+
+TEST_CASE("decimate_qem: a flat open square keeps its boundary and its plane") {
+  TriMesh m;
+  int n = 30;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) m.points.push_back({double(i), double(j), 0});
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      std::uint32_t a = std::uint32_t(j * (n + 1) + i), b = a + 1, c = a + std::uint32_t(n + 1), d = c + 1;
+      m.tri.insert(m.tri.end(), {a, b, d, a, d, c});
+    }
+  DecimateParams p;
+  p.target_faces = 300;
+  decimate_qem(m, p);
+  CHECK(m.num_faces() <= 302);
+  double zmax = 0, area = 0;
+  for (std::size_t v = 0; v < m.num_points(); ++v) zmax = std::max(zmax, std::abs(m.points.z[v]));
+  CHECK(zmax == 0);
+  area = surface_area(m);
+  CHECK(area == doctest::Approx(double(n * n)).epsilon(1e-9));
+  CHECK(analyze_topology(m).boundary_edges == 4 * std::size_t(n));  // boundary untouched
+}

@@ -1,0 +1,295 @@
+#include "surface/decimate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+
+namespace vseg {
+namespace {
+
+// Symmetric 4x4 quadric, upper triangle: a2 ab ac ad b2 bc bd c2 cd d2.
+struct Quadric {
+  double q[10] = {};
+  void add_plane(double a, double b, double c, double d, double w) {
+    q[0] += w * a * a, q[1] += w * a * b, q[2] += w * a * c, q[3] += w * a * d;
+    q[4] += w * b * b, q[5] += w * b * c, q[6] += w * b * d;
+    q[7] += w * c * c, q[8] += w * c * d, q[9] += w * d * d;
+  }
+  // w * |p - v|^2 = w (p.p - 2 v.p + v.v)
+  void add_point(Vec3 v, double w) {
+    q[0] += w, q[4] += w, q[7] += w;
+    q[3] -= w * v.x, q[6] -= w * v.y, q[8] -= w * v.z;
+    q[9] += w * dot(v, v);
+  }
+  Quadric operator+(const Quadric& o) const {
+    Quadric r;
+    for (int i = 0; i < 10; ++i) r.q[i] = q[i] + o.q[i];
+    return r;
+  }
+  double eval(Vec3 p) const {
+    double x = p.x, y = p.y, z = p.z;
+    return q[0] * x * x + 2 * q[1] * x * y + 2 * q[2] * x * z + 2 * q[3] * x + q[4] * y * y + 2 * q[5] * y * z +
+           2 * q[6] * y + q[7] * z * z + 2 * q[8] * z + q[9];
+  }
+  // Minimiser of eval: solve [a2 ab ac; ab b2 bc; ac bc c2] p = -[ad bd cd].
+  bool minimizer(Vec3* p) const {
+    Mat3 A;
+    A.m = {q[0], q[1], q[2], q[1], q[4], q[5], q[2], q[5], q[7]};
+    double det = determinant(A);
+    double scale = std::abs(q[0] * q[4] * q[7]) + 1e-300;
+    if (std::abs(det) < 1e-9 * scale) return false;
+    *p = inverse(A) * Vec3{-q[3], -q[6], -q[8]};
+    return std::isfinite(p->x) && std::isfinite(p->y) && std::isfinite(p->z);
+  }
+};
+
+struct Candidate {
+  double cost;
+  std::uint32_t u, v, ver_u, ver_v;
+  Vec3 p;
+  bool operator<(const Candidate& o) const {  // min-heap on cost, ties by vertex ids
+    if (cost != o.cost) return cost > o.cost;
+    if (u != o.u) return u > o.u;
+    return v > o.v;
+  }
+};
+
+struct Decimator {
+  TriMesh& m;
+  const DecimateParams& prm;
+  DecimateStats st;
+  std::vector<std::vector<std::uint32_t>> vfaces;  // live and dead faces, cleaned lazily
+  std::vector<char> face_dead, vert_dead, boundary;
+  std::vector<std::uint32_t> version;
+  std::vector<Quadric> Q;
+  std::priority_queue<Candidate> heap;
+  std::size_t live_faces = 0;
+  double cos_limit = 0;
+  // scratch
+  std::vector<std::uint32_t> nu, nv;
+
+  Decimator(TriMesh& mesh, const DecimateParams& p) : m(mesh), prm(p) {
+    const std::size_t nvtx = m.num_points(), nf = m.num_faces();
+    vfaces.resize(nvtx);
+    face_dead.assign(nf, 0);
+    vert_dead.assign(nvtx, 0);
+    version.assign(nvtx, 0);
+    Q.resize(nvtx);
+    live_faces = nf;
+    cos_limit = std::cos(prm.max_normal_angle_deg * M_PI / 180.0);
+    double area_sum = 0;
+    for (std::uint32_t f = 0; f < nf; ++f) {
+      const std::uint32_t* t = &m.tri[3 * std::size_t(f)];
+      Vec3 a = m.points[t[0]], b = m.points[t[1]], c = m.points[t[2]];
+      Vec3 n = cross(b - a, c - a);
+      double len = norm(n);
+      double area = 0.5 * len;
+      area_sum += area;
+      if (len > 0) {
+        n = n / len;
+        for (int k = 0; k < 3; ++k) Q[t[k]].add_plane(n.x, n.y, n.z, -dot(n, a), area);
+      }
+      for (int k = 0; k < 3; ++k) vfaces[t[k]].push_back(f);
+    }
+    double mean_area = nf ? area_sum / double(nf) : 0;
+    if (prm.planar_weight > 0)
+      for (std::size_t v = 0; v < nvtx; ++v) Q[v].add_point(m.points[v], prm.planar_weight * mean_area);
+    mark_boundary();
+    // one candidate per edge, from the face that sees it as (a -> b) with a < b or once
+    std::vector<std::uint64_t> edges;
+    edges.reserve(3 * nf);
+    for (std::size_t f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k) {
+        std::uint64_t a = m.tri[3 * f + k], b = m.tri[3 * f + (k + 1) % 3];
+        edges.push_back(std::min(a, b) << 32 | std::max(a, b));
+      }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    std::vector<Candidate> init;
+    init.reserve(edges.size());
+    for (std::uint64_t e : edges) init.push_back(candidate(std::uint32_t(e >> 32), std::uint32_t(e)));
+    heap = std::priority_queue<Candidate>(std::less<Candidate>(), std::move(init));
+  }
+
+  void mark_boundary() {
+    boundary.assign(m.num_points(), 0);
+    std::vector<std::uint64_t> keys;
+    keys.reserve(m.tri.size());
+    for (std::size_t f = 0; f < m.num_faces(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        std::uint64_t a = m.tri[3 * f + k], b = m.tri[3 * f + (k + 1) % 3];
+        keys.push_back(std::min(a, b) << 32 | std::max(a, b));
+      }
+    std::sort(keys.begin(), keys.end());
+    for (std::size_t s = 0; s < keys.size();) {
+      std::size_t e = s;
+      while (e < keys.size() && keys[e] == keys[s]) ++e;
+      if (e - s == 1) boundary[keys[s] >> 32] = boundary[keys[s] & 0xffffffffu] = 1;
+      s = e;
+    }
+  }
+
+  Candidate candidate(std::uint32_t u, std::uint32_t v) const {
+    Quadric q = Q[u] + Q[v];
+    Vec3 pu = m.points[u], pv = m.points[v];
+    Vec3 best = 0.5 * (pu + pv);
+    double cost = q.eval(best);
+    Vec3 opt;
+    if (prm.optimal_placement && q.minimizer(&opt)) {
+      // keep the optimum only when it stays near the edge (a far optimum means an
+      // ill-conditioned quadric, e.g. on a cylinder)
+      double len = norm(pv - pu);
+      if (norm(opt - best) <= 2 * len) {
+        double c = q.eval(opt);
+        if (c <= cost) best = opt, cost = c;
+      }
+    }
+    for (Vec3 p : {pu, pv}) {
+      double c = q.eval(p);
+      if (c < cost) best = p, cost = c;
+    }
+    if (prm.preserve_boundary) {
+      if (boundary[u] && boundary[v]) cost = 1e300;  // never move the boundary
+      else if (boundary[u]) best = pu, cost = q.eval(pu);
+      else if (boundary[v]) best = pv, cost = q.eval(pv);
+    }
+    return {std::max(cost, 0.0), u, v, version[u], version[v], best};
+  }
+
+  void live_neighbours(std::uint32_t x, std::vector<std::uint32_t>& out) {
+    out.clear();
+    auto& fs = vfaces[x];
+    std::size_t w = 0;
+    for (std::uint32_t f : fs) {
+      if (face_dead[f]) continue;
+      fs[w++] = f;  // drop dead faces while here
+      for (int k = 0; k < 3; ++k) {
+        std::uint32_t y = m.tri[3 * std::size_t(f) + k];
+        if (y != x) out.push_back(y);
+      }
+    }
+    fs.resize(w);
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+  }
+
+  // Faces of x not containing y keep their orientation (within the angle limit) and area
+  // when x moves to p.
+  bool moves_ok(std::uint32_t x, std::uint32_t y, Vec3 p) const {
+    for (std::uint32_t f : vfaces[x]) {
+      if (face_dead[f]) continue;
+      const std::uint32_t* t = &m.tri[3 * std::size_t(f)];
+      if (t[0] == y || t[1] == y || t[2] == y) continue;
+      Vec3 a = m.points[t[0]], b = m.points[t[1]], c = m.points[t[2]];
+      Vec3 n0 = cross(b - a, c - a);
+      Vec3 q[3] = {a, b, c};
+      for (int k = 0; k < 3; ++k)
+        if (t[k] == x) q[k] = p;
+      Vec3 n1 = cross(q[1] - q[0], q[2] - q[0]);
+      double l0 = norm(n0), l1 = norm(n1);
+      if (!(l1 > 1e-12 * (norm2(q[1] - q[0]) + norm2(q[2] - q[0])))) return false;  // degenerate
+      if (prm.preserve_normals && dot(n0, n1) < cos_limit * l0 * l1) return false;
+    }
+    return true;
+  }
+
+  bool try_collapse(const Candidate& c) {
+    const std::uint32_t u = c.u, v = c.v;
+    if (prm.preserve_boundary && boundary[u] && boundary[v]) {
+      ++st.rejected_boundary;
+      return false;
+    }
+    live_neighbours(u, nu);
+    live_neighbours(v, nv);
+    // faces on the edge, and the link condition
+    std::size_t edge_faces = 0;
+    for (std::uint32_t f : vfaces[u]) {
+      const std::uint32_t* t = &m.tri[3 * std::size_t(f)];
+      if (t[0] == v || t[1] == v || t[2] == v) ++edge_faces;
+    }
+    if (edge_faces == 0) return false;  // the edge no longer exists
+    if (prm.preserve_topology) {
+      std::size_t common = 0;
+      for (std::size_t i = 0, j = 0; i < nu.size() && j < nv.size();) {
+        if (nu[i] == nv[j]) ++common, ++i, ++j;
+        else if (nu[i] < nv[j]) ++i;
+        else ++j;
+      }
+      // The vertex part of the link condition, Lk(u) ∩ Lk(v) = Lk(uv). Its edge part can only
+      // fail on a closed tetrahedron (both ends of degree 3), which must not collapse flat.
+      bool tetrahedron = nu.size() == 3 && nv.size() == 3 && common == 2;
+      if (common != edge_faces || tetrahedron) {
+        ++st.rejected_topology;
+        return false;
+      }
+    }
+    if (!moves_ok(u, v, c.p) || !moves_ok(v, u, c.p)) {
+      ++st.rejected_flip;
+      return false;
+    }
+    // collapse v into u at c.p
+    for (std::uint32_t f : vfaces[v]) {
+      if (face_dead[f]) continue;
+      std::uint32_t* t = &m.tri[3 * std::size_t(f)];
+      if (t[0] == u || t[1] == u || t[2] == u) {
+        face_dead[f] = 1;
+        --live_faces;
+        continue;
+      }
+      for (int k = 0; k < 3; ++k)
+        if (t[k] == v) t[k] = u;
+      vfaces[u].push_back(f);
+    }
+    vfaces[v].clear();
+    vert_dead[v] = 1;
+    m.points.set(u, c.p);
+    Q[u] = Q[u] + Q[v];
+    boundary[u] = boundary[u] || boundary[v];
+    ++version[u];
+    ++version[v];
+    ++st.collapses;
+    live_neighbours(u, nu);
+    for (std::uint32_t w : nu) heap.push(candidate(std::min(u, w), std::max(u, w)));
+    return true;
+  }
+
+  void run() {
+    while (live_faces > prm.target_faces && !heap.empty()) {
+      Candidate c = heap.top();
+      heap.pop();
+      if (vert_dead[c.u] || vert_dead[c.v] || c.ver_u != version[c.u] || c.ver_v != version[c.v]) continue;
+      if (c.cost >= 1e300) break;
+      try_collapse(c);
+    }
+  }
+
+  void compact() {
+    std::vector<std::uint32_t> remap(m.num_points(), ~0u);
+    TriMesh out;
+    for (std::size_t f = 0; f < m.num_faces(); ++f) {
+      if (face_dead[f]) continue;
+      for (int k = 0; k < 3; ++k) {
+        std::uint32_t& r = remap[m.tri[3 * f + k]];
+        if (r == ~0u) {
+          r = std::uint32_t(out.points.size());
+          out.points.push_back(m.points[m.tri[3 * f + k]]);
+        }
+        out.tri.push_back(r);
+      }
+      if (!m.face_label.empty()) out.face_label.push_back(m.face_label[f]);
+    }
+    m = std::move(out);
+  }
+};
+
+}  // namespace
+
+void decimate_qem(TriMesh& mesh, const DecimateParams& params, DecimateStats* stats) {
+  if (mesh.num_faces() <= params.target_faces) return;
+  Decimator d(mesh, params);
+  d.run();
+  d.compact();
+  if (stats) *stats = d.st;
+}
+
+}  // namespace vseg
