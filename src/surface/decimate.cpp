@@ -43,11 +43,19 @@ struct Quadric {
   }
 };
 
+// A collapse choice: cost, the edge, and the position it collapses to.
 struct Candidate {
   double cost;
-  std::uint32_t u, v, ver_u, ver_v;
+  std::uint32_t u, v;
   Vec3 p;
-  bool operator<(const Candidate& o) const {  // min-heap on cost, ties by vertex ids
+};
+
+// Heap entry (16 bytes: the heap is the hot, cache-missing structure). The position is
+// recomputed when the entry is popped.
+struct HeapEntry {
+  double cost;
+  std::uint32_t u, v;
+  bool operator<(const HeapEntry& o) const {  // min-heap on cost, ties by vertex ids
     if (cost != o.cost) return cost > o.cost;
     if (u != o.u) return u > o.u;
     return v > o.v;
@@ -60,9 +68,10 @@ struct Decimator {
   DecimateStats st;
   std::vector<std::vector<std::uint32_t>> vfaces;  // live and dead faces, cleaned lazily
   std::vector<char> face_dead, vert_dead, boundary;
-  std::vector<std::uint32_t> version;
+  std::vector<std::uint32_t> merged_into;  // union-find: v -> the vertex it collapsed into
   std::vector<Quadric> Q;
-  std::priority_queue<Candidate> heap;
+  std::priority_queue<HeapEntry> heap;
+  std::vector<HeapEntry> deferred;  // refused collapses, retried when the heap runs dry
   std::size_t live_faces = 0;
   double cos_limit = 0;
   // scratch
@@ -73,7 +82,8 @@ struct Decimator {
     vfaces.resize(nvtx);
     face_dead.assign(nf, 0);
     vert_dead.assign(nvtx, 0);
-    version.assign(nvtx, 0);
+    merged_into.resize(nvtx);
+    for (std::size_t v = 0; v < nvtx; ++v) merged_into[v] = std::uint32_t(v);
     Q.resize(nvtx);
     live_faces = nf;
     cos_limit = std::cos(prm.max_normal_angle_deg * M_PI / 180.0);
@@ -105,10 +115,13 @@ struct Decimator {
       }
     std::sort(edges.begin(), edges.end());
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-    std::vector<Candidate> init;
-    init.reserve(edges.size());
-    for (std::uint64_t e : edges) init.push_back(candidate(std::uint32_t(e >> 32), std::uint32_t(e)));
-    heap = std::priority_queue<Candidate>(std::less<Candidate>(), std::move(init));
+    std::vector<HeapEntry> init(edges.size());
+#pragma omp parallel for schedule(static)
+    for (std::int64_t i = 0; i < std::int64_t(edges.size()); ++i) {
+      std::uint32_t a = std::uint32_t(edges[std::size_t(i)] >> 32), b = std::uint32_t(edges[std::size_t(i)]);
+      init[std::size_t(i)] = {candidate(a, b).cost, a, b};
+    }
+    heap = std::priority_queue<HeapEntry>(std::less<HeapEntry>(), std::move(init));
   }
 
   void mark_boundary() {
@@ -153,7 +166,7 @@ struct Decimator {
       else if (boundary[u]) best = pu, cost = q.eval(pu);
       else if (boundary[v]) best = pv, cost = q.eval(pv);
     }
-    return {std::max(cost, 0.0), u, v, version[u], version[v], best};
+    return {std::max(cost, 0.0), u, v, best};
   }
 
   void live_neighbours(std::uint32_t x, std::vector<std::uint32_t>& out) {
@@ -245,21 +258,44 @@ struct Decimator {
     m.points.set(u, c.p);
     Q[u] = Q[u] + Q[v];
     boundary[u] = boundary[u] || boundary[v];
-    ++version[u];
-    ++version[v];
+    merged_into[v] = u;
     ++st.collapses;
-    live_neighbours(u, nu);
-    for (std::uint32_t w : nu) heap.push(candidate(std::min(u, w), std::max(u, w)));
     return true;
   }
 
+  std::uint32_t find(std::uint32_t x) {
+    while (merged_into[x] != x) x = merged_into[x] = merged_into[merged_into[x]];
+    return x;
+  }
+
+  // Lazy re-evaluation: quadrics only grow when vertices merge (sums of positive
+  // semi-definite forms), so an entry's stored cost is a lower bound of its current cost.
+  // A popped entry whose cost went up is pushed back with the new cost; an entry of a
+  // collapsed vertex stands for the edge of the vertex it merged into. Collapses refused by
+  // the topology or flip tests are retried once the heap runs dry, since later collapses
+  // around them may have made them legal.
   void run() {
-    while (live_faces > prm.target_faces && !heap.empty()) {
-      Candidate c = heap.top();
-      heap.pop();
-      if (vert_dead[c.u] || vert_dead[c.v] || c.ver_u != version[c.u] || c.ver_v != version[c.v]) continue;
-      if (c.cost >= 1e300) break;
-      try_collapse(c);
+    for (;;) {
+      std::size_t before = st.collapses;
+      while (live_faces > prm.target_faces && !heap.empty()) {
+        HeapEntry e = heap.top();
+        heap.pop();
+        std::uint32_t a = find(e.u), b = find(e.v);
+        if (a == b) continue;
+        if (a > b) std::swap(a, b);
+        Candidate c = candidate(a, b);
+        if (c.cost >= 1e300) continue;
+        ++st.heap_pops;
+        if (c.cost > e.cost * (1 + 1e-12) + 1e-300) {
+          ++st.heap_repushes;
+          heap.push({c.cost, a, b});
+          continue;
+        }
+        if (!try_collapse(c)) deferred.push_back({c.cost, a, b});
+      }
+      if (live_faces <= prm.target_faces || deferred.empty() || st.collapses == before) break;
+      for (const HeapEntry& e : deferred) heap.push(e);
+      deferred.clear();
     }
   }
 

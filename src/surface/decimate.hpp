@@ -29,6 +29,7 @@ struct DecimateParams {
 
 struct DecimateStats {
   std::size_t collapses = 0, rejected_topology = 0, rejected_flip = 0, rejected_boundary = 0;
+  std::size_t heap_pops = 0, heap_repushes = 0;  // lazy re-evaluation traffic
 };
 
 // Decimates in place; faces come out compacted and unused vertices removed (face_label kept).
