@@ -170,12 +170,35 @@ const CaseTable& case_table() {
 
 inline bool inside(float v, float iso) { return v > iso; }
 
+// Per grid row (j, s): the inside state at both ends and the first/last x-edge crossing
+// (lo = nx, hi = -1 when the row has none). Outside [lo, hi] a row is constant, which lets
+// every later pass skip the empty stretches ("trimming", as flying-edges does).
+struct RowTrim {
+  std::int32_t lo, hi;
+  std::uint8_t left, right;
+};
+
+// Range of i in which a set of rows can differ from each other: [0, nx - 1] or empty
+// (lo > hi). To the left of every row's first crossing all rows are constant at their left
+// values, so that stretch is uniform iff those values agree; likewise on the right.
+inline void joint_range(const RowTrim* const* rows, int n, std::int64_t nx, std::int64_t& lo, std::int64_t& hi) {
+  std::int64_t l = nx, h = -1;
+  bool left_same = true, right_same = true;
+  for (int r = 0; r < n; ++r) {
+    l = std::min<std::int64_t>(l, rows[r]->lo);
+    h = std::max<std::int64_t>(h, rows[r]->hi);
+    left_same &= rows[r]->left == rows[0]->left;
+    right_same &= rows[r]->right == rows[0]->right;
+  }
+  lo = left_same ? l : 0;
+  hi = right_same ? h + 1 : nx - 1;  // a crossing on x-edge h involves grid point h + 1
+  if (lo > hi) lo = nx, hi = -1;
+}
+
 // Vertex ids of the crossing edges owned by plane s: x- and y-edges lying in the plane and
-// z-edges from plane s to s + 1. Numbering: rows j in order, within a row i in order, and
-// per grid point the x-, y-, z-edge in that order, offset by row_base[s * ny + j].
+// z-edges from plane s to s + 1.
 struct PlaneIds {
   std::vector<std::uint32_t> ex, ey, ez;  // nx * ny each
-  std::vector<std::uint8_t> square;       // inside bits of the 4 corners of square (i, j)
 };
 
 }  // namespace
@@ -189,17 +212,59 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
   const std::size_t plane = std::size_t(nx * ny);
   auto at = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return v[i + nx * (j + ny * k)]; };
 
-  // Pass 1: count crossing edges owned by each row (j, s).
+  // Pass 0: the trim of every row. This is the only pass that reads the whole volume; the
+  // others only visit the trimmed stretches.
+  std::vector<RowTrim> trim(std::size_t(ny * nz));
+#pragma omp parallel for schedule(static)
+  for (std::int64_t r = 0; r < ny * nz; ++r) {
+    const float* row = v + r * nx;
+    const std::uint8_t first = inside(row[0], iso), last = inside(row[nx - 1], iso);
+    RowTrim t{std::int32_t(nx), -1, first, last};
+    std::int64_t i = 0;
+    while (i + 1 < nx && inside(row[i + 1], iso) == first) ++i;
+    if (i + 1 < nx) {  // the row has a crossing: find the last one from the right
+      t.lo = std::int32_t(i);
+      std::int64_t h = nx - 2;
+      while (inside(row[h], iso) == last) --h;
+      t.hi = std::int32_t(h);
+    }
+    trim[std::size_t(r)] = t;
+  }
+  auto row_trim = [&](std::int64_t j, std::int64_t s) { return &trim[std::size_t(j + ny * s)]; };
+
+  // Range of grid points of row (j, s) that may own a crossing edge (x, y or z).
+  auto owner_range = [&](std::int64_t j, std::int64_t s, std::int64_t& lo, std::int64_t& hi) {
+    const RowTrim* self = row_trim(j, s);
+    lo = self->lo;
+    hi = self->hi;  // x-edges: owned by their lower end
+    std::int64_t l2, h2;
+    if (j + 1 < ny) {
+      const RowTrim* rows[2] = {self, row_trim(j + 1, s)};
+      joint_range(rows, 2, nx, l2, h2);
+      lo = std::min(lo, l2), hi = std::max(hi, h2);
+    }
+    if (s + 1 < nz) {
+      const RowTrim* rows[2] = {self, row_trim(j, s + 1)};
+      joint_range(rows, 2, nx, l2, h2);
+      lo = std::min(lo, l2), hi = std::max(hi, h2);
+    }
+  };
+
+  // Pass 1: count crossing edges owned by each row (j, s); numbering inside a row goes by i,
+  // and per grid point the x-, y-, z-edge in that order.
   std::vector<std::uint32_t> row_base(std::size_t(nz * ny) + 1, 0);
 #pragma omp parallel for schedule(static)
   for (std::int64_t s = 0; s < nz; ++s)
     for (std::int64_t j = 0; j < ny; ++j) {
+      std::int64_t lo, hi;
+      owner_range(j, s, lo, hi);
+      const float* b = v + s * std::int64_t(plane) + nx * j;
       std::uint32_t count = 0;
-      for (std::int64_t i = 0; i < nx; ++i) {
-        bool a = inside(at(i, j, s), iso);
-        if (i + 1 < nx) count += a != inside(at(i + 1, j, s), iso);
-        if (j + 1 < ny) count += a != inside(at(i, j + 1, s), iso);
-        if (s + 1 < nz) count += a != inside(at(i, j, s + 1), iso);
+      for (std::int64_t i = lo; i <= hi; ++i) {
+        const bool a = inside(b[i], iso);
+        if (i + 1 < nx) count += a != inside(b[i + 1], iso);
+        if (j + 1 < ny) count += a != inside(b[i + nx], iso);
+        if (s + 1 < nz) count += a != inside(b[i + std::int64_t(plane)], iso);
       }
       row_base[std::size_t(s * ny + j) + 1] = count;
     }
@@ -212,14 +277,17 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
   // Numbers (and, when `write` is set, places) the vertices owned by plane s.
   auto scan_plane = [&](std::int64_t s, PlaneIds& ids, bool write) {
     for (std::int64_t j = 0; j < ny; ++j) {
+      std::int64_t lo, hi;
+      owner_range(j, s, lo, hi);
       std::uint32_t id = row_base[std::size_t(s * ny + j)];
-      for (std::int64_t i = 0; i < nx; ++i) {
-        const float a = at(i, j, s);
-        const bool ia = inside(a, iso);
+      const float* b = v + s * std::int64_t(plane) + nx * j;
+      for (std::int64_t i = lo; i <= hi; ++i) {
         const std::size_t p = std::size_t(i + nx * j);
-        auto place = [&](std::int64_t i2, std::int64_t j2, std::int64_t s2, float b) {
+        const bool a = inside(b[i], iso);
+        auto place = [&](std::int64_t i2, std::int64_t j2, std::int64_t s2) {
           if (write) {
-            double t = double(iso - a) / double(b - a);
+            float a = at(i, j, s), c = at(i2, j2, s2);
+            double t = double(iso - a) / double(c - a);
             if (!(t >= 0)) t = 0;  // guards NaN and round-off
             if (t > 1) t = 1;
             Vec3 q{i + t * double(i2 - i), j + t * double(j2 - j), s + t * double(s2 - s)};
@@ -227,26 +295,10 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
           }
           return id++;
         };
-        if (i + 1 < nx) {
-          float b = at(i + 1, j, s);
-          if (ia != inside(b, iso)) ids.ex[p] = place(i + 1, j, s, b);
-        }
-        if (j + 1 < ny) {
-          float b = at(i, j + 1, s);
-          if (ia != inside(b, iso)) ids.ey[p] = place(i, j + 1, s, b);
-        }
-        if (s + 1 < nz) {
-          float b = at(i, j, s + 1);
-          if (ia != inside(b, iso)) ids.ez[p] = place(i, j, s + 1, b);
-        }
+        if (i + 1 < nx && a != inside(b[i + 1], iso)) ids.ex[p] = place(i + 1, j, s);
+        if (j + 1 < ny && a != inside(b[i + nx], iso)) ids.ey[p] = place(i, j + 1, s);
+        if (s + 1 < nz && a != inside(b[i + std::int64_t(plane)], iso)) ids.ez[p] = place(i, j, s + 1);
       }
-      if (j + 1 < ny)
-        for (std::int64_t i = 0; i + 1 < nx; ++i) {
-          std::size_t p = std::size_t(i + nx * j);
-          ids.square[p] = std::uint8_t(inside(v[s * plane + p], iso) | (inside(v[s * plane + p + 1], iso) << 1) |
-                                       (inside(v[s * plane + p + nx], iso) << 2) |
-                                       (inside(v[s * plane + p + nx + 1], iso) << 3));
-        }
     }
   };
 
@@ -273,7 +325,6 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
       p->ex.assign(plane, 0);
       p->ey.assign(plane, 0);
       p->ez.assign(plane, 0);
-      p->square.assign(plane, 0);
     }
     std::int64_t have_hi = -1;  // plane held in `hi` from the previous layer of this thread
 #pragma omp for schedule(static)
@@ -285,10 +336,19 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
       scan_plane(k + 1, hi, true);
       have_hi = k + 1;
       std::vector<std::uint32_t>& out = layer_tris[std::size_t(k)];
-      for (std::int64_t j = 0; j + 1 < ny; ++j)
-        for (std::int64_t i = 0; i + 1 < nx; ++i) {
+      const float* b0 = v + k * std::int64_t(plane);
+      const float* b1 = b0 + plane;
+      for (std::int64_t j = 0; j + 1 < ny; ++j) {
+        const RowTrim* rows[4] = {row_trim(j, k), row_trim(j + 1, k), row_trim(j, k + 1), row_trim(j + 1, k + 1)};
+        std::int64_t ilo, ihi;
+        joint_range(rows, 4, nx, ilo, ihi);
+        ilo = std::max<std::int64_t>(ilo - 1, 0);  // a cube spans grid points i and i + 1
+        ihi = std::min<std::int64_t>(ihi, nx - 2);
+        for (std::int64_t i = ilo; i <= ihi; ++i) {
           const std::size_t p = std::size_t(i + nx * j);
-          const int c = lo.square[p] | (hi.square[p] << 4);
+          const int c = inside(b0[p], iso) | inside(b0[p + 1], iso) << 1 | inside(b0[p + nx], iso) << 2 |
+                        inside(b0[p + nx + 1], iso) << 3 | inside(b1[p], iso) << 4 | inside(b1[p + 1], iso) << 5 |
+                        inside(b1[p + nx], iso) << 6 | inside(b1[p + nx + 1], iso) << 7;
           if (c == 0 || c == 255) continue;
           ++active_total;
           int mask = 0;
@@ -326,6 +386,7 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
             out.push_back(code < kCentroid ? vertex(code) : (kExtraFlag | (extra_base + std::uint32_t(code - kCentroid))));
           }
         }
+      }
     }
   }
   // Centroid vertices go after the edge vertices, layer by layer.
