@@ -1,0 +1,68 @@
+// Volume I/O dispatch by file extension (see volume_io.hpp).
+#include "io/volume_io.hpp"
+
+#include <sys/stat.h>
+
+#include "core/error.hpp"
+#include "core/file_util.hpp"
+#include "io/inrimage.hpp"
+#include "io/metaimage.hpp"
+#include "io/nifti.hpp"
+#include "io/nrrd.hpp"
+#include "io/raw_json.hpp"
+
+namespace vseg {
+
+namespace {
+
+const char* const kReadExts[] = {".nii", ".nii.gz", ".mha", ".mhd", ".inr", ".inr.gz", ".nrrd", ".nhdr", ".raw", ".json"};
+const char* const kWriteExts[] = {".nii", ".nii.gz", ".mha", ".mhd", ".inr", ".inr.gz", ".raw", ".json"};
+
+bool is_directory(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+[[noreturn]] void unsupported(const std::string& path, const std::string& ext, bool writing) {
+  std::string list;
+  const char* const* b = writing ? std::begin(kWriteExts) : std::begin(kReadExts);
+  const char* const* e = writing ? std::end(kWriteExts) : std::end(kReadExts);
+  for (auto p = b; p != e; ++p) list += std::string(p == b ? "" : " ") + *p;
+  fail(path, std::string("unsupported volume format '") + (ext.empty() ? "(no extension)" : ext) + "' for " +
+                 (writing ? "writing" : "reading") + " (supported: " + list + ")");
+}
+
+}  // namespace
+
+AnyVolume read_volume(const std::string& path) {
+  const std::string ext = file_extension(path);
+  // DICOM series directory and InVesalius .inv3 are dispatched here (src/io/dicom.hpp):
+  //   if (is_directory(path)) return read_dicom_series(path);
+  //   if (ext == ".inv3") return read_inv3(path);
+  if (is_directory(path)) fail(path, "is a directory (DICOM series reading is not available in this build)");
+  if (ext == ".nii" || ext == ".nii.gz") return read_nifti(path);
+  if (ext == ".mha" || ext == ".mhd") return read_metaimage(path);
+  if (ext == ".inr" || ext == ".inr.gz") return read_inrimage(path);
+  if (ext == ".nrrd" || ext == ".nhdr") return read_nrrd(path);
+  if (ext == ".raw" || ext == ".json") return read_raw_json(path);
+  unsupported(path, ext, false);
+}
+
+void write_volume(const std::string& path, const AnyVolume& volume) {
+  const std::string ext = file_extension(path);
+  if (ext == ".nii" || ext == ".nii.gz") return write_nifti(path, volume);
+  if (ext == ".mha" || ext == ".mhd") return write_metaimage(path, volume);
+  if (ext == ".inr" || ext == ".inr.gz") return write_inrimage(path, volume);
+  if (ext == ".raw" || ext == ".json") return write_raw_json(path, volume);
+  unsupported(path, ext, true);
+}
+
+bool is_volume_path(const std::string& path) {
+  const std::string ext = file_extension(path);
+  for (const char* e : kReadExts)
+    if (ext == e) return true;
+  // ".inv3" and DICOM directories: added with the DICOM reader.
+  return false;
+}
+
+}  // namespace vseg
