@@ -192,7 +192,11 @@ AnyVolume read_metaimage(const std::string& path) {
       fail(path, "ElementDataFile '" + data_file + "' (file lists and patterns) is not supported");
     bytes.clear();
     data_what = sibling_path(path, data_file);
-    payload = read_file_bytes(data_what);
+    try {
+      payload = read_file_bytes(data_what);
+    } catch (const Error& e) {
+      fail(path, std::string("ElementDataFile: ") + e.what());
+    }
     if (header_size > 0) {
       if (std::size_t(header_size) > payload.size())
         fail(data_what, "truncated file (shorter than HeaderSize " + std::to_string(header_size) + ")");

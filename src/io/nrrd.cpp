@@ -258,7 +258,11 @@ AnyVolume read_nrrd(const std::string& path) {
       fail(path, "multi-file NRRD data ('data file: " + data_file + "') is not supported");
     bytes.clear();
     data_what = sibling_path(path, data_file);
-    payload = read_file_bytes(data_what);
+    try {
+      payload = read_file_bytes(data_what);
+    } catch (const Error& e) {
+      fail(path, std::string("data file: ") + e.what());
+    }
   } else {
     if (data_start == std::string::npos)
       fail(path, "truncated file (no empty line ends the NRRD header, and no 'data file' is given)");
