@@ -1,0 +1,361 @@
+// VTK writers: XML UnstructuredGrid (.vtu) and legacy (.vtk), for tets and triangles.
+//
+// Both carry the points as Float64 (bit-exact), cells as VTK_TETRA (10) or VTK_TRIANGLE (5)
+// with the node order of the mesh (VTK's tetra convention equals ours: p3 lies on the
+// positive side of p0 p1 p2 by the right-hand rule), and cell data:
+//   TetMesh: "region" (Int32) when present, then every cell_scalars field (Float64);
+//   TriMesh: "face_label" (Int32) when present.
+//
+// .vtu (VTK XML file format, version 1.0, header_type UInt64, little endian):
+//   options.binary = true  -> every DataArray in one <AppendedData encoding="raw"> block
+//                             after '_': per array a UInt64 byte count, then the bytes;
+//   options.compress       -> compressor="vtkZLibDataCompressor": per array the header
+//                             [#blocks, block size, size of a partial last block (0 if
+//                             full), compressed size of each block] (all UInt64), then the
+//                             zlib streams of the blocks, each block compressed separately;
+//   options.binary = false -> format="ascii" arrays inline.
+//   connectivity and offsets are Int64, types UInt8 (as VTK 9 writes them).
+// .vtk (legacy "# vtk DataFile Version 3.0", DATASET UNSTRUCTURED_GRID):
+//   options.binary -> BINARY (big endian, int = 32-bit, double = 64-bit) else ASCII.
+//   Array names are encoded with %XX escapes for spaces and non-printing characters,
+//   which VTK's legacy reader decodes. The legacy format counts cells with 32-bit ints,
+//   so meshes whose CELLS size exceeds 2^31 - 1 must use .vtu.
+#include <algorithm>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "io/gzip.hpp"
+#include "io/mesh_io_detail.hpp"
+
+namespace vseg::meshio {
+
+namespace {
+
+// One cell data array: Int32 (ints != nullptr) or Float64 (reals != nullptr), #cells values.
+struct CellArray {
+  std::string name;
+  const std::vector<std::int32_t>* ints = nullptr;
+  const std::vector<double>* reals = nullptr;
+};
+
+struct CellSet {
+  const Points* points;
+  const std::vector<std::uint32_t>* conn;
+  int k;              // nodes per cell
+  std::uint8_t type;  // VTK cell type
+  std::vector<CellArray> arrays;
+  std::size_t num_cells() const { return conn->size() / std::size_t(k); }
+};
+
+CellSet cell_set(const TriMesh& m) {
+  CellSet s{&m.points, &m.tri, 3, 5, {}};
+  if (!m.face_label.empty()) s.arrays.push_back({"face_label", &m.face_label, nullptr});
+  return s;
+}
+
+CellSet cell_set(const TetMesh& m) {
+  CellSet s{&m.points, &m.tet, 4, 10, {}};
+  if (!m.region.empty()) s.arrays.push_back({"region", &m.region, nullptr});
+  for (const auto& f : m.cell_scalars) s.arrays.push_back({f.name, nullptr, &f.values});
+  return s;
+}
+
+std::string xml_escape(const std::string& s) {
+  std::string r;
+  for (char c : s) {
+    switch (c) {
+      case '&': r += "&amp;"; break;
+      case '<': r += "&lt;"; break;
+      case '>': r += "&gt;"; break;
+      case '"': r += "&quot;"; break;
+      case '\'': r += "&apos;"; break;
+      default: r += c;
+    }
+  }
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------
+// VTU
+// ---------------------------------------------------------------------------------------
+
+// Raw little-endian bytes of one DataArray.
+struct RawArray {
+  std::string xml_head;  // '<DataArray type=... Name=...' without format/offset
+  std::vector<std::uint8_t> bytes;
+};
+
+template <class T>
+void append_le(std::vector<std::uint8_t>& out, T v) {
+  std::size_t o = out.size();
+  out.resize(o + sizeof(T));
+  store_as<T>(out.data() + o, v, false);
+}
+
+std::vector<RawArray> vtu_arrays(const CellSet& s) {
+  const Points& p = *s.points;
+  const std::size_t nv = p.size(), nc = s.num_cells();
+  std::vector<RawArray> a;
+  {
+    RawArray r{R"(<DataArray type="Float64" Name="Points" NumberOfComponents="3")", {}};
+    r.bytes.resize(nv * 24);
+    for (std::size_t v = 0; v < nv; ++v) {
+      store_as<double>(&r.bytes[24 * v], p.x[v], false);
+      store_as<double>(&r.bytes[24 * v + 8], p.y[v], false);
+      store_as<double>(&r.bytes[24 * v + 16], p.z[v], false);
+    }
+    a.push_back(std::move(r));
+  }
+  {
+    RawArray r{R"(<DataArray type="Int64" Name="connectivity")", {}};
+    r.bytes.resize(s.conn->size() * 8);
+    for (std::size_t i = 0; i < s.conn->size(); ++i) store_as<std::int64_t>(&r.bytes[8 * i], (*s.conn)[i], false);
+    a.push_back(std::move(r));
+  }
+  {
+    RawArray r{R"(<DataArray type="Int64" Name="offsets")", {}};
+    r.bytes.resize(nc * 8);
+    for (std::size_t c = 0; c < nc; ++c) store_as<std::int64_t>(&r.bytes[8 * c], std::int64_t(s.k) * std::int64_t(c + 1), false);
+    a.push_back(std::move(r));
+  }
+  {
+    RawArray r{R"(<DataArray type="UInt8" Name="types")", {}};
+    r.bytes.assign(nc, s.type);
+    a.push_back(std::move(r));
+  }
+  for (const auto& ca : s.arrays) {
+    RawArray r;
+    if (ca.ints) {
+      r.xml_head = "<DataArray type=\"Int32\" Name=\"" + xml_escape(ca.name) + "\"";
+      r.bytes.reserve(nc * 4);
+      for (std::int32_t v : *ca.ints) append_le(r.bytes, v);
+    } else {
+      r.xml_head = "<DataArray type=\"Float64\" Name=\"" + xml_escape(ca.name) + "\"";
+      r.bytes.reserve(nc * 8);
+      for (double v : *ca.reals) append_le(r.bytes, v);
+    }
+    a.push_back(std::move(r));
+  }
+  return a;
+}
+
+// The appended-data encoding of one array: UInt64 size + bytes, or the zlib block layout.
+std::vector<std::uint8_t> encode_appended(const std::vector<std::uint8_t>& raw, bool compress) {
+  std::vector<std::uint8_t> out;
+  if (!compress) {
+    out.reserve(8 + raw.size());
+    append_le<std::uint64_t>(out, raw.size());
+    out.insert(out.end(), raw.begin(), raw.end());
+    return out;
+  }
+  constexpr std::size_t kBlock = std::size_t(1) << 16;
+  const std::size_t nb = (raw.size() + kBlock - 1) / kBlock;
+  std::vector<std::vector<std::uint8_t>> blocks(nb);
+#pragma omp parallel for schedule(dynamic, 4) if (nb > 8)
+  for (std::ptrdiff_t b = 0; b < std::ptrdiff_t(nb); ++b) {
+    std::size_t beg = std::size_t(b) * kBlock, len = std::min(kBlock, raw.size() - beg);
+    blocks[b] = zlib_compress(raw.data() + beg, len);
+  }
+  append_le<std::uint64_t>(out, nb);
+  append_le<std::uint64_t>(out, kBlock);
+  append_le<std::uint64_t>(out, raw.size() % kBlock);
+  for (const auto& b : blocks) append_le<std::uint64_t>(out, b.size());
+  for (const auto& b : blocks) out.insert(out.end(), b.begin(), b.end());
+  return out;
+}
+
+// ASCII body of array `index` (0 points, 1 connectivity, 2 offsets, 3 types, 4+ cell data),
+// `per` values a line.
+void write_ascii_values(OutBuffer& o, std::size_t index, const CellSet& s) {
+  const std::size_t nc = s.num_cells();
+  if (index == 0) {
+    const Points& p = *s.points;
+    for (std::size_t v = 0; v < p.size(); ++v)
+      o.num(p.x[v]), o.put(' '), o.num(p.y[v]), o.put(' '), o.num(p.z[v]), o.put('\n');
+    return;
+  }
+  std::size_t n = index == 1 ? s.conn->size() : nc;
+  std::size_t per = index == 1 ? std::size_t(s.k) : index == 3 ? 16 : 8;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (index == 1) o.num((*s.conn)[i]);
+    else if (index == 2) o.num(std::uint64_t(s.k) * (i + 1));
+    else if (index == 3) o.num(std::uint32_t(s.type));
+    else if (s.arrays[index - 4].ints) o.num((*s.arrays[index - 4].ints)[i]);
+    else o.num((*s.arrays[index - 4].reals)[i]);
+    o.put((i + 1) % per == 0 || i + 1 == n ? '\n' : ' ');
+  }
+}
+
+void write_vtu_cells(const std::string& path, const CellSet& s, const MeshWriteOptions& opt) {
+  const bool binary = opt.binary, compress = opt.binary && opt.compress;
+  std::vector<RawArray> arrays = vtu_arrays(s);
+  std::vector<std::vector<std::uint8_t>> enc;
+  std::vector<std::uint64_t> offset;
+  if (binary) {
+    std::uint64_t off = 0;
+    for (auto& r : arrays) {
+      enc.push_back(encode_appended(r.bytes, compress));
+      offset.push_back(off);
+      off += enc.back().size();
+      std::vector<std::uint8_t>().swap(r.bytes);  // raw no longer needed
+    }
+  }
+  AtomicFile f(path);
+  OutBuffer o(f);
+  o.put("<?xml version=\"1.0\"?>\n");
+  o.put("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\"");
+  if (compress) o.put(" compressor=\"vtkZLibDataCompressor\"");
+  o.put(">\n  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"");
+  o.num(std::uint64_t(s.points->size()));
+  o.put("\" NumberOfCells=\"");
+  o.num(std::uint64_t(s.num_cells()));
+  o.put("\">\n");
+  auto array_tag = [&](std::size_t i) {
+    o.put("        ");
+    o.put(arrays[i].xml_head);
+    if (binary) {
+      o.put(" format=\"appended\" offset=\"");
+      o.num(offset[i]);
+      o.put("\"/>\n");
+    } else {
+      o.put(" format=\"ascii\">\n");
+      write_ascii_values(o, i, s);
+      o.put("        </DataArray>\n");
+    }
+  };
+  o.put("      <Points>\n");
+  array_tag(0);
+  o.put("      </Points>\n      <Cells>\n");
+  array_tag(1);
+  array_tag(2);
+  array_tag(3);
+  o.put("      </Cells>\n");
+  if (!s.arrays.empty()) {
+    o.put("      <CellData Scalars=\"");
+    o.put(xml_escape(s.arrays[0].name));
+    o.put("\">\n");
+    for (std::size_t i = 4; i < arrays.size(); ++i) array_tag(i);
+    o.put("      </CellData>\n");
+  }
+  o.put("    </Piece>\n  </UnstructuredGrid>\n");
+  if (binary) {
+    o.put("  <AppendedData encoding=\"raw\">\n   _");
+    for (const auto& e : enc) o.raw(e.data(), e.size());
+    o.put("\n  </AppendedData>\n");
+  }
+  o.put("</VTKFile>\n");
+  o.commit();
+}
+
+// ---------------------------------------------------------------------------------------
+// legacy VTK
+// ---------------------------------------------------------------------------------------
+
+std::string vtk_legacy_name(const std::string& s) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string r;
+  for (unsigned char c : s) {
+    if (c <= ' ' || c > '~' || c == '%') {
+      r += '%';
+      r += hex[c >> 4];
+      r += hex[c & 15];
+    } else {
+      r += char(c);
+    }
+  }
+  return r.empty() ? std::string("unnamed") : r;
+}
+
+void write_vtk_cells(const std::string& path, const CellSet& s, const MeshWriteOptions& opt, const char* title) {
+  const bool bin = opt.binary;
+  const Points& p = *s.points;
+  const std::size_t nv = p.size(), nc = s.num_cells();
+  const std::uint64_t cells_size = std::uint64_t(nc) * std::uint64_t(s.k + 1);
+  if (cells_size > 0x7fffffffull || nv > 0x7fffffffull)
+    fail(path, "cannot write: legacy VTK counts with 32-bit ints; " + std::to_string(nc) +
+                   " cells are too many (use .vtu)");
+  AtomicFile f(path);
+  OutBuffer o(f);
+  o.put("# vtk DataFile Version 3.0\n");
+  o.put(title);
+  o.put(bin ? "\nBINARY\n" : "\nASCII\n");
+  o.put("DATASET UNSTRUCTURED_GRID\nPOINTS ");
+  o.num(std::uint64_t(nv));
+  o.put(" double\n");
+  std::uint8_t b[8];
+  if (bin) {
+    for (std::size_t v = 0; v < nv; ++v) {
+      store_as<double>(b, p.x[v], true), o.raw(b, 8);
+      store_as<double>(b, p.y[v], true), o.raw(b, 8);
+      store_as<double>(b, p.z[v], true), o.raw(b, 8);
+    }
+    o.put('\n');
+  } else {
+    for (std::size_t v = 0; v < nv; ++v) o.num(p.x[v]), o.put(' '), o.num(p.y[v]), o.put(' '), o.num(p.z[v]), o.put('\n');
+  }
+  o.put("CELLS ");
+  o.num(std::uint64_t(nc));
+  o.put(' ');
+  o.num(cells_size);
+  o.put('\n');
+  for (std::size_t c = 0; c < nc; ++c) {
+    const std::uint32_t* q = s.conn->data() + std::size_t(s.k) * c;
+    if (bin) {
+      store_as<std::int32_t>(b, s.k, true), o.raw(b, 4);
+      for (int j = 0; j < s.k; ++j) store_as<std::int32_t>(b, std::int32_t(q[j]), true), o.raw(b, 4);
+    } else {
+      o.num(std::int32_t(s.k));
+      for (int j = 0; j < s.k; ++j) o.put(' '), o.num(q[j]);
+      o.put('\n');
+    }
+  }
+  if (bin) o.put('\n');
+  o.put("CELL_TYPES ");
+  o.num(std::uint64_t(nc));
+  o.put('\n');
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (bin) store_as<std::int32_t>(b, s.type, true), o.raw(b, 4);
+    else o.num(std::uint32_t(s.type)), o.put('\n');
+  }
+  if (bin) o.put('\n');
+  if (!s.arrays.empty()) {
+    o.put("CELL_DATA ");
+    o.num(std::uint64_t(nc));
+    o.put('\n');
+    for (const auto& ca : s.arrays) {
+      o.put("SCALARS ");
+      o.put(vtk_legacy_name(ca.name));
+      o.put(ca.ints ? " int 1\nLOOKUP_TABLE default\n" : " double 1\nLOOKUP_TABLE default\n");
+      for (std::size_t c = 0; c < nc; ++c) {
+        if (bin) {
+          if (ca.ints) store_as<std::int32_t>(b, (*ca.ints)[c], true), o.raw(b, 4);
+          else store_as<double>(b, (*ca.reals)[c], true), o.raw(b, 8);
+        } else {
+          if (ca.ints) o.num((*ca.ints)[c]);
+          else o.num((*ca.reals)[c]);
+          o.put('\n');
+        }
+      }
+      if (bin) o.put('\n');
+    }
+  }
+  o.commit();
+}
+
+}  // namespace
+
+void write_vtu(const std::string& path, const TriMesh& mesh, const MeshWriteOptions& opt) {
+  write_vtu_cells(path, cell_set(mesh), opt);
+}
+void write_vtu(const std::string& path, const TetMesh& mesh, const MeshWriteOptions& opt) {
+  write_vtu_cells(path, cell_set(mesh), opt);
+}
+void write_vtk_legacy(const std::string& path, const TriMesh& mesh, const MeshWriteOptions& opt) {
+  write_vtk_cells(path, cell_set(mesh), opt, "vseg triangle mesh");
+}
+void write_vtk_legacy(const std::string& path, const TetMesh& mesh, const MeshWriteOptions& opt) {
+  write_vtk_cells(path, cell_set(mesh), opt, "vseg tet mesh");
+}
+
+}  // namespace vseg::meshio
