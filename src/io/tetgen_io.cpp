@@ -4,10 +4,9 @@
 //   BASE.ele:  "<#tets> 4 <1 if regions else 0>", then "<i> <n0> <n1> <n2> <n3> [region]".
 // Indices are 1-based (TetGen's default; it detects the base from the first point's index,
 // and the .ele must use the same base). The region label is the tet's region attribute.
-// Node order: TetGen 1.5 stores a tet (a, b, c, d) with d below the plane a b c seen
-// counter-clockwise, i.e. Shewchuk's orient3d(a, b, c, d) > 0, which is the opposite of our
-// positive orientation; so corners 0 and 1 are written swapped, and `tetgen -r` sees
-// positively oriented tets (a file written in our order makes it report inverted tets).
+// Node order: the mesh's own, which is TetGen's: `tetgen -r` reading our files writes
+// every tet back with the same corners in the same order (checked in test_io_mesh), i.e.
+// det(p1 - p0, p2 - p0, p3 - p0) > 0 in both conventions.
 // Both files are committed only after both were written completely.
 #include <string>
 
@@ -34,8 +33,7 @@ void write_tetgen(const std::string& path, const TetMesh& mesh) {
   for (std::size_t t = 0; t < nt; ++t) {
     const std::uint32_t* q = &mesh.tet[4 * t];
     oe.num(std::uint64_t(t + 1));
-    const std::uint32_t order[4] = {q[1], q[0], q[2], q[3]};
-    for (std::uint32_t v : order) oe.put(' '), oe.num(std::uint64_t(v) + 1);
+    for (int j = 0; j < 4; ++j) oe.put(' '), oe.num(std::uint64_t(q[j]) + 1);
     if (regions) oe.put(' '), oe.num(mesh.region[t]);
     oe.put('\n');
   }

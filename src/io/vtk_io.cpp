@@ -17,7 +17,8 @@
 //   connectivity and offsets are Int64, types UInt8 (as VTK 9 writes them).
 // .vtk (legacy "# vtk DataFile Version 3.0", DATASET UNSTRUCTURED_GRID):
 //   options.binary -> BINARY (big endian, int = 32-bit, double = 64-bit) else ASCII.
-//   Array names are encoded with %XX escapes for spaces and non-printing characters,
+//   The first cell array is SCALARS (with the default lookup table), the others follow in
+//   one FIELD block. Array names are encoded with %XX escapes for spaces and non-printing characters,
 //   which VTK's legacy reader decodes. The legacy format counts cells with 32-bit ints,
 //   so meshes whose CELLS size exceeds 2^31 - 1 must use .vtu.
 #include <algorithm>
@@ -323,10 +324,25 @@ void write_vtk_cells(const std::string& path, const CellSet& s, const MeshWriteO
     o.put("CELL_DATA ");
     o.num(std::uint64_t(nc));
     o.put('\n');
-    for (const auto& ca : s.arrays) {
-      o.put("SCALARS ");
-      o.put(vtk_legacy_name(ca.name));
-      o.put(ca.ints ? " int 1\nLOOKUP_TABLE default\n" : " double 1\nLOOKUP_TABLE default\n");
+    // The first array is the active SCALARS; the others go in a FIELD block, which VTK's
+    // legacy reader always loads (a second SCALARS is only read with ReadAllScalars on).
+    for (std::size_t a = 0; a < s.arrays.size(); ++a) {
+      const CellArray& ca = s.arrays[a];
+      if (a == 0) {
+        o.put("SCALARS ");
+        o.put(vtk_legacy_name(ca.name));
+        o.put(ca.ints ? " int 1\nLOOKUP_TABLE default\n" : " double 1\nLOOKUP_TABLE default\n");
+      } else {
+        if (a == 1) {
+          o.put("FIELD FieldData ");
+          o.num(std::uint64_t(s.arrays.size() - 1));
+          o.put('\n');
+        }
+        o.put(vtk_legacy_name(ca.name));
+        o.put(" 1 ");
+        o.num(std::uint64_t(nc));
+        o.put(ca.ints ? " int\n" : " double\n");
+      }
       for (std::size_t c = 0; c < nc; ++c) {
         if (bin) {
           if (ca.ints) store_as<std::int32_t>(b, (*ca.ints)[c], true), o.raw(b, 4);
