@@ -5,6 +5,7 @@
 
 #include "core/error.hpp"
 #include "core/file_util.hpp"
+#include "io/dicom.hpp"
 #include "io/inrimage.hpp"
 #include "io/metaimage.hpp"
 #include "io/nifti.hpp"
@@ -15,7 +16,7 @@ namespace vseg {
 
 namespace {
 
-const char* const kReadExts[] = {".nii", ".nii.gz", ".mha", ".mhd", ".inr", ".inr.gz", ".nrrd", ".nhdr", ".raw", ".json"};
+const char* const kReadExts[] = {".nii", ".nii.gz", ".mha", ".mhd", ".inr", ".inr.gz", ".nrrd", ".nhdr", ".raw", ".json", ".inv3"};
 const char* const kWriteExts[] = {".nii", ".nii.gz", ".mha", ".mhd", ".inr", ".inr.gz", ".raw", ".json"};
 
 bool is_directory(const std::string& path) {
@@ -36,10 +37,8 @@ bool is_directory(const std::string& path) {
 
 AnyVolume read_volume(const std::string& path) {
   const std::string ext = file_extension(path);
-  // DICOM series directory and InVesalius .inv3 are dispatched here (src/io/dicom.hpp):
-  //   if (is_directory(path)) return read_dicom_series(path);
-  //   if (ext == ".inv3") return read_inv3(path);
-  if (is_directory(path)) fail(path, "is a directory (DICOM series reading is not available in this build)");
+  if (is_directory(path)) return read_dicom_series(path);
+  if (ext == ".inv3") return read_inv3(path);
   if (ext == ".nii" || ext == ".nii.gz") return read_nifti(path);
   if (ext == ".mha" || ext == ".mhd") return read_metaimage(path);
   if (ext == ".inr" || ext == ".inr.gz") return read_inrimage(path);
@@ -61,8 +60,7 @@ bool is_volume_path(const std::string& path) {
   const std::string ext = file_extension(path);
   for (const char* e : kReadExts)
     if (ext == e) return true;
-  // ".inv3" and DICOM directories: added with the DICOM reader.
-  return false;
+  return is_directory(path);  // a DICOM series
 }
 
 }  // namespace vseg
