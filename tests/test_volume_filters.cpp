@@ -9,7 +9,12 @@
 #include <random>
 #include <vector>
 
+#include "phantom_raster.hpp"
+#include "volume/canny3d.hpp"
+#include "volume/diffusion.hpp"
 #include "volume/gaussian.hpp"
+#include "volume/gradient.hpp"
+#include "volume/power_law.hpp"
 #include "volume/volume.hpp"
 
 using namespace vseg;
@@ -121,4 +126,255 @@ TEST_CASE("gaussian_filter: 1 thread and 2 threads give identical output") {
   omp_set_num_threads(2);
   Volume<float> b = gaussian_filter(v, {1.0, 1.0, 1.0});
   CHECK(a.data == b.data);
+}
+
+TEST_CASE("gradient_central: linear ramp gives the exact slope in mm, borders one-sided over half the stencil") {
+  Volume<float> v(6, 5, 4);
+  v.spacing = {0.5, 2.0, 1.25};
+  for (std::int64_t k = 0; k < 4; ++k)
+    for (std::int64_t j = 0; j < 5; ++j)
+      for (std::int64_t i = 0; i < 6; ++i) v(i, j, k) = float(3 * i * 0.5 - 2 * j * 2.0 + 0.5 * k * 1.25);
+  GradientField g = gradient_central(v);
+  Volume<float> m = gradient_magnitude(v);
+  CHECK(g.gi(2, 2, 2) == doctest::Approx(3));
+  CHECK(g.gj(2, 2, 2) == doctest::Approx(-2));
+  CHECK(g.gk(2, 2, 1) == doctest::Approx(0.5));
+  CHECK(g.gi(0, 2, 2) == doctest::Approx(1.5));   // (I1 - I0) / (2 s)
+  CHECK(g.gk(2, 2, 3) == doctest::Approx(0.25));
+  CHECK(m(3, 2, 1) == doctest::Approx(std::sqrt(9 + 4 + 0.25)));
+  Vec3 a = gradient_at(v, 0, 4, 3);
+  CHECK(a.x == doctest::Approx(g.gi(0, 4, 3)));
+  CHECK(a.y == doctest::Approx(g.gj(0, 4, 3)));
+  CHECK(a.z == doctest::Approx(g.gk(0, 4, 3)));
+}
+
+TEST_CASE("power_law: window, clamp and gamma") {
+  Volume<float> v(5, 1, 1);
+  v.data = {-100, 0, 50, 100, 400};
+  Volume<float> o = power_law(v, {0, 100, 2.0});
+  CHECK(o.data[0] == 0);
+  CHECK(o.data[1] == 0);
+  CHECK(o.data[2] == doctest::Approx(0.25));
+  CHECK(o.data[3] == doctest::Approx(1));
+  CHECK(o.data[4] == doctest::Approx(1));
+  CHECK_THROWS_AS(power_law(v, {10, 10, 1}), Error);
+  CHECK_THROWS_AS(power_law(v, {0, 10, 0}), Error);
+}
+
+namespace {
+
+const DiffusionParams kSchemes[] = {
+    {DiffusionScheme::perona_malik, Conductance::exponential, 15, 0, 10},
+    {DiffusionScheme::perona_malik, Conductance::quadratic, 15, 0, 10},
+    {DiffusionScheme::curvature, Conductance::exponential, 15, 0, 10},
+};
+
+double mean_of(const Volume<float>& v) {
+  double s = 0;
+  for (float x : v.data) s += x;
+  return s / double(v.data.size());
+}
+
+}  // namespace
+
+TEST_CASE("anisotropic_diffusion: a constant image stays constant, every scheme") {
+  Volume<float> c(9, 8, 7, 42.f);
+  c.spacing = {0.5, 0.5, 1.25};
+  for (const DiffusionParams& p : kSchemes) {
+    Volume<float> o = anisotropic_diffusion(c, p);
+    for (float x : o.data) REQUIRE(x == 42.f);
+  }
+}
+
+TEST_CASE("anisotropic_diffusion: Perona-Malik conserves the mean with Neumann borders") {
+  Volume<float> v = random_volume(17, 13, 11, {0.5, 0.7, 1.25}, 5);
+  for (float& x : v.data) x *= 50;
+  for (int n = 0; n < 2; ++n) {
+    DiffusionParams p = kSchemes[n];
+    p.kappa = 30;
+    Volume<float> o = anisotropic_diffusion(v, p);
+    CHECK(mean_of(o) == doctest::Approx(mean_of(v)).epsilon(1e-5));
+    double ch = 0;
+    for (std::size_t q = 0; q < v.data.size(); ++q) ch += std::abs(o.data[q] - v.data[q]);
+    CHECK(ch > 1.0 * double(v.data.size()));  // it did diffuse
+  }
+}
+
+TEST_CASE("anisotropic_diffusion: noise variance drops in flat regions, a step edge moves < 0.5 voxel") {
+  const unsigned seed = 9;
+  CAPTURE(seed);
+  const std::int64_t nx = 40, ny = 12, nz = 12;
+  Volume<float> v(nx, ny, nz);
+  v.spacing = {1, 1, 1};
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> nd(0, 5);
+  const double edge = 20.3;  // step between values 0 and 100 at x = 20.3 (partial voxel 20)
+  for (std::int64_t k = 0; k < nz; ++k)
+    for (std::int64_t j = 0; j < ny; ++j)
+      for (std::int64_t i = 0; i < nx; ++i) {
+        double frac = std::clamp(double(i) + 0.5 - edge, 0.0, 1.0);
+        v(i, j, k) = float(100 * frac) + nd(rng);
+      }
+  auto flat_var = [&](const Volume<float>& w) {
+    double s = 0, s2 = 0, n = 0;
+    for (std::int64_t k = 0; k < nz; ++k)
+      for (std::int64_t j = 0; j < ny; ++j)
+        for (std::int64_t i = 2; i < 14; ++i) {
+          s += w(i, j, k);
+          s2 += double(w(i, j, k)) * w(i, j, k);
+          n += 1;
+        }
+    return s2 / n - (s / n) * (s / n);
+  };
+  // Mean position (over rows) of the 50-crossing, by linear interpolation.
+  auto crossing = [&](const Volume<float>& w) {
+    double sum = 0;
+    for (std::int64_t k = 0; k < nz; ++k)
+      for (std::int64_t j = 0; j < ny; ++j) {
+        double x = 0;
+        for (std::int64_t i = 10; i < 30; ++i)
+          if (w(i, j, k) < 50 && w(i + 1, j, k) >= 50) {
+            x = double(i) + (50 - w(i, j, k)) / (w(i + 1, j, k) - w(i, j, k));
+            break;
+          }
+        sum += x;
+      }
+    return sum / double(ny * nz);
+  };
+  const double var0 = flat_var(v), x0 = crossing(v);
+  CHECK(std::abs(x0 - edge) < 0.5);
+  for (const DiffusionParams& p : kSchemes) {
+    Volume<float> o = anisotropic_diffusion(v, p);
+    CAPTURE(int(p.scheme));
+    CAPTURE(int(p.conductance));
+    CHECK(flat_var(o) < 0.4 * var0);
+    CHECK(std::abs(crossing(o) - x0) < 0.5);
+  }
+}
+
+TEST_CASE("anisotropic_diffusion: the 3-D stability bound for the spacing is enforced") {
+  Volume<float> v(4, 4, 4, 1.f);
+  v.spacing = {0.5, 0.5, 1.25};
+  const double b = diffusion_max_time_step(v.spacing, DiffusionScheme::perona_malik);
+  CHECK(b == doctest::Approx(1.0 / (2 * (4 + 4 + 0.64))));
+  DiffusionParams p;
+  p.time_step = b * 1.01;
+  CHECK_THROWS_AS(anisotropic_diffusion(v, p), Error);
+  p.time_step = b;
+  CHECK_NOTHROW(anisotropic_diffusion(v, p));
+  p.scheme = DiffusionScheme::curvature;
+  CHECK_THROWS_AS(anisotropic_diffusion(v, p), Error);
+  p.kappa = -1;
+  p.time_step = 0;
+  CHECK_THROWS_AS(anisotropic_diffusion(v, p), Error);
+}
+
+TEST_CASE("anisotropic_diffusion: 1 thread and 2 threads give identical output") {
+  Volume<float> v = random_volume(33, 21, 17, {0.5, 0.5, 1.25}, 13);
+  for (const DiffusionParams& p : kSchemes) {
+    DiffusionParams q = p;
+    q.iterations = 3;
+    q.kappa = 0.5;
+    omp_set_num_threads(1);
+    Volume<float> a = anisotropic_diffusion(v, q);
+    omp_set_num_threads(2);
+    Volume<float> b = anisotropic_diffusion(v, q);
+    CHECK(a.data == b.data);
+  }
+}
+
+namespace {
+
+// Precision: fraction of edge voxels whose centre is within one voxel (max spacing) of the
+// surface. Recall: fraction of surface voxels (|sdf| <= half a voxel) with an edge voxel in
+// their 26-neighbourhood. Sub-voxel: mean |sdf| of the sub-voxel positions, in voxels.
+template <class Shape>
+void check_canny_on(const Shape& shape, const Volume<float>& v, const CannyResult& r, double min_pr,
+                    double max_sub) {
+  const double vox = std::max({v.spacing.x, v.spacing.y, v.spacing.z});
+  REQUIRE(r.voxel.size() > 100);
+  std::size_t good = 0;
+  double sub = 0;
+  for (std::size_t e = 0; e < r.voxel.size(); ++e) {
+    const std::uint32_t n = r.voxel[e];
+    const std::int64_t i = n % v.nx(), j = (n / v.nx()) % v.ny(), k = n / (v.nx() * v.ny());
+    const Vec3 c{i * v.spacing.x, j * v.spacing.y, k * v.spacing.z};
+    good += std::abs(shape.sdf(c)) <= vox;
+    sub += std::abs(shape.sdf(r.position[e])) / vox;
+  }
+  const double precision = double(good) / double(r.voxel.size());
+  const double mean_sub = sub / double(r.voxel.size());
+  std::size_t surf = 0, found = 0;
+  const double half = 0.5 * std::min({v.spacing.x, v.spacing.y, v.spacing.z});
+  for (std::int64_t k = 1; k + 1 < v.nz(); ++k)
+    for (std::int64_t j = 1; j + 1 < v.ny(); ++j)
+      for (std::int64_t i = 1; i + 1 < v.nx(); ++i) {
+        if (std::abs(shape.sdf({i * v.spacing.x, j * v.spacing.y, k * v.spacing.z})) > half) continue;
+        ++surf;
+        bool f = false;
+        for (int c = -1; c <= 1 && !f; ++c)
+          for (int b = -1; b <= 1 && !f; ++b)
+            for (int a = -1; a <= 1 && !f; ++a) f = r.edges(i + a, j + b, k + c) != 0;
+        found += f;
+      }
+  const double recall = double(found) / double(surf);
+  CAPTURE(r.voxel.size());
+  CAPTURE(precision);
+  CAPTURE(recall);
+  CAPTURE(mean_sub);
+  CHECK(precision >= min_pr);
+  CHECK(recall >= min_pr);
+  CHECK(mean_sub <= max_sub);
+  // The reported direction is the outward normal's opposite (towards the brighter inside).
+  double along = 0;
+  for (std::size_t e = 0; e < r.voxel.size(); ++e) {
+    const Vec3 p = r.position[e];
+    const double d = 1e-3;
+    Vec3 gsdf{(shape.sdf(p + Vec3{d, 0, 0}) - shape.sdf(p - Vec3{d, 0, 0})) / (2 * d),
+              (shape.sdf(p + Vec3{0, d, 0}) - shape.sdf(p - Vec3{0, d, 0})) / (2 * d),
+              (shape.sdf(p + Vec3{0, 0, d}) - shape.sdf(p - Vec3{0, 0, d})) / (2 * d)};
+    along += -dot(normalized(gsdf), r.normal[e]);
+  }
+  CHECK(along / double(r.voxel.size()) > 0.95);
+}
+
+}  // namespace
+
+TEST_CASE("canny_3d: sphere phantom, precision and recall >= 0.95 within one voxel, sub-voxel error <= 0.2 voxel") {
+  const unsigned seed = 21;
+  CAPTURE(seed);
+  testing::Ball ball{{20.2, 19.7, 20.4}, 12.3};
+  Volume<float> v = testing::rasterize(ball, 41, 40, 41, {1, 1, 1}, 0.f, 100.f, 6, 2.f, seed);
+  CannyParams p{1.0, 8, 20};
+  CannyResult r = canny_3d(v, p);
+  check_canny_on(ball, v, r, 0.95, 0.2);
+}
+
+TEST_CASE("canny_3d: sphere with anisotropic spacing 0.8 x 0.8 x 1.2 mm") {
+  testing::Ball ball{{16.1, 15.8, 16.3}, 10.2};
+  Volume<float> v = testing::rasterize(ball, 41, 41, 28, {0.8, 0.8, 1.2}, 0.f, 100.f, 6, 2.f, 4);
+  CannyResult r = canny_3d(v, {1.2, 8, 20});
+  check_canny_on(ball, v, r, 0.95, 0.2);
+}
+
+TEST_CASE("canny_3d: box phantom, precision and recall >= 0.95 within one voxel, sub-voxel error <= 0.2 voxel") {
+  testing::Box box{{8.3, 9.7, 10.1}, {30.6, 27.2, 29.4}};
+  Volume<float> v = testing::rasterize(box, 40, 38, 40, {1, 1, 1}, 10.f, 110.f, 6, 2.f, 8);
+  CannyResult r = canny_3d(v, {1.0, 8, 20});
+  check_canny_on(box, v, r, 0.95, 0.2);
+}
+
+TEST_CASE("canny_3d: 1 thread and 2 threads give identical output; bad thresholds throw") {
+  testing::Ball ball{{12, 12, 12}, 7.5};
+  Volume<float> v = testing::rasterize(ball, 25, 25, 25, {1, 1, 1}, 0.f, 100.f, 4, 3.f, 2);
+  omp_set_num_threads(1);
+  CannyResult a = canny_3d(v, {1.0, 8, 20});
+  omp_set_num_threads(2);
+  CannyResult b = canny_3d(v, {1.0, 8, 20});
+  CHECK(a.edges.data == b.edges.data);
+  CHECK(a.voxel == b.voxel);
+  CHECK(a.position.x == b.position.x);
+  CHECK(a.position.z == b.position.z);
+  CHECK(a.normal.y == b.normal.y);
+  CHECK_THROWS_AS(canny_3d(v, {1.0, 30, 20}), Error);
 }
