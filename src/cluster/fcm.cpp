@@ -1,0 +1,146 @@
+#include "cluster/fcm.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "cluster/kmeans.hpp"
+#include "core/error.hpp"
+
+namespace vseg::cluster {
+namespace {
+
+constexpr int kMaxClasses = 64;
+
+// Memberships of one sample from its squared distances d2[0..k): u_k ∝ d2_k^(-1/(m-1)).
+inline void memberships(const double* d2, int k, double m, double* u) {
+  int zeros = 0;
+  for (int c = 0; c < k; ++c) zeros += d2[c] == 0;
+  if (zeros) {
+    for (int c = 0; c < k; ++c) u[c] = d2[c] == 0 ? 1.0 / zeros : 0.0;
+    return;
+  }
+  double sum = 0;
+  if (m == 2) {
+    for (int c = 0; c < k; ++c) sum += (u[c] = 1.0 / d2[c]);
+  } else if (m == 1.5) {
+    for (int c = 0; c < k; ++c) sum += (u[c] = 1.0 / (d2[c] * d2[c]));
+  } else {
+    double e = -1.0 / (m - 1);
+    // scale by the smallest distance first so the powers cannot overflow or underflow
+    double dmin = *std::min_element(d2, d2 + k);
+    for (int c = 0; c < k; ++c) sum += (u[c] = std::pow(d2[c] / dmin, e));
+  }
+  for (int c = 0; c < k; ++c) u[c] /= sum;
+}
+
+inline double power_m(double u, double m) {
+  if (m == 2) return u * u;
+  if (m == 1.5) return u * std::sqrt(u);
+  return std::pow(u, m);
+}
+
+}  // namespace
+
+FcmResult fcm(const SampleView& s, int k, const FcmOptions& opt) {
+  validate_samples(s, "fcm");
+  return fcm_from(s, kmeans_pp_seed(s, k, opt.seed), opt);
+}
+
+FcmResult fcm_from(const SampleView& s, std::vector<double> centers, const FcmOptions& opt) {
+  validate_samples(s, "fcm");
+  const int d = s.d;
+  const int k = int(centers.size() / std::size_t(d));
+  if (k < 1 || k > kMaxClasses || centers.size() != std::size_t(k) * std::size_t(d))
+    throw Error("fcm: need 1.." + std::to_string(kMaxClasses) + " centres of dimension " + std::to_string(d));
+  if (!(opt.m > 1)) throw Error("fcm: the fuzzifier m must be > 1");
+  // extent of the data, for a scale-free tolerance
+  double extent = 0;
+  for (int a = 0; a < d; ++a) {
+    double lo = 1e300, hi = -1e300;
+    for (std::size_t i = 0; i < s.n; ++i) lo = std::min(lo, s.row(i)[a]), hi = std::max(hi, s.row(i)[a]);
+    extent = std::max(extent, hi - lo);
+  }
+  const double tol = opt.tol * (extent > 0 ? extent : 1.0);
+
+  FcmResult r;
+  const std::size_t chunks = sample_chunks(s.n);
+  const std::size_t slot = std::size_t(k) * std::size_t(d + 1) + 1;  // sum u^m x (k*d), sum u^m (k), J
+  std::vector<double> partial(chunks * slot);
+  for (int it = 0; it < opt.max_iter; ++it) {
+    std::fill(partial.begin(), partial.end(), 0.0);
+#pragma omp parallel for schedule(static) if (chunks >= kMinParallelChunks)
+    for (std::int64_t ch = 0; ch < std::int64_t(chunks); ++ch) {
+      double* acc = &partial[std::size_t(ch) * slot];
+      double* acc_w = acc + std::size_t(k) * std::size_t(d);
+      double* acc_j = acc_w + k;
+      double d2[kMaxClasses], u[kMaxClasses];
+      const std::size_t end = std::min(s.n, std::size_t(ch + 1) * kSampleChunk);
+      for (std::size_t i = std::size_t(ch) * kSampleChunk; i < end; ++i) {
+        const double* x = s.row(i);
+        for (int c = 0; c < k; ++c) {
+          double sum = 0;
+          for (int a = 0; a < d; ++a) {
+            double t = x[a] - centers[std::size_t(c * d + a)];
+            sum += t * t;
+          }
+          d2[c] = sum;
+        }
+        memberships(d2, k, opt.m, u);
+        const double w = s.weight(i);
+        for (int c = 0; c < k; ++c) {
+          double um = w * power_m(u[c], opt.m);
+          acc_w[c] += um;
+          *acc_j += um * d2[c];
+          for (int a = 0; a < d; ++a) acc[c * d + a] += um * x[a];
+        }
+      }
+    }
+    // chunk sums in chunk order: the same result for every thread count
+    std::vector<double> total(slot, 0.0);
+    for (std::size_t ch = 0; ch < chunks; ++ch)
+      for (std::size_t q = 0; q < slot; ++q) total[q] += partial[ch * slot + q];
+    r.objective.push_back(total[std::size_t(k) * std::size_t(d + 1)]);  // J of this pass
+    double move = 0;
+    for (int c = 0; c < k; ++c) {
+      double wsum = total[std::size_t(k * d + c)];
+      if (!(wsum > 0)) continue;  // an empty class keeps its centre
+      for (int a = 0; a < d; ++a) {
+        double nc = total[std::size_t(c * d + a)] / wsum;
+        move = std::max(move, std::abs(nc - centers[std::size_t(c * d + a)]));
+        centers[std::size_t(c * d + a)] = nc;
+      }
+    }
+    r.iterations = it + 1;
+    if (move <= tol) {
+      r.converged = true;
+      break;
+    }
+  }
+  r.centers = centers;
+  // final memberships and labels from the final centres
+  r.labels.resize(s.n);
+  if (opt.keep_memberships) r.memberships.resize(s.n * std::size_t(k));
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < std::int64_t(s.n); ++i) {
+    double d2[kMaxClasses], u[kMaxClasses];
+    const double* x = s.row(std::size_t(i));
+    for (int c = 0; c < k; ++c) {
+      double sum = 0;
+      for (int a = 0; a < d; ++a) {
+        double t = x[a] - centers[std::size_t(c * d + a)];
+        sum += t * t;
+      }
+      d2[c] = sum;
+    }
+    memberships(d2, k, opt.m, u);
+    int best = 0;
+    for (int c = 1; c < k; ++c)
+      if (u[c] > u[best]) best = c;
+    r.labels[std::size_t(i)] = std::uint32_t(best);
+    if (opt.keep_memberships)
+      for (int c = 0; c < k; ++c) r.memberships[std::size_t(i) * std::size_t(k) + std::size_t(c)] = u[c];
+  }
+  return r;
+}
+
+}  // namespace vseg::cluster
