@@ -297,3 +297,22 @@ TEST_CASE("decimate_qem: a flat open square keeps its boundary and its plane") {
   CHECK(area == doctest::Approx(double(n * n)).epsilon(1e-9));
   CHECK(analyze_topology(m).boundary_edges == 4 * std::size_t(n));  // boundary untouched
 }
+
+TEST_CASE("marching_cubes_closed: an object cut by the volume border is capped and closed") {
+  // a ball centred on a corner of the grid: only an eighth lies inside the volume
+  Volume<float> v(20, 20, 20);
+  v.spacing = {0.5, 0.5, 0.5};
+  for (int k = 0; k < 20; ++k)
+    for (int j = 0; j < 20; ++j)
+      for (int i = 0; i < 20; ++i) v(i, j, k) = float(6.0 - 0.5 * std::sqrt(double(i * i + j * j + k * k)));
+  CHECK_FALSE(analyze_topology(marching_cubes(v, 0.0f)).closed_manifold());
+  TriMesh m = marching_cubes_closed(v, 0.0f);
+  TopologyReport t = analyze_topology(m);
+  CHECK(t.closed_manifold());
+  CHECK(t.components == 1);
+  // the cap lies on the border voxel centres: the solid is the eighth-ball, volume pi r^3 / 6
+  CHECK(signed_volume(m) == doctest::Approx(M_PI * 216.0 / 6.0).epsilon(0.03));
+  double lo = 1e9;
+  for (std::size_t p = 0; p < m.num_points(); ++p) lo = std::min({lo, m.points.x[p], m.points.y[p], m.points.z[p]});
+  CHECK(lo == doctest::Approx(0.0));
+}

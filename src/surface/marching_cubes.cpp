@@ -19,6 +19,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace vseg {
 namespace {
@@ -405,6 +406,27 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
     stats->ambiguous_faces = ambiguous_total;
   }
   return mesh;
+}
+
+}  // namespace vseg
+
+namespace vseg {
+
+TriMesh marching_cubes_closed(const Volume<float>& vol, float iso, MarchingCubesStats* stats) {
+  Volume<float> padded;
+  static_cast<Grid&>(padded) = vol.grid();
+  padded.dims = {vol.nx() + 2, vol.ny() + 2, vol.nz() + 2};
+  padded.origin = vol.index_to_world({-1, -1, -1});
+  // The lowest float is outside and so far below iso that the interpolated crossing lands on
+  // the border voxel centre (t = 0).
+  padded.data.assign(padded.num_voxels(), std::numeric_limits<float>::lowest());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < vol.nz(); ++k)
+    for (std::int64_t j = 0; j < vol.ny(); ++j) {
+      const float* src = &vol.data[vol.index(0, j, k)];
+      std::copy(src, src + vol.nx(), &padded.data[padded.index(1, j + 1, k + 1)]);
+    }
+  return marching_cubes(padded, iso, stats);
 }
 
 }  // namespace vseg

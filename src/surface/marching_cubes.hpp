@@ -26,4 +26,9 @@ struct MarchingCubesStats {
 // the output is identical for any thread count.
 TriMesh marching_cubes(const Volume<float>& volume, float iso, MarchingCubesStats* stats = nullptr);
 
+// As above, with the volume surrounded by one layer of outside voxels, so objects cut by the
+// border of the field of view (a head CT's skull) still give closed surfaces: the cut is
+// capped at the centres of the border voxels.
+TriMesh marching_cubes_closed(const Volume<float>& volume, float iso, MarchingCubesStats* stats = nullptr);
+
 }  // namespace vseg

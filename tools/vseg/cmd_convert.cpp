@@ -1,4 +1,5 @@
-// vseg convert IN OUT [--type T] [--compress]: volume format conversion by extension.
+// vseg convert IN OUT [--type T] [--compress] [--ascii]: volume or mesh format conversion by
+// extension. Meshes: --ascii for STL/PLY/VTU text, --compress for zlib'd VTU arrays.
 //
 // The geometry (dims, spacing, origin, direction) is carried over exactly. --type converts
 // the voxel values (uint8 int16 uint16 int32 float32 float64): narrowing rounds to nearest
@@ -10,6 +11,8 @@
 #include <string>
 
 #include "cli.hpp"
+#include "cli_mesh.hpp"
+#include "io/mesh_io.hpp"
 #include "core/error.hpp"
 #include "core/file_util.hpp"
 #include "io/metaimage.hpp"
@@ -51,7 +54,26 @@ int run_convert(cli::Args& a) {
   std::string out = a.positional("OUT");
   auto type = a.take("--type");
   bool compress = a.take_flag("--compress");
+  bool ascii = a.take_flag("--ascii");
+  auto msh = a.take("--msh-version");
   a.finish();
+  if (cli::is_mesh_path(in) && !is_volume_path(in)) {
+    if (!cli::is_mesh_path(out)) fail(out, "unsupported mesh output format '" + file_extension(out) + "'");
+    MeshWriteOptions mo;
+    mo.binary = !ascii;
+    mo.compress = compress;
+    if (msh) mo.msh_version = *msh == "2.2" || *msh == "22" ? 22 : 41;
+    cli::AnyMesh m = cli::read_any_mesh(in);
+    if (m.has_tets) {
+      if (!is_tet_mesh_path(out)) fail(out, "cannot hold tetrahedra (use .vtu .vtk .msh .mesh .node)");
+      write_tet_mesh(out, m.tets, mo);
+      std::printf("wrote %s (%zu points, %zu tets)\n", out.c_str(), m.tets.num_points(), m.tets.num_tets());
+    } else {
+      write_tri_mesh(out, m.tris, mo);
+      std::printf("wrote %s (%zu points, %zu triangles)\n", out.c_str(), m.tris.num_points(), m.tris.num_faces());
+    }
+    return 0;
+  }
   // Check everything about the output before reading, so a bad request costs nothing.
   const std::string oext = file_extension(out);
   const bool meta = oext == ".mha" || oext == ".mhd";
@@ -83,8 +105,8 @@ int run_convert(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg_convert{{"convert", "IN OUT [--type uint8|int16|uint16|int32|float32|float64] [--compress]",
-                            "convert a volume between formats (by extension), optionally changing the voxel type",
+cli::Registrar reg_convert{{"convert", "IN OUT [--type uint8|int16|uint16|int32|float32|float64] [--compress] [--ascii] [--msh-version 4.1|2.2]",
+                            "convert a volume or a mesh between formats (by extension); volumes may change voxel type",
                             run_convert}};
 
 }  // namespace

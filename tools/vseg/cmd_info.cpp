@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "cli_mesh.hpp"
 #include "core/error.hpp"
 #include "io/volume_io.hpp"
 
@@ -97,8 +98,11 @@ int run_info(cli::Args& a) {
   std::string path = a.positional("FILE");
   a.finish();
   if (!is_volume_path(path)) {
-    // Mesh files join here when mesh I/O lands.
-    fail(path, "not a volume file (unknown extension; see vseg convert --help for the formats)");
+    if (cli::is_mesh_path(path)) {
+      cli::print_mesh_info(path, cli::read_any_mesh(path));
+      return 0;
+    }
+    fail(path, "neither a volume nor a mesh file (unknown extension; see vseg convert --help for the formats)");
   }
   AnyVolume vol = read_volume(path);
   const Grid& g = grid_of(vol);
