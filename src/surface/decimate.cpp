@@ -62,6 +62,8 @@ struct HeapEntry {
   }
 };
 
+constexpr int kRetryRounds = 4;
+
 struct Decimator {
   TriMesh& m;
   const DecimateParams& prm;
@@ -275,7 +277,9 @@ struct Decimator {
   // the topology or flip tests are retried once the heap runs dry, since later collapses
   // around them may have made them legal.
   void run() {
-    for (;;) {
+    // A few retry rounds suffice: later rounds almost never unlock anything, and each round
+    // re-evaluates every deferred edge.
+    for (int round = 0; round < kRetryRounds; ++round) {
       std::size_t before = st.collapses;
       while (live_faces > prm.target_faces && !heap.empty()) {
         HeapEntry e = heap.top();
@@ -286,7 +290,9 @@ struct Decimator {
         Candidate c = candidate(a, b);
         if (c.cost >= 1e300) continue;
         ++st.heap_pops;
-        if (c.cost > e.cost * (1 + 1e-12) + 1e-300) {
+        // Still the cheapest when it does not exceed the next stored cost (a lower bound of
+        // every other entry's current cost): then collapse without the round trip.
+        if (c.cost > e.cost * (1 + 1e-12) + 1e-300 && !heap.empty() && c.cost > heap.top().cost) {
           ++st.heap_repushes;
           heap.push({c.cost, a, b});
           continue;
