@@ -738,6 +738,14 @@ TEST_CASE("cli: bad input gets exit code 2, one line naming the file and the pro
   bytes.resize(bytes.size() - 50);
   write_bytes(tmp()("truncated.nii"), bytes);
   check_bad_input(tmp()("truncated.nii"), "truncated file");
+  write_volume(tmp()("good.nii.gz"), test_volume<std::int16_t>(oblique_grid(), 32));
+  auto gz = read_file_bytes(tmp()("good.nii.gz"));
+  gz.resize(gz.size() / 2);
+  write_bytes(tmp()("truncated.nii.gz"), gz);
+  check_bad_input(tmp()("truncated.nii.gz"), "truncated");
+  write_text(tmp()("truncz.mha"), "NDims = 3\nDimSize = 100 100 100\nElementType = MET_UCHAR\n"
+                                  "CompressedData = True\nElementDataFile = LOCAL\nxx");
+  check_bad_input(tmp()("truncz.mha"), "truncated file");
   bytes.resize(200);
   write_bytes(tmp()("tiny.nii"), bytes);
   check_bad_input(tmp()("tiny.nii"), "truncated file");

@@ -213,6 +213,11 @@ AnyVolume read_metaimage(const std::string& path) {
                             std::to_string(n) + " bytes)");
       n = std::size_t(compressed_size);
     }
+    // deflate expands at most ~1032:1; a larger claim is a truncated or lying header, and
+    // must not make zlib_decompress pre-allocate the claimed size.
+    if (need / 1032 > n + 64)
+      fail(data_what, "truncated file (" + std::to_string(n) + " compressed bytes cannot hold " +
+                          std::to_string(need) + " bytes of voxel data)");
     payload = zlib_decompress(payload.data(), n, data_what, need);
   } else if (header_size == -1 && payload.size() > need) {
     payload.erase(payload.begin(), payload.end() - std::ptrdiff_t(need));

@@ -289,9 +289,9 @@ AnyVolume read_nifti(const std::string& path, NiftiInfo* info) {
 
   bool big = rd.swap != host_is_big_endian();
   AnyVolume v = decode_voxels(g, tc->type, big, bytes.data() + offset, bytes.size() - offset, path);
+  double slope = rd.get<float>(kSclSlope), inter = rd.get<float>(kSclInter);
   bytes.clear();
   bytes.shrink_to_fit();
-  double slope = rd.get<float>(kSclSlope), inter = rd.get<float>(kSclInter);
   if (!std::isfinite(slope) || !std::isfinite(inter)) slope = 0;  // NaN/inf: the standard says "ignore"
   v = apply_intensity_scaling(std::move(v), slope, inter);
   if (info) {

@@ -3,6 +3,8 @@
 
 #include <sys/stat.h>
 
+#include <new>
+
 #include "core/error.hpp"
 #include "core/file_util.hpp"
 #include "io/inrimage.hpp"
@@ -34,7 +36,9 @@ bool is_directory(const std::string& path) {
 
 }  // namespace
 
-AnyVolume read_volume(const std::string& path) {
+namespace {
+
+AnyVolume read_by_extension(const std::string& path) {
   const std::string ext = file_extension(path);
   // DICOM series directory and InVesalius .inv3 are dispatched here (src/io/dicom.hpp):
   //   if (is_directory(path)) return read_dicom_series(path);
@@ -46,6 +50,16 @@ AnyVolume read_volume(const std::string& path) {
   if (ext == ".nrrd" || ext == ".nhdr") return read_nrrd(path);
   if (ext == ".raw" || ext == ".json") return read_raw_json(path);
   unsupported(path, ext, false);
+}
+
+}  // namespace
+
+AnyVolume read_volume(const std::string& path) {
+  try {
+    return read_by_extension(path);
+  } catch (const std::bad_alloc&) {
+    fail(path, "out of memory while reading the volume");
+  }
 }
 
 void write_volume(const std::string& path, const AnyVolume& volume) {
