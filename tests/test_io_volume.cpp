@@ -354,6 +354,14 @@ TEST_CASE("nifti: sform is preferred over qform, qform (with qfac) is used when 
   CHECK(gq.origin == Vec3{-10, -20, 30});
   CHECK(gq.spacing == Vec3{0.5, 0.75, 2});
 
+  // A degenerate sform (a zero column) next to a valid qform: the qform wins.
+  h.sform(1, {0.5f, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 3});
+  write_bytes(tmp()("sq.nii"), h.b);
+  Grid gd = grid_of(read_nifti(tmp()("sq.nii"), &info));
+  CHECK(std::string(info.transform) == "qform");
+  CHECK(gd.origin == Vec3{-10, -20, 30});
+
+  h.sform(0, {0.5f, 0, 0, 1, 0, 0.75f, 0, 2, 0, 0, 2, 3});
   h.qform(0, 0, 0, s45, 10, 20, 30, 1);
   write_bytes(tmp()("sq.nii"), h.b);
   Grid gp = grid_of(read_nifti(tmp()("sq.nii"), &info));

@@ -233,7 +233,8 @@ AnyVolume read_nifti(const std::string& path, NiftiInfo* info) {
   const char* transform;
   std::array<float, 12> srow{};
   for (std::size_t i = 0; i < 12; ++i) srow[i] = rd.get<float>(kSrowX + 4 * i);
-  if (sform_code > 0) {
+  bool use_sform = sform_code > 0;
+  if (use_sform) {
     transform = "sform";
     for (int c = 0; c < 3; ++c) {
       Vec3 col{kFlip[0] * srow[std::size_t(c)], kFlip[1] * srow[std::size_t(4 + c)], kFlip[2] * srow[std::size_t(8 + c)]};
@@ -243,6 +244,17 @@ AnyVolume read_nifti(const std::string& path, NiftiInfo* info) {
       if (len > 0 && std::isfinite(len)) g.direction.set_col(c, col / len);
     }
     for (int r = 0; r < 3; ++r) g.origin[r] = kFlip[r] * srow[std::size_t(4 * r + 3)] * unit;
+    // A degenerate sform (zero column, singular) next to a valid qform: trust the qform.
+    bool degenerate = std::abs(determinant(g.direction)) < 1e-6;
+    for (int a = 0; a < 3; ++a) degenerate = degenerate || !(g.spacing[a] > 0 && std::isfinite(g.spacing[a]));
+    if (degenerate && qform_code > 0) {
+      use_sform = false;
+      g = Grid{};
+      for (int a = 0; a < 3; ++a) g.dims[std::size_t(a)] = a < dim[0] ? dim[a + 1] : 1;
+    }
+  }
+  if (use_sform) {
+    // geometry set above
   } else if (qform_code > 0) {
     transform = "qform";
     double qfac = pixdim[0] < 0 ? -1 : 1;
@@ -265,7 +277,7 @@ AnyVolume read_nifti(const std::string& path, NiftiInfo* info) {
 
   // Header extensions: the exact-geometry one, when present and consistent with the sform.
   bool exact = false;
-  if (bytes.size() >= kFirstExt && bytes[kExtFlag] != 0 && sform_code > 0) {
+  if (bytes.size() >= kFirstExt && bytes[kExtFlag] != 0 && use_sform) {
     std::size_t p = kFirstExt;
     while (p + 8 <= offset && p + 8 <= bytes.size()) {
       std::int32_t esize = rd.get<std::int32_t>(p);

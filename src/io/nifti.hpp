@@ -10,7 +10,8 @@
 // ---- Which transform is read ------------------------------------------------------------
 //   sform_code > 0:  P_ras = S * (i, j, k, 1)^T with S the 3x4 srow_x/y/z matrix (preferred,
 //                    it is the more general affine). spacing_c = |column c of S|, direction
-//                    column c = column c / spacing_c, origin = column 3.
+//                    column c = column c / spacing_c, origin = column 3. A degenerate sform
+//                    (a zero column or a singular matrix) gives way to a valid qform.
 //   else qform_code > 0 ("method 2"): quaternion (b, c, d), a = sqrt(1 - b^2 - c^2 - d^2),
 //                    R = [[a²+b²-c²-d², 2(bc-ad),    2(bd+ac)   ],
 //                         [2(bc+ad),    a²+c²-b²-d², 2(cd-ab)   ],

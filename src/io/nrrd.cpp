@@ -225,14 +225,14 @@ AnyVolume read_nrrd(const std::string& path) {
     if (std::floor(d) != d || !(std::abs(d) < 9.2e18)) fail(path, "'sizes' must be integers");
     g.dims[std::size_t(a)] = std::int64_t(d);
   }
-  if (!space.empty() || have_directions) {
-    // Axis signs that take this space's coordinates to LPS.
-    Vec3 flip{1, 1, 1};
-    if (space == "right-anterior-superior" || space == "ras") flip = {-1, -1, 1};
-    else if (space == "left-anterior-superior" || space == "las") flip = {1, -1, 1};
-    else if (space == "left-posterior-superior" || space == "lps" || space == "scanner-xyz" ||
-             space == "3d-right-handed" || space.empty()) flip = {1, 1, 1};
-    else fail(path, "unsupported NRRD space '" + space + "'");
+  // Axis signs that take this space's coordinates to LPS.
+  Vec3 flip{1, 1, 1};
+  if (space == "right-anterior-superior" || space == "ras") flip = {-1, -1, 1};
+  else if (space == "left-anterior-superior" || space == "las") flip = {1, -1, 1};
+  else if (!(space.empty() || space == "left-posterior-superior" || space == "lps" || space == "scanner-xyz" ||
+             space == "3d-right-handed"))
+    fail(path, "unsupported NRRD space '" + space + "'");
+  if (have_directions) {
     if (directions.size() != std::size_t(dimension))
       fail(path, "'space directions' must have " + std::to_string(dimension) + " vectors");
     for (int c = 0; c < 3; ++c) {
@@ -243,11 +243,12 @@ AnyVolume read_nrrd(const std::string& path) {
       g.spacing[c] = len;
       if (len > 0 && std::isfinite(len)) g.direction.set_col(c, d / len);
     }
-    if (have_origin) g.origin = {flip.x * origin.x, flip.y * origin.y, flip.z * origin.z};
   } else if (!spacings.empty()) {
+    // No space directions: per-axis spacings along the (LPS) coordinate axes.
     if (spacings.size() != std::size_t(dimension)) fail(path, "'spacings' must have " + std::to_string(dimension) + " values");
     for (int a = 0; a < dimension; ++a) g.spacing[a] = spacings[std::size_t(a)];
   }
+  if (have_origin) g.origin = {flip.x * origin.x, flip.y * origin.y, flip.z * origin.z};
   validate_grid(g, path);
 
   // ---- data ----

@@ -14,7 +14,7 @@
 //          left-anterior-superior | LAS, scanner-xyz and 3D-right-handed (taken as LPS),
 //   space dimension (3), space directions "(x,y,z) (x,y,z) (x,y,z)" (each vector = the world
 //   step of one index axis, so spacing = its length and direction = it normalised),
-//   space origin "(x,y,z)", and - when there is no space - spacings (default 1).
+//   space origin "(x,y,z)", and - when there are no space directions - spacings (default 1).
 // RAS and LAS coordinates are converted to vseg's LPS by negating x (and y for RAS).
 // "centers"/"kinds"/"thicknesses"/"measurement frame" are accepted and ignored; a
 // non-spatial axis (space direction "none") is rejected because only scalar 3-D volumes are
