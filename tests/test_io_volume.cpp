@@ -852,3 +852,34 @@ TEST_CASE("cli: info prints geometry, range and histogram; convert keeps the geo
   CHECK(count_lines(nodir.err) == 1);
   CHECK_FALSE(fs::exists(tmp()("nodir")));
 }
+
+// ==== real data (when tools/get_sample_data has fetched it) =========================================
+
+TEST_CASE("real data: the ITK T1 MRI NIfTI reads with its known geometry and round-trips through every writer") {
+  const std::string path = std::string(VSEG_SOURCE_DIR) + "/data/KmeansTest_T1UCharRaw.nii.gz";
+  if (!fs::exists(path)) {
+    MESSAGE("skipped: " << path << " not present (run tools/get_sample_data)");
+    return;
+  }
+  NiftiInfo info;
+  AnyVolume v = read_nifti(path, &info);
+  // Header facts of this file: datatype int16, sform_code 1 with RAS columns (-2,0,0),
+  // (0,0,2), (0,3,0) and translation (0,-254,0); qform_code 2.
+  CHECK(info.datatype == 4);
+  CHECK(std::string(info.transform) == "sform");
+  REQUIRE(std::holds_alternative<Volume<std::int16_t>>(v));
+  const Grid& g = grid_of(v);
+  CHECK(g.dims == std::array<std::int64_t, 3>{128, 128, 62});
+  CHECK(g.spacing == Vec3{2, 2, 3});
+  CHECK(g.origin == Vec3{0, 254, 0});
+  CHECK(g.direction == Mat3{{1, 0, 0, 0, 0, -1, 0, 1, 0}});
+  const auto& d = std::get<Volume<std::int16_t>>(v).data;
+  CHECK(*std::min_element(d.begin(), d.end()) == 0);
+  CHECK(*std::max_element(d.begin(), d.end()) == 255);
+  for (const char* ext : kWriteExts) {
+    std::string p = tmp()(std::string("real") + ext);
+    CAPTURE(p);
+    write_volume(p, v);
+    check_identical(read_volume(p), std::get<Volume<std::int16_t>>(v));
+  }
+}
