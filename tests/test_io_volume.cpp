@@ -370,27 +370,33 @@ TEST_CASE("nifti: sform is preferred over qform, qform (with qfac) is used when 
   CHECK(gp.origin == Vec3{0, 0, 0});
 }
 
-TEST_CASE("nifti: the written qform alone reproduces the oblique geometry to float precision") {
-  Volume<float> v = test_volume<float>(oblique_grid(), 21);
-  std::string p = tmp()("qonly.nii");
-  write_nifti(p, v);
-  NiftiInfo info;
-  read_nifti(p, &info);
-  CHECK(info.exact_geometry);
-  CHECK(info.sform_code == 1);
-  CHECK(info.qform_code == 1);
-  // Switch the sform off: the reader must take the qform path and land on the same grid.
-  auto bytes = read_file_bytes(p);
-  bytes[254] = bytes[255] = 0;
-  write_bytes(p, bytes);
-  Grid g = grid_of(read_nifti(p, &info));
-  CHECK(std::string(info.transform) == "qform");
-  CHECK_FALSE(info.exact_geometry);
-  const Grid w = oblique_grid();
-  for (int i = 0; i < 9; ++i) CHECK(g.direction.m[std::size_t(i)] == doctest::Approx(w.direction.m[std::size_t(i)]).epsilon(1e-6));
-  for (int a = 0; a < 3; ++a) {
-    CHECK(g.origin[a] == doctest::Approx(w.origin[a]).epsilon(1e-6));
-    CHECK(g.spacing[a] == w.spacing[a]);
+TEST_CASE("nifti: the written qform alone reproduces oblique (and reflected) geometry to float precision") {
+  for (bool reflect : {false, true}) {
+    CAPTURE(reflect);
+    Grid w = oblique_grid();
+    if (reflect)  // a left-handed index frame: the qform needs qfac = -1
+      for (int r = 0; r < 3; ++r) w.direction(r, 2) = -w.direction(r, 2);
+    Volume<float> v = test_volume<float>(w, 21);
+    std::string p = tmp()("qonly.nii");
+    write_nifti(p, v);
+    NiftiInfo info;
+    read_nifti(p, &info);
+    CHECK(info.exact_geometry);
+    CHECK(info.sform_code == 1);
+    CHECK(info.qform_code == 1);
+    // Switch the sform off: the reader must take the qform path and land on the same grid.
+    auto bytes = read_file_bytes(p);
+    bytes[254] = bytes[255] = 0;
+    write_bytes(p, bytes);
+    Grid g = grid_of(read_nifti(p, &info));
+    CHECK(std::string(info.transform) == "qform");
+    CHECK_FALSE(info.exact_geometry);
+    for (int i = 0; i < 9; ++i)
+      CHECK(g.direction.m[std::size_t(i)] == doctest::Approx(w.direction.m[std::size_t(i)]).epsilon(1e-6));
+    for (int a = 0; a < 3; ++a) {
+      CHECK(g.origin[a] == doctest::Approx(w.origin[a]).epsilon(1e-6));
+      CHECK(g.spacing[a] == w.spacing[a]);
+    }
   }
 }
 
