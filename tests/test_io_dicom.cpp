@@ -582,6 +582,42 @@ TEST_CASE("dicom_parse: nested decoys inside sequences never override top-level 
   CHECK_FALSE(looks_like_dicom(junk, sizeof junk));
 }
 
+TEST_CASE("dicom_parse: every truncation and seeded byte corruption gives vseg::Error or a valid header") {
+  SliceSpec s;
+  s.pixels.assign(24, 300);
+  std::uint32_t seed = 20240611;
+  CAPTURE(seed);
+  std::mt19937 rng(seed);
+  for (const char* ts : {"1.2.840.10008.1.2", "1.2.840.10008.1.2.1"}) {
+    const std::vector<std::uint8_t> good = make_dicom(s, ts);
+    int errors = 0, parsed = 0, other = 0;
+    auto attempt = [&](const std::vector<std::uint8_t>& b) {
+      DicomImageHeader h;
+      try {
+        if (parse_dicom_image(b.data(), b.size(), "f.dcm", h)) {
+          ++parsed;
+          // a header that parses must describe pixels inside the buffer
+          CHECK(h.pixel_offset + std::size_t(h.rows) * h.columns * (h.bits_allocated / 8) <= b.size());
+        }
+      } catch (const Error&) {
+        ++errors;
+      } catch (...) {
+        ++other;
+      }
+    };
+    for (std::size_t n = 0; n < good.size(); ++n) attempt(std::vector<std::uint8_t>(good.begin(), good.begin() + n));
+    for (int trial = 0; trial < 3000; ++trial) {
+      std::vector<std::uint8_t> b = good;
+      int flips = 1 + int(rng() % 4);
+      for (int f = 0; f < flips; ++f) b[rng() % b.size()] = std::uint8_t(rng());
+      attempt(b);
+    }
+    CHECK(other == 0);           // only vseg::Error escapes
+    CHECK(errors > int(good.size()) / 2);  // truncations are caught
+    CHECK(parsed > 0);
+  }
+}
+
 // ==========================================================================================
 // tar / plist / inv3
 // ==========================================================================================

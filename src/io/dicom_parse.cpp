@@ -174,6 +174,12 @@ class Parser {
     numbers(e, name, v);
     return v[0];
   }
+  int integer(const Element& e, const char* name) const {
+    double v = number(e, name);
+    if (!(std::abs(v) < 2147483647.0) || v != std::nearbyint(v))
+      fail(path_, std::string("invalid ") + name + " " + tag_str(e.tag) + " value '" + std::string(text(e)) + "'");
+    return int(v);
+  }
 
  private:
   const std::uint8_t* d_;
@@ -321,7 +327,7 @@ bool parse_dicom_image(const std::uint8_t* d, std::size_t n, const std::string& 
           break;
         case tag_of(0x0020, 0x000E): h.series_uid = std::string(p.text(e)); break;
         case tag_of(0x0020, 0x0013):
-          if (!p.text(e).empty()) h.instance_number = int(p.number(e, "InstanceNumber"));
+          if (!p.text(e).empty()) h.instance_number = p.integer(e, "InstanceNumber");
           break;
         case tag_of(0x0020, 0x0032):
           if (!p.text(e).empty()) { p.numbers(e, "ImagePositionPatient", h.position); h.has_position = true; }
@@ -331,7 +337,7 @@ bool parse_dicom_image(const std::uint8_t* d, std::size_t n, const std::string& 
           break;
         case tag_of(0x0028, 0x0002): h.samples_per_pixel = p.us(e, "SamplesPerPixel"); break;
         case tag_of(0x0028, 0x0008):
-          if (!p.text(e).empty()) h.number_of_frames = int(p.number(e, "NumberOfFrames"));
+          if (!p.text(e).empty()) h.number_of_frames = p.integer(e, "NumberOfFrames");
           break;
         case tag_of(0x0028, 0x0010): h.rows = p.us(e, "Rows"); has_rows = true; break;
         case tag_of(0x0028, 0x0011): h.columns = p.us(e, "Columns"); has_cols = true; break;

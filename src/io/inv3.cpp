@@ -28,6 +28,7 @@
 // (0, 0, 0) because the project does not record one. A left/right mirror of the acquisition
 // (feet-first or prone scans) cannot be recovered from the project and is not attempted; the
 // optional "affine" entry of newer projects (set when a NIfTI file was imported) is ignored.
+#include <charconv>
 #include <cstring>
 #include <type_traits>
 
@@ -122,7 +123,10 @@ bool parse_npy(const std::uint8_t* d, std::size_t n, NpyHeader& h, const std::st
     std::size_t e = p;
     while (e < inner.size() && inner[e] >= '0' && inner[e] <= '9') ++e;
     if (e == p) fail(what, ".npy shape is malformed");
-    h.shape.push_back(std::stoll(inner.substr(p, e - p)));
+    std::int64_t dim = 0;
+    auto [endp, ec] = std::from_chars(inner.data() + p, inner.data() + e, dim);
+    if (ec != std::errc() || endp != inner.data() + e) fail(what, ".npy shape is malformed");
+    h.shape.push_back(dim);
     p = e;
   }
   return true;
