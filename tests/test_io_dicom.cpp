@@ -11,14 +11,17 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <random>
 #include <string>
 #include <variant>
 #include <vector>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "core/error.hpp"
@@ -644,6 +647,19 @@ TEST_CASE("plist: dict, arrays, numbers, booleans, entities, comments and empty 
   CHECK(v.find("missing") == nullptr);
   std::string e = error_of([] { parse_plist(plist_doc("<dict><key>x</key><integer>1.5</integer></dict>"), "bad.plist"); });
   CHECK(e.rfind("bad.plist: invalid plist, line 4: bad <integer>", 0) == 0);
+  // Every proper prefix of a document is incomplete: vseg::Error, nothing else.
+  int other = 0, ok = 0;
+  for (std::size_t n = 0; n + 1 < xml.size(); ++n) {
+    try {
+      parse_plist(std::string_view(xml).substr(0, n), "cut.plist");
+      ++ok;
+    } catch (const Error&) {
+    } catch (...) {
+      ++other;
+    }
+  }
+  CHECK(ok == 0);
+  CHECK(other == 0);
 }
 
 TEST_CASE("tar: ustar, GNU long names and pax paths list the right members") {
@@ -751,6 +767,38 @@ TEST_CASE("inv3: synthetic gzip'd project reads back with rows reversed into LPS
   write_bytes(f2, {'n', 'o', 'p', 'e'});
   CHECK(error_of([&] { read_inv3(f2.string()); }) ==
         f2.string() + ": not an InVesalius project (neither a gzip'd nor a plain tar archive)");
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: vseg info on a JPEG series or a truncated .inv3 prints one line and exits with 2") {
+  fs::path dir = fresh_dir("cli");
+  fs::path series = dir / "series";
+  fs::create_directories(series);
+  SliceSpec s;
+  s.pixels.assign(24, 0);
+  write_bytes(series / "a.dcm", make_dicom(s, "1.2.840.10008.1.2.4.70"));
+  auto run = [&](const std::string& arg, std::string& err) {
+    fs::path e = dir / "stderr.txt";
+    std::string cmd = std::string("'") + VSEG_CLI + "' info '" + arg + "' >/dev/null 2>'" + e.string() + "'";
+    int rc = std::system(cmd.c_str());
+    std::ifstream f(e);
+    err.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  std::string err;
+  CHECK(run(series.string(), err) == 2);
+  CHECK(err == "vseg info: " + (series / "a.dcm").string() +
+                   ": unsupported transfer syntax 1.2.840.10008.1.2.4.70 (JPEG Lossless, Non-Hierarchical, "
+                   "First-Order Prediction (Process 14 [Selection Value 1]))\n");
+  std::vector<std::uint8_t> t;
+  tar_add(t, "tmp/main.plist", inv3_main_plist("int16", 2, 2, 2, "<integer>1</integer>", "1", "1"));
+  tar_add(t, "tmp/matrix.dat", std::string(16, '\0'));
+  tar_end(t);
+  std::vector<std::uint8_t> gz = gzip(t.data(), t.size());
+  gz.erase(gz.begin() + std::ptrdiff_t(gz.size() / 2), gz.end());
+  write_bytes(dir / "cut.inv3", gz);
+  CHECK(run((dir / "cut.inv3").string(), err) == 2);
+  CHECK(err == "vseg info: " + (dir / "cut.inv3").string() + ": truncated compressed data\n");
   fs::remove_all(dir);
 }
 
