@@ -612,7 +612,12 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
   e = bad("tr.ply",
           "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
           "property double z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n" + std::string(50, '\0'));
-  CHECK(contains(e, "truncated file (data ends inside vertex 3)"));
+  CHECK(contains(e, "truncated file (3 'vertex' records declared, 50 bytes of data follow)"));
+  e = bad("tr2.ply",
+          "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
+          "property double z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n" +
+          std::string(72, '\0') + std::string("\3\0\0\0\0", 5));
+  CHECK(contains(e, "truncated file (data ends inside face 1)"));
   e = bad("fmt.ply", "ply\nformat binary_middle_endian 1.0\nend_header\n");
   CHECK(contains(e, "unsupported variant"));
   e = bad("inf.ply",

@@ -307,6 +307,7 @@ MshFile parse_msh(const std::string& path) {
         std::uint64_t nn = in.count("number of nodes");
         in.integer("min node tag");
         in.integer("max node tag");
+        in.require_room(nn, 8, "nodes");  // "t\nx y z\n"
         m.x.reserve(nn), m.y.reserve(nn), m.z.reserve(nn), m.node_tag.reserve(nn);
         for (std::uint64_t b = 0; b < nblocks; ++b) {
           long long edim = in.integer("entity dimension");
@@ -327,6 +328,7 @@ MshFile parse_msh(const std::string& path) {
                          std::to_string(m.node_tag.size()));
       } else {
         std::uint64_t nn = in.count("number of nodes");
+        in.require_room(nn, 8, "nodes");
         for (std::uint64_t i = 0; i < nn; ++i) {
           m.node_tag.push_back(in.integer("node tag"));
           read_node(in, m);

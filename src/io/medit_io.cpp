@@ -83,7 +83,20 @@ MeditFile parse_medit(const std::string& path) {
       continue;
     }
     if (!seen_dim) fail(path, "line " + std::to_string(in.line()) + ": '" + std::string(tok) + "' before Dimension");
+    // values per record of the tables we skip; 0 = a table we read
+    int per = -1;
+    if (kw == "vertices" || kw == "triangles" || kw == "quadrilaterals" || kw == "tetrahedra") per = 0;
+    else if (kw == "edges") per = 3;
+    else if (kw == "hexahedra") per = 9;
+    else if (kw == "prisms") per = 7;
+    else if (kw == "pyramids") per = 6;
+    else if (kw == "corners" || kw == "ridges" || kw.rfind("required", 0) == 0) per = 1;
+    else if (kw == "normals" || kw == "tangents") per = 3;
+    else if (kw == "normalatvertices" || kw == "tangentatvertices") per = 2;
+    else if (kw == "normalattrianglevertices" || kw == "tangentatedges") per = 3;
+    else fail(path, "line " + std::to_string(in.line()) + ": unsupported keyword '" + std::string(tok) + "'");
     std::uint64_t n = in.count(kw);
+    in.require_room(n, 2, kw);  // every record holds at least one "0 "
     if (kw == "vertices") {
       m.points.reserve(m.points.size() + n);
       for (std::uint64_t i = 0; i < n; ++i) {
@@ -110,17 +123,7 @@ MeditFile parse_medit(const std::string& path) {
         m.tet_ref.push_back(read_ref(in));
       }
     } else {
-      int per = 0;
-      if (kw == "edges") per = 3;
-      else if (kw == "hexahedra") per = 9, m.has_hex = m.has_hex || n > 0;
-      else if (kw == "prisms") per = 7;
-      else if (kw == "pyramids") per = 6;
-      else if (kw == "corners" || kw == "ridges" || kw.rfind("required", 0) == 0) per = 1;
-      else if (kw == "normals" || kw == "tangents") per = 3;
-      else if (kw == "normalatvertices" || kw == "tangentatvertices") per = 2;
-      else if (kw == "normalattrianglevertices") per = 3;
-      else if (kw == "tangentatedges") per = 3;
-      else fail(path, "line " + std::to_string(in.line()) + ": unsupported keyword '" + std::string(tok) + "'");
+      if (kw == "hexahedra") m.has_hex = m.has_hex || n > 0;
       for (std::uint64_t i = 0; i < n * std::uint64_t(per); ++i) in.real(kw);
     }
   }

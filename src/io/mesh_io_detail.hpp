@@ -10,6 +10,7 @@
 //    number where one is known; element and line numbers in messages are 1-based.
 //  - Writers receive meshes already checked by validate_tri_mesh / validate_tet_mesh.
 #pragma once
+#include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -211,6 +212,15 @@ class TextCursor {
     if (v < 0 || std::uint64_t(v) > limit)
       fail(path_, "line " + std::to_string(line_) + ": invalid " + std::string(what) + " " + std::to_string(v));
     return std::uint64_t(v);
+  }
+  // Bytes after the cursor.
+  std::size_t remaining() const { return s_.size() - std::min(p_, s_.size()); }
+  // A declared count of records that each need at least min_bytes of text must fit in
+  // the rest of the file; refuses absurd counts before anything is allocated.
+  void require_room(std::uint64_t n, std::size_t min_bytes, std::string_view what) {
+    if (n > remaining() / min_bytes)
+      fail(path_, "truncated file (" + std::to_string(n) + " " + std::string(what) + " declared at line " +
+                      std::to_string(line_) + ", but only " + std::to_string(remaining()) + " bytes follow)");
   }
   // Expects the exact keyword (case-sensitive) as the next token.
   void expect(std::string_view keyword) {

@@ -43,6 +43,8 @@ TriMesh read_off(const std::string& path) {
   std::uint64_t nv = in.count("vertex count");
   std::uint64_t nf = in.count("face count");
   in.count("edge count", ~0ull >> 1);
+  in.require_room(nv, std::size_t(6 + 2 * extra), "vertices");  // "x y z\n"
+  in.require_room(nf, 8, "faces");                                // "3 a b c\n"
   TriMesh m;
   m.points.resize(nv);
   for (std::uint64_t v = 0; v < nv; ++v) {

@@ -97,6 +97,15 @@ class PlyBody {
     }
     return 0;
   }
+  std::size_t remaining() const { return fmt_ == PlyFormat::Ascii ? cur_.remaining() : size_ - pos_; }
+  // n items of at least `bytes` bytes each (binary) or `chars` characters (ASCII) must fit
+  // in the rest of the file: refuses absurd declared counts before allocating.
+  void require(std::uint64_t n, std::size_t bytes, std::size_t chars, const std::string& what) {
+    std::size_t per = fmt_ == PlyFormat::Ascii ? chars : bytes;
+    if (per && n > remaining() / per)
+      fail(path_, "truncated file (" + std::to_string(n) + " " + what + " declared, " + std::to_string(remaining()) +
+                      " bytes of data follow)");
+  }
   [[noreturn]] void truncated(const char* element, std::uint64_t index) {
     fail(path_, "truncated file (data ends inside " + std::string(element) + " " + std::to_string(index + 1) + ")");
   }
@@ -184,6 +193,13 @@ TriMesh read_ply(const std::string& path) {
       if (is_face && pr.list && (pr.name == "vertex_indices" || pr.name == "vertex_index")) iind = i;
       if (is_face && !pr.list && pr.name == "face_label" && is_integer(pr.type)) ilab = i;
     }
+    {
+      // the smallest record (scalars plus list counts; 2 characters a value in ASCII) times
+      // the declared count must fit in the rest of the file
+      std::size_t rec = 0;
+      for (const auto& pr : e.props) rec += type_size(pr.list ? pr.count_type : pr.type);
+      body.require(e.count, rec, 2 * e.props.size(), "'" + e.name + "' records");
+    }
     if (is_vertex) {
       if (ix < 0 || iy < 0 || iz < 0) fail(path, "PLY vertex element lacks x, y or z");
       if (e.count > 0xffffffffull) fail(path, "more than 2^32 - 1 vertices");
@@ -217,6 +233,7 @@ TriMesh read_ply(const std::string& path) {
         if (!(cnt >= 0) || cnt != std::floor(cnt))
           fail(path, std::string(ename) + " " + std::to_string(r + 1) + ": invalid list length");
         std::size_t n = std::size_t(cnt);
+        if (n > 64) body.require(n, type_size(pr.type), 2, "list values in " + std::string(ename) + " " + std::to_string(r + 1));
         list.resize(n);
         for (std::size_t j = 0; j < n; ++j) list[j] = body.value(pr.type, ename, r);
         if (i == iind) {
