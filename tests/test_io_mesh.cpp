@@ -689,6 +689,61 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
   CHECK(contains(e, "unsupported tet mesh output format '.stl'"));
 }
 
+TEST_CASE("mesh_io: truncated and corrupted files give vseg::Error or a valid mesh, never a crash") {
+  // Every reader, on every prefix length of a valid file (sampled) and on random byte
+  // corruptions, must either throw vseg::Error or return a mesh whose indices are in range.
+  TriMesh ico = icosahedron();
+  TetMesh grid = grid_tets(1, 9);
+  struct Src {
+    std::string name;
+    bool tet, binary;
+    int msh_version;
+  };
+  const Src srcs[] = {{"f_b.stl", false, true, 41}, {"f_a.stl", false, false, 41}, {"f_b.ply", false, true, 41},
+                      {"f_a.ply", false, false, 41}, {"f.obj", false, false, 41},  {"f.off", false, false, 41},
+                      {"f.mesh", false, false, 41},  {"f41.msh", true, false, 41}, {"f22.msh", true, false, 22},
+                      {"ft.mesh", true, false, 41}};
+  std::mt19937 rng(1234);
+  std::size_t errors = 0, ok = 0, bad_index = 0, other = 0;
+  for (const Src& s : srcs) {
+    MeshWriteOptions o;
+    o.binary = s.binary;
+    o.msh_version = s.msh_version;
+    if (s.tet) write_tet_mesh(tmp(s.name), grid, o);
+    else write_tri_mesh(tmp(s.name), ico, o);
+    std::string full = read_file_text(tmp(s.name));
+    std::vector<std::string> variants;
+    for (int i = 0; i < 60; ++i) variants.push_back(full.substr(0, full.size() * i / 60));
+    for (int i = 0; i < 60; ++i) {
+      std::string c = full;
+      for (int k = 0; k < 3; ++k) c[rng() % c.size()] = char(rng() % 256);
+      variants.push_back(c);
+    }
+    std::string path = tmp("fuzz_" + s.name);
+    for (const std::string& v : variants) {
+      write_text(path, v);
+      try {
+        if (s.tet) {
+          TetMesh m = read_tet_mesh(path);
+          for (auto q : m.tet) bad_index += q >= m.num_points();
+        } else {
+          TriMesh m = read_tri_mesh(path);
+          for (auto q : m.tri) bad_index += q >= m.num_points();
+        }
+        ++ok;
+      } catch (const Error&) {
+        ++errors;
+      } catch (...) {
+        ++other;
+      }
+    }
+  }
+  CAPTURE(ok);
+  CHECK(errors > 0);
+  CHECK(other == 0);
+  CHECK(bad_index == 0);
+}
+
 TEST_CASE("mesh_io: invalid meshes are refused before anything is written") {
   TetMesh m = grid_tets(1, 2);
   m.tet[5] = 100;

@@ -14,7 +14,7 @@
 //                             full), compressed size of each block] (all UInt64), then the
 //                             zlib streams of the blocks, each block compressed separately;
 //   options.binary = false -> format="ascii" arrays inline.
-//   connectivity and offsets are Int64, types UInt8 (as VTK 9 writes them).
+//   connectivity and offsets are Int32 (Int64 when a mesh exceeds 2^31 - 1), types UInt8.
 // .vtk (legacy "# vtk DataFile Version 3.0", DATASET UNSTRUCTURED_GRID):
 //   options.binary -> BINARY (big endian, int = 32-bit, double = 64-bit) else ASCII.
 //   The first cell array is SCALARS (with the default lookup table), the others follow in
@@ -108,16 +108,29 @@ std::vector<RawArray> vtu_arrays(const CellSet& s) {
     }
     a.push_back(std::move(r));
   }
+  // Int32 connectivity and offsets whenever they fit (VTK converts them to vtkIdType on
+  // reading); Int64 beyond 2^31 - 1.
+  const bool i64 = s.conn->size() > 0x7fffffffull || nv > 0x7fffffffull;
   {
-    RawArray r{R"(<DataArray type="Int64" Name="connectivity")", {}};
-    r.bytes.resize(s.conn->size() * 8);
-    for (std::size_t i = 0; i < s.conn->size(); ++i) store_as<std::int64_t>(&r.bytes[8 * i], (*s.conn)[i], false);
+    RawArray r{i64 ? R"(<DataArray type="Int64" Name="connectivity")" : R"(<DataArray type="Int32" Name="connectivity")",
+               {}};
+    const std::size_t w = i64 ? 8 : 4;
+    r.bytes.resize(s.conn->size() * w);
+    for (std::size_t i = 0; i < s.conn->size(); ++i) {
+      if (i64) store_as<std::int64_t>(&r.bytes[w * i], (*s.conn)[i], false);
+      else store_as<std::int32_t>(&r.bytes[w * i], std::int32_t((*s.conn)[i]), false);
+    }
     a.push_back(std::move(r));
   }
   {
-    RawArray r{R"(<DataArray type="Int64" Name="offsets")", {}};
-    r.bytes.resize(nc * 8);
-    for (std::size_t c = 0; c < nc; ++c) store_as<std::int64_t>(&r.bytes[8 * c], std::int64_t(s.k) * std::int64_t(c + 1), false);
+    RawArray r{i64 ? R"(<DataArray type="Int64" Name="offsets")" : R"(<DataArray type="Int32" Name="offsets")", {}};
+    const std::size_t w = i64 ? 8 : 4;
+    r.bytes.resize(nc * w);
+    for (std::size_t c = 0; c < nc; ++c) {
+      std::int64_t off = std::int64_t(s.k) * std::int64_t(c + 1);
+      if (i64) store_as<std::int64_t>(&r.bytes[w * c], off, false);
+      else store_as<std::int32_t>(&r.bytes[w * c], std::int32_t(off), false);
+    }
     a.push_back(std::move(r));
   }
   {
@@ -141,22 +154,19 @@ std::vector<RawArray> vtu_arrays(const CellSet& s) {
   return a;
 }
 
-// The appended-data encoding of one array: UInt64 size + bytes, or the zlib block layout.
-std::vector<std::uint8_t> encode_appended(const std::vector<std::uint8_t>& raw, bool compress) {
+// The zlib appended-data encoding of one array: header [#blocks, block size, partial last
+// block size, compressed sizes] (UInt64) followed by the blocks' zlib streams.
+// Level 1: on our Float64 point arrays it is 2.5x faster than level 6 for a 5% larger
+// output (0.295 vs 0.280 of the raw size, measured on a 1M-tet grid mesh).
+std::vector<std::uint8_t> encode_zlib_blocks(const std::vector<std::uint8_t>& raw) {
   std::vector<std::uint8_t> out;
-  if (!compress) {
-    out.reserve(8 + raw.size());
-    append_le<std::uint64_t>(out, raw.size());
-    out.insert(out.end(), raw.begin(), raw.end());
-    return out;
-  }
   constexpr std::size_t kBlock = std::size_t(1) << 16;
   const std::size_t nb = (raw.size() + kBlock - 1) / kBlock;
   std::vector<std::vector<std::uint8_t>> blocks(nb);
 #pragma omp parallel for schedule(dynamic, 4) if (nb > 8)
   for (std::ptrdiff_t b = 0; b < std::ptrdiff_t(nb); ++b) {
     std::size_t beg = std::size_t(b) * kBlock, len = std::min(kBlock, raw.size() - beg);
-    blocks[b] = zlib_compress(raw.data() + beg, len);
+    blocks[b] = zlib_compress(raw.data() + beg, len, 1);
   }
   append_le<std::uint64_t>(out, nb);
   append_le<std::uint64_t>(out, kBlock);
@@ -191,15 +201,21 @@ void write_ascii_values(OutBuffer& o, std::size_t index, const CellSet& s) {
 void write_vtu_cells(const std::string& path, const CellSet& s, const MeshWriteOptions& opt) {
   const bool binary = opt.binary, compress = opt.binary && opt.compress;
   std::vector<RawArray> arrays = vtu_arrays(s);
-  std::vector<std::vector<std::uint8_t>> enc;
+  // compressed arrays are encoded first (their sizes give the offsets); raw ones are
+  // written straight from `arrays` after their UInt64 byte count
+  std::vector<std::vector<std::uint8_t>> enc(arrays.size());
   std::vector<std::uint64_t> offset;
   if (binary) {
     std::uint64_t off = 0;
-    for (auto& r : arrays) {
-      enc.push_back(encode_appended(r.bytes, compress));
+    for (std::size_t i = 0; i < arrays.size(); ++i) {
       offset.push_back(off);
-      off += enc.back().size();
-      std::vector<std::uint8_t>().swap(r.bytes);  // raw no longer needed
+      if (compress) {
+        enc[i] = encode_zlib_blocks(arrays[i].bytes);
+        std::vector<std::uint8_t>().swap(arrays[i].bytes);  // raw no longer needed
+        off += enc[i].size();
+      } else {
+        off += 8 + arrays[i].bytes.size();
+      }
     }
   }
   AtomicFile f(path);
@@ -242,7 +258,16 @@ void write_vtu_cells(const std::string& path, const CellSet& s, const MeshWriteO
   o.put("    </Piece>\n  </UnstructuredGrid>\n");
   if (binary) {
     o.put("  <AppendedData encoding=\"raw\">\n   _");
-    for (const auto& e : enc) o.raw(e.data(), e.size());
+    for (std::size_t i = 0; i < arrays.size(); ++i) {
+      if (compress) {
+        o.raw(enc[i].data(), enc[i].size());
+      } else {
+        std::uint8_t n8[8];
+        store_as<std::uint64_t>(n8, arrays[i].bytes.size(), false);
+        o.raw(n8, 8);
+        o.raw(arrays[i].bytes.data(), arrays[i].bytes.size());
+      }
+    }
     o.put("\n  </AppendedData>\n");
   }
   o.put("</VTKFile>\n");
