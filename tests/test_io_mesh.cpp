@@ -302,10 +302,10 @@ TEST_CASE("stl: binary file whose header starts with 'solid' is read as binary")
   CHECK(is_closed_oriented(r));
 }
 
-TEST_CASE("stl: -0.0 and +0.0 corners weld; several ASCII solids form one mesh") {
+TEST_CASE("stl: -0.0 and +0.0 corners weld; several ASCII solids (any case) form one mesh") {
   std::string s =
       "solid a\nfacet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 0 0\n vertex 0 1 0\n endloop\nendfacet\n"
-      "endsolid a\nsolid b\nfacet normal 0 0 1\n outer loop\n vertex -0.0 0 0\n vertex 0 -1 0\n vertex 1 0 0\n endloop\n"
+      "endsolid a\nSOLID b\nFACET NORMAL 0 0 1\n outer loop\n vertex -0.0 0 0\n vertex 0 -1 0\n vertex 1 0 0\n endloop\n"
       "endfacet\nendsolid b\n";
   write_text(tmp("two.stl"), s);
   TriMesh r = read_tri_mesh(tmp("two.stl"));

@@ -5,7 +5,7 @@
 // coordinates are rounded to the nearest float on writing, so a binary round trip is
 // float-exact, not double-exact. The written normal is the unit normal of the corners
 // (right-hand rule), 0 for a degenerate facet; the attribute is 0. face_label is not stored.
-// ASCII: "solid vseg" / facet normal / outer loop / 3 vertex lines / endloop / endfacet /
+// ASCII (keywords read case-insensitively): "solid vseg" / facet normal / outer loop / 3 vertex lines / endloop / endfacet /
 // "endsolid vseg", coordinates in shortest round-trip form (double-exact).
 //
 // Reading:
@@ -17,6 +17,7 @@
 //  - corners are welded exactly: corners with equal coordinates (the same float for binary,
 //    the same parsed double for ASCII; -0 equals +0) become one point, numbered in order of
 //    first appearance, so a closed STL reads back as a closed indexed mesh.
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -64,51 +65,65 @@ TriMesh read_stl_binary(const std::string& path, const std::vector<std::uint8_t>
   return m;
 }
 
+// ASCII STL keywords are matched case-insensitively ("SOLID", "Facet" occur in the wild).
+bool is_kw(std::string_view t, std::string_view kw) {
+  if (t.size() != kw.size()) return false;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (char(std::tolower((unsigned char)t[i])) != kw[i]) return false;
+  return true;
+}
+
+void expect_kw(TextCursor& in, std::string_view kw) {
+  auto t = in.next_token();
+  if (!is_kw(t, kw))
+    fail(in.path(), "line " + std::to_string(in.line()) + ": expected '" + std::string(kw) + "', found '" +
+                        std::string(t.empty() ? "end of file" : t.substr(0, 40)) + "'");
+}
+
 TriMesh read_stl_ascii(const std::string& path, const std::vector<std::uint8_t>& b) {
   std::string_view text(reinterpret_cast<const char*>(b.data()), b.size());
   TextCursor in(path, text);
-  in.expect("solid");
-  // the solid's name: rest of the first line
-  in.skip_line();
+  expect_kw(in, "solid");
+  in.skip_line();  // the solid's name
   TriMesh m;
   VertexWelder weld(m.points, b.size() / 250 + 16);
   std::size_t f = 0;
   for (;;) {
     auto t = in.next_token();
     if (t.empty()) fail(path, "truncated file (ASCII STL without 'endsolid')");
-    if (t == "endsolid") {
+    if (is_kw(t, "endsolid")) {
       // several solids may follow one another; their facets form one mesh
       in.skip_line();
       auto next = in.next_token();
       if (next.empty()) break;
-      if (next != "solid")
+      if (!is_kw(next, "solid"))
         fail(path, "line " + std::to_string(in.line()) + ": expected 'solid' after 'endsolid', found '" +
                        std::string(next.substr(0, 40)) + "'");
       in.skip_line();
       continue;
     }
-    if (t != "facet")
+    if (!is_kw(t, "facet"))
       fail(path, "line " + std::to_string(in.line()) + ": expected 'facet' or 'endsolid', found '" +
                      std::string(t.substr(0, 40)) + "'");
     ++f;
-    in.expect("normal");
+    expect_kw(in, "normal");
     for (int d = 0; d < 3; ++d) in.real("facet normal");
-    in.expect("outer");
-    in.expect("loop");
+    expect_kw(in, "outer");
+    expect_kw(in, "loop");
     for (int j = 0; j < 3; ++j) {
-      in.expect("vertex");
+      expect_kw(in, "vertex");
       double x = in.real("vertex x"), y = in.real("vertex y"), z = in.real("vertex z");
       if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
         fail(path, "facet " + std::to_string(f) + " (line " + std::to_string(in.line()) + "): non-finite vertex coordinate");
       m.tri.push_back(weld.insert(x, y, z));
     }
     auto e = in.token("'endloop'");
-    if (e == "vertex")
+    if (is_kw(e, "vertex"))
       fail(path, "facet " + std::to_string(f) + " (line " + std::to_string(in.line()) +
                      "): more than 3 vertices (unsupported variant: polygonal facets)");
-    if (e != "endloop")
+    if (!is_kw(e, "endloop"))
       fail(path, "line " + std::to_string(in.line()) + ": expected 'endloop', found '" + std::string(e.substr(0, 40)) + "'");
-    in.expect("endfacet");
+    expect_kw(in, "endfacet");
   }
   return m;
 }
@@ -125,7 +140,7 @@ TriMesh read_stl(const std::string& path) {
   std::vector<std::uint8_t> b = read_file_bytes(path);
   std::size_t i = 0;
   while (i < b.size() && (b[i] == ' ' || b[i] == '\t' || b[i] == '\r' || b[i] == '\n')) ++i;
-  const bool solid = b.size() - i >= 5 && std::string_view(reinterpret_cast<const char*>(&b[i]), 5) == "solid";
+  const bool solid = b.size() - i >= 5 && is_kw(std::string_view(reinterpret_cast<const char*>(&b[i]), 5), "solid");
   bool binary_size = false;
   if (b.size() >= 84) binary_size = b.size() == 84 + 50 * std::uint64_t(load_as<std::uint32_t>(&b[80], false));
   if (binary_size && !(solid && all_printable(b))) return read_stl_binary(path, b);
