@@ -1,0 +1,548 @@
+// Tests of the phantoms: exact solid SDFs, partial-volume rasterisation, the mesh voxeliser and
+// the CT head phantom.
+#include <doctest/doctest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "surface/voxelize.hpp"
+//HEAD #include "volume/phantom_head.hpp"
+#include "volume/phantom_solids.hpp"
+
+using namespace vseg;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+const SolidKind kAll[] = {SolidKind::box, SolidKind::cylinder, SolidKind::cone,
+                          SolidKind::hemisphere, SolidKind::pyramid, SolidKind::sphere};
+
+Grid cube_grid(std::int64_t n, Vec3 spacing = {1, 1, 1}) {
+  Grid g;
+  g.dims = {n, n, n};
+  g.spacing = spacing;
+  return g;
+}
+
+// Deterministic uniform numbers for the tests (independent of the library's generator).
+struct TestRng {
+  std::uint64_t s;
+  double next() {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return double(s >> 11) * 0x1.0p-53;
+  }
+  double in(double a, double b) { return a + (b - a) * next(); }
+};
+
+Mat3 rotation(Vec3 axis, double angle) {
+  axis = normalized(axis);
+  double c = std::cos(angle), s = std::sin(angle), t = 1 - c;
+  Mat3 r;
+  r.m = {t * axis.x * axis.x + c,          t * axis.x * axis.y - s * axis.z, t * axis.x * axis.z + s * axis.y,
+         t * axis.x * axis.y + s * axis.z, t * axis.y * axis.y + c,          t * axis.y * axis.z - s * axis.x,
+         t * axis.x * axis.z - s * axis.y, t * axis.y * axis.z + s * axis.x, t * axis.z * axis.z + c};
+  return r;
+}
+
+// Independent inside predicates in the local frame (the definitions of phantom_solids.hpp).
+bool inside_local(const Solid& s, Vec3 q) {
+  const double r = s.size.x / 2, H = s.size.z, h = H / 2;
+  const double rho = std::hypot(q.x, q.y);
+  switch (s.kind) {
+    case SolidKind::box: return std::fabs(q.x) <= s.size.x / 2 && std::fabs(q.y) <= s.size.y / 2 && std::fabs(q.z) <= h;
+    case SolidKind::cylinder: return rho <= r && std::fabs(q.z) <= h;
+    case SolidKind::cone: return q.z >= -h && q.z <= h && rho <= r * (h - q.z) / H;
+    case SolidKind::hemisphere: return q.z >= -r / 2 && norm(q - Vec3{0, 0, -r / 2}) <= r;
+    case SolidKind::pyramid: {
+      double half = (s.size.x / 2) * (h - q.z) / H;
+      return q.z >= -h && q.z <= h && std::fabs(q.x) <= half && std::fabs(q.y) <= half;
+    }
+    case SolidKind::sphere: return norm(q) <= r;
+  }
+  return false;
+}
+
+// Dense samples of the solid's surface (local frame) with spacing <= delta along both
+// surface directions: every surface point lies within delta of a sample.
+std::vector<Vec3> surface_samples(const Solid& s, double delta) {
+  std::vector<Vec3> out;
+  const double r = s.size.x / 2, H = s.size.z, h = H / 2;
+  auto steps = [&](double len) { return std::max(1, int(std::ceil(len / delta))); };
+  auto disk = [&](double radius, double z) {  // rings of a disk
+    int nr = steps(radius);
+    for (int a = 0; a <= nr; ++a) {
+      double rr = radius * a / nr;
+      int nt = std::max(1, steps(2 * kPi * rr));
+      for (int b = 0; b < nt; ++b) out.push_back({rr * std::cos(2 * kPi * b / nt), rr * std::sin(2 * kPi * b / nt), z});
+    }
+  };
+  auto quad = [&](Vec3 o, Vec3 u, Vec3 v) {  // parallelogram o + a u + b v
+    int nu = steps(norm(u)), nv = steps(norm(v));
+    for (int a = 0; a <= nu; ++a)
+      for (int b = 0; b <= nv; ++b) out.push_back(o + (double(a) / nu) * u + (double(b) / nv) * v);
+  };
+  auto tri = [&](Vec3 a, Vec3 b, Vec3 c) {
+    int m = steps(std::max(norm(b - a), std::max(norm(c - a), norm(c - b))));
+    for (int i = 0; i <= m; ++i)
+      for (int j = 0; i + j <= m; ++j) out.push_back(a + (double(i) / m) * (b - a) + (double(j) / m) * (c - a));
+  };
+  switch (s.kind) {
+    case SolidKind::box: {
+      Vec3 e = s.size / 2;
+      for (int sg = -1; sg <= 1; sg += 2) {
+        quad({sg * e.x, -e.y, -e.z}, {0, 2 * e.y, 0}, {0, 0, 2 * e.z});
+        quad({-e.x, sg * e.y, -e.z}, {2 * e.x, 0, 0}, {0, 0, 2 * e.z});
+        quad({-e.x, -e.y, sg * e.z}, {2 * e.x, 0, 0}, {0, 2 * e.y, 0});
+      }
+      break;
+    }
+    case SolidKind::cylinder: {
+      disk(r, -h);
+      disk(r, h);
+      int nt = steps(2 * kPi * r), nz = steps(H);
+      for (int b = 0; b < nt; ++b)
+        for (int a = 0; a <= nz; ++a) out.push_back({r * std::cos(2 * kPi * b / nt), r * std::sin(2 * kPi * b / nt), -h + H * a / nz});
+      break;
+    }
+    case SolidKind::cone: {
+      disk(r, -h);
+      int ns = steps(std::hypot(r, H));
+      for (int a = 0; a <= ns; ++a) {
+        double t = double(a) / ns, rr = r * (1 - t), z = -h + H * t;
+        int nt = std::max(1, steps(2 * kPi * rr));
+        for (int b = 0; b < nt; ++b) out.push_back({rr * std::cos(2 * kPi * b / nt), rr * std::sin(2 * kPi * b / nt), z});
+      }
+      break;
+    }
+    case SolidKind::hemisphere:
+    case SolidKind::sphere: {
+      const bool hemi = s.kind == SolidKind::hemisphere;
+      const double zc = hemi ? -r / 2 : 0, phi_max = hemi ? kPi / 2 : kPi;
+      if (hemi) disk(r, zc);
+      int np = steps(r * phi_max);
+      for (int a = 0; a <= np; ++a) {
+        double phi = phi_max * a / np, rr = r * std::sin(phi);
+        int nt = std::max(1, steps(2 * kPi * rr));
+        for (int b = 0; b < nt; ++b)
+          out.push_back({rr * std::cos(2 * kPi * b / nt), rr * std::sin(2 * kPi * b / nt), zc + r * std::cos(phi)});
+      }
+      break;
+    }
+    case SolidKind::pyramid: {
+      const double ha = s.size.x / 2;
+      quad({-ha, -ha, -h}, {2 * ha, 0, 0}, {0, 2 * ha, 0});
+      Vec3 apex{0, 0, h}, c[4] = {{ha, ha, -h}, {-ha, ha, -h}, {-ha, -ha, -h}, {ha, -ha, -h}};
+      for (int f = 0; f < 4; ++f) tri(c[f], c[(f + 1) % 4], apex);
+      break;
+    }
+  }
+  return out;
+}
+
+Solid test_solid(SolidKind kind) {
+  Grid g = cube_grid(64);
+  Solid s = default_solid(kind, g);
+  s.center = s.center + Vec3{0.31, -0.17, 0.23};  // off the voxel lattice
+  return s;
+}
+
+double volume_of(const Volume<float>& v) {
+  double sum = 0;
+  for (float x : v.data) sum += x;
+  return sum * v.spacing.x * v.spacing.y * v.spacing.z;
+}
+
+}  // namespace
+
+// ---- solids: signed distance ------------------------------------------------------------------
+
+TEST_CASE("solid sdf: sign at the centre, just inside and far outside every solid") {
+  for (SolidKind kind : kAll) {
+    CAPTURE(solid_name(kind));
+    Solid s = test_solid(kind);
+    // The bounding-box centre is inside all six (hemisphere: centre of its box, above the base).
+    CHECK(signed_distance(s, s.center) < 0);
+    CHECK(signed_distance(s, s.center + Vec3{0, 0, 0.49 * s.size.z}) < 0);  // just below the top (apex/dome/cap)
+    CHECK(signed_distance(s, s.center + Vec3{0, 0, -0.49 * s.size.z}) < 0);  // just above the bottom
+    CHECK(signed_distance(s, s.center + Vec3{0, 0, 0.51 * s.size.z}) > 0);
+    CHECK(signed_distance(s, s.center + Vec3{0, 0, -0.51 * s.size.z}) > 0);
+    CHECK(signed_distance(s, s.center + Vec3{s.size.x, 0, 0}) > 0);
+    CHECK(signed_distance(s, s.center + Vec3{0.7 * s.size.x, 0.7 * s.size.y, 0}) > 0);
+  }
+}
+
+TEST_CASE("solid sdf: exact distances at known points, including edges, rims and apexes") {
+  const double t = 1.7;
+  {  // box 20 x 10 x 6: faces, edge, corner, interior
+    Solid s{SolidKind::box, {0, 0, 0}, Mat3::identity(), {20, 10, 6}};
+    CHECK(signed_distance(s, {10 + t, 0, 0}) == doctest::Approx(t));
+    CHECK(signed_distance(s, {0, 0, 1}) == doctest::Approx(-2));  // nearest face z = 3
+    CHECK(signed_distance(s, {10 + 3, 5 + 4, 0}) == doctest::Approx(5));
+    CHECK(signed_distance(s, {10 + 1, 5 + 2, 3 + 2}) == doctest::Approx(3));
+    CHECK(signed_distance(s, {9, 0, 0}) == doctest::Approx(-1));
+  }
+  {  // cylinder r = 5, H = 10
+    Solid s{SolidKind::cylinder, {0, 0, 0}, Mat3::identity(), {10, 10, 10}};
+    CHECK(signed_distance(s, {0, 8, 0}) == doctest::Approx(3));
+    CHECK(signed_distance(s, {3, 4, 5 + t}) == doctest::Approx(t));      // above the cap, inside the rim
+    CHECK(signed_distance(s, {0, 5 + 3, 5 + 4}) == doctest::Approx(5));  // beyond the rim edge
+    CHECK(signed_distance(s, {0, 4, 0}) == doctest::Approx(-1));
+    CHECK(signed_distance(s, {0, 0, 4.5}) == doctest::Approx(-0.5));
+  }
+  {  // cone r = 3, H = 8 (h = 4): slant from (3,-4) to (0,4), outward normal (8,3)/sqrt(73)
+    Solid s{SolidKind::cone, {0, 0, 0}, Mat3::identity(), {6, 6, 8}};
+    const double L = std::sqrt(73.0);
+    const Vec3 nrm{8 / L, 0, 3 / L};
+    Vec3 mid{1.5, 0, 0};                                             // mid-point of the slant
+    CHECK(signed_distance(s, mid + t * nrm) == doctest::Approx(t));  // outside the slant face
+    CHECK(signed_distance(s, mid - 0.3 * nrm) == doctest::Approx(-0.3));
+    CHECK(signed_distance(s, {0, 0, 4 + t}) == doctest::Approx(t));  // above the apex
+    // Beyond the apex inside its normal cone (between the axis and the slant normal).
+    Vec3 dir = normalized(Vec3{0, 0, 1} + nrm);
+    CHECK(signed_distance(s, Vec3{0, 0, 4} + t * dir) == doctest::Approx(t));
+    CHECK(signed_distance(s, {0, 0, -4 - t}) == doctest::Approx(t));        // below the base
+    CHECK(signed_distance(s, {0, 3 + 1, -4 - 1}) == doctest::Approx(std::sqrt(2.0)));  // beyond the rim
+    CHECK(signed_distance(s, {0.2, 0.1, -3.5}) == doctest::Approx(-0.5));  // nearest: base
+  }
+  {  // hemisphere R = 6: base at z = -3, dome centre (0,0,-3)
+    Solid s{SolidKind::hemisphere, {0, 0, 0}, Mat3::identity(), {12, 12, 6}};
+    CHECK(signed_distance(s, {0, 0, 3 + t}) == doctest::Approx(t));
+    CHECK(signed_distance(s, {0, 0, -3 - t}) == doctest::Approx(t));
+    CHECK(signed_distance(s, {6 + 3, 0, -3 - 4}) == doctest::Approx(5));  // beyond the rim circle
+    CHECK(signed_distance(s, {0, 0, -2}) == doctest::Approx(-1));        // nearest: base
+    CHECK(signed_distance(s, {0, 4, -3 + 0.01 + 1.5}) < 0);
+    CHECK(signed_distance(s, {3, 4, -3 + 0.5}) == doctest::Approx(-0.5));  // |(3,4,0.5)|: base nearer
+    CHECK(signed_distance(s, {0, 0, -3 + 5.5}) == doctest::Approx(-0.5));  // dome nearer
+  }
+  {  // pyramid a = 6, H = 8: slant face +x through (3, +-3, -4), (0,0,4), normal (8,0,3)/sqrt(73)
+    Solid s{SolidKind::pyramid, {0, 0, 0}, Mat3::identity(), {6, 6, 8}};
+    const double L = std::sqrt(73.0);
+    const Vec3 nrm{8 / L, 0, 3 / L};
+    Vec3 mid{1.5, 0, 0};
+    CHECK(signed_distance(s, mid + t * nrm) == doctest::Approx(t));
+    CHECK(signed_distance(s, mid - 0.4 * nrm) == doctest::Approx(-0.4));
+    CHECK(signed_distance(s, {0, 0, 4 + t}) == doctest::Approx(t));  // above the apex
+    CHECK(signed_distance(s, {0.5, -0.5, -4 - t}) == doctest::Approx(t));
+    CHECK(signed_distance(s, {3 + 1, 3 + 2, -4 - 2}) == doctest::Approx(3));  // beyond a base corner
+    // Beyond the lateral edge from (3,3,-4) to the apex: the edge's outward bisector.
+    Vec3 e0{3, 3, -4}, e1{0, 0, 4};
+    Vec3 em = 0.5 * (e0 + e1);
+    Vec3 n2{0, 8 / L, 3 / L};
+    Vec3 bis = normalized(nrm + n2);
+    CHECK(signed_distance(s, em + t * bis) == doctest::Approx(t));
+    CHECK(signed_distance(s, {0, 0, -3.9}) == doctest::Approx(-0.1));
+  }
+  {  // sphere R = 4 in a rotated, shifted frame
+    Solid s{SolidKind::sphere, {1, 2, 3}, rotation({1, 2, 3}, 0.7), {8, 8, 8}};
+    CHECK(signed_distance(s, {1, 2, 3 + 4 + t}) == doctest::Approx(t));
+    CHECK(signed_distance(s, {1, 2, 3}) == doctest::Approx(-4));
+  }
+  {  // rotated frame: a box turned 90 degrees about z swaps its x and y extents
+    Solid s{SolidKind::box, {0, 0, 0}, rotation({0, 0, 1}, kPi / 2), {20, 10, 6}};
+    CHECK(signed_distance(s, {0, 10 + t, 0}) == doctest::Approx(t).epsilon(1e-9));
+    CHECK(signed_distance(s, {5 + t, 0, 0}) == doctest::Approx(t).epsilon(1e-9));
+  }
+}
+
+TEST_CASE("solid sdf: equals the brute-force distance to a dense surface sampling (slow twin)") {
+  for (SolidKind kind : kAll) {
+    CAPTURE(solid_name(kind));
+    Solid s{kind, {0, 0, 0}, Mat3::identity(), {}};
+    switch (kind) {
+      case SolidKind::box: s.size = {30, 20, 14}; break;
+      case SolidKind::hemisphere: s.size = {24, 24, 12}; break;
+      case SolidKind::sphere: s.size = {24, 24, 24}; break;
+      default: s.size = {24, 24, 30}; break;
+    }
+    const double delta = 0.25;
+    std::vector<Vec3> samples = surface_samples(s, delta);
+    TestRng rng{std::uint64_t(kind) * 7919 + 11};
+    for (int it = 0; it < 120; ++it) {
+      Vec3 q{rng.in(-0.8, 0.8) * s.size.x, rng.in(-0.8, 0.8) * s.size.y, rng.in(-0.8, 0.8) * s.size.z};
+      double best = 1e300;
+      for (const Vec3& p : samples) best = std::min(best, norm2(p - q));
+      best = std::sqrt(best);
+      double d = signed_distance_local(s, q);
+      CAPTURE(q.x);
+      CAPTURE(q.y);
+      CAPTURE(q.z);
+      CHECK((d < 0) == inside_local(s, q));
+      // |d| is the distance to the surface: never more than to any surface sample, and at most
+      // delta less than to the nearest one.
+      CHECK(std::fabs(d) <= best + 1e-9);
+      CHECK(std::fabs(d) >= best - delta);
+    }
+  }
+}
+
+TEST_CASE("solid sdf: |grad d| = 1 by central differences at random points") {
+  for (SolidKind kind : kAll) {
+    CAPTURE(solid_name(kind));
+    Solid s = test_solid(kind);
+    s.frame = rotation({0.3, -1, 0.5}, 0.4);
+    TestRng rng{std::uint64_t(kind) + 101};
+    const double eps = 1e-5;
+    int tested = 0;
+    for (int it = 0; it < 2000; ++it) {
+      Vec3 p = s.center + Vec3{rng.in(-0.8, 0.8) * s.size.x, rng.in(-0.8, 0.8) * s.size.y, rng.in(-0.8, 0.8) * s.size.z};
+      double d = signed_distance(s, p);
+      if (std::fabs(d) < 1e-3) continue;
+      Vec3 g{signed_distance(s, p + Vec3{eps, 0, 0}) - signed_distance(s, p - Vec3{eps, 0, 0}),
+             signed_distance(s, p + Vec3{0, eps, 0}) - signed_distance(s, p - Vec3{0, eps, 0}),
+             signed_distance(s, p + Vec3{0, 0, eps}) - signed_distance(s, p - Vec3{0, 0, eps})};
+      double gn = norm(g) / (2 * eps);
+      // Inside, points within eps of the medial axis (a set of measure zero) see a kink; count them.
+      if (d < 0 && gn < 1 - 1e-4) continue;
+      ++tested;
+      CHECK(gn == doctest::Approx(1.0).epsilon(1e-4));
+    }
+    CHECK(tested > 1900);
+  }
+}
+
+// ---- solids: rasterisation --------------------------------------------------------------------
+
+TEST_CASE("solid raster: partial-volume sum equals the analytic volume within 0.5% at 64^3") {
+  Grid g = cube_grid(64);
+  for (SolidKind kind : kAll) {
+    CAPTURE(solid_name(kind));
+    Solid s = test_solid(kind);
+    Volume<float> f = rasterize_solid_fraction(s, g, 4);
+    CHECK(volume_of(f) == doctest::Approx(solid_volume(s)).epsilon(0.005));
+    // Rotated frame too (faces oblique to the grid).
+    s.frame = rotation({1, 0.4, -0.3}, 0.5);
+    f = rasterize_solid_fraction(s, g, 4);
+    CHECK(volume_of(f) == doctest::Approx(solid_volume(s)).epsilon(0.005));
+    float lo = *std::min_element(f.data.begin(), f.data.end()), hi = *std::max_element(f.data.begin(), f.data.end());
+    CHECK(lo == 0.0f);
+    CHECK(hi == 1.0f);
+  }
+}
+
+TEST_CASE("solid raster: anisotropic spacing gives the same physical volume") {
+  for (SolidKind kind : {SolidKind::cone, SolidKind::pyramid, SolidKind::hemisphere}) {
+    CAPTURE(solid_name(kind));
+    Grid iso = cube_grid(64);
+    Grid an;
+    an.dims = {96, 96, 26};
+    an.spacing = {2.0 / 3.0, 2.0 / 3.0, 64.0 / 26};
+    an.origin = iso.origin;
+    Solid s = default_solid(kind, iso);
+    Volume<float> a = rasterize_solid_fraction(s, iso, 4), b = rasterize_solid_fraction(s, an, 4);
+    CHECK(volume_of(b) == doctest::Approx(volume_of(a)).epsilon(0.005));
+    CHECK(volume_of(b) == doctest::Approx(solid_volume(s)).epsilon(0.005));
+    // The default solid of the anisotropic grid is placed by its physical extent.
+    Solid s2 = default_solid(kind, an);
+    CHECK(s2.size.z == doctest::Approx(s.size.z));
+  }
+}
+
+TEST_CASE("solid raster: noise is deterministic by seed and identical with 1 and 2 threads") {
+  Grid g = cube_grid(40);
+  Solid s = default_solid(SolidKind::cone, g);
+  RasterOptions opt;
+  opt.noise_sigma = 0.1;
+  opt.seed = 42;
+  omp_set_num_threads(1);
+  Volume<float> a = rasterize_solid(s, g, opt);
+  omp_set_num_threads(2);
+  Volume<float> b = rasterize_solid(s, g, opt);
+  CHECK(a.data == b.data);
+  opt.seed = 43;
+  Volume<float> c = rasterize_solid(s, g, opt);
+  CHECK(a.data != c.data);
+  // Noise statistics where the fraction is 0: mean ~ 0, sd ~ 0.1.
+  Volume<float> f = rasterize_solid_fraction(s, g, 4);
+  double sum = 0, sum2 = 0;
+  std::size_t cnt = 0;
+  for (std::size_t n = 0; n < a.data.size(); ++n)
+    if (f.data[n] == 0.0f) {
+      sum += a.data[n];
+      sum2 += double(a.data[n]) * a.data[n];
+      ++cnt;
+    }
+  double mean = sum / cnt, sd = std::sqrt(sum2 / cnt - mean * mean);
+  CHECK(std::fabs(mean) < 0.003);
+  CHECK(sd == doctest::Approx(0.1).epsilon(0.02));
+}
+
+TEST_CASE("gaussian_deviate: moments of a standard normal") {
+  double s1 = 0, s2 = 0, s4 = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    double z = gaussian_deviate(7, std::uint64_t(i));
+    s1 += z;
+    s2 += z * z;
+    s4 += z * z * z * z;
+  }
+  CHECK(std::fabs(s1 / n) < 0.01);
+  CHECK(s2 / n == doctest::Approx(1.0).epsilon(0.01));
+  CHECK(s4 / n == doctest::Approx(3.0).epsilon(0.03));
+  CHECK(gaussian_deviate(7, 5) == gaussian_deviate(7, 5));
+  CHECK(gaussian_deviate(7, 5) != gaussian_deviate(8, 5));
+}
+
+// ---- mesh voxeliser ---------------------------------------------------------------------------
+
+namespace {
+
+TriMesh cube_mesh(Vec3 c, double half, const Mat3& rot) {
+  TriMesh m;
+  for (int v = 0; v < 8; ++v) {
+    Vec3 q{(v & 1) ? half : -half, (v & 2) ? half : -half, (v & 4) ? half : -half};
+    m.points.push_back(c + rot * q);
+  }
+  // Counter-clockwise seen from outside.
+  const std::uint32_t f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                                  {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (auto& t : f) m.tri.insert(m.tri.end(), {t[0], t[1], t[2]});
+  return m;
+}
+
+TriMesh octahedron_mesh(Vec3 c, double a, const Mat3& rot) {
+  TriMesh m;
+  const Vec3 v[6] = {{a, 0, 0}, {-a, 0, 0}, {0, a, 0}, {0, -a, 0}, {0, 0, a}, {0, 0, -a}};
+  for (const Vec3& p : v) m.points.push_back(c + rot * p);
+  const std::uint32_t f[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  for (auto& t : f) m.tri.insert(m.tri.end(), {t[0], t[1], t[2]});
+  return m;
+}
+
+double signed_volume(const TriMesh& m) {
+  double v = 0;
+  for (std::size_t f = 0; f < m.num_faces(); ++f)
+    v += dot(m.points[m.tri[3 * f]], cross(m.points[m.tri[3 * f + 1]], m.points[m.tri[3 * f + 2]])) / 6;
+  return v;
+}
+
+// Octahedron = two square pyramids base to base; with a the vertex distance, each pyramid has
+// base side a sqrt(2) (its base square turned 45 degrees) and height a.
+std::vector<Solid> octahedron_as_pyramids(Vec3 c, double a, const Mat3& rot) {
+  Solid up{SolidKind::pyramid, {}, rot * rotation({0, 0, 1}, kPi / 4), {a * std::sqrt(2.0), a * std::sqrt(2.0), a}};
+  up.center = c + rot * Vec3{0, 0, a / 2};
+  Solid down = up;
+  down.frame = up.frame * rotation({1, 0, 0}, kPi);
+  down.center = c + rot * Vec3{0, 0, -a / 2};
+  return {up, down};
+}
+
+}  // namespace
+
+TEST_CASE("voxelize: test meshes are closed and outward oriented") {
+  TriMesh c = cube_mesh({0, 0, 0}, 1, Mat3::identity()), o = octahedron_mesh({0, 0, 0}, 1, Mat3::identity());
+  CHECK(count_open_edges(c) == 0);
+  CHECK(count_open_edges(o) == 0);
+  CHECK(signed_volume(c) == doctest::Approx(8.0));
+  CHECK(signed_volume(o) == doctest::Approx(4.0 / 3.0));
+  TriMesh open = c;
+  open.tri.resize(open.tri.size() - 3);
+  CHECK(count_open_edges(open) == 3);
+  CHECK_THROWS_AS(voxelize_mesh_fraction(open, cube_grid(8)), Error);
+}
+
+TEST_CASE("voxelize: rotated cube and octahedron match volume and the analytic rasteriser") {
+  Grid g = cube_grid(64);
+  const Vec3 c{31.7, 32.2, 31.9};
+  const Mat3 rot = rotation({1, 2, 0.5}, 0.6);
+  {
+    const double half = 14.3;
+    TriMesh m = cube_mesh(c, half, rot);
+    Volume<float> vm = voxelize_mesh_fraction(m, g, 4);
+    Solid box{SolidKind::box, c, rot, {2 * half, 2 * half, 2 * half}};
+    Volume<float> va = rasterize_solid_fraction(box, g, 4);
+    CHECK(volume_of(vm) == doctest::Approx(solid_volume(box)).epsilon(0.005));
+    double max_diff = 0, sum_diff = 0;
+    std::size_t boundary = 0, mask_diff = 0;
+    for (std::size_t n = 0; n < vm.data.size(); ++n) {
+      double dd = std::fabs(double(vm.data[n]) - va.data[n]);
+      max_diff = std::max(max_diff, dd);
+      if (va.data[n] > 0 && va.data[n] < 1) {
+        ++boundary;
+        sum_diff += dd;
+      }
+      mask_diff += (vm.data[n] >= 0.5f) != (va.data[n] >= 0.5f);
+    }
+    CAPTURE(max_diff);
+    CAPTURE(sum_diff / boundary);
+    CHECK(max_diff < 0.2);                // within supersampling error (n = 4)
+    CHECK(sum_diff / boundary < 0.02);
+    CHECK(mask_diff < boundary / 50);
+  }
+  {
+    const double a = 20.2;
+    TriMesh m = octahedron_mesh(c, a, rot);
+    Volume<float> vm = voxelize_mesh_fraction(m, g, 4);
+    std::vector<Solid> halves = octahedron_as_pyramids(c, a, rot);
+    Volume<float> va = rasterize_solid_fraction(halves[0], g, 4), vb = rasterize_solid_fraction(halves[1], g, 4);
+    CHECK(solid_volume(halves[0]) + solid_volume(halves[1]) == doctest::Approx(signed_volume(m)));
+    CHECK(volume_of(vm) == doctest::Approx(signed_volume(m)).epsilon(0.005));
+    double max_diff = 0;
+    for (std::size_t n = 0; n < vm.data.size(); ++n)
+      max_diff = std::max(max_diff, std::fabs(double(vm.data[n]) - (double(va.data[n]) + vb.data[n])));
+    CAPTURE(max_diff);
+    CHECK(max_diff < 0.25);  // two pyramids meet along the base: their seam adds estimation error
+  }
+}
+
+TEST_CASE("voxelize: sample lines through mesh edges and vertices are resolved consistently") {
+  // Axis-aligned cube and octahedron whose vertices, edges and face diagonals lie exactly on
+  // sample lines (y, z in {j - 3/8 + s/4}): every tie is decided by the top-left rule, which
+  // counts a line on the boundary as inside on one side and outside on the other.
+  Grid g = cube_grid(48);
+  const int n = 4;
+  {
+    const double lo = 10.125, hi = 30.125;  // 80 sample lines across, x extent exact
+    TriMesh m;
+    Vec3 c{(lo + hi) / 2, (lo + hi) / 2, (lo + hi) / 2};
+    m = cube_mesh(c, (hi - lo) / 2, Mat3::identity());
+    Volume<float> v = voxelize_mesh_fraction(m, g, n);
+    CHECK(volume_of(v) == doctest::Approx(20.0 * 20.0 * 20.0).epsilon(1e-6));
+    for (std::int64_t k = 0; k < 48; ++k)
+      for (std::int64_t j = 0; j < 48; ++j)
+        for (std::int64_t i = 0; i < 48; ++i) {
+          float x = v(i, j, k);
+          bool far_out = i < 9 || i > 31 || j < 9 || j > 31 || k < 9 || k > 31;
+          bool deep_in = i > 10 && i < 30 && j > 10 && j < 30 && k > 10 && k < 30;
+          if (far_out) REQUIRE(x == 0.0f);
+          if (deep_in) REQUIRE(x == doctest::Approx(1.0f).epsilon(1e-6));
+        }
+  }
+  {
+    const Vec3 c{24.125, 24.125, 24.125};  // centre and all six vertices on sample lines
+    const double a = 12.5;
+    TriMesh m = octahedron_mesh(c, a, Mat3::identity());
+    Volume<float> v = voxelize_mesh_fraction(m, g, n);
+    CHECK(volume_of(v) == doctest::Approx(signed_volume(m)).epsilon(0.005));
+    std::vector<Solid> halves = octahedron_as_pyramids(c, a, Mat3::identity());
+    for (std::int64_t k = 0; k < 48; ++k)
+      for (std::int64_t j = 0; j < 48; ++j)
+        for (std::int64_t i = 0; i < 48; ++i) {
+          Vec3 p{double(i), double(j), double(k)};
+          double d = std::min(signed_distance(halves[0], p), signed_distance(halves[1], p));
+          if (d > 0.9) REQUIRE(v(i, j, k) == 0.0f);
+          if (d < -0.9) REQUIRE(v(i, j, k) == doctest::Approx(1.0f).epsilon(1e-6));
+        }
+  }
+}
+
+TEST_CASE("voxelize: identical with 1 and 2 threads; anisotropic grid keeps the volume") {
+  const Mat3 rot = rotation({0.2, 1, 0.7}, 1.1);
+  TriMesh m = octahedron_mesh({20.3, 19.6, 20.1}, 15.0, rot);
+  Grid g = cube_grid(40);
+  omp_set_num_threads(1);
+  Volume<float> a = voxelize_mesh_fraction(m, g, 4);
+  omp_set_num_threads(2);
+  Volume<float> b = voxelize_mesh_fraction(m, g, 4);
+  CHECK(a.data == b.data);
+  Grid an;
+  an.dims = {80, 80, 16};
+  an.spacing = {0.5, 0.5, 2.5};
+  an.origin = {-0.25, -0.25, 0.75};
+  Volume<float> c = voxelize_mesh_fraction(m, an, 4);
+  CHECK(volume_of(c) == doctest::Approx(signed_volume(m)).epsilon(0.005));
+  CHECK(volume_of(a) == doctest::Approx(signed_volume(m)).epsilon(0.005));
+}
