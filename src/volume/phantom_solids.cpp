@@ -19,6 +19,7 @@
 #include <cstring>
 
 #include "core/error.hpp"
+#include "volume/gaussian.hpp"
 
 namespace vseg {
 
@@ -335,8 +336,7 @@ void add_gaussian_noise(Volume<float>& v, double sigma, std::uint64_t seed) {
 
 void blur_volume(Volume<float>& v, double sigma_mm) {
   if (!(sigma_mm > 0)) return;
-  (void)v;
-  throw Error("phantom: blur needs gaussian_filter, which is not in this build yet");
+  v = gaussian_filter(v, Vec3{sigma_mm, sigma_mm, sigma_mm});
 }
 
 Volume<std::uint8_t> threshold_mask(const Volume<float>& v, float threshold) {
