@@ -10,7 +10,7 @@
 
 #include "core/mesh.hpp"
 #include "surface/voxelize.hpp"
-//HEAD #include "volume/phantom_head.hpp"
+#include "volume/phantom_head.hpp"
 #include "volume/phantom_solids.hpp"
 
 using namespace vseg;
@@ -545,4 +545,252 @@ TEST_CASE("voxelize: identical with 1 and 2 threads; anisotropic grid keeps the 
   Volume<float> c = voxelize_mesh_fraction(m, an, 4);
   CHECK(volume_of(c) == doctest::Approx(signed_volume(m)).epsilon(0.005));
   CHECK(volume_of(a) == doctest::Approx(signed_volume(m)).epsilon(0.005));
+}
+
+TEST_CASE("solid raster: blur keeps the total intensity and smooths the edge") {
+  Grid g = cube_grid(48);
+  Solid s = default_solid(SolidKind::sphere, g);
+  RasterOptions opt;
+  Volume<float> sharp = rasterize_solid(s, g, opt);
+  opt.blur_sigma_mm = 1.5;
+  Volume<float> soft = rasterize_solid(s, g, opt);
+  CHECK(volume_of(soft) == doctest::Approx(volume_of(sharp)).epsilon(1e-4));
+  // Along the x row through the centre the largest step between neighbours drops.
+  auto max_step = [](const Volume<float>& v) {
+    double m = 0;
+    for (std::int64_t i = 1; i < v.nx(); ++i) m = std::max(m, std::fabs(double(v(i, 24, 24)) - v(i - 1, 24, 24)));
+    return m;
+  };
+  CHECK(max_step(soft) < 0.5 * max_step(sharp));
+}
+
+// ---- CT head phantom --------------------------------------------------------------------------
+
+namespace {
+
+HeadPhantomParams clean_head(std::int64_t n) {
+  HeadPhantomParams p;
+  p.dims = {n, n, n};
+  p.blur_sigma_mm = 0;
+  p.noise_sigma_hu = 0;
+  return p;
+}
+
+// Mean HU per label over "interior" voxels (all 6 neighbours carry the same label).
+void interior_means(const HeadPhantom& h, double* mean, std::size_t* cnt) {
+  double sum[kHeadLabelCount] = {0};
+  for (int l = 0; l < kHeadLabelCount; ++l) cnt[l] = 0;
+  const auto& L = h.labels;
+  for (std::int64_t k = 1; k + 1 < L.nz(); ++k)
+    for (std::int64_t j = 1; j + 1 < L.ny(); ++j)
+      for (std::int64_t i = 1; i + 1 < L.nx(); ++i) {
+        std::uint8_t l = L(i, j, k);
+        if (L(i - 1, j, k) != l || L(i + 1, j, k) != l || L(i, j - 1, k) != l || L(i, j + 1, k) != l ||
+            L(i, j, k - 1) != l || L(i, j, k + 1) != l)
+          continue;
+        sum[l] += h.hu(i, j, k);
+        ++cnt[l];
+      }
+  for (int l = 0; l < kHeadLabelCount; ++l) mean[l] = cnt[l] ? sum[l] / double(cnt[l]) : 0;
+}
+
+}  // namespace
+
+TEST_CASE("head phantom: every label present, interior mean HU within the documented ranges") {
+  HeadPhantom h = make_head_phantom(clean_head(128));
+  std::size_t total[kHeadLabelCount] = {0};
+  for (std::uint8_t l : h.labels.data) {
+    REQUIRE(l < kHeadLabelCount);
+    ++total[l];
+  }
+  double mean[kHeadLabelCount];
+  std::size_t cnt[kHeadLabelCount];
+  interior_means(h, mean, cnt);
+  for (int l = 0; l < kHeadLabelCount; ++l) {
+    CAPTURE(head_label_name(HeadLabel(l)));
+    CAPTURE(total[l]);
+    CAPTURE(cnt[l]);
+    CHECK(total[l] > 50);
+    REQUIRE(cnt[l] > 5);
+    auto range = head_label_hu_range(HeadLabel(l));
+    CHECK(mean[l] >= range[0] - 1e-3);
+    CHECK(mean[l] <= range[1] + 1e-3);
+  }
+  // The head is surrounded by air: the grid faces are all air.
+  for (std::int64_t j = 0; j < 128; ++j)
+    for (std::int64_t i = 0; i < 128; ++i) {
+      CHECK(h.labels(i, j, 0) == 0);
+      CHECK(h.labels(i, j, 127) == 0);
+      CHECK(h.labels(0, i, j) == 0);
+      CHECK(h.labels(i, 0, j) == 0);
+    }
+}
+
+TEST_CASE("head phantom: with centre sampling every voxel carries exactly its tissue's HU") {
+  HeadPhantomParams p = clean_head(64);
+  p.supersample = 1;
+  HeadPhantom h = make_head_phantom(p);
+  for (std::size_t n = 0; n < h.hu.data.size(); ++n) {
+    HeadLabel l = HeadLabel(h.labels.data[n]);
+    double v = h.hu.data[n];
+    switch (l) {
+      case HeadLabel::air: REQUIRE(v == p.hu_air); break;
+      case HeadLabel::soft: REQUIRE(v == p.hu_soft); break;
+      case HeadLabel::fat: REQUIRE(v == p.hu_fat); break;
+      case HeadLabel::cortical: REQUIRE((v == p.hu_outer_table || v == p.hu_inner_table || v == p.hu_sinus_wall)); break;
+      case HeadLabel::diploe: REQUIRE(std::fabs(v - p.hu_diploe) <= p.hu_diploe_variation + 1e-3); break;
+      case HeadLabel::csf: REQUIRE(v == float(p.hu_csf)); break;
+      case HeadLabel::grey: REQUIRE(v == p.hu_grey); break;
+      case HeadLabel::white: REQUIRE(v == p.hu_white); break;
+      case HeadLabel::sinus: REQUIRE(v == p.hu_sinus); break;
+    }
+  }
+}
+
+TEST_CASE("head phantom: the fast partial-volume path matches the exhaustive reference") {
+  HeadPhantomParams p = clean_head(72);
+  HeadPhantom fast = make_head_phantom(p);
+  p.exhaustive = true;
+  HeadPhantom ref = make_head_phantom(p);
+  std::size_t label_diff = 0, mixed = 0;
+  double max_diff = 0, sum_diff = 0;
+  for (std::size_t n = 0; n < ref.hu.data.size(); ++n) {
+    label_diff += fast.labels.data[n] != ref.labels.data[n];
+    double d = std::fabs(double(fast.hu.data[n]) - ref.hu.data[n]);
+    max_diff = std::max(max_diff, d);
+    sum_diff += d;
+    mixed += d > 0;
+  }
+  CAPTURE(label_diff);
+  CAPTURE(max_diff);
+  CAPTURE(mixed);
+  // Both are point samplings of nearly the same surfaces: where a surface runs almost through
+  // a plane of sub-cell centres, a first-order error of a few micrometres flips a few of them,
+  // each worth (1650 - 40) / 64 = 25 HU against bone. A voxel taken as uniform in error, or a
+  // discontinuous interface function (a bug this test caught), shows as whole-voxel errors of
+  // ~1000 HU and a much larger mean.
+  CHECK(max_diff < 150);
+  CHECK(sum_diff / double(ref.hu.data.size()) < 0.6);
+  CHECK(label_diff <= ref.hu.data.size() / 1000);
+}
+
+TEST_CASE("head phantom: minimum skull thickness is 1.5 voxels (between 1.2 and 2), model and image agree") {
+  HeadPhantomParams p = clean_head(112);
+  const Grid g = head_phantom_grid(p);
+  const double sx = g.spacing.x;
+  // Model: the minimum over many directions is at the temporal squamae w = (+-1, 0, 0).
+  TestRng rng{5};
+  double tmin = 1e300;
+  for (int it = 0; it < 20000; ++it) {
+    Vec3 w{rng.in(-1, 1), rng.in(-1, 1), rng.in(-1, 1)};
+    if (norm(w) < 0.1 || norm(w) > 1) continue;
+    tmin = std::min(tmin, head_skull_thickness_mm(p, w));
+  }
+  const double t_lat = head_skull_thickness_mm(p, {1, 0, 0});
+  CHECK(t_lat == doctest::Approx(1.5 * sx).epsilon(1e-9));
+  CHECK(tmin >= t_lat - 1e-9);
+  CHECK(tmin / sx >= 1.2);
+  CHECK(tmin / sx <= 2.0);
+  CHECK(head_skull_thickness_mm(p, {0, 0, 1}) > 3 * sx);  // the vault is much thicker
+  // Image: along the x row through the head centre, the bone content (partial volume, HU
+  // relative to the neighbouring soft tissue / CSF) adds up to the model thickness.
+  HeadPhantom h = make_head_phantom(p);
+  const std::int64_t jc = g.ny() / 2, kc = g.nz() / 2;  // centre at (n-1)/2: half a voxel off
+  const double base = 0.5 * (p.hu_soft + p.hu_csf), bone = 0.5 * (p.hu_outer_table + p.hu_inner_table);
+  for (int side = -1; side <= 1; side += 2) {
+    CAPTURE(side);
+    double sum = 0;
+    int bone_voxels = 0;
+    for (std::int64_t step = 0; step < g.nx() / 2; ++step) {
+      std::int64_t i = side > 0 ? g.nx() / 2 + step : g.nx() / 2 - 1 - step;
+      double v = h.hu(i, jc, kc);
+      if (v > 300) sum += (v - base) / (bone - base);  // voxels holding bone
+      std::uint8_t l = h.labels(i, jc, kc);
+      bone_voxels += l == std::uint8_t(HeadLabel::cortical) || l == std::uint8_t(HeadLabel::diploe);
+    }
+    CAPTURE(sum);
+    CHECK(sum == doctest::Approx(1.5).epsilon(0.12));
+    CHECK(bone_voxels >= 1);
+    CHECK(bone_voxels <= 2);
+  }
+}
+
+TEST_CASE("head phantom: noise sigma measured in a flat region matches the request within 10%") {
+  for (double sigma : {10.0, 20.0, 40.0}) {
+    CAPTURE(sigma);
+    HeadPhantomParams p;
+    p.dims = {64, 64, 64};
+    p.noise_sigma_hu = sigma;
+    p.seed = 77;
+    HeadPhantom h = make_head_phantom(p);
+    // Air corner block (far from the head, flat at -1000 HU).
+    double s1 = 0, s2 = 0;
+    int cnt = 0;
+    for (std::int64_t k = 0; k < 12; ++k)
+      for (std::int64_t j = 0; j < 12; ++j)
+        for (std::int64_t i = 0; i < 12; ++i) {
+          REQUIRE(h.labels(i, j, k) == 0);
+          double v = h.hu(i, j, k);
+          s1 += v;
+          s2 += v * v;
+          ++cnt;
+        }
+    double mean = s1 / cnt, sd = std::sqrt(s2 / cnt - mean * mean);
+    CHECK(sd == doctest::Approx(sigma).epsilon(0.10));
+    CHECK(mean == doctest::Approx(-1000).epsilon(3 * sigma / std::sqrt(double(cnt)) / 1000));
+  }
+}
+
+TEST_CASE("head phantom: deterministic for a seed, identical with 1 and 2 threads") {
+  HeadPhantomParams p;
+  p.dims = {48, 48, 48};
+  p.seed = 9;
+  omp_set_num_threads(1);
+  HeadPhantom a = make_head_phantom(p);
+  omp_set_num_threads(2);
+  HeadPhantom b = make_head_phantom(p);
+  CHECK(a.hu.data == b.hu.data);
+  CHECK(a.labels.data == b.labels.data);
+  p.seed = 10;
+  HeadPhantom c = make_head_phantom(p);
+  CHECK(a.hu.data != c.hu.data);
+  CHECK(a.labels.data == c.labels.data);
+}
+
+TEST_CASE("head phantom: grid choices (default, spacing only, both, anisotropic)") {
+  HeadPhantomParams p;
+  Grid g = head_phantom_grid(p);
+  CHECK(g.dims == std::array<std::int64_t, 3>{176, 176, 176});
+  CHECK(g.spacing.x == doctest::Approx(1.22).epsilon(0.02));
+  CHECK(head_phantom_scale(p) == 1.0);
+  // Centred on the world origin.
+  Vec3 c = g.index_to_world({87.5, 87.5, 87.5});
+  CHECK(norm(c) < 1e-9);
+  // Spacing only: dims chosen so the adult head fits.
+  p.spacing = {1.0, 1.0, 2.5};
+  g = head_phantom_grid(p);
+  CHECK(head_phantom_scale(p) == 1.0);
+  CHECK(g.dims[0] > 150);
+  CHECK(g.dims[2] * 2.5 >= 0.9 * g.dims[0] * 1.0 * 0.8);
+  // Both given and too small: the head shrinks to fit.
+  p.dims = {64, 64, 32};
+  CHECK(head_phantom_scale(p) < 1.0);
+  // Anisotropic, shrunk head still has every label and its thin skull in voxels of x.
+  p.blur_sigma_mm = 0;
+  p.noise_sigma_hu = 0;
+  HeadPhantom h = make_head_phantom(p);
+  std::size_t total[kHeadLabelCount] = {0};
+  for (std::uint8_t l : h.labels.data) ++total[l];
+  for (int l = 0; l < kHeadLabelCount; ++l) CHECK(total[l] > 0);
+  CHECK(head_skull_thickness_mm(p, {-1, 0, 0}) == doctest::Approx(1.5 * p.spacing.x));
+  // Invalid parameters.
+  HeadPhantomParams bad;
+  bad.dims = {64, 0, 64};
+  CHECK_THROWS_AS(head_phantom_grid(bad), Error);
+  bad = HeadPhantomParams{};
+  bad.spacing = {1, -1, 1};
+  CHECK_THROWS_AS(head_phantom_grid(bad), Error);
+  bad = HeadPhantomParams{};
+  bad.min_skull_thickness_vox = 0;
+  CHECK_THROWS_AS(make_head_phantom(bad), Error);
 }

@@ -65,7 +65,6 @@ constexpr std::uint8_t kTissueLabel[T_COUNT] = {0, 1, 2, 3, 4, 3, 3, 5, 6, 7, 8}
 // inner skull, brain and maxillary sinuses (steep thickness bumps); ~15% margin on top.
 constexpr double kLip[17] = {1.25, 1.25, 1.25, 1.25, 1.25, 2.0, 2.0, 2.0, 2.0,
                              1.25, 1.25, 1.25, 2.0, 2.0, 1.25, 2.0, 2.0};
-constexpr double kFar = 1e3;        // value of a sinus function far from its sinus
 
 inline double vm(Vec3 w, Vec3 c, double kappa) { return std::exp(-(1.0 - dot(w, c)) / kappa); }
 
@@ -143,15 +142,13 @@ struct HeadModel {
     const double tau = (rbo - r) / ts;
     for (int s = 0; s < 3; ++s) {
       const Sinus& S = sin[s];
-      double c = dot(w, S.dir);
-      if (c < 0.5) {
-        f[F_SIN0 + s] = kFar;
-        f[F_SHELL0 + s] = kFar;
-        continue;
-      }
-      double xi = dot(w, S.e1) / c, eta = dot(w, S.e2) / c, dt = tau - 0.5;
-      double ga = std::sqrt(xi * xi / (S.th1 * S.th1) + eta * eta / (S.th2 * S.th2) + dt * dt / (S.tauh * S.tauh));
-      double gs = std::sqrt(xi * xi / (S.th1s * S.th1s) + eta * eta / (S.th2s * S.th2s) + dt * dt / (S.tauhs * S.tauhs));
+      // Gnomonic coordinates (tangent-plane projection) for w.dir >= 1/2; beyond, the
+      // denominator is frozen and a penalty grows continuously, so the far hemisphere (where
+      // the projection would wrap around) stays outside and f is continuous everywhere.
+      const double c = dot(w, S.dir), ce = std::max(c, 0.5), pen = std::max(0.0, 0.5 - c) / 0.05;
+      double xi = dot(w, S.e1) / ce, eta = dot(w, S.e2) / ce, dt = tau - 0.5;
+      double ga = std::sqrt(xi * xi / (S.th1 * S.th1) + eta * eta / (S.th2 * S.th2) + dt * dt / (S.tauh * S.tauh) + pen * pen);
+      double gs = std::sqrt(xi * xi / (S.th1s * S.th1s) + eta * eta / (S.th2s * S.th2s) + dt * dt / (S.tauhs * S.tauhs) + pen * pen);
       f[F_SIN0 + s] = (ga - 1.0) * S.mm_air;
       f[F_SHELL0 + s] = (gs - 1.0) * S.mm_shell;
     }
@@ -367,7 +364,13 @@ HeadPhantom make_head_phantom(const HeadPhantomParams& p) {
           continue;
         }
         std::fill(count, count + T_COUNT, 0);
-        if (p.exhaustive) {
+        // Curved compact shapes (ventricles, sinuses and their walls; radii 4-15 mm) are
+        // evaluated exactly wherever they cross the voxel: a first-order model of them errs by
+        // ~h^2 / (8 radius). The layered surfaces (radii 60-95 mm, smooth thickness
+        // variations) are linearised.
+        bool exact = p.exhaustive;
+        for (int m = F_VENT_L; m < kM && !exact; ++m) exact = std::fabs(f[m]) <= kLip[m] * half_diag;
+        if (exact) {
           for (const Vec3& o : offs) {
             eval_world(pc + o, fl, 1e300);
             ++count[HeadModel::classify(fl)];

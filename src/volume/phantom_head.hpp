@@ -37,7 +37,8 @@
 // whose centre satisfies |f_m| > L |h| / 2 for every m (L = 2.5 bounds |grad f_m|, |h| the
 // voxel diagonal) are uniform. In the others each f_m is replaced by its first-order Taylor
 // expansion about the voxel centre (gradient by central differences) to classify the
-// sub-cells, an O(h^2 curvature) approximation of the true surfaces; `exhaustive = true`
+// sub-cells, an O(h^2 curvature) approximation of the true surfaces (ventricles and sinuses,
+// small and strongly curved, are evaluated exactly at every sub-cell); `exhaustive = true`
 // evaluates every f_m exactly at every sub-cell instead (the slow reference).
 // Then an optional Gaussian PSF (volume/gaussian.hpp) and additive Gaussian noise
 // (phantom_solids.hpp's counter-based generator: identical for any thread count).
