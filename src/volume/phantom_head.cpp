@@ -217,8 +217,9 @@ HeadModel build_model(double t_min_model) {
   return m;
 }
 
-// Largest |coordinate| of the head surface along each axis (adult mm), by sampling directions.
-Vec3 head_half_extent() {
+// Largest |coordinate| of the head surface along each axis (adult mm), by sampling directions
+// (computed once: the shape is fixed).
+Vec3 compute_head_half_extent() {
   Vec3 e{0, 0, 0};
   const int nt = 96, np = 192;
   for (int a = 0; a <= nt; ++a) {
@@ -231,6 +232,10 @@ Vec3 head_half_extent() {
     }
   }
   return 1.01 * e;  // sampling margin
+}
+Vec3 head_half_extent() {
+  static const Vec3 e = compute_head_half_extent();
+  return e;
 }
 
 struct Resolved {
