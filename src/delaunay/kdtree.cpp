@@ -40,6 +40,16 @@ std::uint64_t subtree_nodes(std::uint64_t count, std::uint32_t leaf) {
   return 1 + subtree_nodes(l, leaf) + subtree_nodes(count - l, leaf);
 }
 
+// Float rounding towards +inf / -inf: node bounds stay on the safe side of the points.
+float float_up(double v) {
+  float f = float(v);
+  return double(f) < v ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
+float float_down(double v) {
+  float f = float(v);
+  return double(f) > v ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+}
+
 // Subtrees with more points than this are built as separate OpenMP tasks.
 constexpr std::size_t TASK_MIN_POINTS = 1 << 16;
 
@@ -74,7 +84,7 @@ struct Builder {
     for (std::size_t i = begin + 1; i < mid; ++i)
       left_max = items[i].c[ax] > left_max ? items[i].c[ax] : left_max;
     std::uint32_t right = u + 1 + std::uint32_t(subtree_nodes(mid - begin, leaf));
-    nodes[u] = Node{left_max, items[mid].c[ax], right, std::uint32_t(ax)};
+    nodes[u] = Node{float_up(left_max), float_down(items[mid].c[ax]), right, std::uint32_t(ax)};
     if (count >= TASK_MIN_POINTS) {
 #pragma omp task default(shared) firstprivate(u, begin, mid)
       build(u + 1, begin, mid);
@@ -122,9 +132,10 @@ struct NearestSearch {
       scan_leaf(n);
       return;
     }
+    __builtin_prefetch(nodes + n.a);
     int ax = int(n.b);
     double qa = ax == 0 ? q0 : (ax == 1 ? q1 : q2);
-    double dlo = qa - n.lo, dhi = qa - n.hi;
+    double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
     std::uint32_t near_c, far_c;
     double cut;
     if (dlo + dhi < 0) {
@@ -185,7 +196,7 @@ struct KnnSearch {
     }
     int ax = int(n.b);
     double qa = ax == 0 ? q0 : (ax == 1 ? q1 : q2);
-    double dlo = qa - n.lo, dhi = qa - n.hi;
+    double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
     std::uint32_t near_c, far_c;
     double cut;
     if (dlo + dhi < 0) {
@@ -225,7 +236,7 @@ struct RadiusSearch {
     }
     int ax = int(n.b);
     double qa = ax == 0 ? q0 : (ax == 1 ? q1 : q2);
-    double dlo = qa - n.lo, dhi = qa - n.hi;
+    double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
     std::uint32_t near_c, far_c;
     double cut;
     if (dlo + dhi < 0) {
@@ -368,7 +379,7 @@ std::uint32_t KdTree::leaf_of(const double q[3]) const {
   while (!(nodes[u].b & LEAF)) {
     const Node& n = nodes[u];
     double qa = q[n.b];
-    u = (qa - n.lo) + (qa - n.hi) < 0 ? u + 1 : n.a;
+    u = (qa - double(n.lo)) + (qa - double(n.hi)) < 0 ? u + 1 : n.a;
   }
   return u;
 }

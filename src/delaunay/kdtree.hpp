@@ -2,9 +2,10 @@
 //
 // Layout (all flat arrays, 32-bit ids; the tree never stores a pointer):
 //   nodes_[#nodes]   pre-order; the left child of internal node u is u + 1, the right child
-//                    is nodes_[u].right. An internal node keeps lo = the largest coordinate
-//                    of its left subtree along its split axis and hi = the smallest coordinate
-//                    of its right subtree (lo <= hi), so the gap between the children is exact.
+//                    is nodes_[u].a. An internal node keeps lo >= the largest coordinate of
+//                    its left subtree along its split axis and hi <= the smallest coordinate
+//                    of its right subtree (floats rounded outwards), so the gap between the
+//                    children is known to float precision and never overestimated.
 //                    A leaf keeps [first, first + count) into the leaf-ordered arrays.
 //   xyz_[3 * #P]     the points permuted into leaf order, packed x, y, z per point (a leaf
 //                    scan touches 24 contiguous bytes per point; see the measurement note in
@@ -123,8 +124,10 @@ class KdTree {
                      std::vector<std::uint32_t>& order, int threads = 0) const;
 
   // Internal node / leaf record (public so tests and labs can inspect the tree).
+  // 16 bytes: lo/hi are floats rounded outwards (lo up, hi down), which keeps every cell
+  // bound conservative (the answers stay exact) at a third less memory traffic than doubles.
   struct Node {
-    double lo = 0, hi = 0;  // internal: max of left subtree, min of right subtree on `axis`
+    float lo = 0, hi = 0;   // internal: >= max of left subtree, <= min of right subtree on axis
     std::uint32_t a = 0;    // internal: index of the right child; leaf: first slot
     std::uint32_t b = 0;    // internal: split axis 0..2; leaf: LEAF | count
   };
