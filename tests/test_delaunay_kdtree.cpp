@@ -139,6 +139,23 @@ TEST_CASE("kdtree: clustered points (tight blobs and a shell) equal brute force"
   check_against_brute(p, make_queries(p, 100, 104), 1);
 }
 
+TEST_CASE("kdtree: far-from-float coordinates (offset 1e7, scale 1e-42, beyond FLT_MAX)") {
+  // Node bounds are stored as outward-rounded floats; exactness must survive coordinates
+  // that floats cannot resolve, denormal floats and float overflow.
+  Points base = grid_points(7, 6, 5);
+  Points r = uniform_points(400, 61);
+  for (std::size_t i = 0; i < r.size(); ++i) base.push_back(3.0 * r[i] + Vec3{3, 3, 2});
+  for (double scale : {1e-3, 1e-42, 1e38}) {
+    for (double offset : {0.0, 1e7}) {
+      CAPTURE(scale);
+      CAPTURE(offset);
+      Points p;
+      for (std::size_t i = 0; i < base.size(); ++i) p.push_back(scale * base[i] + Vec3{offset, 0, 0});
+      check_against_brute(p, make_queries(p, 80, 63), 4);
+    }
+  }
+}
+
 TEST_CASE("kdtree: integer grid with exact ties follows the (d2, id) rule like brute force") {
   Points p = grid_points(13, 11, 9);
   for (std::uint32_t leaf : {1u, 3u, 8u, 16u}) check_against_brute(p, make_queries(p, 200, 5), leaf);
@@ -229,8 +246,21 @@ TEST_CASE("kdtree: tree structure invariants (leaf sizes, split gaps, permutatio
         CHECK(c >= 1);
         CHECK(c <= leaf);
       } else {
-        CHECK(n.lo <= n.hi);
-        CHECK(n.b < 3);
+        REQUIRE(n.b < 3);
+        // Every point of the left subtree is <= lo, every point of the right one >= hi.
+        auto range = [&](std::uint32_t v) {  // slots [first, last) under node v
+          std::uint32_t w = v;
+          while (!(t.nodes()[w].b & KdTree::LEAF)) w = w + 1;
+          std::uint32_t first = t.nodes()[w].a;
+          w = v;
+          while (!(t.nodes()[w].b & KdTree::LEAF)) w = t.nodes()[w].a;
+          return std::pair{first, t.nodes()[w].a + (t.nodes()[w].b & ~KdTree::LEAF)};
+        };
+        auto [l0, l1] = range(std::uint32_t(u + 1));
+        auto [r0, r1] = range(n.a);
+        CHECK(l1 == r0);
+        for (std::uint32_t s = l0; s < l1; ++s) CHECK(p[t.leaf_ids()[s]][int(n.b)] <= double(n.lo));
+        for (std::uint32_t s = r0; s < r1; ++s) CHECK(p[t.leaf_ids()[s]][int(n.b)] >= double(n.hi));
       }
     }
     for (std::size_t i = 0; i < p.size(); ++i) CHECK(t.point(PointId(i)) == p[i]);

@@ -7,6 +7,8 @@
 // when an axis is split again, and every o_a is a rounded difference q_a - c with c a stored
 // point coordinate, so by monotonicity of IEEE rounding D(cell) <= sq_dist(q, p) for every
 // point p of the cell, bit for bit: pruning with "D > worst" never loses an exact tie.
+// Node bounds are floats rounded outwards, so lo > hi can happen when the children touch;
+// a gap of the wrong sign is clamped to 0 (q is then inside the far slab).
 //
 // Node shape does not depend on the data: a node of `count` points splits into count/2 and
 // count - count/2, so subtree sizes (in nodes) are known before a subtree is built, every
@@ -138,10 +140,10 @@ struct NearestSearch {
     double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
     std::uint32_t near_c, far_c;
     double cut;
-    if (dlo + dhi < 0) {
-      near_c = u + 1; far_c = n.a; cut = dhi;
+    if (dlo + dhi < 0) {  // q nearer the left child; gap to the right one is hi - q
+      near_c = u + 1; far_c = n.a; cut = dhi < 0 ? dhi : 0.0;
     } else {
-      near_c = n.a; far_c = u + 1; cut = dlo;
+      near_c = n.a; far_c = u + 1; cut = dlo > 0 ? dlo : 0.0;
     }
     visit(near_c);
     double save = off2[ax];
@@ -199,10 +201,10 @@ struct KnnSearch {
     double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
     std::uint32_t near_c, far_c;
     double cut;
-    if (dlo + dhi < 0) {
-      near_c = u + 1; far_c = n.a; cut = dhi;
+    if (dlo + dhi < 0) {  // q nearer the left child; gap to the right one is hi - q
+      near_c = u + 1; far_c = n.a; cut = dhi < 0 ? dhi : 0.0;
     } else {
-      near_c = n.a; far_c = u + 1; cut = dlo;
+      near_c = n.a; far_c = u + 1; cut = dlo > 0 ? dlo : 0.0;
     }
     visit(near_c);
     double save = off2[ax];
@@ -239,10 +241,10 @@ struct RadiusSearch {
     double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
     std::uint32_t near_c, far_c;
     double cut;
-    if (dlo + dhi < 0) {
-      near_c = u + 1; far_c = n.a; cut = dhi;
+    if (dlo + dhi < 0) {  // q nearer the left child; gap to the right one is hi - q
+      near_c = u + 1; far_c = n.a; cut = dhi < 0 ? dhi : 0.0;
     } else {
-      near_c = n.a; far_c = u + 1; cut = dlo;
+      near_c = n.a; far_c = u + 1; cut = dlo > 0 ? dlo : 0.0;
     }
     visit(near_c);
     double save = off2[ax];
