@@ -15,6 +15,7 @@
 #include "volume/gaussian.hpp"
 #include "volume/gradient.hpp"
 #include "volume/power_law.hpp"
+#include "volume/susan3d.hpp"
 #include "volume/volume.hpp"
 
 using namespace vseg;
@@ -377,4 +378,68 @@ TEST_CASE("canny_3d: 1 thread and 2 threads give identical output; bad threshold
   CHECK(a.position.z == b.position.z);
   CHECK(a.normal.y == b.normal.y);
   CHECK_THROWS_AS(canny_3d(v, {1.0, 30, 20}), Error);
+}
+
+namespace {
+
+// Runs SUSAN on a box phantom and checks: every one of the 8 corners has a detection within
+// 1.5 voxels, and there is no other detection (min_response_fraction 0.1 of the strongest).
+void check_susan_box(const testing::Box& box, Vec3 sp, std::int64_t n, unsigned seed) {
+  CAPTURE(seed);
+  Volume<float> v = testing::rasterize(box, n, n, n, sp, 10.f, 110.f, 6, 2.f, seed);
+  SusanParams p;  // defaults: r 5 mm, t 50 (half the contrast), g 0.3 N
+  SusanResult r = susan_3d(v, p);
+  const double vox = std::max({sp.x, sp.y, sp.z});
+  bool hit[8] = {};
+  std::size_t other = 0;
+  double worst = 0;
+  for (std::size_t c = 0; c < r.corners.size(); ++c) {
+    double best = 1e9;
+    int bm = -1;
+    for (int m = 0; m < 8; ++m) {
+      const Vec3 k{m & 1 ? box.hi.x : box.lo.x, m & 2 ? box.hi.y : box.lo.y, m & 4 ? box.hi.z : box.lo.z};
+      if (norm(r.corners[c] - k) < best) {
+        best = norm(r.corners[c] - k);
+        bm = m;
+      }
+    }
+    if (best <= 1.5 * vox && !hit[bm]) {
+      hit[bm] = true;
+      worst = std::max(worst, best / vox);
+    } else {
+      ++other;
+    }
+  }
+  CAPTURE(r.corners.size());
+  CAPTURE(worst);
+  for (int m = 0; m < 8; ++m) CHECK(hit[m]);
+  CHECK(other == 0);
+}
+
+}  // namespace
+
+TEST_CASE("susan_3d: box phantoms, the 8 corners within 1.5 voxels and no other detection") {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (unsigned trial = 0; trial < 4; ++trial) {
+    testing::Box box{{7 + 3 * u(rng), 7 + 3 * u(rng), 7 + 3 * u(rng)}, {26 + 4 * u(rng), 26 + 4 * u(rng), 26 + 4 * u(rng)}};
+    check_susan_box(box, {1, 1, 1}, 38, 8 + trial);
+  }
+}
+
+TEST_CASE("susan_3d: flat image has no response; 1 thread and 2 threads give identical output") {
+  Volume<float> c(20, 20, 20, 7.f);
+  SusanResult z = susan_3d(c, {});
+  for (float x : z.response.data) REQUIRE(x == 0);
+  CHECK(z.corners.size() == 0);
+  testing::Box box{{6.2, 7.7, 6.6}, {20.3, 21.1, 19.8}};
+  Volume<float> v = testing::rasterize(box, 28, 28, 28, {1, 1, 1}, 10.f, 110.f, 4, 2.f, 3);
+  omp_set_num_threads(1);
+  SusanResult a = susan_3d(v, {});
+  omp_set_num_threads(2);
+  SusanResult b = susan_3d(v, {});
+  CHECK(a.response.data == b.response.data);
+  CHECK(a.corners.x == b.corners.x);
+  CHECK(a.strength == b.strength);
+  CHECK_THROWS_AS(susan_3d(v, {0, 50, 0.3}), Error);
 }

@@ -1,0 +1,56 @@
+// 3-D SUSAN corner detector [Smith & Brady 1997, extended to 3-D; thesis 5.1].
+//
+// Legend: R spherical mask of radius r (mm) around the nucleus p0 (voxel offsets v with
+// |v|_mm <= r, p0 included), t brightness threshold, N = |R| (n_max), g geometric threshold.
+//   c(v)  = exp( -((I(p0 + v) - I(p0)) / t)^6 )         similarity to the nucleus
+//   n(p0) = sum_{v in R} c(v)                          USAN "area" (a volume in 3-D)
+//   response(p0) = g - n(p0)  if n(p0) < g, else 0,    g = g_fraction * N
+// In 3-D the USAN of a voxel inside a flat face is ~N/2, along a 90-degree box edge ~N/4 and
+// at a box corner ~N/8, so g_fraction between 1/8 and 1/4 keeps corners and drops edges.
+// USAN shape test (DEVIATION from the plain detector of thesis 5.1, in the spirit of Smith's
+// 2-D centroid and contiguity tests): in 3-D a voxel on a box edge, or a thin line of
+// partial-volume voxels along it, also has a small USAN; its c-weighted offset covariance is
+// elongated, a corner's (about an octant of the mask) is not. Responses whose covariance has
+// lambda_min / lambda_max < min_compactness are set to 0.
+// Corners are the local maxima of the response within nms_radius_mm (ties broken towards the
+// lower voxel index) whose response is at least min_response_fraction of the largest one.
+// Each is reported at the least-squares intersection of the tangent planes (gradients) of
+// the voxels in its mask (Foerstner's locator; sub-voxel, the meeting point of the faces),
+// or at the response-weighted centroid when that system is near-singular, with its
+// response as strength.
+//
+// Speed: c is read from a 2048-entry table of exp(-u^6) over |u| < 2 with linear
+// interpolation (beyond |u| = 2, c < 1e-27 is taken as 0; table error < 1e-6). A voxel whose
+// mask bounding box has max - min <= a* t with exp(-a*^6) = g_fraction has c >= g_fraction
+// everywhere in the mask, so n >= g and its response is exactly 0: such voxels (flat regions,
+// most of a CT) are skipped after separable min/max filters. OpenMP over rows; deterministic.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "volume/volume.hpp"
+
+namespace vseg {
+
+struct SusanParams {
+  double radius_mm = 5.0;              // mask radius r
+  double t = 50;                       // brightness threshold, intensity units (~ half the contrast)
+  double g_fraction = 0.3;             // g = g_fraction * N
+  double nms_radius_mm = 0;            // 0 = the mask radius
+  double min_response_fraction = 0.1;  // drop corners weaker than this fraction of the strongest
+  double min_compactness = 0.3;        // USAN shape test, lambda_min / lambda_max (0 = off)
+};
+
+struct SusanResult {
+  Volume<float> response;              // g - n where n < g, else 0 (input grid)
+  std::vector<std::uint32_t> voxel;    // #C voxel index of each corner's response maximum
+  Points corners;                      // #C corner positions, world mm (sub-voxel centroid)
+  std::vector<float> strength;         // #C response at the maximum
+  std::uint32_t mask_size = 0;         // N
+};
+
+// Throws Error for radius <= 0, t <= 0 or g_fraction outside (0, 1]. Borders replicated.
+SusanResult susan_3d(const Volume<float>& in, const SusanParams& params);
+
+}  // namespace vseg
