@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -16,6 +17,7 @@
 #include "volume/gradient.hpp"
 #include "volume/power_law.hpp"
 #include "volume/susan3d.hpp"
+#include "volume/tissue_edges.hpp"
 #include "volume/volume.hpp"
 
 using namespace vseg;
@@ -442,4 +444,36 @@ TEST_CASE("susan_3d: flat image has no response; 1 thread and 2 threads give ide
   CHECK(a.corners.x == b.corners.x);
   CHECK(a.strength == b.strength);
   CHECK_THROWS_AS(susan_3d(v, {0, 50, 0.3}), Error);
+}
+
+TEST_CASE("tissue_edges: each window finds its own tissue boundary, the union keeps both") {
+  // A "bone" ball (1000 HU) inside a "soft tissue" ball (40 HU) in air (-1000 HU).
+  testing::Ball outer{{20.1, 19.8, 20.2}, 14.2}, inner{{20.1, 19.8, 20.2}, 6.3};
+  Volume<float> v = testing::rasterize(outer, 41, 41, 41, {1, 1, 1}, -1000.f, 40.f, 4, 5.f, 12);
+  Volume<float> b = testing::rasterize(inner, 41, 41, 41, {1, 1, 1}, 0.f, 960.f, 4, 0.f, 1);
+  for (std::size_t n = 0; n < v.data.size(); ++n) v.data[n] += b.data[n];
+  auto near_shell = [&](const CannyResult& r, const testing::Ball& s) {
+    std::size_t k = 0;
+    for (std::size_t e = 0; e < r.voxel.size(); ++e) k += std::abs(s.sdf(r.position[e])) <= 1.0;
+    return k;
+  };
+  CannyResult bone = tissue_edges(v, tissue_presets("bone"));
+  CannyResult soft = tissue_edges(v, tissue_presets("soft"));
+  CannyResult both = tissue_edges(v, tissue_presets("bone,soft"));
+  CHECK(near_shell(bone, inner) >= 0.95 * double(bone.voxel.size()));
+  CHECK(near_shell(bone, outer) == 0);  // the air/soft boundary is below the bone window
+  // The soft window sees the air/soft boundary, and the soft/bone one as well (clamped to 1).
+  CHECK(near_shell(soft, outer) + near_shell(soft, inner) >= 0.95 * double(soft.voxel.size()));
+  CHECK(near_shell(soft, outer) >= 0.7 * double(soft.voxel.size()));
+  CHECK(bone.voxel.size() > 300);
+  CHECK(soft.voxel.size() > 1500);
+  // Union: every voxel of either set, once, index-sorted, mask consistent.
+  std::vector<std::uint32_t> u;
+  std::set_union(bone.voxel.begin(), bone.voxel.end(), soft.voxel.begin(), soft.voxel.end(), std::back_inserter(u));
+  CHECK(both.voxel == u);
+  std::size_t mask = 0;
+  for (auto x : both.edges.data) mask += x;
+  CHECK(mask == u.size());
+  CHECK(both.position.size() == u.size());
+  CHECK_THROWS_AS(tissue_presets("bone,liver"), Error);
 }
