@@ -1,0 +1,45 @@
+// vseg distance MASK -o OUT [--squared]: exact Euclidean distance (mm, float32) from every
+// voxel to the nearest non-zero voxel of MASK, anisotropic spacing respected.
+#include <string>
+
+#include "cli.hpp"
+#include "core/report.hpp"
+#include "image_stage_options.hpp"
+#include "volume/edt.hpp"
+
+namespace vseg {
+namespace {
+
+int run_distance(cli::Args& a) {
+  const std::string in = a.positional("MASK");
+  const std::string out = a.take_or("-o", "");
+  if (out.empty()) throw Error("distance: -o OUT is required");
+  const bool squared = a.take_flag("--squared");
+  a.finish();
+  const AnyVolume any = read_volume(in);
+  Volume<std::uint8_t> m;
+  static_cast<Grid&>(m) = grid_of(any);
+  m.data.resize(m.num_voxels());
+  std::visit([&](const auto& v) {
+    for (std::size_t n = 0; n < v.data.size(); ++n) m.data[n] = v.data[n] != 0;
+  }, any);
+  StageTimer t("distance");
+  if (squared) {
+    Volume<float> f(m.grid());
+    const Volume<double> d2 = edt_squared(m);
+    for (std::size_t n = 0; n < f.data.size(); ++n) f.data[n] = float(d2.data[n]);
+    t.stop();
+    write_volume(out, f);
+  } else {
+    const Volume<float> d = edt(m);
+    t.stop();
+    write_volume(out, d);
+  }
+  return 0;
+}
+
+cli::Registrar reg{{"distance", "MASK -o OUT [--squared]",
+                    "exact Euclidean distance (mm) to the nearest non-zero voxel", run_distance}};
+
+}  // namespace
+}  // namespace vseg

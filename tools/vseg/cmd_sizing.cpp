@@ -1,0 +1,53 @@
+// vseg sizing IN -o OUT [--K 0.8] [--T_avg 50] [--L_min 1.5] [--mask] [edge options of `edges`]
+// The control space: edges (or IN itself with --mask) -> distance transform -> medial axis ->
+// lfs -> sizing field (eq. 4.5) normalised to T_avg (eq. 5.1) and clamped to L_min.
+// OUT is a float32 volume in mm.
+#include <cstdio>
+#include <string>
+
+#include "cli.hpp"
+#include "core/report.hpp"
+#include "image_stage_options.hpp"
+#include "volume/sizing.hpp"
+
+namespace vseg {
+namespace {
+
+int run_sizing(cli::Args& a) {
+  const std::string in = a.positional("IN");
+  const std::string out = a.take_or("-o", "");
+  if (out.empty()) throw Error("sizing: -o OUT is required");
+  SizingParams p;
+  p.K = a.take_double("--K", p.K);
+  p.T_avg = a.take_double("--T_avg", p.T_avg);
+  p.L_min = a.take_double("--L_min", p.L_min);
+  const bool is_mask = a.take_flag("--mask");
+  std::vector<TissueWindow> w = cli::take_edge_options(a);
+  a.finish();
+  Volume<float> v = cli::read_float_volume(in);
+  Volume<std::uint8_t> edges;
+  if (is_mask) {
+    static_cast<Grid&>(edges) = v.grid();
+    edges.data.resize(v.num_voxels());
+    for (std::size_t n = 0; n < v.data.size(); ++n) edges.data[n] = v.data[n] != 0;
+  } else {
+    StageTimer t("edges");
+    edges = tissue_edges(v, w).edges;
+  }
+  ControlSpace cs;
+  {
+    StageTimer t("sizing");
+    cs = control_space(edges, p);
+  }
+  write_volume(out, cs.h);
+  if (!is_quiet())
+    std::fprintf(stderr, "sizing: %zu edge voxels, mean raw h %.3f mm, %d propagation rounds\n", cs.edge_voxels.size(),
+                 cs.stats.mean_raw, cs.stats.rounds);
+  return 0;
+}
+
+cli::Registrar reg{{"sizing", "IN -o OUT [--K 0.8 --T_avg 50 --L_min 1.5] [--mask] [--tissue .. | --window ..]",
+                    "sizing field (control space) from image edges, eq. 4.5 and 5.1", run_sizing}};
+
+}  // namespace
+}  // namespace vseg
