@@ -1,0 +1,57 @@
+// vseg maxflow GRAPH.max: Boykov–Kolmogorov max-flow of a DIMACS max-flow file.
+//
+// Output:
+//   flow:              15
+//   source-side nodes: 3        (including s; the minimal min-cut side)
+//   nodes: 6  arcs: 8
+//   time: read 0.001 s, build 0.000 s, flow 0.000 s
+// Integral capacities are solved with 64-bit integers, others in double.
+#include <cinttypes>
+#include <cstdio>
+
+#include "cli.hpp"
+#include "cluster/dimacs.hpp"
+#include "cluster/maxflow.hpp"
+#include "core/report.hpp"
+
+namespace vseg {
+namespace {
+
+template <class T>
+void solve_and_print(const cluster::DimacsGraph& d, double t_read) {
+  double t0 = wall_seconds();
+  cluster::MaxFlow<T> g;
+  std::vector<std::uint32_t> node_of;
+  cluster::load_dimacs(d, g, node_of);
+  double t1 = wall_seconds();
+  auto flow = g.solve();
+  double t2 = wall_seconds();
+  std::size_t side = 1;  // s
+  for (std::uint32_t v = 0; v < d.num_nodes; ++v)
+    if (node_of[v] != cluster::MaxFlow<T>::NONE && g.source_side(node_of[v])) ++side;
+  if constexpr (std::is_integral_v<T>)
+    std::printf("flow:              %" PRId64 "\n", std::int64_t(flow));
+  else
+    std::printf("flow:              %.17g\n", double(flow));
+  std::printf("source-side nodes: %zu\n", side);
+  std::printf("nodes: %u  arcs: %zu\n", d.num_nodes, d.tail.size());
+  std::printf("time: read %.3f s, build %.3f s, flow %.3f s\n", t_read, t1 - t0, t2 - t1);
+}
+
+int run_maxflow(cli::Args& a) {
+  std::string path = a.positional("GRAPH.max");
+  a.finish();
+  double t0 = wall_seconds();
+  cluster::DimacsGraph d = cluster::read_dimacs_max(path);
+  double t_read = wall_seconds() - t0;
+  if (d.integral)
+    solve_and_print<std::int64_t>(d, t_read);
+  else
+    solve_and_print<double>(d, t_read);
+  return 0;
+}
+
+cli::Registrar reg{{"maxflow", "GRAPH.max", "min-cut/max-flow of a DIMACS graph (Boykov-Kolmogorov)", run_maxflow}};
+
+}  // namespace
+}  // namespace vseg
