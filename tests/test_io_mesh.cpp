@@ -302,10 +302,10 @@ TEST_CASE("stl: binary file whose header starts with 'solid' is read as binary")
   CHECK(is_closed_oriented(r));
 }
 
-TEST_CASE("stl: -0.0 and +0.0 corners weld; several ASCII solids form one mesh") {
+TEST_CASE("stl: -0.0 and +0.0 corners weld; several ASCII solids (any case) form one mesh") {
   std::string s =
       "solid a\nfacet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 0 0\n vertex 0 1 0\n endloop\nendfacet\n"
-      "endsolid a\nsolid b\nfacet normal 0 0 1\n outer loop\n vertex -0.0 0 0\n vertex 0 -1 0\n vertex 1 0 0\n endloop\n"
+      "endsolid a\nSOLID b\nFACET NORMAL 0 0 1\n outer loop\n vertex -0.0 0 0\n vertex 0 -1 0\n vertex 1 0 0\n endloop\n"
       "endfacet\nendsolid b\n";
   write_text(tmp("two.stl"), s);
   TriMesh r = read_tri_mesh(tmp("two.stl"));
@@ -612,7 +612,12 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
   e = bad("tr.ply",
           "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
           "property double z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n" + std::string(50, '\0'));
-  CHECK(contains(e, "truncated file (data ends inside vertex 3)"));
+  CHECK(contains(e, "truncated file (3 'vertex' records declared, 50 bytes of data follow)"));
+  e = bad("tr2.ply",
+          "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
+          "property double z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n" +
+          std::string(72, '\0') + std::string("\3\0\0\0\0", 5));
+  CHECK(contains(e, "truncated file (data ends inside face 1)"));
   e = bad("fmt.ply", "ply\nformat binary_middle_endian 1.0\nend_header\n");
   CHECK(contains(e, "unsupported variant"));
   e = bad("inf.ply",
@@ -682,6 +687,61 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
   CHECK(contains(e, "unsupported triangle mesh input format '.abc'"));
   e = error_of([] { write_tet_mesh(tmp("x.stl"), grid_tets(1, 1)); });
   CHECK(contains(e, "unsupported tet mesh output format '.stl'"));
+}
+
+TEST_CASE("mesh_io: truncated and corrupted files give vseg::Error or a valid mesh, never a crash") {
+  // Every reader, on every prefix length of a valid file (sampled) and on random byte
+  // corruptions, must either throw vseg::Error or return a mesh whose indices are in range.
+  TriMesh ico = icosahedron();
+  TetMesh grid = grid_tets(1, 9);
+  struct Src {
+    std::string name;
+    bool tet, binary;
+    int msh_version;
+  };
+  const Src srcs[] = {{"f_b.stl", false, true, 41}, {"f_a.stl", false, false, 41}, {"f_b.ply", false, true, 41},
+                      {"f_a.ply", false, false, 41}, {"f.obj", false, false, 41},  {"f.off", false, false, 41},
+                      {"f.mesh", false, false, 41},  {"f41.msh", true, false, 41}, {"f22.msh", true, false, 22},
+                      {"ft.mesh", true, false, 41}};
+  std::mt19937 rng(1234);
+  std::size_t errors = 0, ok = 0, bad_index = 0, other = 0;
+  for (const Src& s : srcs) {
+    MeshWriteOptions o;
+    o.binary = s.binary;
+    o.msh_version = s.msh_version;
+    if (s.tet) write_tet_mesh(tmp(s.name), grid, o);
+    else write_tri_mesh(tmp(s.name), ico, o);
+    std::string full = read_file_text(tmp(s.name));
+    std::vector<std::string> variants;
+    for (int i = 0; i < 60; ++i) variants.push_back(full.substr(0, full.size() * i / 60));
+    for (int i = 0; i < 60; ++i) {
+      std::string c = full;
+      for (int k = 0; k < 3; ++k) c[rng() % c.size()] = char(rng() % 256);
+      variants.push_back(c);
+    }
+    std::string path = tmp("fuzz_" + s.name);
+    for (const std::string& v : variants) {
+      write_text(path, v);
+      try {
+        if (s.tet) {
+          TetMesh m = read_tet_mesh(path);
+          for (auto q : m.tet) bad_index += q >= m.num_points();
+        } else {
+          TriMesh m = read_tri_mesh(path);
+          for (auto q : m.tri) bad_index += q >= m.num_points();
+        }
+        ++ok;
+      } catch (const Error&) {
+        ++errors;
+      } catch (...) {
+        ++other;
+      }
+    }
+  }
+  CAPTURE(ok);
+  CHECK(errors > 0);
+  CHECK(other == 0);
+  CHECK(bad_index == 0);
 }
 
 TEST_CASE("mesh_io: invalid meshes are refused before anything is written") {

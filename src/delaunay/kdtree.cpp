@@ -7,6 +7,8 @@
 // when an axis is split again, and every o_a is a rounded difference q_a - c with c a stored
 // point coordinate, so by monotonicity of IEEE rounding D(cell) <= sq_dist(q, p) for every
 // point p of the cell, bit for bit: pruning with "D > worst" never loses an exact tie.
+// Node bounds are floats rounded outwards, so lo > hi can happen when the children touch;
+// a gap of the wrong sign is clamped to 0 (q is then inside the far slab).
 //
 // Node shape does not depend on the data: a node of `count` points splits into count/2 and
 // count - count/2, so subtree sizes (in nodes) are known before a subtree is built, every
@@ -38,6 +40,16 @@ std::uint64_t subtree_nodes(std::uint64_t count, std::uint32_t leaf) {
   if (count <= leaf) return 1;
   std::uint64_t l = count / 2;
   return 1 + subtree_nodes(l, leaf) + subtree_nodes(count - l, leaf);
+}
+
+// Float rounding towards +inf / -inf: node bounds stay on the safe side of the points.
+float float_up(double v) {
+  float f = float(v);
+  return double(f) < v ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
+float float_down(double v) {
+  float f = float(v);
+  return double(f) > v ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
 }
 
 // Subtrees with more points than this are built as separate OpenMP tasks.
@@ -74,7 +86,7 @@ struct Builder {
     for (std::size_t i = begin + 1; i < mid; ++i)
       left_max = items[i].c[ax] > left_max ? items[i].c[ax] : left_max;
     std::uint32_t right = u + 1 + std::uint32_t(subtree_nodes(mid - begin, leaf));
-    nodes[u] = Node{left_max, items[mid].c[ax], right, std::uint32_t(ax)};
+    nodes[u] = Node{float_up(left_max), float_down(items[mid].c[ax]), right, std::uint32_t(ax)};
     if (count >= TASK_MIN_POINTS) {
 #pragma omp task default(shared) firstprivate(u, begin, mid)
       build(u + 1, begin, mid);
@@ -122,15 +134,16 @@ struct NearestSearch {
       scan_leaf(n);
       return;
     }
+    __builtin_prefetch(nodes + n.a);
     int ax = int(n.b);
     double qa = ax == 0 ? q0 : (ax == 1 ? q1 : q2);
-    double dlo = qa - n.lo, dhi = qa - n.hi;
+    double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
     std::uint32_t near_c, far_c;
     double cut;
-    if (dlo + dhi < 0) {
-      near_c = u + 1; far_c = n.a; cut = dhi;
+    if (dlo + dhi < 0) {  // q nearer the left child; gap to the right one is hi - q
+      near_c = u + 1; far_c = n.a; cut = dhi < 0 ? dhi : 0.0;
     } else {
-      near_c = n.a; far_c = u + 1; cut = dlo;
+      near_c = n.a; far_c = u + 1; cut = dlo > 0 ? dlo : 0.0;
     }
     visit(near_c);
     double save = off2[ax];
@@ -185,13 +198,13 @@ struct KnnSearch {
     }
     int ax = int(n.b);
     double qa = ax == 0 ? q0 : (ax == 1 ? q1 : q2);
-    double dlo = qa - n.lo, dhi = qa - n.hi;
+    double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
     std::uint32_t near_c, far_c;
     double cut;
-    if (dlo + dhi < 0) {
-      near_c = u + 1; far_c = n.a; cut = dhi;
+    if (dlo + dhi < 0) {  // q nearer the left child; gap to the right one is hi - q
+      near_c = u + 1; far_c = n.a; cut = dhi < 0 ? dhi : 0.0;
     } else {
-      near_c = n.a; far_c = u + 1; cut = dlo;
+      near_c = n.a; far_c = u + 1; cut = dlo > 0 ? dlo : 0.0;
     }
     visit(near_c);
     double save = off2[ax];
@@ -225,13 +238,13 @@ struct RadiusSearch {
     }
     int ax = int(n.b);
     double qa = ax == 0 ? q0 : (ax == 1 ? q1 : q2);
-    double dlo = qa - n.lo, dhi = qa - n.hi;
+    double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
     std::uint32_t near_c, far_c;
     double cut;
-    if (dlo + dhi < 0) {
-      near_c = u + 1; far_c = n.a; cut = dhi;
+    if (dlo + dhi < 0) {  // q nearer the left child; gap to the right one is hi - q
+      near_c = u + 1; far_c = n.a; cut = dhi < 0 ? dhi : 0.0;
     } else {
-      near_c = n.a; far_c = u + 1; cut = dlo;
+      near_c = n.a; far_c = u + 1; cut = dlo > 0 ? dlo : 0.0;
     }
     visit(near_c);
     double save = off2[ax];
@@ -368,7 +381,7 @@ std::uint32_t KdTree::leaf_of(const double q[3]) const {
   while (!(nodes[u].b & LEAF)) {
     const Node& n = nodes[u];
     double qa = q[n.b];
-    u = (qa - n.lo) + (qa - n.hi) < 0 ? u + 1 : n.a;
+    u = (qa - double(n.lo)) + (qa - double(n.hi)) < 0 ? u + 1 : n.a;
   }
   return u;
 }
