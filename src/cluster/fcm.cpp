@@ -39,6 +39,48 @@ inline double power_m(double u, double m) {
   return std::pow(u, m);
 }
 
+// One pass over the samples: per chunk, sums of w u^m x (k * d), of w u^m (k) and J_m (1),
+// accumulated in locals and stored once into the chunk's slot. D > 0 fixes the dimension
+// at compile time (unrolled inner loops), and likewise K > 0 the class count; 0 = runtime.
+template <int D, int K>
+void fcm_pass(const SampleView& s, int k_runtime, int d_runtime, double m, const double* centers, double* partial,
+              std::size_t slot) {
+  const int d = D > 0 ? D : d_runtime;
+  const int k = K > 0 ? K : k_runtime;
+  const std::size_t chunks = sample_chunks(s.n);
+#pragma omp parallel for schedule(static) if (chunks >= kMinParallelChunks)
+  for (std::int64_t ch = 0; ch < std::int64_t(chunks); ++ch) {
+    double acc[kMaxClasses * 5 + 1];  // D <= 4 uses the stack; larger d the chunk's slot
+    double* a = (D > 0) ? acc : &partial[std::size_t(ch) * slot];
+    static_assert(kMaxClasses * 5 + 1 >= kMaxClasses * (4 + 1) + 1);
+    std::fill(a, a + slot, 0.0);
+    double d2[kMaxClasses], u[kMaxClasses];
+    const std::size_t end = std::min(s.n, std::size_t(ch + 1) * kSampleChunk);
+    for (std::size_t i = std::size_t(ch) * kSampleChunk; i < end; ++i) {
+      const double* x = s.row(i);
+      for (int c = 0; c < k; ++c) {
+        double sum = 0;
+        for (int q = 0; q < d; ++q) {
+          double t = x[q] - centers[c * d + q];
+          sum += t * t;
+        }
+        d2[c] = sum;
+      }
+      memberships(d2, k, m, u);
+      const double w = s.weight(i);
+      double j = 0;
+      for (int c = 0; c < k; ++c) {
+        double um = w * power_m(u[c], m);
+        a[std::size_t(k * d + c)] += um;
+        j += um * d2[c];
+        for (int q = 0; q < d; ++q) a[c * d + q] += um * x[q];
+      }
+      a[slot - 1] += j;
+    }
+    if (D > 0) std::copy(a, a + slot, &partial[std::size_t(ch) * slot]);
+  }
+}
+
 }  // namespace
 
 FcmResult fcm(const SampleView& s, int k, const FcmOptions& opt) {
@@ -66,40 +108,22 @@ FcmResult fcm_from(const SampleView& s, std::vector<double> centers, const FcmOp
   const std::size_t chunks = sample_chunks(s.n);
   const std::size_t slot = std::size_t(k) * std::size_t(d + 1) + 1;  // sum u^m x (k*d), sum u^m (k), J
   std::vector<double> partial(chunks * slot);
+  // the pass specialised for the common small dimensions and class counts
+  using Pass = void (*)(const SampleView&, int, int, double, const double*, double*, std::size_t);
+  static constexpr Pass kPasses[5][5] = {
+      {fcm_pass<0, 0>, fcm_pass<0, 0>, fcm_pass<0, 2>, fcm_pass<0, 3>, fcm_pass<0, 4>},
+      {fcm_pass<1, 0>, fcm_pass<1, 0>, fcm_pass<1, 2>, fcm_pass<1, 3>, fcm_pass<1, 4>},
+      {fcm_pass<2, 0>, fcm_pass<2, 0>, fcm_pass<2, 2>, fcm_pass<2, 3>, fcm_pass<2, 4>},
+      {fcm_pass<3, 0>, fcm_pass<3, 0>, fcm_pass<3, 2>, fcm_pass<3, 3>, fcm_pass<3, 4>},
+      {fcm_pass<4, 0>, fcm_pass<4, 0>, fcm_pass<4, 2>, fcm_pass<4, 3>, fcm_pass<4, 4>}};
+  const Pass pass = kPasses[d <= 4 ? d : 0][k <= 4 ? k : 0];
   for (int it = 0; it < opt.max_iter; ++it) {
-    std::fill(partial.begin(), partial.end(), 0.0);
-#pragma omp parallel for schedule(static) if (chunks >= kMinParallelChunks)
-    for (std::int64_t ch = 0; ch < std::int64_t(chunks); ++ch) {
-      double* acc = &partial[std::size_t(ch) * slot];
-      double* acc_w = acc + std::size_t(k) * std::size_t(d);
-      double* acc_j = acc_w + k;
-      double d2[kMaxClasses], u[kMaxClasses];
-      const std::size_t end = std::min(s.n, std::size_t(ch + 1) * kSampleChunk);
-      for (std::size_t i = std::size_t(ch) * kSampleChunk; i < end; ++i) {
-        const double* x = s.row(i);
-        for (int c = 0; c < k; ++c) {
-          double sum = 0;
-          for (int a = 0; a < d; ++a) {
-            double t = x[a] - centers[std::size_t(c * d + a)];
-            sum += t * t;
-          }
-          d2[c] = sum;
-        }
-        memberships(d2, k, opt.m, u);
-        const double w = s.weight(i);
-        for (int c = 0; c < k; ++c) {
-          double um = w * power_m(u[c], opt.m);
-          acc_w[c] += um;
-          *acc_j += um * d2[c];
-          for (int a = 0; a < d; ++a) acc[c * d + a] += um * x[a];
-        }
-      }
-    }
+    pass(s, k, d, opt.m, centers.data(), partial.data(), slot);
     // chunk sums in chunk order: the same result for every thread count
     std::vector<double> total(slot, 0.0);
     for (std::size_t ch = 0; ch < chunks; ++ch)
       for (std::size_t q = 0; q < slot; ++q) total[q] += partial[ch * slot + q];
-    r.objective.push_back(total[std::size_t(k) * std::size_t(d + 1)]);  // J of this pass
+    r.objective.push_back(total[slot - 1]);  // J of this pass
     double move = 0;
     for (int c = 0; c < k; ++c) {
       double wsum = total[std::size_t(k * d + c)];
