@@ -287,8 +287,8 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
         const bool a = inside(b[i], iso);
         auto place = [&](std::int64_t i2, std::int64_t j2, std::int64_t s2) {
           if (write) {
-            float a = at(i, j, s), c = at(i2, j2, s2);
-            double t = double(iso - a) / double(c - a);
+            float va = at(i, j, s), vb = at(i2, j2, s2);
+            double t = double(iso - va) / double(vb - va);
             if (!(t >= 0)) t = 0;  // guards NaN and round-off
             if (t > 1) t = 1;
             Vec3 q{i + t * double(i2 - i), j + t * double(j2 - j), s + t * double(s2 - s)};
