@@ -1,0 +1,150 @@
+// Exact geometric predicates: orient3d and insphere, with simulation of simplicity.
+//
+// Written from Shewchuk, "Adaptive precision floating-point arithmetic and fast robust
+// geometric predicates" (DCG 18, 1997). Points are const double[3] (x, y, z).
+//
+//   orient3d(a, b, c, d) = det [ b - a ; c - a ; d - a ]   (rows)
+//     > 0  d lies on the positive side of the plane a b c (right-hand rule: a b c counter-
+//          clockwise seen from d), i.e. (a, b, c, d) is a positively oriented tet;
+//     = 0  coplanar;  < 0 the other side.   (This is MINUS Shewchuk's orient3d.)
+//
+//   insphere(a, b, c, d, e) for positively oriented (a, b, c, d):
+//     > 0  e strictly inside the circumsphere;  = 0 on it;  < 0 outside.
+//     Value: -D,  D = det [ p - e , |p - e|^2 ]_{p = a,b,c,d}  (4x4)
+//               = det [ x y z (x^2+y^2+z^2) 1 ]_{a..e}          (5x5, lifted points).
+//
+// Evaluation in stages; each returns as soon as the sign is certain:
+//   A  floating-point determinant of the rounded differences with the a-priori bound
+//      |error| <= B * permanent (Shewchuk's errboundA: 7 eps + 56 eps^2 for orient3d,
+//      16 eps + 224 eps^2 for insphere, eps = 2^-53). Inline; almost every call ends here.
+//   B  the differences were exact (all two_diff tails zero, e.g. integer or grid input):
+//      the determinant of those doubles in expansion arithmetic: exact, short expansions.
+//   C  otherwise: the determinant of the original coordinates in expansion arithmetic
+//      (orient3d: <= 96 terms, insphere: <= 5760), exact for every double input.
+//   orient3d_exact / insphere_exact are stage C alone: the slow, obviously-exact twins.
+//
+// Simulation of simplicity (insphere_sos). Lift each point p_k to height
+// w_k = |p_k|^2 + eps_k with symbolic eps_k > 0, eps_k >> eps_j whenever id_k > id_j.
+// D is linear in the lift column, so expanding it along that column,
+//   D(eps) = D + sum_k eps_k C_k,   C_k = (-1)^(k+1) orient3d(the other four, in order)
+// (k = 1..5 for a..e; derivation in docs/tet_mesh.md). When D = 0 exactly, the sign of
+// D(eps) is the sign of the first non-zero C_k taken by decreasing vertex id. For a
+// non-flat tet (a, b, c, d), C_5 = orient3d(a,b,c,d) != 0, so the result is never 0: the
+// triangulation built with it is the (unique) Delaunay triangulation of the perturbed
+// lifted points, i.e. a regular triangulation with infinitesimal weights, whatever the
+// insertion order. Positions are not perturbed: orient3d needs no perturbation, and the
+// Bowyer-Watson cavity never produces a flat tet (see docs/tet_mesh.md, "Why no flat tets").
+//
+// Counters: with -DVSEG_PREDICATE_COUNTERS=ON (CMake option) every call and every filter
+// failure is counted in predicate_counters() (relaxed atomics); otherwise they cost nothing.
+#pragma once
+#include <cmath>
+#include <cstdint>
+
+namespace vseg {
+
+struct PredicateCounters {
+  std::uint64_t orient3d_calls = 0, orient3d_exact = 0;  // exact = filter (stage A) failed
+  std::uint64_t insphere_calls = 0, insphere_exact = 0;
+  std::uint64_t insphere_zero = 0;  // exact zeros resolved by simulation of simplicity
+};
+PredicateCounters predicate_counters();
+void reset_predicate_counters();
+// true when the library was compiled with VSEG_PREDICATE_COUNTERS.
+bool predicate_counters_enabled();
+
+namespace detail {
+double orient3d_adapt(const double* a, const double* b, const double* c, const double* d);
+double insphere_adapt(const double* a, const double* b, const double* c, const double* d, const double* e);
+void count_orient3d(bool exact);
+void count_insphere(bool exact);
+inline constexpr double kEps = 1.1102230246251565e-16;  // 2^-53
+inline constexpr double kOrientBoundA = (7.0 + 56.0 * kEps) * kEps;
+inline constexpr double kInsphereBoundA = (16.0 + 224.0 * kEps) * kEps;
+}  // namespace detail
+
+// Sign-exact orient3d: the returned value has the sign of the exact determinant (its
+// magnitude is an approximation).
+inline double orient3d(const double* a, const double* b, const double* c, const double* d) {
+  const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+  const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+  const double wx = d[0] - a[0], wy = d[1] - a[1], wz = d[2] - a[2];
+  // Expansion along the z column: u_z (v x w)_z-minor + v_z (w x u) + w_z (u x v).
+  const double vw1 = vx * wy, vw2 = vy * wx;
+  const double wu1 = wx * uy, wu2 = wy * ux;
+  const double uv1 = ux * vy, uv2 = uy * vx;
+  const double det = uz * (vw1 - vw2) + vz * (wu1 - wu2) + wz * (uv1 - uv2);
+  const double permanent = (std::fabs(vw1) + std::fabs(vw2)) * std::fabs(uz) +
+                           (std::fabs(wu1) + std::fabs(wu2)) * std::fabs(vz) +
+                           (std::fabs(uv1) + std::fabs(uv2)) * std::fabs(wz);
+  const double bound = detail::kOrientBoundA * permanent;
+  if (det > bound || -det > bound) {
+#ifdef VSEG_PREDICATE_COUNTERS
+    detail::count_orient3d(false);
+#endif
+    return det;
+  }
+#ifdef VSEG_PREDICATE_COUNTERS
+  detail::count_orient3d(true);
+#endif
+  return detail::orient3d_adapt(a, b, c, d);
+}
+
+// Sign-exact insphere (see the header comment for the sign convention).
+inline double insphere(const double* a, const double* b, const double* c, const double* d, const double* e) {
+  const double ax = a[0] - e[0], ay = a[1] - e[1], az = a[2] - e[2];
+  const double bx = b[0] - e[0], by = b[1] - e[1], bz = b[2] - e[2];
+  const double cx = c[0] - e[0], cy = c[1] - e[1], cz = c[2] - e[2];
+  const double dx = d[0] - e[0], dy = d[1] - e[1], dz = d[2] - e[2];
+  // 2x2 minors of the x, y columns: m_pq = p_x q_y - q_x p_y.
+  const double ab1 = ax * by, ab2 = bx * ay, ab = ab1 - ab2;
+  const double ac1 = ax * cy, ac2 = cx * ay, ac = ac1 - ac2;
+  const double ad1 = ax * dy, ad2 = dx * ay, ad = ad1 - ad2;
+  const double bc1 = bx * cy, bc2 = cx * by, bc = bc1 - bc2;
+  const double bd1 = bx * dy, bd2 = dx * by, bd = bd1 - bd2;
+  const double cd1 = cx * dy, cd2 = dx * cy, cd = cd1 - cd2;
+  // 3x3 minors M(p,q,r) = p_z m_qr - q_z m_pr + r_z m_pq.
+  const double abc = az * bc - bz * ac + cz * ab;
+  const double abd = az * bd - bz * ad + dz * ab;
+  const double acd = az * cd - cz * ad + dz * ac;
+  const double bcd = bz * cd - cz * bd + dz * bc;
+  const double la = ax * ax + ay * ay + az * az;
+  const double lb = bx * bx + by * by + bz * bz;
+  const double lc = cx * cx + cy * cy + cz * cz;
+  const double ld = dx * dx + dy * dy + dz * dz;
+  // D expanded along the lift column, paired as (d, c) + (b, a).
+  const double det = (ld * abc - lc * abd) + (lb * acd - la * bcd);
+  const double pab = std::fabs(ab1) + std::fabs(ab2), pac = std::fabs(ac1) + std::fabs(ac2);
+  const double pad = std::fabs(ad1) + std::fabs(ad2), pbc = std::fabs(bc1) + std::fabs(bc2);
+  const double pbd = std::fabs(bd1) + std::fabs(bd2), pcd = std::fabs(cd1) + std::fabs(cd2);
+  const double faz = std::fabs(az), fbz = std::fabs(bz), fcz = std::fabs(cz), fdz = std::fabs(dz);
+  const double permanent = ld * (faz * pbc + fbz * pac + fcz * pab) + lc * (faz * pbd + fbz * pad + fdz * pab) +
+                           lb * (faz * pcd + fcz * pad + fdz * pac) + la * (fbz * pcd + fcz * pbd + fdz * pbc);
+  const double bound = detail::kInsphereBoundA * permanent;
+  if (det > bound || -det > bound) {
+#ifdef VSEG_PREDICATE_COUNTERS
+    detail::count_insphere(false);
+#endif
+    return -det;
+  }
+#ifdef VSEG_PREDICATE_COUNTERS
+  detail::count_insphere(true);
+#endif
+  return detail::insphere_adapt(a, b, c, d, e);
+}
+
+// insphere with simulation of simplicity by vertex id (ids distinct). Returns +1 or -1,
+// and 0 only if all five points are coplanar (never for a non-flat tet a b c d).
+int insphere_sos(const double* a, const double* b, const double* c, const double* d, const double* e,
+                 std::uint32_t ia, std::uint32_t ib, std::uint32_t ic, std::uint32_t id, std::uint32_t ie);
+
+// The stage-C-only twins (slow, exact from the original coordinates). Return -1, 0, +1.
+int orient3d_exact(const double* a, const double* b, const double* c, const double* d);
+int insphere_exact(const double* a, const double* b, const double* c, const double* d, const double* e);
+
+// Exact collinearity of three points (all three 2-D projections have zero orient2d).
+bool collinear_exact(const double* a, const double* b, const double* c);
+
+inline int sign_of(double v) { return (v > 0) - (v < 0); }
+
+}  // namespace vseg

@@ -1,0 +1,38 @@
+// Spatial sort for incremental Delaunay insertion: BRIO rounds along a Hilbert curve.
+//
+// Biased randomized insertion order (Amenta, Choi, Rote 2003): the points are shuffled,
+// then split into rounds of doubling size (the last round holds the last half, the one
+// before it a quarter, ...; the first round at most `min_round` points). Each round is
+// ordered along a 3-D Hilbert curve so that consecutive insertions are close in space
+// (short walks, warm caches) while the rounds keep the randomness that bounds the
+// expected work.
+//
+// Hilbert order: coordinates are quantised on a 2^L grid over the bounding box of all
+// points (L per round, so that the grid has about 8 cells per point, 2 <= L <= 21) and
+// sorted by the index of their cell along the curve (Skilling's transpose form of the
+// Hilbert index, 3L bits), ties by position in the shuffled sequence. The sort is an LSD
+// radix sort, so the whole order is a deterministic function of (points, ids, seed).
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace vseg {
+
+struct SpatialSortOptions {
+  std::uint64_t seed = 0x5eed5eedULL;  // shuffle seed
+  std::size_t min_round = 1000;        // rounds stop halving below this size
+  bool brio = true;                    // false: a single Hilbert-sorted round, no shuffle
+};
+
+// Reorders ids[0..n) (indices into xyz, 3 doubles per point) into insertion order.
+void brio_sort(const double* xyz, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options = {});
+
+// Sorts ids[first, last) along the Hilbert curve of a 2^bits grid over [lo, hi]^3.
+void hilbert_sort(const double* xyz, std::uint32_t* first, std::uint32_t* last, const double lo[3],
+                  const double hi[3], int bits);
+
+// Index of cell (x, y, z), each coordinate < 2^bits, along the 3-D Hilbert curve (3*bits bits).
+std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits);
+
+}  // namespace vseg

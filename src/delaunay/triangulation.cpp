@@ -1,0 +1,254 @@
+// Triangulation: construction (initial tet, batches), adjacency queries and TetMesh export.
+// Insertion of one vertex is in insert.cpp, relocation in relocate.cpp.
+#include "delaunay/triangulation.hpp"
+
+#include <algorithm>
+#include <array>
+
+#include "core/error.hpp"
+#include "core/report.hpp"
+#include "delaunay/predicates.hpp"
+#include "delaunay/spatial_sort.hpp"
+
+namespace vseg {
+
+Triangulation::Triangulation(const Points& points) { insert_points(points); }
+
+std::vector<Duplicate> Triangulation::insert_points(const Points& batch) {
+  std::vector<double> packed(3 * batch.size());
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    packed[3 * i] = batch.x[i];
+    packed[3 * i + 1] = batch.y[i];
+    packed[3 * i + 2] = batch.z[i];
+  }
+  return insert_points(packed);
+}
+
+std::vector<Duplicate> Triangulation::insert_points(const std::vector<double>& batch_xyz) {
+  if (batch_xyz.size() % 3 != 0) throw Error("delaunay: insert_points: coordinate count is not a multiple of 3");
+  const std::size_t first = num_vertices(), n = batch_xyz.size() / 3;
+  if (first + n >= std::size_t(DEAD)) throw Error("delaunay: too many vertices for 32-bit ids");
+  for (double c : batch_xyz)
+    if (!std::isfinite(c)) throw Error("delaunay: insert_points: a coordinate is not finite");
+  xyz.insert(xyz.end(), batch_xyz.begin(), batch_xyz.end());
+  vertex_tet.resize(first + n, NO_TET);
+  // Expected size: about 6.6 tets per vertex for uniform points (plus the hull); reserving
+  // avoids the transient 2x of vector growth at the peak.
+  const std::size_t expect = std::size_t(6.7 * double(first + n)) + 1024;
+  if (tet_v.capacity() < 4 * expect) {
+    tet_v.reserve(4 * expect);
+    tet_adj.reserve(4 * expect);
+    stamp.reserve(expect);
+  }
+  const double t0 = wall_seconds();
+  std::vector<VertexId> ids(n);
+  for (std::size_t i = 0; i < n; ++i) ids[i] = VertexId(first + i);
+  if (num_slots() == 0) {
+    // No triangulation yet: earlier points that could not form a tet join this batch.
+    std::vector<VertexId> pending;
+    for (std::size_t v = 0; v < first; ++v)
+      if (vertex_tet[v] == NO_TET) pending.push_back(VertexId(v));
+    duplicates_.clear();
+    ids.insert(ids.begin(), pending.begin(), pending.end());
+  }
+  brio_sort(xyz.data(), ids);
+  times.sort += wall_seconds() - t0;
+  std::vector<Duplicate> dups;
+  insert_ids(ids, dups);
+  duplicates_.insert(duplicates_.end(), dups.begin(), dups.end());
+  return dups;
+}
+
+void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups) {
+  if (ids.empty()) return;
+  if (num_slots() == 0 && !build_initial_tet(ids))
+    throw Error("delaunay: the " + std::to_string(num_vertices()) +
+                " points are coplanar (or fewer than 4 distinct): no 3-D triangulation");
+  const double w0 = wall_seconds();
+  cycles_[0] = cycles_[1] = cycles_[2] = 0;
+  for (VertexId v : ids) {
+    if (vertex_tet[v] != NO_TET) continue;  // a corner of the initial tet
+    const VertexId u = insert_vertex(v);
+    if (u != GHOST) dups.push_back({v, u});
+  }
+  const double wall = wall_seconds() - w0;
+  const double total = double(cycles_[0] + cycles_[1] + cycles_[2]);
+  if (total > 0) {
+    times.locate += wall * double(cycles_[0]) / total;
+    times.cavity += wall * double(cycles_[1]) / total;
+    times.fill += wall * double(cycles_[2]) / total;
+  }
+}
+
+void Triangulation::clear_tets() {
+  tet_v.clear();
+  tet_adj.clear();
+  stamp.clear();
+  free_tets.clear();
+  std::fill(vertex_tet.begin(), vertex_tet.end(), NO_TET);
+  stamp_base_ = 0;
+  last_tet_ = NO_TET;
+}
+
+// Finds the first four affinely independent points in insertion order and builds the tet
+// (a, b, c, d), orient3d > 0, closed by four ghost tets on its outward faces.
+bool Triangulation::build_initial_tet(std::vector<VertexId>& ids) {
+  const std::size_t n = ids.size();
+  std::size_t k1 = 1, k2, k3;
+  const double* a = point(ids[0]);
+  auto same = [](const double* p, const double* q) { return p[0] == q[0] && p[1] == q[1] && p[2] == q[2]; };
+  while (k1 < n && same(point(ids[k1]), a)) ++k1;
+  if (k1 >= n) return false;
+  for (k2 = k1 + 1; k2 < n && collinear_exact(a, point(ids[k1]), point(ids[k2])); ++k2) {
+  }
+  if (k2 >= n) return false;
+  double o = 0;
+  for (k3 = k2 + 1; k3 < n; ++k3) {
+    o = orient3d(a, point(ids[k1]), point(ids[k2]), point(ids[k3]));
+    if (o != 0) break;
+  }
+  if (k3 >= n) return false;
+  std::array<VertexId, 4> v = {ids[0], ids[k1], ids[k2], ids[k3]};
+  if (o < 0) std::swap(v[1], v[2]);
+  clear_tets();
+  // Outward faces of a positive tet, counter-clockwise seen from outside (face f omits v_f).
+  static const int face[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+  for (int t = 0; t < 5; ++t) new_tet();
+  for (int i = 0; i < 4; ++i) tet_v[i] = v[i];
+  for (int f = 0; f < 4; ++f) {
+    const TetId g = TetId(1 + f);
+    for (int i = 0; i < 3; ++i) tet_v[4 * g + i] = v[face[f][i]];
+    tet_v[4 * g + 3] = GHOST;
+  }
+  // Link the five tets by matching the vertex sets of their faces (25 pairs, once).
+  for (TetId t = 0; t < 5; ++t)
+    for (std::uint32_t f = 0; f < 4; ++f) {
+      std::array<VertexId, 3> key{};
+      for (std::uint32_t k = 0, m = 0; k < 4; ++k)
+        if (k != f) key[m++] = tet_v[4 * t + k];
+      std::sort(key.begin(), key.end());
+      for (TetId u = 0; u < 5; ++u) {
+        if (u == t) continue;
+        for (std::uint32_t g = 0; g < 4; ++g) {
+          std::array<VertexId, 3> other{};
+          for (std::uint32_t k = 0, m = 0; k < 4; ++k)
+            if (k != g) other[m++] = tet_v[4 * u + k];
+          std::sort(other.begin(), other.end());
+          if (other == key) tet_adj[4 * t + f] = 4 * u + g;
+        }
+      }
+    }
+  for (VertexId x : v) vertex_tet[x] = 0;
+  last_tet_ = 0;
+  return true;
+}
+
+TetId Triangulation::live_finite_tet() const {
+  if (last_tet_ != NO_TET && last_tet_ < num_slots() && is_live(last_tet_)) {
+    if (!is_ghost(last_tet_)) return last_tet_;
+    return tet_adj[4 * std::size_t(last_tet_) + 3] >> 2;
+  }
+  for (TetId t = 0; t < num_slots(); ++t)
+    if (is_live(t) && !is_ghost(t)) return t;
+  return NO_TET;
+}
+
+std::size_t Triangulation::num_inserted() const {
+  std::size_t n = 0;
+  for (TetId t : vertex_tet) n += t != NO_TET;
+  return n;
+}
+
+std::size_t Triangulation::num_tets() const {
+  std::size_t n = 0;
+  for (TetId t = 0; t < num_slots(); ++t) n += is_live(t) && !is_ghost(t);
+  return n;
+}
+
+std::size_t Triangulation::num_ghost_tets() const {
+  std::size_t n = 0;
+  for (TetId t = 0; t < num_slots(); ++t) n += is_live(t) && is_ghost(t);
+  return n;
+}
+
+// Breadth-first search over the tets around v, crossing only faces that contain v.
+void Triangulation::incident_tets(VertexId v, std::vector<TetId>& out) const {
+  out.clear();
+  if (v >= vertex_tet.size() || vertex_tet[v] == NO_TET) return;
+  out.push_back(vertex_tet[v]);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const TetId t = out[i];
+    for (std::uint32_t f = 0; f < 4; ++f) {
+      if (tet_v[4 * std::size_t(t) + f] == v) continue;  // the face opposite v
+      const TetId n = tet_adj[4 * std::size_t(t) + f] >> 2;
+      if (std::find(out.begin(), out.end(), n) == out.end()) out.push_back(n);
+    }
+  }
+}
+
+std::vector<TetId> Triangulation::incident_tets(VertexId v) const {
+  std::vector<TetId> out;
+  incident_tets(v, out);
+  return out;
+}
+
+std::vector<VertexId> Triangulation::vertex_ring(VertexId v) const {
+  std::vector<TetId> tets;
+  incident_tets(v, tets);
+  std::vector<VertexId> ring;
+  for (TetId t : tets)
+    for (int k = 0; k < 4; ++k) {
+      const VertexId u = tet_v[4 * std::size_t(t) + k];
+      if (u != v && u != GHOST) ring.push_back(u);
+    }
+  std::sort(ring.begin(), ring.end());
+  ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+  return ring;
+}
+
+std::vector<std::pair<VertexId, VertexId>> Triangulation::edges() const {
+  std::vector<std::pair<VertexId, VertexId>> out;
+  std::vector<TetId> tets;
+  std::vector<VertexId> ring;
+  for (VertexId v = 0; v < num_vertices(); ++v) {
+    incident_tets(v, tets);
+    ring.clear();
+    for (TetId t : tets)
+      for (int k = 0; k < 4; ++k) {
+        const VertexId u = tet_v[4 * std::size_t(t) + k];
+        if (u > v && u != GHOST) ring.push_back(u);
+      }
+    std::sort(ring.begin(), ring.end());
+    ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+    for (VertexId u : ring) out.emplace_back(v, u);
+  }
+  return out;
+}
+
+std::vector<VertexId> Triangulation::hull_faces() const {
+  std::vector<VertexId> out;
+  for (TetId t = 0; t < num_slots(); ++t)
+    if (is_live(t) && is_ghost(t))
+      for (int k = 0; k < 3; ++k) out.push_back(tet_v[4 * std::size_t(t) + k]);
+  return out;
+}
+
+TetMesh Triangulation::to_tet_mesh(std::vector<VertexId>* vertex_of_point) const {
+  TetMesh mesh;
+  std::vector<std::uint32_t> index(num_vertices(), ~0u);
+  if (vertex_of_point) vertex_of_point->clear();
+  std::uint32_t n = 0;
+  for (VertexId v = 0; v < num_vertices(); ++v) {
+    if (vertex_tet[v] == NO_TET) continue;
+    index[v] = n++;
+    mesh.points.push_back({xyz[3 * std::size_t(v)], xyz[3 * std::size_t(v) + 1], xyz[3 * std::size_t(v) + 2]});
+    if (vertex_of_point) vertex_of_point->push_back(v);
+  }
+  mesh.tet.reserve(4 * num_tets());
+  for (TetId t = 0; t < num_slots(); ++t)
+    if (is_live(t) && !is_ghost(t))
+      for (int k = 0; k < 4; ++k) mesh.tet.push_back(index[tet_v[4 * std::size_t(t) + k]]);
+  return mesh;
+}
+
+}  // namespace vseg

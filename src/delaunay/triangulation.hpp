@@ -1,0 +1,173 @@
+// Triangulation: the 3-D Delaunay triangulation of a point set, over flat arrays.
+//
+// Layout (docs/tet_mesh.md has the pictures):
+//   xyz[3v + 0..2]     #V vertex coordinates (mm), packed per vertex: every predicate reads
+//                      all three coordinates of a vertex together, so one cache line serves
+//                      a vertex instead of three (STYLE: "SoA is not dogma").
+//   tet_v[4t + i]      #T slots x 4 vertex ids. A finite tet is positively oriented:
+//                      orient3d(v0, v1, v2, v3) > 0. The ghost vertex GHOST closes the
+//                      convex hull: every hull triangle (a, b, c), counter-clockwise seen from
+//                      outside, is face 3 of a ghost tet (a, b, c, GHOST); GHOST is always
+//                      at corner 3. A free slot has tet_v[4t] == DEAD.
+//   tet_adj[4t + f]    FaceRef 4t' + f' of the same triangle seen from the neighbour t'
+//                      (face f is the triangle opposite corner f), so the neighbour's
+//                      opposite corner is known without search: tet_adj[tet_adj[r]] == r.
+//   stamp[t]           cavity marks; an insertion uses two fresh values, so marks are never
+//                      cleared (stamp == base: in the cavity, base + 1: tested, outside).
+//   vertex_tet[v]      one live tet incident to v; NO_TET if v is not in the triangulation
+//                      (a duplicate, or not inserted yet).
+//   free_tets          slots freed by cavities that shrank, reused first.
+// Vertex ids are the indices of the input points, in input order; batches append ids.
+// Limits: FaceRef = 4t + f caps the triangulation at 2^30 - 1 tet slots.
+//
+// Construction is Bowyer-Watson insertion in BRIO/Hilbert order (spatial_sort.hpp):
+//   locate_point  visibility walk from the last created tet, random first face per step
+//                 (the stochastic walk, which cannot cycle);
+//   find_cavity   breadth-first search of the tets whose circumsphere contains the point
+//                 (insphere with simulation of simplicity by vertex id); a ghost tet
+//                 (a,b,c,G) conflicts iff the point is strictly above a b c, or on its plane
+//                 and in conflict with the finite tet behind a b c;
+//   fill_cavity   one new tet per cavity boundary face, neighbours across the new faces
+//                 matched through a per-cavity edge hash (all new faces contain the point).
+// The result is the Delaunay triangulation of the symbolically perturbed point set: unique,
+// independent of insertion order and batching, never a flat tet (predicates.hpp).
+//
+// Threading: one Triangulation is used by one thread at a time; const queries may run
+// concurrently with each other.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/mesh.hpp"
+
+namespace vseg {
+
+using VertexId = std::uint32_t;  // index into xyz / 3
+using TetId = std::uint32_t;     // index into tet_v / 4
+using FaceRef = std::uint32_t;   // 4 t + f: face f of tet t (opposite corner f)
+inline constexpr VertexId GHOST = ~VertexId(0);  // the infinite vertex, always at corner 3
+inline constexpr VertexId DEAD = ~VertexId(0) - 1;  // tet_v[4t] of a free slot
+inline constexpr TetId NO_TET = ~TetId(0);
+
+// Accumulated cost of the insertion phases. Cycle counts per phase are apportioned to the
+// wall time of each batch, so the four numbers add up to the insertion time.
+struct DelaunayTimes {
+  double sort = 0, locate = 0, cavity = 0, fill = 0;  // seconds
+  std::uint64_t inserted = 0;      // vertices inserted
+  std::uint64_t walk_steps = 0;    // tets visited by locate_point
+  std::uint64_t cavity_tets = 0;   // tets removed by cavities
+};
+
+struct Duplicate {
+  VertexId vertex;    // the id that was not inserted
+  VertexId existing;  // the inserted vertex with exactly the same coordinates
+};
+
+enum class RelocateMethod { Auto, Rebuild, Local };
+struct RelocateResult {
+  RelocateMethod used = RelocateMethod::Rebuild;
+  std::vector<Duplicate> duplicates;  // moved vertices that landed on another vertex
+};
+
+class Triangulation {
+ public:
+  Triangulation() = default;
+  // Bulk construction; throws vseg::Error when the points are all coplanar (no 3-D tet).
+  explicit Triangulation(const Points& points);
+
+  // Appends the batch (ids num_vertices() ...) and inserts it. Returns the duplicates found
+  // in this batch (also appended to duplicates()). On an empty triangulation this is the
+  // bulk construction.
+  std::vector<Duplicate> insert_points(const Points& batch);
+  // Same, from packed coordinates (3 per point).
+  std::vector<Duplicate> insert_points(const std::vector<double>& batch_xyz);
+
+  // Moves vertices ids[i] to new_xyz[3i .. 3i+2] and restores the Delaunay property:
+  // Rebuild constructs from scratch; Local removes each moved vertex (re-triangulating its
+  // ball by the Delaunay triangulation of its link) and re-inserts it; Auto picks Local when
+  // fewer than local_fraction of the vertices move. Throws vseg::Error on bad ids.
+  RelocateResult relocate(const std::vector<VertexId>& ids, const std::vector<double>& new_xyz,
+                          RelocateMethod method = RelocateMethod::Auto, double local_fraction = 0.05);
+
+  // ---- sizes and state ------------------------------------------------------------
+  std::size_t num_vertices() const { return xyz.size() / 3; }  // all ids, duplicates included
+  std::size_t num_inserted() const;                             // vertices in the triangulation
+  std::size_t num_slots() const { return tet_v.size() / 4; }
+  std::size_t num_tets() const;        // live finite tets
+  std::size_t num_ghost_tets() const;  // = number of hull triangles
+  bool is_live(TetId t) const { return tet_v[4 * std::size_t(t)] != DEAD; }
+  bool is_ghost(TetId t) const { return tet_v[4 * std::size_t(t) + 3] == GHOST; }
+  const double* point(VertexId v) const { return &xyz[3 * std::size_t(v)]; }
+  bool is_inserted(VertexId v) const { return vertex_tet[v] != NO_TET; }
+  const std::vector<Duplicate>& duplicates() const { return duplicates_; }
+
+  // ---- queries -----------------------------------------------------------------------
+  // Every live tet (finite and ghost) with v as a corner; empty if v is not inserted.
+  void incident_tets(VertexId v, std::vector<TetId>& out) const;
+  std::vector<TetId> incident_tets(VertexId v) const;
+  // The finite vertices sharing an edge with v, sorted by id.
+  std::vector<VertexId> vertex_ring(VertexId v) const;
+  // Every finite edge once as (a, b) with a < b, sorted.
+  std::vector<std::pair<VertexId, VertexId>> edges() const;
+  // Hull triangles, 3 vertex ids each, counter-clockwise seen from outside (#H x 3).
+  std::vector<VertexId> hull_faces() const;
+  // The finite tets as a TetMesh over the inserted vertices (in id order). If
+  // vertex_of_point is given it receives, for each mesh point, its vertex id.
+  TetMesh to_tet_mesh(std::vector<VertexId>* vertex_of_point = nullptr) const;
+
+  // True iff vertex q is in conflict with live tet t (the Bowyer-Watson criterion above).
+  bool in_conflict(TetId t, VertexId q) const;
+
+  // ---- data (read freely; modify only through the methods) ---------------------------
+  std::vector<double> xyz;
+  std::vector<VertexId> tet_v;
+  std::vector<FaceRef> tet_adj;
+  std::vector<std::uint32_t> stamp;
+  std::vector<TetId> vertex_tet;
+  std::vector<TetId> free_tets;
+  // Ids used by the simulation of simplicity: empty = the vertex ids themselves; a
+  // sub-triangulation (vertex removal) uses the ids of the parent triangulation.
+  std::vector<VertexId> sos_id;
+  DelaunayTimes times;
+
+ private:
+  struct BoundaryFace {
+    VertexId v[4];  // the new tet: the cavity tet with corner f replaced by the new vertex
+    FaceRef outside;
+    std::uint32_t f;
+  };
+  struct EdgeSlot {
+    std::uint64_t key;
+    FaceRef ref;
+    std::uint32_t gen;
+  };
+
+  void clear_tets();
+  void insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups);
+  bool build_initial_tet(std::vector<VertexId>& ids);
+  TetId new_tet();
+  // Returns the existing vertex equal to v, or GHOST after inserting v.
+  VertexId insert_vertex(VertexId v);
+  TetId locate_point(const double* p, TetId start);
+  void find_cavity(VertexId v, TetId start);
+  TetId fill_cavity(VertexId v);  // v: the vertex being inserted (already in boundary_)
+  void remove_vertex(VertexId v);
+  VertexId sos(VertexId v) const { return sos_id.empty() ? v : sos_id[v]; }
+  TetId live_finite_tet() const;
+
+  std::vector<Duplicate> duplicates_;
+  std::uint32_t stamp_base_ = 0;
+  std::uint32_t edge_gen_ = 0;
+  std::uint32_t rng_ = 0x9e3779b9u;
+  TetId last_tet_ = NO_TET;
+  std::uint64_t cycles_[3] = {0, 0, 0};  // locate, cavity, fill (this batch)
+  // Scratch reused by every insertion (no allocation per point once warm).
+  std::vector<TetId> cavity_;
+  std::vector<BoundaryFace> boundary_;
+  std::vector<EdgeSlot> edge_table_;
+};
+
+}  // namespace vseg
