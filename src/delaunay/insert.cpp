@@ -16,6 +16,13 @@ inline std::uint32_t xorshift(std::uint32_t& s) {
   s ^= s << 5;
   return s;
 }
+// kEdgeCorners[f][j]: the two corners of a tet other than f and j (f != j).
+constexpr std::uint32_t kEdgeCorners[4][4][2] = {
+    {{0, 0}, {2, 3}, {1, 3}, {1, 2}},
+    {{2, 3}, {0, 0}, {0, 3}, {0, 2}},
+    {{1, 3}, {0, 3}, {0, 0}, {0, 1}},
+    {{1, 2}, {0, 2}, {0, 1}, {0, 0}},
+};
 }  // namespace
 
 bool Triangulation::in_conflict(TetId t, VertexId q) const {
@@ -156,12 +163,10 @@ TetId Triangulation::fill_cavity(VertexId) {
     tet_adj[b.outside] = 4 * t + b.f;
     for (std::uint32_t j = 0; j < 4; ++j) {
       if (j == b.f) continue;
-      // the two corners other than j and b.f (GHOST, the largest id, sorts last)
-      VertexId e[2];
-      for (std::uint32_t k = 0, n = 0; k < 4; ++k)
-        if (k != j && k != b.f) e[n++] = tv[k];
-      if (e[1] < e[0]) std::swap(e[0], e[1]);
-      const std::uint64_t key = (std::uint64_t(e[0]) << 32) | e[1];
+      const std::uint32_t* e = kEdgeCorners[b.f][j];  // the two corners other than j, b.f
+      VertexId e0 = tv[e[0]], e1 = tv[e[1]];
+      if (e1 < e0) std::swap(e0, e1);  // GHOST, the largest id, sorts last
+      const std::uint64_t key = (std::uint64_t(e0) << 32) | e1;
       std::size_t h = std::size_t((key * 0x9e3779b97f4a7c15ULL) >> shift);
       for (;; h = (h + 1) & (size - 1)) {
         EdgeSlot& s = edge_table_[h];

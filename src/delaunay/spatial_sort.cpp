@@ -81,7 +81,7 @@ int bits_for(std::size_t n) {
 
 }  // namespace
 
-void hilbert_sort(const double* xyz, std::uint32_t* first, std::uint32_t* last, const double lo[3],
+void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* last, const double lo[3],
                   const double hi[3], int bits) {
   const std::size_t n = std::size_t(last - first);
   if (n < 2) return;
@@ -90,10 +90,10 @@ void hilbert_sort(const double* xyz, std::uint32_t* first, std::uint32_t* last, 
   for (int i = 0; i < 3; ++i) scale[i] = hi[i] > lo[i] ? cells / (hi[i] - lo[i]) : 0.0;
   std::vector<Keyed> keyed(n), tmp;
   for (std::size_t k = 0; k < n; ++k) {
-    const double* p = xyz + 3 * std::size_t(first[k]);
+    const std::size_t v = first[k];
     std::uint32_t c[3];
     for (int i = 0; i < 3; ++i) {
-      double q = (p[i] - lo[i]) * scale[i];
+      double q = (pts(v, i) - lo[i]) * scale[i];
       q = std::min(std::max(q, 0.0), cells);
       c[i] = std::uint32_t(q);
     }
@@ -103,7 +103,7 @@ void hilbert_sort(const double* xyz, std::uint32_t* first, std::uint32_t* last, 
   for (std::size_t k = 0; k < n; ++k) first[k] = keyed[k].id;
 }
 
-void brio_sort(const double* xyz, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options) {
+void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options) {
   const std::size_t n = ids.size();
   if (n < 2) return;
   double lo[3], hi[3];
@@ -113,11 +113,11 @@ void brio_sort(const double* xyz, std::vector<std::uint32_t>& ids, const Spatial
   }
   for (std::uint32_t v : ids)
     for (int i = 0; i < 3; ++i) {
-      lo[i] = std::min(lo[i], xyz[3 * std::size_t(v) + i]);
-      hi[i] = std::max(hi[i], xyz[3 * std::size_t(v) + i]);
+      lo[i] = std::min(lo[i], pts(v, i));
+      hi[i] = std::max(hi[i], pts(v, i));
     }
   if (!options.brio) {
-    hilbert_sort(xyz, ids.data(), ids.data() + n, lo, hi, bits_for(n));
+    hilbert_sort(pts, ids.data(), ids.data() + n, lo, hi, bits_for(n));
     return;
   }
   std::uint64_t state = options.seed;
@@ -128,10 +128,10 @@ void brio_sort(const double* xyz, std::vector<std::uint32_t>& ids, const Spatial
   std::size_t end = n;
   while (end > options.min_round) {
     const std::size_t mid = end / 2;
-    hilbert_sort(xyz, ids.data() + mid, ids.data() + end, lo, hi, bits_for(end - mid));
+    hilbert_sort(pts, ids.data() + mid, ids.data() + end, lo, hi, bits_for(end - mid));
     end = mid;
   }
-  hilbert_sort(xyz, ids.data(), ids.data() + end, lo, hi, bits_for(end));
+  hilbert_sort(pts, ids.data(), ids.data() + end, lo, hi, bits_for(end));
 }
 
 }  // namespace vseg

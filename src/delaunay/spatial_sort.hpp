@@ -25,11 +25,20 @@ struct SpatialSortOptions {
   bool brio = true;                    // false: a single Hilbert-sorted round, no shuffle
 };
 
-// Reorders ids[0..n) (indices into xyz, 3 doubles per point) into insertion order.
-void brio_sort(const double* xyz, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options = {});
+// Coordinates of point i: x[i * stride], y[i * stride], z[i * stride] (packed xyz: stride 3
+// with y = x + 1, z = x + 2; separate arrays: stride 1).
+struct PointView {
+  const double *x, *y, *z;
+  std::size_t stride;
+  static PointView packed(const double* xyz) { return {xyz, xyz + 1, xyz + 2, 3}; }
+  double operator()(std::size_t i, int c) const { return (c == 0 ? x : c == 1 ? y : z)[i * stride]; }
+};
+
+// Reorders ids[0..n) (indices of points) into insertion order.
+void brio_sort(const PointView& points, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options = {});
 
 // Sorts ids[first, last) along the Hilbert curve of a 2^bits grid over [lo, hi]^3.
-void hilbert_sort(const double* xyz, std::uint32_t* first, std::uint32_t* last, const double lo[3],
+void hilbert_sort(const PointView& points, std::uint32_t* first, std::uint32_t* last, const double lo[3],
                   const double hi[3], int bits);
 
 // Index of cell (x, y, z), each coordinate < 2^bits, along the 3-D Hilbert curve (3*bits bits).

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 
 #include "core/error.hpp"
 #include "core/report.hpp"
@@ -15,46 +16,66 @@ namespace vseg {
 Triangulation::Triangulation(const Points& points) { insert_points(points); }
 
 std::vector<Duplicate> Triangulation::insert_points(const Points& batch) {
-  std::vector<double> packed(3 * batch.size());
-  for (std::size_t i = 0; i < batch.size(); ++i) {
-    packed[3 * i] = batch.x[i];
-    packed[3 * i + 1] = batch.y[i];
-    packed[3 * i + 2] = batch.z[i];
-  }
-  return insert_points(packed);
+  return insert_batch(PointView{batch.x.data(), batch.y.data(), batch.z.data(), 1}, batch.size(), nullptr);
 }
 
 std::vector<Duplicate> Triangulation::insert_points(const std::vector<double>& batch_xyz) {
   if (batch_xyz.size() % 3 != 0) throw Error("delaunay: insert_points: coordinate count is not a multiple of 3");
-  const std::size_t first = num_vertices(), n = batch_xyz.size() / 3;
+  return insert_batch(PointView::packed(batch_xyz.data()), batch_xyz.size() / 3, nullptr);
+}
+
+std::vector<Duplicate> Triangulation::insert_batch(const PointView& batch, std::size_t n, const std::uint32_t* ids_in) {
+  const std::size_t first = num_vertices();
   if (first + n >= std::size_t(DEAD)) throw Error("delaunay: too many vertices for 32-bit ids");
-  for (double c : batch_xyz)
-    if (!std::isfinite(c)) throw Error("delaunay: insert_points: a coordinate is not finite");
-  xyz.insert(xyz.end(), batch_xyz.begin(), batch_xyz.end());
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c)
+      if (!std::isfinite(batch(i, c)))
+        throw Error("delaunay: insert_points: coordinate " + std::to_string(c) + " of point " + std::to_string(i) +
+                    " is not finite");
+  const double t0 = wall_seconds();
+  // Vertex ids in insertion order: sort the batch, then store it in that order.
+  std::vector<VertexId> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = VertexId(i);
+  brio_sort(batch, order);
+  const std::uint32_t input_base = std::uint32_t(vertex_of_input.size());
+  xyz.resize(3 * (first + n));
+  input_id.resize(first + n);
   vertex_tet.resize(first + n, NO_TET);
-  // Expected size: about 6.6 tets per vertex for uniform points (plus the hull); reserving
-  // avoids the transient 2x of vector growth at the peak.
-  const std::size_t expect = std::size_t(6.7 * double(first + n)) + 1024;
+  if (!ids_in) vertex_of_input.resize(input_base + n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t v = first + k, i = order[k];
+    for (int c = 0; c < 3; ++c) xyz[3 * v + c] = batch(i, c);
+    if (ids_in) {
+      input_id[v] = ids_in[i];
+    } else {
+      input_id[v] = input_base + std::uint32_t(i);
+      vertex_of_input[input_base + i] = VertexId(v);
+    }
+  }
+  // Expected size: about 6.75 tets per vertex for uniform points, plus the hull. Reserved
+  // pages that are never written cost no memory, so reserve generously and avoid the
+  // transient 2x copy of vector growth.
+  const std::size_t expect = std::size_t(7.5 * double(first + n)) + 1024;
   if (tet_v.capacity() < 4 * expect) {
     tet_v.reserve(4 * expect);
     tet_adj.reserve(4 * expect);
     stamp.reserve(expect);
   }
-  const double t0 = wall_seconds();
-  std::vector<VertexId> ids(n);
-  for (std::size_t i = 0; i < n; ++i) ids[i] = VertexId(first + i);
+  std::vector<VertexId> ids;
   if (num_slots() == 0) {
     // No triangulation yet: earlier points that could not form a tet join this batch.
-    std::vector<VertexId> pending;
     for (std::size_t v = 0; v < first; ++v)
-      if (vertex_tet[v] == NO_TET) pending.push_back(VertexId(v));
+      if (vertex_tet[v] == NO_TET) ids.push_back(VertexId(v));
     duplicates_.clear();
-    ids.insert(ids.begin(), pending.begin(), pending.end());
   }
-  brio_sort(xyz.data(), ids);
+  for (std::size_t k = 0; k < n; ++k) ids.push_back(VertexId(first + k));
   times.sort += wall_seconds() - t0;
   std::vector<Duplicate> dups;
   insert_ids(ids, dups);
+  for (Duplicate& d : dups) {
+    d.input = input_id[d.vertex];
+    if (!ids_in) vertex_of_input[d.input] = d.existing;
+  }
   duplicates_.insert(duplicates_.end(), dups.begin(), dups.end());
   return dups;
 }
@@ -69,7 +90,7 @@ void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate
   for (VertexId v : ids) {
     if (vertex_tet[v] != NO_TET) continue;  // a corner of the initial tet
     const VertexId u = insert_vertex(v);
-    if (u != GHOST) dups.push_back({v, u});
+    if (u != GHOST) dups.push_back({0, v, u});
   }
   const double wall = wall_seconds() - w0;
   const double total = double(cycles_[0] + cycles_[1] + cycles_[2]);

@@ -17,7 +17,15 @@
 //   vertex_tet[v]      one live tet incident to v; NO_TET if v is not in the triangulation
 //                      (a duplicate, or not inserted yet).
 //   free_tets          slots freed by cavities that shrank, reused first.
-// Vertex ids are the indices of the input points, in input order; batches append ids.
+//   input_id[v]        the index of vertex v in the caller's input (all batches concatenated);
+//   vertex_of_input[i] the vertex holding input point i (for a duplicate: the earlier vertex
+//                      at the same position).
+// Vertex ids are given in insertion order (BRIO/Hilbert order within each batch), so
+// vertices close in space are close in memory: the walk and the cavity touch few cache
+// lines (measured: 1M uniform points 8.2 s with ids in input order; see bench_delaunay).
+// A duplicate keeps its vertex id but is never inserted (is_inserted() is false).
+// The simulation of simplicity orders points by input_id, so the triangulation is the
+// same for every insertion order and batching.
 // Limits: FaceRef = 4t + f caps the triangulation at 2^30 - 1 tet slots.
 //
 // Construction is Bowyer-Watson insertion in BRIO/Hilbert order (spatial_sort.hpp):
@@ -42,6 +50,7 @@
 #include <vector>
 
 #include "core/mesh.hpp"
+#include "delaunay/spatial_sort.hpp"
 
 namespace vseg {
 
@@ -62,8 +71,9 @@ struct DelaunayTimes {
 };
 
 struct Duplicate {
-  VertexId vertex;    // the id that was not inserted
-  VertexId existing;  // the inserted vertex with exactly the same coordinates
+  std::uint32_t input;  // index of the point in the caller's input (batches concatenated)
+  VertexId vertex;      // its vertex id, not inserted
+  VertexId existing;    // the inserted vertex with exactly the same coordinates
 };
 
 enum class RelocateMethod { Auto, Rebuild, Local };
@@ -78,7 +88,8 @@ class Triangulation {
   // Bulk construction; throws vseg::Error when the points are all coplanar (no 3-D tet).
   explicit Triangulation(const Points& points);
 
-  // Appends the batch (ids num_vertices() ...) and inserts it. Returns the duplicates found
+  // Appends the batch (input ids vertex_of_input.size() ..., vertex ids num_vertices() ...)
+  // and inserts it. Returns the duplicates found
   // in this batch (also appended to duplicates()). On an empty triangulation this is the
   // bulk construction.
   std::vector<Duplicate> insert_points(const Points& batch);
@@ -128,9 +139,8 @@ class Triangulation {
   std::vector<std::uint32_t> stamp;
   std::vector<TetId> vertex_tet;
   std::vector<TetId> free_tets;
-  // Ids used by the simulation of simplicity: empty = the vertex ids themselves; a
-  // sub-triangulation (vertex removal) uses the ids of the parent triangulation.
-  std::vector<VertexId> sos_id;
+  std::vector<std::uint32_t> input_id;       // #V; also the order of the symbolic perturbation
+  std::vector<VertexId> vertex_of_input;     // #inputs
   DelaunayTimes times;
 
  private:
@@ -155,7 +165,9 @@ class Triangulation {
   void find_cavity(VertexId v, TetId start);
   TetId fill_cavity(VertexId v);  // v: the vertex being inserted (already in boundary_)
   void remove_vertex(VertexId v);
-  VertexId sos(VertexId v) const { return sos_id.empty() ? v : sos_id[v]; }
+  VertexId sos(VertexId v) const { return input_id[v]; }
+  // Appends a batch; input ids are given (sub-triangulations) or continue the sequence.
+  std::vector<Duplicate> insert_batch(const PointView& batch, std::size_t n, const std::uint32_t* ids);
   TetId live_finite_tet() const;
 
   std::vector<Duplicate> duplicates_;
