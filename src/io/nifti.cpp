@@ -271,6 +271,10 @@ AnyVolume read_nifti(const std::string& path, NiftiInfo* info) {
     for (int r = 0; r < 3; ++r) g.direction(r, r) = kFlip[r];
   }
 
+  // Flipping signs turns RAS zeros into -0; store +0 (x + 0.0 == +0 for x == -0).
+  for (double& d : g.direction.m) d += 0.0;
+  for (int a = 0; a < 3; ++a) g.origin[a] += 0.0;
+
   double vox = rd.get<float>(kVoxOffset);
   if (!std::isfinite(vox) || vox < 0 || std::floor(vox) != vox) fail(path, "invalid vox_offset " + std::to_string(vox));
   std::size_t offset = std::max<std::size_t>(std::size_t(vox), kFirstExt);

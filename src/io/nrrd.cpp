@@ -249,6 +249,8 @@ AnyVolume read_nrrd(const std::string& path) {
     for (int a = 0; a < dimension; ++a) g.spacing[a] = spacings[std::size_t(a)];
   }
   if (have_origin) g.origin = {flip.x * origin.x, flip.y * origin.y, flip.z * origin.z};
+  for (double& d : g.direction.m) d += 0.0;  // no -0 from the sign flips
+  for (int a = 0; a < 3; ++a) g.origin[a] += 0.0;
   validate_grid(g, path);
 
   // ---- data ----
