@@ -222,6 +222,14 @@ void check_bad_input(const std::string& path, const std::string& problem) {
   CHECK(r.err.find(problem) != std::string::npos);
   // convert leaves nothing behind: no output, no temporary.
   std::string out = tmp()("converted_from_bad.nii.gz");
+  Volume<float> fv = test_volume<float>(g, 33);  // holds NaN, +-inf, denormals, +-FLT_MAX
+  write_volume(tmp()("info_f.nii"), fv);
+  CliResult rf = run_cli("info " + quote(tmp()("info_f.nii")));
+  CAPTURE(rf.out);
+  CHECK(rf.rc == 0);
+  CHECK(rf.out.find("non-finite:  2 voxels") != std::string::npos);
+  CHECK(rf.out.find("range:       -3.40282e+38 .. 3.40282e+38\n") != std::string::npos);
+
   CliResult c = run_cli("convert " + quote(path) + " " + quote(out));
   CHECK(c.rc == 2);
   CHECK(count_lines(c.err) == 1);
@@ -852,6 +860,21 @@ TEST_CASE("cli: info prints geometry, range and histogram; convert keeps the geo
   CliResult badtype = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote(tmp()("conv2.nii")) + " --type int64");
   CHECK(badtype.rc == 2);
   CHECK_FALSE(fs::exists(tmp()("conv2.nii")));
+  // A write that fails at the last step (the final name is a directory, so the rename
+  // fails): no temporary remains, and for .mhd the already written .raw is removed too.
+  for (const char* name : {"blocked.nii", "blocked.mhd"}) {
+    CAPTURE(name);
+    fs::path sub = tmp().dir / "blocked";
+    fs::remove_all(sub);
+    fs::create_directories(sub / name);
+    CliResult fr = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote((sub / name).string()));
+    CHECK(fr.rc == 2);
+    CHECK(count_lines(fr.err) == 1);
+    CHECK(fr.err.find("cannot rename") != std::string::npos);
+    std::vector<std::string> left;
+    for (const auto& e : fs::directory_iterator(sub)) left.push_back(e.path().filename().string());
+    CHECK(left == std::vector<std::string>{name});
+  }
   // Output into a folder that does not exist: error, and nothing anywhere.
   CliResult nodir = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote(tmp()("nodir/x.mhd")));
   CHECK(nodir.rc == 2);

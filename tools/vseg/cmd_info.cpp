@@ -16,7 +16,8 @@
 //     [   -1024,   -622.9)  4512345  ##########################################
 //     ...
 // Percentile p is the sorted value at 0-based rank floor(p/100 * (n - 1)).
-// NaN voxels (float volumes) are left out of the statistics and counted on a "nan:" line.
+// NaN and infinite voxels (float volumes) are left out of the statistics and counted on a
+// "non-finite:" line.
 #include <algorithm>
 #include <cinttypes>
 #include <cmath>
@@ -46,12 +47,12 @@ void print_values(const Volume<T>& v) {
   std::size_t nan_count = 0;
   for (T x : v.data) {
     if constexpr (std::is_floating_point_v<T>) {
-      if (std::isnan(x)) { ++nan_count; continue; }
+      if (!std::isfinite(x)) { ++nan_count; continue; }
     }
     vals.push_back(x);
   }
   std::printf("type:        %s\n", dtype_name(v.dtype()));
-  if (nan_count) std::printf("nan:         %zu voxels\n", nan_count);
+  if (nan_count) std::printf("non-finite:  %zu voxels (NaN or infinite; left out below)\n", nan_count);
   if (vals.empty()) {
     std::printf("range:       (no finite values)\n");
     return;
