@@ -222,14 +222,6 @@ void check_bad_input(const std::string& path, const std::string& problem) {
   CHECK(r.err.find(problem) != std::string::npos);
   // convert leaves nothing behind: no output, no temporary.
   std::string out = tmp()("converted_from_bad.nii.gz");
-  Volume<float> fv = test_volume<float>(g, 33);  // holds NaN, +-inf, denormals, +-FLT_MAX
-  write_volume(tmp()("info_f.nii"), fv);
-  CliResult rf = run_cli("info " + quote(tmp()("info_f.nii")));
-  CAPTURE(rf.out);
-  CHECK(rf.rc == 0);
-  CHECK(rf.out.find("non-finite:  2 voxels") != std::string::npos);
-  CHECK(rf.out.find("range:       -3.40282e+38 .. 3.40282e+38\n") != std::string::npos);
-
   CliResult c = run_cli("convert " + quote(path) + " " + quote(out));
   CHECK(c.rc == 2);
   CHECK(count_lines(c.err) == 1);
@@ -845,6 +837,14 @@ TEST_CASE("cli: info prints geometry, range and histogram; convert keeps the geo
   // 105 values -500, -490, ..: ranks floor(p/100 * 104) = 1, 52, 102 -> -490, 20, 520
   CHECK(r.out.find("percentiles: p1 = -490  p50 = 20  p99 = 520\n") != std::string::npos);
   CHECK(r.out.find("histogram:   10 bins") != std::string::npos);
+
+  Volume<float> fv = test_volume<float>(g, 33);  // holds NaN, +-inf, denormals, +-FLT_MAX
+  write_volume(tmp()("info_f.nii"), fv);
+  CliResult rf = run_cli("info " + quote(tmp()("info_f.nii")));
+  CAPTURE(rf.out);
+  CHECK(rf.rc == 0);
+  CHECK(rf.out.find("non-finite:  2 voxels") != std::string::npos);
+  CHECK(rf.out.find("range:       -3.40282e+38 .. 3.40282e+38\n") != std::string::npos);
 
   CliResult c = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote(tmp()("conv.nii.gz")) + " --type float32");
   CHECK(c.rc == 0);
