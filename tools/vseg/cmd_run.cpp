@@ -1,0 +1,64 @@
+// vseg run IN -o OUTDIR [options]: the whole pipeline as far as it is built (see
+// src/vseg/pipeline.hpp), with a short summary on stdout and OUTDIR/report.json.
+#include <cstdio>
+
+#include "cli.hpp"
+#include "core/error.hpp"
+#include "vseg/pipeline.hpp"
+
+namespace vseg {
+namespace {
+
+int run_run(cli::Args& a) {
+  std::string in = a.positional("IN");
+  std::string out = a.take_or("-o", a.take_or("--output", "out"));
+  PipelineParams p;
+  p.phantom_size = int(a.take_int("--size", p.phantom_size));
+  p.phantom_noise = a.take_double("--noise", p.phantom_noise);
+  p.seed = std::uint64_t(a.take_int("--seed", (long long)p.seed));
+  p.K = a.take_double("--K", p.K);
+  p.T_avg = a.take_double("--T_avg", p.T_avg);
+  p.L_min = a.take_double("--L_min", p.L_min);
+  p.tissues = a.take_or("--tissue", p.tissues);
+  p.bone_iso = a.take_double("--bone-iso", p.bone_iso);
+  p.fcm_classes = int(a.take_int("--classes", p.fcm_classes));
+  p.write_volumes = !a.take_flag("--no-volumes");
+  a.finish();
+  Json r = run_pipeline(in, out, p);
+  const Json& v = r.at("volume");
+  std::printf("vseg run: %s\n", v.at("description").as_string().c_str());
+  std::printf("  volume        %g x %g x %g voxels, spacing %g x %g x %g mm\n", v.at("dims")[0].as_number(),
+              v.at("dims")[1].as_number(), v.at("dims")[2].as_number(), v.at("spacing_mm")[0].as_number(),
+              v.at("spacing_mm")[1].as_number(), v.at("spacing_mm")[2].as_number());
+  const Json& im = r.at("image_stages");
+  std::printf("  edges         %g edge voxels, %g corners, sizing %.2f..%.2f mm\n", im.at("edge_voxels").as_number(),
+              im.at("corners").as_number(), im.at("sizing_min_mm").as_number(), im.at("sizing_max_mm").as_number());
+  const Json& m = r.at("initial_mesh");
+  std::printf("  initial mesh  %g vertices, %g tets, min dihedral %.2f deg\n", m.at("vertices").as_number(),
+              m.at("tets").as_number(), m.at("min_dihedral_deg").as_number());
+  const Json& b = r.at("baseline_bone_surface");
+  std::printf("  bone MC       %g faces, %s, %g component(s)\n", b.at("faces").as_number(),
+              b.at("closed_manifold").as_bool() ? "closed 2-manifold" : "NOT closed", b.at("components").as_number());
+  const Json& f = r.at("baseline_voxel_fcm");
+  if (const Json* s = f.find("scores_vs_truth")) {
+    std::printf("  voxel FCM     F-measure vs truth:");
+    for (const Json& row : s->items())
+      if (row.at("f_measure").as_number() > 0)
+        std::printf(" %s %.3f", row.contains("name") ? row.at("name").as_string().c_str() : "?",
+                    row.at("f_measure").as_number());
+    std::printf("\n");
+  }
+  double total = 0;
+  for (const auto& [name, sec] : r.at("stage_seconds").members()) total += sec.as_number();
+  std::printf("  outputs in %s/ (report.json); stages took %.2f s in all\n", out.c_str(), total);
+  return 0;
+}
+
+cli::Registrar reg_run{{"run",
+                        "IN -o OUTDIR [--size N --noise HU --seed S] [--K --T_avg --L_min] [--tissue bone,soft] "
+                        "[--bone-iso HU] [--classes K] [--no-volumes]   (IN: a volume, a DICOM directory or phantom:head)",
+                        "the whole pipeline on a volume or the built-in CT head phantom; outputs and report.json",
+                        run_run}};
+
+}  // namespace
+}  // namespace vseg
