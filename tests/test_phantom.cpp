@@ -6,9 +6,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
 #include <vector>
 
+#include "core/file_util.hpp"
 #include "core/mesh.hpp"
+#include "io/mesh_io.hpp"
+#include "io/volume_io.hpp"
 #include "surface/voxelize.hpp"
 #include "volume/phantom_head.hpp"
 #include "volume/phantom_solids.hpp"
@@ -793,4 +799,103 @@ TEST_CASE("head phantom: grid choices (default, spacing only, both, anisotropic)
   bad = HeadPhantomParams{};
   bad.min_skull_thickness_vox = 0;
   CHECK_THROWS_AS(make_head_phantom(bad), Error);
+}
+
+// ---- vseg phantom (CLI) -----------------------------------------------------------------------
+
+namespace {
+
+struct Run {
+  int rc;
+  std::string out, err;
+};
+
+Run run_cli(const std::string& args) {
+  namespace fs = std::filesystem;
+  fs::path dir = fs::temp_directory_path() / "vseg_test_phantom";
+  fs::create_directories(dir);
+  std::string o = (dir / "stdout.txt").string(), e = (dir / "stderr.txt").string();
+  std::string cmd = std::string("'") + VSEG_CLI + "' " + args + " >'" + o + "' 2>'" + e + "'";
+  int st = std::system(cmd.c_str());
+  Run r{WIFEXITED(st) ? WEXITSTATUS(st) : -1, read_file_text(o), read_file_text(e)};
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("vseg phantom: solids, mesh and head write the volume and <stem>_labels; bad input exits 2") {
+  namespace fs = std::filesystem;
+  fs::path dir = fs::temp_directory_path() / "vseg_test_phantom";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string d = dir.string() + "/";
+  {
+    Run r = run_cli("phantom cone -o '" + d + "cone.mha' --size 24x28x20 --spacing 1,1,1.5 --noise 0.05 --seed 3 --quiet");
+    REQUIRE(r.rc == 0);
+    AnyVolume v = read_volume(d + "cone.mha");
+    AnyVolume l = read_volume(d + "cone_labels.mha");
+    REQUIRE(std::holds_alternative<Volume<float>>(v));
+    REQUIRE(std::holds_alternative<Volume<std::uint8_t>>(l));
+    const auto& vf = std::get<Volume<float>>(v);
+    const auto& lm = std::get<Volume<std::uint8_t>>(l);
+    CHECK(vf.dims == std::array<std::int64_t, 3>{24, 28, 20});
+    CHECK(vf.spacing.z == 1.5);
+    // Same as the library call with the same seed.
+    Grid g = vf.grid();
+    RasterOptions opt;
+    opt.noise_sigma = 0.05;
+    opt.seed = 3;
+    Volume<float> ref = rasterize_solid(default_solid(SolidKind::cone, g), g, opt);
+    CHECK(vf.data == ref.data);
+    Volume<std::uint8_t> mask = threshold_mask(rasterize_solid_fraction(default_solid(SolidKind::cone, g), g, 4), 0.5f);
+    CHECK(lm.data == mask.data);
+  }
+  {
+    TriMesh m = octahedron_mesh({1, 2, 3}, 5.0, rotation({1, 1, 0}, 0.3));
+    write_tri_mesh(d + "octa.off", m);
+    Run r = run_cli("phantom 'mesh:" + d + "octa.off' -o '" + d + "octa.mha' --size 40 --quiet");
+    REQUIRE(r.rc == 0);
+    const auto v = std::get<Volume<float>>(read_volume(d + "octa.mha"));
+    CHECK(v.dims == std::array<std::int64_t, 3>{40, 40, 40});
+    CHECK(volume_of(v) == doctest::Approx(signed_volume(m)).epsilon(0.01));
+    CHECK(fs::exists(d + "octa_labels.mha"));
+  }
+  {
+    Run r = run_cli("phantom head -o '" + d + "head.mha' --size 40 --noise 10 --quiet");
+    REQUIRE(r.rc == 0);
+    AnyVolume v = read_volume(d + "head.mha");
+    REQUIRE(std::holds_alternative<Volume<std::int16_t>>(v));
+    const auto l = std::get<Volume<std::uint8_t>>(read_volume(d + "head_labels.mha"));
+    std::uint8_t mx = *std::max_element(l.data.begin(), l.data.end());
+    CHECK(mx < kHeadLabelCount);
+    CHECK(l.dims == std::array<std::int64_t, 3>{40, 40, 40});
+  }
+  // Bad input: one line naming the problem, exit code 2, no output file.
+  for (const std::string& bad : {std::string("phantom torus -o '") + d + "x.mha'",
+                                 std::string("phantom sphere -o '") + d + "x.mha' --size 0",
+                                 std::string("phantom sphere -o '") + d + "x.mha' --spacing 1,-1,1",
+                                 std::string("phantom sphere -o '") + d + "x.mha' --supersample 0",
+                                 std::string("phantom sphere -o '") + d + "x.mha' --noise -1",
+                                 std::string("phantom 'mesh:") + d + "missing.off' -o '" + d + "x.mha'",
+                                 std::string("phantom sphere -o '") + d + "x.unknownext'",
+                                 std::string("phantom sphere -o '") + d + "no/such/dir/x.mha'",
+                                 std::string("phantom head -o '") + d + "x.mha' --size 32x0x32",
+                                 std::string("phantom sphere")}) {
+    CAPTURE(bad);
+    Run r = run_cli(bad);
+    CHECK(r.rc == 2);
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    CHECK_FALSE(fs::exists(d + "x.mha"));
+    CHECK_FALSE(fs::exists(d + "x_labels.mha"));
+  }
+  {  // an open mesh is refused by name
+    TriMesh m = cube_mesh({0, 0, 0}, 1, Mat3::identity());
+    m.tri.resize(m.tri.size() - 3);
+    write_tri_mesh(d + "open.off", m);
+    Run r = run_cli("phantom 'mesh:" + d + "open.off' -o '" + d + "x.mha'");
+    CHECK(r.rc == 2);
+    CHECK(r.err.find("not closed") != std::string::npos);
+    CHECK_FALSE(fs::exists(d + "x.mha"));
+  }
+  fs::remove_all(dir);
 }

@@ -20,6 +20,7 @@
 // Defaults: --noise 0 and --blur 0 for solids and meshes, --supersample 4, --seed 1.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <string>
 
@@ -115,6 +116,20 @@ Grid mesh_grid(const TriMesh& mesh, const std::string& what, bool have_size, std
   return g;
 }
 
+// Writes the volume and its labels; if the second write fails the first file is removed, so
+// a failure leaves neither behind. (No stage timer here: its line would precede the error.)
+template <class T>
+void write_both(const std::string& path, const Volume<T>& v, const std::string& lab_path, const Volume<std::uint8_t>& l) {
+  write_volume(path, v);
+  try {
+    write_volume(lab_path, l);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+    throw;
+  }
+}
+
 void print_written(const std::string& path, const Grid& g) {
   if (is_quiet()) return;
   std::printf("wrote %s (%lld x %lld x %lld, spacing %.6g x %.6g x %.6g mm)\n", path.c_str(), (long long)g.nx(),
@@ -139,6 +154,10 @@ int run_phantom(cli::Args& args) {
   if (ss < 1 || ss > 16) throw Error("phantom: --supersample must be in 1..16");
   if (seed < 0) throw Error("phantom: --seed must be >= 0");
   if (!is_volume_path(*out)) throw Error(*out + ": not a volume format vseg can write (by extension)");
+  {
+    std::filesystem::path parent = std::filesystem::path(*out).parent_path();
+    if (!parent.empty() && !std::filesystem::is_directory(parent)) throw Error(*out + ": output directory does not exist");
+  }
   const std::string lab_path = labels_path(*out);
   const bool have_size = bool(size_s), have_spacing = bool(spacing_s);
   const std::array<std::int64_t, 3> dims = have_size ? parse_size(*size_s) : std::array<std::int64_t, 3>{128, 128, 128};
@@ -152,14 +171,13 @@ int run_phantom(cli::Args& args) {
     p.blur_sigma_mm = blur;
     p.supersample = int(ss);
     p.seed = std::uint64_t(seed);
+    (void)head_phantom_grid(p);  // validates the parameters before the stage timer starts
     HeadPhantom h;
     {
       StageTimer t("phantom head");
       h = make_head_phantom(p);
     }
-    StageTimer t("write");
-    write_volume(*out, to_hu16(h.hu));
-    write_volume(lab_path, h.labels);
+    write_both(*out, to_hu16(h.hu), lab_path, h.labels);
     print_written(*out, h.hu);
     print_written(lab_path, h.labels);
     if (!is_quiet() && h.head_scale != 1.0) std::printf("head scaled by %.4g to fit the grid\n", h.head_scale);
@@ -170,11 +188,10 @@ int run_phantom(cli::Args& args) {
   if (name.rfind("mesh:", 0) == 0) {
     const std::string mesh_path = name.substr(5);
     if (mesh_path.empty()) throw Error("phantom: mesh:PATH needs a path");
-    TriMesh mesh;
-    {
-      StageTimer t("read mesh");
-      mesh = read_tri_mesh(mesh_path);
-    }
+    // Input checks come before any stage timer, so a bad input prints exactly one line.
+    TriMesh mesh = read_tri_mesh(mesh_path);
+    if (std::size_t open = count_open_edges(mesh))
+      throw Error(mesh_path + ": mesh is not closed (" + std::to_string(open) + " edges used by an odd number of triangles)");
     Grid g = mesh_grid(mesh, mesh_path, have_size, dims, have_spacing, spacing);
     StageTimer t("voxelize");
     frac = voxelize_mesh_fraction(mesh, g, int(ss), mesh_path);
@@ -196,9 +213,7 @@ int run_phantom(cli::Args& args) {
     blur_volume(frac, blur);
     add_gaussian_noise(frac, noise, std::uint64_t(seed));
   }
-  StageTimer t("write");
-  write_volume(*out, frac);
-  write_volume(lab_path, mask);
+  write_both(*out, frac, lab_path, mask);
   print_written(*out, frac);
   print_written(lab_path, mask);
   return 0;
