@@ -354,6 +354,14 @@ TEST_CASE("nifti: sform is preferred over qform, qform (with qfac) is used when 
   CHECK(gq.origin == Vec3{-10, -20, 30});
   CHECK(gq.spacing == Vec3{0.5, 0.75, 2});
 
+  // A degenerate sform (a zero column) next to a valid qform: the qform wins.
+  h.sform(1, {0.5f, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 3});
+  write_bytes(tmp()("sq.nii"), h.b);
+  Grid gd = grid_of(read_nifti(tmp()("sq.nii"), &info));
+  CHECK(std::string(info.transform) == "qform");
+  CHECK(gd.origin == Vec3{-10, -20, 30});
+
+  h.sform(0, {0.5f, 0, 0, 1, 0, 0.75f, 0, 2, 0, 0, 2, 3});
   h.qform(0, 0, 0, s45, 10, 20, 30, 1);
   write_bytes(tmp()("sq.nii"), h.b);
   Grid gp = grid_of(read_nifti(tmp()("sq.nii"), &info));
@@ -362,27 +370,33 @@ TEST_CASE("nifti: sform is preferred over qform, qform (with qfac) is used when 
   CHECK(gp.origin == Vec3{0, 0, 0});
 }
 
-TEST_CASE("nifti: the written qform alone reproduces the oblique geometry to float precision") {
-  Volume<float> v = test_volume<float>(oblique_grid(), 21);
-  std::string p = tmp()("qonly.nii");
-  write_nifti(p, v);
-  NiftiInfo info;
-  read_nifti(p, &info);
-  CHECK(info.exact_geometry);
-  CHECK(info.sform_code == 1);
-  CHECK(info.qform_code == 1);
-  // Switch the sform off: the reader must take the qform path and land on the same grid.
-  auto bytes = read_file_bytes(p);
-  bytes[254] = bytes[255] = 0;
-  write_bytes(p, bytes);
-  Grid g = grid_of(read_nifti(p, &info));
-  CHECK(std::string(info.transform) == "qform");
-  CHECK_FALSE(info.exact_geometry);
-  const Grid w = oblique_grid();
-  for (int i = 0; i < 9; ++i) CHECK(g.direction.m[std::size_t(i)] == doctest::Approx(w.direction.m[std::size_t(i)]).epsilon(1e-6));
-  for (int a = 0; a < 3; ++a) {
-    CHECK(g.origin[a] == doctest::Approx(w.origin[a]).epsilon(1e-6));
-    CHECK(g.spacing[a] == w.spacing[a]);
+TEST_CASE("nifti: the written qform alone reproduces oblique (and reflected) geometry to float precision") {
+  for (bool reflect : {false, true}) {
+    CAPTURE(reflect);
+    Grid w = oblique_grid();
+    if (reflect)  // a left-handed index frame: the qform needs qfac = -1
+      for (int r = 0; r < 3; ++r) w.direction(r, 2) = -w.direction(r, 2);
+    Volume<float> v = test_volume<float>(w, 21);
+    std::string p = tmp()("qonly.nii");
+    write_nifti(p, v);
+    NiftiInfo info;
+    read_nifti(p, &info);
+    CHECK(info.exact_geometry);
+    CHECK(info.sform_code == 1);
+    CHECK(info.qform_code == 1);
+    // Switch the sform off: the reader must take the qform path and land on the same grid.
+    auto bytes = read_file_bytes(p);
+    bytes[254] = bytes[255] = 0;
+    write_bytes(p, bytes);
+    Grid g = grid_of(read_nifti(p, &info));
+    CHECK(std::string(info.transform) == "qform");
+    CHECK_FALSE(info.exact_geometry);
+    for (int i = 0; i < 9; ++i)
+      CHECK(g.direction.m[std::size_t(i)] == doctest::Approx(w.direction.m[std::size_t(i)]).epsilon(1e-6));
+    for (int a = 0; a < 3; ++a) {
+      CHECK(g.origin[a] == doctest::Approx(w.origin[a]).epsilon(1e-6));
+      CHECK(g.spacing[a] == w.spacing[a]);
+    }
   }
 }
 
@@ -738,6 +752,14 @@ TEST_CASE("cli: bad input gets exit code 2, one line naming the file and the pro
   bytes.resize(bytes.size() - 50);
   write_bytes(tmp()("truncated.nii"), bytes);
   check_bad_input(tmp()("truncated.nii"), "truncated file");
+  write_volume(tmp()("good.nii.gz"), test_volume<std::int16_t>(oblique_grid(), 32));
+  auto gz = read_file_bytes(tmp()("good.nii.gz"));
+  gz.resize(gz.size() / 2);
+  write_bytes(tmp()("truncated.nii.gz"), gz);
+  check_bad_input(tmp()("truncated.nii.gz"), "truncated");
+  write_text(tmp()("truncz.mha"), "NDims = 3\nDimSize = 100 100 100\nElementType = MET_UCHAR\n"
+                                  "CompressedData = True\nElementDataFile = LOCAL\nxx");
+  check_bad_input(tmp()("truncz.mha"), "truncated file");
   bytes.resize(200);
   write_bytes(tmp()("tiny.nii"), bytes);
   check_bad_input(tmp()("tiny.nii"), "truncated file");
@@ -816,6 +838,14 @@ TEST_CASE("cli: info prints geometry, range and histogram; convert keeps the geo
   CHECK(r.out.find("percentiles: p1 = -490  p50 = 20  p99 = 520\n") != std::string::npos);
   CHECK(r.out.find("histogram:   10 bins") != std::string::npos);
 
+  Volume<float> fv = test_volume<float>(g, 33);  // holds NaN, +-inf, denormals, +-FLT_MAX
+  write_volume(tmp()("info_f.nii"), fv);
+  CliResult rf = run_cli("info " + quote(tmp()("info_f.nii")));
+  CAPTURE(rf.out);
+  CHECK(rf.rc == 0);
+  CHECK(rf.out.find("non-finite:  2 voxels") != std::string::npos);
+  CHECK(rf.out.find("range:       -3.40282e+38 .. 3.40282e+38\n") != std::string::npos);
+
   CliResult c = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote(tmp()("conv.nii.gz")) + " --type float32");
   CHECK(c.rc == 0);
   AnyVolume back = read_volume(tmp()("conv.nii.gz"));
@@ -830,9 +860,55 @@ TEST_CASE("cli: info prints geometry, range and histogram; convert keeps the geo
   CliResult badtype = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote(tmp()("conv2.nii")) + " --type int64");
   CHECK(badtype.rc == 2);
   CHECK_FALSE(fs::exists(tmp()("conv2.nii")));
+  // A write that fails at the last step (the final name is a directory, so the rename
+  // fails): no temporary remains, and for .mhd the already written .raw is removed too.
+  for (const char* name : {"blocked.nii", "blocked.mhd"}) {
+    CAPTURE(name);
+    fs::path sub = tmp().dir / "blocked";
+    fs::remove_all(sub);
+    fs::create_directories(sub / name);
+    CliResult fr = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote((sub / name).string()));
+    CHECK(fr.rc == 2);
+    CHECK(count_lines(fr.err) == 1);
+    CHECK(fr.err.find("cannot rename") != std::string::npos);
+    std::vector<std::string> left;
+    for (const auto& e : fs::directory_iterator(sub)) left.push_back(e.path().filename().string());
+    CHECK(left == std::vector<std::string>{name});
+  }
   // Output into a folder that does not exist: error, and nothing anywhere.
   CliResult nodir = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote(tmp()("nodir/x.mhd")));
   CHECK(nodir.rc == 2);
   CHECK(count_lines(nodir.err) == 1);
   CHECK_FALSE(fs::exists(tmp()("nodir")));
+}
+
+// ==== real data (when tools/get_sample_data has fetched it) =========================================
+
+TEST_CASE("real data: the ITK T1 MRI NIfTI reads with its known geometry and round-trips through every writer") {
+  const std::string path = std::string(VSEG_SOURCE_DIR) + "/data/KmeansTest_T1UCharRaw.nii.gz";
+  if (!fs::exists(path)) {
+    MESSAGE("skipped: " << path << " not present (run tools/get_sample_data)");
+    return;
+  }
+  NiftiInfo info;
+  AnyVolume v = read_nifti(path, &info);
+  // Header facts of this file: datatype int16, sform_code 1 with RAS columns (-2,0,0),
+  // (0,0,2), (0,3,0) and translation (0,-254,0); qform_code 2.
+  CHECK(info.datatype == 4);
+  CHECK(std::string(info.transform) == "sform");
+  REQUIRE(std::holds_alternative<Volume<std::int16_t>>(v));
+  const Grid& g = grid_of(v);
+  CHECK(g.dims == std::array<std::int64_t, 3>{128, 128, 62});
+  CHECK(g.spacing == Vec3{2, 2, 3});
+  CHECK(g.origin == Vec3{0, 254, 0});
+  CHECK(g.direction == Mat3{{1, 0, 0, 0, 0, -1, 0, 1, 0}});
+  const auto& d = std::get<Volume<std::int16_t>>(v).data;
+  CHECK(*std::min_element(d.begin(), d.end()) == 0);
+  CHECK(*std::max_element(d.begin(), d.end()) == 255);
+  for (const char* ext : kWriteExts) {
+    std::string p = tmp()(std::string("real") + ext);
+    CAPTURE(p);
+    write_volume(p, v);
+    check_identical(read_volume(p), std::get<Volume<std::int16_t>>(v));
+  }
 }
