@@ -257,9 +257,6 @@ MshFile parse_msh(const std::string& path) {
       else fail(path, "unsupported .msh version " + std::string(ver) + " (readable: 4.1, 2.2)");
       if (ft != 0) fail(path, "unsupported variant: binary .msh (file type " + std::to_string(ft) + "); save as ASCII");
       seen_format = true;
-      if (major == 2) {
-        // 2.2 ASCII has nothing more in this section
-      }
       expect_end(in, name);
     } else if (name == "PhysicalNames") {
       std::uint64_t n = in.count("number of physical names");
@@ -314,9 +311,7 @@ MshFile parse_msh(const std::string& path) {
           in.integer("entity tag");
           long long parametric = in.integer("parametric flag");
           std::uint64_t k = in.count("number of nodes in block");
-          std::size_t first = m.node_tag.size();
           for (std::uint64_t i = 0; i < k; ++i) m.node_tag.push_back(in.integer("node tag"));
-          (void)first;
           for (std::uint64_t i = 0; i < k; ++i) {
             read_node(in, m);
             if (parametric)

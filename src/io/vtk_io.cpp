@@ -9,7 +9,7 @@
 // .vtu (VTK XML file format, version 1.0, header_type UInt64, little endian):
 //   options.binary = true  -> every DataArray in one <AppendedData encoding="raw"> block
 //                             after '_': per array a UInt64 byte count, then the bytes;
-//   options.compress       -> compressor="vtkZLibDataCompressor": per array the header
+//   options.compress       -> (binary only) compressor="vtkZLibDataCompressor": per array the header
 //                             [#blocks, block size, size of a partial last block (0 if
 //                             full), compressed size of each block] (all UInt64), then the
 //                             zlib streams of the blocks, each block compressed separately;
