@@ -565,6 +565,60 @@ TEST_CASE("vtk: VTK's own readers load our .vtu (raw, zlib, ascii) and .vtk (bin
   }
 }
 
+TEST_CASE("gmsh: Gmsh reads our .msh 4.1 / 2.2 and .mesh and writes back the same mesh and physical groups") {
+  // /usr/bin/gmsh, or the binary named by VSEG_GMSH
+  const char* env = std::getenv("VSEG_GMSH");
+  std::string gmsh = env && *env ? env : "/usr/bin/gmsh";
+  if (!fs::exists(gmsh)) {
+    MESSAGE("gmsh not installed: skipping the Gmsh reader check");
+    return;
+  }
+  TetMesh m = grid_tets(3, 8);
+  std::map<std::int32_t, std::size_t> hist;
+  for (auto r : m.region) ++hist[r];
+  for (int ver : {41, 22}) {
+    CAPTURE(ver);
+    MeshWriteOptions o;
+    o.msh_version = ver;
+    write_tet_mesh(tmp("g.msh"), m, o);
+    std::string out;
+    int rc = run(gmsh + " " + tmp("g.msh") + " -0 -save -format msh41 -o " + tmp("g_back.msh"), out);
+    CAPTURE(out);
+    REQUIRE(rc == 0);
+    CHECK_FALSE(contains(out, "Error"));
+    TetMesh r = read_tet_mesh(tmp("g_back.msh"));
+    CHECK(r.num_points() == m.num_points());
+    CHECK(r.num_tets() == m.num_tets());
+    std::map<std::int32_t, std::size_t> h;
+    for (auto x : r.region) ++h[x];
+    CHECK(h == hist);  // physical tags and names survived Gmsh
+  }
+  write_tet_mesh(tmp("g.mesh"), m);
+  std::string out;
+  int rc = run(gmsh + " " + tmp("g.mesh") + " -0 -save -format msh41 -o " + tmp("gm_back.msh"), out);
+  CAPTURE(out);
+  REQUIRE(rc == 0);
+  TetMesh r = read_tet_mesh(tmp("gm_back.msh"));
+  CHECK(r.num_tets() == m.num_tets());
+  CHECK(r.num_points() == m.num_points());  // Gmsh prints 16 digits: not bit-exact
+}
+
+TEST_CASE("off/stl: the Stanford bunny (data/bunny00.off) reads closed and survives a binary STL round trip") {
+  std::string path = std::string(VSEG_SOURCE_DIR) + "/data/bunny00.off";
+  if (!fs::exists(path)) {
+    MESSAGE("data/bunny00.off missing (run tools/get_sample_data): skipping");
+    return;
+  }
+  TriMesh b = read_tri_mesh(path);
+  CHECK(b.num_points() == 37706);
+  CHECK(b.num_faces() == 75408);
+  CHECK(is_closed_oriented(b));
+  write_tri_mesh(tmp("bunny.stl"), b);
+  TriMesh s = read_tri_mesh(tmp("bunny.stl"));
+  CHECK(same_corners(s, b, true));
+  CHECK(is_closed_oriented(s));
+}
+
 // ---------------------------------------------------------------------------------------
 // bad input
 // ---------------------------------------------------------------------------------------
