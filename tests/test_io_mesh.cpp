@@ -111,17 +111,18 @@ TriMesh cube() {
   return m;
 }
 
-// Each undirected edge in exactly two faces, used once in each direction.
+// Each undirected edge in exactly two faces, used once in each direction: every directed
+// edge (a, b) occurs once and so does (b, a).
 bool is_closed_oriented(const TriMesh& m) {
-  std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+  std::vector<std::uint64_t> e;
+  e.reserve(m.tri.size());
   for (std::size_t t = 0; t < m.num_faces(); ++t)
-    for (int j = 0; j < 3; ++j) ++directed[{m.tri[3 * t + j], m.tri[3 * t + (j + 1) % 3]}];
-  for (auto& [e, c] : directed) {
-    if (c != 1) return false;
-    auto it = directed.find({e.second, e.first});
-    if (it == directed.end() || it->second != 1) return false;
-  }
-  return !directed.empty();
+    for (int j = 0; j < 3; ++j) e.push_back(std::uint64_t(m.tri[3 * t + j]) << 32 | m.tri[3 * t + (j + 1) % 3]);
+  std::sort(e.begin(), e.end());
+  if (e.empty() || std::adjacent_find(e.begin(), e.end()) != e.end()) return false;
+  for (std::uint64_t d : e)
+    if (!std::binary_search(e.begin(), e.end(), (d << 32) | (d >> 32))) return false;
+  return true;
 }
 
 bool same_bits(const Points& a, const Points& b) {
@@ -184,6 +185,7 @@ int run(const std::string& cmd, std::string& out) {
 }
 
 void write_text(const std::string& path, const std::string& s) {
+  fs::remove(path);  // overwriting by truncation can force a flush to disk on ext4
   std::ofstream f(path, std::ios::binary);
   f << s;
 }
@@ -427,25 +429,27 @@ namespace {
 // skips) when python3 or vtk is missing.
 const char* kVtkDump = R"PY(
 import sys, vtk
-fn, out = sys.argv[1], sys.argv[2]
-r = vtk.vtkXMLUnstructuredGridReader() if fn.endswith('.vtu') else vtk.vtkUnstructuredGridReader()
-r.SetFileName(fn)
-r.Update()
-g = r.GetOutput()
-with open(out, 'w') as f:
-    f.write('%d %d\n' % (g.GetNumberOfPoints(), g.GetNumberOfCells()))
-    for i in range(g.GetNumberOfPoints()):
-        p = g.GetPoint(i)
-        f.write('%r %r %r\n' % p)
-    for c in range(g.GetNumberOfCells()):
-        ids = g.GetCell(c).GetPointIds()
-        f.write('%d %s\n' % (g.GetCellType(c), ' '.join(str(ids.GetId(j)) for j in range(ids.GetNumberOfIds()))))
-    cd = g.GetCellData()
-    f.write('%d\n' % cd.GetNumberOfArrays())
-    for a in range(cd.GetNumberOfArrays()):
-        arr = cd.GetArray(a)
-        f.write('%s\n%s\n' % (arr.GetName(), arr.GetDataTypeAsString()))
-        f.write(' '.join(repr(arr.GetTuple1(i)) for i in range(arr.GetNumberOfTuples())) + '\n')
+def dump(fn, out):
+  r = vtk.vtkXMLUnstructuredGridReader() if fn.endswith('.vtu') else vtk.vtkUnstructuredGridReader()
+  r.SetFileName(fn)
+  r.Update()
+  g = r.GetOutput()
+  with open(out, 'w') as f:
+      f.write('%d %d\n' % (g.GetNumberOfPoints(), g.GetNumberOfCells()))
+      for i in range(g.GetNumberOfPoints()):
+          p = g.GetPoint(i)
+          f.write('%r %r %r\n' % p)
+      for c in range(g.GetNumberOfCells()):
+          ids = g.GetCell(c).GetPointIds()
+          f.write('%d %s\n' % (g.GetCellType(c), ' '.join(str(ids.GetId(j)) for j in range(ids.GetNumberOfIds()))))
+      cd = g.GetCellData()
+      f.write('%d\n' % cd.GetNumberOfArrays())
+      for a in range(cd.GetNumberOfArrays()):
+          arr = cd.GetArray(a)
+          f.write('%s\n%s\n' % (arr.GetName(), arr.GetDataTypeAsString()))
+          f.write(' '.join(repr(arr.GetTuple1(i)) for i in range(arr.GetNumberOfTuples())) + '\n')
+for i in range(1, len(sys.argv)):
+  dump(sys.argv[i], sys.argv[i] + '.dump')
 )PY";
 
 bool have_python_vtk() {
@@ -457,19 +461,25 @@ bool have_python_vtk() {
   return ok == 1;
 }
 
-// Checks that VTK reads `path` back as mesh m (points bit-exact, cells, cell arrays).
-template <class Mesh>
-void check_with_vtk(const std::string& path, const Mesh& m, const std::vector<std::uint32_t>& conn, int k, int type,
-                    const std::vector<std::string>& names) {
-  CAPTURE(path);
-  std::string script = tmp("dump.py"), dump = path + ".dump";
+// Loads every file with VTK in one python3 process (one `import vtk`), writing FILE.dump.
+void run_vtk_dump(const std::vector<std::string>& paths) {
+  std::string script = tmp("dump.py");
   write_text(script, kVtkDump);
-  std::string out;
-  int rc = run("/usr/bin/python3 " + script + " " + path + " " + dump, out);
+  std::string cmd = "/usr/bin/python3 " + script, out;
+  for (const auto& p : paths) cmd += " " + p;
+  int rc = run(cmd, out);
   CAPTURE(out);
   REQUIRE(rc == 0);
-  CHECK_FALSE(contains(out, "ERROR"));
-  std::ifstream in(dump);
+  CHECK_FALSE(contains(out, "ERROR"));  // VTK reports reader errors on stderr
+}
+
+// Checks that VTK read `path` back as mesh m (points bit-exact, cells, cell arrays).
+template <class Mesh>
+void check_vtk_dump(const std::string& path, const Mesh& m, const std::vector<std::uint32_t>& conn, int k, int type,
+                    const std::vector<std::string>& names) {
+  CAPTURE(path);
+  std::ifstream in(path + ".dump");
+  REQUIRE(in.good());
   std::size_t nv = 0, nc = 0;
   in >> nv >> nc;
   REQUIRE(nv == m.points.size());
@@ -544,25 +554,33 @@ TEST_CASE("vtk: VTK's own readers load our .vtu (raw, zlib, ascii) and .vtk (bin
     std::string name;
     bool binary, compress, use_big;
   };
-  for (const Case& c : {Case{"t_raw.vtu", true, false, false}, Case{"t_zlib.vtu", true, true, true},
-                        Case{"t_ascii.vtu", false, false, false}, Case{"t_bin.vtk", true, false, false},
-                        Case{"t_ascii.vtk", false, false, false}}) {
-    const TetMesh& m = c.use_big ? big : small;
+  const Case tet_cases[] = {{"t_raw.vtu", true, false, false}, {"t_zlib.vtu", true, true, true},
+                            {"t_ascii.vtu", false, false, false}, {"t_bin.vtk", true, false, false},
+                            {"t_ascii.vtk", false, false, false}};
+  const Case tri_cases[] = {{"s_raw.vtu", true, false, false}, {"s_zlib.vtu", true, true, false},
+                            {"s_bin.vtk", true, false, false}, {"s_ascii.vtk", false, false, false}};
+  TriMesh ico = icosahedron();
+  std::vector<std::string> paths;
+  for (const Case& c : tet_cases) {
     MeshWriteOptions o;
     o.binary = c.binary;
     o.compress = c.compress;
-    write_tet_mesh(tmp(c.name), m, o);
-    check_with_vtk(tmp(c.name), m, m.tet, 4, 10, tet_names);
+    write_tet_mesh(tmp(c.name), c.use_big ? big : small, o);
+    paths.push_back(tmp(c.name));
   }
-  TriMesh ico = icosahedron();
-  for (const Case& c : {Case{"s_raw.vtu", true, false, false}, Case{"s_zlib.vtu", true, true, false},
-                        Case{"s_bin.vtk", true, false, false}, Case{"s_ascii.vtk", false, false, false}}) {
+  for (const Case& c : tri_cases) {
     MeshWriteOptions o;
     o.binary = c.binary;
     o.compress = c.compress;
     write_tri_mesh(tmp(c.name), ico, o);
-    check_with_vtk(tmp(c.name), ico, ico.tri, 3, 5, {"face_label"});
+    paths.push_back(tmp(c.name));
   }
+  run_vtk_dump(paths);
+  for (const Case& c : tet_cases) {
+    const TetMesh& m = c.use_big ? big : small;
+    check_vtk_dump(tmp(c.name), m, m.tet, 4, 10, tet_names);
+  }
+  for (const Case& c : tri_cases) check_vtk_dump(tmp(c.name), ico, ico.tri, 3, 5, {"face_label"});
 }
 
 TEST_CASE("gmsh: Gmsh reads our .msh 4.1 / 2.2 and .mesh and writes back the same mesh and physical groups") {
