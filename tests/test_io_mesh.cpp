@@ -674,6 +674,8 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
   CHECK(contains(e, "without 'endsolid'"));
   e = bad("word.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 zero 0\n");
   CHECK(contains(e, "line 4: expected a number for vertex y, found 'zero'"));
+  e = bad("long.stl", std::string(80, 'x') + std::string("\1\0\0\0", 4) + std::string(60, 'y'));
+  CHECK(contains(e, "not an STL file: 144 bytes, but a binary STL declaring 1 facets has 134"));
   // PLY
   e = bad("magic.ply", "plx\nformat ascii 1.0\nend_header\n");
   CHECK(contains(e, tmp("magic.ply") + ": not a PLY file"));
@@ -705,7 +707,11 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
   CHECK(contains(e, "line 2: non-finite"));
   e = bad("short.obj", "v 0 0\n");
   CHECK(contains(e, "line 1: vertex with fewer than 3 coordinates"));
+  e = bad("empty.obj", "# nothing\n\n");
+  CHECK(contains(e, "no vertices or faces"));
   // OFF
+  e = bad("n.off", "OFF\n3 1 0\n0 0 0\n1 inf 0\n0 1 0\n3 0 1 2\n");
+  CHECK(contains(e, "vertex 2 (line 4): non-finite coordinate"));
   e = bad("m.off", "PFF\n3 1 0\n");
   CHECK(contains(e, "not an OFF file"));
   e = bad("t.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n");
@@ -724,6 +730,8 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
   CHECK(contains(e, "tetrahedron 2: vertex index 5 out of range (4 vertices, indices start at 1)"));
   e = bad("t.tet.mesh", "MeshVersionFormatted 2\nDimension 3\nVertices\n4\n0 0 0 0\n1 0 0 0\n");
   CHECK(contains(e, "truncated file (expected vertex x)"));
+  e = bad("n.tet.mesh", "MeshVersionFormatted 2\nDimension 3\nVertices\n1\n0 nan 0 0\n");
+  CHECK(contains(e, "line 5: non-finite value for vertex y"));
   e = bad("k.tet.mesh", "MeshVersionFormatted 2\nDimension 3\nFoo\n1\n");
   CHECK(contains(e, "unsupported keyword 'Foo'"));
   // Gmsh
@@ -745,6 +753,8 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
     e = bad("node.tet.msh", s2);
     CHECK(contains(e, "tet element 1: node tag 99 is not defined in $Nodes"));
   }
+  e = bad("n.tet.msh", "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1 1 1\n3 1 0 1\n1\n0 0 -inf\n$EndNodes\n");
+  CHECK(contains(e, "line 8: non-finite value for node z"));
   // XYZ
   e = bad("few.xyz", "1 2 3\n# c\n\n4 5\n");
   CHECK(contains(e, tmp("few.xyz") + ": line 4: expected 3 numbers (x y z), found 2"));
