@@ -226,7 +226,11 @@ TriMesh read_ply(const std::string& path) {
           if (i == ix) xyz[0] = v;
           else if (i == iy) xyz[1] = v;
           else if (i == iz) xyz[2] = v;
-          else if (i == ilab) label = std::int32_t(v);
+          else if (i == ilab) {
+            if (!(v >= -2147483648.0 && v <= 2147483647.0))
+              fail(path, "face " + std::to_string(r + 1) + ": face_label does not fit 32 bits");
+            label = std::int32_t(v);
+          }
           continue;
         }
         double cnt = body.value(pr.count_type, ename, r);
@@ -243,6 +247,9 @@ TriMesh read_ply(const std::string& path) {
           for (std::size_t j = 0; j < n; ++j) {
             double d = list[j];
             if (d != std::floor(d)) fail(path, "face " + std::to_string(r + 1) + ": non-integer vertex index");
+            if (!(d >= -1.0 && d <= 4294967296.0))  // keeps the conversion below defined
+              fail(path, "face " + std::to_string(r + 1) + ": vertex index out of range (" +
+                             std::to_string(m.points.size()) + " vertices)");
             std::uint32_t v = checked_index(path, (long long)d, 0, m.points.size(), "face", r + 1);
             if (j == 0) idx[0] = v;
             else if (j == 1) idx[1] = v;
