@@ -31,13 +31,19 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// A per-process scratch directory, removed when the program exits (also when only some
+// test cases ran).
+struct ScratchDir {
+  fs::path path = fs::temp_directory_path() / ("vseg_test_io_mesh_" + std::to_string(::getpid()));
+  ScratchDir() { fs::create_directories(path); }
+  ~ScratchDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
 fs::path test_dir() {
-  static fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("vseg_test_io_mesh_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
+  static ScratchDir d;
+  return d.path;
 }
 std::string tmp(const std::string& name) { return (test_dir() / name).string(); }
 
@@ -845,4 +851,3 @@ TEST_CASE("mesh_io: invalid meshes are refused before anything is written") {
     CHECK(entry.path().filename().string().find(".tmp.") == std::string::npos);
 }
 
-TEST_CASE("mesh_io: remove test directory") { fs::remove_all(test_dir()); }
