@@ -27,7 +27,8 @@ inline void memberships(const double* d2, int k, double m, double* u) {
   } else {
     double e = -1.0 / (m - 1);
     // scale by the smallest distance first so the powers cannot overflow or underflow
-    double dmin = *std::min_element(d2, d2 + k);
+    double dmin = d2[0];
+    for (int c = 1; c < k; ++c) dmin = std::min(dmin, d2[c]);
     for (int c = 0; c < k; ++c) sum += (u[c] = std::pow(d2[c] / dmin, e));
   }
   for (int c = 0; c < k; ++c) u[c] /= sum;
