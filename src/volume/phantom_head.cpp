@@ -65,6 +65,7 @@ constexpr std::uint8_t kTissueLabel[T_COUNT] = {0, 1, 2, 3, 4, 3, 3, 5, 6, 7, 8}
 // inner skull, brain and maxillary sinuses (steep thickness bumps); ~15% margin on top.
 constexpr double kLip[17] = {1.25, 1.25, 1.25, 1.25, 1.25, 2.0, 2.0, 2.0, 2.0,
                              1.25, 1.25, 1.25, 2.0, 2.0, 1.25, 2.0, 2.0};
+static_assert(sizeof(kLip) / sizeof(kLip[0]) == kM);
 
 inline double vm(Vec3 w, Vec3 c, double kappa) { return std::exp(-(1.0 - dot(w, c)) / kappa); }
 
