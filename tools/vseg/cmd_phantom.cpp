@@ -180,7 +180,12 @@ int run_phantom(cli::Args& args) {
     write_both(*out, to_hu16(h.hu), lab_path, h.labels);
     print_written(*out, h.hu);
     print_written(lab_path, h.labels);
-    if (!is_quiet() && h.head_scale != 1.0) std::printf("head scaled by %.4g to fit the grid\n", h.head_scale);
+    if (!is_quiet()) {
+      if (h.head_scale != 1.0) std::printf("head scaled by %.4g to fit the grid\n", h.head_scale);
+      std::printf("labels:");
+      for (int l = 0; l < kHeadLabelCount; ++l) std::printf(" %d=%s", l, head_label_name(HeadLabel(l)));
+      std::printf("\n");
+    }
     return 0;
   }
 
