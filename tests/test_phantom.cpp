@@ -329,6 +329,27 @@ TEST_CASE("solid raster: partial-volume sum equals the analytic volume within 0.
   }
 }
 
+TEST_CASE("solid raster: invalid solids and grids are refused") {
+  Grid g = cube_grid(8);
+  Solid s{SolidKind::cone, {0, 0, 0}, Mat3::identity(), {4, 5, 4}};  // not round
+  CHECK_THROWS_AS(rasterize_solid_fraction(s, g), Error);
+  s.size = {4, 4, -1};
+  CHECK_THROWS_AS(rasterize_solid_fraction(s, g), Error);
+  s.size = {4, 4, 4};
+  s.frame.m[0] = 2;  // not orthonormal
+  CHECK_THROWS_AS(rasterize_solid_fraction(s, g), Error);
+  s.frame = Mat3::identity();
+  CHECK_NOTHROW(rasterize_solid_fraction(s, g));
+  CHECK_THROWS_AS(rasterize_solid_fraction(s, g, 0), Error);
+  Grid bad = g;
+  bad.spacing.y = 0;
+  CHECK_THROWS_AS(rasterize_solid_fraction(s, bad), Error);
+  SolidKind k;
+  CHECK(parse_solid_name("hemisphere", k));
+  CHECK(k == SolidKind::hemisphere);
+  CHECK_FALSE(parse_solid_name("torus", k));
+}
+
 TEST_CASE("solid raster: anisotropic spacing gives the same physical volume") {
   for (SolidKind kind : {SolidKind::cone, SolidKind::pyramid, SolidKind::hemisphere}) {
     CAPTURE(solid_name(kind));

@@ -49,6 +49,10 @@ void validate_solid(const Solid& s) {
   const std::string what = std::string("solid ") + solid_name(s.kind);
   for (int a = 0; a < 3; ++a)
     if (!(s.size[a] > 0) || !std::isfinite(s.size[a])) throw Error(what + ": size must be positive and finite");
+  const Mat3 ftf = transpose(s.frame) * s.frame;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      if (!(std::fabs(ftf(r, c) - (r == c ? 1.0 : 0.0)) <= 1e-6)) throw Error(what + ": frame is not orthonormal");
   auto rel_eq = [](double x, double y) { return std::fabs(x - y) <= 1e-9 * std::max(x, y); };
   switch (s.kind) {
     case SolidKind::cylinder:

@@ -54,8 +54,8 @@ struct Solid {
   Vec3 size{1, 1, 1};             // full local bounding-box extents, mm (see table above)
 };
 
-// Throws Error when size is not positive/finite or the round solids have sx != sy
-// (sphere: all three equal; hemisphere: sz = sx / 2).
+// Throws Error when size is not positive/finite, the round solids have sx != sy
+// (sphere: all three equal; hemisphere: sz = sx / 2), or frame is not orthonormal.
 void validate_solid(const Solid& s);
 
 // Default placement on a grid: centred at the grid's centre (index (n-1)/2 per axis), local
@@ -97,7 +97,8 @@ Volume<float> rasterize_solid(const Solid& s, const Grid& grid, const RasterOpti
 
 // Standard normal deviate number `counter` of stream `seed`: splitmix64 hashing of
 // (seed, counter) -> two 53-bit uniforms -> Box-Muller (cosine branch). A pure function of its
-// arguments, so results do not depend on thread count or platform RNG implementations.
+// arguments, so results do not depend on thread count or platform RNG implementations (only
+// on std::log / std::cos being the same, as they are for one C library).
 double gaussian_deviate(std::uint64_t seed, std::uint64_t counter);
 
 // v[n] += sigma * gaussian_deviate(seed, n) for every voxel n (OpenMP, thread-independent).
