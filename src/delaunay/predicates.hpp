@@ -35,6 +35,11 @@
 // insertion order. Positions are not perturbed: orient3d needs no perturbation, and the
 // Bowyer-Watson cavity never produces a flat tet (see docs/tet_mesh.md, "Why no flat tets").
 //
+// Range: exactness assumes that no intermediate product underflows or overflows. That holds
+// when every coordinate is 0 or has 2^-100 <= |c| <= 2^100 (degree-5 terms and their
+// round-off stay far inside the normal range); Triangulation rejects other inputs. Beyond
+// it (denormals, 1e300) expansion arithmetic is not exact and no double-only method is.
+//
 // Counters: with -DVSEG_PREDICATE_COUNTERS=ON (CMake option) every call and every filter
 // failure is counted in predicate_counters() (relaxed atomics); otherwise they cost nothing.
 #pragma once
@@ -146,5 +151,11 @@ int insphere_exact(const double* a, const double* b, const double* c, const doub
 bool collinear_exact(const double* a, const double* b, const double* c);
 
 inline int sign_of(double v) { return (v > 0) - (v < 0); }
+
+// True iff c is 0 or 2^-100 <= |c| <= 2^100: the range in which the predicates are exact.
+inline bool coordinate_in_exact_range(double c) {
+  const double a = std::fabs(c);
+  return a == 0 || (a >= 0x1p-100 && a <= 0x1p100);
+}
 
 }  // namespace vseg

@@ -20,6 +20,7 @@
 #include "core/error.hpp"
 #include "core/report.hpp"
 #include "delaunay/triangulation.hpp"
+#include "delaunay/predicates.hpp"
 
 namespace vseg {
 
@@ -182,8 +183,9 @@ RelocateResult Triangulation::relocate(const std::vector<VertexId>& ids, const s
     if (moved[ids[i]]) throw Error("delaunay: relocate: vertex id " + std::to_string(ids[i]) + " given twice");
     moved[ids[i]] = 1;
     for (int c = 0; c < 3; ++c)
-      if (!std::isfinite(new_xyz[3 * i + c]))
-        throw Error("delaunay: relocate: new position of vertex " + std::to_string(ids[i]) + " is not finite");
+      if (!coordinate_in_exact_range(new_xyz[3 * i + c]))
+        throw Error("delaunay: relocate: new position of vertex " + std::to_string(ids[i]) +
+                    " is outside the exact range (0 or 2^-100 <= |c| <= 2^100)");
   }
   RelocateResult result;
   if (method == RelocateMethod::Auto)

@@ -29,9 +29,9 @@ std::vector<Duplicate> Triangulation::insert_batch(const PointView& batch, std::
   if (first + n >= std::size_t(DEAD)) throw Error("delaunay: too many vertices for 32-bit ids");
   for (std::size_t i = 0; i < n; ++i)
     for (int c = 0; c < 3; ++c)
-      if (!std::isfinite(batch(i, c)))
+      if (!coordinate_in_exact_range(batch(i, c)))
         throw Error("delaunay: insert_points: coordinate " + std::to_string(c) + " of point " + std::to_string(i) +
-                    " is not finite");
+                    " (" + std::to_string(batch(i, c)) + ") is outside the exact range (0 or 2^-100 <= |c| <= 2^100)");
   const double t0 = wall_seconds();
   // Vertex ids in insertion order: sort the batch, then store it in that order.
   std::vector<VertexId> order(n);

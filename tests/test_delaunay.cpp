@@ -1,0 +1,676 @@
+// Tests of src/delaunay: expansion arithmetic, exact predicates and their simulation of
+// simplicity, the spatial sort, and the triangulation (validators, degenerate families,
+// batches, relocation, queries, CLI).
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+#include <string>
+
+#include "core/error.hpp"
+#include "delaunay/expansion.hpp"
+#include "delaunay/predicates.hpp"
+#include "delaunay/spatial_sort.hpp"
+#include "delaunay/triangulation.hpp"
+#include "delaunay/validate.hpp"
+
+using namespace vseg;
+using i128 = __int128;
+
+namespace {
+
+// ---- exact integer twins (inputs are small integers stored in doubles) -------------
+i128 orient_i128(const double* a, const double* b, const double* c, const double* d) {
+  i128 u[3], v[3], w[3];
+  for (int i = 0; i < 3; ++i) {
+    u[i] = i128(b[i]) - i128(a[i]);
+    v[i] = i128(c[i]) - i128(a[i]);
+    w[i] = i128(d[i]) - i128(a[i]);
+  }
+  return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
+}
+
+i128 det3(const i128 m[3][3]) {
+  return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+         m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+}
+
+// insphere = -det [p - e, |p - e|^2] (4x4), by cofactors along the lift column.
+i128 insphere_i128(const double* a, const double* b, const double* c, const double* d, const double* e) {
+  const double* p[4] = {a, b, c, d};
+  i128 r[4][4];
+  for (int i = 0; i < 4; ++i) {
+    i128 l = 0;
+    for (int k = 0; k < 3; ++k) {
+      r[i][k] = i128(p[i][k]) - i128(e[k]);
+      l += r[i][k] * r[i][k];
+    }
+    r[i][3] = l;
+  }
+  i128 det = 0;
+  for (int i = 0; i < 4; ++i) {
+    i128 m[3][3];
+    for (int j = 0, jj = 0; j < 4; ++j) {
+      if (j == i) continue;
+      for (int k = 0; k < 3; ++k) m[jj][k] = r[j][k];
+      ++jj;
+    }
+    const i128 cof = ((i + 3) % 2 == 0 ? 1 : -1) * det3(m);
+    det += r[i][3] * cof;
+  }
+  return -det;
+}
+
+int sgn(i128 v) { return (v > 0) - (v < 0); }
+
+Points random_points(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Points p;
+  for (std::size_t i = 0; i < n; ++i) p.push_back({u(rng), u(rng), u(rng)});
+  return p;
+}
+
+Points grid_points(int n) {
+  Points p;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) p.push_back({double(i), double(j), double(k)});
+  return p;
+}
+
+// The finite tets as sorted quadruples of input indices (comparable across constructions).
+std::vector<std::array<std::uint32_t, 4>> tet_set(const Triangulation& t) {
+  std::vector<std::array<std::uint32_t, 4>> s;
+  for (TetId i = 0; i < t.num_slots(); ++i) {
+    if (!t.is_live(i) || t.is_ghost(i)) continue;
+    std::array<std::uint32_t, 4> q;
+    for (int k = 0; k < 4; ++k) q[k] = t.input_id[t.tet_v[4 * i + k]];
+    std::sort(q.begin(), q.end());
+    s.push_back(q);
+  }
+  std::sort(s.begin(), s.end());
+  return s;
+}
+
+void require_valid(const Triangulation& t, bool brute) {
+  const ValidationReport r = validate(t);
+  INFO(r.summary());
+  REQUIRE(r.ok());
+  if (brute) {
+    const ValidationReport b = check_empty_spheres(t);
+    INFO(b.summary());
+    REQUIRE(b.ok());
+  }
+}
+
+// 6 x the volume of the finite tets, exactly, for integer input.
+i128 six_volume(const Triangulation& t) {
+  i128 v = 0;
+  for (TetId i = 0; i < t.num_slots(); ++i)
+    if (t.is_live(i) && !t.is_ghost(i))
+      v += orient_i128(t.point(t.tet_v[4 * i]), t.point(t.tet_v[4 * i + 1]), t.point(t.tet_v[4 * i + 2]),
+                       t.point(t.tet_v[4 * i + 3]));
+  return v;
+}
+
+}  // namespace
+
+// ---- expansion arithmetic -------------------------------------------------------------
+TEST_CASE("expansion: two_product and two_sum are error-free on large integers") {
+  std::mt19937_64 rng(11);
+  for (int it = 0; it < 10000; ++it) {
+    const std::int64_t a = std::int64_t(rng() >> 13) - (std::int64_t(1) << 50);
+    const std::int64_t b = std::int64_t(rng() >> 13) - (std::int64_t(1) << 50);
+    double x, y;
+    expansion::two_product(double(a), double(b), x, y);
+    CHECK(i128(x) + i128(y) == i128(a) * i128(b));
+    expansion::two_sum(double(a) * 1024.0, double(b) / 1024.0, x, y);
+    CHECK((long double)x + (long double)y == (long double)a * 1024.0L + (long double)b / 1024.0L);
+  }
+}
+
+TEST_CASE("expansion: sums and products of expansions keep the exact value") {
+  // (2^60 + 1) * (2^60 - 1) = 2^120 - 1 needs three doubles.
+  const double e[2] = {1.0, 1152921504606846976.0};
+  const double f[2] = {-1.0, 1152921504606846976.0};
+  double h[8], work[16];
+  const int n = expansion::expansion_product(2, e, 2, f, h, work);
+  i128 sum = 0;
+  for (int i = 0; i < n; ++i) sum += i128(h[i]);
+  CHECK(sum == (i128(1) << 120) - 1);
+  for (int i = 1; i < n; ++i) CHECK(std::fabs(h[i - 1]) < std::fabs(h[i]));  // increasing magnitude
+  double s[4];
+  const double g[1] = {-1152921504606846976.0};
+  const int m = expansion::expansion_sum(2, e, 1, g, s);
+  CHECK(m == 1);
+  CHECK(s[0] == 1.0);
+}
+
+// ---- predicates ---------------------------------------------------------------------
+TEST_CASE("orient3d/insphere: signs equal exact __int128 evaluation on small-integer inputs") {
+  std::mt19937_64 rng(5);
+  for (int range : {3, 1000, 1 << 20}) {
+    CAPTURE(range);
+    std::uniform_int_distribution<int> u(-range, range);
+    int zeros_o = 0, zeros_s = 0;
+    for (int it = 0; it < 20000; ++it) {
+      double p[5][3];
+      for (auto& q : p)
+        for (double& c : q) c = double(u(rng));
+      const int o = sgn(orient_i128(p[0], p[1], p[2], p[3]));
+      CHECK(sign_of(orient3d(p[0], p[1], p[2], p[3])) == o);
+      CHECK(orient3d_exact(p[0], p[1], p[2], p[3]) == o);
+      const int s = sgn(insphere_i128(p[0], p[1], p[2], p[3], p[4]));
+      CHECK(sign_of(insphere(p[0], p[1], p[2], p[3], p[4])) == s);
+      CHECK(insphere_exact(p[0], p[1], p[2], p[3], p[4]) == s);
+      zeros_o += o == 0;
+      zeros_s += s == 0;
+    }
+    if (range == 3) {  // the small range exercises the degenerate (zero) cases a lot
+      CHECK(zeros_o > 500);
+      CHECK(zeros_s > 500);
+    }
+  }
+}
+
+TEST_CASE("insphere: sign convention, inside is positive for a positive tet") {
+  const double a[3] = {0, 0, 0}, b[3] = {1, 0, 0}, c[3] = {0, 1, 0}, d[3] = {0, 0, 1};
+  const double in[3] = {0.25, 0.25, 0.25}, out[3] = {2, 2, 2}, on[3] = {1, 1, 1};
+  REQUIRE(orient3d(a, b, c, d) > 0);
+  CHECK(insphere(a, b, c, d, in) > 0);
+  CHECK(insphere(a, b, c, d, out) < 0);
+  CHECK(insphere(a, b, c, d, on) == 0);  // (1,1,1) is on the sphere through the unit corners
+}
+
+TEST_CASE("orient3d: the sign is monotone along one-ulp steps through a plane") {
+  // Plane through three points with non-representable normal; sweep d's z across it.
+  const double a[3] = {0.1, 0.2, 0.3}, b[3] = {1.7, 0.35, 0.9}, c[3] = {0.45, 1.3, 0.15};
+  REQUIRE(orient3d(a, b, c, std::array<double, 3>{0.5, 0.5, 10.0}.data()) > 0);
+  for (double x0 : {0.5, 0.3333333333333333, 12.75}) {
+    // z on the plane, approximately, then walk 200 ulps down and up
+    const double y0 = 0.61;
+    const double n[3] = {(b[1] - a[1]) * (c[2] - a[2]) - (b[2] - a[2]) * (c[1] - a[1]),
+                         (b[2] - a[2]) * (c[0] - a[0]) - (b[0] - a[0]) * (c[2] - a[2]),
+                         (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])};
+    double z = a[2] - (n[0] * (x0 - a[0]) + n[1] * (y0 - a[1])) / n[2];
+    for (int i = 0; i < 100; ++i) z = std::nextafter(z, -1e300);
+    int last = -2, changes = 0;
+    for (int i = 0; i < 200; ++i, z = std::nextafter(z, 1e300)) {
+      const double d[3] = {x0, y0, z};
+      const int s = sign_of(orient3d(a, b, c, d));
+      CHECK(s == orient3d_exact(a, b, c, d));
+      if (last != -2 && s != last) ++changes;
+      CHECK(s >= last);  // never decreases as d rises (the naive formula flips back and forth)
+      last = s;
+    }
+    CHECK(changes >= 1);
+  }
+}
+
+TEST_CASE("insphere: one-ulp perturbations of cospherical points agree with the exact twin") {
+  // Points on the unit sphere are not exactly cospherical after rounding; nudging each
+  // coordinate by one ulp probes the filter boundary from both sides.
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int disagreements = 0, nonzero = 0;
+  for (int it = 0; it < 20000; ++it) {
+    double p[5][3];
+    for (auto& q : p) {
+      double r;
+      do {
+        for (double& c : q) c = u(rng);
+        r = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+      } while (r < 0.1);
+      for (double& c : q) c = c / r + 3.0;
+    }
+    const int k = int(rng() % 3);
+    p[4][k] = std::nextafter(p[4][k], (rng() & 1) ? 10.0 : -10.0);
+    const int s = sign_of(insphere(p[0], p[1], p[2], p[3], p[4]));
+    disagreements += s != insphere_exact(p[0], p[1], p[2], p[3], p[4]);
+    nonzero += s != 0;
+  }
+  CHECK(disagreements == 0);
+  CHECK(nonzero > 0);
+}
+
+TEST_CASE("predicates: permutation identities on degenerate and random inputs") {
+  std::mt19937_64 rng(21);
+  std::uniform_int_distribution<int> u(-2, 2);
+  std::uniform_real_distribution<double> r(-1, 1);
+  for (int it = 0; it < 5000; ++it) {
+    double p[5][3];
+    for (auto& q : p)
+      for (double& c : q) c = (it % 2) ? double(u(rng)) : r(rng);
+    const int o = sign_of(orient3d(p[0], p[1], p[2], p[3]));
+    CHECK(sign_of(orient3d(p[1], p[0], p[2], p[3])) == -o);  // odd
+    CHECK(sign_of(orient3d(p[1], p[2], p[0], p[3])) == o);   // even
+    CHECK(sign_of(orient3d(p[3], p[1], p[2], p[0])) == -o);
+    const int s = sign_of(insphere(p[0], p[1], p[2], p[3], p[4]));
+    CHECK(sign_of(insphere(p[1], p[0], p[2], p[3], p[4])) == -s);
+    CHECK(sign_of(insphere(p[1], p[2], p[3], p[0], p[4])) == -s);  // 4-cycle: odd
+    CHECK(sign_of(insphere(p[0], p[1], p[2], p[4], p[3])) == -s);  // swap d, e
+    const int ss = insphere_sos(p[0], p[1], p[2], p[3], p[4], 0, 1, 2, 3, 4);
+    CHECK(insphere_sos(p[1], p[0], p[2], p[3], p[4], 1, 0, 2, 3, 4) == -ss);
+    CHECK(insphere_sos(p[0], p[1], p[2], p[4], p[3], 0, 1, 2, 4, 3) == -ss);
+    if (s != 0) CHECK(ss == s);
+    if (o != 0) CHECK(ss != 0);  // never zero for a non-flat tet
+  }
+}
+
+TEST_CASE("insphere_sos: cospherical cube corners are resolved consistently by vertex id") {
+  // The 8 corners of a cube are cospherical; for every non-flat tet of corners and every
+  // other corner, the perturbed answer must not depend on the order of the tet's corners
+  // beyond the orientation sign, and exactly one of "q in sphere(abcd)" / "q' ..." pairs
+  // must hold for the two tets sharing a face (no two overlapping empty spheres).
+  double c[8][3];
+  for (int i = 0; i < 8; ++i) {
+    c[i][0] = i & 1;
+    c[i][1] = (i >> 1) & 1;
+    c[i][2] = (i >> 2) & 1;
+  }
+  int checked = 0;
+  for (int a = 0; a < 8; ++a)
+    for (int b = 0; b < 8; ++b)
+      for (int d = 0; d < 8; ++d)
+        for (int e = 0; e < 8; ++e) {
+          const int ids[4] = {a, b, d, e};
+          bool distinct = true;
+          for (int i = 0; i < 4; ++i)
+            for (int j = 0; j < i; ++j) distinct &= ids[i] != ids[j];
+          if (!distinct || orient3d(c[a], c[b], c[d], c[e]) <= 0) continue;
+          for (int q = 0; q < 8; ++q) {
+            if (q == a || q == b || q == d || q == e) continue;
+            const int s = insphere_sos(c[a], c[b], c[d], c[e], c[q], a, b, d, e, q);
+            CHECK(s != 0);
+            CHECK(insphere_sos(c[b], c[d], c[a], c[e], c[q], b, d, a, e, q) == s);  // even permutation
+            ++checked;
+          }
+        }
+  CHECK(checked > 100);
+}
+
+// ---- spatial sort -----------------------------------------------------------------------
+TEST_CASE("hilbert_index: a bijection whose consecutive cells are face neighbours") {
+  const int bits = 3, n = 1 << bits;
+  std::vector<std::array<int, 3>> cell(n * n * n, {-1, -1, -1});
+  for (int x = 0; x < n; ++x)
+    for (int y = 0; y < n; ++y)
+      for (int z = 0; z < n; ++z) {
+        const std::uint64_t h = hilbert_index(x, y, z, bits);
+        REQUIRE(h < cell.size());
+        CHECK(cell[h][0] == -1);
+        cell[h] = {x, y, z};
+      }
+  for (std::size_t h = 1; h < cell.size(); ++h) {
+    const int d = std::abs(cell[h][0] - cell[h - 1][0]) + std::abs(cell[h][1] - cell[h - 1][1]) +
+                  std::abs(cell[h][2] - cell[h - 1][2]);
+    CHECK(d == 1);
+  }
+}
+
+TEST_CASE("brio_sort: a deterministic permutation with short steps inside rounds") {
+  const Points p = random_points(20000, 3);
+  std::vector<std::uint32_t> a(p.size()), b;
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = std::uint32_t(i);
+  const PointView view{p.x.data(), p.y.data(), p.z.data(), 1};
+  brio_sort(view, a);
+  b.resize(p.size());
+  for (std::size_t i = 0; i < b.size(); ++i) b[i] = std::uint32_t(i);
+  brio_sort(view, b);
+  CHECK(a == b);
+  std::vector<std::uint32_t> s = a;
+  std::sort(s.begin(), s.end());
+  for (std::size_t i = 0; i < s.size(); ++i) REQUIRE(s[i] == i);
+  // The last round (second half) is Hilbert-ordered: mean step far below random (~0.66).
+  double step = 0;
+  for (std::size_t i = p.size() / 2 + 1; i < p.size(); ++i) {
+    const Vec3 d = p[a[i]] - p[a[i - 1]];
+    step += std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+  }
+  step /= double(p.size() / 2 - 1);
+  CHECK(step < 0.1);
+}
+
+// ---- triangulation ----------------------------------------------------------------------
+TEST_CASE("triangulation: uniform random points are fully valid (several seeds, 1k-50k)") {
+  for (auto [n, seed] : {std::pair<std::size_t, std::uint64_t>{1000, 1}, {1000, 2}, {10000, 3}, {50000, 4}}) {
+    CAPTURE(n);
+    CAPTURE(seed);
+    const Points p = random_points(n, seed);
+    Triangulation t(p);
+    CHECK(t.num_inserted() == n);
+    CHECK(t.duplicates().empty());
+    require_valid(t, n <= 1000);
+    // uniform points in a cube: about 6.5-6.8 tets per point
+    CHECK(double(t.num_tets()) / double(n) > 6.0);
+    CHECK(double(t.num_tets()) / double(n) < 7.0);
+  }
+}
+
+TEST_CASE("triangulation: integer grid 20^3 (every cube cospherical) is valid, no flat tet") {
+  const Points p = grid_points(20);
+  Triangulation t(p);
+  CHECK(t.num_inserted() == p.size());
+  require_valid(t, false);  // check_orientation rejects flat tets
+  CHECK(six_volume(t) == i128(6) * 19 * 19 * 19);
+  Triangulation small(grid_points(5));
+  require_valid(small, true);
+}
+
+TEST_CASE("triangulation: sum of tet volumes equals the hull volume exactly (integer input)") {
+  std::mt19937_64 rng(17);
+  std::uniform_int_distribution<int> u(0, 10);
+  Points p;
+  for (int i = 0; i < 8; ++i) p.push_back({double(10 * (i & 1)), double(10 * ((i >> 1) & 1)), double(10 * (i >> 2))});
+  for (int i = 0; i < 400; ++i) p.push_back({double(u(rng)), double(u(rng)), double(u(rng))});
+  Triangulation t(p);
+  require_valid(t, true);
+  CHECK(six_volume(t) == 6000);  // the hull is the box [0,10]^3
+  // And for a random integer cloud: the volume enclosed by the hull triangles (divergence
+  // theorem, sum of det(a, b, c) / 6) equals the volume of the tets.
+  Points q;
+  std::uniform_int_distribution<int> w(-50, 50);
+  for (int i = 0; i < 300; ++i) q.push_back({double(w(rng)), double(w(rng)), double(w(rng))});
+  Triangulation s(q);
+  require_valid(s, true);
+  const std::vector<VertexId> hull = s.hull_faces();
+  const double origin[3] = {0, 0, 0};
+  i128 hv = 0;
+  for (std::size_t f = 0; f < hull.size(); f += 3)
+    hv += orient_i128(origin, s.point(hull[f]), s.point(hull[f + 1]), s.point(hull[f + 2]));
+  CHECK(hv == six_volume(s));
+  CHECK(hv > 0);
+}
+
+TEST_CASE("triangulation: points on a sphere (exactly cospherical integer points) plus centre") {
+  Points p;
+  const int R2 = 1105;  // 5 * 13 * 17: many representations as a sum of three squares
+  for (int x = -33; x <= 33; ++x)
+    for (int y = -33; y <= 33; ++y)
+      for (int z = -33; z <= 33; ++z)
+        if (x * x + y * y + z * z == R2) p.push_back({double(x), double(y), double(z)});
+  REQUIRE(p.size() > 150);
+  Triangulation hull_only(p);
+  require_valid(hull_only, true);
+  p.push_back({0, 0, 0});
+  Triangulation t(p);
+  require_valid(t, true);
+  // With the centre inside, every tet has the centre as a corner (all others on the sphere).
+  for (TetId i = 0; i < t.num_slots(); ++i) {
+    if (!t.is_live(i) || t.is_ghost(i)) continue;
+    bool has_centre = false;
+    for (int k = 0; k < 4; ++k) {
+      const double* q = t.point(t.tet_v[4 * i + k]);
+      has_centre |= q[0] == 0 && q[1] == 0 && q[2] == 0;
+    }
+    CHECK(has_centre);
+  }
+}
+
+TEST_CASE("triangulation: points on a few planes and collinear runs") {
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(0, 1);
+  Points p;
+  for (int i = 0; i < 600; ++i) {
+    const double a = u(rng), b = u(rng);
+    switch (i % 3) {
+      case 0: p.push_back({a, b, 0.0}); break;
+      case 1: p.push_back({a, b, 1.0}); break;
+      default: p.push_back({0.5, a, b}); break;
+    }
+  }
+  for (int line = 0; line < 5; ++line)
+    for (int k = 0; k < 40; ++k) p.push_back({0.125 * k / 8.0, 0.25 * line + 0.0625 * k / 8.0, 0.5});
+  for (int k = 0; k < 50; ++k) p.push_back({double(k) / 64.0, double(k) / 32.0, double(k) / 128.0});
+  Triangulation t(p);
+  CHECK(t.num_inserted() == p.size());
+  require_valid(t, true);
+}
+
+TEST_CASE("triangulation: grid perturbed by one ulp is valid and matches the brute-force oracle") {
+  std::mt19937_64 rng(29);
+  Points p = grid_points(7);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    double* c[3] = {&p.x[i], &p.y[i], &p.z[i]};
+    for (double* v : c) {
+      *v += 1.0;  // keep clear of 0, whose one-ulp neighbours are denormal (outside the exact range)
+      const unsigned r = unsigned(rng() % 3);
+      if (r == 1) *v = std::nextafter(*v, 1e9);
+      if (r == 2) *v = std::nextafter(*v, -1e9);
+    }
+  }
+  Triangulation t(p);
+  require_valid(t, true);
+}
+
+TEST_CASE("triangulation: duplicates are reported and never inserted twice") {
+  Points p = random_points(3000, 31);
+  const std::size_t unique = p.size();
+  for (std::size_t i = 0; i < 500; ++i) p.push_back(p[(i * 7) % unique]);
+  p.push_back(p[0]);
+  Triangulation t(p);
+  CHECK(t.num_inserted() == unique);
+  CHECK(t.duplicates().size() == 501);
+  std::set<std::uint32_t> dup_inputs;
+  for (const Duplicate& d : t.duplicates()) {
+    CHECK(!t.is_inserted(d.vertex));
+    CHECK(t.is_inserted(d.existing));
+    for (int c = 0; c < 3; ++c) CHECK(t.point(d.vertex)[c] == t.point(d.existing)[c]);
+    CHECK(t.vertex_of_input[d.input] == d.existing);
+    dup_inputs.insert(d.input);
+  }
+  CHECK(dup_inputs.size() == 501);
+  for (std::uint32_t i = 0; i < p.size(); ++i) {
+    const double* q = t.point(t.vertex_of_input[i]);
+    CHECK((q[0] == p.x[i] && q[1] == p.y[i] && q[2] == p.z[i]));
+  }
+  require_valid(t, false);
+  // A batch made only of existing points changes nothing.
+  const std::size_t tets = t.num_tets();
+  Points again;
+  for (std::size_t i = 0; i < 100; ++i) again.push_back(p[i]);
+  CHECK(t.insert_points(again).size() == 100);
+  CHECK(t.num_tets() == tets);
+}
+
+TEST_CASE("triangulation: batch insertion gives the same tet set as bulk construction") {
+  SUBCASE("random points") {
+    const Points p = random_points(6000, 37);
+    Triangulation bulk(p);
+    Triangulation batched;
+    for (std::size_t b = 0; b < 4; ++b) {
+      Points part;
+      for (std::size_t i = b * 1500; i < (b + 1) * 1500; ++i) part.push_back(p[i]);
+      batched.insert_points(part);
+    }
+    require_valid(batched, false);
+    CHECK(tet_set(bulk) == tet_set(batched));
+  }
+  SUBCASE("integer grid: the symbolic perturbation does not depend on insertion order") {
+    const Points p = grid_points(9);
+    Triangulation bulk(p);
+    Triangulation batched;
+    // interleaved batches: every third point
+    for (int b = 0; b < 3; ++b) {
+      // keep input ids aligned with bulk: pass the points in input order, batch by batch
+      Points part;
+      for (std::size_t i = std::size_t(b) * p.size() / 3; i < std::size_t(b + 1) * p.size() / 3; ++i)
+        part.push_back(p[i]);
+      batched.insert_points(part);
+    }
+    require_valid(batched, false);
+    CHECK(tet_set(bulk) == tet_set(batched));
+  }
+}
+
+TEST_CASE("triangulation: coordinates outside the exact range are rejected") {
+  Points p = random_points(10, 61);
+  p.x[3] = 1e-200;
+  CHECK_THROWS_WITH_AS(Triangulation{p}, doctest::Contains("point 3"), Error);
+  p.x[3] = 0.0;  // zero is fine
+  CHECK_NOTHROW(Triangulation{p});
+  p.y[4] = 1e120;
+  CHECK_THROWS_AS(Triangulation{p}, Error);
+}
+
+TEST_CASE("triangulation: all points coplanar is an error naming the problem") {
+  Points p;
+  for (int i = 0; i < 50; ++i) p.push_back({double(i % 7), double(i / 7), 2.0});
+  CHECK_THROWS_WITH_AS(Triangulation{p}, doctest::Contains("coplanar"), Error);
+}
+
+TEST_CASE("triangulation: incident tets, 1-ring, edges, hull faces and TetMesh export agree") {
+  const Points p = random_points(2000, 41);
+  Triangulation t(p);
+  const auto edges = t.edges();
+  std::size_t ring_sum = 0, incident_sum = 0;
+  for (VertexId v = 0; v < t.num_vertices(); ++v) {
+    const auto ring = t.vertex_ring(v);
+    ring_sum += ring.size();
+    for (VertexId u : ring) {
+      const auto e = std::minmax(u, v);
+      CHECK(std::binary_search(edges.begin(), edges.end(), std::make_pair(e.first, e.second)));
+    }
+    for (TetId i : t.incident_tets(v)) {
+      bool has = false;
+      for (int k = 0; k < 4; ++k) has |= t.tet_v[4 * i + k] == v;
+      CHECK(has);
+      incident_sum += !t.is_ghost(i);
+    }
+  }
+  CHECK(ring_sum == 2 * edges.size());
+  CHECK(incident_sum == 4 * t.num_tets());
+  CHECK(t.hull_faces().size() == 3 * t.num_ghost_tets());
+  std::vector<VertexId> map;
+  const TetMesh mesh = t.to_tet_mesh(&map);
+  CHECK(mesh.num_tets() == t.num_tets());
+  CHECK(mesh.num_points() == 2000);
+  CHECK(map.size() == 2000);
+  for (std::size_t i = 0; i < mesh.num_tets(); ++i) {
+    const double a[3] = {mesh.points.x[mesh.tet[4 * i]], mesh.points.y[mesh.tet[4 * i]], mesh.points.z[mesh.tet[4 * i]]};
+    const double b[3] = {mesh.points.x[mesh.tet[4 * i + 1]], mesh.points.y[mesh.tet[4 * i + 1]],
+                         mesh.points.z[mesh.tet[4 * i + 1]]};
+    const double c[3] = {mesh.points.x[mesh.tet[4 * i + 2]], mesh.points.y[mesh.tet[4 * i + 2]],
+                         mesh.points.z[mesh.tet[4 * i + 2]]};
+    const double d[3] = {mesh.points.x[mesh.tet[4 * i + 3]], mesh.points.y[mesh.tet[4 * i + 3]],
+                         mesh.points.z[mesh.tet[4 * i + 3]]};
+    REQUIRE(orient3d(a, b, c, d) > 0);
+  }
+}
+
+TEST_CASE("validators: a corrupted triangulation is rejected") {
+  Triangulation t(random_points(500, 43));
+  REQUIRE(validate(t).ok());
+  TetId i = 0;
+  while (t.is_ghost(i)) ++i;
+  SUBCASE("swapped corners (negative orientation)") {
+    std::swap(t.tet_v[4 * i], t.tet_v[4 * i + 1]);
+    CHECK(!check_orientation(t).ok());
+    CHECK(!check_combinatorics(t).ok());  // the neighbours now see other triangles
+  }
+  SUBCASE("broken adjacency") {
+    t.tet_adj[4 * i] = t.tet_adj[4 * i + 1];
+    CHECK(!check_combinatorics(t).ok());
+  }
+  SUBCASE("a vertex moved inside a circumsphere") {
+    // Move a vertex a little: the combinatorics stay valid, Delaunay or orientation breaks.
+    std::mt19937_64 rng(3);
+    bool broke = false;
+    for (int it = 0; it < 50 && !broke; ++it) {
+      const VertexId v = VertexId(rng() % t.num_vertices());
+      for (int c = 0; c < 3; ++c) t.xyz[3 * v + c] += 0.05;
+      broke = !check_delaunay(t).ok() || !check_orientation(t).ok();
+    }
+    CHECK(broke);
+  }
+}
+
+TEST_CASE("relocate: local repair and rebuild restore the Delaunay triangulation of the moved points") {
+  for (double fraction : {0.02, 0.1, 0.5}) {
+    CAPTURE(fraction);
+    const Points p = random_points(3000, 47);
+    Triangulation local(p), rebuild(p);
+    std::mt19937_64 rng(53);
+    std::normal_distribution<double> g(0.0, 0.003);
+    std::vector<VertexId> ids;
+    std::vector<double> pos;
+    for (VertexId v = 0; v < local.num_vertices(); ++v)
+      if (double(rng() % 1000) < 1000 * fraction) {
+        ids.push_back(v);
+        for (int c = 0; c < 3; ++c) pos.push_back(local.point(v)[c] + g(rng));
+      }
+    const RelocateResult a = local.relocate(ids, pos, RelocateMethod::Local);
+    const RelocateResult b = rebuild.relocate(ids, pos, RelocateMethod::Rebuild);
+    CHECK(a.used == RelocateMethod::Local);
+    CHECK(b.used == RelocateMethod::Rebuild);
+    require_valid(local, false);
+    require_valid(rebuild, false);
+    CHECK(tet_set(local) == tet_set(rebuild));
+    // and both equal a fresh construction of the moved points
+    Points moved(p);
+    for (std::size_t i = 0; i < ids.size(); ++i)
+      moved.set(local.input_id[ids[i]], {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]});
+    CHECK(tet_set(Triangulation(moved)) == tet_set(local));
+  }
+}
+
+TEST_CASE("relocate: hull vertices and grid points (degenerate links) stay valid") {
+  Points p = grid_points(6);
+  Triangulation t(p);
+  std::vector<VertexId> ids;
+  std::vector<double> pos;
+  for (VertexId v = 0; v < t.num_vertices(); v += 7) {
+    ids.push_back(v);
+    const double* q = t.point(v);
+    // an exact grid translation by a quarter cell keeps things degenerate but distinct
+    pos.insert(pos.end(), {q[0] + 0.25, q[1], q[2] + 0.5});
+  }
+  t.relocate(ids, pos, RelocateMethod::Local);
+  require_valid(t, true);
+  // a move onto another vertex is a duplicate, reported
+  const VertexId a = 0, b = 1;
+  const double* qb = t.point(b);
+  const RelocateResult r = t.relocate({a}, {qb[0], qb[1], qb[2]}, RelocateMethod::Local);
+  CHECK(r.duplicates.size() == 1);
+  CHECK(!t.is_inserted(a));
+  require_valid(t, false);
+}
+
+TEST_CASE("vseg delaunay: writes TetGen files and --check passes") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "vseg_test_delaunay";
+  fs::create_directories(dir);
+  const Points p = random_points(500, 59);
+  {
+    std::ofstream f(dir / "pts.xyz");
+    char line[128];
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      std::snprintf(line, sizeof line, "%.17g %.17g %.17g\n", p.x[i], p.y[i], p.z[i]);
+      f << line;
+    }
+  }
+  const std::string cmd = std::string(VSEG_CLI) + " delaunay " + (dir / "pts.xyz").string() + " -o " +
+                          (dir / "out.node").string() + " --check --brute > " + (dir / "log.txt").string();
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  CHECK(fs::exists(dir / "out.node"));
+  CHECK(fs::exists(dir / "out.ele"));
+  std::ifstream log(dir / "log.txt");
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  CHECK(text.find("check       ok") != std::string::npos);
+  std::ifstream ele(dir / "out.ele");
+  std::size_t count = 0;
+  ele >> count;
+  CHECK(count == Triangulation(p).num_tets());
+  const std::string bad = std::string(VSEG_CLI) + " delaunay " + (dir / "missing.xyz").string() + " 2> " +
+                          (dir / "err.txt").string();
+  CHECK(std::system(bad.c_str()) != 0);
+  fs::remove_all(dir);
+}
