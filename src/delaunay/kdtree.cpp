@@ -14,6 +14,14 @@
 // count - count/2, so subtree sizes (in nodes) are known before a subtree is built, every
 // node's index is fixed in advance, and the top levels are built by OpenMP tasks into
 // pre-sized arrays without changing the result.
+//
+// Measurements (1M uniform points, 2M uniform queries in random order, one thread, CPU time,
+// on the shared 2-core build machine, so +-15 % noise): the search is memory-latency bound
+// (most samples sit on the first load of a node and of a leaf's first point).
+//   leaf size 4 / 8 / 12 / 16 / 24 / 32:  0.44 / 0.64 / 0.62 / 0.66 / 0.66 / 0.64 M queries/s
+//   -> default 16.  Prefetching the right child on entering a node: +10-20 %.  Float node
+//   bounds (16-byte nodes instead of 24): +10-15 %.  Leaf points packed x,y,z vs three SoA
+//   arrays: equal within noise -> packed (one stream per leaf).
 #include "delaunay/kdtree.hpp"
 
 #include <omp.h>

@@ -8,8 +8,8 @@
 //                    children is known to float precision and never overestimated.
 //                    A leaf keeps [first, first + count) into the leaf-ordered arrays.
 //   xyz_[3 * #P]     the points permuted into leaf order, packed x, y, z per point (a leaf
-//                    scan touches 24 contiguous bytes per point; see the measurement note in
-//                    kdtree.cpp).
+//                    scan reads one contiguous run of 24 bytes per point; SoA leaf arrays
+//                    measured the same within noise, see kdtree.cpp).
 //   id_[#P]          id_[s] = caller's index of the point stored in slot s.
 // Build: recursive median split (std::nth_element on (coordinate, id)) along the axis of
 // widest extent of the points in the node, until a node holds <= leaf_size points:
@@ -71,8 +71,8 @@ inline double sq_dist(double ax, double ay, double az, double bx, double by, dou
 
 struct KdTreeOptions {
   // Maximal points per leaf; leaves hold between leaf_size/2 and leaf_size points.
-  // Default chosen by bench_kdtree (see kdtree.cpp).
-  std::uint32_t leaf_size = 8;
+  // 16: measured best for random-order nearest queries on 1M uniform points (see kdtree.cpp).
+  std::uint32_t leaf_size = 16;
 };
 
 class KdTree {
@@ -148,7 +148,7 @@ class KdTree {
   std::vector<PointId> id_;      // #P, leaf order -> caller's id
   std::vector<std::uint32_t> slot_;  // #P, caller's id -> slot (for point())
   double bmin_[3] = {0, 0, 0}, bmax_[3] = {0, 0, 0};  // bounding box of all points
-  std::uint32_t leaf_size_ = 8;
+  std::uint32_t leaf_size_ = 16;
 };
 
 // ---- brute-force twins: O(n) per query, the test oracles and the lab starting point ----
