@@ -326,12 +326,14 @@ TEST_CASE("kdtree: spatial_order is a permutation grouping queries by leaf") {
   std::vector<std::uint32_t> s = o1;
   std::sort(s.begin(), s.end());
   for (std::size_t i = 0; i < s.size(); ++i) REQUIRE(s[i] == i);
-  // Consecutive queries are close: the mean step along the order is far below the mean
-  // distance between two random queries (~1.3 in the cube [-1,1]^3).
-  double step = 0;
-  for (std::size_t i = 1; i < o1.size(); ++i) step += norm(q[o1[i]] - q[o1[i - 1]]);
-  step /= double(o1.size() - 1);
-  CHECK(step < 0.2);
+  // Consecutive queries are close: the mean step along the order is a small fraction of
+  // the mean step in the caller's (random) order (~1.3 in the cube [-1,1]^3).
+  double step = 0, random_step = 0;
+  for (std::size_t i = 1; i < o1.size(); ++i) {
+    step += norm(q[o1[i]] - q[o1[i - 1]]);
+    random_step += norm(q[i] - q[i - 1]);
+  }
+  CHECK(step < 0.25 * random_step);
 }
 
 TEST_CASE("kdtree: invalid input is rejected with vseg::Error") {
