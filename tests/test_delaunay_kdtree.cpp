@@ -267,6 +267,29 @@ TEST_CASE("kdtree: tree structure invariants (leaf sizes, split gaps, permutatio
   }
 }
 
+TEST_CASE("kdtree: task-parallel build of a large tree is identical for 1 and 2 threads") {
+  // 150k points: above the size where subtrees are built as OpenMP tasks.
+  Points p = clustered_points(150000, 51);
+  for (std::size_t i = 0; i < 20000; ++i) p.push_back(p[i * 3]);  // exact duplicates too
+  omp_set_num_threads(1);
+  KdTree t1(p);
+  omp_set_num_threads(2);
+  KdTree t2(p);
+  REQUIRE(t1.num_nodes() == t2.num_nodes());
+  CHECK(t1.leaf_ids() == t2.leaf_ids());
+  bool same_nodes = true;
+  for (std::size_t u = 0; u < t1.num_nodes(); ++u) {
+    const KdTree::Node &a = t1.nodes()[u], &b = t2.nodes()[u];
+    same_nodes = same_nodes && a.lo == b.lo && a.hi == b.hi && a.a == b.a && a.b == b.b;
+  }
+  CHECK(same_nodes);
+  std::vector<Vec3> qs = make_queries(p, 40, 53);
+  for (std::size_t i = 0; i < qs.size(); ++i) {
+    CAPTURE(i);
+    CHECK(t2.nearest(qs[i]) == brute_nearest(p, qs[i]));
+  }
+}
+
 TEST_CASE("kdtree: batch queries equal single queries, for 1 and 2 threads") {
   Points p = grid_points(12, 12, 12);
   Points r = uniform_points(3000, 31);
