@@ -208,6 +208,12 @@ TEST_CASE("quality: Kuhn cube decomposition: volumes sum to 1, histogram counts 
   CHECK(h.counts[45] == 6);  // 45 deg falls in bin [45, 46)
   Histogram all = make_histogram(q.dihedral, 0, 180, 36);
   CHECK(all.total() == 36);
+  // Quality fields attached to the mesh, replaced (not duplicated) on a second call.
+  add_quality_fields(m);
+  add_quality_fields(m);
+  REQUIRE(m.cell_scalars.size() == 5);
+  CHECK(m.cell_scalars[1].name == "min_dihedral");
+  CHECK(m.cell_scalars[1].values == q.min_dihedral);
   // Bad index is an error naming the element.
   m.tet.back() = 99;
   CHECK_THROWS_AS(tet_mesh_quality(m), Error);

@@ -19,6 +19,7 @@
 #include <limits>
 #include <numbers>
 #include <string>
+#include <utility>
 
 #include "core/error.hpp"
 
@@ -165,6 +166,23 @@ TetMeshQuality tet_mesh_quality(const TetMesh& mesh) {
     q.edge_ratio[t] = tet_edge_ratio(p0, p1, p2, p3);
   }
   return q;
+}
+
+void add_quality_fields(TetMesh& mesh) {
+  TetMeshQuality q = tet_mesh_quality(mesh);
+  auto put = [&](const char* name, std::vector<double>& values) {
+    for (ScalarField& f : mesh.cell_scalars)
+      if (f.name == name) {
+        f.values = std::move(values);
+        return;
+      }
+    mesh.cell_scalars.push_back({name, std::move(values)});
+  };
+  put("volume", q.volume);
+  put("min_dihedral", q.min_dihedral);
+  put("max_dihedral", q.max_dihedral);
+  put("radius_ratio", q.radius_ratio);
+  put("edge_ratio", q.edge_ratio);
 }
 
 std::vector<double> tri_mesh_angles(const TriMesh& mesh) {

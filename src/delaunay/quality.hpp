@@ -68,6 +68,10 @@ struct TetMeshQuality {
 };
 // Throws vseg::Error if a tet references a point out of range.
 TetMeshQuality tet_mesh_quality(const TetMesh& mesh);
+// Appends (or replaces) the per-tet fields "volume", "min_dihedral", "max_dihedral",
+// "radius_ratio" and "edge_ratio" to mesh.cell_scalars, for colouring a mesh by quality
+// (thesis Fig 6.4 b).
+void add_quality_fields(TetMesh& mesh);
 // 3 * #F angles, angles[3f + i] at corner tri[3f + i]; throws on bad indices.
 std::vector<double> tri_mesh_angles(const TriMesh& mesh);
 // #F minimal angles.
