@@ -141,7 +141,7 @@ TEST_CASE("sizing_field_eq45: propagation equals the brute-force minimum within 
       exact += std::abs(h.data[n] - ref[n]) <= tol;
       out_of_bound += !(h.data[n] >= ref[n] - tol && h.data[n] <= ref[n] + (st.rho - 1) * K * dstar[n] + tol);
     }
-    CAPTURE(st.rounds);
+    CAPTURE(st.pushes);
     CAPTURE(st.rho);
     CHECK(out_of_bound == 0);
     CHECK(double(exact) >= 0.99 * double(ref.size()));

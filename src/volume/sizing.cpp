@@ -3,11 +3,11 @@
 #include "volume/sizing.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <string>
 
+#include "core/report.hpp"
 #include "volume/edt.hpp"
 #include "volume/lfs.hpp"
 
@@ -44,6 +44,16 @@ double chamfer26_ratio(Vec3 s) {
   return best;
 }
 
+// Label-correcting propagation of minimising sources with a bucket queue (Dial's
+// algorithm with buckets of width w, re-insertion on every improvement). A popped voxel
+// offers its source S to its 26 neighbours P, which take it when
+//   K |S - P| + lfs(S) < h(P).
+// Every improvement re-queues the voxel, so at the end every voxel has offered its final
+// source to all its neighbours: h(P) <= K |S(Q) - P| + lfs(S(Q)) <= h(Q) + K |PQ| for all
+// 26-neighbours, the fixed point behind the error bound in sizing.hpp. Bucket order is
+// only approximately increasing (within w); that costs re-insertions, not accuracy.
+// Measured on the Cranium edge mask (256x256x108, 518k edge voxels): 31 rounds of
+// row sweeps took 14 s of CPU, this queue 6.5 s (load ~10 on 2 cores, so both inflated).
 struct Propagator {
   std::int64_t nx, ny, nz;
   double sx, sy, sz, K;
@@ -53,78 +63,56 @@ struct Propagator {
   const double* el;
   double* H;
   std::uint32_t* src;
+  std::uint64_t pushes = 0;
 
-  // Offers the source of voxel q to voxel p (at index coordinates i, j, k).
-  inline bool relax(std::size_t p, std::size_t q, std::int64_t i, std::int64_t j, std::int64_t k) const {
-    const std::uint32_t e = src[q];
-    if (e == NONE || e == src[p]) return false;
-    const double dx = ex[e] - double(i) * sx, dy = ey[e] - double(j) * sy, dz = ez[e] - double(k) * sz;
-    const double v = K * std::sqrt(dx * dx + dy * dy + dz * dz) + el[e];
-    if (v < H[p]) {
-      H[p] = v;
-      src[p] = e;
-      return true;
+  void run(double w) {
+    std::vector<std::vector<std::uint32_t>> buckets;
+    auto bucket_of = [&](double h) { return std::size_t(h / w); };
+    const std::size_t nv = std::size_t(nx * ny * nz);
+    for (std::size_t n = 0; n < nv; ++n) {
+      if (src[n] == NONE) continue;
+      const std::size_t b = bucket_of(H[n]);
+      if (b >= buckets.size()) buckets.resize(b + 1);
+      buckets[b].push_back(std::uint32_t(n));
+      ++pushes;
     }
-    return false;
-  }
-
-  // One round of the six sweeps; returns whether anything changed.
-  bool round() const {
-    std::atomic<bool> changed{false};
-    const std::int64_t sxy = nx * ny;
-    // +-x: each line on its own.
-#pragma omp parallel for schedule(static)
-    for (std::int64_t l = 0; l < ny * nz; ++l) {
-      const std::int64_t j = l % ny, k = l / ny;
-      const std::size_t base = std::size_t(l * nx);
-      bool c = false;
-      for (std::int64_t i = 1; i < nx; ++i) c |= relax(base + i, base + i - 1, i, j, k);
-      for (std::int64_t i = nx - 2; i >= 0; --i) c |= relax(base + i, base + i + 1, i, j, k);
-      if (c) changed.store(true, std::memory_order_relaxed);
-    }
-    // +-y within each slice: row j reads row j -+ 1 (three voxels).
-#pragma omp parallel for schedule(static)
-    for (std::int64_t k = 0; k < nz; ++k) {
-      bool c = false;
-      for (int dir = 1; dir >= -1; dir -= 2) {
-        for (std::int64_t t = 1; t < ny; ++t) {
-          const std::int64_t j = dir > 0 ? t : ny - 1 - t, jq = j - dir;
-          const std::size_t row = std::size_t(nx * (j + ny * k)), rq = std::size_t(nx * (jq + ny * k));
-          for (std::int64_t i = 0; i < nx; ++i) {
-            if (i > 0) c |= relax(row + i, rq + i - 1, i, j, k);
-            c |= relax(row + i, rq + i, i, j, k);
-            if (i + 1 < nx) c |= relax(row + i, rq + i + 1, i, j, k);
+    // Neighbour offsets (26) as index deltas with their coordinate steps.
+    struct Off { int di, dj, dk; };
+    std::vector<Off> offs;
+    for (int dk = -1; dk <= 1; ++dk)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di)
+          if (di || dj || dk) offs.push_back({di, dj, dk});
+    std::vector<std::uint32_t> cur;
+    for (std::size_t b = 0; b < buckets.size(); ++b) {
+      while (!buckets[b].empty()) {
+        cur.swap(buckets[b]);
+        buckets[b].clear();
+        for (std::uint32_t q : cur) {
+          if (bucket_of(H[q]) != b) continue;  // improved since it was queued here: stale entry
+          const std::uint32_t e = src[q];
+          const std::int64_t qi = std::int64_t(q) % nx, qj = (std::int64_t(q) / nx) % ny, qk = std::int64_t(q) / (nx * ny);
+          for (const Off& o : offs) {
+            const std::int64_t i = qi + o.di, j = qj + o.dj, k = qk + o.dk;
+            if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
+            const std::size_t p = std::size_t(i + nx * (j + ny * k));
+            if (src[p] == e) continue;
+            const double dx = ex[e] - double(i) * sx, dy = ey[e] - double(j) * sy, dz = ez[e] - double(k) * sz;
+            const double v = K * std::sqrt(dx * dx + dy * dy + dz * dz) + el[e];
+            if (v < H[p]) {
+              H[p] = v;
+              src[p] = e;
+              const std::size_t nb = std::max(bucket_of(v), b);
+              if (nb >= buckets.size()) buckets.resize(nb + 1);
+              buckets[nb].push_back(std::uint32_t(p));
+              ++pushes;
+            }
           }
         }
+        cur.clear();
       }
-      if (c) changed.store(true, std::memory_order_relaxed);
+      std::vector<std::uint32_t>().swap(buckets[b]);
     }
-    // +-z: slice k reads slice k -+ 1 (nine voxels); slices in order, rows in parallel.
-    for (int dir = 1; dir >= -1; dir -= 2) {
-#pragma omp parallel
-      {
-        bool c = false;
-        for (std::int64_t t = 1; t < nz; ++t) {
-          const std::int64_t k = dir > 0 ? t : nz - 1 - t, kq = k - dir;
-#pragma omp for schedule(static)
-          for (std::int64_t j = 0; j < ny; ++j) {
-            const std::size_t row = std::size_t(nx * j + sxy * k);
-            for (std::int64_t dj = -1; dj <= 1; ++dj) {
-              const std::int64_t jq = j + dj;
-              if (jq < 0 || jq >= ny) continue;
-              const std::size_t rq = std::size_t(nx * jq + sxy * kq);
-              for (std::int64_t i = 0; i < nx; ++i) {
-                if (i > 0) c |= relax(row + i, rq + i - 1, i, j, k);
-                c |= relax(row + i, rq + i, i, j, k);
-                if (i + 1 < nx) c |= relax(row + i, rq + i + 1, i, j, k);
-              }
-            }
-          }  // implicit barrier: slice k is complete before slice k + dir reads it
-        }
-        if (c) changed.store(true, std::memory_order_relaxed);
-      }
-    }
-    return changed.load();
   }
 };
 
@@ -182,16 +170,13 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
   }
   Propagator P{nx, ny, g.nz(), g.spacing.x, g.spacing.y, g.spacing.z, K, ex.data(), ey.data(), ez.data(),
                el.data(), H.data(), src.data()};
-  int rounds = 0;
-  if (ne > 0)
-    while (true) {
-      ++rounds;
-      if (!P.round() || rounds >= 1000) break;
-    }
+  const double hmin = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+  if (ne > 0) P.run(std::max(K, 0.05) * hmin * 0.5);
+
   Volume<float> h(g);
   for (std::size_t n = 0; n < nv; ++n) h.data[n] = float(H[n]);
   if (stats) {
-    stats->rounds = rounds;
+    stats->pushes = P.pushes;
     stats->rho = chamfer26_ratio(g.spacing);
   }
   return h;
@@ -218,10 +203,22 @@ ControlSpace control_space(const Volume<std::uint8_t>& edges, const SizingParams
     if (edges.data[n]) cs.edge_voxels.push_back(std::uint32_t(n));
   if (cs.edge_voxels.empty()) throw Error("control_space: the edge mask has no edge voxel");
   std::vector<std::uint32_t> nearest;
-  cs.edge_distance = edt(edges, &nearest);
-  cs.medial = medial_axis(cs.edge_distance, nearest, p.medial);
-  cs.lfs = local_feature_size(cs.medial, cs.edge_voxels);
-  cs.h_raw = sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest);
+  {
+    StageTimer t("edge distance");
+    cs.edge_distance = edt(edges, &nearest);
+  }
+  {
+    StageTimer t("medial axis");
+    cs.medial = medial_axis(cs.edge_distance, nearest, p.medial);
+  }
+  {
+    StageTimer t("lfs");
+    cs.lfs = local_feature_size(cs.medial, cs.edge_voxels);
+  }
+  {
+    StageTimer t("sizing eq. 4.5");
+    cs.h_raw = sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest);
+  }
   cs.h = cs.h_raw;
   cs.stats.mean_raw = normalize_sizing(cs.h, p.T_avg, p.L_min);
   return cs;

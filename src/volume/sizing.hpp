@@ -8,9 +8,8 @@
 //
 // Computation of eq. 4.5 (sizing_field_eq45) by propagation of the minimising edge point:
 // every voxel keeps a source S(P) and h(P) = K |S(P) - P| + lfs(S(P)) evaluated exactly;
-// sweeps along +-x, +-y (reading the 3 voxels of the previous row) and +-z (reading the 9
-// voxels of the previous slice) offer each voxel the sources of its 26 neighbours, and the
-// sweeps repeat until a full round changes nothing. Error bound: every value is a true
+// a label-correcting bucket queue (Dial's algorithm, re-queue on improvement) lets every
+// voxel offer its source to its 26 neighbours until nothing improves. Error bound: every value is a true
 // candidate of the minimum, so h(P) >= h_exact(P); at convergence h(P) <= h(Q) + K |PQ| for
 // all 26-neighbours Q, hence h(P) <= lfs(S*) + K L26(S*, P) <= h_exact(P) + (rho - 1) K d(S*, P)
 // with S* the exact minimiser, L26 the shortest 26-connected path length and
@@ -27,7 +26,7 @@
 namespace vseg {
 
 struct SizingStats {
-  int rounds = 0;        // propagation rounds until no change (the last one changes nothing)
+  std::uint64_t pushes = 0;  // queue insertions of the propagation (a cost measure)
   double rho = 1;        // worst-case ratio L26 / d for this spacing (error bound above)
   double mean_raw = 0;   // (1/N) sum h, before normalisation (mm)
 };
@@ -35,7 +34,7 @@ struct SizingStats {
 // Eq. 4.5 on the grid of `g`: edge_voxels #E linear indices, lfs #E values (mm), K >= 0.
 // nearest_edge (optional, #voxels): the nearest edge voxel of every voxel (edt.hpp); it seeds
 // every voxel with that candidate, so h(P) <= K D(P) + lfs(F(P)) holds exactly and fewer
-// rounds are needed. Voxels get +inf when there are no edges. Deterministic and
+// insertions are needed. Voxels get +inf when there are no edges. Sequential, so deterministic and
 // thread-count independent.
 Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
                                 const std::vector<float>& lfs, double K, SizingStats* stats = nullptr,

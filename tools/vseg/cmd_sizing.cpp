@@ -41,8 +41,8 @@ int run_sizing(cli::Args& a) {
   }
   write_volume(out, cs.h);
   if (!is_quiet())
-    std::fprintf(stderr, "sizing: %zu edge voxels, mean raw h %.3f mm, %d propagation rounds\n", cs.edge_voxels.size(),
-                 cs.stats.mean_raw, cs.stats.rounds);
+    std::fprintf(stderr, "sizing: %zu edge voxels, mean raw h %.3f mm, %llu queue insertions\n", cs.edge_voxels.size(),
+                 cs.stats.mean_raw, (unsigned long long)cs.stats.pushes);
   return 0;
 }
 
