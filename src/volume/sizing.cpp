@@ -54,18 +54,19 @@ double chamfer26_ratio(Vec3 s) {
 // only approximately increasing (within w); that costs re-insertions, not accuracy.
 // Measured on the Cranium edge mask (256x256x108, 518k edge voxels): 31 rounds of
 // row sweeps took 14 s of CPU, this queue 6.5 s (load ~10 on 2 cores, so both inflated).
+struct EdgePoint {
+  double x, y, z, lfs;  // mm (grid frame), packed: one cache line fetch per relaxation
+};
+
 struct Propagator {
   std::int64_t nx, ny, nz;
   double sx, sy, sz, K;
-  const double* ex;  // edge point coordinates in mm (grid frame) and lfs
-  const double* ey;
-  const double* ez;
-  const double* el;
+  const EdgePoint* ep;
   double* H;
   std::uint32_t* src;
   std::uint64_t pushes = 0;
 
-  void run(double w) {
+  void run(double w, double tol) {
     std::vector<std::vector<std::uint32_t>> buckets;
     auto bucket_of = [&](double h) { return std::size_t(h / w); };
     const std::size_t nv = std::size_t(nx * ny * nz);
@@ -91,15 +92,21 @@ struct Propagator {
         for (std::uint32_t q : cur) {
           if (bucket_of(H[q]) != b) continue;  // improved since it was queued here: stale entry
           const std::uint32_t e = src[q];
+          const EdgePoint S = ep[e];
           const std::int64_t qi = std::int64_t(q) % nx, qj = (std::int64_t(q) / nx) % ny, qk = std::int64_t(q) / (nx * ny);
           for (const Off& o : offs) {
             const std::int64_t i = qi + o.di, j = qj + o.dj, k = qk + o.dk;
             if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
             const std::size_t p = std::size_t(i + nx * (j + ny * k));
             if (src[p] == e) continue;
-            const double dx = ex[e] - double(i) * sx, dy = ey[e] - double(j) * sy, dz = ez[e] - double(k) * sz;
-            const double v = K * std::sqrt(dx * dx + dy * dy + dz * dz) + el[e];
-            if (v < H[p]) {
+            // Reject without a square root: K d + lfs < H - tol  <=>  K^2 d^2 < (H - tol - lfs)^2.
+            const double room = H[p] - tol - S.lfs;
+            if (!(room > 0)) continue;
+            const double dx = S.x - double(i) * sx, dy = S.y - double(j) * sy, dz = S.z - double(k) * sz;
+            const double d2 = dx * dx + dy * dy + dz * dz;
+            if (K * K * d2 >= room * room) continue;
+            const double v = K * std::sqrt(d2) + S.lfs;
+            if (v < H[p] - tol) {
               H[p] = v;
               src[p] = e;
               const std::size_t nb = std::max(bucket_of(v), b);
@@ -129,18 +136,16 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
     throw Error("sizing_field: volume exceeds 32-bit indices");
   const std::size_t nv = g.num_voxels(), ne = edge_voxels.size();
   const std::int64_t nx = g.nx(), ny = g.ny();
-  std::vector<double> ex(ne), ey(ne), ez(ne), el(ne);
+  std::vector<EdgePoint> ep(ne);
   std::vector<double> H(nv, std::numeric_limits<double>::infinity());
   std::vector<std::uint32_t> src(nv, NONE);
   for (std::size_t e = 0; e < ne; ++e) {
     const std::int64_t n = edge_voxels[e];
     if (std::size_t(n) >= nv) throw Error("sizing_field: edge voxel index " + std::to_string(n) + " outside the volume");
-    ex[e] = double(n % nx) * g.spacing.x;
-    ey[e] = double((n / nx) % ny) * g.spacing.y;
-    ez[e] = double(n / (nx * ny)) * g.spacing.z;
-    el[e] = double(lfs[e]);
-    if (el[e] < H[std::size_t(n)]) {  // duplicates: keep the smaller lfs
-      H[std::size_t(n)] = el[e];
+    ep[e] = {double(n % nx) * g.spacing.x, double((n / nx) % ny) * g.spacing.y, double(n / (nx * ny)) * g.spacing.z,
+             double(lfs[e])};
+    if (ep[e].lfs < H[std::size_t(n)]) {  // duplicates: keep the smaller lfs
+      H[std::size_t(n)] = ep[e].lfs;
       src[std::size_t(n)] = std::uint32_t(e);
     }
   }
@@ -162,16 +167,19 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
           const std::uint32_t f = (*nearest_edge)[n];
           if (f == NONE || f >= nv || edge_id[f] == NONE || src[n] != NONE) continue;
           const std::uint32_t e = edge_id[f];
-          const double dx = ex[e] - double(i) * g.spacing.x, dy = ey[e] - double(j) * g.spacing.y,
-                       dz = ez[e] - double(k) * g.spacing.z;
-          H[n] = K * std::sqrt(dx * dx + dy * dy + dz * dz) + el[e];
+          const double dx = ep[e].x - double(i) * g.spacing.x, dy = ep[e].y - double(j) * g.spacing.y,
+                       dz = ep[e].z - double(k) * g.spacing.z;
+          H[n] = K * std::sqrt(dx * dx + dy * dy + dz * dz) + ep[e].lfs;
           src[n] = e;
         }
   }
-  Propagator P{nx, ny, g.nz(), g.spacing.x, g.spacing.y, g.spacing.z, K, ex.data(), ey.data(), ez.data(),
-               el.data(), H.data(), src.data()};
+  Propagator P{nx, ny, g.nz(), g.spacing.x, g.spacing.y, g.spacing.z, K, ep.data(), H.data(), src.data()};
   const double hmin = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
-  if (ne > 0) P.run(std::max(K, 0.05) * hmin * 0.5);
+  // Improvements below tol = 1e-3 * (smallest spacing) are not propagated: near-ties between
+  // many edge points (a flat edge sheet with equal lfs) otherwise re-queue voxels for gains
+  // at the rounding level. This adds at most tol per voxel step to the bound in sizing.hpp,
+  // i.e. 1e-3 d(S*, P) / s_min.
+  if (ne > 0) P.run(std::max(K, 0.05) * hmin * 0.5, 1e-3 * hmin);
 
   Volume<float> h(g);
   for (std::size_t n = 0; n < nv; ++n) h.data[n] = float(H[n]);

@@ -13,7 +13,8 @@
 // candidate of the minimum, so h(P) >= h_exact(P); at convergence h(P) <= h(Q) + K |PQ| for
 // all 26-neighbours Q, hence h(P) <= lfs(S*) + K L26(S*, P) <= h_exact(P) + (rho - 1) K d(S*, P)
 // with S* the exact minimiser, L26 the shortest 26-connected path length and
-// rho = max L26/d over directions (1.128 on isotropic grids; returned in SizingStats).
+// rho = max L26/d over directions (1.128 on isotropic grids; returned in SizingStats),
+// plus 1e-3 d(S*, P) / s_min from not propagating improvements below 1e-3 s_min.
 // In practice the propagated source is the exact minimiser almost everywhere (tests compare
 // with the brute-force minimum).
 #pragma once
