@@ -1,7 +1,8 @@
 // vseg sizing IN -o OUT [--K 0.8] [--T_avg 50] [--L_min 1.5] [--mask] [edge options of `edges`]
 // The control space: edges (or IN itself with --mask) -> distance transform -> medial axis ->
 // lfs -> sizing field (eq. 4.5) normalised to T_avg (eq. 5.1) and clamped to L_min.
-// OUT is a float32 volume in mm.
+// OUT is a float32 volume in mm. Intermediate products on request: --medial FILE (uint8
+// medial-axis mask), --raw FILE (eq. 4.5 before normalisation), --distance FILE (edge distance).
 #include <cstdio>
 #include <string>
 
@@ -22,6 +23,9 @@ int run_sizing(cli::Args& a) {
   p.T_avg = a.take_double("--T_avg", p.T_avg);
   p.L_min = a.take_double("--L_min", p.L_min);
   const bool is_mask = a.take_flag("--mask");
+  const std::string medial_out = a.take_or("--medial", "");
+  const std::string raw_out = a.take_or("--raw", "");
+  const std::string dist_out = a.take_or("--distance", "");
   std::vector<TissueWindow> w = cli::take_edge_options(a);
   a.finish();
   Volume<float> v = cli::read_float_volume(in);
@@ -40,13 +44,16 @@ int run_sizing(cli::Args& a) {
     cs = control_space(edges, p);
   }
   write_volume(out, cs.h);
+  if (!medial_out.empty()) write_volume(medial_out, cs.medial);
+  if (!raw_out.empty()) write_volume(raw_out, cs.h_raw);
+  if (!dist_out.empty()) write_volume(dist_out, cs.edge_distance);
   if (!is_quiet())
     std::fprintf(stderr, "sizing: %zu edge voxels, mean raw h %.3f mm, %llu queue insertions\n", cs.edge_voxels.size(),
                  cs.stats.mean_raw, (unsigned long long)cs.stats.pushes);
   return 0;
 }
 
-cli::Registrar reg{{"sizing", "IN -o OUT [--K 0.8 --T_avg 50 --L_min 1.5] [--mask] [--tissue .. | --window ..]",
+cli::Registrar reg{{"sizing", "IN -o OUT [--K 0.8 --T_avg 50 --L_min 1.5] [--mask] [--tissue .. | --window ..] [--medial F --raw F --distance F]",
                     "sizing field (control space) from image edges, eq. 4.5 and 5.1", run_sizing}};
 
 }  // namespace

@@ -1,10 +1,10 @@
 // vseg slice VOLUME --axis x|y|z --index K -o slice.png [--window lo:hi] [--color]
-//            [--overlay MASK ...] [--points P.xyz ...]
+//            [--overlay MASK ...] [--points P.xyz ...] [--depth VOXELS]
 // A PNG of one slice: intensities through the window (default: the slice's min..max) in grey
 // or, with --color, a blue-green-yellow ramp; every --overlay mask's non-zero voxels painted
 // (red, then cyan, magenta, ...); every --points file's points within half a voxel of the slice
-// drawn as small crosses (green, then orange, ...). Pixels are square: the slice is resampled
-// (nearest voxel) to the smaller of its two spacings. Axial slices (z) have anterior up,
+// drawn as small crosses (green, then orange, ...); --depth widens that slab to +-VOXELS. Pixels are square: the slice is resampled
+// (nearest voxel) to the smaller of its two spacings divided by --scale (default 1). Axial slices (z) have anterior up,
 // coronal/sagittal ones superior up.
 #include <algorithm>
 #include <array>
@@ -41,6 +41,9 @@ int run_slice(cli::Args& a) {
   const long long index_arg = a.take_int("--index", -1);
   const std::string window = a.take_or("--window", "");
   const bool color = a.take_flag("--color");
+  const double depth = a.take_double("--depth", 0.5);
+  const double scale = a.take_double("--scale", 1.0);
+  if (!(scale > 0 && scale <= 16)) throw Error("slice: --scale must be in (0, 16]");
   std::vector<std::string> overlays, points;
   while (auto o = a.take("--overlay")) overlays.push_back(*o);
   while (auto p = a.take("--points")) points.push_back(*p);
@@ -54,7 +57,7 @@ int run_slice(cli::Args& a) {
   // In-plane axes: u across, v down.
   const int au = ax == 0 ? 1 : 0, av = ax == 2 ? 1 : 2;
   const bool flip_v = ax != 2;  // superior up for coronal/sagittal
-  const double su = v.spacing[au], sv = v.spacing[av], pix = std::min(su, sv);
+  const double su = v.spacing[au], sv = v.spacing[av], pix = std::min(su, sv) / scale;
   const std::int64_t nu = v.dims[std::size_t(au)], nv = v.dims[std::size_t(av)];
   const int W = int(std::lround(double(nu) * su / pix)), H = int(std::lround(double(nv) * sv / pix));
   auto voxel_of = [&](int x, int y) {
@@ -116,7 +119,7 @@ int run_slice(cli::Args& a) {
     const Points P = read_points_xyz(points[f]);
     for (std::size_t q = 0; q < P.size(); ++q) {
       const Vec3 idx = v.world_to_index(P[q]);
-      if (std::abs(idx[ax] - double(K)) > 0.5) continue;
+      if (std::abs(idx[ax] - double(K)) > depth) continue;
       double vv = idx[av];
       if (flip_v) vv = double(nv - 1) - vv;
       const int x = int(std::floor((idx[au] + 0.5) * su / pix)), y = int(std::floor((vv + 0.5) * sv / pix));
@@ -130,7 +133,7 @@ int run_slice(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg{{"slice", "VOLUME --axis x|y|z --index K -o OUT.png [--window lo:hi] [--color] [--overlay MASK ...] [--points P.xyz ...]",
+cli::Registrar reg{{"slice", "VOLUME --axis x|y|z --index K -o OUT.png [--window lo:hi] [--color] [--overlay MASK ...] [--points P.xyz ...] [--depth VOXELS] [--scale S]",
                     "PNG of one slice with optional edge/corner overlays", run_slice}};
 
 }  // namespace
