@@ -2,6 +2,8 @@
 #include <doctest/doctest.h>
 #include <omp.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -227,4 +229,34 @@ TEST_CASE("gmm: malformed input is rejected with a message") {
   CHECK_THROWS_AS(gmm_fit(SampleView{y.data(), nullptr, 2, 2}, 3, {}), Error);
   std::vector<double> w{-1, 1};
   CHECK_THROWS_AS(kmeans(SampleView{y.data(), w.data(), 2, 2}, 1, {}), Error);
+}
+
+TEST_CASE("gmm: average log-likelihood equals a direct evaluation with std::exp and Eigen") {
+  // Twin: log p(x) = log sum_k pi_k (2 pi)^(-d/2) |S_k|^(-1/2) exp(-1/2 (x-mu)^T S_k^-1 (x-mu)).
+  for (int d = 1; d <= 5; ++d) {
+    CAPTURE(d);
+    Mixture m{d, {0.6, 0.4}, std::vector<double>(2 * d), std::vector<double>(2 * d)};
+    for (int j = 0; j < 2 * d; ++j) m.means[j] = (j % 3) * 1.5 - (j / d), m.sds[j] = 0.5 + 0.25 * (j % 4);
+    std::vector<double> x = sample(m, 3000, 50 + d);
+    SampleView s{x.data(), nullptr, 3000, d};
+    GmmOptions o;
+    o.max_iter = 5;
+    GmmResult r = gmm_fit(s, 3, o);
+    const Gmm& g = r.model;
+    double want = 0;
+    for (std::size_t i = 0; i < 3000; ++i) {
+      double p = 0;
+      for (int k = 0; k < g.k; ++k) {
+        Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> S(&g.covs[k * d * d], d, d);
+        Eigen::Map<const Eigen::VectorXd> xi(&x[i * d], d), mu(&g.means[k * d], d);
+        Eigen::VectorXd diff = xi - mu;
+        double q = diff.dot(S.inverse() * diff);
+        p += g.weights[k] * std::exp(-0.5 * q) / std::sqrt(std::pow(6.283185307179586, d) * S.determinant());
+      }
+      want += std::log(p);
+    }
+    want /= 3000;
+    CHECK(r.avg_loglik == doctest::Approx(want).epsilon(1e-12));
+    CHECK(gmm_avg_loglik(s, g) == doctest::Approx(want).epsilon(1e-12));
+  }
 }

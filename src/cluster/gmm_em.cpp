@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -49,14 +50,16 @@ Prepared prepare(const Gmm& m) {
   return p;
 }
 
-// l_k for one sample into l[0..K). D > 0: compile-time dimension.
+// l_k for one sample into l[0..K); the differences x - mu_k into diff (K * d) when given.
+// D > 0: compile-time dimension.
 template <int D>
-inline void log_joint(const Prepared& p, const double* x, double* l) {
+inline void log_joint(const Prepared& p, const double* x, double* l, double* diff_out = nullptr) {
   const int d = D > 0 ? D : p.d;
-  double diff[D > 0 ? D : 64];
+  double local[D > 0 ? D : 64];
   for (int k = 0; k < p.k; ++k) {
     const double* mu = p.mu.data() + std::size_t(k) * d;
     const double* li = p.linv.data() + std::size_t(k) * d * d;
+    double* diff = diff_out ? diff_out + std::size_t(k) * d : local;
     for (int j = 0; j < d; ++j) diff[j] = x[j] - mu[j];
     double q = 0;
     for (int r = 0; r < d; ++r) {
@@ -93,16 +96,17 @@ void e_pass(const SampleView& s, const Prepared& p, std::vector<double>& part, b
   part.assign(nc * slot, 0.0);
 #pragma omp parallel if (nc >= kMinParallelChunks)
   {
-    std::vector<double> l(K);
-    double diff[D > 0 ? D : 64];
-#pragma omp for schedule(static)
+    std::vector<double> l(K), diffs(std::size_t(K) * d);
+    // Dynamic over chunks: each chunk owns its slot, so the sums do not depend on which
+    // thread ran it, and a descheduled thread on a loaded machine does not stall the pass.
+#pragma omp for schedule(dynamic, 1)
     for (std::size_t c = 0; c < nc; ++c) {
       double* ps = part.data() + c * slot;
       double ll = 0;
       for (std::size_t i = c * kSampleChunk, e = std::min(n, (c + 1) * kSampleChunk); i < e; ++i) {
         const double* x = s.row(i);
         const double w = s.weight(i);
-        log_joint<D>(p, x, l.data());
+        log_joint<D>(p, x, l.data(), diffs.data());
         double esum;
         const double lse = log_sum_exp(l.data(), K, &esum);
         if (w == 0) continue;
@@ -113,8 +117,7 @@ void e_pass(const SampleView& s, const Prepared& p, std::vector<double>& part, b
           const double rw = l[k] * scale;
           if (rw == 0) continue;
           double* acc = ps + std::size_t(k) * per;
-          const double* mu = p.mu.data() + std::size_t(k) * d;
-          for (int j = 0; j < d; ++j) diff[j] = x[j] - mu[j];
+          const double* diff = diffs.data() + std::size_t(k) * d;
           acc[0] += rw;
           for (int j = 0; j < d; ++j) acc[1 + j] += rw * diff[j];
           double* s2 = acc + 1 + d;
@@ -129,15 +132,242 @@ void e_pass(const SampleView& s, const Prepared& p, std::vector<double>& part, b
   }
 }
 
+// ---- blocked, vectorisable pass (d <= 4, K <= 16) ----
+//
+// Transcendentals dominate EM at small d: per sample K exp and one log. These inline
+// versions have no calls or branches; relative error < 4e-16 (exp) and < 1e-15 (log), far
+// below the 1e-6 per-sample log-likelihood agreement with scikit-learn that the benchmark
+// checks (and the tests compare with std::exp / std::log at 1e-12).
+//   exp(x), x <= 0 (0 below -708): x = k ln2 + r, |r| <= ln2/2, exp(r) by its Taylor
+//     polynomial to degree 13 (Horner), 2^k from the exponent bits;
+//   log(x), x >= 1 (a sum of exp(l_k - max) always is): x = 2^e m, m in [sqrt(1/2),
+//     sqrt(2)), log m = 2 atanh(z), z = (m - 1) / (m + 1), |z| <= 0.1716, odd series to z^21.
+
+// The same two functions on 4 lanes (GCC vector extensions: lane-wise arithmetic,
+// compares give lane masks, casts between vector types reinterpret bits), so the block
+// loops run without calls or branches on any x86-64 (two SSE2 halves, or one AVX2 op).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"  // internal inline helpers: no ABI crosses a boundary
+typedef double v4d __attribute__((vector_size(32)));
+typedef std::int64_t v4i __attribute__((vector_size(32)));
+
+inline v4d load4(const double* p) {
+  v4d v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store4(double* p, v4d v) { __builtin_memcpy(p, &v, sizeof v); }
+
+inline v4d exp_nonpos4(v4d x) {
+  constexpr double kShift = 0x1.8p52, kLog2e = 1.4426950408889634074;
+  constexpr double kLn2Hi = 6.93147180369123816490e-01, kLn2Lo = 1.90821492927058770002e-10;
+  const v4d shift = {kShift, kShift, kShift, kShift}, zero = {0, 0, 0, 0}, floor = {-708.0, -708.0, -708.0, -708.0};
+  const v4i small = x < floor;
+  const v4d xc = small ? floor : x;
+  const v4d t = xc * kLog2e + shift;
+  const v4d k = t - shift;
+  const v4d r = (xc - k * kLn2Hi) - k * kLn2Lo;
+  v4d p = zero + 1.0 / 6227020800.0;
+  p = p * r + 1.0 / 479001600.0;
+  p = p * r + 1.0 / 39916800.0;
+  p = p * r + 1.0 / 3628800.0;
+  p = p * r + 1.0 / 362880.0;
+  p = p * r + 1.0 / 40320.0;
+  p = p * r + 1.0 / 5040.0;
+  p = p * r + 1.0 / 720.0;
+  p = p * r + 1.0 / 120.0;
+  p = p * r + 1.0 / 24.0;
+  p = p * r + 1.0 / 6.0;
+  p = p * r + 0.5;
+  p = p * r + 1.0;
+  p = p * r + 1.0;
+  const v4i ki = (v4i)t - (v4i)shift;
+  const v4d scale = (v4d)((ki + 1023) << 52);
+  return small ? zero : p * scale;
+}
+
+inline v4d log_ge1_4(v4d x) {
+  constexpr double kShift = 0x1.8p52, kLn2 = 0.69314718055994530942;
+  const v4d shift = {kShift, kShift, kShift, kShift}, sqrt2 = {1.4142135623730951, 1.4142135623730951, 1.4142135623730951, 1.4142135623730951};
+  const v4i b = (v4i)x;
+  v4i e = (b >> 52) - 1023;
+  v4d m = (v4d)((b & 0x000FFFFFFFFFFFFFll) | 0x3FF0000000000000ll);  // [1, 2)
+  const v4i big = m > sqrt2;
+  m = big ? m * 0.5 : m;
+  e = e - big;  // big is -1 in selected lanes
+  const v4d ed = (v4d)((v4i)shift + e) - shift;
+  const v4d z = (m - 1.0) / (m + 1.0), z2 = z * z;
+  v4d q = z2 * 0.0 + 1.0 / 21;
+  q = q * z2 + 1.0 / 19;
+  q = q * z2 + 1.0 / 17;
+  q = q * z2 + 1.0 / 15;
+  q = q * z2 + 1.0 / 13;
+  q = q * z2 + 1.0 / 11;
+  q = q * z2 + 1.0 / 9;
+  q = q * z2 + 1.0 / 7;
+  q = q * z2 + 1.0 / 5;
+  q = q * z2 + 1.0 / 3;
+  q = q * z2 + 1.0;
+  return ed * kLn2 + 2.0 * z * q;
+}
+#pragma GCC diagnostic pop
+
+// Scratch of one thread for the blocked pass: [k][i] and [k][j][i] so the loops over the
+// samples i of a block are unit-stride.
+struct BlockScratch {
+  static constexpr int B = 256;
+  std::vector<double> L, Dm, m, s, w;
+  BlockScratch(int K, int d) : L(std::size_t(K) * B), Dm(std::size_t(K) * d * B), m(B), s(B), w(B) {}
+};
+
+// One chunk of samples [begin, end) into its slot ps (layout of e_pass).
+template <int D>
+[[gnu::always_inline]] inline void chunk_pass(const SampleView& s, const Prepared& p, std::size_t begin,
+                                              std::size_t end, double* ps, bool stats, BlockScratch& sc) {
+  constexpr int B = BlockScratch::B;
+  constexpr int NS2 = D * (D + 1) / 2;
+  const int K = p.k;
+  const std::size_t per = 1 + std::size_t(D) + std::size_t(D) * D;
+  double* Lb = sc.L.data();
+  double* Db = sc.Dm.data();
+  double* mb = sc.m.data();
+  double* sb = sc.s.data();
+  double* wb = sc.w.data();
+  double ll = 0;
+  for (std::size_t b0 = begin; b0 < end; b0 += B) {
+    const int nb = int(std::min<std::size_t>(B, end - b0));
+    const double* xb = s.x + b0 * D;
+    for (int i = 0; i < nb; ++i) wb[i] = s.w ? s.w[b0 + i] : 1.0;
+    for (int k = 0; k < K; ++k) {
+      const double* mu = p.mu.data() + std::size_t(k) * D;
+      const double* li = p.linv.data() + std::size_t(k) * D * D;
+      const double ck = p.c[k];
+      double* lk = Lb + std::size_t(k) * B;
+      double* dk = Db + std::size_t(k) * D * B;
+#pragma omp simd
+      for (int i = 0; i < nb; ++i) {
+        double df[D];
+        for (int j = 0; j < D; ++j) {
+          df[j] = xb[std::size_t(i) * D + j] - mu[j];
+          dk[j * B + i] = df[j];
+        }
+        double q = 0;
+        for (int r = 0; r < D; ++r) {
+          double y = 0;
+          for (int cc = 0; cc <= r; ++cc) y += li[r * D + cc] * df[cc];
+          q += y * y;
+        }
+        lk[i] = ck - 0.5 * q;
+      }
+    }
+    for (int i = 0; i < nb; ++i) mb[i] = Lb[i];
+    for (int k = 1; k < K; ++k) {
+      const double* lk = Lb + std::size_t(k) * B;
+#pragma omp simd
+      for (int i = 0; i < nb; ++i) mb[i] = lk[i] > mb[i] ? lk[i] : mb[i];
+    }
+    // Pad the block to a multiple of 4 lanes: weight 0, l = 0, so padded lanes add 0.
+    const int nb4 = (nb + 3) & ~3;
+    for (int i = nb; i < nb4; ++i) {
+      wb[i] = 0;
+      mb[i] = 0;
+      for (int k = 0; k < K; ++k) Lb[std::size_t(k) * B + i] = 0;
+      for (std::size_t j = 0; j < std::size_t(K) * D; ++j) Db[j * B + i] = 0;
+    }
+    for (int i = 0; i < nb4; ++i) sb[i] = 0;
+    for (int k = 0; k < K; ++k) {
+      double* lk = Lb + std::size_t(k) * B;
+      for (int i = 0; i < nb4; i += 4) {
+        const v4d e = exp_nonpos4(load4(lk + i) - load4(mb + i));
+        store4(lk + i, e);
+        store4(sb + i, load4(sb + i) + e);
+      }
+    }
+    v4d ll4 = {0, 0, 0, 0};
+    for (int i = 0; i < nb4; i += 4) ll4 += load4(wb + i) * (load4(mb + i) + log_ge1_4(load4(sb + i)));
+    ll += (ll4[0] + ll4[1]) + (ll4[2] + ll4[3]);
+    if (!stats) continue;
+#pragma omp simd
+    for (int i = 0; i < nb4; ++i) sb[i] = wb[i] / sb[i];  // w_i / sum_j e_ij
+    for (int k = 0; k < K; ++k) {
+      const double* ek = Lb + std::size_t(k) * B;
+      const double* dk = Db + std::size_t(k) * D * B;
+      double n_k = 0, s1[D], s2[NS2];
+      for (int j = 0; j < D; ++j) s1[j] = 0;
+      for (int j = 0; j < NS2; ++j) s2[j] = 0;
+#pragma omp simd reduction(+ : n_k, s1[:D], s2[:NS2])
+      for (int i = 0; i < nb; ++i) {
+        const double rw = ek[i] * sb[i];
+        n_k += rw;
+        int t = 0;
+        for (int r = 0; r < D; ++r) {
+          const double a = rw * dk[r * B + i];
+          s1[r] += a;
+          for (int q = r; q < D; ++q) s2[t++] += a * dk[q * B + i];
+        }
+      }
+      double* acc = ps + std::size_t(k) * per;
+      acc[0] += n_k;
+      int t = 0;
+      for (int r = 0; r < D; ++r) {
+        acc[1 + r] += s1[r];
+        for (int q = r; q < D; ++q) acc[1 + D + r * D + q] += s2[t++];
+      }
+    }
+  }
+  ps[per * std::size_t(K)] = ll;
+}
+
+// Each dimension's chunk kernel compiled twice, for AVX2 and for the baseline, picked at
+// load time (GCC function multi-versioning). Both give the same result for any thread
+// count; the two ISAs may differ in the last bits (vector width changes the order of
+// the per-block sums). bench_cluster gmm, 200 k samples, 1 thread, loaded 2-core Xeon:
+// std::exp / std::log per sample 35-42 ms per iteration, 4-lane inline exp/log 22-25 ms.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+#define VSEG_GMM_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define VSEG_GMM_CLONES
+#endif
+#define VSEG_GMM_CHUNK(D)                                                                                 \
+  VSEG_GMM_CLONES void chunk_pass_##D(const SampleView& s, const Prepared& p, std::size_t b, std::size_t e, \
+                                      double* ps, bool stats, BlockScratch& sc) {                          \
+    chunk_pass<D>(s, p, b, e, ps, stats, sc);                                                             \
+  }
+VSEG_GMM_CHUNK(1)
+VSEG_GMM_CHUNK(2)
+VSEG_GMM_CHUNK(3)
+VSEG_GMM_CHUNK(4)
+#undef VSEG_GMM_CHUNK
+
+void e_pass_blocked(const SampleView& s, const Prepared& p, std::vector<double>& part, bool stats) {
+  const int K = p.k, d = p.d;
+  const std::size_t per = 1 + std::size_t(d) + std::size_t(d) * d;
+  const std::size_t slot = std::size_t(K) * per + 1;
+  const std::size_t n = s.n, nc = sample_chunks(n);
+  part.assign(nc * slot, 0.0);
+  using Fn = void (*)(const SampleView&, const Prepared&, std::size_t, std::size_t, double*, bool, BlockScratch&);
+  const Fn fn = d == 1 ? chunk_pass_1 : d == 2 ? chunk_pass_2 : d == 3 ? chunk_pass_3 : chunk_pass_4;
+#pragma omp parallel if (nc >= kMinParallelChunks)
+  {
+    BlockScratch sc(K, d);
+    // Dynamic over chunks: each chunk owns its slot, so the sums do not depend on which
+    // thread ran it, and a descheduled thread on a loaded machine does not stall the pass.
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t c = 0; c < nc; ++c)
+      fn(s, p, c * kSampleChunk, std::min(n, (c + 1) * kSampleChunk), part.data() + c * slot, stats, sc);
+  }
+}
+
 // Runs the pass (dispatching the dimension), reduces the chunks in order, returns the
 // weighted log-likelihood sum; stats (if requested) in sum[0 .. K*per).
 double run_pass(const SampleView& s, const Prepared& p, std::vector<double>& part, std::vector<double>& sum,
                 bool stats) {
-  switch (p.d) {
-    case 1: e_pass<1>(s, p, part, stats); break;
-    case 2: e_pass<2>(s, p, part, stats); break;
-    case 3: e_pass<3>(s, p, part, stats); break;
-    case 4: e_pass<4>(s, p, part, stats); break;
+  const bool blocked = p.k <= 16;
+  switch (blocked ? p.d : 0) {
+    case 1:
+    case 2:
+    case 3:
+    case 4: e_pass_blocked(s, p, part, stats); break;
     default:
       if (p.d > 64) throw Error("gmm: feature dimension " + std::to_string(p.d) + " above 64");
       e_pass<0>(s, p, part, stats);

@@ -98,8 +98,8 @@ KMeansResult kmeans_from(const SampleView& s, std::vector<double> centers, const
   std::vector<double> best_q(n);
   double prev = std::numeric_limits<double>::infinity();
   for (int it = 0; it < std::max(1, opt.max_iter); ++it) {
-    // Assignment + partial sums per chunk.
-#pragma omp parallel for schedule(static) if (nc >= kMinParallelChunks)
+    // Assignment + partial sums per chunk (each chunk its own slot: any schedule is deterministic).
+#pragma omp parallel for schedule(dynamic, 1) if (nc >= kMinParallelChunks)
     for (std::size_t c = 0; c < nc; ++c) {
       double* ps = part.data() + c * slot;
       std::fill(ps, ps + slot, 0.0);

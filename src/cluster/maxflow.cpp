@@ -107,10 +107,12 @@ void MaxFlow<T, L>::build_csr() {
   for (std::uint32_t a = 0; a < m; ++a) ++nodes_.first(arcs_[a ^ 1].head + 1);
   for (std::uint32_t u = 0; u < n_; ++u) nodes_.first(u + 1) += nodes_.first(u);
   out_.resize(m);
-  // Fill using `next` as a temporary cursor (reset by init_trees / init_reuse callers).
-  std::vector<std::uint32_t> cur(n_);
-  for (std::uint32_t u = 0; u < n_; ++u) cur[u] = nodes_.first(u);
-  for (std::uint32_t a = 0; a < m; ++a) out_[cur[arcs_[a ^ 1].head]++] = a;
+  // Fill with `next` as the per-node cursor (every next is reset to NONE afterwards; the
+  // active queue is rebuilt by init_trees, and init_reuse re-activates what it needs).
+  for (std::uint32_t u = 0; u < n_; ++u) nodes_.next(u) = nodes_.first(u);
+  for (std::uint32_t a = 0; a < m; ++a) out_[nodes_.next(arcs_[a ^ 1].head)++] = a;
+  for (std::uint32_t u = 0; u < n_; ++u) nodes_.next(u) = NONE;
+  q_head_ = q_tail_ = NONE;
   csr_valid_ = true;
 }
 
@@ -344,13 +346,11 @@ void MaxFlow<T, L>::adopt_orphans() {
 
 template <class T, NodeLayout L>
 typename MaxFlow<T, L>::Flow MaxFlow<T, L>::solve(bool reuse_trees) {
-  bool rebuilt = !csr_valid_;
-  if (rebuilt) build_csr();
+  if (!csr_valid_) build_csr();
   if (reuse_trees && solved_)
     init_reuse();
   else
     init_trees();
-  (void)rebuilt;
 
   std::uint32_t cur = NONE;  // node kept across an augmentation to resume its scan
   for (;;) {

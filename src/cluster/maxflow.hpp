@@ -31,12 +31,16 @@
 // double). Instantiated in maxflow.cpp for these four and both node layouts.
 //
 // Node layout (template parameter L): `packed` keeps the per-node fields of the hot loops
-// (first arc, parent, next active, ts, dist, tree, tr) in one struct of 28-32 bytes;
-// `split` keeps one array per field. Measured by tools/bench/bench_cluster (2-core shared
-// Xeon, median of 5, double capacities, flow phase only; ratio packed / split):
-//   100^3 6-connected two-region grid: see the comment at kDefaultNodeLayout in maxflow.cpp.
-// The faster one is the default.
-//
+// (first arc, parent, next active, ts, dist, tree, tr) in one struct (32 bytes for
+// double); `split` keeps one array per field (30 bytes per node for double). Measured by
+// tools/bench/bench_cluster (2-core Xeon shared with ~8 builds, load ~13, median of 5,
+// double capacities; packed / split):
+//   100^3 6-connected two-region grid (1 M nodes, 3 M edges): flow 0.353 / 0.370 s,
+//     build 0.588 / 0.496 s, resident 144 / 127 MiB;
+//   Kuhn tet face graph (1 M tets, 2 M edges):                flow 0.514 / 0.509 s,
+//     build 0.979 / 0.739 s, resident 91 / 83 MiB.
+// Flow time is a tie within the noise; split builds faster (the CSR pass streams one
+// array) and is smaller, so it is the default.
 // Limits: #N < 2^32 - 3, #arcs < 2^31 (32-bit ids; ~1 G edges).
 #pragma once
 #include <cstddef>
@@ -52,7 +56,7 @@ enum class NodeLayout { packed, split };
 template <class T>
 using FlowOf = std::conditional_t<std::is_integral_v<T>, std::int64_t, double>;
 
-template <class T, NodeLayout L = NodeLayout::packed>
+template <class T, NodeLayout L = NodeLayout::split>
 class MaxFlow {
  public:
   using Cap = T;
@@ -81,6 +85,11 @@ class MaxFlow {
   // the search trees of the previous solve and repairs only the marked nodes; otherwise
   // both trees are rebuilt from the terminal residuals. Returns the total flow value.
   Flow solve(bool reuse_trees = false);
+  // Builds the CSR out-arc index now (solve() does it when needed); lets benchmarks time
+  // graph construction apart from the flow.
+  void prepare() {
+    if (!csr_valid_) build_csr();
+  }
 
   // --- results and state (valid after solve) ---
   bool source_side(std::uint32_t u) const;
