@@ -210,7 +210,6 @@ inline v4d log_ge1_4(v4d x) {
   q = q * z2 + 1.0;
   return ed * kLn2 + 2.0 * z * q;
 }
-#pragma GCC diagnostic pop
 
 // Scratch of one thread for the blocked pass: [k][i] and [k][j][i] so the loops over the
 // samples i of a block are unit-stride.
@@ -338,6 +337,7 @@ VSEG_GMM_CHUNK(2)
 VSEG_GMM_CHUNK(3)
 VSEG_GMM_CHUNK(4)
 #undef VSEG_GMM_CHUNK
+#pragma GCC diagnostic pop
 
 void e_pass_blocked(const SampleView& s, const Prepared& p, std::vector<double>& part, bool stats) {
   const int K = p.k, d = p.d;
