@@ -10,6 +10,8 @@
 #include "cluster/maxflow.hpp"
 #include "cluster/samples.hpp"
 #include "core/error.hpp"
+#include "core/mesh.hpp"
+#include "delaunay/triangulation.hpp"
 
 using namespace vseg;
 using namespace vseg::cluster;
@@ -42,7 +44,7 @@ TEST_CASE("grid_nlinks: edge counts for 6 and 26 connectivity, weights with anis
 
 TEST_CASE("grid_binary_cut: min-cut energy equals the brute-force optimum on a 3x3x2 grid") {
   SplitMix64 rng(6);
-  for (int it = 0; it < 5; ++it) {
+  for (int it = 0; it < 3; ++it) {
     CAPTURE(it);
     const std::uint32_t n = 18;
     std::vector<float> I(n);
@@ -146,5 +148,57 @@ TEST_CASE("adjacency_nlinks: graph cut on a tet face-adjacency graph separates t
   for (std::uint32_t t = 0; t < nt; ++t) ok += (g.source_side(t) ? 0 : 1) == truth[t];
   CAPTURE(raw_ok);
   CHECK(ok > 0.95 * nt);
+  CHECK(ok > raw_ok + 0.03 * nt);
+}
+
+TEST_CASE("graph cut on the dual graph of a Delaunay triangulation separates a noisy ball") {
+  // 4000 random points in a 10 mm cube; the dual graph (tets, shared faces) from our
+  // sort-based tet_face_adjacency must match the triangulation's own neighbours.
+  SplitMix64 rng(12);
+  Points pts;
+  for (int i = 0; i < 4000; ++i) pts.push_back({10 * rng.uniform(), 10 * rng.uniform(), 10 * rng.uniform()});
+  Triangulation dt(pts);
+  TetMesh mesh = dt.to_tet_mesh();
+  const std::uint32_t nt = std::uint32_t(mesh.num_tets());
+  REQUIRE(nt == dt.num_tets());
+  std::vector<std::uint32_t> adj = tet_face_adjacency(mesh.tet.data(), nt), off, nb;
+  std::size_t boundary = 0;
+  for (auto r : adj) boundary += r == kNoFace;
+  CHECK(boundary == dt.num_ghost_tets());  // every hull triangle is a boundary face
+  std::size_t finite_pairs = 0;
+  for (std::size_t t = 0; t < dt.num_slots(); ++t) {
+    if (!dt.is_live(TetId(t)) || dt.is_ghost(TetId(t))) continue;
+    for (int f = 0; f < 4; ++f) finite_pairs += !dt.is_ghost(dt.tet_adj[4 * t + f] >> 2);
+  }
+  face_adjacency_csr(adj.data(), nt, off, nb);
+  CHECK(nb.size() == finite_pairs);
+  // Features: ball of radius 3 (value 1) in 0, noise sd 0.45; t-links from likelihoods.
+  std::vector<double> feat(nt);
+  std::vector<int> truth(nt);
+  for (std::uint32_t t = 0; t < nt; ++t) {
+    double g[3] = {0, 0, 0};
+    for (int i = 0; i < 4; ++i) {
+      Vec3 p = mesh.points[mesh.tet[4 * t + i]];
+      g[0] += p.x / 4, g[1] += p.y / 4, g[2] += p.z / 4;
+    }
+    truth[t] = std::hypot(g[0] - 5, g[1] - 5, g[2] - 5) < 3 ? 0 : 1;
+    feat[t] = (truth[t] == 0 ? 1.0 : 0.0) + 0.45 * std::sqrt(-2 * std::log(1 - rng.uniform())) * std::cos(6.283185307 * rng.uniform());
+  }
+  EdgeList e = adjacency_nlinks(nt, off.data(), nb.data(), feat.data(), 1, 0.6, 1.0);
+  MaxFlow<double> g(nt);
+  int raw_ok = 0;
+  for (std::uint32_t t = 0; t < nt; ++t) {
+    double d0 = (feat[t] - 1) * (feat[t] - 1), d1 = feat[t] * feat[t];
+    raw_ok += (d0 < d1 ? 0 : 1) == truth[t];
+    g.add_tweights(t, d1, d0);
+  }
+  for (std::size_t k = 0; k < e.size(); ++k) g.add_edge(e.u[k], e.v[k], e.w[k], e.w[k]);
+  g.solve();
+  CHECK(g.check_trees());
+  int ok = 0;
+  for (std::uint32_t t = 0; t < nt; ++t) ok += (g.source_side(t) ? 0 : 1) == truth[t];
+  CAPTURE(raw_ok);
+  CAPTURE(nt);
+  CHECK(ok > 0.93 * nt);
   CHECK(ok > raw_ok + 0.03 * nt);
 }

@@ -14,6 +14,9 @@
 #include "cluster/kmeans.hpp"
 #include "core/error.hpp"
 
+// The 4-lane helpers below pass 32-byte vectors between internal inline functions only.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 namespace vseg::cluster {
 
 namespace {
@@ -146,8 +149,6 @@ void e_pass(const SampleView& s, const Prepared& p, std::vector<double>& part, b
 // The same two functions on 4 lanes (GCC vector extensions: lane-wise arithmetic,
 // compares give lane masks, casts between vector types reinterpret bits), so the block
 // loops run without calls or branches on any x86-64 (two SSE2 halves, or one AVX2 op).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wpsabi"  // internal inline helpers: no ABI crosses a boundary
 typedef double v4d __attribute__((vector_size(32)));
 typedef std::int64_t v4i __attribute__((vector_size(32)));
 
@@ -337,7 +338,6 @@ VSEG_GMM_CHUNK(2)
 VSEG_GMM_CHUNK(3)
 VSEG_GMM_CHUNK(4)
 #undef VSEG_GMM_CHUNK
-#pragma GCC diagnostic pop
 
 void e_pass_blocked(const SampleView& s, const Prepared& p, std::vector<double>& part, bool stats) {
   const int K = p.k, d = p.d;
