@@ -63,3 +63,14 @@ TEST_CASE("StageTimer: a stopped stage is logged once with its name") {
   CHECK(log[0].name == "unit-stage");
   CHECK(log[0].seconds >= 0);
 }
+
+TEST_CASE("StageTimer: a stage ended by an exception is not logged") {
+  set_quiet(true);
+  clear_stage_log();
+  try {
+    StageTimer t("failing-stage");
+    throw Error("boom");
+  } catch (const Error&) {
+  }
+  CHECK(stage_log().empty());
+}

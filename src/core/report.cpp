@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <exception>
 #include <mutex>
 
 namespace vseg {
@@ -29,8 +30,13 @@ void clear_stage_log() {
   g_log.clear();
 }
 
-StageTimer::StageTimer(std::string name) : name_(std::move(name)), start_(wall_seconds()) {}
-StageTimer::~StageTimer() { stop(); }
+StageTimer::StageTimer(std::string name)
+    : name_(std::move(name)), start_(wall_seconds()), exceptions_at_start_(std::uncaught_exceptions()) {}
+StageTimer::~StageTimer() {
+  // Unwinding from an error: the tool prints that error as its one line; no stage line.
+  if (std::uncaught_exceptions() > exceptions_at_start_) return;
+  stop();
+}
 double StageTimer::elapsed() const { return stopped_ ? seconds_ : wall_seconds() - start_; }
 double StageTimer::stop() {
   if (stopped_) return seconds_;

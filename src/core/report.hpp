@@ -41,6 +41,7 @@ class StageTimer {
  private:
   std::string name_;
   double start_;
+  int exceptions_at_start_;  // a stage ended by an exception is neither printed nor logged
   bool stopped_ = false;
   double seconds_ = 0;
 };

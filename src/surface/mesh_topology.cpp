@@ -40,16 +40,17 @@ TopologyReport analyze_topology(const TriMesh& m) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  for (std::size_t s = 0; s < he.size();) {
-    std::size_t e = s;
-    while (e < he.size() && he[e].a == he[s].a && he[e].b == he[s].b) ++e;
-    std::size_t n = e - s;
+  // runs of half-edges on the same vertex pair are one edge
+  for (auto first = he.begin(); first != he.end();) {
+    auto last = first + 1;
+    while (last != he.end() && last->a == first->a && last->b == first->b) ++last;
+    const auto n = last - first;
     ++r.edges;
     if (n == 1) ++r.boundary_edges;
     else if (n > 2) ++r.nonmanifold_edges;
-    else if (he[s].forward == he[s + 1].forward) ++r.inconsistent_edges;
-    for (std::size_t q = s + 1; q < e; ++q) parent[find(he[q].face)] = find(he[s].face);
-    s = e;
+    else if (first->forward == (first + 1)->forward) ++r.inconsistent_edges;
+    for (auto q = first + 1; q != last; ++q) parent[find(q->face)] = find(first->face);
+    first = last;
   }
   for (std::uint32_t f = 0; f < nf; ++f) r.components += find(f) == f;
   r.euler = (long long)r.vertices_used - (long long)r.edges + (long long)r.faces;
