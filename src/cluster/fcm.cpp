@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cluster/kmeans.hpp"
+#include "core/report.hpp"
 #include "core/error.hpp"
 
 namespace vseg::cluster {
@@ -118,7 +119,9 @@ FcmResult fcm_from(const SampleView& s, std::vector<double> centers, const FcmOp
       {fcm_pass<3, 0>, fcm_pass<3, 0>, fcm_pass<3, 2>, fcm_pass<3, 3>, fcm_pass<3, 4>},
       {fcm_pass<4, 0>, fcm_pass<4, 0>, fcm_pass<4, 2>, fcm_pass<4, 3>, fcm_pass<4, 4>}};
   const Pass pass = kPasses[d <= 4 ? d : 0][k <= 4 ? k : 0];
+  Progress progress("fcm", std::uint64_t(std::max(opt.max_iter, 0)));
   for (int it = 0; it < opt.max_iter; ++it) {
+    progress.advance();
     pass(s, k, d, opt.m, centers.data(), partial.data(), slot);
     // chunk sums in chunk order: the same result for every thread count
     std::vector<double> total(slot, 0.0);

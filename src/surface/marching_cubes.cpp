@@ -13,6 +13,8 @@
 // segments form closed loops.
 #include "surface/marching_cubes.hpp"
 
+#include "core/report.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -319,6 +321,7 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
   };
   std::size_t active_total = 0, ambiguous_total = 0;
 
+  Progress progress("marching cubes", std::uint64_t(nz - 1));
 #pragma omp parallel reduction(+ : active_total, ambiguous_total)
   {
     PlaneIds lo, hi;
@@ -336,6 +339,7 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
       else scan_plane(k, lo, k == 0);
       scan_plane(k + 1, hi, true);
       have_hi = k + 1;
+      progress.advance();
       std::vector<std::uint32_t>& out = layer_tris[std::size_t(k)];
       const float* b0 = v + k * std::int64_t(plane);
       const float* b1 = b0 + plane;

@@ -7,6 +7,8 @@
 // 1 at w = c, with angular width ~ sqrt(kappa) rad; its gradient vanishes at w = c.
 #include "volume/phantom_head.hpp"
 
+#include "core/report.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -343,6 +345,7 @@ HeadPhantom make_head_phantom(const HeadPhantomParams& p) {
     for (int m = 0; m < kM; ++m) f[m] *= scale;
   };
 
+  Progress progress("head phantom", std::uint64_t(nz));
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::int64_t k = 0; k < nz; ++k) {
     double f[kM], gx[kM], gy[kM], gz[kM], fl[kM];
@@ -407,7 +410,9 @@ HeadPhantom make_head_phantom(const HeadPhantomParams& p) {
         out.hu.data[idx] = float(acc * inv_n3);
         out.labels.data[idx] = std::uint8_t(lab);
       }
+    progress.advance();
   }
+  progress.finish();
 
   if (p.blur_sigma_mm > 0) out.hu = gaussian_filter(out.hu, Vec3{p.blur_sigma_mm, p.blur_sigma_mm, p.blur_sigma_mm});
   add_gaussian_noise(out.hu, p.noise_sigma_hu, p.seed);
