@@ -52,13 +52,24 @@ TriangleBvh::TriangleBvh(const TriMesh& mesh) : mesh_(mesh) {
   const std::uint32_t nf = std::uint32_t(mesh.num_faces());
   order_.resize(nf);
   std::iota(order_.begin(), order_.end(), 0u);
-  std::vector<float> centroids(3 * std::size_t(nf));
-  for (std::uint32_t f = 0; f < nf; ++f) {
-    Vec3 s = mesh.points[mesh.tri[3 * f]] + mesh.points[mesh.tri[3 * f + 1]] + mesh.points[mesh.tri[3 * f + 2]];
-    for (int a = 0; a < 3; ++a) centroids[3 * f + a] = float(s[a] / 3);
+  // Per-triangle float boxes rounded outward once (so each contains its double triangle),
+  // and centroids for the splits.
+  std::vector<float> boxes(6 * std::size_t(nf)), centroids(3 * std::size_t(nf));
+#pragma omp parallel for schedule(static)
+  for (std::int64_t f = 0; f < std::int64_t(nf); ++f) {
+    Vec3 p[3] = {mesh.points[mesh.tri[3 * f]], mesh.points[mesh.tri[3 * f + 1]], mesh.points[mesh.tri[3 * f + 2]]};
+    for (int a = 0; a < 3; ++a) {
+      double lo = std::min({p[0][a], p[1][a], p[2][a]}), hi = std::max({p[0][a], p[1][a], p[2][a]});
+      float flo = float(lo), fhi = float(hi);
+      if (double(flo) > lo) flo = std::nextafter(flo, -1e30f);
+      if (double(fhi) < hi) fhi = std::nextafter(fhi, 1e30f);
+      boxes[6 * std::size_t(f) + std::size_t(a)] = flo;
+      boxes[6 * std::size_t(f) + 3 + std::size_t(a)] = fhi;
+      centroids[3 * std::size_t(f) + std::size_t(a)] = float((p[0][a] + p[1][a] + p[2][a]) / 3);
+    }
   }
   nodes_.reserve(2 * std::size_t(nf / 2 + 1));
-  if (nf) build(0, nf, centroids);
+  if (nf) build(0, nf, boxes, centroids);
   tri_xyz_.resize(9 * std::size_t(nf));
   for (std::uint32_t s = 0; s < nf; ++s)
     for (int c = 0; c < 3; ++c) {
@@ -67,25 +78,20 @@ TriangleBvh::TriangleBvh(const TriMesh& mesh) : mesh_(mesh) {
     }
 }
 
-std::uint32_t TriangleBvh::build(std::uint32_t begin, std::uint32_t end, std::vector<float>& centroids) {
+std::uint32_t TriangleBvh::build(std::uint32_t begin, std::uint32_t end, const std::vector<float>& boxes,
+                                 std::vector<float>& centroids) {
   std::uint32_t id = std::uint32_t(nodes_.size());
   nodes_.push_back({});
   Node node{};
   for (int a = 0; a < 3; ++a) node.lo[a] = 1e30f, node.hi[a] = -1e30f;
   float clo[3] = {1e30f, 1e30f, 1e30f}, chi[3] = {-1e30f, -1e30f, -1e30f};
   for (std::uint32_t s = begin; s < end; ++s) {
-    std::uint32_t f = order_[s];
-    for (int c = 0; c < 3; ++c) {
-      Vec3 p = mesh_.points[mesh_.tri[3 * std::size_t(f) + c]];
-      for (int a = 0; a < 3; ++a) {
-        // round outward so the float box contains the double triangle
-        node.lo[a] = std::min(node.lo[a], std::nextafter(float(p[a]), -1e30f));
-        node.hi[a] = std::max(node.hi[a], std::nextafter(float(p[a]), 1e30f));
-      }
-    }
+    const std::size_t f = order_[s];
     for (int a = 0; a < 3; ++a) {
-      clo[a] = std::min(clo[a], centroids[3 * f + a]);
-      chi[a] = std::max(chi[a], centroids[3 * f + a]);
+      node.lo[a] = std::min(node.lo[a], boxes[6 * f + std::size_t(a)]);
+      node.hi[a] = std::max(node.hi[a], boxes[6 * f + 3 + std::size_t(a)]);
+      clo[a] = std::min(clo[a], centroids[3 * f + std::size_t(a)]);
+      chi[a] = std::max(chi[a], centroids[3 * f + std::size_t(a)]);
     }
   }
   if (end - begin <= 4) {
@@ -105,8 +111,8 @@ std::uint32_t TriangleBvh::build(std::uint32_t begin, std::uint32_t end, std::ve
                    });
   node.count = 0;
   nodes_[id] = node;
-  build(begin, mid, centroids);
-  nodes_[id].first = build(mid, end, centroids);
+  build(begin, mid, boxes, centroids);
+  nodes_[id].first = build(mid, end, boxes, centroids);
   return id;
 }
 
@@ -225,19 +231,22 @@ DistanceStats sample_distance(const Points& samples, const TriMesh& target, int 
   const std::int64_t n = std::int64_t(samples.size());
 #pragma omp parallel
   {
-    double prev = -1;  // previous answer of this thread: consecutive samples are close
-    Vec3 prev_p{};
+    // Consecutive samples come from the same or a neighbouring face: the exact distance to
+    // the previous answer's face is a tight upper bound that prunes most of the tree. When
+    // nothing closer is found, that bound is itself the answer.
+    std::uint32_t prev_face = ~0u;
 #pragma omp for schedule(static)
     for (std::int64_t s = 0; s < n; ++s) {
       Vec3 p = samples[std::size_t(s)];
       double bound = 1e300;
-      if (prev >= 0) {
-        double r = prev + norm(p - prev_p);
-        bound = std::nextafter(r * r, 1e300) * (1 + 1e-12);
+      if (prev_face != ~0u) {
+        const std::uint32_t* t = &target.tri[3 * std::size_t(prev_face)];
+        bound = point_triangle_distance2(p, target.points[t[0]], target.points[t[1]], target.points[t[2]]);
       }
-      double d2 = bvh.distance2(p, nullptr, bound);
-      d[std::size_t(s)] = prev = std::sqrt(d2);
-      prev_p = p;
+      std::uint32_t face = ~0u;
+      double d2 = bvh.distance2(p, &face, bound);
+      if (face != ~0u) prev_face = face;
+      d[std::size_t(s)] = std::sqrt(d2);
     }
   }
   return summarize_distances(d, bins, hist_max);

@@ -31,7 +31,8 @@ class TriangleBvh {
     std::uint32_t first;  // leaf: first index into order_; inner: right child (left = this + 1)
     std::uint32_t count;  // leaf: number of triangles; inner: 0
   };
-  std::uint32_t build(std::uint32_t begin, std::uint32_t end, std::vector<float>& centroids);
+  std::uint32_t build(std::uint32_t begin, std::uint32_t end, const std::vector<float>& boxes,
+                      std::vector<float>& centroids);
   const TriMesh& mesh_;
   std::vector<Node> nodes_;
   std::vector<std::uint32_t> order_;
