@@ -11,7 +11,8 @@
 //   ours_batch KdTree::nearest_batch (orders the queries by leaf itself; time included)
 //   nanoflann loop of KDTreeSingleIndexAdaptor::findNeighbors (k = 1), same loop and
 //             schedule, the points packed x,y,z (its fastest accessor)
-// at 1 and 2 threads. Each figure is the median of R runs after one warm-up run. Every run
+// at 1 and 2 threads. Each figure is the median of R runs after one warm-up run; the three
+// query methods run in interleaved rounds so that changing machine load hits them alike. Every run
 // checks that our squared distances equal nanoflann's (ids may differ only on exact ties).
 // --sweep times single-thread random-order queries for several leaf sizes of both trees.
 // Prints a table and CSV rows (also to FILE with --csv, written atomically).
@@ -203,6 +204,22 @@ double time_median(int runs, const std::function<void()>& f) {
   return median(t);
 }
 
+// Peers timed in interleaved rounds (one warm-up call each, then `runs` rounds calling every
+// method once), so a change of machine load hits all of them alike; medians per method.
+std::vector<double> time_medians(int runs, const std::vector<std::function<void()>>& fs) {
+  for (const auto& f : fs) f();
+  std::vector<std::vector<double>> t(fs.size());
+  for (int r = 0; r < runs; ++r)
+    for (std::size_t k = 0; k < fs.size(); ++k) {
+      double t0 = now();
+      fs[k]();
+      t[k].push_back(now() - t0);
+    }
+  std::vector<double> med;
+  for (auto& v : t) med.push_back(median(v));
+  return med;
+}
+
 void query_loop_ours(const KdTree& t, const Cloud& q, std::vector<Neighbor>& out, int threads) {
   std::size_t m = q.size();
 #pragma omp parallel for schedule(dynamic, 1024) num_threads(threads)
@@ -286,6 +303,7 @@ int main(int argc, char** argv) {
         });
         ctx.rows.push_back({input, "ours", "-", "build", n, 0, thr, leaf, s, 0});
         std::printf("%-10s %-11s %-8s %3d %12.4f %12s %9s\n", input.c_str(), "ours", "build", thr, s, "-", "-");
+        std::fflush(stdout);
       }
 #ifdef VSEG_HAVE_NANOFLANN
       NfAdaptor ad{pts.xyz.data(), n};
@@ -337,15 +355,19 @@ int main(int argc, char** argv) {
                         thr, s, double(m) / s, bad);
             std::fflush(stdout);
           };
-          double s = time_median(runs, [&] { query_loop_ours(ours, q, ref, thr); });
-          emit("ours", leaf, s, 0);
-          s = time_median(runs, [&] {
-            ours.nearest_batch(q.x.data(), q.y.data(), q.z.data(), m, got.data(), nullptr, thr);
-          });
-          emit("ours_batch", leaf, s, count_mismatch(ref, got));
+          std::vector<Neighbor> got_nf(m);
+          std::vector<std::function<void()>> fs = {
+              [&] { query_loop_ours(ours, q, ref, thr); },
+              [&] { ours.nearest_batch(q.x.data(), q.y.data(), q.z.data(), m, got.data(), nullptr, thr); },
 #ifdef VSEG_HAVE_NANOFLANN
-          s = time_median(runs, [&] { query_loop_nf(nf, q, got, thr); });
-          emit("nanoflann", nf_leaf, s, count_mismatch(ref, got));
+              [&] { query_loop_nf(nf, q, got_nf, thr); },
+#endif
+          };
+          std::vector<double> s = time_medians(runs, fs);
+          emit("ours", leaf, s[0], 0);
+          emit("ours_batch", leaf, s[1], count_mismatch(ref, got));
+#ifdef VSEG_HAVE_NANOFLANN
+          emit("nanoflann", nf_leaf, s[2], count_mismatch(ref, got_nf));
 #endif
         }
       }
