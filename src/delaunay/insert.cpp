@@ -132,7 +132,8 @@ TetId Triangulation::new_tet() {
   return t;
 }
 
-// One new tet per boundary face (cavity tets reused first). Face b.f of the new tet is the
+// One new tet per boundary face (cavity tets reused first). vertex_tet is not maintained
+// here (-8% of the insertion time); insert_ids rebuilds it once per batch. Face b.f of the new tet is the
 // boundary face; each other face j contains v and the edge of the boundary face formed by
 // the corners other than j and b.f; the two new tets sharing that edge are neighbours.
 TetId Triangulation::fill_cavity(VertexId) {
@@ -182,8 +183,6 @@ TetId Triangulation::fill_cavity(VertexId) {
         }
       }
     }
-    for (std::uint32_t k = 0; k < 4; ++k)
-      if (tv[k] != GHOST) vertex_tet[tv[k]] = t;
     if (tv[3] != GHOST) last_finite = t;
   }
   return last_finite;

@@ -92,12 +92,23 @@ void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate
     const VertexId u = insert_vertex(v);
     if (u != GHOST) dups.push_back({0, v, u});
   }
+  update_vertex_tets();
   const double wall = wall_seconds() - w0;
   const double total = double(cycles_[0] + cycles_[1] + cycles_[2]);
   if (total > 0) {
     times.locate += wall * double(cycles_[0]) / total;
     times.cavity += wall * double(cycles_[1]) / total;
     times.fill += wall * double(cycles_[2]) / total;
+  }
+}
+
+void Triangulation::update_vertex_tets() {
+  for (TetId t = 0; t < num_slots(); ++t) {
+    if (!is_live(t)) continue;
+    for (int k = 0; k < 4; ++k) {
+      const VertexId u = tet_v[4 * std::size_t(t) + k];
+      if (u != GHOST) vertex_tet[u] = t;
+    }
   }
 }
 

@@ -156,6 +156,7 @@ class Triangulation {
   };
 
   void clear_tets();
+  void update_vertex_tets();  // vertex_tet for every vertex of a live tet
   void insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups);
   bool build_initial_tet(std::vector<VertexId>& ids);
   TetId new_tet();

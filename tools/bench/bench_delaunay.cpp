@@ -1,0 +1,341 @@
+// bench_delaunay: 3-D Delaunay construction and relocation, ours against CGAL.
+//
+//   bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,relocate,equality]
+//
+// Inputs (fixed seeds): uniform in the unit cube (100k, 1M, 4M); clustered near a surface
+// (90% in a sphere shell of radius 0.4, thickness 0.01, 10% uniform; 100k, 1M); integer
+// grids 50^3 and 100^3. Each (input, implementation) runs in its own child process (fork):
+// it generates the points, builds once as a warm-up, then R timed builds; the parent reads
+// the median time and the child's peak RSS (wait4), so the two implementations' memory is
+// measured separately and includes their input arrays (24 bytes/point each).
+// CGAL: Delaunay_triangulation_3 with Exact_predicates_inexact_constructions_kernel, range
+// insert (its own spatial sort), sequential. Equality: the finite tets of both on 100k
+// random points, as sorted quadruples of input indices. Relocation: 200k uniform points,
+// 1% / 10% / 50% of the vertices moved by N(0, (0.1 h)^2) per coordinate (h the mean
+// spacing), rebuild vs local repair.
+// Output: a table, then CSV rows
+//   csv,sha,date,cpu,compiler,flags,threads,seed,input,n,impl,phase,seconds,peak_rss_bytes
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/report.hpp"
+#include "delaunay/triangulation.hpp"
+#include "delaunay/validate.hpp"
+
+#ifdef VSEG_HAVE_CGAL
+#include <CGAL/Delaunay_triangulation_3.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_vertex_base_with_info_3.h>
+#endif
+
+using namespace vseg;
+
+namespace {
+
+constexpr std::uint64_t kSeed = 20261212;
+
+struct Input {
+  std::string name;
+  std::size_t n;
+};
+
+Points make_points(const std::string& name, std::size_t n) {
+  Points p;
+  p.reserve(n);
+  std::mt19937_64 rng(kSeed + n);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  if (name == "uniform") {
+    for (std::size_t i = 0; i < n; ++i) p.push_back({u(rng), u(rng), u(rng)});
+  } else if (name == "clustered") {
+    std::normal_distribution<double> g(0.0, 1.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i % 10 == 9) {
+        p.push_back({u(rng), u(rng), u(rng)});
+        continue;
+      }
+      double x = g(rng), y = g(rng), z = g(rng);
+      const double r = std::sqrt(x * x + y * y + z * z);
+      const double R = 0.4 + 0.01 * (u(rng) - 0.5);
+      p.push_back({0.5 + R * x / r, 0.5 + R * y / r, 0.5 + R * z / r});
+    }
+  } else {  // grid: n = side^3
+    const int side = int(std::lround(std::cbrt(double(n))));
+    for (int k = 0; k < side; ++k)
+      for (int j = 0; j < side; ++j)
+        for (int i = 0; i < side; ++i) p.push_back({double(i), double(j), double(k)});
+  }
+  return p;
+}
+
+struct Measure {
+  double seconds = 0;             // median
+  double phase[4] = {0, 0, 0, 0};  // sort, locate, cavity, fill (ours, median run)
+  double tets = 0;
+  double rss = 0;  // bytes, set by the parent
+  double extra = 0;
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+// Runs fn in a child process; returns what it wrote and the child's peak RSS.
+template <class Fn>
+Measure in_child(Fn fn) {
+  int fd[2];
+  if (pipe(fd) != 0) return {};
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fd[0]);
+    Measure m = fn();
+    if (write(fd[1], &m, sizeof m) != ssize_t(sizeof m)) _exit(1);
+    _exit(0);
+  }
+  close(fd[1]);
+  Measure m;
+  if (read(fd[0], &m, sizeof m) != ssize_t(sizeof m)) m.seconds = -1;
+  close(fd[0]);
+  int status = 0;
+  struct rusage ru {};
+  wait4(pid, &status, 0, &ru);
+  m.rss = double(ru.ru_maxrss) * 1024.0;
+  return m;
+}
+
+Measure bench_ours(const std::string& name, std::size_t n, int runs) {
+  return in_child([&] {
+    const Points p = make_points(name, n);
+    std::vector<double> t;
+    std::vector<std::array<double, 4>> phases;
+    Measure m;
+    for (int r = -1; r < runs; ++r) {  // r = -1: warm-up
+      const double t0 = wall_seconds();
+      Triangulation tri(p);
+      const double s = wall_seconds() - t0;
+      if (r >= 0) {
+        t.push_back(s);
+        phases.push_back({tri.times.sort, tri.times.locate, tri.times.cavity, tri.times.fill});
+      }
+      m.tets = double(tri.num_tets());
+    }
+    m.seconds = median(t);
+    // phases of the run whose time is the median
+    const std::size_t k = std::size_t(std::find(t.begin(), t.end(), m.seconds) - t.begin());
+    for (int i = 0; i < 4; ++i) m.phase[i] = phases[k][i];
+    return m;
+  });
+}
+
+#ifdef VSEG_HAVE_CGAL
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using CgalDt = CGAL::Delaunay_triangulation_3<K>;
+using CgalVb = CGAL::Triangulation_vertex_base_with_info_3<std::uint32_t, K>;
+using CgalTds = CGAL::Triangulation_data_structure_3<CgalVb, CGAL::Delaunay_triangulation_cell_base_3<K>>;
+using CgalDtInfo = CGAL::Delaunay_triangulation_3<K, CgalTds>;
+
+Measure bench_cgal(const std::string& name, std::size_t n, int runs) {
+  return in_child([&] {
+    std::vector<K::Point_3> pts;
+    {
+      const Points p = make_points(name, n);
+      pts.reserve(n);
+      for (std::size_t i = 0; i < n; ++i) pts.emplace_back(p.x[i], p.y[i], p.z[i]);
+    }
+    std::vector<double> t;
+    Measure m;
+    for (int r = -1; r < runs; ++r) {
+      const double t0 = wall_seconds();
+      CgalDt dt(pts.begin(), pts.end());
+      const double s = wall_seconds() - t0;
+      if (r >= 0) t.push_back(s);
+      m.tets = double(dt.number_of_finite_cells());
+    }
+    m.seconds = median(t);
+    return m;
+  });
+}
+#endif
+
+std::string shell(const char* cmd) {
+  std::string out;
+  if (FILE* f = popen(cmd, "r")) {
+    char buf[256];
+    while (std::fgets(buf, sizeof buf, f)) out += buf;
+    pclose(f);
+  }
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
+struct Csv {
+  std::string sha, date, cpu, compiler, flags = "-O3 -DNDEBUG -ffp-contract=off";
+  std::vector<std::string> rows;
+  void add(const std::string& input, std::size_t n, const std::string& impl, const std::string& phase, double s,
+           double rss) {
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "csv,%s,%s,%s,%s,%s,1,%llu,%s,%zu,%s,%s,%.6f,%.0f", sha.c_str(), date.c_str(),
+                  cpu.c_str(), compiler.c_str(), flags.c_str(), (unsigned long long)kSeed, input.c_str(), n,
+                  impl.c_str(), phase.c_str(), s, rss);
+    rows.push_back(buf);
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool quick = false;
+  int runs = 5;
+  std::string cases = "uniform,clustered,grid,equality,relocate";
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--cases") && i + 1 < argc) cases = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,equality,relocate]\n");
+      return 2;
+    }
+  }
+  auto want = [&](const char* c) { return cases.find(c) != std::string::npos; };
+  Csv csv;
+  csv.sha = shell("git -C " VSEG_SOURCE_DIR " rev-parse --short HEAD 2>/dev/null");
+  {
+    char buf[64];
+    std::time_t now = std::time(nullptr);
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+    csv.date = buf;
+  }
+  csv.cpu = shell("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//; s/,/ /g'");
+  csv.compiler = std::string("gcc ") + __VERSION__;
+  std::printf("bench_delaunay: median of %d runs after a warm-up; each case in its own process; %s\n", runs,
+              csv.cpu.c_str());
+  std::printf("(the machine may be shared: compare the side-by-side ratios, not absolute times)\n\n");
+
+  std::vector<Input> inputs;
+  if (want("uniform")) {
+    inputs.push_back({"uniform", 100000});
+    inputs.push_back({"uniform", 1000000});
+    if (!quick) inputs.push_back({"uniform", 4000000});
+  }
+  if (want("clustered")) {
+    inputs.push_back({"clustered", 100000});
+    if (!quick) inputs.push_back({"clustered", 1000000});
+  }
+  if (want("grid")) {
+    inputs.push_back({"grid", 125000});
+    if (!quick) inputs.push_back({"grid", 1000000});
+  }
+  if (!inputs.empty()) {
+    std::printf("%-10s %8s | %8s %9s %6s %6s %6s %6s %9s | %8s %9s | %6s %6s\n", "input", "n", "ours s", "pts/s",
+                "sort", "locate", "cavity", "fill", "B/point", "CGAL s", "B/point", "time", "memory");
+    for (const Input& in : inputs) {
+      const Measure a = bench_ours(in.name, in.n, runs);
+      csv.add(in.name, in.n, "ours", "total", a.seconds, a.rss);
+      const char* phase_names[4] = {"sort", "locate", "cavity", "fill"};
+      for (int i = 0; i < 4; ++i) csv.add(in.name, in.n, "ours", phase_names[i], a.phase[i], a.rss);
+      Measure b;
+#ifdef VSEG_HAVE_CGAL
+      b = bench_cgal(in.name, in.n, runs);
+      csv.add(in.name, in.n, "cgal", "total", b.seconds, b.rss);
+#endif
+      std::printf("%-10s %8zu | %8.3f %9.0f %6.3f %6.3f %6.3f %6.3f %9.0f | %8.3f %9.0f | %6.2f %6.2f%s\n",
+                  in.name.c_str(), in.n, a.seconds, double(in.n) / a.seconds, a.phase[0], a.phase[1], a.phase[2],
+                  a.phase[3], a.rss / double(in.n), b.seconds, b.rss / double(in.n),
+                  b.seconds > 0 ? a.seconds / b.seconds : 0.0, b.rss > 0 ? a.rss / b.rss : 0.0,
+                  (b.tets > 0 && b.tets != a.tets) ? "  (tet counts differ)" : "");
+      std::fflush(stdout);
+    }
+    std::printf("(time, memory: ours / CGAL; B/point: peak RSS of the process / n, input included)\n\n");
+  }
+
+#ifdef VSEG_HAVE_CGAL
+  if (want("equality")) {
+    const std::size_t n = 100000;
+    const Points p = make_points("uniform", n);
+    Triangulation tri(p);
+    std::vector<std::array<std::uint32_t, 4>> ours, theirs;
+    for (TetId t = 0; t < tri.num_slots(); ++t) {
+      if (!tri.is_live(t) || tri.is_ghost(t)) continue;
+      std::array<std::uint32_t, 4> q;
+      for (int k = 0; k < 4; ++k) q[k] = tri.input_id[tri.tet_v[4 * t + k]];
+      std::sort(q.begin(), q.end());
+      ours.push_back(q);
+    }
+    {
+      std::vector<std::pair<K::Point_3, std::uint32_t>> pts;
+      for (std::size_t i = 0; i < n; ++i) pts.emplace_back(K::Point_3(p.x[i], p.y[i], p.z[i]), std::uint32_t(i));
+      CgalDtInfo dt(pts.begin(), pts.end());
+      for (auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c) {
+        std::array<std::uint32_t, 4> q;
+        for (int k = 0; k < 4; ++k) q[k] = c->vertex(k)->info();
+        std::sort(q.begin(), q.end());
+        theirs.push_back(q);
+      }
+    }
+    std::sort(ours.begin(), ours.end());
+    std::sort(theirs.begin(), theirs.end());
+    const bool same = ours == theirs;
+    std::printf("tet-set equality with CGAL, %zu uniform points: %s (%zu vs %zu tets)\n\n", n,
+                same ? "IDENTICAL" : "DIFFERENT", ours.size(), theirs.size());
+    csv.add("uniform_equality", n, "ours_vs_cgal", same ? "identical" : "different", same ? 1.0 : 0.0, 0);
+  }
+#endif
+
+  if (want("relocate")) {
+    const std::size_t n = quick ? 50000 : 200000;
+    std::printf("relocation, %zu uniform points, displacement N(0, (0.1 h)^2), h = n^(-1/3):\n", n);
+    std::printf("%8s | %10s %10s | %8s\n", "moved", "rebuild s", "local s", "valid");
+    for (double fraction : {0.01, 0.1, 0.5}) {
+      double secs[2] = {0, 0};
+      bool valid = true;
+      for (int method = 0; method < 2; ++method) {
+        Measure m = in_child([&] {
+          const Points p = make_points("uniform", n);
+          std::mt19937_64 rng(kSeed + 7);
+          std::normal_distribution<double> g(0.0, 0.1 / std::cbrt(double(n)));
+          std::vector<double> t;
+          Measure r;
+          r.extra = 1;
+          for (int run = -1; run < runs; ++run) {
+            Triangulation tri(p);
+            std::vector<VertexId> ids;
+            std::vector<double> pos;
+            for (VertexId v = 0; v < tri.num_vertices(); ++v)
+              if (double(rng() % 1000000) < 1e6 * fraction) {
+                ids.push_back(v);
+                for (int c = 0; c < 3; ++c) pos.push_back(tri.point(v)[c] + g(rng));
+              }
+            const double t0 = wall_seconds();
+            tri.relocate(ids, pos, method == 0 ? RelocateMethod::Rebuild : RelocateMethod::Local);
+            if (run >= 0) t.push_back(wall_seconds() - t0);
+            if (run == runs - 1) r.extra = validate(tri).ok() ? 1 : 0;
+          }
+          r.seconds = median(t);
+          return r;
+        });
+        secs[method] = m.seconds;
+        valid = valid && m.extra == 1;
+        char label[64];
+        std::snprintf(label, sizeof label, "relocate_%g", fraction);
+        csv.add(label, n, method == 0 ? "rebuild" : "local", "total", m.seconds, m.rss);
+      }
+      std::printf("%7.0f%% | %10.3f %10.3f | %8s\n", 100 * fraction, secs[0], secs[1], valid ? "yes" : "NO");
+      std::fflush(stdout);
+    }
+    std::printf("\n");
+  }
+  for (const auto& r : csv.rows) std::printf("%s\n", r.c_str());
+  return 0;
+}
