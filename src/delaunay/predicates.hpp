@@ -17,10 +17,6 @@
 //   A  floating-point determinant of the rounded differences with the a-priori bound
 //      |error| <= B * permanent (Shewchuk's errboundA: 7 eps + 56 eps^2 for orient3d,
 //      16 eps + 224 eps^2 for insphere, eps = 2^-53). Inline; almost every call ends here.
-//      It is tried first with a cheaper, looser upper bound of the permanent from the
-//      largest |difference| per axis (mx, my, mz): orient3d <= 6 mx my mz, insphere
-//      <= 24 (mx^2 + my^2 + mz^2) mx my mz; the exact permanent is computed only when
-//      that fails.
 //   B  the differences were exact (all two_diff tails zero, e.g. integer or grid input):
 //      the determinant of those doubles in expansion arithmetic: exact, short expansions.
 //   C  otherwise: the determinant of the original coordinates in expansion arithmetic
@@ -70,10 +66,6 @@ void count_insphere(bool exact);
 inline constexpr double kEps = 1.1102230246251565e-16;  // 2^-53
 inline constexpr double kOrientBoundA = (7.0 + 56.0 * kEps) * kEps;
 inline constexpr double kInsphereBoundA = (16.0 + 224.0 * kEps) * kEps;
-// Upper bounds of the permanents from the per-axis maxima (level-1 filters), inflated by
-// (1 + 64 eps) for the rounding of the bound's own evaluation.
-inline constexpr double kOrientBoundStatic = kOrientBoundA * 6.0 * (1.0 + 64.0 * kEps);
-inline constexpr double kInsphereBoundStatic = kInsphereBoundA * 24.0 * (1.0 + 64.0 * kEps);
 }  // namespace detail
 
 // Sign-exact orient3d: the returned value has the sign of the exact determinant (its
@@ -87,19 +79,6 @@ inline double orient3d(const double* a, const double* b, const double* c, const 
   const double wu1 = wx * uy, wu2 = wy * ux;
   const double uv1 = ux * vy, uv2 = uy * vx;
   const double det = uz * (vw1 - vw2) + vz * (wu1 - wu2) + wz * (uv1 - uv2);
-  // Level 1 (cheap): the permanent is at most 6 mx my mz, m_ = the largest |difference|
-  // per axis; (1 + 64 eps) covers the rounding of this bound itself.
-  const double mx = std::fmax(std::fabs(ux), std::fmax(std::fabs(vx), std::fabs(wx)));
-  const double my = std::fmax(std::fabs(uy), std::fmax(std::fabs(vy), std::fabs(wy)));
-  const double mz = std::fmax(std::fabs(uz), std::fmax(std::fabs(vz), std::fabs(wz)));
-  const double bound1 = detail::kOrientBoundStatic * (mx * my * mz);
-  if (det > bound1 || -det > bound1) {
-#ifdef VSEG_PREDICATE_COUNTERS
-    detail::count_orient3d(false);
-#endif
-    return det;
-  }
-  // Level 2: Shewchuk's errboundA times the permanent.
   const double permanent = (std::fabs(vw1) + std::fabs(vw2)) * std::fabs(uz) +
                            (std::fabs(wu1) + std::fabs(wu2)) * std::fabs(vz) +
                            (std::fabs(uv1) + std::fabs(uv2)) * std::fabs(wz);
@@ -140,19 +119,6 @@ inline double insphere(const double* a, const double* b, const double* c, const 
   const double ld = dx * dx + dy * dy + dz * dz;
   // D expanded along the lift column, paired as (d, c) + (b, a).
   const double det = (ld * abc - lc * abd) + (lb * acd - la * bcd);
-  // Level 1 (cheap): every 3x3 permanent is at most 6 mx my mz and every lift at most
-  // S = mx^2 + my^2 + mz^2, so the permanent is at most 24 S mx my mz.
-  const double mx = std::fmax(std::fmax(std::fabs(ax), std::fabs(bx)), std::fmax(std::fabs(cx), std::fabs(dx)));
-  const double my = std::fmax(std::fmax(std::fabs(ay), std::fabs(by)), std::fmax(std::fabs(cy), std::fabs(dy)));
-  const double mz = std::fmax(std::fmax(std::fabs(az), std::fabs(bz)), std::fmax(std::fabs(cz), std::fabs(dz)));
-  const double bound1 = detail::kInsphereBoundStatic * ((mx * mx + my * my + mz * mz) * (mx * my * mz));
-  if (det > bound1 || -det > bound1) {
-#ifdef VSEG_PREDICATE_COUNTERS
-    detail::count_insphere(false);
-#endif
-    return -det;
-  }
-  // Level 2: Shewchuk's errboundA times the permanent.
   const double pab = std::fabs(ab1) + std::fabs(ab2), pac = std::fabs(ac1) + std::fabs(ac2);
   const double pad = std::fabs(ad1) + std::fabs(ad2), pbc = std::fabs(bc1) + std::fabs(bc2);
   const double pbd = std::fabs(bd1) + std::fabs(bd2), pcd = std::fabs(cd1) + std::fabs(cd2);
