@@ -15,7 +15,8 @@
 //   stamp[t]           cavity marks; an insertion uses two fresh values, so marks are never
 //                      cleared (stamp == base: in the cavity, base + 1: tested, outside).
 //   vertex_tet[v]      one live tet incident to v; NO_TET if v is not in the triangulation
-//                      (a duplicate, or not inserted yet).
+//                      (a duplicate, or not inserted yet). Rebuilt in one pass at the end
+//                      of every batch (O(#T)), not maintained point by point.
 //   free_tets          slots freed by cavities that shrank, reused first.
 //   input_id[v]        the index of vertex v in the caller's input (all batches concatenated);
 //   vertex_of_input[i] the vertex holding input point i (for a duplicate: the earlier vertex
@@ -99,7 +100,8 @@ class Triangulation {
   // Moves vertices ids[i] to new_xyz[3i .. 3i+2] and restores the Delaunay property:
   // Rebuild constructs from scratch; Local removes each moved vertex (re-triangulating its
   // ball by the Delaunay triangulation of its link) and re-inserts it; Auto picks Local when
-  // fewer than local_fraction of the vertices move. Throws vseg::Error on bad ids.
+  // fewer than local_fraction of the vertices move (measured crossover on
+  // 50k uniform points, small displacements: about 5% — bench_delaunay "relocate"). Throws vseg::Error on bad ids.
   RelocateResult relocate(const std::vector<VertexId>& ids, const std::vector<double>& new_xyz,
                           RelocateMethod method = RelocateMethod::Auto, double local_fraction = 0.05);
 

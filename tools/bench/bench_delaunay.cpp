@@ -1,6 +1,7 @@
 // bench_delaunay: 3-D Delaunay construction and relocation, ours against CGAL.
 //
 //   bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,relocate,equality]
+//                  [--min-n N] [--max-n N]   (construction inputs with N_min <= n <= N_max)
 //
 // Inputs (fixed seeds): uniform in the unit cube (100k, 1M, 4M); clustered near a surface
 // (90% in a sphere shell of radius 0.4, thickness 0.01, 10% uniform; 100k, 1M); integer
@@ -10,7 +11,7 @@
 // measured separately and includes their input arrays (24 bytes/point each).
 // CGAL: Delaunay_triangulation_3 with Exact_predicates_inexact_constructions_kernel, range
 // insert (its own spatial sort), sequential. Equality: the finite tets of both on 100k
-// random points, as sorted quadruples of input indices. Relocation: 200k uniform points,
+// random points, as sorted quadruples of input indices. Relocation: 50k uniform points,
 // 1% / 10% / 50% of the vertices moved by N(0, (0.1 h)^2) per coordinate (h the mean
 // spacing), rebuild vs local repair.
 // Output: a table, then CSV rows
@@ -199,12 +200,15 @@ int main(int argc, char** argv) {
   bool quick = false;
   int runs = 5;
   std::string cases = "uniform,clustered,grid,equality,relocate";
+  std::size_t min_n = 0, max_n = ~std::size_t(0);
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--cases") && i + 1 < argc) cases = argv[++i];
+    else if (!std::strcmp(argv[i], "--min-n") && i + 1 < argc) min_n = std::size_t(std::atoll(argv[++i]));
+    else if (!std::strcmp(argv[i], "--max-n") && i + 1 < argc) max_n = std::size_t(std::atoll(argv[++i]));
     else {
-      std::fprintf(stderr, "usage: bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,equality,relocate]\n");
+      std::fprintf(stderr, "usage: bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,equality,relocate] [--min-n N] [--max-n N]\n");
       return 2;
     }
   }
@@ -237,6 +241,7 @@ int main(int argc, char** argv) {
     inputs.push_back({"grid", 125000});
     if (!quick) inputs.push_back({"grid", 1000000});
   }
+  std::erase_if(inputs, [&](const Input& in) { return in.n < min_n || in.n > max_n; });
   if (!inputs.empty()) {
     std::printf("%-10s %8s | %8s %9s %6s %6s %6s %6s %9s | %8s %9s | %6s %6s\n", "input", "n", "ours s", "pts/s",
                 "sort", "locate", "cavity", "fill", "B/point", "CGAL s", "B/point", "time", "memory");
@@ -294,7 +299,7 @@ int main(int argc, char** argv) {
 #endif
 
   if (want("relocate")) {
-    const std::size_t n = quick ? 50000 : 200000;
+    const std::size_t n = quick ? 20000 : 50000;
     std::printf("relocation, %zu uniform points, displacement N(0, (0.1 h)^2), h = n^(-1/3):\n", n);
     std::printf("%8s | %10s %10s | %8s\n", "moved", "rebuild s", "local s", "valid");
     for (double fraction : {0.01, 0.1, 0.5}) {
