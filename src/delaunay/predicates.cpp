@@ -109,6 +109,15 @@ inline bool exact_difference(const double* p, const double* e, double* out) {
   return true;
 }
 
+// Small-integer fast path of stage B: all differences are integers of magnitude <= 2^10
+// (lattice input such as voxel indices). Every intermediate of the determinants below is
+// then an integer below 2^57, so 64-bit integer arithmetic is exact.
+inline bool small_integers(const double* v, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!(std::fabs(v[i]) <= 1024.0) || v[i] != double(std::int64_t(v[i]))) return false;
+  return true;
+}
+
 }  // namespace
 
 int orient3d_exact(const double* a, const double* b, const double* c, const double* d) {
@@ -146,6 +155,14 @@ double orient3d_adapt(const double* a, const double* b, const double* c, const d
   double u[3], v[3], w[3];
   if (exact_difference(b, a, u) && exact_difference(c, a, v) && exact_difference(d, a, w)) {
     // Stage B: det [u; v; w] of exact doubles.
+    const double all[9] = {u[0], u[1], u[2], v[0], v[1], v[2], w[0], w[1], w[2]};
+    if (small_integers(all, 9)) {
+      std::int64_t q[9];
+      for (int i = 0; i < 9; ++i) q[i] = std::int64_t(all[i]);
+      const std::int64_t det = q[2] * (q[3] * q[7] - q[4] * q[6]) - q[5] * (q[0] * q[7] - q[1] * q[6]) +
+                               q[8] * (q[0] * q[4] - q[1] * q[3]);
+      return double(det);
+    }
     double h[24];
     const int n = det3_exact(u, v, w, h);
     return h[n - 1];
@@ -161,8 +178,22 @@ double insphere_adapt(const double* a, const double* b, const double* c, const d
       exact_difference(d, e, pd)) {
     // Stage B: D = (L_d M(a,b,c) - L_c M(a,b,d)) + (L_b M(a,c,d) - L_a M(b,c,d)) on the
     // exact differences; insphere = -D.
-    double m[24], l[6], t[4][288], work[576], s1[576], s2[576], h[1152];
     const double* rows[4] = {pa, pb, pc, pd};
+    const double all[12] = {pa[0], pa[1], pa[2], pb[0], pb[1], pb[2], pc[0], pc[1], pc[2], pd[0], pd[1], pd[2]};
+    if (small_integers(all, 12)) {
+      std::int64_t r[4][3], lift[4];
+      for (int k = 0; k < 4; ++k) {
+        for (int i = 0; i < 3; ++i) r[k][i] = std::int64_t(rows[k][i]);
+        lift[k] = r[k][0] * r[k][0] + r[k][1] * r[k][1] + r[k][2] * r[k][2];
+      }
+      // M(p,q,r) = p_z m_qr - q_z m_pr + r_z m_pq with m_pq = p_x q_y - q_x p_y
+      auto m2 = [&](int p, int q) { return r[p][0] * r[q][1] - r[q][0] * r[p][1]; };
+      auto m3 = [&](int p, int q, int s3) { return r[p][2] * m2(q, s3) - r[q][2] * m2(p, s3) + r[s3][2] * m2(p, q); };
+      const std::int64_t det =
+          (lift[3] * m3(0, 1, 2) - lift[2] * m3(0, 1, 3)) + (lift[1] * m3(0, 2, 3) - lift[0] * m3(1, 2, 3));
+      return -double(det);
+    }
+    double m[24], l[6], t[4][288], work[576], s1[576], s2[576], h[1152];
     int len[4];
     for (int k = 0; k < 4; ++k) {
       const double* q[3];
@@ -189,6 +220,11 @@ int insphere_sos(const double* a, const double* b, const double* c, const double
                  std::uint32_t ia, std::uint32_t ib, std::uint32_t ic, std::uint32_t id, std::uint32_t ie) {
   const double s = insphere(a, b, c, d, e);
   if (s != 0) return sign_of(s);
+  return insphere_sos_zero(a, b, c, d, e, ia, ib, ic, id, ie);
+}
+
+int insphere_sos_zero(const double* a, const double* b, const double* c, const double* d, const double* e,
+                      std::uint32_t ia, std::uint32_t ib, std::uint32_t ic, std::uint32_t id, std::uint32_t ie) {
 #ifdef VSEG_PREDICATE_COUNTERS
   g_insphere_zero.fetch_add(1, std::memory_order_relaxed);
 #endif

@@ -18,7 +18,8 @@
 //      |error| <= B * permanent (Shewchuk's errboundA: 7 eps + 56 eps^2 for orient3d,
 //      16 eps + 224 eps^2 for insphere, eps = 2^-53). Inline; almost every call ends here.
 //   B  the differences were exact (all two_diff tails zero, e.g. integer or grid input):
-//      the determinant of those doubles in expansion arithmetic: exact, short expansions.
+//      the determinant of those doubles in expansion arithmetic: exact, short expansions;
+//      when they are all integers of magnitude <= 2^10 (lattice input), in 64-bit integers.
 //   C  otherwise: the determinant of the original coordinates in expansion arithmetic
 //      (orient3d: <= 96 terms, insphere: <= 5760), exact for every double input.
 //   orient3d_exact / insphere_exact are stage C alone: the slow, obviously-exact twins.
@@ -142,6 +143,10 @@ inline double insphere(const double* a, const double* b, const double* c, const 
 // and 0 only if all five points are coplanar (never for a non-flat tet a b c d).
 int insphere_sos(const double* a, const double* b, const double* c, const double* d, const double* e,
                  std::uint32_t ia, std::uint32_t ib, std::uint32_t ic, std::uint32_t id, std::uint32_t ie);
+
+// The perturbed sign when insphere(a,b,c,d,e) is known to be exactly 0.
+int insphere_sos_zero(const double* a, const double* b, const double* c, const double* d, const double* e,
+                      std::uint32_t ia, std::uint32_t ib, std::uint32_t ic, std::uint32_t id, std::uint32_t ie);
 
 // The stage-C-only twins (slow, exact from the original coordinates). Return -1, 0, +1.
 int orient3d_exact(const double* a, const double* b, const double* c, const double* d);
