@@ -53,7 +53,7 @@ double chamfer26_ratio(Vec3 s) {
 // 26-neighbours, the fixed point behind the error bound in sizing.hpp. Bucket order is
 // only approximately increasing (within w); that costs re-insertions, not accuracy.
 // Measured on the Cranium edge mask (256x256x108, 518k edge voxels): 31 rounds of
-// row sweeps took 14 s of CPU, this queue 6.5 s (load ~10 on 2 cores, so both inflated).
+// row sweeps took 14 s of CPU for the whole command, this queue 6.1 s (load ~10 on 2 cores).
 struct EdgePoint {
   double x, y, z, lfs;  // mm (grid frame), packed: one cache line fetch per relaxation
 };
@@ -70,8 +70,11 @@ struct Propagator {
   // improvement.
   template <class Push>
   inline void offer(std::uint32_t e, const EdgePoint& S, std::size_t p, std::int64_t pi, std::int64_t pj,
-                    std::int64_t pk, double tol, Push&& push) {
-    if (src[p] == e) return;
+                    std::int64_t pk, double hq, double tol, Push&& push) {
+    // Only "downstream" neighbours (h(P) > h(Q)) are offered Q's source: for the others
+    // h(P) <= h(Q) <= h(Q) + K |PQ| holds already, so the fixed point (and the bound) is
+    // unchanged. Cranium: user time of `vseg sizing --mask` 8.6 s -> 6.1 s, same field.
+    if (H[p] <= hq || src[p] == e) return;
     // Reject without a square root: K d + lfs < H - tol  <=>  K^2 d^2 < (H - tol - lfs)^2.
     const double room = H[p] - tol - S.lfs;
     if (!(room > 0)) return;
@@ -152,16 +155,17 @@ struct Propagator {
           if (bucket_of(H[q]) != b) continue;  // improved since it was queued here: stale entry
           const std::uint32_t e = src[q];
           const EdgePoint S = ep[e];
+          const double hq = H[q];
           const std::uint32_t row = q / unx;
           const std::int64_t qi = q - row * unx, qj = row % uny, qk = row / uny;
           if (qi > 0 && qj > 0 && qk > 0 && qi + 1 < nx && qj + 1 < ny && qk + 1 < nz) {
             for (int t = 0; t < 26; ++t)
-              offer(e, S, std::size_t(std::int64_t(q) + ol[t]), qi + od[t][0], qj + od[t][1], qk + od[t][2], tol, push);
+              offer(e, S, std::size_t(std::int64_t(q) + ol[t]), qi + od[t][0], qj + od[t][1], qk + od[t][2], hq, tol, push);
           } else {
             for (int t = 0; t < 26; ++t) {
               const std::int64_t i = qi + od[t][0], j = qj + od[t][1], k = qk + od[t][2];
               if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
-              offer(e, S, std::size_t(i + nx * (j + ny * k)), i, j, k, tol, push);
+              offer(e, S, std::size_t(i + nx * (j + ny * k)), i, j, k, hq, tol, push);
             }
           }
         }
