@@ -95,7 +95,8 @@ struct Propagator {
     const std::uint32_t unx = std::uint32_t(nx), uny = std::uint32_t(ny);
     const std::int64_t nv = nx * ny * nz;
     // Initial queue: only voxels with a 26-neighbour of another source (a voxel inside its
-    // source's region has nothing to offer). -40% queue insertions on Cranium.
+    // source's region has nothing to offer). Only -4% queue insertions on Cranium: most
+    // voxels border another source's region.
     std::vector<std::uint8_t> frontier(std::size_t(nv), 0);
 #pragma omp parallel for schedule(static)
     for (std::int64_t k = 0; k < nz; ++k)
