@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "core/report.hpp"
 #include "volume/edt.hpp"
 #include "volume/lfs.hpp"
 #include "volume/medial_axis.hpp"
@@ -16,6 +17,9 @@
 using namespace vseg;
 
 namespace {
+
+// control_space reports its stage times on stderr; keep the test output clean.
+const bool quiet_stages = (set_quiet(true), true);
 
 Vec3 centre_mm(const Grid& g, std::size_t n) {
   const std::int64_t nx = g.nx(), ny = g.ny();
