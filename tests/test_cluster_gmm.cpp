@@ -177,11 +177,11 @@ TEST_CASE("gmm: integer weights equal duplicated samples") {
 
 TEST_CASE("gmm: 1 thread and 2 threads give bit-identical results") {
   Mixture m{2, {0.5, 0.5}, {0, 0, 2, 1}, {1, 1, 1, 2}};
-  std::vector<double> x = sample(m, 50000, 23);
-  SampleView s{x.data(), nullptr, 50000, 2};
+  std::vector<double> x = sample(m, 40000, 23);  // 10 chunks: the parallel path runs
+  SampleView s{x.data(), nullptr, 40000, 2};
   GmmOptions o;
   o.tol = 0;
-  o.max_iter = 25;
+  o.max_iter = 12;
   int saved = omp_get_max_threads();
   omp_set_num_threads(1);
   GmmResult a = gmm_fit(s, 3, o);

@@ -170,7 +170,7 @@ void MaxFlow<T, L>::init_trees() {
 }
 
 template <class T, NodeLayout L>
-void MaxFlow<T, L>::orphan_children(std::uint32_t u) {
+void MaxFlow<T, L>::detach_subtree(std::uint32_t u) {
   const std::uint8_t tree = nodes_.sink(u);
   for (std::uint32_t k = nodes_.first(u), e = nodes_.first(u + 1); k < e; ++k) {
     std::uint32_t j = arcs_[out_[k]].head;
@@ -195,7 +195,7 @@ void MaxFlow<T, L>::init_reuse() {
     if (tr != T(0)) {
       const std::uint8_t want = tr < T(0);
       // In the wrong tree (or free): detach the old subtree, then hang u from its terminal.
-      if (p != NONE && nodes_.sink(u) != want) orphan_children(u);
+      if (p != NONE && nodes_.sink(u) != want) detach_subtree(u);
       nodes_.parent(u) = TERMINAL;
       nodes_.sink(u) = want;
       nodes_.ts(u) = time_;

@@ -33,14 +33,13 @@
 // Node layout (template parameter L): `packed` keeps the per-node fields of the hot loops
 // (first arc, parent, next active, ts, dist, tree, tr) in one struct (32 bytes for
 // double); `split` keeps one array per field (30 bytes per node for double). Measured by
-// tools/bench/bench_cluster (2-core Xeon shared with ~8 builds, load ~13, median of 5,
-// double capacities; packed / split):
-//   100^3 6-connected two-region grid (1 M nodes, 3 M edges): flow 0.353 / 0.370 s,
-//     build 0.588 / 0.496 s, resident 144 / 127 MiB;
-//   Kuhn tet face graph (1 M tets, 2 M edges):                flow 0.514 / 0.509 s,
-//     build 0.979 / 0.739 s, resident 91 / 83 MiB.
-// Flow time is a tie within the noise; split builds faster (the CSR pass streams one
-// array) and is smaller, so it is the default.
+// tools/bench/bench_cluster on the 2-core Xeon shared with ~8 helpers (load 7-14), median
+// of 5, double capacities, flow phase, packed / split, two separate runs:
+//   100^3 6-connected two-region grid (1 M nodes, 3 M edges): 0.353 / 0.370 s, 0.804 / 0.910 s
+//   Kuhn tet face graph (1 M tets, 2 M edges):                0.514 / 0.509 s, 0.621 / 0.664 s
+// Packed wins or ties the flow (a node's fields share one cache line when a path visits
+// it), so it is the default; split builds ~20% faster (the CSR pass streams one array) and
+// is ~10% smaller (127 vs 144 MiB resident on the grid; Kolmogorov's 3.0: 227 MiB).
 // Limits: #N < 2^32 - 3, #arcs < 2^31 (32-bit ids; ~1 G edges).
 #pragma once
 #include <cstddef>
@@ -56,7 +55,7 @@ enum class NodeLayout { packed, split };
 template <class T>
 using FlowOf = std::conditional_t<std::is_integral_v<T>, std::int64_t, double>;
 
-template <class T, NodeLayout L = NodeLayout::split>
+template <class T, NodeLayout L = NodeLayout::packed>
 class MaxFlow {
  public:
   using Cap = T;
@@ -182,7 +181,7 @@ class MaxFlow {
   void augment(std::uint32_t a);  // a: arc from an S node to a T node
   void adopt_orphans();
   void process_orphan(std::uint32_t u);
-  void orphan_children(std::uint32_t u);
+  void detach_subtree(std::uint32_t u);
   void push_orphan(std::uint32_t u);
 
   std::uint32_t n_ = 0;

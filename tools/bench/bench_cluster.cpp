@@ -304,8 +304,8 @@ void bench_maxflow(const std::string& name, const BinaryCut& b, int runs, Csv& c
     FlowRun last;
   };
   std::vector<Solver> solvers;
-  solvers.push_back({"ours (split)", run_ours<NodeLayout::split>, {}, {}, {}, {}});  // the default
-  solvers.push_back({"ours (packed)", run_ours<NodeLayout::packed>, {}, {}, {}, {}});
+  solvers.push_back({"ours (packed)", run_ours<NodeLayout::packed>, {}, {}, {}, {}});  // the default
+  solvers.push_back({"ours (split)", run_ours<NodeLayout::split>, {}, {}, {}, {}});
 #ifdef VSEG_HAVE_BK_REFERENCE
   solvers.push_back({"kolmogorov 3.0", run_reference, {}, {}, {}, {}});
 #endif
@@ -331,7 +331,7 @@ void bench_maxflow(const std::string& name, const BinaryCut& b, int runs, Csv& c
     csv.add(name + "/" + s.name, b.n, "build", bt, mem);
     csv.add(name + "/" + s.name, b.n, "flow", ft, mem);
   }
-  std::printf("  ours: %.1f MiB by own accounting; ratios ours(split)/peer: ", solvers[0].last.bytes / 1048576.0);
+  std::printf("  ours: %.1f MiB by own accounting; ratios ours(packed)/peer: ", solvers[0].last.bytes / 1048576.0);
   for (std::size_t k = 1; k < solvers.size(); ++k)
     std::printf("%s flow %.2fx mem %.2fx; ", solvers[k].name.c_str(), ours / median(solvers[k].flow),
                 median(solvers[0].rss) / std::max(1e-9, median(solvers[k].rss)));
@@ -339,6 +339,7 @@ void bench_maxflow(const std::string& name, const BinaryCut& b, int runs, Csv& c
   for (auto& s : solvers)
     if (std::abs(s.last.flow - solvers[0].last.flow) > 1e-9 * std::abs(solvers[0].last.flow))
       std::printf("  WARNING: %s flow differs from ours\n", s.name.c_str());
+  std::fflush(stdout);
 }
 
 // ---------------------------------------------------------------- GMM
@@ -400,6 +401,9 @@ void bench_gmm(std::size_t n, int iters, int runs, int sk_runs, Csv& csv) {
   omp_set_num_threads(nthreads);
   if (per.empty()) per = per1;
   const double ours = median(per);
+  std::printf("\ngmm (ours): %.2f ms/iteration (%d threads), %.2f ms (1 thread); scikit-learn running...\n", ours * 1e3,
+              nthreads, median(per1) * 1e3);
+  std::fflush(stdout);
   // scikit-learn on the same data and initial model.
   namespace fs = std::filesystem;
   fs::path dir = fs::temp_directory_path() / ("vseg_bench_cluster_" + std::to_string(getpid()));
