@@ -1,16 +1,18 @@
 // bench_cluster: max-flow and GMM-EM against their peers, same inputs side by side.
 //
-//   bench_cluster [--runs 5] [--grid 100] [--cubes 55] [--gmm-n 1000000] [--gmm-iter 50]
-//                 [--sklearn-runs 5] [--skip-maxflow] [--skip-gmm] [--csv FILE]
+//   bench_cluster [--runs 5] [--grid 100] [--tets both|delaunay|kuhn] [--dt-points 155000]
+//                 [--cubes 55] [--gmm-n 1000000] [--gmm-iter 50] [--sklearn-runs 5]
+//                 [--skip-maxflow] [--skip-gmm] [--csv FILE]
 //
 // Max-flow inputs (double capacities, identical for every solver):
 //   grid  : N^3 6-connected segmentation grid of a noisy two-region image (a ball of
 //           intensity 1 in 0, Gaussian noise sd 0.35); t-links from the two class
 //           likelihoods, n-links 1.5 exp(-dI^2 / 2 0.5^2) / dist (graph_builders.hpp);
-//   tets  : face-adjacency graph of a perturbed-grid Kuhn tetrahedralisation (6 C^3 tets,
-//           ~1M for C = 55) with spatially coherent features (ball + slab, noise sd 0.35),
-//           t-links from likelihoods, n-links 1.5 exp(-df^2 / 2 0.5^2). (A Delaunay mesh
-//           of the same size would come from the delaunay module; not yet in main.)
+//   tets  : face-adjacency graph of (i) the Delaunay triangulation (delaunay module) of
+//           155 k uniform random points in a 55 mm cube (~1 M tets) and (ii) a perturbed-grid
+//           Kuhn tetrahedralisation (6 C^3 tets, ~1 M for C = 55), both with spatially
+//           coherent features (ball + slab, noise sd 0.35), t-links from likelihoods,
+//           n-links 1.5 exp(-df^2 / 2 0.5^2).
 // Solvers: ours (MaxFlow<double>, packed and split node layouts), Kolmogorov's maxflow 3.0
 // (VSEG_HAVE_BK_REFERENCE, Graph<double,double,double> from libmaxflow), Boost's
 // boykov_kolmogorov_max_flow on a compressed_sparse_row_graph (VSEG_HAVE_BOOST_GRAPH;
@@ -48,6 +50,7 @@
 #include "cluster/samples.hpp"
 #include "core/error.hpp"
 #include "core/report.hpp"
+#include "delaunay/triangulation.hpp"
 
 #ifdef VSEG_HAVE_BK_REFERENCE
 #include <maxflow/graph.h>
@@ -143,12 +146,11 @@ BinaryCut grid_problem(int N) {
   return grid_binary_cut({N, N, N}, {1, 1, 1}, I.data(), D.data(), GridConnectivity::six, 0.5, 1.5);
 }
 
-BinaryCut tet_problem(int C, std::size_t& num_tets) {
-  std::vector<double> xyz;
-  std::vector<std::uint32_t> tets;
-  kuhn_tet_mesh(C, C, C, 0.15, kSeed, xyz, tets);
+// Features and terms on a tet mesh (xyz 3 * #V, tets 4 * #T) inside the box [0, C]^3: a
+// ball of radius 0.3 C plus a slab z < 0.15 C have value 1, the rest 0, noise sd 0.35;
+// t-links from the two likelihoods, n-links 1.5 exp(-df^2 / 2 0.5^2) over shared faces.
+BinaryCut tet_cut(const std::vector<double>& xyz, const std::vector<std::uint32_t>& tets, double C) {
   const std::uint32_t nt = std::uint32_t(tets.size() / 4);
-  num_tets = nt;
   std::vector<std::uint32_t> adj = tet_face_adjacency(tets.data(), nt), off, nb;
   face_adjacency_csr(adj.data(), nt, off, nb);
   SplitMix64 rng(kSeed + 1);
@@ -161,7 +163,7 @@ BinaryCut tet_problem(int C, std::size_t& num_tets) {
   for (std::uint32_t t = 0; t < nt; ++t) {
     double g[3] = {0, 0, 0};
     for (int i = 0; i < 4; ++i)
-      for (int k = 0; k < 3; ++k) g[k] += xyz[3 * tets[4 * t + i] + k] / 4;
+      for (int k = 0; k < 3; ++k) g[k] += xyz[3 * std::size_t(tets[4 * t + i]) + k] / 4;
     double r = std::sqrt((g[0] - c) * (g[0] - c) + (g[1] - c) * (g[1] - c) + (g[2] - c) * (g[2] - c));
     bool obj = r < 0.3 * C || g[2] < 0.15 * C;
     f[t] = (obj ? 1.0 : 0.0) + sd * gauss(rng);
@@ -171,6 +173,30 @@ BinaryCut tet_problem(int C, std::size_t& num_tets) {
   }
   b.nlinks = adjacency_nlinks(nt, off.data(), nb.data(), f.data(), 1, 0.5, 1.5);
   return b;
+}
+
+// Perturbed-grid Kuhn tetrahedralisation, 6 C^3 tets.
+BinaryCut kuhn_problem(int C) {
+  std::vector<double> xyz;
+  std::vector<std::uint32_t> tets;
+  kuhn_tet_mesh(C, C, C, 0.15, kSeed, xyz, tets);
+  return tet_cut(xyz, tets, C);
+}
+
+// Delaunay triangulation (delaunay module) of np uniform random points in [0, C]^3.
+BinaryCut delaunay_problem(std::size_t np, double C) {
+  SplitMix64 rng(kSeed + 3);
+  Points pts;
+  pts.reserve(np);
+  for (std::size_t i = 0; i < np; ++i) pts.push_back({C * rng.uniform(), C * rng.uniform(), C * rng.uniform()});
+  Triangulation dt(pts);
+  TetMesh m = dt.to_tet_mesh();
+  std::vector<double> xyz(3 * m.num_points());
+  for (std::size_t v = 0; v < m.num_points(); ++v) {
+    Vec3 p = m.points[v];
+    xyz[3 * v] = p.x, xyz[3 * v + 1] = p.y, xyz[3 * v + 2] = p.z;
+  }
+  return tet_cut(xyz, m.tet, C);
 }
 
 // ---------------------------------------------------------------- solvers
@@ -461,6 +487,8 @@ int main(int argc, char** argv) {
     int runs = 5, N = 100, C = 55, iters = 50, sk_runs = 5;
     std::size_t gn = 1000000;
     bool skip_mf = false, skip_gmm = false;
+    std::string tets = "both";
+    std::size_t dt_points = 155000;
     std::string csv_path;
     for (int i = 1; i < argc; ++i) {
       std::string a = argv[i];
@@ -475,6 +503,8 @@ int main(int argc, char** argv) {
       else if (a == "--gmm-iter") iters = std::stoi(val());
       else if (a == "--sklearn-runs") sk_runs = std::stoi(val());
       else if (a == "--skip-maxflow") skip_mf = true;
+      else if (a == "--tets") tets = val();
+      else if (a == "--dt-points") dt_points = std::stoull(val());
       else if (a == "--skip-gmm") skip_gmm = true;
       else if (a == "--csv") csv_path = val();
       else throw Error("bench_cluster: unknown option " + a);
@@ -498,9 +528,15 @@ int main(int argc, char** argv) {
       BinaryCut g = grid_problem(N);
       bench_maxflow("grid" + std::to_string(N) + "^3", g, runs, csv);
       g = BinaryCut{};
-      std::size_t nt = 0;
-      BinaryCut t = tet_problem(C, nt);
-      bench_maxflow("kuhn-tets-" + std::to_string(nt), t, runs, csv);
+      if (tets != "both" && tets != "kuhn" && tets != "delaunay") throw Error("bench_cluster: --tets kuhn|delaunay|both");
+      if (tets != "kuhn") {
+        BinaryCut t = delaunay_problem(dt_points, 55.0);
+        bench_maxflow("delaunay-tets-" + std::to_string(t.n), t, runs, csv);
+      }
+      if (tets != "delaunay") {
+        BinaryCut t = kuhn_problem(C);
+        bench_maxflow("kuhn-tets-" + std::to_string(t.n), t, runs, csv);
+      }
     }
     if (!skip_gmm) bench_gmm(gn, iters, runs, sk_runs, csv);
     std::string header = "sha,date,cpu,compiler,flags,threads,seed,input,n,phase,seconds,rss_mib";
