@@ -31,13 +31,19 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// A per-process scratch directory, removed when the program exits (also when only some
+// test cases ran).
+struct ScratchDir {
+  fs::path path = fs::temp_directory_path() / ("vseg_test_io_mesh_" + std::to_string(::getpid()));
+  ScratchDir() { fs::create_directories(path); }
+  ~ScratchDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
 fs::path test_dir() {
-  static fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("vseg_test_io_mesh_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
+  static ScratchDir d;
+  return d.path;
 }
 std::string tmp(const std::string& name) { return (test_dir() / name).string(); }
 
@@ -111,17 +117,18 @@ TriMesh cube() {
   return m;
 }
 
-// Each undirected edge in exactly two faces, used once in each direction.
+// Each undirected edge in exactly two faces, used once in each direction: every directed
+// edge (a, b) occurs once and so does (b, a).
 bool is_closed_oriented(const TriMesh& m) {
-  std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+  std::vector<std::uint64_t> e;
+  e.reserve(m.tri.size());
   for (std::size_t t = 0; t < m.num_faces(); ++t)
-    for (int j = 0; j < 3; ++j) ++directed[{m.tri[3 * t + j], m.tri[3 * t + (j + 1) % 3]}];
-  for (auto& [e, c] : directed) {
-    if (c != 1) return false;
-    auto it = directed.find({e.second, e.first});
-    if (it == directed.end() || it->second != 1) return false;
-  }
-  return !directed.empty();
+    for (int j = 0; j < 3; ++j) e.push_back(std::uint64_t(m.tri[3 * t + j]) << 32 | m.tri[3 * t + (j + 1) % 3]);
+  std::sort(e.begin(), e.end());
+  if (e.empty() || std::adjacent_find(e.begin(), e.end()) != e.end()) return false;
+  for (std::uint64_t d : e)
+    if (!std::binary_search(e.begin(), e.end(), (d << 32) | (d >> 32))) return false;
+  return true;
 }
 
 bool same_bits(const Points& a, const Points& b) {
@@ -184,6 +191,7 @@ int run(const std::string& cmd, std::string& out) {
 }
 
 void write_text(const std::string& path, const std::string& s) {
+  fs::remove(path);  // overwriting by truncation can force a flush to disk on ext4
   std::ofstream f(path, std::ios::binary);
   f << s;
 }
@@ -427,25 +435,27 @@ namespace {
 // skips) when python3 or vtk is missing.
 const char* kVtkDump = R"PY(
 import sys, vtk
-fn, out = sys.argv[1], sys.argv[2]
-r = vtk.vtkXMLUnstructuredGridReader() if fn.endswith('.vtu') else vtk.vtkUnstructuredGridReader()
-r.SetFileName(fn)
-r.Update()
-g = r.GetOutput()
-with open(out, 'w') as f:
-    f.write('%d %d\n' % (g.GetNumberOfPoints(), g.GetNumberOfCells()))
-    for i in range(g.GetNumberOfPoints()):
-        p = g.GetPoint(i)
-        f.write('%r %r %r\n' % p)
-    for c in range(g.GetNumberOfCells()):
-        ids = g.GetCell(c).GetPointIds()
-        f.write('%d %s\n' % (g.GetCellType(c), ' '.join(str(ids.GetId(j)) for j in range(ids.GetNumberOfIds()))))
-    cd = g.GetCellData()
-    f.write('%d\n' % cd.GetNumberOfArrays())
-    for a in range(cd.GetNumberOfArrays()):
-        arr = cd.GetArray(a)
-        f.write('%s\n%s\n' % (arr.GetName(), arr.GetDataTypeAsString()))
-        f.write(' '.join(repr(arr.GetTuple1(i)) for i in range(arr.GetNumberOfTuples())) + '\n')
+def dump(fn, out):
+  r = vtk.vtkXMLUnstructuredGridReader() if fn.endswith('.vtu') else vtk.vtkUnstructuredGridReader()
+  r.SetFileName(fn)
+  r.Update()
+  g = r.GetOutput()
+  with open(out, 'w') as f:
+      f.write('%d %d\n' % (g.GetNumberOfPoints(), g.GetNumberOfCells()))
+      for i in range(g.GetNumberOfPoints()):
+          p = g.GetPoint(i)
+          f.write('%r %r %r\n' % p)
+      for c in range(g.GetNumberOfCells()):
+          ids = g.GetCell(c).GetPointIds()
+          f.write('%d %s\n' % (g.GetCellType(c), ' '.join(str(ids.GetId(j)) for j in range(ids.GetNumberOfIds()))))
+      cd = g.GetCellData()
+      f.write('%d\n' % cd.GetNumberOfArrays())
+      for a in range(cd.GetNumberOfArrays()):
+          arr = cd.GetArray(a)
+          f.write('%s\n%s\n' % (arr.GetName(), arr.GetDataTypeAsString()))
+          f.write(' '.join(repr(arr.GetTuple1(i)) for i in range(arr.GetNumberOfTuples())) + '\n')
+for i in range(1, len(sys.argv)):
+  dump(sys.argv[i], sys.argv[i] + '.dump')
 )PY";
 
 bool have_python_vtk() {
@@ -457,19 +467,25 @@ bool have_python_vtk() {
   return ok == 1;
 }
 
-// Checks that VTK reads `path` back as mesh m (points bit-exact, cells, cell arrays).
-template <class Mesh>
-void check_with_vtk(const std::string& path, const Mesh& m, const std::vector<std::uint32_t>& conn, int k, int type,
-                    const std::vector<std::string>& names) {
-  CAPTURE(path);
-  std::string script = tmp("dump.py"), dump = path + ".dump";
+// Loads every file with VTK in one python3 process (one `import vtk`), writing FILE.dump.
+void run_vtk_dump(const std::vector<std::string>& paths) {
+  std::string script = tmp("dump.py");
   write_text(script, kVtkDump);
-  std::string out;
-  int rc = run("/usr/bin/python3 " + script + " " + path + " " + dump, out);
+  std::string cmd = "/usr/bin/python3 " + script, out;
+  for (const auto& p : paths) cmd += " " + p;
+  int rc = run(cmd, out);
   CAPTURE(out);
   REQUIRE(rc == 0);
-  CHECK_FALSE(contains(out, "ERROR"));
-  std::ifstream in(dump);
+  CHECK_FALSE(contains(out, "ERROR"));  // VTK reports reader errors on stderr
+}
+
+// Checks that VTK read `path` back as mesh m (points bit-exact, cells, cell arrays).
+template <class Mesh>
+void check_vtk_dump(const std::string& path, const Mesh& m, const std::vector<std::uint32_t>& conn, int k, int type,
+                    const std::vector<std::string>& names) {
+  CAPTURE(path);
+  std::ifstream in(path + ".dump");
+  REQUIRE(in.good());
   std::size_t nv = 0, nc = 0;
   in >> nv >> nc;
   REQUIRE(nv == m.points.size());
@@ -544,25 +560,87 @@ TEST_CASE("vtk: VTK's own readers load our .vtu (raw, zlib, ascii) and .vtk (bin
     std::string name;
     bool binary, compress, use_big;
   };
-  for (const Case& c : {Case{"t_raw.vtu", true, false, false}, Case{"t_zlib.vtu", true, true, true},
-                        Case{"t_ascii.vtu", false, false, false}, Case{"t_bin.vtk", true, false, false},
-                        Case{"t_ascii.vtk", false, false, false}}) {
-    const TetMesh& m = c.use_big ? big : small;
+  const Case tet_cases[] = {{"t_raw.vtu", true, false, false}, {"t_zlib.vtu", true, true, true},
+                            {"t_ascii.vtu", false, false, false}, {"t_bin.vtk", true, false, false},
+                            {"t_ascii.vtk", false, false, false}};
+  const Case tri_cases[] = {{"s_raw.vtu", true, false, false}, {"s_zlib.vtu", true, true, false},
+                            {"s_bin.vtk", true, false, false}, {"s_ascii.vtk", false, false, false}};
+  TriMesh ico = icosahedron();
+  std::vector<std::string> paths;
+  for (const Case& c : tet_cases) {
     MeshWriteOptions o;
     o.binary = c.binary;
     o.compress = c.compress;
-    write_tet_mesh(tmp(c.name), m, o);
-    check_with_vtk(tmp(c.name), m, m.tet, 4, 10, tet_names);
+    write_tet_mesh(tmp(c.name), c.use_big ? big : small, o);
+    paths.push_back(tmp(c.name));
   }
-  TriMesh ico = icosahedron();
-  for (const Case& c : {Case{"s_raw.vtu", true, false, false}, Case{"s_zlib.vtu", true, true, false},
-                        Case{"s_bin.vtk", true, false, false}, Case{"s_ascii.vtk", false, false, false}}) {
+  for (const Case& c : tri_cases) {
     MeshWriteOptions o;
     o.binary = c.binary;
     o.compress = c.compress;
     write_tri_mesh(tmp(c.name), ico, o);
-    check_with_vtk(tmp(c.name), ico, ico.tri, 3, 5, {"face_label"});
+    paths.push_back(tmp(c.name));
   }
+  run_vtk_dump(paths);
+  for (const Case& c : tet_cases) {
+    const TetMesh& m = c.use_big ? big : small;
+    check_vtk_dump(tmp(c.name), m, m.tet, 4, 10, tet_names);
+  }
+  for (const Case& c : tri_cases) check_vtk_dump(tmp(c.name), ico, ico.tri, 3, 5, {"face_label"});
+}
+
+TEST_CASE("gmsh: Gmsh reads our .msh 4.1 / 2.2 and .mesh and writes back the same mesh and physical groups") {
+  // /usr/bin/gmsh, or the binary named by VSEG_GMSH
+  const char* env = std::getenv("VSEG_GMSH");
+  std::string gmsh = env && *env ? env : "/usr/bin/gmsh";
+  if (!fs::exists(gmsh)) {
+    MESSAGE("gmsh not installed: skipping the Gmsh reader check");
+    return;
+  }
+  TetMesh m = grid_tets(3, 8);
+  std::map<std::int32_t, std::size_t> hist;
+  for (auto r : m.region) ++hist[r];
+  for (int ver : {41, 22}) {
+    CAPTURE(ver);
+    MeshWriteOptions o;
+    o.msh_version = ver;
+    write_tet_mesh(tmp("g.msh"), m, o);
+    std::string out;
+    int rc = run(gmsh + " " + tmp("g.msh") + " -0 -save -format msh41 -o " + tmp("g_back.msh"), out);
+    CAPTURE(out);
+    REQUIRE(rc == 0);
+    CHECK_FALSE(contains(out, "Error"));
+    TetMesh r = read_tet_mesh(tmp("g_back.msh"));
+    CHECK(r.num_points() == m.num_points());
+    CHECK(r.num_tets() == m.num_tets());
+    std::map<std::int32_t, std::size_t> h;
+    for (auto x : r.region) ++h[x];
+    CHECK(h == hist);  // physical tags and names survived Gmsh
+  }
+  write_tet_mesh(tmp("g.mesh"), m);
+  std::string out;
+  int rc = run(gmsh + " " + tmp("g.mesh") + " -0 -save -format msh41 -o " + tmp("gm_back.msh"), out);
+  CAPTURE(out);
+  REQUIRE(rc == 0);
+  TetMesh r = read_tet_mesh(tmp("gm_back.msh"));
+  CHECK(r.num_tets() == m.num_tets());
+  CHECK(r.num_points() == m.num_points());  // Gmsh prints 16 digits: not bit-exact
+}
+
+TEST_CASE("off/stl: the Stanford bunny (data/bunny00.off) reads closed and survives a binary STL round trip") {
+  std::string path = std::string(VSEG_SOURCE_DIR) + "/data/bunny00.off";
+  if (!fs::exists(path)) {
+    MESSAGE("data/bunny00.off missing (run tools/get_sample_data): skipping");
+    return;
+  }
+  TriMesh b = read_tri_mesh(path);
+  CHECK(b.num_points() == 37706);
+  CHECK(b.num_faces() == 75408);
+  CHECK(is_closed_oriented(b));
+  write_tri_mesh(tmp("bunny.stl"), b);
+  TriMesh s = read_tri_mesh(tmp("bunny.stl"));
+  CHECK(same_corners(s, b, true));
+  CHECK(is_closed_oriented(s));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -602,6 +680,8 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
   CHECK(contains(e, "without 'endsolid'"));
   e = bad("word.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 zero 0\n");
   CHECK(contains(e, "line 4: expected a number for vertex y, found 'zero'"));
+  e = bad("long.stl", std::string(80, 'x') + std::string("\1\0\0\0", 4) + std::string(60, 'y'));
+  CHECK(contains(e, "not an STL file: 144 bytes, but a binary STL declaring 1 facets has 134"));
   // PLY
   e = bad("magic.ply", "plx\nformat ascii 1.0\nend_header\n");
   CHECK(contains(e, tmp("magic.ply") + ": not a PLY file"));
@@ -633,7 +713,11 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
   CHECK(contains(e, "line 2: non-finite"));
   e = bad("short.obj", "v 0 0\n");
   CHECK(contains(e, "line 1: vertex with fewer than 3 coordinates"));
+  e = bad("empty.obj", "# nothing\n\n");
+  CHECK(contains(e, "no vertices or faces"));
   // OFF
+  e = bad("n.off", "OFF\n3 1 0\n0 0 0\n1 inf 0\n0 1 0\n3 0 1 2\n");
+  CHECK(contains(e, "vertex 2 (line 4): non-finite coordinate"));
   e = bad("m.off", "PFF\n3 1 0\n");
   CHECK(contains(e, "not an OFF file"));
   e = bad("t.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n");
@@ -652,6 +736,8 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
   CHECK(contains(e, "tetrahedron 2: vertex index 5 out of range (4 vertices, indices start at 1)"));
   e = bad("t.tet.mesh", "MeshVersionFormatted 2\nDimension 3\nVertices\n4\n0 0 0 0\n1 0 0 0\n");
   CHECK(contains(e, "truncated file (expected vertex x)"));
+  e = bad("n.tet.mesh", "MeshVersionFormatted 2\nDimension 3\nVertices\n1\n0 nan 0 0\n");
+  CHECK(contains(e, "line 5: non-finite value for vertex y"));
   e = bad("k.tet.mesh", "MeshVersionFormatted 2\nDimension 3\nFoo\n1\n");
   CHECK(contains(e, "unsupported keyword 'Foo'"));
   // Gmsh
@@ -673,6 +759,8 @@ TEST_CASE("mesh_io: bad input names the file and the problem") {
     e = bad("node.tet.msh", s2);
     CHECK(contains(e, "tet element 1: node tag 99 is not defined in $Nodes"));
   }
+  e = bad("n.tet.msh", "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1 1 1\n3 1 0 1\n1\n0 0 -inf\n$EndNodes\n");
+  CHECK(contains(e, "line 8: non-finite value for node z"));
   // XYZ
   e = bad("few.xyz", "1 2 3\n# c\n\n4 5\n");
   CHECK(contains(e, tmp("few.xyz") + ": line 4: expected 3 numbers (x y z), found 2"));
@@ -763,4 +851,3 @@ TEST_CASE("mesh_io: invalid meshes are refused before anything is written") {
     CHECK(entry.path().filename().string().find(".tmp.") == std::string::npos);
 }
 
-TEST_CASE("mesh_io: remove test directory") { fs::remove_all(test_dir()); }

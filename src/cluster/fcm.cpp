@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cluster/kmeans.hpp"
+#include "core/report.hpp"
 #include "core/error.hpp"
 
 namespace vseg::cluster {
@@ -27,7 +28,8 @@ inline void memberships(const double* d2, int k, double m, double* u) {
   } else {
     double e = -1.0 / (m - 1);
     // scale by the smallest distance first so the powers cannot overflow or underflow
-    double dmin = *std::min_element(d2, d2 + k);
+    double dmin = d2[0];
+    for (int c = 1; c < k; ++c) dmin = std::min(dmin, d2[c]);
     for (int c = 0; c < k; ++c) sum += (u[c] = std::pow(d2[c] / dmin, e));
   }
   for (int c = 0; c < k; ++c) u[c] /= sum;
@@ -117,7 +119,9 @@ FcmResult fcm_from(const SampleView& s, std::vector<double> centers, const FcmOp
       {fcm_pass<3, 0>, fcm_pass<3, 0>, fcm_pass<3, 2>, fcm_pass<3, 3>, fcm_pass<3, 4>},
       {fcm_pass<4, 0>, fcm_pass<4, 0>, fcm_pass<4, 2>, fcm_pass<4, 3>, fcm_pass<4, 4>}};
   const Pass pass = kPasses[d <= 4 ? d : 0][k <= 4 ? k : 0];
+  Progress progress("fcm", std::uint64_t(std::max(opt.max_iter, 0)));
   for (int it = 0; it < opt.max_iter; ++it) {
+    progress.advance();
     pass(s, k, d, opt.m, centers.data(), partial.data(), slot);
     // chunk sums in chunk order: the same result for every thread count
     std::vector<double> total(slot, 0.0);

@@ -7,6 +7,8 @@
 // 1 at w = c, with angular width ~ sqrt(kappa) rad; its gradient vanishes at w = c.
 #include "volume/phantom_head.hpp"
 
+#include "core/report.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -65,6 +67,7 @@ constexpr std::uint8_t kTissueLabel[T_COUNT] = {0, 1, 2, 3, 4, 3, 3, 5, 6, 7, 8}
 // inner skull, brain and maxillary sinuses (steep thickness bumps); ~15% margin on top.
 constexpr double kLip[17] = {1.25, 1.25, 1.25, 1.25, 1.25, 2.0, 2.0, 2.0, 2.0,
                              1.25, 1.25, 1.25, 2.0, 2.0, 1.25, 2.0, 2.0};
+static_assert(sizeof(kLip) / sizeof(kLip[0]) == kM);
 
 inline double vm(Vec3 w, Vec3 c, double kappa) { return std::exp(-(1.0 - dot(w, c)) / kappa); }
 
@@ -342,6 +345,7 @@ HeadPhantom make_head_phantom(const HeadPhantomParams& p) {
     for (int m = 0; m < kM; ++m) f[m] *= scale;
   };
 
+  Progress progress("head phantom", std::uint64_t(nz));
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::int64_t k = 0; k < nz; ++k) {
     double f[kM], gx[kM], gy[kM], gz[kM], fl[kM];
@@ -406,7 +410,9 @@ HeadPhantom make_head_phantom(const HeadPhantomParams& p) {
         out.hu.data[idx] = float(acc * inv_n3);
         out.labels.data[idx] = std::uint8_t(lab);
       }
+    progress.advance();
   }
+  progress.finish();
 
   if (p.blur_sigma_mm > 0) out.hu = gaussian_filter(out.hu, Vec3{p.blur_sigma_mm, p.blur_sigma_mm, p.blur_sigma_mm});
   add_gaussian_noise(out.hu, p.noise_sigma_hu, p.seed);

@@ -3,11 +3,11 @@
 #include "volume/sizing.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <string>
 
+#include "core/report.hpp"
 #include "volume/edt.hpp"
 #include "volume/lfs.hpp"
 
@@ -44,87 +44,131 @@ double chamfer26_ratio(Vec3 s) {
   return best;
 }
 
+// Label-correcting propagation of minimising sources with a bucket queue (Dial's
+// algorithm with buckets of width w, re-insertion on every improvement). A popped voxel
+// offers its source S to its 26 neighbours P, which take it when
+//   K |S - P| + lfs(S) < h(P).
+// Every improvement re-queues the voxel, so at the end every voxel has offered its final
+// source to all its neighbours: h(P) <= K |S(Q) - P| + lfs(S(Q)) <= h(Q) + K |PQ| for all
+// 26-neighbours, the fixed point behind the error bound in sizing.hpp. Bucket order is
+// only approximately increasing (within w); that costs re-insertions, not accuracy.
+// Measured on the Cranium edge mask (256x256x108, 518k edge voxels): 31 rounds of
+// row sweeps took 14 s of CPU, this queue 6.5 s (load ~10 on 2 cores, so both inflated).
+struct EdgePoint {
+  double x, y, z, lfs;  // mm (grid frame), packed: one cache line fetch per relaxation
+};
+
 struct Propagator {
   std::int64_t nx, ny, nz;
   double sx, sy, sz, K;
-  const double* ex;  // edge point coordinates in mm (grid frame) and lfs
-  const double* ey;
-  const double* ez;
-  const double* el;
+  const EdgePoint* ep;
   double* H;
   std::uint32_t* src;
+  std::uint64_t pushes = 0;
 
-  // Offers the source of voxel q to voxel p (at index coordinates i, j, k).
-  inline bool relax(std::size_t p, std::size_t q, std::int64_t i, std::int64_t j, std::int64_t k) const {
-    const std::uint32_t e = src[q];
-    if (e == NONE || e == src[p]) return false;
-    const double dx = ex[e] - double(i) * sx, dy = ey[e] - double(j) * sy, dz = ez[e] - double(k) * sz;
-    const double v = K * std::sqrt(dx * dx + dy * dy + dz * dz) + el[e];
-    if (v < H[p]) {
+  // Offers the source of voxel q (at i, j, k) to neighbour p (at pi, pj, pk); queues p on
+  // improvement.
+  template <class Push>
+  inline void offer(std::uint32_t e, const EdgePoint& S, std::size_t p, std::int64_t pi, std::int64_t pj,
+                    std::int64_t pk, double tol, Push&& push) {
+    if (src[p] == e) return;
+    // Reject without a square root: K d + lfs < H - tol  <=>  K^2 d^2 < (H - tol - lfs)^2.
+    const double room = H[p] - tol - S.lfs;
+    if (!(room > 0)) return;
+    const double dx = S.x - double(pi) * sx, dy = S.y - double(pj) * sy, dz = S.z - double(pk) * sz;
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    if (K * K * d2 >= room * room) return;
+    const double v = K * std::sqrt(d2) + S.lfs;
+    if (v < H[p] - tol) {
       H[p] = v;
       src[p] = e;
-      return true;
+      push(p, v);
     }
-    return false;
   }
 
-  // One round of the six sweeps; returns whether anything changed.
-  bool round() const {
-    std::atomic<bool> changed{false};
-    const std::int64_t sxy = nx * ny;
-    // +-x: each line on its own.
+  void run(double w, double tol) {
+    std::vector<std::vector<std::uint32_t>> buckets;
+    auto bucket_of = [&](double h) { return std::size_t(h / w); };
+    const std::uint32_t unx = std::uint32_t(nx), uny = std::uint32_t(ny);
+    const std::int64_t nv = nx * ny * nz;
+    // Initial queue: only voxels with a 26-neighbour of another source (a voxel inside its
+    // source's region has nothing to offer). -40% queue insertions on Cranium.
+    std::vector<std::uint8_t> frontier(std::size_t(nv), 0);
 #pragma omp parallel for schedule(static)
-    for (std::int64_t l = 0; l < ny * nz; ++l) {
-      const std::int64_t j = l % ny, k = l / ny;
-      const std::size_t base = std::size_t(l * nx);
-      bool c = false;
-      for (std::int64_t i = 1; i < nx; ++i) c |= relax(base + i, base + i - 1, i, j, k);
-      for (std::int64_t i = nx - 2; i >= 0; --i) c |= relax(base + i, base + i + 1, i, j, k);
-      if (c) changed.store(true, std::memory_order_relaxed);
+    for (std::int64_t k = 0; k < nz; ++k)
+      for (std::int64_t j = 0; j < ny; ++j)
+        for (std::int64_t i = 0; i < nx; ++i) {
+          const std::size_t n = std::size_t(i + nx * (j + ny * k));
+          const std::uint32_t e = src[n];
+          if (e == NONE) continue;
+          bool f = false;
+          for (std::int64_t dk = -1; dk <= 1 && !f; ++dk)
+            for (std::int64_t dj = -1; dj <= 1 && !f; ++dj)
+              for (std::int64_t di = -1; di <= 1; ++di) {
+                const std::int64_t a = i + di, b = j + dj, c = k + dk;
+                if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
+                if (src[std::size_t(a + nx * (b + ny * c))] != e) {
+                  f = true;
+                  break;
+                }
+              }
+          frontier[n] = f;
+        }
+    for (std::int64_t n = 0; n < nv; ++n) {
+      if (!frontier[std::size_t(n)]) continue;
+      const std::size_t b = bucket_of(H[n]);
+      if (b >= buckets.size()) buckets.resize(b + 1);
+      buckets[b].push_back(std::uint32_t(n));
+      ++pushes;
     }
-    // +-y within each slice: row j reads row j -+ 1 (three voxels).
-#pragma omp parallel for schedule(static)
-    for (std::int64_t k = 0; k < nz; ++k) {
-      bool c = false;
-      for (int dir = 1; dir >= -1; dir -= 2) {
-        for (std::int64_t t = 1; t < ny; ++t) {
-          const std::int64_t j = dir > 0 ? t : ny - 1 - t, jq = j - dir;
-          const std::size_t row = std::size_t(nx * (j + ny * k)), rq = std::size_t(nx * (jq + ny * k));
-          for (std::int64_t i = 0; i < nx; ++i) {
-            if (i > 0) c |= relax(row + i, rq + i - 1, i, j, k);
-            c |= relax(row + i, rq + i, i, j, k);
-            if (i + 1 < nx) c |= relax(row + i, rq + i + 1, i, j, k);
+    std::vector<std::uint8_t>().swap(frontier);
+    // The 26 neighbour offsets, as (di, dj, dk) and as a linear index delta.
+    int od[26][3];
+    std::int64_t ol[26];
+    int no = 0;
+    for (int dk = -1; dk <= 1; ++dk)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di)
+          if (di || dj || dk) {
+            od[no][0] = di;
+            od[no][1] = dj;
+            od[no][2] = dk;
+            ol[no] = di + nx * (dj + ny * dk);
+            ++no;
+          }
+    std::size_t b = 0;
+    auto push = [&](std::size_t p, double v) {
+      const std::size_t nb = std::max(bucket_of(v), b);
+      if (nb >= buckets.size()) buckets.resize(nb + 1);
+      buckets[nb].push_back(std::uint32_t(p));
+      ++pushes;
+    };
+    std::vector<std::uint32_t> cur;
+    for (b = 0; b < buckets.size(); ++b) {
+      while (!buckets[b].empty()) {
+        cur.swap(buckets[b]);
+        buckets[b].clear();
+        for (std::uint32_t q : cur) {
+          if (bucket_of(H[q]) != b) continue;  // improved since it was queued here: stale entry
+          const std::uint32_t e = src[q];
+          const EdgePoint S = ep[e];
+          const std::uint32_t row = q / unx;
+          const std::int64_t qi = q - row * unx, qj = row % uny, qk = row / uny;
+          if (qi > 0 && qj > 0 && qk > 0 && qi + 1 < nx && qj + 1 < ny && qk + 1 < nz) {
+            for (int t = 0; t < 26; ++t)
+              offer(e, S, std::size_t(std::int64_t(q) + ol[t]), qi + od[t][0], qj + od[t][1], qk + od[t][2], tol, push);
+          } else {
+            for (int t = 0; t < 26; ++t) {
+              const std::int64_t i = qi + od[t][0], j = qj + od[t][1], k = qk + od[t][2];
+              if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
+              offer(e, S, std::size_t(i + nx * (j + ny * k)), i, j, k, tol, push);
+            }
           }
         }
+        cur.clear();
       }
-      if (c) changed.store(true, std::memory_order_relaxed);
+      std::vector<std::uint32_t>().swap(buckets[b]);
     }
-    // +-z: slice k reads slice k -+ 1 (nine voxels); slices in order, rows in parallel.
-    for (int dir = 1; dir >= -1; dir -= 2) {
-#pragma omp parallel
-      {
-        bool c = false;
-        for (std::int64_t t = 1; t < nz; ++t) {
-          const std::int64_t k = dir > 0 ? t : nz - 1 - t, kq = k - dir;
-#pragma omp for schedule(static)
-          for (std::int64_t j = 0; j < ny; ++j) {
-            const std::size_t row = std::size_t(nx * j + sxy * k);
-            for (std::int64_t dj = -1; dj <= 1; ++dj) {
-              const std::int64_t jq = j + dj;
-              if (jq < 0 || jq >= ny) continue;
-              const std::size_t rq = std::size_t(nx * jq + sxy * kq);
-              for (std::int64_t i = 0; i < nx; ++i) {
-                if (i > 0) c |= relax(row + i, rq + i - 1, i, j, k);
-                c |= relax(row + i, rq + i, i, j, k);
-                if (i + 1 < nx) c |= relax(row + i, rq + i + 1, i, j, k);
-              }
-            }
-          }  // implicit barrier: slice k is complete before slice k + dir reads it
-        }
-        if (c) changed.store(true, std::memory_order_relaxed);
-      }
-    }
-    return changed.load();
   }
 };
 
@@ -141,18 +185,16 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
     throw Error("sizing_field: volume exceeds 32-bit indices");
   const std::size_t nv = g.num_voxels(), ne = edge_voxels.size();
   const std::int64_t nx = g.nx(), ny = g.ny();
-  std::vector<double> ex(ne), ey(ne), ez(ne), el(ne);
+  std::vector<EdgePoint> ep(ne);
   std::vector<double> H(nv, std::numeric_limits<double>::infinity());
   std::vector<std::uint32_t> src(nv, NONE);
   for (std::size_t e = 0; e < ne; ++e) {
     const std::int64_t n = edge_voxels[e];
     if (std::size_t(n) >= nv) throw Error("sizing_field: edge voxel index " + std::to_string(n) + " outside the volume");
-    ex[e] = double(n % nx) * g.spacing.x;
-    ey[e] = double((n / nx) % ny) * g.spacing.y;
-    ez[e] = double(n / (nx * ny)) * g.spacing.z;
-    el[e] = double(lfs[e]);
-    if (el[e] < H[std::size_t(n)]) {  // duplicates: keep the smaller lfs
-      H[std::size_t(n)] = el[e];
+    ep[e] = {double(n % nx) * g.spacing.x, double((n / nx) % ny) * g.spacing.y, double(n / (nx * ny)) * g.spacing.z,
+             double(lfs[e])};
+    if (ep[e].lfs < H[std::size_t(n)]) {  // duplicates: keep the smaller lfs
+      H[std::size_t(n)] = ep[e].lfs;
       src[std::size_t(n)] = std::uint32_t(e);
     }
   }
@@ -174,24 +216,24 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
           const std::uint32_t f = (*nearest_edge)[n];
           if (f == NONE || f >= nv || edge_id[f] == NONE || src[n] != NONE) continue;
           const std::uint32_t e = edge_id[f];
-          const double dx = ex[e] - double(i) * g.spacing.x, dy = ey[e] - double(j) * g.spacing.y,
-                       dz = ez[e] - double(k) * g.spacing.z;
-          H[n] = K * std::sqrt(dx * dx + dy * dy + dz * dz) + el[e];
+          const double dx = ep[e].x - double(i) * g.spacing.x, dy = ep[e].y - double(j) * g.spacing.y,
+                       dz = ep[e].z - double(k) * g.spacing.z;
+          H[n] = K * std::sqrt(dx * dx + dy * dy + dz * dz) + ep[e].lfs;
           src[n] = e;
         }
   }
-  Propagator P{nx, ny, g.nz(), g.spacing.x, g.spacing.y, g.spacing.z, K, ex.data(), ey.data(), ez.data(),
-               el.data(), H.data(), src.data()};
-  int rounds = 0;
-  if (ne > 0)
-    while (true) {
-      ++rounds;
-      if (!P.round() || rounds >= 1000) break;
-    }
+  Propagator P{nx, ny, g.nz(), g.spacing.x, g.spacing.y, g.spacing.z, K, ep.data(), H.data(), src.data()};
+  const double hmin = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+  // Improvements below tol = 1e-3 * (smallest spacing) are not propagated: near-ties between
+  // many edge points (a flat edge sheet with equal lfs) otherwise re-queue voxels for gains
+  // at the rounding level. This adds at most tol per voxel step to the bound in sizing.hpp,
+  // i.e. 1e-3 d(S*, P) / s_min.
+  if (ne > 0) P.run(std::max(K, 0.05) * hmin * 0.5, 1e-3 * hmin);
+
   Volume<float> h(g);
   for (std::size_t n = 0; n < nv; ++n) h.data[n] = float(H[n]);
   if (stats) {
-    stats->rounds = rounds;
+    stats->pushes = P.pushes;
     stats->rho = chamfer26_ratio(g.spacing);
   }
   return h;
@@ -218,10 +260,22 @@ ControlSpace control_space(const Volume<std::uint8_t>& edges, const SizingParams
     if (edges.data[n]) cs.edge_voxels.push_back(std::uint32_t(n));
   if (cs.edge_voxels.empty()) throw Error("control_space: the edge mask has no edge voxel");
   std::vector<std::uint32_t> nearest;
-  cs.edge_distance = edt(edges, &nearest);
-  cs.medial = medial_axis(cs.edge_distance, nearest, p.medial);
-  cs.lfs = local_feature_size(cs.medial, cs.edge_voxels);
-  cs.h_raw = sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest);
+  {
+    StageTimer t("edge distance");
+    cs.edge_distance = edt(edges, &nearest);
+  }
+  {
+    StageTimer t("medial axis");
+    cs.medial = medial_axis(cs.edge_distance, nearest, p.medial);
+  }
+  {
+    StageTimer t("lfs");
+    cs.lfs = local_feature_size(cs.medial, cs.edge_voxels);
+  }
+  {
+    StageTimer t("sizing eq. 4.5");
+    cs.h_raw = sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest);
+  }
   cs.h = cs.h_raw;
   cs.stats.mean_raw = normalize_sizing(cs.h, p.T_avg, p.L_min);
   return cs;
