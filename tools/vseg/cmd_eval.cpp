@@ -1,13 +1,31 @@
 // Evaluation commands (thesis §6):
 //   vseg eval surface A B [--samples N] [--seed S]   Metro-style distance table, both directions
 //   vseg eval labels A B                             per-label precision, recall, F-measure
+//   vseg eval sdf MESH... --solid NAME --grid VOLUME [--samples N] [--seed S] [--both] [--ref-factor F]
+//       distance of MESH to the exact surface of the phantom solid NAME placed on the grid of
+//       VOLUME by default_solid (the solid `vseg phantom NAME` rasterises into that grid);
+//       mean / RMS / max in mm and in voxel units (mm / spacing.x).
+//       --both adds the backward direction (true surface -> mesh) and the symmetric Hausdorff.
+//       The true surface is sampled through a reference mesh: marching cubes of the exact
+//       signed distance sampled F times finer than VOLUME (default F = 2), its area-uniform
+//       samples then projected onto the exact surface by two Newton steps
+//       q <- q - d(q) grad d(q) (central differences, step 1e-4 voxel). For the convex solids
+//       the projection is exact, so every backward sample lies on the true surface; the
+//       sampling density deviates from area-uniform only within ~1/F voxel of sharp edges,
+//       where the reference mesh cuts the edge off and the projection folds that chamfer
+//       back onto the edge line.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "cli.hpp"
 #include "core/error.hpp"
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
+#include "surface/marching_cubes.hpp"
 #include "surface/surface_distance.hpp"
+#include "volume/phantom_solids.hpp"
 #include "volume/label_metrics.hpp"
 
 namespace vseg {
@@ -17,8 +35,98 @@ void print_row(const char* dir, const DistanceStats& s) {
   std::printf("%-8s %10zu %12.6g %12.6g %12.6g %12.6g\n", dir, s.samples, s.mean, s.rms, s.max, s.area);
 }
 
+// Samples on the exact surface of `solid` (see the header comment): MC of -d on a grid
+// `factor` times finer than `g` covering the same box, area-uniform samples, Newton projection.
+Points sample_solid_surface(const Solid& solid, const Grid& g, int factor, std::size_t n, std::uint64_t seed) {
+  Grid fine = g;
+  const double f = double(factor);
+  for (int a = 0; a < 3; ++a) fine.dims[std::size_t(a)] = g.dims[std::size_t(a)] * factor;
+  fine.spacing = {g.spacing.x / f, g.spacing.y / f, g.spacing.z / f};
+  // fine voxel 0 centre sits at coarse index -1/2 + 1/(2f): the fine voxels tile the coarse ones
+  const double o = -0.5 + 0.5 / f;
+  fine.origin = g.index_to_world({o, o, o});
+  Volume<float> v(fine);
+  const std::int64_t nz = fine.nz(), ny = fine.ny(), nx = fine.nx();
+#pragma omp parallel for schedule(dynamic)
+  for (std::int64_t k = 0; k < nz; ++k)
+    for (std::int64_t j = 0; j < ny; ++j)
+      for (std::int64_t i = 0; i < nx; ++i)
+        v.data[fine.index(i, j, k)] =
+            float(-signed_distance(solid, fine.index_to_world({double(i), double(j), double(k)})));
+  TriMesh ref = marching_cubes_closed(v, 0.0f);
+  v = Volume<float>();
+  if (ref.num_faces() == 0) throw Error("eval sdf: the solid does not cross the grid");
+  Points s = sample_surface(ref, n, seed);
+  const double h = 1e-4 * std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+  const std::int64_t ns = std::int64_t(s.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < ns; ++i) {
+    Vec3 q = s[std::size_t(i)];
+    for (int it = 0; it < 2; ++it) {
+      double d = signed_distance(solid, q);
+      Vec3 gr{signed_distance(solid, q + Vec3{h, 0, 0}) - signed_distance(solid, q - Vec3{h, 0, 0}),
+              signed_distance(solid, q + Vec3{0, h, 0}) - signed_distance(solid, q - Vec3{0, h, 0}),
+              signed_distance(solid, q + Vec3{0, 0, h}) - signed_distance(solid, q - Vec3{0, 0, h})};
+      double len = norm(gr);
+      if (!(len > 0)) break;
+      q = q - (d / len) * gr;
+    }
+    s.set(std::size_t(i), q);
+  }
+  return s;
+}
+
+void print_sdf_row(const char* dir, const DistanceStats& s, double vox) {
+  std::printf("%-12s %10zu %12.6g %12.6g %12.6g %12.6g %12.6g %12.6g\n", dir, s.samples, s.mean, s.rms, s.max,
+              s.mean / vox, s.rms / vox, s.max / vox);
+}
+
+int run_eval_sdf(cli::Args& a, const std::string& first_mesh) {
+  std::vector<std::string> meshes{first_mesh};
+  while (auto p = a.positional_opt()) meshes.push_back(*p);
+  std::string name = a.take_or("--solid", "");
+  std::string grid_path = a.take_or("--grid", "");
+  long long samples = a.take_int("--samples", 1000000);
+  long long seed = a.take_int("--seed", 1);
+  long long factor = a.take_int("--ref-factor", 2);
+  bool both = a.take_flag("--both");
+  a.finish();
+  SolidKind kind;
+  if (!parse_solid_name(name, kind))
+    throw Error("eval sdf: --solid must be one of box, cylinder, cone, hemisphere, pyramid, sphere (got '" + name +
+                "')");
+  if (grid_path.empty()) throw Error("eval sdf: --grid VOLUME is required (the volume the solid was rasterised into)");
+  if (samples <= 0) throw Error("eval sdf: --samples must be positive");
+  if (factor < 1 || factor > 8) throw Error("eval sdf: --ref-factor must be in 1..8");
+  const Grid g = grid_of(read_volume(grid_path));
+  const Solid solid = default_solid(kind, g);
+  const double vox = g.spacing.x;
+  std::printf("solid = %s on %s (voxel %.6g mm)\n", name.c_str(), grid_path.c_str(), vox);
+  // the true-surface samples are the same for every mesh: computed once
+  Points ref;
+  if (both) ref = sample_solid_surface(solid, g, int(factor), std::size_t(samples), std::uint64_t(seed) + 7);
+  for (const std::string& mesh_path : meshes) {
+    TriMesh m = read_tri_mesh(mesh_path);
+    if (m.num_faces() == 0) fail(mesh_path, "mesh has no faces");
+    DistanceStats fwd = sdf_distance(
+        m, [&](Vec3 p) { return signed_distance(solid, p); }, std::size_t(samples), std::uint64_t(seed));
+    std::printf("mesh  = %s (%zu faces)\n", mesh_path.c_str(), m.num_faces());
+    std::printf("%-12s %10s %12s %12s %12s %12s %12s %12s\n", "", "samples", "mean_mm", "rms_mm", "max_mm",
+                "mean_vox", "rms_vox", "max_vox");
+    print_sdf_row("mesh->solid", fwd, vox);
+    if (both) {
+      DistanceStats bwd = sample_distance(ref, m);
+      print_sdf_row("solid->mesh", bwd, vox);
+      double hd = std::max(fwd.max, bwd.max);
+      std::printf("hausdorff    %.6g mm  %.6g vox\n", hd, hd / vox);
+    }
+  }
+  return 0;
+}
+
 int run_eval(cli::Args& a) {
-  std::string what = a.positional("surface|labels");
+  std::string what = a.positional("surface|labels|sdf");
+  if (what == "sdf") return run_eval_sdf(a, a.positional("MESH"));
   std::string pa = a.positional("A"), pb = a.positional("B");
   if (what == "surface") {
     long long samples = a.take_int("--samples", 1000000);
@@ -46,11 +154,14 @@ int run_eval(cli::Args& a) {
                   s.recall, s.f_measure);
     return 0;
   }
-  throw Error("eval: unknown kind '" + what + "' (surface or labels)");
+  throw Error("eval: unknown kind '" + what + "' (surface, labels or sdf)");
 }
 
-cli::Registrar reg_eval{{"eval", "surface A B [--samples N] [--seed S] | labels A B",
-                         "compare two surfaces (Metro mean/RMS/max, Hausdorff) or two label volumes (precision/recall/F)",
+cli::Registrar reg_eval{{"eval",
+                         "surface A B [--samples N] [--seed S] | labels A B | sdf MESH... --solid NAME --grid VOLUME "
+                         "[--samples N] [--seed S] [--both] [--ref-factor F]",
+                         "compare two surfaces (Metro mean/RMS/max, Hausdorff), two label volumes (precision/recall/F), "
+                         "or a mesh with a phantom solid's exact surface (mm and voxels)",
                          run_eval}};
 
 }  // namespace

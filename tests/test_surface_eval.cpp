@@ -1,0 +1,146 @@
+// Tests of the MeshLab-comparison pipeline: MC + smoothing + QEM decimation of the phantom
+// solids stay closed 2-manifolds at the face budget, and `vseg eval sdf` measures the distance
+// to the exact solid surface in mm and voxels, in both directions.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <unistd.h>
+
+#include "io/mesh_io.hpp"
+#include "io/volume_io.hpp"
+#include "surface/decimate.hpp"
+#include "surface/marching_cubes.hpp"
+#include "surface/mesh_topology.hpp"
+#include "surface/smoothing.hpp"
+#include "volume/phantom_solids.hpp"
+
+using namespace vseg;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int code;
+  std::string out;
+};
+
+Run run(const std::string& args) {
+  std::string cmd = std::string(VSEG_CLI) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p);
+  std::string out;
+  char buf[4096];
+  std::size_t k;
+  while ((k = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, k);
+  int st = pclose(p);
+  return {WEXITSTATUS(st), out};
+}
+
+fs::path tmpdir() {
+  fs::path d = fs::temp_directory_path() / ("vseg_surface_eval_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+// The whitespace-separated numbers after `key` on its line.
+std::vector<double> row(const std::string& out, const std::string& key) {
+  std::size_t p = out.find(key);
+  REQUIRE_MESSAGE(p != std::string::npos, out);
+  std::size_t e = out.find('\n', p);
+  std::string line = out.substr(p + key.size(), e - p - key.size());
+  std::vector<double> v;
+  const char* s = line.c_str();
+  char* end = nullptr;
+  for (double x = std::strtod(s, &end); end != s; x = std::strtod(s, &end)) v.push_back(x), s = end;
+  return v;
+}
+
+Grid cube_grid(std::int64_t n, double spacing) {
+  Grid g;
+  g.dims = {n, n, n};
+  g.spacing = {spacing, spacing, spacing};
+  g.origin = {-3.0, 1.5, 2.0};
+  return g;
+}
+
+}  // namespace
+
+TEST_CASE("decimate_qem: smoothed MC meshes of the six solids stay closed 2-manifolds within 1% of the budget") {
+  const Grid g = cube_grid(40, 1.0);
+  for (int k = 0; k < 6; ++k) {
+    const SolidKind kind = SolidKind(k);
+    CAPTURE(solid_name(kind));
+    Volume<float> v = rasterize_solid(default_solid(kind, g), g);
+    TriMesh mc = marching_cubes_closed(v, 0.5f);
+    REQUIRE(analyze_topology(mc).closed_manifold());
+    for (int arm = 0; arm < 3; ++arm) {
+      TriMesh m = mc;
+      if (arm == 1) taubin_smooth(m);
+      if (arm == 2) hc_smooth(m);
+      for (std::size_t target : {std::size_t(1500), std::size_t(400)}) {
+        CAPTURE(arm);
+        CAPTURE(target);
+        DecimateParams p;
+        p.target_faces = target;
+        decimate_qem(m, p);  // successive budgets on the same mesh: 1500 then 400
+        TopologyReport t = analyze_topology(m);
+        CHECK(t.closed_manifold());
+        CHECK(t.components == 1);
+        CHECK(t.euler == 2);  // genus 0 kept
+        CHECK(double(m.num_faces()) <= double(target) * 1.01);
+        CHECK(double(m.num_faces()) >= double(target) * 0.99);
+      }
+    }
+  }
+}
+
+TEST_CASE("vseg eval sdf: MC of a sphere is sub-voxel from the exact sphere, in mm and voxels, both directions") {
+  fs::path d = tmpdir();
+  const double h = 0.5;  // mm: voxel units must be mm / 0.5
+  const Grid g = cube_grid(32, h);
+  const Solid sphere = default_solid(SolidKind::sphere, g);
+  write_volume((d / "s.nii").string(), rasterize_solid(sphere, g));
+  TriMesh mc = marching_cubes_closed(rasterize_solid(sphere, g), 0.5f);
+  write_tri_mesh((d / "mc.off").string(), mc);
+  // A sphere shrunk by exactly 1 voxel: every sample is at 1 voxel (0.5 mm) from the surface.
+  TriMesh shrunk = mc;
+  for (std::size_t i = 0; i < shrunk.num_points(); ++i) {
+    Vec3 p = shrunk.points[i] - sphere.center;
+    double r = norm(p);
+    shrunk.points.set(i, sphere.center + p * ((0.5 * sphere.size.x - h) / r));
+  }
+  write_tri_mesh((d / "shrunk.off").string(), shrunk);
+  Run r = run("eval sdf " + (d / "mc.off").string() + " " + (d / "shrunk.off").string() + " --solid sphere --grid " +
+              (d / "s.nii").string() + " --samples 20000 --both");
+  REQUIRE_MESSAGE(r.code == 0, r.out);
+  // first block: the MC mesh
+  std::string first = r.out.substr(0, r.out.find("shrunk.off"));
+  std::vector<double> f = row(first, "mesh->solid"), b = row(first, "solid->mesh");
+  REQUIRE(f.size() == 7);
+  REQUIRE(b.size() == 7);
+  CHECK(f[0] >= 19000);
+  CHECK(f[1] > 0);
+  CHECK(f[1] < 0.1 * h);                                // MC of a 4x supersampled sphere: mean < 0.1 voxel
+  CHECK(f[4] == doctest::Approx(f[1] / h).epsilon(1e-4));  // voxel column = mm / spacing
+  CHECK(f[6] == doctest::Approx(f[3] / h).epsilon(1e-4));
+  CHECK(b[1] < 0.1 * h);
+  CHECK(b[3] < 0.5 * h);
+  std::vector<double> hd = row(first, "hausdorff");
+  CHECK(hd[0] == doctest::Approx(std::max(f[3], b[3])));
+  // second block: the shrunk sphere, exactly one voxel away in both directions
+  std::string second = r.out.substr(r.out.find("shrunk.off"));
+  f = row(second, "mesh->solid");
+  b = row(second, "solid->mesh");
+  CHECK(f[4] == doctest::Approx(1.0).epsilon(0.01));
+  CHECK(f[6] == doctest::Approx(1.0).epsilon(0.03));
+  CHECK(b[4] == doctest::Approx(1.0).epsilon(0.03));  // chord error of the shrunk MC mesh
+  CHECK(b[4] >= 0.999);
+
+  Run bad = run("eval sdf " + (d / "mc.off").string() + " --solid torus --grid " + (d / "s.nii").string());
+  CHECK(bad.code == 2);
+  CHECK(bad.out.find("torus") != std::string::npos);
+  fs::remove_all(d);
+}
