@@ -13,6 +13,9 @@
 //   p_i = p_i - (beta b_i + (1 - beta)/|N(i)| sum_j b_j)  (push back)
 // Defaults alpha = 0, beta = 0.5.
 // Boundary vertices (on an edge with one face) are kept fixed when keep_boundary is set.
+// MeshLab 2020.09's "Taubin Smooth" (lambda 0.5, mu -0.53, stepSmoothNum 10) and "HC Laplacian
+// Smooth" (no parameters, one step) are the comparison arms of tools/bench/compare_meshlab.py;
+// TaubinParams{} with steps 10 and HcParams{} (one iteration) are the matching vseg settings.
 #pragma once
 #include "core/mesh.hpp"
 

@@ -255,7 +255,8 @@ def main():
     hdr += " verdict"
     print(hdr)
     print("-" * len(hdr))
-    good = total = 0
+    good = total = good_nt = total_nt = 0
+    worse = []
     csv = []
     for sm in SMOOTH:
         for n in [0] + budgets:
@@ -276,6 +277,12 @@ def main():
                     cell_ok += ok
                     good += ok
                     total += 1
+                    if n < mc_info[s]["faces"]:  # a budget at or above the MC face count decimates nothing
+                        good_nt += ok
+                        total_nt += 1
+                    if not ok:
+                        worse.append(f"{s} {sm} {n}: vseg {dv['mean']:.4f}/{dv['rms']:.4f} vs "
+                                     f"MeshLab {dm['mean']:.4f}/{dm['rms']:.4f}")
                 va, ma = avg("vseg", sm, n, "mean"), avg("tuned", sm, n, "mean")
                 vr, mr = avg("vseg", sm, n, "rms"), avg("tuned", sm, n, "rms")
                 line += f" {'ok ' if va <= 1.1 * ma and vr <= 1.1 * mr else 'WORSE'} ({cell_ok}/{len(solids)} solids)"
@@ -286,6 +293,21 @@ def main():
     if total:
         print(f"\ncells (solid x smoothing x budget) where vseg is within 10% of MeshLab-tuned or better "
               f"(mean and RMS): {good}/{total} = {100.0 * good / total:.1f}% (issue: >= 80%)")
+        if total_nt:
+            print(f"  counting only cells whose budget is below the MC face count (real decimation): "
+                  f"{good_nt}/{total_nt} = {100.0 * good_nt / total_nt:.1f}%")
+        for w in worse:
+            print("  worse: " + w)
+        # per solid, the budgets the thesis quotes
+        print(f"\nPer solid, mean (voxel) MeshLab-tuned / vseg:")
+        print(f"{'smooth':7s} {'faces':>6s} " + " ".join(f"{s:>15s}" for s in solids))
+        for sm in SMOOTH:
+            for n in (2000, 10000):
+                if n not in budgets:
+                    continue
+                print(f"{sm:7s} {n:6d} " + " ".join(
+                    f"{dist[paths[('tuned', s, sm, n)]]['mean']:7.4f}/{dist[paths[('vseg', s, sm, n)]]['mean']:.4f}"
+                    for s in solids))
     print("\n".join(["", "csv,arm,smooth,faces,mean_vox,rms_vox,hausdorff_vox"] + csv))
 
     # 5. topology of the vseg meshes on the solids
