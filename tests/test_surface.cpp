@@ -316,3 +316,36 @@ TEST_CASE("marching_cubes_closed: an object cut by the volume border is capped a
   for (std::size_t p = 0; p < m.num_points(); ++p) lo = std::min({lo, m.points.x[p], m.points.y[p], m.points.z[p]});
   CHECK(lo == doctest::Approx(0.0));
 }
+
+TEST_CASE("metro distances equal the analytic distance to a box and between parallel squares") {
+  // closed unit cube [0,1]^3, 12 triangles, outward
+  TriMesh cube;
+  for (int c = 0; c < 8; ++c) cube.points.push_back({double(c & 1), double((c >> 1) & 1), double((c >> 2) & 1)});
+  cube.tri = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+  REQUIRE(analyze_topology(cube).closed_manifold());
+  CHECK(signed_volume(cube) == doctest::Approx(1.0));
+  auto box_distance = [](Vec3 p) {  // exact unsigned distance to the surface of [0,1]^3
+    Vec3 q{std::abs(p.x - 0.5) - 0.5, std::abs(p.y - 0.5) - 0.5, std::abs(p.z - 0.5) - 0.5};
+    Vec3 o{std::max(q.x, 0.0), std::max(q.y, 0.0), std::max(q.z, 0.0)};
+    double inside = std::min(std::max({q.x, q.y, q.z}), 0.0);
+    return std::abs(norm(o) + inside);
+  };
+  TriangleBvh bvh(cube);
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-1, 2);
+  for (int q = 0; q < 2000; ++q) {
+    Vec3 p{u(rng), u(rng), u(rng)};
+    CHECK(std::sqrt(bvh.distance2(p)) == doctest::Approx(box_distance(p)).epsilon(1e-12));
+  }
+  // two unit squares 0.3 apart: every sample of one is exactly 0.3 from the other
+  TriMesh a, b;
+  for (Vec3 p : {Vec3{0, 0, 0}, Vec3{1, 0, 0}, Vec3{0, 1, 0}, Vec3{1, 1, 0}}) {
+    a.points.push_back(p);
+    b.points.push_back(p + Vec3{0, 0, 0.3});
+  }
+  a.tri = b.tri = {0, 1, 3, 0, 3, 2};
+  MetroResult r = metro_distance(a, b, 10000);
+  CHECK(r.forward.mean == doctest::Approx(0.3).epsilon(1e-12));
+  CHECK(r.backward.rms == doctest::Approx(0.3).epsilon(1e-12));
+  CHECK(r.hausdorff == doctest::Approx(0.3).epsilon(1e-12));
+}
