@@ -36,8 +36,15 @@ output changing when each is toggled):
 Layout: one meshlabserver run per (solid, smoothing, setting) loads the MC mesh as 7 layers and
 decimates layer i to budget i (MeshLab's start-up dominates otherwise); xvfb-run -a because
 MeshLab needs an X display (QT offscreen does not work). At most --jobs (2) runs at a time,
-each with OMP_NUM_THREADS=1. Everything lands in --work (default /tmp/vseg_meshlab) and is
-reused when present (delete the directory to recompute).
+each with OMP_NUM_THREADS=1. Everything lands in --work (default /tmp/vseg_meshlab); the
+volumes, MC meshes and MeshLab outputs are reused when present (delete the directory to
+recompute them), the vseg arm and the distances are recomputed on every run.
+Run time here (2 loaded cores): ~14 min from scratch, ~4 min with the MeshLab outputs cached.
+
+Result of the first full run (2026-12-12): vseg within 10% of MeshLab-tuned (mean
+and RMS) in 126/126 cells (108/108 with real decimation). MeshLab's default settings did NOT
+grow spikes in the mean here (0.04-0.05 voxel, not the thesis's 0.3-2), but raise the Hausdorff
+distance after Taubin (1.05-1.41 vs 0.74-0.78 voxel) and leave the box non-manifold at 2k faces.
 
 Also checked (item 4 of the issue): MC output closed 2-manifold for every solid, for the bunny
 voxelised at 128^3 and for Cranium at iso 300 (component count); vseg-decimated meshes closed
