@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <algorithm>
+#include <array>
 #include <random>
 
 #include "surface/marching_cubes.hpp"
@@ -314,7 +316,23 @@ TEST_CASE("marching_cubes_closed: an object cut by the volume border is capped a
   CHECK(signed_volume(m) == doctest::Approx(M_PI * 216.0 / 6.0).epsilon(0.03));
   double lo = 1e9;
   for (std::size_t p = 0; p < m.num_points(); ++p) lo = std::min({lo, m.points.x[p], m.points.y[p], m.points.z[p]});
-  CHECK(lo == doctest::Approx(0.0));
+  CHECK(std::abs(lo) <= 0.5 * 1e-3 + 1e-12);  // the cap: border voxel centres, within the edge clamp
+}
+
+TEST_CASE("marching_cubes: values exactly at iso never put two vertices at one position") {
+  // A binary mask at iso 0.5 with plateaus at exactly 0.5: without the edge clamp, the
+  // vertices of several edges would meet at the grid points valued 0.5.
+  Volume<float> v(10, 10, 10, 0.f);
+  for (int k = 2; k < 8; ++k)
+    for (int j = 2; j < 8; ++j)
+      for (int i = 2; i < 8; ++i) v(i, j, k) = (i + j + k) % 3 == 0 ? 0.5f : 1.f;
+  for (TriMesh m : {marching_cubes(v, 0.5f), marching_cubes_closed(v, 0.5f)}) {
+    std::vector<std::array<double, 3>> pos;
+    for (std::size_t p = 0; p < m.num_points(); ++p) pos.push_back({m.points.x[p], m.points.y[p], m.points.z[p]});
+    std::sort(pos.begin(), pos.end());
+    CHECK(std::adjacent_find(pos.begin(), pos.end()) == pos.end());
+    CHECK(analyze_topology(m).closed_manifold());
+  }
 }
 
 TEST_CASE("metro distances equal the analytic distance to a box and between parallel squares") {

@@ -173,6 +173,17 @@ const CaseTable& case_table() {
 
 inline bool inside(float v, float iso) { return v > iso; }
 
+// Position of a crossing along its edge, kept kTEdge away from the grid points. A value
+// exactly at iso (common in partial-volume images) would otherwise put the vertices of
+// several edges on the same grid point: distinct vertices at one position, which every
+// format without connectivity (STL) merges into a non-manifold vertex. 1e-3 voxel is far
+// below the method's accuracy and far above float32 resolution of world coordinates.
+constexpr double kTEdge = 1e-3;
+inline double clamp_edge_parameter(double t) {
+  if (!(t >= kTEdge)) return kTEdge;  // also NaN
+  return t > 1 - kTEdge ? 1 - kTEdge : t;
+}
+
 // Per grid row (j, s): the inside state at both ends and the first/last x-edge crossing
 // (lo = nx, hi = -1 when the row has none). Outside [lo, hi] a row is constant, which lets
 // every later pass skip the empty stretches ("trimming", as flying-edges does).
@@ -291,8 +302,7 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
           if (write) {
             float va = at(i, j, s), vb = at(i2, j2, s2);
             double t = double(iso - va) / double(vb - va);
-            if (!(t >= 0)) t = 0;  // guards NaN and round-off
-            if (t > 1) t = 1;
+            t = clamp_edge_parameter(t);
             Vec3 q{i + t * double(i2 - i), j + t * double(j2 - j), s + t * double(s2 - s)};
             mesh.points.set(id, A * q + origin);
           }
@@ -315,8 +325,7 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
     float a = at(std::int64_t(p0.x), std::int64_t(p0.y), std::int64_t(p0.z));
     float b = at(std::int64_t(p1.x), std::int64_t(p1.y), std::int64_t(p1.z));
     double t = double(iso - a) / double(b - a);
-    if (!(t >= 0)) t = 0;
-    if (t > 1) t = 1;
+    t = clamp_edge_parameter(t);
     return p0 + t * (p1 - p0);
   };
   std::size_t active_total = 0, ambiguous_total = 0;
