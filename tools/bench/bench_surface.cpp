@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
 
   // --- QEM: a ~1M-face marching-cubes mesh to 20k faces ---------------------------------
   {
-    int n = quick ? 200 : 330;
+    int n = quick ? 200 : 410;  // ~1M faces at 410^3
     Volume<float> v = ellipsoid(n, n, n);
     TriMesh mesh = marching_cubes(v, 0.0f);
     std::size_t faces = mesh.num_faces();
