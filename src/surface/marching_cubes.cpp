@@ -16,6 +16,9 @@
 #include "core/report.hpp"
 
 #include <omp.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include <algorithm>
 #include <array>
@@ -184,30 +187,29 @@ inline double clamp_edge_parameter(double t) {
   return t > 1 - kTEdge ? 1 - kTEdge : t;
 }
 
-// Per grid row (j, s): the inside state at both ends and the first/last x-edge crossing
-// (lo = nx, hi = -1 when the row has none). Outside [lo, hi] a row is constant, which lets
-// every later pass skip the empty stretches ("trimming", as flying-edges does).
-struct RowTrim {
-  std::int32_t lo, hi;
-  std::uint8_t left, right;
+// Inside bits, one bit per grid point, rows of W = ceil(nx / 64) words (padding bits 0).
+// Every pass works on whole words: crossing x-edges of a row are B ^ (B >> 1), y- and
+// z-edges B ^ B', and a cube row can only hold active cubes where the four rows it spans are
+// neither all inside nor all outside — so empty and filled stretches cost a few word
+// operations per 64 voxels, and only crossings and active cubes are visited one by one.
+struct Bits {
+  std::int64_t nx = 0, W = 0;
+  std::vector<std::uint64_t> w;
+  const std::uint64_t* row(std::int64_t r) const { return &w[std::size_t(r * W)]; }
+  // bits i of (row >> 1): bit i+1 of the row
+  static std::uint64_t shr1(const std::uint64_t* b, std::int64_t q, std::int64_t W) {
+    return (b[q] >> 1) | (q + 1 < W ? b[q + 1] << 63 : 0);
+  }
+  // mask of the valid bits [0, n) in word q
+  static std::uint64_t valid(std::int64_t q, std::int64_t n) {
+    std::int64_t lo = q * 64;
+    if (n >= lo + 64) return ~std::uint64_t(0);
+    if (n <= lo) return 0;
+    return (std::uint64_t(1) << (n - lo)) - 1;
+  }
 };
 
-// Range of i in which a set of rows can differ from each other: [0, nx - 1] or empty
-// (lo > hi). To the left of every row's first crossing all rows are constant at their left
-// values, so that stretch is uniform iff those values agree; likewise on the right.
-inline void joint_range(const RowTrim* const* rows, int n, std::int64_t nx, std::int64_t& lo, std::int64_t& hi) {
-  std::int64_t l = nx, h = -1;
-  bool left_same = true, right_same = true;
-  for (int r = 0; r < n; ++r) {
-    l = std::min<std::int64_t>(l, rows[r]->lo);
-    h = std::max<std::int64_t>(h, rows[r]->hi);
-    left_same &= rows[r]->left == rows[0]->left;
-    right_same &= rows[r]->right == rows[0]->right;
-  }
-  lo = left_same ? l : 0;
-  hi = right_same ? h + 1 : nx - 1;  // a crossing on x-edge h involves grid point h + 1
-  if (lo > hi) lo = nx, hi = -1;
-}
+inline int bit_at(const std::uint64_t* b, std::int64_t i) { return int((b[i >> 6] >> (i & 63)) & 1); }
 
 // Vertex ids of the crossing edges owned by plane s: x- and y-edges lying in the plane and
 // z-edges from plane s to s + 1.
@@ -226,59 +228,52 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
   const std::size_t plane = std::size_t(nx * ny);
   auto at = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return v[i + nx * (j + ny * k)]; };
 
-  // Pass 0: the trim of every row. This is the only pass that reads the whole volume; the
-  // others only visit the trimmed stretches.
-  std::vector<RowTrim> trim(std::size_t(ny * nz));
+  // Pass 0: inside bits. The only pass that reads every voxel.
+  Bits B;
+  B.nx = nx;
+  B.W = (nx + 63) / 64;
+  const std::int64_t W = B.W;
+  B.w.assign(std::size_t(ny * nz * W), 0);
 #pragma omp parallel for schedule(static)
   for (std::int64_t r = 0; r < ny * nz; ++r) {
     const float* row = v + r * nx;
-    const std::uint8_t first = inside(row[0], iso), last = inside(row[nx - 1], iso);
-    RowTrim t{std::int32_t(nx), -1, first, last};
-    std::int64_t i = 0;
-    while (i + 1 < nx && inside(row[i + 1], iso) == first) ++i;
-    if (i + 1 < nx) {  // the row has a crossing: find the last one from the right
-      t.lo = std::int32_t(i);
-      std::int64_t h = nx - 2;
-      while (inside(row[h], iso) == last) --h;
-      t.hi = std::int32_t(h);
+    std::uint64_t* b = &B.w[std::size_t(r * W)];
+    for (std::int64_t q = 0; q < W; ++q) {
+      std::uint64_t word = 0;
+      const std::int64_t n = std::min<std::int64_t>(64, nx - 64 * q);
+      std::int64_t t = 0;
+#ifdef __SSE2__
+      // four comparisons and one movemask per step (v > iso is false for NaN, as inside())
+      const __m128 isov = _mm_set1_ps(iso);
+      for (; t + 4 <= n; t += 4)
+        word |= std::uint64_t(_mm_movemask_ps(_mm_cmpgt_ps(_mm_loadu_ps(row + 64 * q + t), isov))) << t;
+#endif
+      for (; t < n; ++t) word |= std::uint64_t(inside(row[64 * q + t], iso)) << t;
+      b[q] = word;
     }
-    trim[std::size_t(r)] = t;
   }
-  auto row_trim = [&](std::int64_t j, std::int64_t s) { return &trim[std::size_t(j + ny * s)]; };
+  auto row_bits = [&](std::int64_t j, std::int64_t s) { return B.row(j + ny * s); };
 
-  // Range of grid points of row (j, s) that may own a crossing edge (x, y or z).
-  auto owner_range = [&](std::int64_t j, std::int64_t s, std::int64_t& lo, std::int64_t& hi) {
-    const RowTrim* self = row_trim(j, s);
-    lo = self->lo;
-    hi = self->hi;  // x-edges: owned by their lower end
-    std::int64_t l2, h2;
-    if (j + 1 < ny) {
-      const RowTrim* rows[2] = {self, row_trim(j + 1, s)};
-      joint_range(rows, 2, nx, l2, h2);
-      lo = std::min(lo, l2), hi = std::max(hi, h2);
-    }
-    if (s + 1 < nz) {
-      const RowTrim* rows[2] = {self, row_trim(j, s + 1)};
-      joint_range(rows, 2, nx, l2, h2);
-      lo = std::min(lo, l2), hi = std::max(hi, h2);
-    }
+  // Crossing masks of the edges owned by row (j, s), word q: x-, y- and z-edges.
+  auto edge_masks = [&](std::int64_t j, std::int64_t s, std::int64_t q, std::uint64_t& mx, std::uint64_t& my,
+                        std::uint64_t& mz) {
+    const std::uint64_t* b = row_bits(j, s);
+    mx = (b[q] ^ Bits::shr1(b, q, W)) & Bits::valid(q, nx - 1);
+    my = j + 1 < ny ? b[q] ^ row_bits(j + 1, s)[q] : 0;
+    mz = s + 1 < nz ? b[q] ^ row_bits(j, s + 1)[q] : 0;
   };
 
-  // Pass 1: count crossing edges owned by each row (j, s); numbering inside a row goes by i,
-  // and per grid point the x-, y-, z-edge in that order.
+  // Pass 1: count the crossing edges owned by each row (j, s); numbering inside a row goes by
+  // i, and per grid point the x-, y-, z-edge in that order.
   std::vector<std::uint32_t> row_base(std::size_t(nz * ny) + 1, 0);
 #pragma omp parallel for schedule(static)
   for (std::int64_t s = 0; s < nz; ++s)
     for (std::int64_t j = 0; j < ny; ++j) {
-      std::int64_t lo, hi;
-      owner_range(j, s, lo, hi);
-      const float* b = v + s * std::int64_t(plane) + nx * j;
       std::uint32_t count = 0;
-      for (std::int64_t i = lo; i <= hi; ++i) {
-        const bool a = inside(b[i], iso);
-        if (i + 1 < nx) count += a != inside(b[i + 1], iso);
-        if (j + 1 < ny) count += a != inside(b[i + nx], iso);
-        if (s + 1 < nz) count += a != inside(b[i + std::int64_t(plane)], iso);
+      for (std::int64_t q = 0; q < W; ++q) {
+        std::uint64_t mx, my, mz;
+        edge_masks(j, s, q, mx, my, mz);
+        count += std::uint32_t(__builtin_popcountll(mx) + __builtin_popcountll(my) + __builtin_popcountll(mz));
       }
       row_base[std::size_t(s * ny + j) + 1] = count;
     }
@@ -291,26 +286,27 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
   // Numbers (and, when `write` is set, places) the vertices owned by plane s.
   auto scan_plane = [&](std::int64_t s, PlaneIds& ids, bool write) {
     for (std::int64_t j = 0; j < ny; ++j) {
-      std::int64_t lo, hi;
-      owner_range(j, s, lo, hi);
       std::uint32_t id = row_base[std::size_t(s * ny + j)];
-      const float* b = v + s * std::int64_t(plane) + nx * j;
-      for (std::int64_t i = lo; i <= hi; ++i) {
-        const std::size_t p = std::size_t(i + nx * j);
-        const bool a = inside(b[i], iso);
-        auto place = [&](std::int64_t i2, std::int64_t j2, std::int64_t s2) {
-          if (write) {
-            float va = at(i, j, s), vb = at(i2, j2, s2);
-            double t = double(iso - va) / double(vb - va);
-            t = clamp_edge_parameter(t);
-            Vec3 q{i + t * double(i2 - i), j + t * double(j2 - j), s + t * double(s2 - s)};
-            mesh.points.set(id, A * q + origin);
-          }
-          return id++;
-        };
-        if (i + 1 < nx && a != inside(b[i + 1], iso)) ids.ex[p] = place(i + 1, j, s);
-        if (j + 1 < ny && a != inside(b[i + nx], iso)) ids.ey[p] = place(i, j + 1, s);
-        if (s + 1 < nz && a != inside(b[i + std::int64_t(plane)], iso)) ids.ez[p] = place(i, j, s + 1);
+      for (std::int64_t q = 0; q < W; ++q) {
+        std::uint64_t mx, my, mz;
+        edge_masks(j, s, q, mx, my, mz);
+        for (std::uint64_t u = mx | my | mz; u; u &= u - 1) {
+          const int t = __builtin_ctzll(u);
+          const std::int64_t i = 64 * q + t;
+          const std::size_t p = std::size_t(i + nx * j);
+          auto place = [&](std::int64_t i2, std::int64_t j2, std::int64_t s2) {
+            if (write) {
+              float va = at(i, j, s), vb = at(i2, j2, s2);
+              double e = clamp_edge_parameter(double(iso - va) / double(vb - va));
+              Vec3 pt{i + e * double(i2 - i), j + e * double(j2 - j), s + e * double(s2 - s)};
+              mesh.points.set(id, A * pt + origin);
+            }
+            return id++;
+          };
+          if ((mx >> t) & 1) ids.ex[p] = place(i + 1, j, s);
+          if ((my >> t) & 1) ids.ey[p] = place(i, j + 1, s);
+          if ((mz >> t) & 1) ids.ez[p] = place(i, j, s + 1);
+        }
       }
     }
   };
@@ -324,8 +320,7 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
     Vec3 p1{double(i + (c1 & 1)), double(j + ((c1 >> 1) & 1)), double(k + ((c1 >> 2) & 1))};
     float a = at(std::int64_t(p0.x), std::int64_t(p0.y), std::int64_t(p0.z));
     float b = at(std::int64_t(p1.x), std::int64_t(p1.y), std::int64_t(p1.z));
-    double t = double(iso - a) / double(b - a);
-    t = clamp_edge_parameter(t);
+    double t = clamp_edge_parameter(double(iso - a) / double(b - a));
     return p0 + t * (p1 - p0);
   };
   std::size_t active_total = 0, ambiguous_total = 0;
@@ -350,54 +345,61 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
       have_hi = k + 1;
       progress.advance();
       std::vector<std::uint32_t>& out = layer_tris[std::size_t(k)];
-      const float* b0 = v + k * std::int64_t(plane);
-      const float* b1 = b0 + plane;
       for (std::int64_t j = 0; j + 1 < ny; ++j) {
-        const RowTrim* rows[4] = {row_trim(j, k), row_trim(j + 1, k), row_trim(j, k + 1), row_trim(j + 1, k + 1)};
-        std::int64_t ilo, ihi;
-        joint_range(rows, 4, nx, ilo, ihi);
-        ilo = std::max<std::int64_t>(ilo - 1, 0);  // a cube spans grid points i and i + 1
-        ihi = std::min<std::int64_t>(ihi, nx - 2);
-        for (std::int64_t i = ilo; i <= ihi; ++i) {
-          const std::size_t p = std::size_t(i + nx * j);
-          const int c = inside(b0[p], iso) | inside(b0[p + 1], iso) << 1 | inside(b0[p + nx], iso) << 2 |
-                        inside(b0[p + nx + 1], iso) << 3 | inside(b1[p], iso) << 4 | inside(b1[p + 1], iso) << 5 |
-                        inside(b1[p + nx], iso) << 6 | inside(b1[p + nx + 1], iso) << 7;
-          if (c == 0 || c == 255) continue;
-          ++active_total;
-          int mask = 0;
-          if (std::uint8_t amb = T.ambiguous[c]) {
-            float val[8];
-            for (int q = 0; q < 8; ++q) val[q] = at(i + (q & 1), j + ((q >> 1) & 1), k + ((q >> 2) & 1)) - iso;
-            for (int f = 0; f < 6; ++f) {
-              if (!((amb >> f) & 1)) continue;
-              ++ambiguous_total;
-              const auto& fc = T.face_corners[f];
-              double d02 = double(val[fc[0]]) * double(val[fc[2]]);
-              double d13 = double(val[fc[1]]) * double(val[fc[3]]);
-              bool corner0_in = (c >> fc[0]) & 1;
-              double in_prod = corner0_in ? d02 : d13, out_prod = corner0_in ? d13 : d02;
-              if (in_prod > out_prod) mask |= 1 << f;
+        const std::uint64_t* r00 = row_bits(j, k);
+        const std::uint64_t* r10 = row_bits(j + 1, k);
+        const std::uint64_t* r01 = row_bits(j, k + 1);
+        const std::uint64_t* r11 = row_bits(j + 1, k + 1);
+        for (std::int64_t q = 0; q < W; ++q) {
+          // cube i is inactive when both of its x-columns are all inside or all outside
+          const std::uint64_t all = r00[q] & r10[q] & r01[q] & r11[q];
+          const std::uint64_t any = r00[q] | r10[q] | r01[q] | r11[q];
+          const std::uint64_t all1 = Bits::shr1(r00, q, W) & Bits::shr1(r10, q, W) & Bits::shr1(r01, q, W) &
+                                     Bits::shr1(r11, q, W);
+          const std::uint64_t any1 = Bits::shr1(r00, q, W) | Bits::shr1(r10, q, W) | Bits::shr1(r01, q, W) |
+                                     Bits::shr1(r11, q, W);
+          std::uint64_t active = ~((all & all1) | (~any & ~any1)) & Bits::valid(q, nx - 1);
+          for (; active; active &= active - 1) {
+            const std::int64_t i = 64 * q + __builtin_ctzll(active);
+            const std::size_t p = std::size_t(i + nx * j);
+            const int c = bit_at(r00, i) | bit_at(r00, i + 1) << 1 | bit_at(r10, i) << 2 | bit_at(r10, i + 1) << 3 |
+                          bit_at(r01, i) << 4 | bit_at(r01, i + 1) << 5 | bit_at(r11, i) << 6 | bit_at(r11, i + 1) << 7;
+            ++active_total;
+            int mask = 0;
+            if (std::uint8_t amb = T.ambiguous[c]) {
+              float val[8];
+              for (int qq = 0; qq < 8; ++qq) val[qq] = at(i + (qq & 1), j + ((qq >> 1) & 1), k + ((qq >> 2) & 1)) - iso;
+              for (int f = 0; f < 6; ++f) {
+                if (!((amb >> f) & 1)) continue;
+                ++ambiguous_total;
+                const auto& fc = T.face_corners[f];
+                double d02 = double(val[fc[0]]) * double(val[fc[2]]);
+                double d13 = double(val[fc[1]]) * double(val[fc[3]]);
+                bool corner0_in = (c >> fc[0]) & 1;
+                double in_prod = corner0_in ? d02 : d13, out_prod = corner0_in ? d13 : d02;
+                if (in_prod > out_prod) mask |= 1 << f;
+              }
             }
-          }
-          auto vertex = [&](int e) -> std::uint32_t {
-            if (e < 4) return ((e >> 1) ? hi : lo).ex[p + std::size_t(nx * (e & 1))];
-            if (e < 8) return ((e >> 1 & 1) ? hi : lo).ey[p + std::size_t(e & 1)];
-            int dx = e & 1, dy = (e >> 1) & 1;
-            return lo.ez[p + std::size_t(dx + nx * dy)];
-          };
-          const int entry = c * 64 + mask;
-          const std::uint32_t extra_base = std::uint32_t(layer_extra[std::size_t(k)].size());
-          for (std::uint32_t q = T.centroid_offset[entry]; q < T.centroid_offset[entry + 1];) {
-            int n = T.centroid_loop_edges[q];
-            Vec3 sum{0, 0, 0};
-            for (int e = 0; e < n; ++e) sum += edge_point(i, j, k, T.centroid_loop_edges[q + 1 + std::uint32_t(e)]);
-            layer_extra[std::size_t(k)].push_back(A * (sum / double(n)) + origin);
-            q += std::uint32_t(n) + 1;
-          }
-          for (std::uint32_t t = T.offset[entry]; t < T.offset[entry + 1]; ++t) {
-            int code = T.tri_edges[t];
-            out.push_back(code < kCentroid ? vertex(code) : (kExtraFlag | (extra_base + std::uint32_t(code - kCentroid))));
+            auto vertex = [&](int e) -> std::uint32_t {
+              if (e < 4) return ((e >> 1) ? hi : lo).ex[p + std::size_t(nx * (e & 1))];
+              if (e < 8) return ((e >> 1 & 1) ? hi : lo).ey[p + std::size_t(e & 1)];
+              int dx = e & 1, dy = (e >> 1) & 1;
+              return lo.ez[p + std::size_t(dx + nx * dy)];
+            };
+            const int entry = c * 64 + mask;
+            const std::uint32_t extra_base = std::uint32_t(layer_extra[std::size_t(k)].size());
+            for (std::uint32_t qq = T.centroid_offset[entry]; qq < T.centroid_offset[entry + 1];) {
+              int n = T.centroid_loop_edges[qq];
+              Vec3 sum{0, 0, 0};
+              for (int e = 0; e < n; ++e) sum += edge_point(i, j, k, T.centroid_loop_edges[qq + 1 + std::uint32_t(e)]);
+              layer_extra[std::size_t(k)].push_back(A * (sum / double(n)) + origin);
+              qq += std::uint32_t(n) + 1;
+            }
+            for (std::uint32_t t = T.offset[entry]; t < T.offset[entry + 1]; ++t) {
+              int code = T.tri_edges[t];
+              out.push_back(code < kCentroid ? vertex(code)
+                                             : (kExtraFlag | (extra_base + std::uint32_t(code - kCentroid))));
+            }
           }
         }
       }
