@@ -23,7 +23,8 @@
 //                      at the same position).
 // Vertex ids are given in insertion order (BRIO/Hilbert order within each batch), so
 // vertices close in space are close in memory: the walk and the cavity touch few cache
-// lines (measured: 1M uniform points 8.2 s with ids in input order; see bench_delaunay).
+// lines (with ids in input order every coordinate read of a 1M-point build was a likely
+// cache miss).
 // A duplicate keeps its vertex id but is never inserted (is_inserted() is false).
 // The simulation of simplicity orders points by input_id, so the triangulation is the
 // same for every insertion order and batching.
