@@ -3,8 +3,11 @@
 
 #include <sys/stat.h>
 
+#include <new>
+
 #include "core/error.hpp"
 #include "core/file_util.hpp"
+#include "io/dicom.hpp"
 #include "io/inrimage.hpp"
 #include "io/metaimage.hpp"
 #include "io/nifti.hpp"
@@ -15,7 +18,7 @@ namespace vseg {
 
 namespace {
 
-const char* const kReadExts[] = {".nii", ".nii.gz", ".mha", ".mhd", ".inr", ".inr.gz", ".nrrd", ".nhdr", ".raw", ".json"};
+const char* const kReadExts[] = {".nii", ".nii.gz", ".mha", ".mhd", ".inr", ".inr.gz", ".nrrd", ".nhdr", ".raw", ".json", ".inv3"};
 const char* const kWriteExts[] = {".nii", ".nii.gz", ".mha", ".mhd", ".inr", ".inr.gz", ".raw", ".json"};
 
 bool is_directory(const std::string& path) {
@@ -34,18 +37,28 @@ bool is_directory(const std::string& path) {
 
 }  // namespace
 
-AnyVolume read_volume(const std::string& path) {
+namespace {
+
+AnyVolume read_by_extension(const std::string& path) {
   const std::string ext = file_extension(path);
-  // DICOM series directory and InVesalius .inv3 are dispatched here (src/io/dicom.hpp):
-  //   if (is_directory(path)) return read_dicom_series(path);
-  //   if (ext == ".inv3") return read_inv3(path);
-  if (is_directory(path)) fail(path, "is a directory (DICOM series reading is not available in this build)");
+  if (is_directory(path)) return read_dicom_series(path);
+  if (ext == ".inv3") return read_inv3(path);
   if (ext == ".nii" || ext == ".nii.gz") return read_nifti(path);
   if (ext == ".mha" || ext == ".mhd") return read_metaimage(path);
   if (ext == ".inr" || ext == ".inr.gz") return read_inrimage(path);
   if (ext == ".nrrd" || ext == ".nhdr") return read_nrrd(path);
   if (ext == ".raw" || ext == ".json") return read_raw_json(path);
   unsupported(path, ext, false);
+}
+
+}  // namespace
+
+AnyVolume read_volume(const std::string& path) {
+  try {
+    return read_by_extension(path);
+  } catch (const std::bad_alloc&) {
+    fail(path, "out of memory while reading the volume");
+  }
 }
 
 void write_volume(const std::string& path, const AnyVolume& volume) {
@@ -61,8 +74,7 @@ bool is_volume_path(const std::string& path) {
   const std::string ext = file_extension(path);
   for (const char* e : kReadExts)
     if (ext == e) return true;
-  // ".inv3" and DICOM directories: added with the DICOM reader.
-  return false;
+  return is_directory(path);  // a DICOM series
 }
 
 }  // namespace vseg

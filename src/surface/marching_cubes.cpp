@@ -13,12 +13,15 @@
 // segments form closed loops.
 #include "surface/marching_cubes.hpp"
 
+#include "core/report.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace vseg {
 namespace {
@@ -286,8 +289,8 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
         const bool a = inside(b[i], iso);
         auto place = [&](std::int64_t i2, std::int64_t j2, std::int64_t s2) {
           if (write) {
-            float a = at(i, j, s), c = at(i2, j2, s2);
-            double t = double(iso - a) / double(c - a);
+            float va = at(i, j, s), vb = at(i2, j2, s2);
+            double t = double(iso - va) / double(vb - va);
             if (!(t >= 0)) t = 0;  // guards NaN and round-off
             if (t > 1) t = 1;
             Vec3 q{i + t * double(i2 - i), j + t * double(j2 - j), s + t * double(s2 - s)};
@@ -318,6 +321,7 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
   };
   std::size_t active_total = 0, ambiguous_total = 0;
 
+  Progress progress("marching cubes", std::uint64_t(nz - 1));
 #pragma omp parallel reduction(+ : active_total, ambiguous_total)
   {
     PlaneIds lo, hi;
@@ -335,6 +339,7 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
       else scan_plane(k, lo, k == 0);
       scan_plane(k + 1, hi, true);
       have_hi = k + 1;
+      progress.advance();
       std::vector<std::uint32_t>& out = layer_tris[std::size_t(k)];
       const float* b0 = v + k * std::int64_t(plane);
       const float* b1 = b0 + plane;
@@ -405,6 +410,27 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
     stats->ambiguous_faces = ambiguous_total;
   }
   return mesh;
+}
+
+}  // namespace vseg
+
+namespace vseg {
+
+TriMesh marching_cubes_closed(const Volume<float>& vol, float iso, MarchingCubesStats* stats) {
+  Volume<float> padded;
+  static_cast<Grid&>(padded) = vol.grid();
+  padded.dims = {vol.nx() + 2, vol.ny() + 2, vol.nz() + 2};
+  padded.origin = vol.index_to_world({-1, -1, -1});
+  // The lowest float is outside and so far below iso that the interpolated crossing lands on
+  // the border voxel centre (t = 0).
+  padded.data.assign(padded.num_voxels(), std::numeric_limits<float>::lowest());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < vol.nz(); ++k)
+    for (std::int64_t j = 0; j < vol.ny(); ++j) {
+      const float* src = &vol.data[vol.index(0, j, k)];
+      std::copy(src, src + vol.nx(), &padded.data[padded.index(1, j + 1, k + 1)]);
+    }
+  return marching_cubes(padded, iso, stats);
 }
 
 }  // namespace vseg

@@ -16,7 +16,8 @@
 //     [   -1024,   -622.9)  4512345  ##########################################
 //     ...
 // Percentile p is the sorted value at 0-based rank floor(p/100 * (n - 1)).
-// NaN voxels (float volumes) are left out of the statistics and counted on a "nan:" line.
+// NaN and infinite voxels (float volumes) are left out of the statistics and counted on a
+// "non-finite:" line.
 #include <algorithm>
 #include <cinttypes>
 #include <cmath>
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "cli_mesh.hpp"
 #include "core/error.hpp"
 #include "io/volume_io.hpp"
 
@@ -46,12 +48,12 @@ void print_values(const Volume<T>& v) {
   std::size_t nan_count = 0;
   for (T x : v.data) {
     if constexpr (std::is_floating_point_v<T>) {
-      if (std::isnan(x)) { ++nan_count; continue; }
+      if (!std::isfinite(x)) { ++nan_count; continue; }
     }
     vals.push_back(x);
   }
   std::printf("type:        %s\n", dtype_name(v.dtype()));
-  if (nan_count) std::printf("nan:         %zu voxels\n", nan_count);
+  if (nan_count) std::printf("non-finite:  %zu voxels (NaN or infinite; left out below)\n", nan_count);
   if (vals.empty()) {
     std::printf("range:       (no finite values)\n");
     return;
@@ -97,8 +99,11 @@ int run_info(cli::Args& a) {
   std::string path = a.positional("FILE");
   a.finish();
   if (!is_volume_path(path)) {
-    // Mesh files join here when mesh I/O lands.
-    fail(path, "not a volume file (unknown extension; see vseg convert --help for the formats)");
+    if (cli::is_mesh_path(path)) {
+      cli::print_mesh_info(path, cli::read_any_mesh(path));
+      return 0;
+    }
+    fail(path, "neither a volume nor a mesh file (unknown extension; see vseg convert --help for the formats)");
   }
   AnyVolume vol = read_volume(path);
   const Grid& g = grid_of(vol);

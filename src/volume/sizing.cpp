@@ -1,0 +1,289 @@
+// Sizing field by propagation of minimising edge points (eq. 4.5), normalisation (eq. 5.1)
+// and the control-space pipeline; see sizing.hpp for the math and the error bound.
+#include "volume/sizing.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/report.hpp"
+#include "volume/edt.hpp"
+#include "volume/lfs.hpp"
+
+namespace vseg {
+
+namespace {
+
+constexpr std::uint32_t NONE = std::numeric_limits<std::uint32_t>::max();
+
+// rho = max over directions of (shortest 26-path length) / (Euclidean length): the path
+// uses min(|a|,|b|,|c|) body diagonals, then face diagonals, then axis steps.
+double chamfer26_ratio(Vec3 s) {
+  double best = 1;
+  const int n = 64;
+  for (int u = 0; u <= n; ++u)
+    for (int v = 0; v <= n; ++v) {
+      // direction in index units, all components >= 0 (the grid is symmetric)
+      const double d[3] = {1.0, double(u) / n, double(v) / n};
+      for (int perm = 0; perm < 3; ++perm) {
+        const double a[3] = {d[perm], d[(perm + 1) % 3], d[(perm + 2) % 3]};
+        int o[3] = {0, 1, 2};
+        std::sort(o, o + 3, [&](int x, int y) { return a[x] > a[y]; });
+        const double lo = a[o[2]], mid = a[o[1]], hi = a[o[0]];
+        auto len = [&](std::initializer_list<int> axes) {
+          double q = 0;
+          for (int ax : axes) q += s[ax] * s[ax];
+          return std::sqrt(q);
+        };
+        const double L = lo * len({o[0], o[1], o[2]}) + (mid - lo) * len({o[0], o[1]}) + (hi - mid) * len({o[0]});
+        const double E = std::sqrt(std::pow(a[0] * s[0], 2) + std::pow(a[1] * s[1], 2) + std::pow(a[2] * s[2], 2));
+        best = std::max(best, L / E);
+      }
+    }
+  return best;
+}
+
+// Label-correcting propagation of minimising sources with a bucket queue (Dial's
+// algorithm with buckets of width w, re-insertion on every improvement). A popped voxel
+// offers its source S to its 26 neighbours P, which take it when
+//   K |S - P| + lfs(S) < h(P).
+// Every improvement re-queues the voxel, so at the end every voxel has offered its final
+// source to all its neighbours: h(P) <= K |S(Q) - P| + lfs(S(Q)) <= h(Q) + K |PQ| for all
+// 26-neighbours, the fixed point behind the error bound in sizing.hpp. Bucket order is
+// only approximately increasing (within w); that costs re-insertions, not accuracy.
+// Measured on the Cranium edge mask (256x256x108, 518k edge voxels): 31 rounds of
+// row sweeps took 14 s of CPU for the whole command, this queue 6.1 s (load ~10 on 2 cores).
+struct EdgePoint {
+  double x, y, z, lfs;  // mm (grid frame), packed: one cache line fetch per relaxation
+};
+
+struct Propagator {
+  std::int64_t nx, ny, nz;
+  double sx, sy, sz, K;
+  const EdgePoint* ep;
+  double* H;
+  std::uint32_t* src;
+  std::uint64_t pushes = 0;
+
+  // Offers the source of voxel q (at i, j, k) to neighbour p (at pi, pj, pk); queues p on
+  // improvement.
+  template <class Push>
+  inline void offer(std::uint32_t e, const EdgePoint& S, std::size_t p, std::int64_t pi, std::int64_t pj,
+                    std::int64_t pk, double hq, double tol, Push&& push) {
+    // Only "downstream" neighbours (h(P) > h(Q)) are offered Q's source: for the others
+    // h(P) <= h(Q) <= h(Q) + K |PQ| holds already, so the fixed point (and the bound) is
+    // unchanged. Cranium: user time of `vseg sizing --mask` 8.6 s -> 6.1 s, same field.
+    if (H[p] <= hq || src[p] == e) return;
+    // Reject without a square root: K d + lfs < H - tol  <=>  K^2 d^2 < (H - tol - lfs)^2.
+    const double room = H[p] - tol - S.lfs;
+    if (!(room > 0)) return;
+    const double dx = S.x - double(pi) * sx, dy = S.y - double(pj) * sy, dz = S.z - double(pk) * sz;
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    if (K * K * d2 >= room * room) return;
+    const double v = K * std::sqrt(d2) + S.lfs;
+    if (v < H[p] - tol) {
+      H[p] = v;
+      src[p] = e;
+      push(p, v);
+    }
+  }
+
+  void run(double w, double tol) {
+    std::vector<std::vector<std::uint32_t>> buckets;
+    auto bucket_of = [&](double h) { return std::size_t(h / w); };
+    const std::uint32_t unx = std::uint32_t(nx), uny = std::uint32_t(ny);
+    const std::int64_t nv = nx * ny * nz;
+    // Initial queue: only voxels with a 26-neighbour of another source (a voxel inside its
+    // source's region has nothing to offer). Only -4% queue insertions on Cranium: most
+    // voxels border another source's region.
+    std::vector<std::uint8_t> frontier(std::size_t(nv), 0);
+#pragma omp parallel for schedule(static)
+    for (std::int64_t k = 0; k < nz; ++k)
+      for (std::int64_t j = 0; j < ny; ++j)
+        for (std::int64_t i = 0; i < nx; ++i) {
+          const std::size_t n = std::size_t(i + nx * (j + ny * k));
+          const std::uint32_t e = src[n];
+          if (e == NONE) continue;
+          bool f = false;
+          for (std::int64_t dk = -1; dk <= 1 && !f; ++dk)
+            for (std::int64_t dj = -1; dj <= 1 && !f; ++dj)
+              for (std::int64_t di = -1; di <= 1; ++di) {
+                const std::int64_t a = i + di, b = j + dj, c = k + dk;
+                if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
+                if (src[std::size_t(a + nx * (b + ny * c))] != e) {
+                  f = true;
+                  break;
+                }
+              }
+          frontier[n] = f;
+        }
+    for (std::int64_t n = 0; n < nv; ++n) {
+      if (!frontier[std::size_t(n)]) continue;
+      const std::size_t b = bucket_of(H[n]);
+      if (b >= buckets.size()) buckets.resize(b + 1);
+      buckets[b].push_back(std::uint32_t(n));
+      ++pushes;
+    }
+    std::vector<std::uint8_t>().swap(frontier);
+    // The 26 neighbour offsets, as (di, dj, dk) and as a linear index delta.
+    int od[26][3];
+    std::int64_t ol[26];
+    int no = 0;
+    for (int dk = -1; dk <= 1; ++dk)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di)
+          if (di || dj || dk) {
+            od[no][0] = di;
+            od[no][1] = dj;
+            od[no][2] = dk;
+            ol[no] = di + nx * (dj + ny * dk);
+            ++no;
+          }
+    std::size_t b = 0;
+    auto push = [&](std::size_t p, double v) {
+      const std::size_t nb = std::max(bucket_of(v), b);
+      if (nb >= buckets.size()) buckets.resize(nb + 1);
+      buckets[nb].push_back(std::uint32_t(p));
+      ++pushes;
+    };
+    std::vector<std::uint32_t> cur;
+    for (b = 0; b < buckets.size(); ++b) {
+      while (!buckets[b].empty()) {
+        cur.swap(buckets[b]);
+        buckets[b].clear();
+        for (std::uint32_t q : cur) {
+          if (bucket_of(H[q]) != b) continue;  // improved since it was queued here: stale entry
+          const std::uint32_t e = src[q];
+          const EdgePoint S = ep[e];
+          const double hq = H[q];
+          const std::uint32_t row = q / unx;
+          const std::int64_t qi = q - row * unx, qj = row % uny, qk = row / uny;
+          if (qi > 0 && qj > 0 && qk > 0 && qi + 1 < nx && qj + 1 < ny && qk + 1 < nz) {
+            for (int t = 0; t < 26; ++t)
+              offer(e, S, std::size_t(std::int64_t(q) + ol[t]), qi + od[t][0], qj + od[t][1], qk + od[t][2], hq, tol, push);
+          } else {
+            for (int t = 0; t < 26; ++t) {
+              const std::int64_t i = qi + od[t][0], j = qj + od[t][1], k = qk + od[t][2];
+              if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
+              offer(e, S, std::size_t(i + nx * (j + ny * k)), i, j, k, hq, tol, push);
+            }
+          }
+        }
+        cur.clear();
+      }
+      std::vector<std::uint32_t>().swap(buckets[b]);
+    }
+  }
+};
+
+}  // namespace
+
+Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
+                                const std::vector<float>& lfs, double K, SizingStats* stats,
+                                const std::vector<std::uint32_t>* nearest_edge) {
+  if (edge_voxels.size() != lfs.size())
+    throw Error("sizing_field: " + std::to_string(edge_voxels.size()) + " edge voxels but " +
+                std::to_string(lfs.size()) + " lfs values");
+  if (!(K >= 0) || !std::isfinite(K)) throw Error("sizing_field: K must be finite and >= 0, got " + std::to_string(K));
+  if (g.num_voxels() >= (std::size_t(1) << 32))
+    throw Error("sizing_field: volume exceeds 32-bit indices");
+  const std::size_t nv = g.num_voxels(), ne = edge_voxels.size();
+  const std::int64_t nx = g.nx(), ny = g.ny();
+  std::vector<EdgePoint> ep(ne);
+  std::vector<double> H(nv, std::numeric_limits<double>::infinity());
+  std::vector<std::uint32_t> src(nv, NONE);
+  for (std::size_t e = 0; e < ne; ++e) {
+    const std::int64_t n = edge_voxels[e];
+    if (std::size_t(n) >= nv) throw Error("sizing_field: edge voxel index " + std::to_string(n) + " outside the volume");
+    ep[e] = {double(n % nx) * g.spacing.x, double((n / nx) % ny) * g.spacing.y, double(n / (nx * ny)) * g.spacing.z,
+             double(lfs[e])};
+    if (ep[e].lfs < H[std::size_t(n)]) {  // duplicates: keep the smaller lfs
+      H[std::size_t(n)] = ep[e].lfs;
+      src[std::size_t(n)] = std::uint32_t(e);
+    }
+  }
+  if (nearest_edge) {
+    if (nearest_edge->size() != nv)
+      throw Error("sizing_field: nearest-edge map has " + std::to_string(nearest_edge->size()) + " voxels, expected " +
+                  std::to_string(nv));
+    // Edge number of each edge voxel (the one kept above), then seed every voxel with the
+    // edge number of its nearest edge voxel.
+    std::vector<std::uint32_t> edge_id(nv, NONE);
+    for (std::size_t n = 0; n < nv; ++n)
+      if (src[n] != NONE) edge_id[n] = src[n];
+    const std::int64_t nz = g.nz();
+#pragma omp parallel for schedule(static)
+    for (std::int64_t k = 0; k < nz; ++k)
+      for (std::int64_t j = 0; j < ny; ++j)
+        for (std::int64_t i = 0; i < nx; ++i) {
+          const std::size_t n = std::size_t(i + nx * (j + ny * k));
+          const std::uint32_t f = (*nearest_edge)[n];
+          if (f == NONE || f >= nv || edge_id[f] == NONE || src[n] != NONE) continue;
+          const std::uint32_t e = edge_id[f];
+          const double dx = ep[e].x - double(i) * g.spacing.x, dy = ep[e].y - double(j) * g.spacing.y,
+                       dz = ep[e].z - double(k) * g.spacing.z;
+          H[n] = K * std::sqrt(dx * dx + dy * dy + dz * dz) + ep[e].lfs;
+          src[n] = e;
+        }
+  }
+  Propagator P{nx, ny, g.nz(), g.spacing.x, g.spacing.y, g.spacing.z, K, ep.data(), H.data(), src.data()};
+  const double hmin = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+  // Improvements below tol = 1e-3 * (smallest spacing) are not propagated: near-ties between
+  // many edge points (a flat edge sheet with equal lfs) otherwise re-queue voxels for gains
+  // at the rounding level. This adds at most tol per voxel step to the bound in sizing.hpp,
+  // i.e. 1e-3 d(S*, P) / s_min.
+  if (ne > 0) P.run(std::max(K, 0.05) * hmin * 0.5, 1e-3 * hmin);
+
+  Volume<float> h(g);
+  for (std::size_t n = 0; n < nv; ++n) h.data[n] = float(H[n]);
+  if (stats) {
+    stats->pushes = P.pushes;
+    stats->rho = chamfer26_ratio(g.spacing);
+  }
+  return h;
+}
+
+double normalize_sizing(Volume<float>& h, double T_avg, double L_min) {
+  double sum = 0;
+  for (float v : h.data) sum += double(v);
+  const double mean = h.data.empty() ? 0 : sum / double(h.data.size());
+  if (T_avg > 0) {
+    if (!(mean > 0) || !std::isfinite(mean))
+      throw Error("normalize_sizing: mean of the sizing field is " + std::to_string(mean) + ", cannot normalise");
+    const double f = T_avg / mean;
+    for (float& v : h.data) v = float(double(v) * f);
+  }
+  const float lmin = float(L_min);
+  for (float& v : h.data) v = std::max(v, lmin);
+  return mean;
+}
+
+ControlSpace control_space(const Volume<std::uint8_t>& edges, const SizingParams& p) {
+  ControlSpace cs;
+  for (std::size_t n = 0; n < edges.data.size(); ++n)
+    if (edges.data[n]) cs.edge_voxels.push_back(std::uint32_t(n));
+  if (cs.edge_voxels.empty()) throw Error("control_space: the edge mask has no edge voxel");
+  std::vector<std::uint32_t> nearest;
+  {
+    StageTimer t("edge distance");
+    cs.edge_distance = edt(edges, &nearest);
+  }
+  {
+    StageTimer t("medial axis");
+    cs.medial = medial_axis(cs.edge_distance, nearest, p.medial);
+  }
+  {
+    StageTimer t("lfs");
+    cs.lfs = local_feature_size(cs.medial, cs.edge_voxels);
+  }
+  {
+    StageTimer t("sizing eq. 4.5");
+    cs.h_raw = sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest);
+  }
+  cs.h = cs.h_raw;
+  cs.stats.mean_raw = normalize_sizing(cs.h, p.T_avg, p.L_min);
+  return cs;
+}
+
+}  // namespace vseg
