@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <queue>
 
@@ -71,66 +72,54 @@ struct HeapEntry {
 
 constexpr int kRetryRounds = 4;
 
-// Min-heap of HeapEntry with four children per node: half the depth of a binary heap and the
-// four children of a node in one or two cache lines, which is what counts once the heap
-// (one entry per edge) outgrows the caches. replace_top() updates a stale top entry with
-// one sift-down instead of a pop and a push. (The binary std::priority_queue spent 58% of
-// decimation time in sift-down cache misses at 1M faces.)
-class QuadHeap {
+// Monotone priority queue (a radix heap) of HeapEntry. Lazy decimation only ever pushes
+// costs >= the last cost popped (quadric costs only grow), which is what a radix heap needs:
+// entries sit in 33 buckets by the highest bit in which their key differs from the last
+// popped key, so a push is an append and a pop redistributes one bucket into lower ones —
+// no sift through a heap far larger than the caches. (A binary heap spent 58% of
+// decimation time in sift-down cache misses at 1M faces; a 4-ary heap 45%.) Keys are the
+// float costs' bit patterns, ordered like the costs since costs are >= 0. Within equal keys
+// the order is last-in first-out: deterministic, as the whole decimation is sequential.
+class RadixHeap {
  public:
-  QuadHeap() = default;
-  explicit QuadHeap(std::vector<HeapEntry> v) : h_(std::move(v)) {
-    for (std::size_t i = h_.size(); i-- > 0;) sift_down(i);
+  bool empty() const { return size_ == 0; }
+  std::size_t size() const { return size_; }
+  void push(const HeapEntry& e) {
+    std::uint32_t k = key(e.cost);
+    // keys below the last pop cannot come from lazy re-evaluation; count them as "now"
+    if (k < last_) k = last_;
+    bucket_[index(k)].push_back(e);
+    ++size_;
   }
-  bool empty() const { return h_.empty(); }
-  std::size_t size() const { return h_.size(); }
-  const HeapEntry& top() const { return h_[0]; }
-  // Smallest cost below the top (1e300 when the top is alone).
-  double second_cost() const {
-    double c = 1e300;
-    for (std::size_t k = 1; k <= 4 && k < h_.size(); ++k) c = std::min(c, double(h_[k].cost));
-    return c;
-  }
-  void push(HeapEntry e) {
-    h_.push_back(e);
-    std::size_t i = h_.size() - 1;
-    while (i > 0) {
-      std::size_t parent = (i - 1) / 4;
-      if (!first(h_[i], h_[parent])) break;
-      std::swap(h_[i], h_[parent]);
-      i = parent;
+  HeapEntry pop() {
+    if (bucket_[0].empty()) {
+      int b = 1;
+      while (bucket_[b].empty()) ++b;
+      std::uint32_t lo = ~0u;
+      for (const HeapEntry& e : bucket_[b]) lo = std::min(lo, std::max(key(e.cost), last_));
+      last_ = lo;
+      for (const HeapEntry& e : bucket_[b]) bucket_[index(std::max(key(e.cost), last_))].push_back(e);
+      bucket_[b].clear();
     }
+    HeapEntry e = bucket_[0].back();
+    bucket_[0].pop_back();
+    --size_;
+    return e;
   }
-  void pop() {
-    h_[0] = h_.back();
-    h_.pop_back();
-    if (!h_.empty()) sift_down(0);
-  }
-  void replace_top(HeapEntry e) {
-    h_[0] = e;
-    sift_down(0);
-  }
+  // Forget the last key: allowed when empty (a new round of pushes starts from zero).
+  void reset() { last_ = 0; }
 
  private:
-  // a comes out before b: lower cost, ties by vertex ids (HeapEntry's order, reversed)
-  static bool first(const HeapEntry& a, const HeapEntry& b) { return b < a; }
-  void sift_down(std::size_t i) {
-    const std::size_t n = h_.size();
-    HeapEntry e = h_[i];
-    for (;;) {
-      std::size_t c = 4 * i + 1;
-      if (c >= n) break;
-      std::size_t best = c;
-      const std::size_t end = std::min(c + 4, n);
-      for (std::size_t k = c + 1; k < end; ++k)
-        if (first(h_[k], h_[best])) best = k;
-      if (!first(h_[best], e)) break;
-      h_[i] = h_[best];
-      i = best;
-    }
-    h_[i] = e;
+  static std::uint32_t key(float f) {
+    if (!(f > 0)) return 0;  // +0, -0 (and NaN, which costs never are)
+    std::uint32_t k;
+    std::memcpy(&k, &f, sizeof k);
+    return k;
   }
-  std::vector<HeapEntry> h_;
+  int index(std::uint32_t k) const { return k == last_ ? 0 : 32 - __builtin_clz(k ^ last_); }
+  std::vector<HeapEntry> bucket_[33];
+  std::uint32_t last_ = 0;
+  std::size_t size_ = 0;
 };
 
 struct Decimator {
@@ -139,9 +128,10 @@ struct Decimator {
   DecimateStats st;
   std::vector<std::vector<std::uint32_t>> vfaces;  // live and dead faces, cleaned lazily
   std::vector<char> face_dead, vert_dead, boundary;
+  std::vector<Vec3> P;  // positions, packed: one cache line per vertex in the hot loops
   std::vector<std::uint32_t> merged_into;  // union-find: v -> the vertex it collapsed into
   std::vector<Quadric> Q;
-  QuadHeap heap;
+  RadixHeap heap;
   std::vector<HeapEntry> deferred;  // refused collapses, retried when the heap runs dry
   std::size_t live_faces = 0;
   double cos_limit = 0;
@@ -150,6 +140,8 @@ struct Decimator {
 
   Decimator(TriMesh& mesh, const DecimateParams& p) : m(mesh), prm(p) {
     const std::size_t nvtx = m.num_points(), nf = m.num_faces();
+    P.resize(nvtx);
+    for (std::size_t v = 0; v < nvtx; ++v) P[v] = m.points[v];
     vfaces.resize(nvtx);
     face_dead.assign(nf, 0);
     vert_dead.assign(nvtx, 0);
@@ -192,7 +184,7 @@ struct Decimator {
       std::uint32_t a = std::uint32_t(edges[std::size_t(i)] >> 32), b = std::uint32_t(edges[std::size_t(i)]);
       init[std::size_t(i)] = {HeapEntry::lower(candidate(a, b).cost), a, b};
     }
-    heap = QuadHeap(std::move(init));
+    for (const HeapEntry& e : init) heap.push(e);
   }
 
   void mark_boundary() {
@@ -215,7 +207,7 @@ struct Decimator {
 
   Candidate candidate(std::uint32_t u, std::uint32_t v) const {
     Quadric q = Q[u] + Q[v];
-    Vec3 pu = m.points[u], pv = m.points[v];
+    Vec3 pu = P[u], pv = P[v];
     Vec3 best = 0.5 * (pu + pv);
     double cost = q.eval(best);
     Vec3 opt;
@@ -264,7 +256,7 @@ struct Decimator {
       if (face_dead[f]) continue;
       const std::uint32_t* t = &m.tri[3 * std::size_t(f)];
       if (t[0] == y || t[1] == y || t[2] == y) continue;
-      Vec3 a = m.points[t[0]], b = m.points[t[1]], c = m.points[t[2]];
+      Vec3 a = P[t[0]], b = P[t[1]], c = P[t[2]];
       Vec3 n0 = cross(b - a, c - a);
       Vec3 q[3] = {a, b, c};
       for (int k = 0; k < 3; ++k)
@@ -326,7 +318,7 @@ struct Decimator {
     }
     vfaces[v].clear();
     vert_dead[v] = 1;
-    m.points.set(u, c.p);
+    P[u] = c.p;
     Q[u] = Q[u] + Q[v];
     boundary[u] = boundary[u] || boundary[v];
     merged_into[v] = u;
@@ -351,31 +343,23 @@ struct Decimator {
     for (int round = 0; round < kRetryRounds; ++round) {
       std::size_t before = st.collapses;
       while (live_faces > prm.target_faces && !heap.empty()) {
-        const HeapEntry e = heap.top();
+        const HeapEntry e = heap.pop();
         std::uint32_t a = find(e.u), b = find(e.v);
-        if (a == b) {
-          heap.pop();
-          continue;
-        }
+        if (a == b) continue;
         if (a > b) std::swap(a, b);
         Candidate c = candidate(a, b);
-        if (c.cost >= 1e300) {
-          heap.pop();
-          continue;
-        }
+        if (c.cost >= 1e300) continue;
         ++st.heap_pops;
-        // Still the cheapest when it does not exceed the next stored cost (a lower bound of
-        // every other entry's current cost): then collapse without the round trip.
-        // (stale: grown by more than the float rounding of the stored cost)
-        if (c.cost > double(e.cost) * (1 + 0x1p-20) + 1e-300 && c.cost > heap.second_cost()) {
+        // stale: grown by more than the float rounding of the stored cost
+        if (c.cost > double(e.cost) * (1 + 0x1p-20) + 1e-300) {
           ++st.heap_repushes;
-          heap.replace_top({HeapEntry::lower(c.cost), a, b});
+          heap.push({HeapEntry::lower(c.cost), a, b});
           continue;
         }
-        heap.pop();
         if (!try_collapse(c)) deferred.push_back({HeapEntry::lower(c.cost), a, b});
       }
       if (live_faces <= prm.target_faces || deferred.empty() || st.collapses == before) break;
+      heap.reset();
       for (const HeapEntry& e : deferred) heap.push(e);
       deferred.clear();
     }
@@ -390,7 +374,7 @@ struct Decimator {
         std::uint32_t& r = remap[m.tri[3 * f + k]];
         if (r == ~0u) {
           r = std::uint32_t(out.points.size());
-          out.points.push_back(m.points[m.tri[3 * f + k]]);
+          out.points.push_back(P[m.tri[3 * f + k]]);
         }
         out.tri.push_back(r);
       }
