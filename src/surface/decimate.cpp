@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <parallel/algorithm>
 #include <queue>
 
 namespace vseg {
@@ -143,6 +144,11 @@ struct Decimator {
     P.resize(nvtx);
     for (std::size_t v = 0; v < nvtx; ++v) P[v] = m.points[v];
     vfaces.resize(nvtx);
+    {
+      std::vector<std::uint32_t> degree(nvtx, 0);
+      for (std::uint32_t x : m.tri) ++degree[x];
+      for (std::size_t v = 0; v < nvtx; ++v) vfaces[v].reserve(degree[v] + 2);  // one allocation each
+    }
     face_dead.assign(nf, 0);
     vert_dead.assign(nvtx, 0);
     merged_into.resize(nvtx);
@@ -176,7 +182,7 @@ struct Decimator {
         std::uint64_t a = m.tri[3 * f + k], b = m.tri[3 * f + (k + 1) % 3];
         edges.push_back(std::min(a, b) << 32 | std::max(a, b));
       }
-    std::sort(edges.begin(), edges.end());
+    __gnu_parallel::sort(edges.begin(), edges.end());  // OpenMP sort (libstdc++ parallel mode)
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
     std::vector<HeapEntry> init(edges.size());
 #pragma omp parallel for schedule(static)
