@@ -1,6 +1,8 @@
 // Tests of the cluster CLI commands (vseg maxflow / gmm / cut) and grid_segmentation.
 #include <doctest/doctest.h>
 
+#include "cli_runner.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,22 +20,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-  int code;
-  std::string out;
-};
-
-Run run(const std::string& args) {
-  std::string cmd = std::string(VSEG_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p);
-  std::string out;
-  char buf[4096];
-  std::size_t k;
-  while ((k = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, k);
-  int st = pclose(p);
-  return {WEXITSTATUS(st), out};
-}
+using Run = vseg::testing::CliRun;
+Run run(const std::string& args) { return vseg::testing::run_vseg(args); }
 
 fs::path tmpdir() {
   fs::path d = fs::temp_directory_path() / ("vseg_cluster_cli_" + std::to_string(::getpid()));

@@ -3,6 +3,8 @@
 // to the exact solid surface in mm and voxels, in both directions.
 #include <doctest/doctest.h>
 
+#include "cli_runner.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -22,22 +24,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-  int code;
-  std::string out;
-};
-
-Run run(const std::string& args) {
-  std::string cmd = std::string(VSEG_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p);
-  std::string out;
-  char buf[4096];
-  std::size_t k;
-  while ((k = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, k);
-  int st = pclose(p);
-  return {WEXITSTATUS(st), out};
-}
+using Run = vseg::testing::CliRun;
+Run run(const std::string& args) { return vseg::testing::run_vseg(args); }
 
 fs::path tmpdir() {
   fs::path d = fs::temp_directory_path() / ("vseg_surface_eval_" + std::to_string(::getpid()));

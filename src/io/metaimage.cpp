@@ -10,22 +10,12 @@
 #include "io/gzip.hpp"
 #include "io/json.hpp"
 #include "io/raw_json.hpp"
+#include "io/text_header.hpp"
 
 namespace vseg {
 
 namespace {
 
-std::string trim(const std::string& s) {
-  std::size_t a = s.find_first_not_of(" \t\r\n");
-  if (a == std::string::npos) return "";
-  std::size_t b = s.find_last_not_of(" \t\r\n");
-  return s.substr(a, b - a + 1);
-}
-
-std::string lower(std::string s) {
-  for (char& c : s) c = char(std::tolower((unsigned char)c));
-  return s;
-}
 
 std::vector<double> parse_doubles(const std::string& s, const std::string& path, const std::string& key) {
   std::vector<double> out;

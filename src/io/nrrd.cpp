@@ -8,22 +8,12 @@
 #include "core/file_util.hpp"
 #include "io/gzip.hpp"
 #include "io/raw_json.hpp"
+#include "io/text_header.hpp"
 
 namespace vseg {
 
 namespace {
 
-std::string trim(const std::string& s) {
-  std::size_t a = s.find_first_not_of(" \t\r\n");
-  if (a == std::string::npos) return "";
-  std::size_t b = s.find_last_not_of(" \t\r\n");
-  return s.substr(a, b - a + 1);
-}
-
-std::string lower(std::string s) {
-  for (char& c : s) c = char(std::tolower((unsigned char)c));
-  return s;
-}
 
 // NRRD type spellings (teem's nrrdTypeName list and its aliases).
 bool nrrd_type(const std::string& name, RawType* t) {
