@@ -154,17 +154,16 @@ void edt_run(const Volume<std::uint8_t>& F, double* D, std::uint32_t* I) {
 
 }  // namespace
 
-Volume<double> edt_squared(const Volume<std::uint8_t>& features, std::vector<std::uint32_t>* nearest) {
+void edt_squared(const Volume<std::uint8_t>& features, Volume<double>& D, std::vector<std::uint32_t>* nearest) {
   if (features.data.size() != features.num_voxels())
     throw Error("edt_squared: volume data size does not match its dimensions");
   if (features.num_voxels() >= (std::size_t(1) << 32))
     throw Error("edt_squared: volume of " + std::to_string(features.num_voxels()) + " voxels exceeds 32-bit indices");
-  Volume<double> D;
   static_cast<Grid&>(D) = features.grid();
-  D.data.resize(features.num_voxels());
+  if (D.data.size() != features.num_voxels()) D.data.resize(features.num_voxels());
   if (features.data.empty()) {
     if (nearest) nearest->clear();
-    return D;
+    return;
   }
   if (nearest) {
     nearest->resize(features.num_voxels());
@@ -172,6 +171,11 @@ Volume<double> edt_squared(const Volume<std::uint8_t>& features, std::vector<std
   } else {
     edt_run<false>(features, D.data.data(), nullptr);
   }
+}
+
+Volume<double> edt_squared(const Volume<std::uint8_t>& features, std::vector<std::uint32_t>* nearest) {
+  Volume<double> D;
+  edt_squared(features, D, nearest);
   return D;
 }
 

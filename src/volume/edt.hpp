@@ -33,6 +33,9 @@ inline constexpr std::uint32_t NO_FEATURE = std::numeric_limits<std::uint32_t>::
 // #voxels linear indices of a nearest feature voxel (NO_FEATURE when there is none; ties
 // broken deterministically). Same grid as the input; 32-bit indices cap it at 2^32-1 voxels.
 Volume<double> edt_squared(const Volume<std::uint8_t>& features, std::vector<std::uint32_t>* nearest = nullptr);
+// The same into D, reused when it already has the right size (no allocation and serial
+// first touch of a new volume: for repeated transforms).
+void edt_squared(const Volume<std::uint8_t>& features, Volume<double>& D, std::vector<std::uint32_t>* nearest = nullptr);
 
 // sqrt of edt_squared, in mm, as float.
 Volume<float> edt(const Volume<std::uint8_t>& features, std::vector<std::uint32_t>* nearest = nullptr);

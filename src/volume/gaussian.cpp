@@ -102,21 +102,26 @@ void smooth_xy(const float* in, float* out, std::int64_t nx, std::int64_t ny, st
   }
 }
 
-// z pass: output row (j, k) from input rows (j, k±t). Consecutive iterations of one thread
-// are consecutive k at the same j, so 2R of the 2R+1 rows they read are still in cache.
-void smooth_z(const float* in, float* out, std::int64_t nx, std::int64_t ny, std::int64_t nz,
-              const std::vector<float>& wz) {
-  const std::int64_t total = ny * nz;
-#pragma omp parallel for schedule(static)
-  for (std::int64_t q = 0; q < total; ++q) {
-    const std::int64_t j = q / nz, k = q % nz;
-    smooth_row_across(in + j * nx, nx * ny, nz, k, out + j * nx + k * nx * ny, nx, wz);
+// z pass, in place: for each j the nz rows (j, k) are copied into a per-thread buffer
+// (nz*nx floats) and smoothed back into the volume, so no second volume is allocated and
+// zero-filled (that serial fill was the largest sequential part of the filter).
+void smooth_z_inplace(float* vol, std::int64_t nx, std::int64_t ny, std::int64_t nz, const std::vector<float>& wz) {
+#pragma omp parallel
+  {
+    std::vector<float> column(std::size_t(nx * nz));
+#pragma omp for schedule(static)
+    for (std::int64_t j = 0; j < ny; ++j) {
+      for (std::int64_t k = 0; k < nz; ++k)
+        std::copy(vol + j * nx + k * nx * ny, vol + j * nx + k * nx * ny + nx, column.data() + k * nx);
+      for (std::int64_t k = 0; k < nz; ++k)
+        smooth_row_across(column.data(), nx, nz, k, vol + j * nx + k * nx * ny, nx, wz);
+    }
   }
 }
 
 }  // namespace
 
-Volume<float> gaussian_filter(const Volume<float>& in, Vec3 sigma_mm) {
+void gaussian_filter(const Volume<float>& in, Vec3 sigma_mm, Volume<float>& out) {
   for (int a = 0; a < 3; ++a) {
     if (!(sigma_mm[a] >= 0) || !std::isfinite(sigma_mm[a]))
       throw Error("gaussian_filter: sigma along axis " + std::to_string(a) +
@@ -124,24 +129,30 @@ Volume<float> gaussian_filter(const Volume<float>& in, Vec3 sigma_mm) {
   }
   if (in.data.size() != in.num_voxels())
     throw Error("gaussian_filter: volume data size does not match its dimensions");
+  if (&in == &out) throw Error("gaussian_filter: output must not alias the input");
   const std::int64_t nx = in.nx(), ny = in.ny(), nz = in.nz();
-  if (in.data.empty()) return in;
+  static_cast<Grid&>(out) = in.grid();
+  if (out.data.size() != in.data.size()) out.data.resize(in.data.size());
+  if (in.data.empty()) return;
   std::vector<float> w[3];
   for (int a = 0; a < 3; ++a)
     w[a] = sigma_mm[a] > 0 ? gaussian_half_kernel(sigma_mm[a] / in.spacing[a]) : std::vector<float>{1.f};
   // A kernel of size 1 (sigma 0, or < 1/8 voxel so that R = 0) is the identity.
-  if (w[0].size() == 1 && w[1].size() == 1 && w[2].size() == 1) return in;
-  Volume<float> cur(in.grid());
-  if (w[0].size() > 1 || w[1].size() > 1)
-    smooth_xy(in.data.data(), cur.data.data(), nx, ny, nz, w[0], w[1]);
-  else
-    cur.data = in.data;
-  if (w[2].size() > 1) {
-    Volume<float> tmp(in.grid());
-    smooth_z(cur.data.data(), tmp.data.data(), nx, ny, nz, w[2]);
-    return tmp;
+  if (w[0].size() == 1 && w[1].size() == 1 && w[2].size() == 1) {
+    out.data = in.data;
+    return;
   }
-  return cur;
+  if (w[0].size() > 1 || w[1].size() > 1)
+    smooth_xy(in.data.data(), out.data.data(), nx, ny, nz, w[0], w[1]);
+  else
+    out.data = in.data;
+  if (w[2].size() > 1) smooth_z_inplace(out.data.data(), nx, ny, nz, w[2]);
+}
+
+Volume<float> gaussian_filter(const Volume<float>& in, Vec3 sigma_mm) {
+  Volume<float> out;
+  gaussian_filter(in, sigma_mm, out);
+  return out;
 }
 
 }  // namespace vseg

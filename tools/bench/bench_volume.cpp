@@ -139,11 +139,17 @@ int main(int argc, char** argv) {
     const Volume<std::uint8_t> ball = make_ball_features(n);
     const long long nv = (long long)ph.num_voxels();
 
-    std::vector<double> ours_gauss(3), ours_edt(3);
+    std::vector<double> ours_gauss(3), ours_gauss_reused(3), ours_edt(3), ours_edt_reused(3);
     for (int th : {1, 2}) {
       omp_set_num_threads(th);
       Timing t = time_runs(reps, 1, [&] { (void)gaussian_filter(ph, {1, 1, 1}); });
       record("gaussian sigma=1vox", "phantom" + tag, nv, th, t.median);
+      // the filter alone: output volume allocated (and first-touched) once, outside the timing
+      Volume<float> gout;
+      gaussian_filter(ph, {1, 1, 1}, gout);
+      Timing tr = time_runs(reps, 1, [&] { gaussian_filter(ph, {1, 1, 1}, gout); });
+      record("gaussian into reused output", "phantom" + tag, nv, th, tr.median);
+      ours_gauss_reused[std::size_t(th)] = tr.median;
       ours_gauss[std::size_t(th)] = t.median;
       DiffusionParams dp;
       dp.iterations = 1;
@@ -162,6 +168,14 @@ int main(int argc, char** argv) {
       record("susan r=3", "phantom" + tag, nv, th, t.median);
       t = time_runs(reps, 1, [&] { (void)edt(ball); });
       record("edt", "ball" + tag, nv, th, t.median);
+      {
+        // the transform alone: output allocated (and first-touched) once, outside the timing
+        Volume<double> d2;
+        edt_squared(ball, d2);
+        Timing tr2 = time_runs(reps, 1, [&] { edt_squared(ball, d2); });
+        record("edt squared, reused output", "ball" + tag, nv, th, tr2.median);
+        ours_edt_reused[std::size_t(th)] = tr2.median;
+      }
       ours_edt[std::size_t(th)] = t.median;
       std::vector<std::uint32_t> nearest;
       t = time_runs(reps, 1, [&] { (void)edt(ball, &nearest); });
@@ -170,7 +184,9 @@ int main(int argc, char** argv) {
       t = time_runs(reps, 1, [&] { (void)control_space(cr.edges, szp); });
       record("control space (sizing)", "phantom-canny" + tag, nv, th, t.median);
     }
-    std::printf("\n2-thread speed-up: gaussian %.2fx, edt %.2fx\n", ours_gauss[1] / ours_gauss[2], ours_edt[1] / ours_edt[2]);
+    std::printf("\n2-thread speed-up: gaussian %.2fx (into a reused output %.2fx), edt %.2fx (squared, reused output %.2fx)\n",
+                ours_gauss[1] / ours_gauss[2], ours_gauss_reused[1] / ours_gauss_reused[2], ours_edt[1] / ours_edt[2],
+                ours_edt_reused[1] / ours_edt_reused[2]);
 
     if (scipy) {
       namespace fs = std::filesystem;
