@@ -1,11 +1,11 @@
 #include "surface/decimate.hpp"
 
+#include "surface/mesh_topology.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <parallel/algorithm>
-#include <queue>
 
 namespace vseg {
 namespace {
@@ -173,16 +173,10 @@ struct Decimator {
     double mean_area = nf ? area_sum / double(nf) : 0;
     if (prm.planar_weight > 0)
       for (std::size_t v = 0; v < nvtx; ++v) Q[v].add_point(m.points[v], prm.planar_weight * mean_area);
-    mark_boundary();
-    // one candidate per edge, from the face that sees it as (a -> b) with a < b or once
-    std::vector<std::uint64_t> edges;
-    edges.reserve(3 * nf);
-    for (std::size_t f = 0; f < nf; ++f)
-      for (int k = 0; k < 3; ++k) {
-        std::uint64_t a = m.tri[3 * f + k], b = m.tri[3 * f + (k + 1) % 3];
-        edges.push_back(std::min(a, b) << 32 | std::max(a, b));
-      }
-    __gnu_parallel::sort(edges.begin(), edges.end());  // OpenMP sort (libstdc++ parallel mode)
+    // one candidate per edge
+    // one sort of the half-edges gives both the boundary (keys seen once) and the edge list
+    std::vector<std::uint64_t> edges = sorted_edge_keys(m);
+    boundary = boundary_vertices(edges, nvtx);
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
     std::vector<HeapEntry> init(edges.size());
 #pragma omp parallel for schedule(static)
@@ -191,24 +185,6 @@ struct Decimator {
       init[std::size_t(i)] = {HeapEntry::lower(candidate(a, b).cost), a, b};
     }
     for (const HeapEntry& e : init) heap.push(e);
-  }
-
-  void mark_boundary() {
-    boundary.assign(m.num_points(), 0);
-    std::vector<std::uint64_t> keys;
-    keys.reserve(m.tri.size());
-    for (std::size_t f = 0; f < m.num_faces(); ++f)
-      for (int k = 0; k < 3; ++k) {
-        std::uint64_t a = m.tri[3 * f + k], b = m.tri[3 * f + (k + 1) % 3];
-        keys.push_back(std::min(a, b) << 32 | std::max(a, b));
-      }
-    std::sort(keys.begin(), keys.end());
-    for (std::size_t s = 0; s < keys.size();) {
-      std::size_t e = s;
-      while (e < keys.size() && keys[e] == keys[s]) ++e;
-      if (e - s == 1) boundary[keys[s] >> 32] = boundary[keys[s] & 0xffffffffu] = 1;
-      s = e;
-    }
   }
 
   Candidate candidate(std::uint32_t u, std::uint32_t v) const {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <parallel/algorithm>
 
 namespace vseg {
 
@@ -121,6 +122,31 @@ VertexAdjacency vertex_adjacency(const TriMesh& m) {
   A.offset = std::move(new_off);
   return A;
 }
+
+std::vector<std::uint64_t> sorted_edge_keys(const TriMesh& m) {
+  std::vector<std::uint64_t> keys;
+  keys.reserve(m.tri.size());
+  for (std::size_t f = 0; f < m.num_faces(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      std::uint64_t a = m.tri[3 * f + c], b = m.tri[3 * f + (c + 1) % 3];
+      keys.push_back(std::min(a, b) << 32 | std::max(a, b));
+    }
+  __gnu_parallel::sort(keys.begin(), keys.end());  // OpenMP sort (libstdc++ parallel mode)
+  return keys;
+}
+
+std::vector<char> boundary_vertices(const std::vector<std::uint64_t>& keys, std::size_t num_points) {
+  std::vector<char> on(num_points, 0);
+  for (std::size_t s = 0; s < keys.size();) {
+    std::size_t e = s;
+    while (e < keys.size() && keys[e] == keys[s]) ++e;
+    if (e - s == 1) on[keys[s] >> 32] = on[keys[s] & 0xffffffffu] = 1;
+    s = e;
+  }
+  return on;
+}
+
+std::vector<char> boundary_vertices(const TriMesh& m) { return boundary_vertices(sorted_edge_keys(m), m.num_points()); }
 
 double signed_volume(const TriMesh& m) {
   double vol = 0;

@@ -32,6 +32,13 @@ struct VertexAdjacency {
 };
 VertexAdjacency vertex_adjacency(const TriMesh& mesh);
 
+// Every half-edge of the mesh as the key min(a, b) << 32 | max(a, b), sorted (an edge used by
+// n faces appears n times). OpenMP sort.
+std::vector<std::uint64_t> sorted_edge_keys(const TriMesh& mesh);
+// Vertices on a boundary edge (a key that appears once), from sorted_edge_keys.
+std::vector<char> boundary_vertices(const std::vector<std::uint64_t>& sorted_keys, std::size_t num_points);
+std::vector<char> boundary_vertices(const TriMesh& mesh);
+
 // Signed volume enclosed by a closed mesh (positive when faces are counter-clockwise seen
 // from outside), by the divergence theorem.
 double signed_volume(const TriMesh& mesh);

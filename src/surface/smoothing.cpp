@@ -7,26 +7,6 @@
 namespace vseg {
 namespace {
 
-// Vertices on a boundary edge (an edge used by exactly one face).
-std::vector<char> boundary_vertices(const TriMesh& m) {
-  std::vector<std::uint64_t> keys;
-  keys.reserve(m.tri.size());
-  for (std::size_t f = 0; f < m.num_faces(); ++f)
-    for (int c = 0; c < 3; ++c) {
-      std::uint64_t a = m.tri[3 * f + c], b = m.tri[3 * f + (c + 1) % 3];
-      keys.push_back(std::min(a, b) << 32 | std::max(a, b));
-    }
-  std::sort(keys.begin(), keys.end());
-  std::vector<char> on(m.num_points(), 0);
-  for (std::size_t s = 0; s < keys.size();) {
-    std::size_t e = s;
-    while (e < keys.size() && keys[e] == keys[s]) ++e;
-    if (e - s == 1) on[keys[s] >> 32] = on[keys[s] & 0xffffffffu] = 1;
-    s = e;
-  }
-  return on;
-}
-
 struct Smoother {
   TriMesh& m;
   VertexAdjacency A;
