@@ -283,6 +283,14 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
   const Mat3 A = vol.index_to_world_matrix();
   const Vec3 origin = vol.origin;
 
+  // Crossing of the iso-surface with the grid edge from point 0 to point 1, index coordinates.
+  auto crossing = [&](std::int64_t i0, std::int64_t j0, std::int64_t k0, std::int64_t i1, std::int64_t j1,
+                      std::int64_t k1) {
+    const float a = at(i0, j0, k0), b = at(i1, j1, k1);
+    const double t = clamp_edge_parameter(double(iso - a) / double(b - a));
+    return Vec3{i0 + t * double(i1 - i0), j0 + t * double(j1 - j0), k0 + t * double(k1 - k0)};
+  };
+
   // Numbers (and, when `write` is set, places) the vertices owned by plane s.
   auto scan_plane = [&](std::int64_t s, PlaneIds& ids, bool write) {
     for (std::int64_t j = 0; j < ny; ++j) {
@@ -295,12 +303,7 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
           const std::int64_t i = 64 * q + t;
           const std::size_t p = std::size_t(i + nx * j);
           auto place = [&](std::int64_t i2, std::int64_t j2, std::int64_t s2) {
-            if (write) {
-              float va = at(i, j, s), vb = at(i2, j2, s2);
-              double e = clamp_edge_parameter(double(iso - va) / double(vb - va));
-              Vec3 pt{i + e * double(i2 - i), j + e * double(j2 - j), s + e * double(s2 - s)};
-              mesh.points.set(id, A * pt + origin);
-            }
+            if (write) mesh.points.set(id, A * crossing(i, j, s, i2, j2, s2) + origin);
             return id++;
           };
           if ((mx >> t) & 1) ids.ex[p] = place(i + 1, j, s);
@@ -316,12 +319,8 @@ TriMesh marching_cubes(const Volume<float>& vol, float iso, MarchingCubesStats* 
   // Crossing point on edge e of cube (i, j, k), in index coordinates.
   auto edge_point = [&](std::int64_t i, std::int64_t j, std::int64_t k, int e) {
     int c0 = kEdgeCorners[e][0], c1 = kEdgeCorners[e][1];
-    Vec3 p0{double(i + (c0 & 1)), double(j + ((c0 >> 1) & 1)), double(k + ((c0 >> 2) & 1))};
-    Vec3 p1{double(i + (c1 & 1)), double(j + ((c1 >> 1) & 1)), double(k + ((c1 >> 2) & 1))};
-    float a = at(std::int64_t(p0.x), std::int64_t(p0.y), std::int64_t(p0.z));
-    float b = at(std::int64_t(p1.x), std::int64_t(p1.y), std::int64_t(p1.z));
-    double t = clamp_edge_parameter(double(iso - a) / double(b - a));
-    return p0 + t * (p1 - p0);
+    return crossing(i + (c0 & 1), j + ((c0 >> 1) & 1), k + ((c0 >> 2) & 1), i + (c1 & 1), j + ((c1 >> 1) & 1),
+                    k + ((c1 >> 2) & 1));
   };
   std::size_t active_total = 0, ambiguous_total = 0;
 
