@@ -117,3 +117,38 @@ TEST_CASE("edt_squared: 1 thread and 2 threads give identical distances and near
   CHECK(a.data == b.data);
   CHECK(n1 == n2);
 }
+
+TEST_CASE("edt: 1 thread and 2 threads give identical distances and nearest indices; equals sqrt of edt_squared") {
+  Volume<std::uint8_t> f = random_features(37, 21, 30, {0.75, 0.5, 1.25}, 0.005, 78);
+  std::vector<std::uint32_t> n1, n2, n0;
+  omp_set_num_threads(1);
+  Volume<float> a = edt(f, &n1);
+  omp_set_num_threads(2);
+  Volume<float> b = edt(f, &n2);
+  CHECK(a.data == b.data);
+  CHECK(n1 == n2);
+  const Volume<double> d2 = edt_squared(f, &n0);
+  CHECK(n0 == n1);
+  std::size_t bad = 0;
+  for (std::size_t n = 0; n < d2.data.size(); ++n) bad += a.data[n] != float(std::sqrt(d2.data[n]));
+  CHECK(bad == 0);
+}
+
+TEST_CASE("edt: flat grids (one voxel thick along x, y or z) equal brute force exactly") {
+  const std::int64_t shapes[4][3] = {{1, 17, 13}, {17, 1, 13}, {17, 13, 1}, {23, 1, 1}};
+  for (const auto& sh : shapes) {
+    CAPTURE(sh[0]);
+    CAPTURE(sh[1]);
+    CAPTURE(sh[2]);
+    Volume<std::uint8_t> f = random_features(sh[0], sh[1], sh[2], {0.5, 0.75, 1.25}, 0.04, 79);
+    f.data[f.data.size() / 2] = 1;  // at least one feature
+    const std::vector<double> ref = edt_brute(f);
+    std::vector<std::uint32_t> nearest;
+    const Volume<double> d2 = edt_squared(f, &nearest);
+    const Volume<float> d = edt(f);
+    std::size_t bad = 0;
+    for (std::size_t n = 0; n < ref.size(); ++n)
+      bad += d2.data[n] != ref[n] || d.data[n] != float(std::sqrt(ref[n])) || d2_between(f, n, nearest[n]) != ref[n];
+    CHECK(bad == 0);
+  }
+}

@@ -172,6 +172,41 @@ const DiffusionParams kSchemes[] = {
     {DiffusionScheme::curvature, Conductance::exponential, 15, 0, 10},
 };
 
+// Slow twin of one Perona-Malik step: the six face fluxes of every voxel evaluated
+// directly from the formula in diffusion.hpp (replicated borders give zero flux).
+Volume<float> perona_malik_brute(const Volume<float>& in, const DiffusionParams& p, int iterations) {
+  const double dt = p.time_step == 0 ? diffusion_max_time_step(in.spacing, p.scheme) : p.time_step;
+  const float inv_k2 = float(1 / (p.kappa * p.kappa));
+  const float w[3] = {float(1 / (in.spacing.x * in.spacing.x)), float(1 / (in.spacing.y * in.spacing.y)),
+                      float(1 / (in.spacing.z * in.spacing.z))};
+  auto flux = [&](float D, float wa) {
+    const float u = D * D * wa * inv_k2;
+    const float c = p.conductance == Conductance::exponential ? std::exp(-u) : 1.f / (1.f + u);
+    return c * D * wa;
+  };
+  Volume<float> cur = in;
+  for (int it = 0; it < iterations; ++it) {
+    Volume<float> next(in.grid());
+    auto at = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+      return cur(std::clamp<std::int64_t>(i, 0, in.nx() - 1), std::clamp<std::int64_t>(j, 0, in.ny() - 1),
+                 std::clamp<std::int64_t>(k, 0, in.nz() - 1));
+    };
+    for (std::int64_t k = 0; k < in.nz(); ++k)
+      for (std::int64_t j = 0; j < in.ny(); ++j)
+        for (std::int64_t i = 0; i < in.nx(); ++i) {
+          const float v = cur(i, j, k);
+          // F(a+1/2) - F(a-1/2) per axis, F(p + e/2) = flux(I(p + e) - I(p)), 0 on borders
+          auto face = [&](float hi, float lo, float wa, bool inside) { return inside ? flux(hi - lo, wa) : 0.f; };
+          float s = face(at(i + 1, j, k), v, w[0], i + 1 < in.nx()) - face(v, at(i - 1, j, k), w[0], i > 0);
+          s += face(at(i, j + 1, k), v, w[1], j + 1 < in.ny()) - face(v, at(i, j - 1, k), w[1], j > 0);
+          s += face(at(i, j, k + 1), v, w[2], k + 1 < in.nz()) - face(v, at(i, j, k - 1), w[2], k > 0);
+          next(i, j, k) = v + float(dt) * s;
+        }
+    cur = next;
+  }
+  return cur;
+}
+
 double mean_of(const Volume<float>& v) {
   double s = 0;
   for (float x : v.data) s += x;
@@ -270,6 +305,26 @@ TEST_CASE("anisotropic_diffusion: the 3-D stability bound for the spacing is enf
   p.kappa = -1;
   p.time_step = 0;
   CHECK_THROWS_AS(anisotropic_diffusion(v, p), Error);
+}
+
+TEST_CASE("anisotropic_diffusion: Perona-Malik equals its per-voxel six-face twin exactly, 1 and 2 threads") {
+  Volume<float> v = random_volume(19, 14, 23, {0.5, 0.75, 1.25}, 21);
+  for (float& x : v.data) x *= 20;
+  for (int n = 0; n < 2; ++n) {
+    DiffusionParams p = kSchemes[n];
+    p.kappa = 8;
+    p.iterations = 3;
+    const Volume<float> ref = perona_malik_brute(v, p, 3);
+    for (int th : {1, 2}) {
+      CAPTURE(th);
+      CAPTURE(n);
+      omp_set_num_threads(th);
+      const Volume<float> o = anisotropic_diffusion(v, p);
+      std::size_t bad = 0;
+      for (std::size_t q = 0; q < o.data.size(); ++q) bad += o.data[q] != ref.data[q];
+      CHECK(bad == 0);
+    }
+  }
 }
 
 TEST_CASE("anisotropic_diffusion: 1 thread and 2 threads give identical output") {

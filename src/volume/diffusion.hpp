@@ -18,7 +18,7 @@
 //   at the voxel by central differences. Stability bound taken 3/8 of the Perona-Malik one
 //   (= ITK's 1/2^(N+1) = 1/16 for unit spacing in 3-D).
 //
-// Borders: Neumann (zero flux), i.e. replicated voxels. OpenMP over rows; each voxel is
+// Borders: Neumann (zero flux), i.e. replicated voxels. OpenMP over slices; each voxel is
 // updated by one thread with a fixed operation order, so results do not depend on the
 // number of threads.
 #pragma once

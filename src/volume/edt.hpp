@@ -13,10 +13,12 @@
 // on a fixed spacing every D^2 is summed in the order x, y, z, the same as the brute-force
 // oracle in the tests, so results agree bit for bit.
 //
-// Layout: the x pass works on contiguous lines; the y and z passes gather 16 neighbouring
+// Layout: the x pass works on contiguous lines and is fused with the y pass per z-slice (the
+// slice of doubles stays in cache between the two); the y and z passes gather 16 neighbouring
 // columns (x-adjacent, one cache line of 16 u32 / two of doubles) into a small block so every
-// cache line fetched is used in full, run the 1-D pass per column and scatter back.
-// OpenMP over lines/blocks; results do not depend on the number of threads.
+// cache line fetched is used in full, run the 1-D pass per column and scatter back; edt()
+// takes the square root as the z pass scatters, into the float output.
+// OpenMP over slices/blocks; results do not depend on the number of threads.
 #pragma once
 #include <cstdint>
 #include <limits>

@@ -10,11 +10,14 @@
 // MetaImage and NRRD "left-posterior-superior". Readers of RAS formats (NIfTI) negate the
 // first two world axes on the way in, writers on the way out.
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -79,14 +82,57 @@ struct Grid {
 void validate_grid(const Grid& g, const std::string& what,
                    std::size_t max_voxels = std::size_t(1) << 34);
 
+// Allocator of voxel storage: std::allocator, except that value-less construction
+// (vector(n), resize(n)) default-initialises, i.e. leaves arithmetic voxels unwritten. A
+// kernel that writes every voxel of its output can then allocate it without a serial zero
+// pass and touch its pages first inside its own parallel loop: a serial zero fill of a
+// 256^3 float output cost 35 ms, of the same order as a 2-thread Gaussian (bench_volume).
+// Construction with a value (vector(n, v), assign, insert, copies) is unchanged.
+template <class T>
+struct VoxelAllocator : std::allocator<T> {
+  using value_type = T;
+  template <class U>
+  struct rebind {
+    using other = VoxelAllocator<U>;
+  };
+  VoxelAllocator() noexcept = default;
+  template <class U>
+  VoxelAllocator(const VoxelAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+};
+
+// Voxel storage; NOTE: data.resize(n) leaves new voxels unwritten (VoxelAllocator).
+template <class T>
+using VoxelVector = std::vector<T, VoxelAllocator<T>>;
+
+// Voxels compare equal to a plain vector of the same values (tests write expected voxels so).
+template <class T>
+bool operator==(const VoxelVector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin());
+}
+
+// Tag of the constructor that leaves the voxels unwritten (the caller writes every voxel).
+struct Uninitialized {};
+inline constexpr Uninitialized uninitialized{};
+
 template <class T>
 struct Volume : Grid {
   static_assert(std::is_arithmetic_v<T>);
   using value_type = T;
-  std::vector<T> data;
+  VoxelVector<T> data;  // #voxels, x fastest
 
   Volume() = default;
   explicit Volume(const Grid& g, T fill = T(0)) : Grid(g), data(g.num_voxels(), fill) {}
+  // Voxels unwritten: for outputs that a (parallel) kernel writes in full, so that the pages
+  // are first touched by the threads of that kernel instead of a serial fill.
+  Volume(const Grid& g, Uninitialized) : Grid(g), data(g.num_voxels()) {}
   Volume(std::int64_t nx, std::int64_t ny, std::int64_t nz, T fill = T(0)) {
     dims = {nx, ny, nz};
     data.assign(num_voxels(), fill);

@@ -3,14 +3,20 @@
 // sizing stage on the Cranium CT when data/Cranium.inv3 is present.
 //
 //   bench_volume [--reps N (default 5)] [--n SIZE (default 256)] [--no-scipy] [--no-cranium]
+//                [--only SUBSTR (time only the phases whose name contains SUBSTR)]
 //
 // Inputs (fixed seed 1):
 //   phantom: a ball (r = 0.3 n) and a box in a 256^3 grid, values 0 / 100 / 60, Gaussian
 //            noise sigma 2, spacing 1 mm (Gaussian, diffusion, Canny, SUSAN, sizing);
 //   ball:    binary, the voxels outside a centred ball of radius 0.4 n are the features, so
 //            the EDT measures the inside distance (scipy: distance_transform_edt(ball)).
-// Each figure is the median of N runs after one warm-up. The scipy peer reads the same
-// volume from a temporary raw file and times only the call, with the same N and warm-up.
+// Each figure is the median of N runs after one warm-up. 1 and 2 threads alternate run by run
+// (1, 2, 1, 2, ...) so that a load burst from another process hits both thread counts alike;
+// every timed call is the public API call, allocation of its output included ("reused output"
+// rows are separate, labelled figures). A bandwidth probe (copy and first-touch fill of 64 MiB,
+// 1 and 2 threads) shows how much of a 2-thread speed-up memory allows on this machine.
+// The scipy peer reads the same volume from a temporary raw file and times only the call,
+// with the same N and warm-up.
 // Prints a table, then CSV rows (bench_common.hpp).
 #include <omp.h>
 #include <unistd.h>
@@ -18,9 +24,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench_common.hpp"
@@ -76,11 +84,61 @@ struct Row {
 };
 
 std::vector<Row> g_rows;
+std::string g_only;  // --only SUBSTR: time only the phases whose name contains SUBSTR
 
 void record(const std::string& phase, const std::string& input, long long n, int threads, double s) {
   g_rows.push_back({phase, input, n, threads, s});
   std::printf("  %-28s %-22s threads %d  %9.4f s\n", phase.c_str(), input.c_str(), threads, s);
   std::fflush(stdout);
+}
+
+// Times fn at 1 and 2 threads, alternating run by run after one warm-up at each; records
+// both medians and returns them as {t1, t2}.
+std::pair<double, double> time_1v2(const std::string& phase, const std::string& input, long long n, int reps,
+                                   const std::function<void()>& fn) {
+  if (!g_only.empty() && phase.find(g_only) == std::string::npos) return {NAN, NAN};
+  std::vector<double> s[2];
+  for (int th : {1, 2}) {
+    omp_set_num_threads(th);
+    fn();
+  }
+  for (int r = 0; r < reps; ++r)
+    for (int th : {1, 2}) {
+      omp_set_num_threads(th);
+      const double t0 = now_seconds();
+      fn();
+      s[th - 1].push_back(now_seconds() - t0);
+    }
+  const double t1 = median_of(s[0]), t2 = median_of(s[1]);
+  record(phase, input, n, 1, t1);
+  record(phase, input, n, 2, t2);
+  std::printf("  %-28s %-22s speed-up %.2fx\n", phase.c_str(), input.c_str(), t1 / t2);
+  return {t1, t2};
+}
+
+// Memory bandwidth probe, 1 vs 2 threads: a copy between two pre-touched 64 MiB buffers
+// (the streaming limit of a filter pass) and the first-touch fill of a new 64 MiB buffer
+// (page faults: the cost of a fresh output volume).
+void bandwidth_probe(int reps) {
+  const std::int64_t n = std::int64_t(1) << 24;  // floats
+  std::vector<float> a(std::size_t(n), 1.f), b(std::size_t(n), 0.f);
+  auto copy = [&] {
+#pragma omp parallel for schedule(static)
+    for (std::int64_t q = 0; q < n; ++q) b[std::size_t(q)] = a[std::size_t(q)] * 1.5f;
+  };
+  auto [c1, c2] = time_1v2("probe: copy 64 MiB", "stream", n, reps, copy);
+  std::printf("  %-28s %-22s %.1f GB/s (1 thread), %.1f GB/s (2 threads)\n", "probe: copy bandwidth", "stream",
+              2 * 4 * double(n) / c1 * 1e-9, 2 * 4 * double(n) / c2 * 1e-9);
+  auto fresh = [&] {
+    Volume<float> v(Grid{{256, 256, 256}}, uninitialized);
+    float* p = v.data.data();
+#pragma omp parallel for schedule(static)
+    for (std::int64_t q = 0; q < n; ++q) p[q] = 0.f;
+    if (p[n / 2] != 0.f) std::abort();
+  };
+  time_1v2("probe: new 64 MiB, 1st touch", "stream", n, reps, fresh);
+  auto serial_fill = [&] { Volume<float> v(Grid{{256, 256, 256}}); if (v.data[std::size_t(n / 2)] != 0.f) std::abort(); };
+  time_1v2("probe: new 64 MiB, zero-fill", "stream", n, reps, serial_fill);
 }
 
 // Runs scipy on a raw float32 file; prints "gauss SECONDS" and "edt SECONDS" (medians).
@@ -128,6 +186,7 @@ int main(int argc, char** argv) {
     for (int i = 1; i + 1 < argc; ++i) {
       if (std::string(argv[i]) == "--reps") reps = std::atoi(argv[i + 1]);
       if (std::string(argv[i]) == "--n") n = std::atoll(argv[i + 1]);
+      if (std::string(argv[i]) == "--only") g_only = argv[i + 1];
     }
     const bool scipy = !has_arg(argc, argv, "--no-scipy");
     const bool cranium = !has_arg(argc, argv, "--no-cranium");
@@ -139,54 +198,47 @@ int main(int argc, char** argv) {
     const Volume<std::uint8_t> ball = make_ball_features(n);
     const long long nv = (long long)ph.num_voxels();
 
-    std::vector<double> ours_gauss(3), ours_gauss_reused(3), ours_edt(3), ours_edt_reused(3);
-    for (int th : {1, 2}) {
-      omp_set_num_threads(th);
-      Timing t = time_runs(reps, 1, [&] { (void)gaussian_filter(ph, {1, 1, 1}); });
-      record("gaussian sigma=1vox", "phantom" + tag, nv, th, t.median);
-      // the filter alone: output volume allocated (and first-touched) once, outside the timing
-      Volume<float> gout;
-      gaussian_filter(ph, {1, 1, 1}, gout);
-      Timing tr = time_runs(reps, 1, [&] { gaussian_filter(ph, {1, 1, 1}, gout); });
-      record("gaussian into reused output", "phantom" + tag, nv, th, tr.median);
-      ours_gauss_reused[std::size_t(th)] = tr.median;
-      ours_gauss[std::size_t(th)] = t.median;
-      DiffusionParams dp;
-      dp.iterations = 1;
-      dp.kappa = 10;
-      t = time_runs(reps, 1, [&] { (void)anisotropic_diffusion(ph, dp); });
-      record("diffusion PM exp /iter", "phantom" + tag, nv, th, t.median);
-      dp.scheme = DiffusionScheme::curvature;
-      t = time_runs(reps, 1, [&] { (void)anisotropic_diffusion(ph, dp); });
-      record("diffusion curvature /iter", "phantom" + tag, nv, th, t.median);
-      CannyResult cr;
-      t = time_runs(reps, 1, [&] { cr = canny_3d(ph, {1.0, 8, 20}); });
-      record("canny", "phantom" + tag, nv, th, t.median);
-      SusanParams sp;
-      sp.radius_mm = 3;
-      t = time_runs(reps, 1, [&] { (void)susan_3d(ph, sp); });
-      record("susan r=3", "phantom" + tag, nv, th, t.median);
-      t = time_runs(reps, 1, [&] { (void)edt(ball); });
-      record("edt", "ball" + tag, nv, th, t.median);
-      {
-        // the transform alone: output allocated (and first-touched) once, outside the timing
-        Volume<double> d2;
-        edt_squared(ball, d2);
-        Timing tr2 = time_runs(reps, 1, [&] { edt_squared(ball, d2); });
-        record("edt squared, reused output", "ball" + tag, nv, th, tr2.median);
-        ours_edt_reused[std::size_t(th)] = tr2.median;
-      }
-      ours_edt[std::size_t(th)] = t.median;
-      std::vector<std::uint32_t> nearest;
-      t = time_runs(reps, 1, [&] { (void)edt(ball, &nearest); });
-      record("edt + nearest index", "ball" + tag, nv, th, t.median);
-      SizingParams szp;
-      t = time_runs(reps, 1, [&] { (void)control_space(cr.edges, szp); });
-      record("control space (sizing)", "phantom-canny" + tag, nv, th, t.median);
-    }
-    std::printf("\n2-thread speed-up: gaussian %.2fx (into a reused output %.2fx), edt %.2fx (squared, reused output %.2fx)\n",
-                ours_gauss[1] / ours_gauss[2], ours_gauss_reused[1] / ours_gauss_reused[2], ours_edt[1] / ours_edt[2],
-                ours_edt_reused[1] / ours_edt_reused[2]);
+    bandwidth_probe(reps);
+    // [0] 1 thread, [1] 2 threads
+    const auto gauss = time_1v2("gaussian sigma=1vox", "phantom" + tag, nv, reps, [&] { (void)gaussian_filter(ph, {1, 1, 1}); });
+    Volume<float> gout;
+    gaussian_filter(ph, {1, 1, 1}, gout);
+    // the filter alone: output volume allocated (and first-touched) once, outside the timing
+    const auto gauss_reused =
+        time_1v2("gaussian into reused output", "phantom" + tag, nv, reps, [&] { gaussian_filter(ph, {1, 1, 1}, gout); });
+    DiffusionParams dp;
+    dp.iterations = 1;
+    dp.kappa = 10;
+    const auto pm = time_1v2("diffusion PM exp /iter", "phantom" + tag, nv, reps, [&] { (void)anisotropic_diffusion(ph, dp); });
+    dp.iterations = 5;
+    const auto pm5 = time_1v2("diffusion PM exp 5 iter", "phantom" + tag, nv, reps, [&] { (void)anisotropic_diffusion(ph, dp); });
+    dp.iterations = 1;
+    dp.conductance = Conductance::quadratic;
+    time_1v2("diffusion PM quad /iter", "phantom" + tag, nv, reps, [&] { (void)anisotropic_diffusion(ph, dp); });
+    dp.conductance = Conductance::exponential;
+    dp.scheme = DiffusionScheme::curvature;
+    time_1v2("diffusion curvature /iter", "phantom" + tag, nv, reps, [&] { (void)anisotropic_diffusion(ph, dp); });
+    CannyResult cr;
+    time_1v2("canny", "phantom" + tag, nv, reps, [&] { cr = canny_3d(ph, {1.0, 8, 20}); });
+    SusanParams sp;
+    sp.radius_mm = 3;
+    time_1v2("susan r=3", "phantom" + tag, nv, reps, [&] { (void)susan_3d(ph, sp); });
+    const auto edt_t = time_1v2("edt", "ball" + tag, nv, reps, [&] { (void)edt(ball); });
+    time_1v2("edt squared", "ball" + tag, nv, reps, [&] { (void)edt_squared(ball); });
+    Volume<double> d2;
+    edt_squared(ball, d2);
+    // the transform alone: output allocated (and first-touched) once, outside the timing
+    const auto edt_reused = time_1v2("edt squared, reused output", "ball" + tag, nv, reps, [&] { edt_squared(ball, d2); });
+    std::vector<std::uint32_t> nearest;
+    time_1v2("edt + nearest index", "ball" + tag, nv, reps, [&] { (void)edt(ball, &nearest); });
+    SizingParams szp;
+    if (cr.edges.data.empty()) cr = canny_3d(ph, {1.0, 8, 20});
+    time_1v2("control space (sizing)", "phantom-canny" + tag, nv, reps, [&] { (void)control_space(cr.edges, szp); });
+    std::printf("\n2-thread speed-up (public calls): gaussian %.2fx, diffusion PM %.2fx per iteration (1 iteration; "
+                "%.2fx over 5), edt %.2fx\n  reused outputs: gaussian %.2fx, edt squared %.2fx\n",
+                gauss.first / gauss.second, pm.first / pm.second, pm5.first / pm5.second, edt_t.first / edt_t.second,
+                gauss_reused.first / gauss_reused.second, edt_reused.first / edt_reused.second);
+    std::vector<double> ours_gauss{0, gauss.first, gauss.second}, ours_edt{0, edt_t.first, edt_t.second};
 
     if (scipy) {
       namespace fs = std::filesystem;
@@ -214,20 +266,16 @@ int main(int argc, char** argv) {
       const Volume<float> ct = convert_volume<float>(read_inv3(cpath));
       const std::string in = "Cranium" + std::to_string(ct.nx()) + "x" + std::to_string(ct.ny()) + "x" + std::to_string(ct.nz());
       const std::vector<TissueWindow> w = tissue_presets("bone,soft");
-      SusanParams sp;
-      sp.radius_mm = 3;
-      sp.t = 400;
-      for (int th : {1, 2}) {
-        omp_set_num_threads(th);
-        CannyResult e;
-        Timing te = time_runs(reps, 1, [&] { e = tissue_edges(ct, w); });
-        Timing tc = time_runs(reps, 1, [&] { (void)susan_3d(ct, sp); });
-        Timing ts = time_runs(reps, 1, [&] { (void)control_space(e.edges, SizingParams{}); });
-        record("cranium edges bone+soft", in, (long long)ct.num_voxels(), th, te.median);
-        record("cranium corners", in, (long long)ct.num_voxels(), th, tc.median);
-        record("cranium control space", in, (long long)ct.num_voxels(), th, ts.median);
-        record("cranium edges+corners+sizing", in, (long long)ct.num_voxels(), th, te.median + tc.median + ts.median);
-      }
+      SusanParams csp;
+      csp.radius_mm = 3;
+      csp.t = 400;
+      CannyResult e = tissue_edges(ct, w);
+      const long long cn = (long long)ct.num_voxels();
+      const auto te = time_1v2("cranium edges bone+soft", in, cn, reps, [&] { e = tissue_edges(ct, w); });
+      const auto tc = time_1v2("cranium corners", in, cn, reps, [&] { (void)susan_3d(ct, csp); });
+      const auto ts = time_1v2("cranium control space", in, cn, reps, [&] { (void)control_space(e.edges, SizingParams{}); });
+      record("cranium edges+corners+sizing", in, cn, 1, te.first + tc.first + ts.first);
+      record("cranium edges+corners+sizing", in, cn, 2, te.second + tc.second + ts.second);
     }
     std::printf("\nload average at end: %s\n\n", shell_line("cut -d' ' -f1-3 /proc/loadavg").c_str());
     print_csv_header();
