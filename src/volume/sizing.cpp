@@ -58,74 +58,85 @@ struct EdgePoint {
   double x, y, z, lfs;  // mm (grid frame), packed: one cache line fetch per relaxation
 };
 
+// Value and source of one voxel side by side: a relaxation reads both, so one cache line
+// serves 8 voxels instead of two arrays (double h + u32 source) serving 8 and 16. h is
+// stored in float, the output type; candidates are evaluated and compared in double, and
+// float rounding (< 2^-24 h) is far below the propagation tolerance (1e-3 s_min).
+struct Cell {
+  float h;
+  std::uint32_t src;
+};
+
 struct Propagator {
   std::int64_t nx, ny, nz;
   double sx, sy, sz, K;
   const EdgePoint* ep;
-  double* H;
-  std::uint32_t* src;
+  Cell* C;
   std::uint64_t pushes = 0;
 
-  // Offers the source of voxel q (at i, j, k) to neighbour p (at pi, pj, pk); queues p on
-  // improvement.
+  // Offers the source e of voxel q (at i, j, k) to neighbour p (at pi, pj, pk); queues p
+  // on improvement.
   template <class Push>
   inline void offer(std::uint32_t e, const EdgePoint& S, std::size_t p, std::int64_t pi, std::int64_t pj,
-                    std::int64_t pk, double hq, double tol, Push&& push) {
+                    std::int64_t pk, float hq, double tol, Push&& push) {
     // Only "downstream" neighbours (h(P) > h(Q)) are offered Q's source: for the others
     // h(P) <= h(Q) <= h(Q) + K |PQ| holds already, so the fixed point (and the bound) is
     // unchanged. Cranium: user time of `vseg sizing --mask` 8.6 s -> 6.1 s, same field.
-    if (H[p] <= hq || src[p] == e) return;
+    const Cell cp = C[p];
+    if (cp.h <= hq || cp.src == e) return;
     // Reject without a square root: K d + lfs < H - tol  <=>  K^2 d^2 < (H - tol - lfs)^2.
-    const double room = H[p] - tol - S.lfs;
+    const double room = double(cp.h) - tol - S.lfs;
     if (!(room > 0)) return;
     const double dx = S.x - double(pi) * sx, dy = S.y - double(pj) * sy, dz = S.z - double(pk) * sz;
     const double d2 = dx * dx + dy * dy + dz * dz;
     if (K * K * d2 >= room * room) return;
     const double v = K * std::sqrt(d2) + S.lfs;
-    if (v < H[p] - tol) {
-      H[p] = v;
-      src[p] = e;
-      push(p, v);
+    if (v < double(cp.h) - tol) {
+      const float hv = float(v);
+      C[p] = {hv, e};
+      push(p, hv);
     }
   }
 
   void run(double w, double tol) {
     std::vector<std::vector<std::uint32_t>> buckets;
-    auto bucket_of = [&](double h) { return std::size_t(h / w); };
+    // The bucket of a stored (float) value, so that the stale-entry test below agrees.
+    auto bucket_of = [&](float h) { return std::size_t(double(h) / w); };
     const std::uint32_t unx = std::uint32_t(nx), uny = std::uint32_t(ny);
-    const std::int64_t nv = nx * ny * nz;
+    const std::int64_t nv = nx * ny * nz, slice = nx * ny;
     // Initial queue: only voxels with a 26-neighbour of another source (a voxel inside its
     // source's region has nothing to offer). Only -4% queue insertions on Cranium: most
     // voxels border another source's region.
-    std::vector<std::uint8_t> frontier(std::size_t(nv), 0);
+    VoxelVector<std::uint8_t> frontier(static_cast<std::size_t>(nv));
 #pragma omp parallel for schedule(static)
     for (std::int64_t k = 0; k < nz; ++k)
       for (std::int64_t j = 0; j < ny; ++j)
         for (std::int64_t i = 0; i < nx; ++i) {
           const std::size_t n = std::size_t(i + nx * (j + ny * k));
-          const std::uint32_t e = src[n];
-          if (e == NONE) continue;
+          const std::uint32_t e = C[n].src;
           bool f = false;
-          for (std::int64_t dk = -1; dk <= 1 && !f; ++dk)
-            for (std::int64_t dj = -1; dj <= 1 && !f; ++dj)
-              for (std::int64_t di = -1; di <= 1; ++di) {
-                const std::int64_t a = i + di, b = j + dj, c = k + dk;
-                if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
-                if (src[std::size_t(a + nx * (b + ny * c))] != e) {
-                  f = true;
-                  break;
+          if (e != NONE) {
+            for (std::int64_t dk = -1; dk <= 1 && !f; ++dk)
+              for (std::int64_t dj = -1; dj <= 1 && !f; ++dj)
+                for (std::int64_t di = -1; di <= 1; ++di) {
+                  const std::int64_t a = i + di, b = j + dj, c = k + dk;
+                  if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
+                  if (C[std::size_t(a + nx * (b + ny * c))].src != e) {
+                    f = true;
+                    break;
+                  }
                 }
-              }
+          }
           frontier[n] = f;
         }
     for (std::int64_t n = 0; n < nv; ++n) {
       if (!frontier[std::size_t(n)]) continue;
-      const std::size_t b = bucket_of(H[n]);
+      const std::size_t b = bucket_of(C[n].h);
       if (b >= buckets.size()) buckets.resize(b + 1);
       buckets[b].push_back(std::uint32_t(n));
       ++pushes;
     }
-    std::vector<std::uint8_t>().swap(frontier);
+    VoxelVector<std::uint8_t>().swap(frontier);
     // The 26 neighbour offsets, as (di, dj, dk) and as a linear index delta.
     int od[26][3];
     std::int64_t ol[26];
@@ -141,30 +152,46 @@ struct Propagator {
             ++no;
           }
     std::size_t b = 0;
-    auto push = [&](std::size_t p, double v) {
+    auto push = [&](std::size_t p, float v) {
       const std::size_t nb = std::max(bucket_of(v), b);
       if (nb >= buckets.size()) buckets.resize(nb + 1);
       buckets[nb].push_back(std::uint32_t(p));
       ++pushes;
+    };
+    // Software prefetch of the 3x3 rows of cells around a voxel popped PREFETCH entries
+    // later: bucket order is scattered in space, so every pop would otherwise wait for up to
+    // 9 cache misses in turn (Cranium control space: see bench_volume).
+    constexpr std::size_t PREFETCH = 8;
+    auto prefetch_around = [&](std::uint32_t q) {
+      for (std::int64_t dk = -slice; dk <= slice; dk += slice)
+        for (std::int64_t dj = -nx; dj <= nx; dj += nx) {
+          const std::int64_t c = std::clamp<std::int64_t>(std::int64_t(q) + dk + dj, 1, nv - 2);
+          __builtin_prefetch(C + c - 1);
+          __builtin_prefetch(C + c + 1);
+        }
     };
     std::vector<std::uint32_t> cur;
     for (b = 0; b < buckets.size(); ++b) {
       while (!buckets[b].empty()) {
         cur.swap(buckets[b]);
         buckets[b].clear();
-        for (std::uint32_t q : cur) {
-          if (bucket_of(H[q]) != b) continue;  // improved since it was queued here: stale entry
-          const std::uint32_t e = src[q];
+        const std::size_t ncur = cur.size();
+        for (std::size_t t = 0; t < ncur; ++t) {
+          if (t + PREFETCH < ncur) prefetch_around(cur[t + PREFETCH]);
+          const std::uint32_t q = cur[t];
+          const Cell cq = C[q];
+          if (bucket_of(cq.h) != b) continue;  // improved since it was queued here: stale entry
+          const std::uint32_t e = cq.src;
           const EdgePoint S = ep[e];
-          const double hq = H[q];
+          const float hq = cq.h;
           const std::uint32_t row = q / unx;
           const std::int64_t qi = q - row * unx, qj = row % uny, qk = row / uny;
           if (qi > 0 && qj > 0 && qk > 0 && qi + 1 < nx && qj + 1 < ny && qk + 1 < nz) {
-            for (int t = 0; t < 26; ++t)
-              offer(e, S, std::size_t(std::int64_t(q) + ol[t]), qi + od[t][0], qj + od[t][1], qk + od[t][2], hq, tol, push);
+            for (int o = 0; o < 26; ++o)
+              offer(e, S, std::size_t(std::int64_t(q) + ol[o]), qi + od[o][0], qj + od[o][1], qk + od[o][2], hq, tol, push);
           } else {
-            for (int t = 0; t < 26; ++t) {
-              const std::int64_t i = qi + od[t][0], j = qj + od[t][1], k = qk + od[t][2];
+            for (int o = 0; o < 26; ++o) {
+              const std::int64_t i = qi + od[o][0], j = qj + od[o][1], k = qk + od[o][2];
               if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
               offer(e, S, std::size_t(i + nx * (j + ny * k)), i, j, k, hq, tol, push);
             }
@@ -191,43 +218,44 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
   const std::size_t nv = g.num_voxels(), ne = edge_voxels.size();
   const std::int64_t nx = g.nx(), ny = g.ny();
   std::vector<EdgePoint> ep(ne);
-  std::vector<double> H(nv, std::numeric_limits<double>::infinity());
-  std::vector<std::uint32_t> src(nv, NONE);
+  const std::int64_t nz = g.nz();
+  VoxelVector<Cell> C(nv);  // written in full below, in parallel
+#pragma omp parallel for schedule(static)
+  for (std::int64_t n = 0; n < std::int64_t(nv); ++n) C[std::size_t(n)] = {std::numeric_limits<float>::infinity(), NONE};
   for (std::size_t e = 0; e < ne; ++e) {
     const std::int64_t n = edge_voxels[e];
     if (std::size_t(n) >= nv) throw Error("sizing_field: edge voxel index " + std::to_string(n) + " outside the volume");
     ep[e] = {double(n % nx) * g.spacing.x, double((n / nx) % ny) * g.spacing.y, double(n / (nx * ny)) * g.spacing.z,
              double(lfs[e])};
-    if (ep[e].lfs < H[std::size_t(n)]) {  // duplicates: keep the smaller lfs
-      H[std::size_t(n)] = ep[e].lfs;
-      src[std::size_t(n)] = std::uint32_t(e);
-    }
+    if (lfs[e] < C[std::size_t(n)].h) C[std::size_t(n)] = {lfs[e], std::uint32_t(e)};  // duplicates: keep the smaller lfs
   }
   if (nearest_edge) {
     if (nearest_edge->size() != nv)
       throw Error("sizing_field: nearest-edge map has " + std::to_string(nearest_edge->size()) + " voxels, expected " +
                   std::to_string(nv));
-    // Edge number of each edge voxel (the one kept above), then seed every voxel with the
-    // edge number of its nearest edge voxel.
-    std::vector<std::uint32_t> edge_id(nv, NONE);
-    for (std::size_t n = 0; n < nv; ++n)
-      if (src[n] != NONE) edge_id[n] = src[n];
-    const std::int64_t nz = g.nz();
+    // Seed every non-edge voxel with the edge number of its nearest edge voxel (the one
+    // kept above for that voxel; edge voxels are final: their source is themselves). The
+    // edge numbers are read before any voxel is seeded: `seed` holds them, so no voxel reads
+    // a cell that another thread writes.
+    VoxelVector<std::uint32_t> seed(nv);
+#pragma omp parallel for schedule(static)
+    for (std::int64_t n = 0; n < std::int64_t(nv); ++n) {
+      const std::uint32_t f = (*nearest_edge)[std::size_t(n)];
+      seed[std::size_t(n)] = C[std::size_t(n)].src != NONE || f == NONE || f >= nv ? NONE : C[f].src;
+    }
 #pragma omp parallel for schedule(static)
     for (std::int64_t k = 0; k < nz; ++k)
       for (std::int64_t j = 0; j < ny; ++j)
         for (std::int64_t i = 0; i < nx; ++i) {
           const std::size_t n = std::size_t(i + nx * (j + ny * k));
-          const std::uint32_t f = (*nearest_edge)[n];
-          if (f == NONE || f >= nv || edge_id[f] == NONE || src[n] != NONE) continue;
-          const std::uint32_t e = edge_id[f];
+          const std::uint32_t e = seed[n];
+          if (e == NONE) continue;
           const double dx = ep[e].x - double(i) * g.spacing.x, dy = ep[e].y - double(j) * g.spacing.y,
                        dz = ep[e].z - double(k) * g.spacing.z;
-          H[n] = K * std::sqrt(dx * dx + dy * dy + dz * dz) + ep[e].lfs;
-          src[n] = e;
+          C[n] = {float(K * std::sqrt(dx * dx + dy * dy + dz * dz) + ep[e].lfs), e};
         }
   }
-  Propagator P{nx, ny, g.nz(), g.spacing.x, g.spacing.y, g.spacing.z, K, ep.data(), H.data(), src.data()};
+  Propagator P{nx, ny, nz, g.spacing.x, g.spacing.y, g.spacing.z, K, ep.data(), C.data()};
   const double hmin = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
   // Improvements below tol = 1e-3 * (smallest spacing) are not propagated: near-ties between
   // many edge points (a flat edge sheet with equal lfs) otherwise re-queue voxels for gains
@@ -235,8 +263,9 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
   // i.e. 1e-3 d(S*, P) / s_min.
   if (ne > 0) P.run(std::max(K, 0.05) * hmin * 0.5, 1e-3 * hmin);
 
-  Volume<float> h(g);
-  for (std::size_t n = 0; n < nv; ++n) h.data[n] = float(H[n]);
+  Volume<float> h(g, uninitialized);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t n = 0; n < std::int64_t(nv); ++n) h.data[std::size_t(n)] = C[std::size_t(n)].h;
   if (stats) {
     stats->pushes = P.pushes;
     stats->rho = chamfer26_ratio(g.spacing);

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <new>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -82,14 +83,21 @@ struct Grid {
 void validate_grid(const Grid& g, const std::string& what,
                    std::size_t max_voxels = std::size_t(1) << 34);
 
-// Allocator of voxel storage: std::allocator, except that value-less construction
-// (vector(n), resize(n)) default-initialises, i.e. leaves arithmetic voxels unwritten. A
-// kernel that writes every voxel of its output can then allocate it without a serial zero
-// pass and touch its pages first inside its own parallel loop: a serial zero fill of a
-// 256^3 float output cost 35 ms, of the same order as a 2-thread Gaussian (bench_volume).
-// Construction with a value (vector(n, v), assign, insert, copies) is unchanged.
+// Allocator of voxel storage: std::allocator, except that
+//  - value-less construction (vector(n), resize(n)) default-initialises, i.e. leaves
+//    arithmetic voxels unwritten. A kernel that writes every voxel of its output can then
+//    allocate it without a serial zero pass and touch its pages first inside its own parallel
+//    loop: a serial zero fill of a 256^3 float output cost 35 ms, of the same order as a
+//    2-thread Gaussian (bench_volume). Construction with a value (vector(n, v), assign,
+//    insert, copies) is unchanged;
+//  - blocks of >= 4 MiB are aligned to 2 MiB and marked for transparent huge pages (Linux
+//    madvise), so a fresh volume is faulted in 2 MiB instead of 4 KiB pages (first touch of
+//    64 MiB: see "probe: new 64 MiB" in bench_volume).
+void* allocate_voxels(std::size_t bytes);
+void deallocate_voxels(void* p, std::size_t bytes) noexcept;
+
 template <class T>
-struct VoxelAllocator : std::allocator<T> {
+struct VoxelAllocator {
   using value_type = T;
   template <class U>
   struct rebind {
@@ -98,6 +106,11 @@ struct VoxelAllocator : std::allocator<T> {
   VoxelAllocator() noexcept = default;
   template <class U>
   VoxelAllocator(const VoxelAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) {
+    if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+    return static_cast<T*>(allocate_voxels(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept { deallocate_voxels(p, n * sizeof(T)); }
   template <class U>
   void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
     ::new (static_cast<void*>(p)) U;
@@ -105,6 +118,10 @@ struct VoxelAllocator : std::allocator<T> {
   template <class U, class... A>
   void construct(U* p, A&&... a) {
     ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+  template <class U>
+  bool operator==(const VoxelAllocator<U>&) const noexcept {
+    return true;
   }
 };
 
