@@ -96,7 +96,7 @@ void record(const std::string& phase, const std::string& input, long long n, int
 // both medians and returns them as {t1, t2}.
 std::pair<double, double> time_1v2(const std::string& phase, const std::string& input, long long n, int reps,
                                    const std::function<void()>& fn) {
-  if (!g_only.empty() && phase.find(g_only) == std::string::npos) return {NAN, NAN};
+  if (!g_only.empty() && phase.find(g_only) == std::string::npos && phase.rfind("probe: compute", 0) != 0) return {NAN, NAN};
   std::vector<double> s[2];
   for (int th : {1, 2}) {
     omp_set_num_threads(th);
@@ -119,6 +119,24 @@ std::pair<double, double> time_1v2(const std::string& phase, const std::string& 
 // Memory bandwidth probe, 1 vs 2 threads: a copy between two pre-touched 64 MiB buffers
 // (the streaming limit of a filter pass) and the first-touch fill of a new 64 MiB buffer
 // (page faults: the cost of a fresh output volume).
+// Compute probe, 1 vs 2 threads: independent arithmetic per thread, no memory traffic, so
+// its speed-up is 2.00x on two free cores; below that, another process shares the cores.
+double compute_probe(int reps, const char* when) {
+  volatile double sink = 0;
+  auto work = [&] {
+    double acc = 0;
+#pragma omp parallel for schedule(static) reduction(+ : acc)
+    for (int t = 0; t < 64; ++t) {
+      double x = 1.0 + t * 1e-9;
+      for (int r = 0; r < 200000; ++r) x = x * 0.9999999 + 1e-9;
+      acc += x;
+    }
+    sink = sink + acc;
+  };
+  const auto [a, b] = time_1v2(std::string("probe: compute, ") + when, "alu", 64, reps, work);
+  return a / b;
+}
+
 void bandwidth_probe(int reps) {
   const std::int64_t n = std::int64_t(1) << 24;  // floats
   std::vector<float> a(std::size_t(n), 1.f), b(std::size_t(n), 0.f);
@@ -198,6 +216,7 @@ int main(int argc, char** argv) {
     const Volume<std::uint8_t> ball = make_ball_features(n);
     const long long nv = (long long)ph.num_voxels();
 
+    const double cpu_start = compute_probe(reps, "start");
     bandwidth_probe(reps);
     // [0] 1 thread, [1] 2 threads
     const auto gauss = time_1v2("gaussian sigma=1vox", "phantom" + tag, nv, reps, [&] { (void)gaussian_filter(ph, {1, 1, 1}); });
@@ -277,6 +296,8 @@ int main(int argc, char** argv) {
       record("cranium edges+corners+sizing", in, cn, 1, te.first + tc.first + ts.first);
       record("cranium edges+corners+sizing", in, cn, 2, te.second + tc.second + ts.second);
     }
+    const double cpu_end = compute_probe(reps, "end");
+    std::printf("\ncompute probe speed-up (2.00x = two free cores): %.2fx at start, %.2fx at end\n", cpu_start, cpu_end);
     std::printf("\nload average at end: %s\n\n", shell_line("cut -d' ' -f1-3 /proc/loadavg").c_str());
     print_csv_header();
     for (const Row& r : g_rows) CsvRow("bench_volume", r.phase, r.input, r.n, r.threads, 1).print(r.seconds);
