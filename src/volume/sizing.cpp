@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "core/report.hpp"
 #include "volume/edt.hpp"
@@ -98,24 +99,58 @@ struct Propagator {
     }
   }
 
-  void run(double w, double tol) {
+  // One slab of z-slices [z0, z1) with its own bucket queue, and an outbox of the
+  // insertions it makes into other slabs (delivered between phases).
+  struct Slab {
+    std::int64_t z0 = 0, z1 = 0;
     std::vector<std::vector<std::uint32_t>> buckets;
+    std::vector<std::uint32_t> cur;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> outbox;  // (voxel, bucket)
+    std::uint64_t pushes = 0;
+    void add(std::size_t bucket, std::uint32_t p) {
+      if (bucket >= buckets.size()) buckets.resize(bucket + 1);
+      buckets[bucket].push_back(p);
+      ++pushes;
+    }
+    bool has(std::size_t bucket) const { return bucket < buckets.size() && !buckets[bucket].empty(); }
+  };
+
+  // Slab-parallel form of the queue: the volume is cut into NS slabs of >= 2 slices along z,
+  // NS a function of nz only. Bucket b is drained in rounds of two phases, the even slabs
+  // then the odd ones; within a phase every slab drains its own bucket b sequentially, in
+  // index order. A pop in slab s writes cells of slabs s-1, s, s+1 only, and with slabs of
+  // >= 2 slices the cells read or written by two slabs of the same parity are disjoint, so
+  // the slabs of a phase run concurrently and the result is the same for any number of
+  // threads. Insertions into another slab go to the writer's outbox and are delivered, in
+  // slab order, after the phase. The fixed point at the end is the one of the sequential
+  // queue (every improved voxel is popped and offers its final source), hence the same
+  // error bound.
+  void run(double w, double tol) {
     // The bucket of a stored (float) value, so that the stale-entry test below agrees.
     auto bucket_of = [&](float h) { return std::size_t(double(h) / w); };
     const std::uint32_t unx = std::uint32_t(nx), uny = std::uint32_t(ny);
     const std::int64_t nv = nx * ny * nz, slice = nx * ny;
+    const std::int64_t NS = std::max<std::int64_t>(1, std::min<std::int64_t>(16, nz / 2));
+    std::vector<Slab> slabs(static_cast<std::size_t>(NS));
+    std::vector<std::uint8_t> slab_of_z(static_cast<std::size_t>(nz));
+    for (std::int64_t s = 0; s < NS; ++s) {
+      slabs[std::size_t(s)].z0 = nz * s / NS;
+      slabs[std::size_t(s)].z1 = nz * (s + 1) / NS;
+      for (std::int64_t z = slabs[std::size_t(s)].z0; z < slabs[std::size_t(s)].z1; ++z) slab_of_z[std::size_t(z)] = std::uint8_t(s);
+    }
     // Initial queue: only voxels with a 26-neighbour of another source (a voxel inside its
     // source's region has nothing to offer). Only -4% queue insertions on Cranium: most
     // voxels border another source's region.
-    VoxelVector<std::uint8_t> frontier(static_cast<std::size_t>(nv));
-#pragma omp parallel for schedule(static)
-    for (std::int64_t k = 0; k < nz; ++k)
-      for (std::int64_t j = 0; j < ny; ++j)
-        for (std::int64_t i = 0; i < nx; ++i) {
-          const std::size_t n = std::size_t(i + nx * (j + ny * k));
-          const std::uint32_t e = C[n].src;
-          bool f = false;
-          if (e != NONE) {
+#pragma omp parallel for schedule(dynamic, 1)
+    for (std::int64_t s = 0; s < NS; ++s) {
+      Slab& S = slabs[std::size_t(s)];
+      for (std::int64_t k = S.z0; k < S.z1; ++k)
+        for (std::int64_t j = 0; j < ny; ++j)
+          for (std::int64_t i = 0; i < nx; ++i) {
+            const std::size_t n = std::size_t(i + nx * (j + ny * k));
+            const std::uint32_t e = C[n].src;
+            if (e == NONE) continue;
+            bool f = false;
             for (std::int64_t dk = -1; dk <= 1 && !f; ++dk)
               for (std::int64_t dj = -1; dj <= 1 && !f; ++dj)
                 for (std::int64_t di = -1; di <= 1; ++di) {
@@ -126,17 +161,9 @@ struct Propagator {
                     break;
                   }
                 }
+            if (f) S.add(bucket_of(C[n].h), std::uint32_t(n));
           }
-          frontier[n] = f;
-        }
-    for (std::int64_t n = 0; n < nv; ++n) {
-      if (!frontier[std::size_t(n)]) continue;
-      const std::size_t b = bucket_of(C[n].h);
-      if (b >= buckets.size()) buckets.resize(b + 1);
-      buckets[b].push_back(std::uint32_t(n));
-      ++pushes;
     }
-    VoxelVector<std::uint8_t>().swap(frontier);
     // The 26 neighbour offsets, as (di, dj, dk) and as a linear index delta.
     int od[26][3];
     std::int64_t ol[26];
@@ -151,16 +178,8 @@ struct Propagator {
             ol[no] = di + nx * (dj + ny * dk);
             ++no;
           }
-    std::size_t b = 0;
-    auto push = [&](std::size_t p, float v) {
-      const std::size_t nb = std::max(bucket_of(v), b);
-      if (nb >= buckets.size()) buckets.resize(nb + 1);
-      buckets[nb].push_back(std::uint32_t(p));
-      ++pushes;
-    };
     // Software prefetch of the 3x3 rows of cells around a voxel popped PREFETCH entries
-    // later: bucket order is scattered in space, so every pop would otherwise wait for up to
-    // 9 cache misses in turn (Cranium control space: see bench_volume).
+    // later (bucket order is scattered in space).
     constexpr std::size_t PREFETCH = 8;
     auto prefetch_around = [&](std::uint32_t q) {
       for (std::int64_t dk = -slice; dk <= slice; dk += slice)
@@ -170,41 +189,73 @@ struct Propagator {
           __builtin_prefetch(C + c + 1);
         }
     };
-    std::vector<std::uint32_t> cur;
-    for (b = 0; b < buckets.size(); ++b) {
-      while (!buckets[b].empty()) {
-        cur.swap(buckets[b]);
-        buckets[b].clear();
+    // Drains bucket b of slab s (re-insertions into b of the same slab included).
+    auto drain = [&](Slab& S, std::size_t b, std::int64_t s) {
+      auto push = [&](std::size_t p, float v) {
+        const std::size_t nb = std::max(bucket_of(v), b);
+        const std::int64_t ps = slab_of_z[p / std::size_t(slice)];
+        if (ps == s)
+          S.add(nb, std::uint32_t(p));
+        else
+          S.outbox.emplace_back(std::uint32_t(p), std::uint32_t(nb));
+      };
+      while (S.has(b)) {
+        S.cur.swap(S.buckets[b]);
+        S.buckets[b].clear();
         // A bucket is processed in index order: neighbouring pops then touch neighbouring
         // cells, most of them still in cache (Cranium, `vseg sizing --mask`, 1 thread:
         // eq. 4.5 3.6 s -> 3.1 s; with the wider buckets below 2.7 s).
-        std::sort(cur.begin(), cur.end());
-        const std::size_t ncur = cur.size();
+        std::sort(S.cur.begin(), S.cur.end());
+        const std::size_t ncur = S.cur.size();
         for (std::size_t t = 0; t < ncur; ++t) {
-          if (t + PREFETCH < ncur) prefetch_around(cur[t + PREFETCH]);
-          const std::uint32_t q = cur[t];
+          if (t + PREFETCH < ncur) prefetch_around(S.cur[t + PREFETCH]);
+          const std::uint32_t q = S.cur[t];
           const Cell cq = C[q];
           if (bucket_of(cq.h) != b) continue;  // improved since it was queued here: stale entry
           const std::uint32_t e = cq.src;
-          const EdgePoint S = ep[e];
+          const EdgePoint E = ep[e];
           const float hq = cq.h;
           const std::uint32_t row = q / unx;
           const std::int64_t qi = q - row * unx, qj = row % uny, qk = row / uny;
           if (qi > 0 && qj > 0 && qk > 0 && qi + 1 < nx && qj + 1 < ny && qk + 1 < nz) {
             for (int o = 0; o < 26; ++o)
-              offer(e, S, std::size_t(std::int64_t(q) + ol[o]), qi + od[o][0], qj + od[o][1], qk + od[o][2], hq, tol, push);
+              offer(e, E, std::size_t(std::int64_t(q) + ol[o]), qi + od[o][0], qj + od[o][1], qk + od[o][2], hq, tol, push);
           } else {
             for (int o = 0; o < 26; ++o) {
               const std::int64_t i = qi + od[o][0], j = qj + od[o][1], k = qk + od[o][2];
               if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
-              offer(e, S, std::size_t(i + nx * (j + ny * k)), i, j, k, hq, tol, push);
+              offer(e, E, std::size_t(i + nx * (j + ny * k)), i, j, k, hq, tol, push);
             }
           }
         }
-        cur.clear();
+        S.cur.clear();
       }
-      std::vector<std::uint32_t>().swap(buckets[b]);
+    };
+    auto deliver = [&] {
+      for (Slab& S : slabs) {
+        for (const auto& [p, nb] : S.outbox) slabs[slab_of_z[p / std::size_t(slice)]].add(nb, p);
+        S.outbox.clear();
+      }
+    };
+    std::size_t nbuckets = 0;
+    for (const Slab& S : slabs) nbuckets = std::max(nbuckets, S.buckets.size());
+    for (std::size_t b = 0; b < nbuckets; ++b) {
+      while (true) {
+        bool any = false;
+        for (const Slab& S : slabs) any = any || S.has(b);
+        if (!any) break;
+        for (int parity = 0; parity < 2; ++parity) {
+#pragma omp parallel for schedule(dynamic, 1)
+          for (std::int64_t s = parity; s < NS; s += 2) drain(slabs[std::size_t(s)], b, s);
+          deliver();
+        }
+      }
+      for (Slab& S : slabs) {
+        if (b < S.buckets.size()) std::vector<std::uint32_t>().swap(S.buckets[b]);
+        nbuckets = std::max(nbuckets, S.buckets.size());
+      }
     }
+    for (const Slab& S : slabs) pushes += S.pushes;
   }
 };
 

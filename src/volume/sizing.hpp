@@ -35,8 +35,8 @@ struct SizingStats {
 // Eq. 4.5 on the grid of `g`: edge_voxels #E linear indices, lfs #E values (mm), K >= 0.
 // nearest_edge (optional, #voxels): the nearest edge voxel of every voxel (edt.hpp); it seeds
 // every voxel with that candidate, so h(P) <= K D(P) + lfs(F(P)) holds exactly and fewer
-// insertions are needed. Voxels get +inf when there are no edges. Sequential, so deterministic and
-// thread-count independent.
+// insertions are needed. Voxels get +inf when there are no edges. Slab-parallel over a fixed
+// decomposition (sizing.cpp), so deterministic and independent of the number of threads.
 Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
                                 const std::vector<float>& lfs, double K, SizingStats* stats = nullptr,
                                 const std::vector<std::uint32_t>* nearest_edge = nullptr);
