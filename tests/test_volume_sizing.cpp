@@ -237,3 +237,41 @@ TEST_CASE("control_space: 1 thread and 2 threads give identical output") {
   CHECK(a.lfs == b.lfs);
   CHECK(a.h.data == b.h.data);
 }
+
+TEST_CASE("sizing_field_eq45: slab-parallel queue gives identical output on 1 and 2 threads, within the bound") {
+  // nz = 31: 15 slabs of 2-3 slices, so the sources cross many slab borders; nz = 1 and 3:
+  // a single slab.
+  for (std::int64_t nz : {31, 3, 1}) {
+    const unsigned seed = 11;
+    CAPTURE(seed);
+    CAPTURE(nz);
+    Grid g;
+    g.dims = {25, 19, nz};
+    g.spacing = {0.5, 0.75, 1.25};
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<std::uint32_t> pick(0, std::uint32_t(g.num_voxels() - 1));
+    std::uniform_real_distribution<float> ul(0.5f, 8.f);
+    std::vector<std::uint32_t> ev;
+    std::vector<float> lfs;
+    for (int e = 0; e < 50; ++e) {
+      ev.push_back(pick(rng));
+      lfs.push_back(ul(rng));
+    }
+    const double K = 0.5;
+    SizingStats s1, s2;
+    omp_set_num_threads(1);
+    const Volume<float> a = sizing_field_eq45(g, ev, lfs, K, &s1);
+    omp_set_num_threads(2);
+    const Volume<float> b = sizing_field_eq45(g, ev, lfs, K, &s2);
+    CHECK(a.data == b.data);
+    CHECK(s1.pushes == s2.pushes);
+    std::vector<double> dstar;
+    const std::vector<double> ref = sizing_brute(g, ev, lfs, K, &dstar);
+    std::size_t out_of_bound = 0;
+    for (std::size_t n = 0; n < ref.size(); ++n) {
+      const double tol = 1e-5 * (1 + ref[n]);
+      out_of_bound += !(a.data[n] >= ref[n] - tol && a.data[n] <= ref[n] + (s1.rho - 1) * K * dstar[n] + tol);
+    }
+    CHECK(out_of_bound == 0);
+  }
+}
