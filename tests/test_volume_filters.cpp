@@ -83,6 +83,24 @@ TEST_CASE("gaussian_filter: equals the direct 3-D sum with anisotropic spacing a
   CHECK(fast.same_geometry(v));
 }
 
+TEST_CASE("gaussian_filter: several row blocks (ny = 70, a partial last block) equal the direct sum, 1 and 2 threads") {
+  const unsigned seed = 12;
+  CAPTURE(seed);
+  Volume<float> v = random_volume(11, 70, 9, {0.5, 0.4, 1.25}, seed);
+  const Vec3 sigma{0.6, 1.1, 1.4};  // voxels 1.2, 2.75, 1.12: y radius 11 reaches across blocks
+  const Volume<float> slow = gaussian_brute(v, sigma);
+  Volume<float> fast[2];
+  for (int th : {1, 2}) {
+    omp_set_num_threads(th);
+    fast[th - 1] = gaussian_filter(v, sigma);
+  }
+  CHECK(fast[0].data == fast[1].data);
+  double maxerr = 0;
+  for (std::size_t n = 0; n < v.data.size(); ++n)
+    maxerr = std::max(maxerr, double(std::abs(fast[0].data[n] - slow.data[n])));
+  CHECK(maxerr < 2e-6);
+}
+
 TEST_CASE("gaussian_filter: constant stays constant, impulse gives the normalised sampled kernel") {
   Volume<float> c(10, 11, 12, 3.5f);
   c.spacing = {0.5, 1.0, 2.0};
