@@ -511,6 +511,69 @@ TEST_CASE("triangulation: batch insertion gives the same tet set as bulk constru
   }
 }
 
+TEST_CASE("canonicalize: a valid triangulation whose arrays depend only on the tet set") {
+  const Points p = random_points(3000, 41);
+  Triangulation a(p);
+  Triangulation b(p);
+  // Another slot history, same vertex ids: remove and re-insert 50 vertices in place.
+  std::vector<VertexId> ids;
+  std::vector<double> same;
+  for (VertexId v = 0; v < 3000; v += 60) {
+    ids.push_back(v);
+    for (int c = 0; c < 3; ++c) same.push_back(b.point(v)[c]);
+  }
+  b.relocate(ids, same, RelocateMethod::Local);
+  const auto set_before = tet_set(a);
+  CHECK(a.tet_v != b.tet_v);  // different histories, different slot numbering
+  a.canonicalize();
+  b.canonicalize();
+  require_valid(a, false);
+  CHECK(tet_set(a) == set_before);
+  CHECK(a.tet_v == b.tet_v);
+  CHECK(a.tet_adj == b.tet_adj);
+  CHECK(a.num_slots() == a.num_tets() + a.num_ghost_tets());  // free slots dropped
+  for (TetId t = 0; t < a.num_slots(); ++t) {  // the canonical rotation, sorted
+    const VertexId* v = &a.tet_v[4 * t];
+    CHECK_MESSAGE(v[0] > v[1], t);
+    if (a.is_ghost(t)) {
+      CHECK(v[0] > v[2]);
+    } else {
+      CHECK(v[1] > std::max(v[2], v[3]));
+    }
+    if (t > 0) CHECK(!std::lexicographical_compare(v, v + 4, v - 4, v));
+  }
+  const auto copy = a.tet_v;
+  a.canonicalize();
+  CHECK(a.tet_v == copy);  // idempotent
+}
+
+TEST_CASE("triangulation: 2-thread construction gives the 1-thread arrays in reproducible mode") {
+  // 70k points: the last two BRIO rounds (17k, 35k points) are inserted in parallel.
+  for (int family = 0; family < 2; ++family) {
+    CAPTURE(family);
+    const Points p = family == 0 ? random_points(70000, 43) : grid_points(42);  // 74,088 grid points
+    Triangulation one, two;
+    one.set_threads(1, true);
+    two.set_threads(2, true);
+    one.insert_points(p);
+    two.insert_points(p);
+    CHECK(two.times.deferred > 0);                 // some cavities met the other slab
+    CHECK(two.times.deferred < p.size() / 2);      // but most points went in parallel
+    require_valid(two, false);
+    CHECK(one.tet_v == two.tet_v);
+    CHECK(one.tet_adj == two.tet_adj);
+    CHECK(one.vertex_tet == two.vertex_tet);
+    // A further batch into the parallel-built triangulation, also in parallel.
+    Points more = random_points(40000, 44);
+    if (family == 1)
+      for (std::size_t i = 0; i < more.size(); ++i) more.x[i] = more.x[i] * 41, more.y[i] *= 41, more.z[i] *= 41;
+    one.insert_points(more);
+    two.insert_points(more);
+    require_valid(two, false);
+    CHECK(one.tet_v == two.tet_v);
+  }
+}
+
 TEST_CASE("triangulation: coordinates outside the exact range are rejected") {
   Points p = random_points(10, 61);
   p.x[3] = 1e-200;

@@ -1,6 +1,7 @@
 // Bowyer-Watson insertion of one vertex: locate_point, find_cavity, fill_cavity.
 // The layout and the conflict rule are described in triangulation.hpp and docs/tet_mesh.md.
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 
 #include "delaunay/predicates.hpp"
@@ -45,18 +46,32 @@ bool Triangulation::in_conflict(TetId t, VertexId q) const {
   return insphere_sos_zero(a, b, c, d, p, sos(tv[0]), sos(tv[1]), sos(tv[2]), sos(tv[3]), sos(q)) > 0;
 }
 
+// True iff w may modify tet t: every finite corner lies in w's slab. Sequential insertion
+// owns everything.
+bool Triangulation::owns(const Inserter& w, TetId t) const {
+  if (w.owns_all) return true;
+  const VertexId* tv = &tet_v[4 * std::size_t(t)];
+  for (int k = 0; k < 4; ++k) {
+    if (tv[k] == GHOST) continue;
+    const double c = xyz[3 * std::size_t(tv[k]) + w.axis];
+    if (!(c >= w.lo && c < w.hi)) return false;
+  }
+  return true;
+}
+
 // Visibility walk: from tet t, cross a face whose plane separates t from p (orient3d of the
 // face with p in place of the opposite corner is negative); the first face tried is random
 // (stochastic walk: no cycles). Ends in the finite tet whose closure contains p, or in the
-// ghost tet behind the first hull face that p sees strictly from outside.
-TetId Triangulation::locate_point(const double* p, TetId t) {
+// ghost tet behind the first hull face that p sees strictly from outside. In a parallel
+// round the walk gives up (NO_TET) on entering a tet that w does not own.
+TetId Triangulation::locate_point(Inserter& w, const double* p, TetId t) {
   TetId prev = NO_TET;
   std::uint64_t steps = 0;
   for (;;) {
     ++steps;
     const VertexId* tv = &tet_v[4 * std::size_t(t)];
     const double* q[4] = {point(tv[0]), point(tv[1]), point(tv[2]), point(tv[3])};
-    const std::uint32_t first = xorshift(rng_) & 3u;
+    const std::uint32_t first = xorshift(w.rng) & 3u;
     TetId next = NO_TET;
     for (std::uint32_t k = 0; k < 4; ++k) {
       const std::uint32_t f = (first + k) & 3u;
@@ -74,27 +89,35 @@ TetId Triangulation::locate_point(const double* p, TetId t) {
     if (next == NO_TET) break;
     prev = t;
     t = next;
+    if (!owns(w, t)) {  // give up (w.last_tet stays: starting the next walk from prev,
+      t = NO_TET;       // next to the other slab, doubled the deferrals on 1M points)
+      break;
+    }
     if (is_ghost(t)) break;
   }
-  times.walk_steps += steps;
+  w.walk_steps += steps;
   return t;
 }
 
 // Breadth-first search of the conflict region from `start` (which is in conflict). Fills
-// cavity_ with the tets to delete and boundary_ with one record per boundary face.
-void Triangulation::find_cavity(VertexId v, TetId start) {
-  if (stamp_base_ >= 0xfffffff0u) {  // wrap: forget all marks
+// w.cavity with the tets to delete and w.boundary with one record per boundary face.
+// Returns false, having changed nothing but stamps, when a tet in conflict is not w's.
+bool Triangulation::find_cavity(Inserter& w, VertexId v, TetId start) {
+  if (w.owns_all && w.stamp_base >= 0xfffffff0u) {  // wrap: forget all marks
     std::fill(stamp.begin(), stamp.end(), 0u);
-    stamp_base_ = 0;
+    w.stamp_base = 0;
   }
-  stamp_base_ += 2;
-  const std::uint32_t in = stamp_base_, out = stamp_base_ + 1;
-  cavity_.clear();
-  boundary_.clear();
+  w.stamp_base += w.stamp_step;
+  const std::uint32_t in = w.stamp_base, out = w.stamp_base + 1;
+  auto& cavity = w.cavity;
+  auto& boundary = w.boundary;
+  cavity.clear();
+  boundary.clear();
+  if (!owns(w, start)) return false;
   stamp[start] = in;
-  cavity_.push_back(start);
-  for (std::size_t i = 0; i < cavity_.size(); ++i) {
-    const TetId t = cavity_[i];
+  cavity.push_back(start);
+  for (std::size_t i = 0; i < cavity.size(); ++i) {
+    const TetId t = cavity[i];
     for (std::uint32_t f = 0; f < 4; ++f) {
       const FaceRef r = tet_adj[4 * std::size_t(t) + f];
       const TetId n = r >> 2;
@@ -102,8 +125,9 @@ void Triangulation::find_cavity(VertexId v, TetId start) {
       if (s == in) continue;
       if (s != out) {
         if (in_conflict(n, v)) {
+          if (!owns(w, n)) return false;
           stamp[n] = in;
-          cavity_.push_back(n);
+          cavity.push_back(n);
           continue;
         }
         stamp[n] = out;
@@ -113,10 +137,11 @@ void Triangulation::find_cavity(VertexId v, TetId start) {
       b.v[f] = v;
       b.outside = r;
       b.f = f;
-      boundary_.push_back(b);
+      boundary.push_back(b);
     }
   }
-  times.cavity_tets += cavity_.size();
+  w.cavity_tets += cavity.size();
+  return true;
 }
 
 TetId Triangulation::new_tet() {
@@ -132,31 +157,69 @@ TetId Triangulation::new_tet() {
   return t;
 }
 
+// Parallel rounds: makes sure w can take n slots without touching the shared arrays' sizes
+// (its own free list, then chunks of the round's pre-sized slot range). False when the
+// range is used up.
+bool Triangulation::reserve_slots(Inserter& w, std::size_t n) {
+  constexpr TetId kChunk = 512;
+  while (w.free.size() + (w.chunk_end - w.chunk_next) < n) {
+    auto* supply = static_cast<std::atomic<TetId>*>(w.supply);
+    const TetId c = supply->fetch_add(kChunk, std::memory_order_relaxed);
+    if (c >= w.supply_end || w.supply_end - c < kChunk) {
+      w.exhausted = true;
+      return false;
+    }
+    for (TetId t = w.chunk_next; t < w.chunk_end; ++t) {  // keep the rest
+      tet_v[4 * std::size_t(t)] = DEAD;
+      w.free.push_back(t);
+    }
+    w.chunk_next = c;
+    w.chunk_end = c + kChunk;
+  }
+  return true;
+}
+
 // One new tet per boundary face (cavity tets reused first). vertex_tet is not maintained
 // here (-8% of the insertion time); insert_ids rebuilds it once per batch. Face b.f of the new tet is the
 // boundary face; each other face j contains v and the edge of the boundary face formed by
 // the corners other than j and b.f; the two new tets sharing that edge are neighbours.
-TetId Triangulation::fill_cavity(VertexId) {
-  const std::size_t nb = boundary_.size(), nc = cavity_.size();
+TetId Triangulation::fill_cavity(Inserter& w, VertexId) {
+  const auto& cavity = w.cavity;
+  const auto& boundary = w.boundary;
+  const std::size_t nb = boundary.size(), nc = cavity.size();
+  const bool parallel = w.supply != nullptr;
   for (std::size_t i = nb; i < nc; ++i) {  // the cavity shrank: free the surplus
-    tet_v[4 * std::size_t(cavity_[i])] = DEAD;
-    free_tets.push_back(cavity_[i]);
+    tet_v[4 * std::size_t(cavity[i])] = DEAD;
+    (parallel ? w.free : free_tets).push_back(cavity[i]);
   }
   // Edge table: open addressing, >= 4x the 3 nb / 2 keys, emptied by a generation bump.
+  auto& table = w.edge_table;
   std::size_t size = 64;
   while (size < 6 * nb) size *= 2;
-  if (edge_table_.size() < size) edge_table_.assign(size, EdgeSlot{0, 0, 0});
-  size = edge_table_.size();
-  if (++edge_gen_ == 0) {
-    for (auto& e : edge_table_) e.gen = 0;
-    edge_gen_ = 1;
+  if (table.size() < size) table.assign(size, EdgeSlot{0, 0, 0});
+  size = table.size();
+  if (++w.edge_gen == 0) {
+    for (auto& e : table) e.gen = 0;
+    w.edge_gen = 1;
   }
-  const std::uint32_t gen = edge_gen_;
+  const std::uint32_t gen = w.edge_gen;
   const int shift = 64 - __builtin_ctzll(size);
   TetId last_finite = NO_TET;
   for (std::size_t i = 0; i < nb; ++i) {
-    const BoundaryFace& b = boundary_[i];
-    const TetId t = i < nc ? cavity_[i] : new_tet();
+    const BoundaryFace& b = boundary[i];
+    TetId t;
+    if (i < nc) {
+      t = cavity[i];
+    } else if (parallel) {
+      if (!w.free.empty()) {
+        t = w.free.back();
+        w.free.pop_back();
+      } else {
+        t = w.chunk_next++;
+      }
+    } else {
+      t = new_tet();
+    }
     VertexId* tv = &tet_v[4 * std::size_t(t)];
     std::memcpy(tv, b.v, sizeof b.v);
     FaceRef* ta = &tet_adj[4 * std::size_t(t)];
@@ -170,7 +233,7 @@ TetId Triangulation::fill_cavity(VertexId) {
       const std::uint64_t key = (std::uint64_t(e0) << 32) | e1;
       std::size_t h = std::size_t((key * 0x9e3779b97f4a7c15ULL) >> shift);
       for (;; h = (h + 1) & (size - 1)) {
-        EdgeSlot& s = edge_table_[h];
+        EdgeSlot& s = table[h];
         if (s.gen != gen) {  // empty: first of the pair
           s = EdgeSlot{key, 4 * t + j, gen};
           break;
@@ -188,32 +251,38 @@ TetId Triangulation::fill_cavity(VertexId) {
   return last_finite;
 }
 
-VertexId Triangulation::insert_vertex(VertexId v) {
+VertexId Triangulation::insert_vertex(Inserter& w, VertexId v) {
   std::uint64_t c0 = tick();
-  TetId start = last_tet_;
-  if (start == NO_TET || !is_live(start) || is_ghost(start)) start = live_finite_tet();
+  TetId start = w.last_tet;
+  if (w.owns_all && (start == NO_TET || !is_live(start) || is_ghost(start))) start = live_finite_tet(start);
   const double* p = point(v);
-  const TetId t = locate_point(p, start);
+  const TetId t = start == NO_TET ? NO_TET : locate_point(w, p, start);
   std::uint64_t c1 = tick();
-  cycles_[0] += c1 - c0;
+  w.cycles[0] += c1 - c0;
+  if (t == NO_TET) return DEAD;
   if (!is_ghost(t)) {
     // p lies in the closed tet t; if p equals a vertex, that vertex is a corner of t.
     for (int k = 0; k < 4; ++k) {
       const VertexId u = tet_v[4 * std::size_t(t) + k];
       const double* q = point(u);
       if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) {
-        last_tet_ = t;
+        w.last_tet = t;
         return u;
       }
     }
   }
-  find_cavity(v, t);
+  const bool ok = find_cavity(w, v, t);
   std::uint64_t c2 = tick();
-  cycles_[1] += c2 - c1;
-  const TetId nt = fill_cavity(v);
-  if (nt != NO_TET) last_tet_ = nt;
-  cycles_[2] += tick() - c2;
-  ++times.inserted;
+  w.cycles[1] += c2 - c1;
+  if (!ok) return DEAD;
+  if (w.supply) {
+    const std::size_t nb = w.boundary.size(), nc = w.cavity.size();
+    if (nb > nc && !reserve_slots(w, nb - nc)) return DEAD;
+  }
+  const TetId nt = fill_cavity(w, v);
+  if (nt != NO_TET) w.last_tet = nt;
+  w.cycles[2] += tick() - c2;
+  ++w.inserted;
   return GHOST;
 }
 

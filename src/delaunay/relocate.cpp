@@ -169,7 +169,7 @@ void Triangulation::remove_vertex(VertexId v) {
       }
     }
   }
-  last_tet_ = inside.empty() ? NO_TET : slot[inside[0]];
+  seq_.last_tet = inside.empty() ? NO_TET : slot[inside[0]];
 }
 
 RelocateResult Triangulation::relocate(const std::vector<VertexId>& ids, const std::vector<double>& new_xyz,

@@ -6,6 +6,8 @@
 #include <array>
 #include <cmath>
 
+#include <omp.h>
+
 #include "core/error.hpp"
 #include "core/report.hpp"
 #include "delaunay/predicates.hpp"
@@ -80,25 +82,69 @@ std::vector<Duplicate> Triangulation::insert_batch(const PointView& batch, std::
   return dups;
 }
 
+void Triangulation::set_threads(int threads, bool reproducible) {
+  threads_ = threads;
+  reproducible_ = reproducible;
+}
+
+// Inserts ids in order. The order is BRIO rounds (spatial_sort.hpp: the last half, the
+// quarter before it, ...); with several threads each large round is inserted by
+// insert_round_parallel, the small early ones sequentially.
 void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups) {
   if (ids.empty()) return;
   if (num_slots() == 0 && !build_initial_tet(ids))
     throw Error("delaunay: the " + std::to_string(num_vertices()) +
                 " points are coplanar (or fewer than 4 distinct): no 3-D triangulation");
   const double w0 = wall_seconds();
-  cycles_[0] = cycles_[1] = cycles_[2] = 0;
-  for (VertexId v : ids) {
-    if (vertex_tet[v] != NO_TET) continue;  // a corner of the initial tet
-    const VertexId u = insert_vertex(v);
-    if (u != GHOST) dups.push_back({0, v, u});
+  int nthreads = threads_ > 0 ? threads_ : omp_get_max_threads();
+  nthreads = std::max(1, std::min(nthreads, 64));
+  auto reset = [](Inserter& w) {
+    w.cycles[0] = w.cycles[1] = w.cycles[2] = 0;
+    w.walk_steps = w.cavity_tets = w.inserted = 0;
+  };
+  reset(seq_);
+  for (Inserter& w : workers_) reset(w);
+  // Round boundaries, as brio_sort cuts them (SpatialSortOptions::min_round).
+  std::vector<std::size_t> ends;
+  for (std::size_t e = ids.size(); e > SpatialSortOptions{}.min_round; e /= 2) ends.push_back(e);
+  ends.push_back(ends.empty() ? ids.size() : ends.back() / 2);
+  std::reverse(ends.begin(), ends.end());
+  constexpr std::size_t kParallelRound = 16384;  // smaller rounds: not worth the set-up
+  std::size_t begin = 0;
+  for (std::size_t end : ends) {
+    if (nthreads > 1 && end - begin >= kParallelRound && begin >= 4096) {
+      insert_round_parallel(ids.data() + begin, end - begin, nthreads, dups);
+    } else {
+      for (std::size_t k = begin; k < end; ++k) {
+        const VertexId v = ids[k];
+        if (vertex_tet[v] != NO_TET) continue;  // a corner of the initial tet
+        const VertexId u = insert_vertex(seq_, v);
+        if (u != GHOST) dups.push_back({0, v, u});
+      }
+    }
+    begin = end;
   }
   update_vertex_tets();
+  double cycles[3] = {0, 0, 0};
+  auto gather = [&](const Inserter& w) {
+    for (int i = 0; i < 3; ++i) cycles[i] += double(w.cycles[i]);
+    times.walk_steps += w.walk_steps;
+    times.cavity_tets += w.cavity_tets;
+    times.inserted += w.inserted;
+  };
+  gather(seq_);
+  for (const Inserter& w : workers_) gather(w);
   const double wall = wall_seconds() - w0;
-  const double total = double(cycles_[0] + cycles_[1] + cycles_[2]);
+  const double total = cycles[0] + cycles[1] + cycles[2];
   if (total > 0) {
-    times.locate += wall * double(cycles_[0]) / total;
-    times.cavity += wall * double(cycles_[1]) / total;
-    times.fill += wall * double(cycles_[2]) / total;
+    times.locate += wall * cycles[0] / total;
+    times.cavity += wall * cycles[1] / total;
+    times.fill += wall * cycles[2] / total;
+  }
+  if (reproducible_) {
+    const double c0 = wall_seconds();
+    canonicalize();
+    times.canonical += wall_seconds() - c0;
   }
 }
 
@@ -118,8 +164,8 @@ void Triangulation::clear_tets() {
   stamp.clear();
   free_tets.clear();
   std::fill(vertex_tet.begin(), vertex_tet.end(), NO_TET);
-  stamp_base_ = 0;
-  last_tet_ = NO_TET;
+  seq_.stamp_base = 0;
+  seq_.last_tet = NO_TET;
 }
 
 // Finds the first four affinely independent points in insertion order and builds the tet
@@ -171,14 +217,14 @@ bool Triangulation::build_initial_tet(std::vector<VertexId>& ids) {
       }
     }
   for (VertexId x : v) vertex_tet[x] = 0;
-  last_tet_ = 0;
+  seq_.last_tet = 0;
   return true;
 }
 
-TetId Triangulation::live_finite_tet() const {
-  if (last_tet_ != NO_TET && last_tet_ < num_slots() && is_live(last_tet_)) {
-    if (!is_ghost(last_tet_)) return last_tet_;
-    return tet_adj[4 * std::size_t(last_tet_) + 3] >> 2;
+TetId Triangulation::live_finite_tet(TetId hint) const {
+  if (hint != NO_TET && hint < num_slots() && is_live(hint)) {
+    if (!is_ghost(hint)) return hint;
+    return tet_adj[4 * std::size_t(hint) + 3] >> 2;
   }
   for (TetId t = 0; t < num_slots(); ++t)
     if (is_live(t) && !is_ghost(t)) return t;

@@ -43,7 +43,15 @@
 // independent of insertion order and batching, never a flat tet (predicates.hpp).
 //
 // Threading: one Triangulation is used by one thread at a time; const queries may run
-// concurrently with each other.
+// concurrently with each other. Construction itself can use several threads
+// (set_threads): the large BRIO rounds are split into slabs along one axis, one per thread,
+// and each thread inserts the points of its slab into the shared triangulation, touching
+// only tets whose finite corners all lie in its slab (see insert_round_parallel in
+// insert.cpp for why two threads then never read what the other writes). A point whose walk
+// or cavity reaches another slab's tet is deferred and inserted afterwards by one thread.
+// The Delaunay triangulation being unique, the tet *set* is the same for every thread count;
+// the slot numbering depends on scheduling unless the reproducible option canonicalises it
+// (canonicalize()), which makes tet_v / tet_adj identical for any thread count.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -67,9 +75,11 @@ inline constexpr TetId NO_TET = ~TetId(0);
 // wall time of each batch, so the four numbers add up to the insertion time.
 struct DelaunayTimes {
   double sort = 0, locate = 0, cavity = 0, fill = 0;  // seconds
+  double canonical = 0;            // seconds in canonicalize() (reproducible mode)
   std::uint64_t inserted = 0;      // vertices inserted
   std::uint64_t walk_steps = 0;    // tets visited by locate_point
   std::uint64_t cavity_tets = 0;   // tets removed by cavities
+  std::uint64_t deferred = 0;      // parallel rounds: points left to the sequential pass
 };
 
 struct Duplicate {
@@ -105,6 +115,17 @@ class Triangulation {
   // 50k uniform points, small displacements: about 5% — bench_delaunay "relocate"). Throws vseg::Error on bad ids.
   RelocateResult relocate(const std::vector<VertexId>& ids, const std::vector<double>& new_xyz,
                           RelocateMethod method = RelocateMethod::Auto, double local_fraction = 0.05);
+
+  // Threads used by later insertions (1: sequential, the default; <= 0: the OpenMP
+  // maximum). With reproducible set, every insert_points / relocate ends with
+  // canonicalize(), so the arrays do not depend on the thread count or the schedule.
+  void set_threads(int threads, bool reproducible = true);
+  int threads() const { return threads_; }
+  // Renumbers the tets into a canonical order that depends only on the tet set: each tet's
+  // corners rotated by an even permutation so that the smallest vertex id comes first and
+  // the smallest of the others second (ghost tets keep GHOST at corner 3 and rotate the
+  // other three), tets sorted by their corner lists, free slots dropped. O(#T).
+  void canonicalize();
 
   // ---- sizes and state ------------------------------------------------------------
   std::size_t num_vertices() const { return xyz.size() / 3; }  // all ids, duplicates included
@@ -157,33 +178,57 @@ class Triangulation {
     FaceRef ref;
     std::uint32_t gen;
   };
+  // The state of one inserting thread: scratch, walk and stamp state, phase counters, and
+  // in a parallel round its slab [lo, hi) along `axis` and its own slot supply.
+  struct Inserter {
+    std::vector<TetId> cavity;
+    std::vector<BoundaryFace> boundary;
+    std::vector<EdgeSlot> edge_table;
+    std::uint32_t edge_gen = 0;
+    std::uint32_t rng = 0x9e3779b9u;
+    std::uint32_t stamp_base = 0, stamp_step = 2;
+    TetId last_tet = NO_TET;
+    std::uint64_t cycles[3] = {0, 0, 0};  // locate, cavity, fill
+    std::uint64_t walk_steps = 0, cavity_tets = 0, inserted = 0;
+    // parallel round only
+    bool owns_all = true;
+    int axis = 0;
+    double lo = 0, hi = 0;
+    std::vector<TetId> free;     // slots this thread freed
+    TetId chunk_next = 0, chunk_end = 0;  // slots taken from the shared supply, not yet used
+    void* supply = nullptr;      // std::atomic<TetId>* of the round; nullptr: sequential
+    TetId supply_end = 0;
+    bool exhausted = false;      // the shared supply ran out: defer the rest
+  };
 
   void clear_tets();
   void update_vertex_tets();  // vertex_tet for every vertex of a live tet
   void insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups);
   bool build_initial_tet(std::vector<VertexId>& ids);
   TetId new_tet();
-  // Returns the existing vertex equal to v, or GHOST after inserting v.
-  VertexId insert_vertex(VertexId v);
-  TetId locate_point(const double* p, TetId start);
-  void find_cavity(VertexId v, TetId start);
-  TetId fill_cavity(VertexId v);  // v: the vertex being inserted (already in boundary_)
+  // Returns the existing vertex equal to v, GHOST after inserting v, or DEAD when w does
+  // not own the tets the insertion needs (parallel rounds only; nothing was changed).
+  VertexId insert_vertex(Inserter& w, VertexId v);
+  bool owns(const Inserter& w, TetId t) const;
+  // NO_TET when the walk left w's tets.
+  TetId locate_point(Inserter& w, const double* p, TetId start);
+  bool find_cavity(Inserter& w, VertexId v, TetId start);  // false: left w's tets
+  bool reserve_slots(Inserter& w, std::size_t n);
+  TetId fill_cavity(Inserter& w, VertexId v);  // v: the vertex being inserted (already in boundary)
+  void insert_round_parallel(const VertexId* ids, std::size_t n, int threads, std::vector<Duplicate>& dups);
   void remove_vertex(VertexId v);
   VertexId sos(VertexId v) const { return input_id[v]; }
   // Appends a batch; input ids are given (sub-triangulations) or continue the sequence.
   std::vector<Duplicate> insert_batch(const PointView& batch, std::size_t n, const std::uint32_t* ids);
-  TetId live_finite_tet() const;
+  TetId live_finite_tet(TetId hint) const;  // a live finite tet, near hint if possible
 
   std::vector<Duplicate> duplicates_;
-  std::uint32_t stamp_base_ = 0;
-  std::uint32_t edge_gen_ = 0;
-  std::uint32_t rng_ = 0x9e3779b9u;
-  TetId last_tet_ = NO_TET;
-  std::uint64_t cycles_[3] = {0, 0, 0};  // locate, cavity, fill (this batch)
-  // Scratch reused by every insertion (no allocation per point once warm).
-  std::vector<TetId> cavity_;
-  std::vector<BoundaryFace> boundary_;
-  std::vector<EdgeSlot> edge_table_;
+  int threads_ = 1;
+  bool reproducible_ = false;
+  // The sequential inserter (its scratch is reused by every insertion: no allocation per
+  // point once warm); parallel rounds add one per thread.
+  Inserter seq_;
+  std::vector<Inserter> workers_;
 };
 
 }  // namespace vseg

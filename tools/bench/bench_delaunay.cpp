@@ -2,13 +2,17 @@
 //
 //   bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,relocate,equality]
 //                  [--min-n N] [--max-n N]   (construction inputs with N_min <= n <= N_max)
+//                  [--threads T]             (the parallel column, default 2)
 //
 // Inputs (fixed seeds): uniform in the unit cube (100k, 1M, 4M); clustered near a surface
 // (90% in a sphere shell of radius 0.4, thickness 0.01, 10% uniform; 100k, 1M); integer
 // grids 50^3 and 100^3. Each (input, implementation) runs in its own child process (fork):
 // it generates the points, builds once as a warm-up, then R timed builds; the parent reads
 // the median time and the child's peak RSS (wait4), so the two implementations' memory is
-// measured separately and includes their input arrays (24 bytes/point each).
+// measured separately and includes their input arrays (24 bytes/point each). Ours runs
+// twice: sequential, and with T threads in reproducible mode (set_threads(T, true): the
+// result is canonicalised and identical to the sequential one; the canonicalisation is
+// included in the time).
 // CGAL: Delaunay_triangulation_3 with Exact_predicates_inexact_constructions_kernel, range
 // insert (its own spatial sort), sequential. Equality: the finite tets of both on 100k
 // random points, as sorted quadruples of input indices. Relocation: 50k uniform points,
@@ -116,7 +120,8 @@ Measure in_child(Fn fn) {
   return m;
 }
 
-Measure bench_ours(const std::string& name, std::size_t n, int runs) {
+// threads > 1: parallel rounds; reproducible: canonicalize() at the end (timed).
+Measure bench_ours(const std::string& name, std::size_t n, int runs, int threads, bool reproducible) {
   return in_child([&] {
     const Points p = make_points(name, n);
     std::vector<double> t;
@@ -124,13 +129,16 @@ Measure bench_ours(const std::string& name, std::size_t n, int runs) {
     Measure m;
     for (int r = -1; r < runs; ++r) {  // r = -1: warm-up
       const double t0 = wall_seconds();
-      Triangulation tri(p);
+      Triangulation tri;
+      tri.set_threads(threads, reproducible);
+      tri.insert_points(p);
       const double s = wall_seconds() - t0;
       if (r >= 0) {
         t.push_back(s);
         phases.push_back({tri.times.sort, tri.times.locate, tri.times.cavity, tri.times.fill});
       }
       m.tets = double(tri.num_tets());
+      m.extra = double(tri.times.deferred);
     }
     m.seconds = median(t);
     // phases of the run whose time is the median
@@ -185,10 +193,10 @@ struct Csv {
   std::string sha, date, cpu, compiler, flags = "-O3 -DNDEBUG -ffp-contract=off";
   std::vector<std::string> rows;
   void add(const std::string& input, std::size_t n, const std::string& impl, const std::string& phase, double s,
-           double rss) {
+           double rss, int threads = 1) {
     char buf[512];
-    std::snprintf(buf, sizeof buf, "csv,%s,%s,%s,%s,%s,1,%llu,%s,%zu,%s,%s,%.6f,%.0f", sha.c_str(), date.c_str(),
-                  cpu.c_str(), compiler.c_str(), flags.c_str(), (unsigned long long)kSeed, input.c_str(), n,
+    std::snprintf(buf, sizeof buf, "csv,%s,%s,%s,%s,%s,%d,%llu,%s,%zu,%s,%s,%.6f,%.0f", sha.c_str(), date.c_str(),
+                  cpu.c_str(), compiler.c_str(), flags.c_str(), threads, (unsigned long long)kSeed, input.c_str(), n,
                   impl.c_str(), phase.c_str(), s, rss);
     rows.push_back(buf);
   }
@@ -201,14 +209,16 @@ int main(int argc, char** argv) {
   int runs = 5;
   std::string cases = "uniform,clustered,grid,equality,relocate";
   std::size_t min_n = 0, max_n = ~std::size_t(0);
+  int threads = 2;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--cases") && i + 1 < argc) cases = argv[++i];
     else if (!std::strcmp(argv[i], "--min-n") && i + 1 < argc) min_n = std::size_t(std::atoll(argv[++i]));
     else if (!std::strcmp(argv[i], "--max-n") && i + 1 < argc) max_n = std::size_t(std::atoll(argv[++i]));
+    else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::max(2, std::atoi(argv[++i]));
     else {
-      std::fprintf(stderr, "usage: bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,equality,relocate] [--min-n N] [--max-n N]\n");
+      std::fprintf(stderr, "usage: bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,equality,relocate] [--min-n N] [--max-n N] [--threads T]\n");
       return 2;
     }
   }
@@ -243,26 +253,37 @@ int main(int argc, char** argv) {
   }
   std::erase_if(inputs, [&](const Input& in) { return in.n < min_n || in.n > max_n; });
   if (!inputs.empty()) {
-    std::printf("%-10s %8s | %8s %9s %6s %6s %6s %6s %9s | %8s %9s | %6s %6s\n", "input", "n", "ours s", "pts/s",
-                "sort", "locate", "cavity", "fill", "B/point", "CGAL s", "B/point", "time", "memory");
+    std::printf("%-10s %8s | %7s %9s %6s %6s %6s %6s %6s | %7s %6s %6s | %7s %6s | %6s %6s %6s | %6s %6s\n", "input",
+                "n", "1-thr s", "pts/s", "sort", "locate", "cavity", "fill", "B/pt", "T-thr s", "defer%", "B/pt",
+                "CGAL s", "B/pt", "1/CGAL", "T/CGAL", "1/T", "mem 1", "mem T");
     for (const Input& in : inputs) {
-      const Measure a = bench_ours(in.name, in.n, runs);
+      const Measure a = bench_ours(in.name, in.n, runs, 1, false);
       csv.add(in.name, in.n, "ours", "total", a.seconds, a.rss);
       const char* phase_names[4] = {"sort", "locate", "cavity", "fill"};
       for (int i = 0; i < 4; ++i) csv.add(in.name, in.n, "ours", phase_names[i], a.phase[i], a.rss);
+      const Measure p = bench_ours(in.name, in.n, runs, threads, true);
+      csv.add(in.name, in.n, "ours_reproducible", "total", p.seconds, p.rss, threads);
       Measure b;
 #ifdef VSEG_HAVE_CGAL
       b = bench_cgal(in.name, in.n, runs);
       csv.add(in.name, in.n, "cgal", "total", b.seconds, b.rss);
 #endif
-      std::printf("%-10s %8zu | %8.3f %9.0f %6.3f %6.3f %6.3f %6.3f %9.0f | %8.3f %9.0f | %6.2f %6.2f%s\n",
-                  in.name.c_str(), in.n, a.seconds, double(in.n) / a.seconds, a.phase[0], a.phase[1], a.phase[2],
-                  a.phase[3], a.rss / double(in.n), b.seconds, b.rss / double(in.n),
-                  b.seconds > 0 ? a.seconds / b.seconds : 0.0, b.rss > 0 ? a.rss / b.rss : 0.0,
-                  (b.tets > 0 && b.tets != a.tets) ? "  (tet counts differ)" : "");
+      auto ratio = [](double x, double y) { return y > 0 ? x / y : 0.0; };
+      std::printf(
+          "%-10s %8zu | %7.3f %9.0f %6.3f %6.3f %6.3f %6.3f %6.0f | %7.3f %6.2f %6.0f | %7.3f %6.0f | %6.2f %6.2f %6.2f | "
+          "%6.2f %6.2f%s%s\n",
+          in.name.c_str(), in.n, a.seconds, double(in.n) / a.seconds, a.phase[0], a.phase[1], a.phase[2], a.phase[3],
+          a.rss / double(in.n), p.seconds, 100.0 * p.extra / double(in.n), p.rss / double(in.n), b.seconds,
+          b.rss / double(in.n), ratio(a.seconds, b.seconds), ratio(p.seconds, b.seconds), ratio(a.seconds, p.seconds),
+          ratio(a.rss, b.rss), ratio(p.rss, b.rss), (b.tets > 0 && b.tets != a.tets) ? "  (tet counts differ)" : "",
+          p.tets != a.tets ? "  (1 vs T threads: tet counts differ)" : "");
       std::fflush(stdout);
     }
-    std::printf("(time, memory: ours / CGAL; B/point: peak RSS of the process / n, input included)\n\n");
+    std::printf(
+        "(1-thr: sequential; T-thr: %d threads, reproducible (canonicalised, output identical to 1 thread); CGAL: "
+        "sequential. Ratios are times or peak RSS, ours / CGAL and 1-thr / T-thr; B/pt: peak RSS of the process / n, "
+        "input included; defer%%: points the parallel rounds left to the sequential pass)\n\n",
+        threads);
   }
 
 #ifdef VSEG_HAVE_CGAL
