@@ -339,6 +339,18 @@ TEST_CASE("brio_sort: a deterministic permutation with short steps inside rounds
   CHECK(step < 0.1);
 }
 
+TEST_CASE("brio_sort: the same order with 1 and 2 threads (parallel keys and radix passes)") {
+  const Points p = random_points(300000, 5);  // rounds of >= 65536 points use the threads
+  const PointView view{p.x.data(), p.y.data(), p.z.data(), 1};
+  std::vector<std::uint32_t> a(p.size()), b(p.size());
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = std::uint32_t(i);
+  SpatialSortOptions two;
+  two.threads = 2;
+  brio_sort(view, a);
+  brio_sort(view, b, two);
+  CHECK(a == b);
+}
+
 // ---- triangulation ----------------------------------------------------------------------
 TEST_CASE("triangulation: uniform random points are fully valid (several seeds, 1k-50k)") {
   for (auto [n, seed] : {std::pair<std::size_t, std::uint64_t>{1000, 1}, {1000, 2}, {10000, 3}, {50000, 4}}) {

@@ -201,7 +201,9 @@ RelocateResult Triangulation::relocate(const std::vector<VertexId>& ids, const s
       for (VertexId v : ids) remove_vertex(v);
       set_positions();
       std::vector<VertexId> order(ids.begin(), ids.end());
-      brio_sort(PointView::packed(xyz.data()), order);
+      SpatialSortOptions sort_options;
+      sort_options.threads = resolved_threads();
+      brio_sort(PointView::packed(xyz.data()), order, sort_options);
       std::vector<Duplicate> dups;
       insert_ids(order, dups);
       for (Duplicate& d : dups) {
@@ -225,7 +227,9 @@ RelocateResult Triangulation::relocate(const std::vector<VertexId>& ids, const s
     std::vector<VertexId> order(num_vertices());
     for (std::size_t v = 0; v < order.size(); ++v) order[v] = VertexId(v);
     const double t0 = wall_seconds();
-    brio_sort(PointView::packed(xyz.data()), order);
+    SpatialSortOptions sort_options;
+    sort_options.threads = resolved_threads();
+    brio_sort(PointView::packed(xyz.data()), order, sort_options);
     times.sort += wall_seconds() - t0;
     std::vector<Duplicate> dups;
     duplicates_.clear();

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <omp.h>
+
 namespace vseg {
 
 // Skilling, "Programming the Hilbert curve" (AIP Conf. Proc. 707, 2004): convert the axes
@@ -45,22 +47,38 @@ struct Keyed {
   std::uint32_t id;
 };
 
-// Stable LSD radix sort on the low `key_bits` bits, 11 bits per pass.
-void radix_sort(std::vector<Keyed>& a, std::vector<Keyed>& tmp, int key_bits) {
+// Stable LSD radix sort on the low `key_bits` bits, 11 bits per pass. With several threads
+// each pass splits the array into equal contiguous chunks, one histogram per chunk; chunk c
+// writes bucket b after chunks < c, so the result is the same for every thread count.
+void radix_sort(std::vector<Keyed>& a, std::vector<Keyed>& tmp, int key_bits, int threads) {
   constexpr int kDigit = 11;
   constexpr std::size_t kBuckets = std::size_t(1) << kDigit;
-  tmp.resize(a.size());
-  std::vector<std::size_t> count(kBuckets);
+  const std::size_t n = a.size();
+  tmp.resize(n);
+  const int T = n < 65536 ? 1 : std::max(1, threads);
+  std::vector<std::size_t> count(kBuckets * std::size_t(T));
   for (int shift = 0; shift < key_bits; shift += kDigit) {
-    std::fill(count.begin(), count.end(), 0);
-    for (const Keyed& k : a) ++count[(k.key >> shift) & (kBuckets - 1)];
-    std::size_t sum = 0;
-    for (auto& c : count) {
-      const std::size_t n = c;
-      c = sum;
-      sum += n;
+#pragma omp parallel num_threads(T) if (T > 1)
+    {
+      const int c = T > 1 ? omp_get_thread_num() : 0;
+      const std::size_t lo = n * std::size_t(c) / std::size_t(T), hi = n * std::size_t(c + 1) / std::size_t(T);
+      std::size_t* h = &count[kBuckets * std::size_t(c)];
+      std::fill(h, h + kBuckets, 0);
+      for (std::size_t i = lo; i < hi; ++i) ++h[(a[i].key >> shift) & (kBuckets - 1)];
+#pragma omp barrier
+#pragma omp single
+      {
+        std::size_t sum = 0;
+        for (std::size_t b = 0; b < kBuckets; ++b)
+          for (int t = 0; t < T; ++t) {
+            std::size_t& x = count[kBuckets * std::size_t(t) + b];
+            const std::size_t m = x;
+            x = sum;
+            sum += m;
+          }
+      }
+      for (std::size_t i = lo; i < hi; ++i) tmp[h[(a[i].key >> shift) & (kBuckets - 1)]++] = a[i];
     }
-    for (const Keyed& k : a) tmp[count[(k.key >> shift) & (kBuckets - 1)]++] = k;
     a.swap(tmp);
   }
 }
@@ -82,14 +100,17 @@ int bits_for(std::size_t n) {
 }  // namespace
 
 void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* last, const double lo[3],
-                  const double hi[3], int bits) {
+                  const double hi[3], int bits, int threads) {
   const std::size_t n = std::size_t(last - first);
   if (n < 2) return;
   const double cells = double((std::uint32_t(1) << bits) - 1);
   double scale[3];
   for (int i = 0; i < 3; ++i) scale[i] = hi[i] > lo[i] ? cells / (hi[i] - lo[i]) : 0.0;
   std::vector<Keyed> keyed(n), tmp;
-  for (std::size_t k = 0; k < n; ++k) {
+  const std::int64_t nk = std::int64_t(n);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && n >= 65536)
+  for (std::int64_t ks = 0; ks < nk; ++ks) {
+    const std::size_t k = std::size_t(ks);
     const std::size_t v = first[k];
     std::uint32_t c[3];
     for (int i = 0; i < 3; ++i) {
@@ -99,7 +120,7 @@ void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* las
     }
     keyed[k] = {hilbert_index(c[0], c[1], c[2], bits), first[k]};
   }
-  radix_sort(keyed, tmp, 3 * bits);
+  radix_sort(keyed, tmp, 3 * bits, threads);
   for (std::size_t k = 0; k < n; ++k) first[k] = keyed[k].id;
 }
 
@@ -117,7 +138,7 @@ void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const Spat
       hi[i] = std::max(hi[i], pts(v, i));
     }
   if (!options.brio) {
-    hilbert_sort(pts, ids.data(), ids.data() + n, lo, hi, bits_for(n));
+    hilbert_sort(pts, ids.data(), ids.data() + n, lo, hi, bits_for(n), options.threads);
     return;
   }
   std::uint64_t state = options.seed;
@@ -128,7 +149,7 @@ void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const Spat
   std::size_t end = n;
   while (end > options.min_round) {
     const std::size_t mid = end / 2;
-    hilbert_sort(pts, ids.data() + mid, ids.data() + end, lo, hi, bits_for(end - mid));
+    hilbert_sort(pts, ids.data() + mid, ids.data() + end, lo, hi, bits_for(end - mid), options.threads);
     end = mid;
   }
   hilbert_sort(pts, ids.data(), ids.data() + end, lo, hi, bits_for(end));

@@ -23,6 +23,7 @@ struct SpatialSortOptions {
   std::uint64_t seed = 0x5eed5eedULL;  // shuffle seed
   std::size_t min_round = 1000;        // rounds stop halving below this size
   bool brio = true;                    // false: a single Hilbert-sorted round, no shuffle
+  int threads = 1;                     // for the keys and the radix sort; same order for any count
 };
 
 // Coordinates of point i: x[i * stride], y[i * stride], z[i * stride] (packed xyz: stride 3
@@ -39,7 +40,7 @@ void brio_sort(const PointView& points, std::vector<std::uint32_t>& ids, const S
 
 // Sorts ids[first, last) along the Hilbert curve of a 2^bits grid over [lo, hi]^3.
 void hilbert_sort(const PointView& points, std::uint32_t* first, std::uint32_t* last, const double lo[3],
-                  const double hi[3], int bits);
+                  const double hi[3], int bits, int threads = 1);
 
 // Index of cell (x, y, z), each coordinate < 2^bits, along the 3-D Hilbert curve (3*bits bits).
 std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits);

@@ -38,7 +38,9 @@ std::vector<Duplicate> Triangulation::insert_batch(const PointView& batch, std::
   // Vertex ids in insertion order: sort the batch, then store it in that order.
   std::vector<VertexId> order(n);
   for (std::size_t i = 0; i < n; ++i) order[i] = VertexId(i);
-  brio_sort(batch, order);
+  SpatialSortOptions sort_options;
+  sort_options.threads = resolved_threads();
+  brio_sort(batch, order, sort_options);
   const std::uint32_t input_base = std::uint32_t(vertex_of_input.size());
   xyz.resize(3 * (first + n));
   input_id.resize(first + n);
@@ -87,6 +89,10 @@ void Triangulation::set_threads(int threads, bool reproducible) {
   reproducible_ = reproducible;
 }
 
+int Triangulation::resolved_threads() const {
+  return std::max(1, std::min(threads_ > 0 ? threads_ : omp_get_max_threads(), 64));
+}
+
 // Inserts ids in order. The order is BRIO rounds (spatial_sort.hpp: the last half, the
 // quarter before it, ...); with several threads each large round is inserted by
 // insert_round_parallel, the small early ones sequentially.
@@ -96,8 +102,7 @@ void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate
     throw Error("delaunay: the " + std::to_string(num_vertices()) +
                 " points are coplanar (or fewer than 4 distinct): no 3-D triangulation");
   const double w0 = wall_seconds();
-  int nthreads = threads_ > 0 ? threads_ : omp_get_max_threads();
-  nthreads = std::max(1, std::min(nthreads, 64));
+  const int nthreads = resolved_threads();
   auto reset = [](Inserter& w) {
     w.cycles[0] = w.cycles[1] = w.cycles[2] = 0;
     w.walk_steps = w.cavity_tets = w.inserted = 0;

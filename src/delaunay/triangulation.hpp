@@ -121,6 +121,7 @@ class Triangulation {
   // canonicalize(), so the arrays do not depend on the thread count or the schedule.
   void set_threads(int threads, bool reproducible = true);
   int threads() const { return threads_; }
+  int resolved_threads() const;  // threads() with <= 0 replaced by the OpenMP maximum, capped at 64
   // Renumbers the tets into a canonical order that depends only on the tet set: each tet's
   // corners rotated by an even permutation so that the smallest vertex id comes first and
   // the smallest of the others second (ghost tets keep GHOST at corner 3 and rotate the
