@@ -749,3 +749,33 @@ TEST_CASE("vseg delaunay: writes TetGen files and --check passes") {
   CHECK(std::system(bad.c_str()) != 0);
   fs::remove_all(dir);
 }
+
+TEST_CASE("vseg delaunay: --threads 1 and --threads 2 write the same file") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "vseg_test_delaunay_threads";
+  fs::create_directories(dir);
+  const Points p = random_points(40000, 61);  // the last round (20k points) runs in parallel
+  {
+    std::ofstream f(dir / "pts.xyz");
+    char line[128];
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      std::snprintf(line, sizeof line, "%.17g %.17g %.17g\n", p.x[i], p.y[i], p.z[i]);
+      f << line;
+    }
+  }
+  std::string text[2];
+  for (int t = 1; t <= 2; ++t) {
+    const std::string ele = (dir / ("t" + std::to_string(t) + ".ele")).string();
+    const std::string cmd = std::string(VSEG_CLI) + " delaunay " + (dir / "pts.xyz").string() + " -o " + ele +
+                            " --threads " + std::to_string(t) + " > " + (dir / "log.txt").string();
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    std::ifstream f(ele);
+    text[t - 1].assign((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  }
+  CHECK(text[0].size() > 100000);
+  CHECK(text[0] == text[1]);
+  std::ifstream log(dir / "log.txt");
+  const std::string out((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  CHECK(out.find("2 threads") != std::string::npos);
+  fs::remove_all(dir);
+}

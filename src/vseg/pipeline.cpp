@@ -208,7 +208,9 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   TetMesh tm;
   {
     StageTimer t("initial delaunay");
-    Triangulation tri(cand);
+    Triangulation tri;
+    tri.set_threads(0, true);  // every OpenMP thread; canonical: the same mesh for any count
+    tri.insert_points(cand);
     tm = tri.to_tet_mesh();
   }
   TetMeshQuality q = tet_mesh_quality(tm);
