@@ -19,25 +19,30 @@ std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, i
   for (std::uint32_t q = top; q > 1; q >>= 1) {
     const std::uint32_t p = q - 1;
     for (int i = 0; i < 3; ++i) {
-      if (X[i] & q) {
-        X[0] ^= p;  // invert the low bits of X[0]
-      } else {      // exchange the low bits of X[0] and X[i]
-        const std::uint32_t t = (X[0] ^ X[i]) & p;
-        X[0] ^= t;
-        X[i] ^= t;
-      }
+      // if bit q of X[i] is set, invert the low bits of X[0]; else exchange the low bits of
+      // X[0] and X[i]. Branch-free: the bit is random, a branch would mispredict half the time.
+      const std::uint32_t set = 0u - std::uint32_t((X[i] & q) != 0);
+      const std::uint32_t t = (X[0] ^ X[i]) & p & ~set;
+      X[0] ^= (p & set) | t;
+      X[i] ^= t;
     }
   }
   X[1] ^= X[0];
   X[2] ^= X[1];
   std::uint32_t t = 0;
-  for (std::uint32_t q = top; q > 1; q >>= 1)
-    if (X[2] & q) t ^= q - 1;
+  for (std::uint32_t q = top; q > 1; q >>= 1) t ^= (q - 1) & (0u - std::uint32_t((X[2] & q) != 0));
   for (auto& c : X) c ^= t;
-  std::uint64_t key = 0;
-  for (int b = bits - 1; b >= 0; --b)
-    for (int i = 0; i < 3; ++i) key = (key << 1) | ((X[i] >> b) & 1u);
-  return key;
+  // Interleave from the top level down, X[0] first: bit b of X[i] goes to bit 3b + 2 - i.
+  auto spread = [](std::uint64_t v) {  // bit b -> bit 3b, for b < 21
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+  };
+  return (spread(X[0]) << 2) | (spread(X[1]) << 1) | spread(X[2]);
 }
 
 namespace {
@@ -47,16 +52,18 @@ struct Keyed {
   std::uint32_t id;
 };
 
-// Stable LSD radix sort on the low `key_bits` bits, 11 bits per pass. With several threads
-// each pass splits the array into equal contiguous chunks, one histogram per chunk; chunk c
-// writes bucket b after chunks < c, so the result is the same for every thread count.
-void radix_sort(std::vector<Keyed>& a, std::vector<Keyed>& tmp, int key_bits, int threads) {
+// Stable LSD radix sort of a[0, n) on the low `key_bits` bits, 11 bits per pass; tmp is
+// scratch. With several threads each pass splits the range into equal contiguous chunks,
+// one histogram per chunk; chunk c writes bucket b after chunks < c, so the result is the
+// same for every thread count.
+void radix_sort(Keyed* a, std::size_t n, std::vector<Keyed>& tmp, int key_bits, int threads) {
   constexpr int kDigit = 11;
   constexpr std::size_t kBuckets = std::size_t(1) << kDigit;
-  const std::size_t n = a.size();
-  tmp.resize(n);
+  if (tmp.size() < n) tmp.resize(n);
   const int T = n < 65536 ? 1 : std::max(1, threads);
   std::vector<std::size_t> count(kBuckets * std::size_t(T));
+  Keyed* src = a;
+  Keyed* dst = tmp.data();
   for (int shift = 0; shift < key_bits; shift += kDigit) {
 #pragma omp parallel num_threads(T) if (T > 1)
     {
@@ -64,7 +71,7 @@ void radix_sort(std::vector<Keyed>& a, std::vector<Keyed>& tmp, int key_bits, in
       const std::size_t lo = n * std::size_t(c) / std::size_t(T), hi = n * std::size_t(c + 1) / std::size_t(T);
       std::size_t* h = &count[kBuckets * std::size_t(c)];
       std::fill(h, h + kBuckets, 0);
-      for (std::size_t i = lo; i < hi; ++i) ++h[(a[i].key >> shift) & (kBuckets - 1)];
+      for (std::size_t i = lo; i < hi; ++i) ++h[(src[i].key >> shift) & (kBuckets - 1)];
 #pragma omp barrier
 #pragma omp single
       {
@@ -77,10 +84,44 @@ void radix_sort(std::vector<Keyed>& a, std::vector<Keyed>& tmp, int key_bits, in
             sum += m;
           }
       }
-      for (std::size_t i = lo; i < hi; ++i) tmp[h[(a[i].key >> shift) & (kBuckets - 1)]++] = a[i];
+      for (std::size_t i = lo; i < hi; ++i) dst[h[(src[i].key >> shift) & (kBuckets - 1)]++] = src[i];
     }
-    a.swap(tmp);
+    std::swap(src, dst);
   }
+  if (src != a) std::copy(src, src + n, a);
+}
+
+// Keys are computed once, at the finest level: the cell of coordinate c is
+// floor(2^21 (c - lo) / (hi - lo)) (clamped), and the level-L cell is that >> (21 - L).
+// Because a Hilbert index's top 3L bits depend only on the top L bits of each coordinate
+// (Skilling's transform works from the top level down), the level-L index is the finest
+// index >> 3 (21 - L): one pass over the points in input order, none per round.
+constexpr int kMaxBits = 21;
+
+void finest_keys(const PointView& pts, const std::uint32_t* ids, std::size_t n, const double lo[3],
+                 const double hi[3], Keyed* out, int threads) {
+  const double cells = double(std::uint32_t(1) << kMaxBits);
+  double scale[3];
+  for (int i = 0; i < 3; ++i) scale[i] = hi[i] > lo[i] ? cells / (hi[i] - lo[i]) : 0.0;
+  const std::int64_t nk = std::int64_t(n);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && n >= 65536)
+  for (std::int64_t ks = 0; ks < nk; ++ks) {
+    const std::size_t k = std::size_t(ks);
+    const std::uint32_t v = ids[k];
+    std::uint32_t c[3];
+    for (int i = 0; i < 3; ++i) {
+      const double q = std::min(std::max((pts(v, i) - lo[i]) * scale[i], 0.0), cells - 1);
+      c[i] = std::uint32_t(q);
+    }
+    out[k] = {hilbert_index(c[0], c[1], c[2], kMaxBits), v};
+  }
+}
+
+// Sorts keyed[0, n) by the level-`bits` index (finest keys shifted), stable.
+void sort_at_level(Keyed* keyed, std::size_t n, int bits, std::vector<Keyed>& tmp, int threads) {
+  const int shift = 3 * (kMaxBits - bits);
+  for (std::size_t k = 0; k < n; ++k) keyed[k].key >>= shift;
+  radix_sort(keyed, n, tmp, 3 * bits, threads);
 }
 
 std::uint64_t splitmix64(std::uint64_t& s) {
@@ -103,24 +144,9 @@ void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* las
                   const double hi[3], int bits, int threads) {
   const std::size_t n = std::size_t(last - first);
   if (n < 2) return;
-  const double cells = double((std::uint32_t(1) << bits) - 1);
-  double scale[3];
-  for (int i = 0; i < 3; ++i) scale[i] = hi[i] > lo[i] ? cells / (hi[i] - lo[i]) : 0.0;
   std::vector<Keyed> keyed(n), tmp;
-  const std::int64_t nk = std::int64_t(n);
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && n >= 65536)
-  for (std::int64_t ks = 0; ks < nk; ++ks) {
-    const std::size_t k = std::size_t(ks);
-    const std::size_t v = first[k];
-    std::uint32_t c[3];
-    for (int i = 0; i < 3; ++i) {
-      double q = (pts(v, i) - lo[i]) * scale[i];
-      q = std::min(std::max(q, 0.0), cells);
-      c[i] = std::uint32_t(q);
-    }
-    keyed[k] = {hilbert_index(c[0], c[1], c[2], bits), first[k]};
-  }
-  radix_sort(keyed, tmp, 3 * bits, threads);
+  finest_keys(pts, first, n, lo, hi, keyed.data(), threads);
+  sort_at_level(keyed.data(), n, std::max(1, std::min(bits, kMaxBits)), tmp, threads);
   for (std::size_t k = 0; k < n; ++k) first[k] = keyed[k].id;
 }
 
@@ -137,22 +163,28 @@ void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const Spat
       lo[i] = std::min(lo[i], pts(v, i));
       hi[i] = std::max(hi[i], pts(v, i));
     }
+  // Keys first, in the given order (streaming reads of the coordinates), then shuffle the
+  // (key, id) pairs: the rounds are then contiguous slices, sorted without touching the
+  // points again.
+  std::vector<Keyed> keyed(n), tmp;
+  finest_keys(pts, ids.data(), n, lo, hi, keyed.data(), options.threads);
   if (!options.brio) {
-    hilbert_sort(pts, ids.data(), ids.data() + n, lo, hi, bits_for(n), options.threads);
-    return;
+    sort_at_level(keyed.data(), n, bits_for(n), tmp, options.threads);
+  } else {
+    std::uint64_t state = options.seed;
+    for (std::size_t i = n - 1; i > 0; --i) {  // Fisher-Yates
+      const std::size_t j = std::size_t(splitmix64(state) % (i + 1));
+      std::swap(keyed[i], keyed[j]);
+    }
+    std::size_t end = n;
+    while (end > options.min_round) {
+      const std::size_t mid = end / 2;
+      sort_at_level(keyed.data() + mid, end - mid, bits_for(end - mid), tmp, options.threads);
+      end = mid;
+    }
+    sort_at_level(keyed.data(), end, bits_for(end), tmp, options.threads);
   }
-  std::uint64_t state = options.seed;
-  for (std::size_t i = n - 1; i > 0; --i) {  // Fisher-Yates
-    const std::size_t j = std::size_t(splitmix64(state) % (i + 1));
-    std::swap(ids[i], ids[j]);
-  }
-  std::size_t end = n;
-  while (end > options.min_round) {
-    const std::size_t mid = end / 2;
-    hilbert_sort(pts, ids.data() + mid, ids.data() + end, lo, hi, bits_for(end - mid), options.threads);
-    end = mid;
-  }
-  hilbert_sort(pts, ids.data(), ids.data() + end, lo, hi, bits_for(end));
+  for (std::size_t k = 0; k < n; ++k) ids[k] = keyed[k].id;
 }
 
 }  // namespace vseg

@@ -181,7 +181,7 @@ class Triangulation {
   };
   // The state of one inserting thread: scratch, walk and stamp state, phase counters, and
   // in a parallel round its slab [lo, hi) along `axis` and its own slot supply.
-  struct Inserter {
+  struct alignas(64) Inserter {  // own cache lines: two threads update theirs per insertion
     std::vector<TetId> cavity;
     std::vector<BoundaryFace> boundary;
     std::vector<EdgeSlot> edge_table;
