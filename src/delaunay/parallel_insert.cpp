@@ -20,6 +20,10 @@
 // Watson step on a consistent triangulation, and the result is the Delaunay triangulation
 // of the points (unique under the simulation of simplicity: the same tet set as one thread).
 //
+// The deferred points, which lie near the cuts, get a second parallel pass with slabs
+// across another axis; the few deferred again (near where the cuts cross) go in by one
+// thread.
+//
 // Shared state is split per thread: scratch arrays, stamps (thread k uses the values
 // base + 2k + 2T i, so the marks of two threads never collide), the random walk seed, free
 // slots (a thread reuses only slots it freed), and new slots (taken in chunks from a range
@@ -30,12 +34,17 @@
 #include <cmath>
 #include <limits>
 
+#include "core/report.hpp"
 #include "delaunay/triangulation.hpp"
 
 namespace vseg {
 
+namespace {
+constexpr std::size_t kSecondPass = 4096;  // fewer deferred points: one thread
+}  // namespace
+
 void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, int threads,
-                                          std::vector<Duplicate>& dups) {
+                                          std::vector<Duplicate>& dups, int skip_axis) {
   const int T = threads;
   const std::size_t base = num_slots();
   const std::size_t extra = std::size_t(7.0 * double(n)) + 4096 * std::size_t(T);
@@ -47,6 +56,7 @@ void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, in
     }
     return;
   }
+  const double t_setup = wall_seconds();
   // Slabs along the longest axis of the round's bounding box, split at the quantiles.
   double lo[3], hi[3];
   for (int c = 0; c < 3; ++c) {
@@ -58,9 +68,9 @@ void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, in
       lo[c] = std::min(lo[c], point(ids[k])[c]);
       hi[c] = std::max(hi[c], point(ids[k])[c]);
     }
-  int axis = 0;
-  for (int c = 1; c < 3; ++c)
-    if (hi[c] - lo[c] > hi[axis] - lo[axis]) axis = c;
+  int axis = skip_axis == 0 ? 1 : 0;
+  for (int c = 0; c < 3; ++c)
+    if (c != skip_axis && hi[c] - lo[c] > hi[axis] - lo[axis]) axis = c;
   std::vector<double> coord(n);
   for (std::size_t k = 0; k < n; ++k) coord[k] = point(ids[k])[axis];
   std::vector<double> split(std::size_t(T) + 1);
@@ -129,6 +139,7 @@ void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, in
   for (std::size_t i = 0; i < free_tets.size(); ++i) workers_[i % std::size_t(T)].free.push_back(free_tets[i]);
   free_tets.clear();
 
+  const double t_insert = wall_seconds();
 #pragma omp parallel for num_threads(T) schedule(static, 1)
   for (int k = 0; k < T; ++k) {
     Inserter& w = workers_[std::size_t(k)];
@@ -143,6 +154,7 @@ void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, in
     }
   }
 
+  const double t_back = wall_seconds();
   // Give back what the round did not use: chunk remainders, then the untouched range.
   const TetId top = supply.load();
   const TetId granted =
@@ -165,16 +177,26 @@ void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, in
   seq_.stamp_base = max_stamp;
   if (workers_[0].last_tet != NO_TET) seq_.last_tet = workers_[0].last_tet;
 
-  // The deferred points, in insertion order, by one thread.
+  const double t_deferred = wall_seconds();
+  times.parallel_setup += (t_insert - t_setup) + (t_deferred - t_back);
+  times.parallel_insert += t_deferred - t_insert;
+  // The deferred points, in insertion order. They lie near the cut(s): a second parallel
+  // pass with slabs across another axis takes most of them; what is left (near where the
+  // cuts cross) goes in by one thread.
   std::vector<VertexId> rest;
   for (const auto& d : deferred) rest.insert(rest.end(), d.begin(), d.end());
   std::sort(rest.begin(), rest.end());
-  times.deferred += rest.size();
   for (const auto& f : found) dups.insert(dups.end(), f.begin(), f.end());
+  if (skip_axis < 0 && rest.size() >= kSecondPass) {
+    insert_round_parallel(rest.data(), rest.size(), threads, dups, axis);
+    return;
+  }
+  times.deferred += rest.size();
   for (VertexId v : rest) {
     const VertexId u = insert_vertex(seq_, v);
     if (u != GHOST) dups.push_back({0, v, u});
   }
+  times.parallel_deferred += wall_seconds() - t_deferred;
 }
 
 }  // namespace vseg

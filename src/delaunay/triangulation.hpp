@@ -79,7 +79,11 @@ struct DelaunayTimes {
   std::uint64_t inserted = 0;      // vertices inserted
   std::uint64_t walk_steps = 0;    // tets visited by locate_point
   std::uint64_t cavity_tets = 0;   // tets removed by cavities
-  std::uint64_t deferred = 0;      // parallel rounds: points left to the sequential pass
+  std::uint64_t deferred = 0;      // parallel rounds: points left to the sequential pass (after a
+                                   // second parallel pass across another axis)
+  double parallel_setup = 0;       // parallel rounds: wall seconds partitioning, sizing, giving back
+  double parallel_insert = 0;      //   ... inside the threads' insertion loop
+  double parallel_deferred = 0;    //   ... inserting the deferred points
 };
 
 struct Duplicate {
@@ -216,7 +220,9 @@ class Triangulation {
   bool find_cavity(Inserter& w, VertexId v, TetId start);  // false: left w's tets
   bool reserve_slots(Inserter& w, std::size_t n);
   TetId fill_cavity(Inserter& w, VertexId v);  // v: the vertex being inserted (already in boundary)
-  void insert_round_parallel(const VertexId* ids, std::size_t n, int threads, std::vector<Duplicate>& dups);
+  // skip_axis >= 0: a second pass over deferred points, slabs across another axis.
+  void insert_round_parallel(const VertexId* ids, std::size_t n, int threads, std::vector<Duplicate>& dups,
+                             int skip_axis = -1);
   void remove_vertex(VertexId v);
   VertexId sos(VertexId v) const { return input_id[v]; }
   // Appends a batch; input ids are given (sub-triangulations) or continue the sequence.
