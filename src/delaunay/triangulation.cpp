@@ -46,7 +46,11 @@ std::vector<Duplicate> Triangulation::insert_batch(const PointView& batch, std::
   input_id.resize(first + n);
   vertex_tet.resize(first + n, NO_TET);
   if (!ids_in) vertex_of_input.resize(input_base + n);
-  for (std::size_t k = 0; k < n; ++k) {
+  const int threads = resolved_threads();
+  const std::int64_t nk = std::int64_t(n);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && n >= 65536)
+  for (std::int64_t ks = 0; ks < nk; ++ks) {  // order is a permutation: distinct writes
+    const std::size_t k = std::size_t(ks);
     const std::size_t v = first + k, i = order[k];
     for (int c = 0; c < 3; ++c) xyz[3 * v + c] = batch(i, c);
     if (ids_in) {
