@@ -204,6 +204,14 @@ TetId Triangulation::fill_cavity(Inserter& w, VertexId) {
   }
   const std::uint32_t gen = w.edge_gen;
   const int shift = 64 - __builtin_ctzll(size);
+  TetId grown = NO_TET;  // sequential: the slots beyond the free list, appended at once
+  if (!parallel && nb > nc + free_tets.size()) {
+    const std::size_t more = nb - nc - free_tets.size();
+    grown = TetId(num_slots());
+    tet_v.resize(tet_v.size() + 4 * more);
+    tet_adj.resize(tet_adj.size() + 4 * more);
+    stamp.resize(stamp.size() + more, 0u);
+  }
   TetId last_finite = NO_TET;
   for (std::size_t i = 0; i < nb; ++i) {
     const BoundaryFace& b = boundary[i];
@@ -217,8 +225,11 @@ TetId Triangulation::fill_cavity(Inserter& w, VertexId) {
       } else {
         t = w.chunk_next++;
       }
+    } else if (!free_tets.empty()) {
+      t = free_tets.back();
+      free_tets.pop_back();
     } else {
-      t = new_tet();
+      t = grown++;
     }
     VertexId* tv = &tet_v[4 * std::size_t(t)];
     std::memcpy(tv, b.v, sizeof b.v);
