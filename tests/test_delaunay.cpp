@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -189,6 +190,24 @@ TEST_CASE("insphere: sign convention, inside is positive for a positive tet") {
   CHECK(insphere(a, b, c, d, out) < 0);
   CHECK(insphere(a, b, c, d, on) == 0);  // (1,1,1) is on the sphere through the unit corners
 }
+
+#if defined(__SSE2__)
+TEST_CASE("insphere: the SSE2 stage A gives the scalar determinant and bound bit for bit") {
+  std::mt19937_64 rng(71);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> ex(-60, 60);
+  for (int trial = 0; trial < 20000; ++trial) {
+    double p[5][3];
+    const double scale = std::ldexp(1.0, ex(rng));
+    for (auto& q : p)
+      for (double& c : q) c = trial % 3 == 0 ? std::round(u(rng) * 8) : u(rng) * scale;  // lattice or random
+    const detail::Filtered s = detail::insphere_filter_scalar(p[0], p[1], p[2], p[3], p[4]);
+    const detail::Filtered v = detail::insphere_filter_sse2(p[0], p[1], p[2], p[3], p[4]);
+    REQUIRE(std::memcmp(&s.det, &v.det, sizeof(double)) == 0);
+    REQUIRE(std::memcmp(&s.bound, &v.bound, sizeof(double)) == 0);
+  }
+}
+#endif
 
 TEST_CASE("orient3d: the sign is monotone along one-ulp steps through a plane") {
   // Plane through three points with non-representable normal; sweep d's z across it.

@@ -17,6 +17,8 @@
 //   A  floating-point determinant of the rounded differences with the a-priori bound
 //      |error| <= B * permanent (Shewchuk's errboundA: 7 eps + 56 eps^2 for orient3d,
 //      16 eps + 224 eps^2 for insphere, eps = 2^-53). Inline; almost every call ends here.
+//      insphere evaluates it two lanes at a time with SSE2 where available (bit-identical
+//      to the scalar form, which stays as the reference: -7% instructions per insertion).
 //   B  the differences were exact (all two_diff tails zero, e.g. integer or grid input):
 //      the determinant of those doubles in expansion arithmetic: exact, short expansions;
 //      when they are all integers of magnitude <= 2^10 (lattice input), in 64-bit integers.
@@ -46,6 +48,10 @@
 #pragma once
 #include <cmath>
 #include <cstdint>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace vseg {
 
@@ -96,8 +102,16 @@ inline double orient3d(const double* a, const double* b, const double* c, const 
   return detail::orient3d_adapt(a, b, c, d);
 }
 
-// Sign-exact insphere (see the header comment for the sign convention).
-inline double insphere(const double* a, const double* b, const double* c, const double* d, const double* e) {
+namespace detail {
+
+// Stage A of insphere: the determinant of the differences p - e and its error bound
+// kInsphereBoundA * permanent. The sign of det is certain when |det| > bound.
+struct Filtered {
+  double det, bound;
+};
+
+inline Filtered insphere_filter_scalar(const double* a, const double* b, const double* c, const double* d,
+                                       const double* e) {
   const double ax = a[0] - e[0], ay = a[1] - e[1], az = a[2] - e[2];
   const double bx = b[0] - e[0], by = b[1] - e[1], bz = b[2] - e[2];
   const double cx = c[0] - e[0], cy = c[1] - e[1], cz = c[2] - e[2];
@@ -126,12 +140,82 @@ inline double insphere(const double* a, const double* b, const double* c, const 
   const double faz = std::fabs(az), fbz = std::fabs(bz), fcz = std::fabs(cz), fdz = std::fabs(dz);
   const double permanent = ld * (faz * pbc + fbz * pac + fcz * pab) + lc * (faz * pbd + fbz * pad + fdz * pab) +
                            lb * (faz * pcd + fcz * pad + fdz * pac) + la * (fbz * pcd + fcz * pbd + fdz * pbc);
-  const double bound = detail::kInsphereBoundA * permanent;
-  if (det > bound || -det > bound) {
+  return {det, kInsphereBoundA * permanent};
+}
+
+#if defined(__SSE2__)
+// The same computation two lanes at a time (rows a, b in one register, c, d in another).
+// Every lane performs exactly the scalar operations above, in the same order, so det and
+// bound are bit-identical to insphere_filter_scalar (tested); it only needs fewer
+// instructions (the scalar form spills most of its 30-odd live values).
+inline Filtered insphere_filter_sse2(const double* a, const double* b, const double* c, const double* d,
+                                     const double* e) {
+  auto swap = [](__m128d v) { return _mm_shuffle_pd(v, v, 1); };
+  auto lo_minus_hi = [](__m128d v) { return _mm_cvtsd_f64(_mm_sub_sd(v, _mm_unpackhi_pd(v, v))); };
+  auto lo_plus_hi = [](__m128d v) { return _mm_cvtsd_f64(_mm_add_sd(v, _mm_unpackhi_pd(v, v))); };
+  const __m128d sign = _mm_set1_pd(-0.0);
+  auto abs = [&](__m128d v) { return _mm_andnot_pd(sign, v); };
+  const __m128d ex = _mm_set1_pd(e[0]), ey = _mm_set1_pd(e[1]), ez = _mm_set1_pd(e[2]);
+  const __m128d X1 = _mm_sub_pd(_mm_set_pd(b[0], a[0]), ex), X2 = _mm_sub_pd(_mm_set_pd(d[0], c[0]), ex);
+  const __m128d Y1 = _mm_sub_pd(_mm_set_pd(b[1], a[1]), ey), Y2 = _mm_sub_pd(_mm_set_pd(d[1], c[1]), ey);
+  const __m128d Z1 = _mm_sub_pd(_mm_set_pd(b[2], a[2]), ez), Z2 = _mm_sub_pd(_mm_set_pd(d[2], c[2]), ez);
+  // Products of the 2x2 minors, as (lane 0, lane 1):
+  const __m128d Pab = _mm_mul_pd(X1, swap(Y1));        // (ab1, ab2)
+  const __m128d Pcd = _mm_mul_pd(X2, swap(Y2));        // (cd1, cd2)
+  const __m128d Q1 = _mm_mul_pd(X1, Y2);               // (ac1, bd1)
+  const __m128d Q2 = _mm_mul_pd(X2, Y1);               // (ac2, bd2)
+  const __m128d R1 = _mm_mul_pd(X1, swap(Y2));         // (ad1, bc1)
+  const __m128d R2 = _mm_mul_pd(swap(X2), Y1);         // (ad2, bc2)
+  const __m128d ab = _mm_set1_pd(lo_minus_hi(Pab)), cd = _mm_set1_pd(lo_minus_hi(Pcd));
+  const __m128d ACBD = _mm_sub_pd(Q1, Q2);             // (ac, bd)
+  const __m128d ADBC = _mm_sub_pd(R1, R2);             // (ad, bc)
+  const __m128d az = _mm_unpacklo_pd(Z1, Z1), bz = _mm_unpackhi_pd(Z1, Z1);
+  const __m128d cz = _mm_unpacklo_pd(Z2, Z2), dz = _mm_unpackhi_pd(Z2, Z2);
+  // (abc, abd) = (az (bc, bd) - bz (ac, ad)) + (cz, dz) ab
+  const __m128d M1 = _mm_add_pd(_mm_sub_pd(_mm_mul_pd(az, _mm_unpackhi_pd(ADBC, ACBD)),
+                                           _mm_mul_pd(bz, _mm_unpacklo_pd(ACBD, ADBC))),
+                                _mm_mul_pd(Z2, ab));
+  // (acd, bcd) = ((az, bz) cd - cz (ad, bd)) + dz (ac, bc)
+  const __m128d M2 = _mm_add_pd(_mm_sub_pd(_mm_mul_pd(Z1, cd), _mm_mul_pd(cz, _mm_move_sd(ACBD, ADBC))),
+                                _mm_mul_pd(dz, _mm_move_sd(ADBC, ACBD)));
+  const __m128d L1 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(X1, X1), _mm_mul_pd(Y1, Y1)), _mm_mul_pd(Z1, Z1));  // (la, lb)
+  const __m128d L2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(X2, X2), _mm_mul_pd(Y2, Y2)), _mm_mul_pd(Z2, Z2));  // (lc, ld)
+  const double det = lo_minus_hi(_mm_mul_pd(swap(L2), M1)) + lo_minus_hi(_mm_mul_pd(swap(L1), M2));
+  // Permanent: the same shapes with absolute values.
+  const __m128d pab = _mm_set1_pd(lo_plus_hi(abs(Pab))), pcd = _mm_set1_pd(lo_plus_hi(abs(Pcd)));
+  const __m128d PACBD = _mm_add_pd(abs(Q1), abs(Q2));  // (pac, pbd)
+  const __m128d PADBC = _mm_add_pd(abs(R1), abs(R2));  // (pad, pbc)
+  const __m128d FZ1 = abs(Z1), FZ2 = abs(Z2);
+  const __m128d faz = _mm_unpacklo_pd(FZ1, FZ1), fbz = _mm_unpackhi_pd(FZ1, FZ1);
+  const __m128d fcz = _mm_unpacklo_pd(FZ2, FZ2), fdz = _mm_unpackhi_pd(FZ2, FZ2);
+  // (G1, G2) = (faz (pbc, pbd) + fbz (pac, pad)) + (fcz, fdz) pab
+  const __m128d G12 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(faz, _mm_unpackhi_pd(PADBC, PACBD)),
+                                            _mm_mul_pd(fbz, _mm_unpacklo_pd(PACBD, PADBC))),
+                                 _mm_mul_pd(FZ2, pab));
+  // (G3, G4) = ((faz, fbz) pcd + fcz (pad, pbd)) + fdz (pac, pbc)
+  const __m128d G34 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(FZ1, pcd), _mm_mul_pd(fcz, _mm_move_sd(PACBD, PADBC))),
+                                 _mm_mul_pd(fdz, _mm_move_sd(PADBC, PACBD)));
+  // ((ld G1 + lc G2) + lb G3) + la G4, left to right as in the scalar form
+  const __m128d U = _mm_mul_pd(swap(L2), G12), V = _mm_mul_pd(swap(L1), G34);
+  const double permanent = (lo_plus_hi(U) + _mm_cvtsd_f64(V)) + _mm_cvtsd_f64(_mm_unpackhi_pd(V, V));
+  return {det, kInsphereBoundA * permanent};
+}
+#endif
+
+}  // namespace detail
+
+// Sign-exact insphere (see the header comment for the sign convention).
+inline double insphere(const double* a, const double* b, const double* c, const double* d, const double* e) {
+#if defined(__SSE2__)
+  const detail::Filtered f = detail::insphere_filter_sse2(a, b, c, d, e);
+#else
+  const detail::Filtered f = detail::insphere_filter_scalar(a, b, c, d, e);
+#endif
+  if (f.det > f.bound || -f.det > f.bound) {
 #ifdef VSEG_PREDICATE_COUNTERS
     detail::count_insphere(false);
 #endif
-    return -det;
+    return -f.det;
   }
 #ifdef VSEG_PREDICATE_COUNTERS
   detail::count_insphere(true);
