@@ -13,6 +13,16 @@ namespace vseg {
 // to the "transposed" Hilbert index by undoing the excess work of the reflected Gray code
 // level by level, then Gray-encode; the index is the bits of X[0], X[1], X[2] interleaved
 // from the most significant level down.
+std::uint64_t spread_bits3(std::uint32_t x) {
+  std::uint64_t v = x & 0x1fffffu;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
 std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits) {
   std::uint32_t X[3] = {x, y, z};
   const std::uint32_t top = 1u << (bits - 1);
@@ -33,16 +43,7 @@ std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, i
   for (std::uint32_t q = top; q > 1; q >>= 1) t ^= (q - 1) & (0u - std::uint32_t((X[2] & q) != 0));
   for (auto& c : X) c ^= t;
   // Interleave from the top level down, X[0] first: bit b of X[i] goes to bit 3b + 2 - i.
-  auto spread = [](std::uint64_t v) {  // bit b -> bit 3b, for b < 21
-    v &= 0x1fffff;
-    v = (v | v << 32) & 0x1f00000000ffffULL;
-    v = (v | v << 16) & 0x1f0000ff0000ffULL;
-    v = (v | v << 8) & 0x100f00f00f00f00fULL;
-    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-    v = (v | v << 2) & 0x1249249249249249ULL;
-    return v;
-  };
-  return (spread(X[0]) << 2) | (spread(X[1]) << 1) | spread(X[2]);
+  return (spread_bits3(X[0]) << 2) | (spread_bits3(X[1]) << 1) | spread_bits3(X[2]);
 }
 
 namespace {

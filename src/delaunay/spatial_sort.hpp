@@ -42,6 +42,9 @@ void brio_sort(const PointView& points, std::vector<std::uint32_t>& ids, const S
 void hilbert_sort(const PointView& points, std::uint32_t* first, std::uint32_t* last, const double lo[3],
                   const double hi[3], int bits, int threads = 1);
 
+// The low 21 bits of x spread to every third bit (bit b -> bit 3b): Morton interleaving.
+std::uint64_t spread_bits3(std::uint32_t x);
+
 // Index of cell (x, y, z), each coordinate < 2^bits, along the 3-D Hilbert curve (3*bits bits).
 std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits);
 

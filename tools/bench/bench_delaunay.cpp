@@ -10,9 +10,9 @@
 // it generates the points, builds once as a warm-up, then R timed builds; the parent reads
 // the median time and the child's peak RSS (wait4), so the two implementations' memory is
 // measured separately and includes their input arrays (24 bytes/point each). Ours runs
-// twice: sequential, and with T threads in reproducible mode (set_threads(T, true): the
-// result is canonicalised and identical to the sequential one; the canonicalisation is
-// included in the time).
+// three times: sequential; with T threads; with T threads in reproducible mode
+// (set_threads(T, true): the result is canonicalised, identical for every thread count; the
+// canonicalisation is included in the time).
 // CGAL: Delaunay_triangulation_3 with Exact_predicates_inexact_constructions_kernel, range
 // insert (its own spatial sort), sequential. Equality: the finite tets of both on 100k
 // random points, as sorted quadruples of input indices. Relocation: 50k uniform points,
@@ -253,16 +253,18 @@ int main(int argc, char** argv) {
   }
   std::erase_if(inputs, [&](const Input& in) { return in.n < min_n || in.n > max_n; });
   if (!inputs.empty()) {
-    std::printf("%-10s %8s | %7s %9s %6s %6s %6s %6s %6s | %7s %6s %6s | %7s %6s | %6s %6s %6s | %6s %6s\n", "input",
-                "n", "1-thr s", "pts/s", "sort", "locate", "cavity", "fill", "B/pt", "T-thr s", "defer%", "B/pt",
-                "CGAL s", "B/pt", "1/CGAL", "T/CGAL", "1/T", "mem 1", "mem T");
+    std::printf("%-10s %8s | %7s %9s %6s %6s %6s %6s %6s | %7s %6s %6s | %7s %6s | %7s %6s | %6s %6s %6s %6s | %6s %6s\n",
+                "input", "n", "1-thr s", "pts/s", "sort", "locate", "cavity", "fill", "B/pt", "T-thr s", "defer%", "B/pt",
+                "repro s", "B/pt", "CGAL s", "B/pt", "1/CGAL", "T/CGAL", "R/CGAL", "1/T", "mem 1", "mem T");
     for (const Input& in : inputs) {
       const Measure a = bench_ours(in.name, in.n, runs, 1, false);
       csv.add(in.name, in.n, "ours", "total", a.seconds, a.rss);
       const char* phase_names[4] = {"sort", "locate", "cavity", "fill"};
       for (int i = 0; i < 4; ++i) csv.add(in.name, in.n, "ours", phase_names[i], a.phase[i], a.rss);
-      const Measure p = bench_ours(in.name, in.n, runs, threads, true);
-      csv.add(in.name, in.n, "ours_reproducible", "total", p.seconds, p.rss, threads);
+      const Measure p = bench_ours(in.name, in.n, runs, threads, false);
+      csv.add(in.name, in.n, "ours", "total", p.seconds, p.rss, threads);
+      const Measure r = bench_ours(in.name, in.n, runs, threads, true);
+      csv.add(in.name, in.n, "ours_reproducible", "total", r.seconds, r.rss, threads);
       Measure b;
 #ifdef VSEG_HAVE_CGAL
       b = bench_cgal(in.name, in.n, runs);
@@ -270,20 +272,22 @@ int main(int argc, char** argv) {
 #endif
       auto ratio = [](double x, double y) { return y > 0 ? x / y : 0.0; };
       std::printf(
-          "%-10s %8zu | %7.3f %9.0f %6.3f %6.3f %6.3f %6.3f %6.0f | %7.3f %6.2f %6.0f | %7.3f %6.0f | %6.2f %6.2f %6.2f | "
-          "%6.2f %6.2f%s%s\n",
+          "%-10s %8zu | %7.3f %9.0f %6.3f %6.3f %6.3f %6.3f %6.0f | %7.3f %6.2f %6.0f | %7.3f %6.0f | %7.3f %6.0f | "
+          "%6.2f %6.2f %6.2f %6.2f | %6.2f %6.2f%s%s\n",
           in.name.c_str(), in.n, a.seconds, double(in.n) / a.seconds, a.phase[0], a.phase[1], a.phase[2], a.phase[3],
-          a.rss / double(in.n), p.seconds, 100.0 * p.extra / double(in.n), p.rss / double(in.n), b.seconds,
-          b.rss / double(in.n), ratio(a.seconds, b.seconds), ratio(p.seconds, b.seconds), ratio(a.seconds, p.seconds),
-          ratio(a.rss, b.rss), ratio(p.rss, b.rss), (b.tets > 0 && b.tets != a.tets) ? "  (tet counts differ)" : "",
-          p.tets != a.tets ? "  (1 vs T threads: tet counts differ)" : "");
+          a.rss / double(in.n), p.seconds, 100.0 * p.extra / double(in.n), p.rss / double(in.n), r.seconds,
+          r.rss / double(in.n), b.seconds, b.rss / double(in.n), ratio(a.seconds, b.seconds),
+          ratio(p.seconds, b.seconds), ratio(r.seconds, b.seconds), ratio(a.seconds, p.seconds), ratio(a.rss, b.rss),
+          ratio(p.rss, b.rss), (b.tets > 0 && b.tets != a.tets) ? "  (tet counts differ)" : "",
+          (p.tets != a.tets || r.tets != a.tets) ? "  (1 vs T threads: tet counts differ)" : "");
       std::fflush(stdout);
     }
     std::printf(
-        "(1-thr: sequential; T-thr: %d threads, reproducible (canonicalised, output identical to 1 thread); CGAL: "
-        "sequential. Ratios are times or peak RSS, ours / CGAL and 1-thr / T-thr; B/pt: peak RSS of the process / n, "
-        "input included; defer%%: points the parallel rounds left to the sequential pass)\n\n",
-        threads);
+        "(1-thr: sequential; T-thr: %d threads; repro: %d threads, reproducible (canonicalised, arrays identical to "
+        "the canonicalised 1-thread result); CGAL: sequential. Ratios are times or peak RSS: ours / CGAL, 1-thr / "
+        "T-thr; B/pt: peak RSS of the process / n, input included; defer%%: points the parallel rounds left to one "
+        "thread)\n\n",
+        threads, threads);
   }
 
 #ifdef VSEG_HAVE_CGAL

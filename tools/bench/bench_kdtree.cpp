@@ -37,6 +37,7 @@
 #include "core/error.hpp"
 #include "core/file_util.hpp"
 #include "delaunay/kdtree.hpp"
+#include "delaunay/spatial_sort.hpp"
 
 #ifdef VSEG_HAVE_NANOFLANN
 #include <nanoflann.hpp>
@@ -116,15 +117,6 @@ Cloud make_cloud(const std::string& kind, std::size_t n, std::uint64_t seed) {
   return c;
 }
 
-std::uint64_t spread_bits(std::uint64_t v) {  // 21 bits -> every third bit
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffull;
-  v = (v | v << 16) & 0x1f0000ff0000ffull;
-  v = (v | v << 8) & 0x100f00f00f00f00full;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ull;
-  v = (v | v << 2) & 0x1249249249249249ull;
-  return v;
-}
 
 // Reorders the queries along a Morton curve over their bounding box.
 Cloud morton_sorted(const Cloud& q) {
@@ -138,7 +130,7 @@ Cloud morton_sorted(const Cloud& q) {
     std::uint64_t code = 0;
     for (int a = 0; a < 3; ++a) {
       double t = ((*c[a])[i] - lo[a]) / (hi[a] - lo[a] + 1e-300);
-      code |= spread_bits(std::uint64_t(std::min(t, 1.0) * 2097151.0)) << a;
+      code |= spread_bits3(std::uint32_t(std::min(t, 1.0) * 2097151.0)) << a;
     }
     key[i] = {code, std::uint32_t(i)};
   }
