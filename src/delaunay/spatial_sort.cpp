@@ -92,16 +92,14 @@ void radix_sort(Keyed* a, std::size_t n, std::vector<Keyed>& tmp, int key_bits, 
   if (src != a) std::copy(src, src + n, a);
 }
 
-// Keys are computed once, at the finest level: the cell of coordinate c is
-// floor(2^21 (c - lo) / (hi - lo)) (clamped), and the level-L cell is that >> (21 - L).
+// Keys are computed once, at the finest level F any round needs: the cell of coordinate c
+// is floor(2^F (c - lo) / (hi - lo)) (clamped), and the level-L cell is that >> (F - L).
 // Because a Hilbert index's top 3L bits depend only on the top L bits of each coordinate
-// (Skilling's transform works from the top level down), the level-L index is the finest
-// index >> 3 (21 - L): one pass over the points in input order, none per round.
-constexpr int kMaxBits = 21;
-
+// (Skilling's transform works from the top level down), the level-L index is the level-F
+// index >> 3 (F - L): one pass over the points in input order, none per round.
 void finest_keys(const PointView& pts, const std::uint32_t* ids, std::size_t n, const double lo[3],
-                 const double hi[3], Keyed* out, int threads) {
-  const double cells = double(std::uint32_t(1) << kMaxBits);
+                 const double hi[3], int finest, Keyed* out, int threads) {
+  const double cells = double(std::uint32_t(1) << finest);
   double scale[3];
   for (int i = 0; i < 3; ++i) scale[i] = hi[i] > lo[i] ? cells / (hi[i] - lo[i]) : 0.0;
   const std::int64_t nk = std::int64_t(n);
@@ -114,13 +112,13 @@ void finest_keys(const PointView& pts, const std::uint32_t* ids, std::size_t n, 
       const double q = std::min(std::max((pts(v, i) - lo[i]) * scale[i], 0.0), cells - 1);
       c[i] = std::uint32_t(q);
     }
-    out[k] = {hilbert_index(c[0], c[1], c[2], kMaxBits), v};
+    out[k] = {hilbert_index(c[0], c[1], c[2], finest), v};
   }
 }
 
-// Sorts keyed[0, n) by the level-`bits` index (finest keys shifted), stable.
-void sort_at_level(Keyed* keyed, std::size_t n, int bits, std::vector<Keyed>& tmp, int threads) {
-  const int shift = 3 * (kMaxBits - bits);
+// Sorts keyed[0, n) (level-`finest` keys) by the level-`bits` index, stable.
+void sort_at_level(Keyed* keyed, std::size_t n, int finest, int bits, std::vector<Keyed>& tmp, int threads) {
+  const int shift = 3 * (finest - bits);
   for (std::size_t k = 0; k < n; ++k) keyed[k].key >>= shift;
   radix_sort(keyed, n, tmp, 3 * bits, threads);
 }
@@ -146,8 +144,9 @@ void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* las
   const std::size_t n = std::size_t(last - first);
   if (n < 2) return;
   std::vector<Keyed> keyed(n), tmp;
-  finest_keys(pts, first, n, lo, hi, keyed.data(), threads);
-  sort_at_level(keyed.data(), n, std::max(1, std::min(bits, kMaxBits)), tmp, threads);
+  bits = std::max(1, std::min(bits, 21));
+  finest_keys(pts, first, n, lo, hi, bits, keyed.data(), threads);
+  sort_at_level(keyed.data(), n, bits, bits, tmp, threads);
   for (std::size_t k = 0; k < n; ++k) first[k] = keyed[k].id;
 }
 
@@ -168,9 +167,11 @@ void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const Spat
   // (key, id) pairs: the rounds are then contiguous slices, sorted without touching the
   // points again.
   std::vector<Keyed> keyed(n), tmp;
-  finest_keys(pts, ids.data(), n, lo, hi, keyed.data(), options.threads);
+  // The largest round: all points without BRIO, else the last half (or all below min_round).
+  const int finest = bits_for(!options.brio || n <= options.min_round ? n : n - n / 2);
+  finest_keys(pts, ids.data(), n, lo, hi, finest, keyed.data(), options.threads);
   if (!options.brio) {
-    sort_at_level(keyed.data(), n, bits_for(n), tmp, options.threads);
+    sort_at_level(keyed.data(), n, finest, finest, tmp, options.threads);
   } else {
     std::uint64_t state = options.seed;
     for (std::size_t i = n - 1; i > 0; --i) {  // Fisher-Yates
@@ -180,10 +181,10 @@ void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const Spat
     std::size_t end = n;
     while (end > options.min_round) {
       const std::size_t mid = end / 2;
-      sort_at_level(keyed.data() + mid, end - mid, bits_for(end - mid), tmp, options.threads);
+      sort_at_level(keyed.data() + mid, end - mid, finest, bits_for(end - mid), tmp, options.threads);
       end = mid;
     }
-    sort_at_level(keyed.data(), end, bits_for(end), tmp, options.threads);
+    sort_at_level(keyed.data(), end, finest, bits_for(end), tmp, options.threads);
   }
   for (std::size_t k = 0; k < n; ++k) ids[k] = keyed[k].id;
 }
