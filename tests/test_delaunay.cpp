@@ -370,6 +370,27 @@ TEST_CASE("brio_sort: the same order with 1 and 2 threads (parallel keys and rad
   CHECK(a == b);
 }
 
+TEST_CASE("exact_duplicates: groups of equal points map to their smallest rank, in any order") {
+  Points p = random_points(5000, 9);
+  p.push_back(p[10]);                 // 5000 ~ 10
+  p.push_back(p[10]);                 // 5001 ~ 10
+  p.push_back({0.0, 0.5, 0.25});      // 5002
+  p.push_back({-0.0, 0.5, 0.25});     // 5003 ~ 5002 (-0 == +0)
+  p.push_back({0.5, 0.5, std::nextafter(0.25, 1.0)});  // one ulp away: not a duplicate
+  const PointView view{p.x.data(), p.y.data(), p.z.data(), 1};
+  std::vector<std::uint32_t> ids(p.size()), rank(p.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = std::uint32_t(i);
+  rank = ids;
+  rank[5001] = 0;  // the smallest rank of the group {10, 5000, 5001} is point 5001
+  rank[0] = 5001;
+  for (int shuffled = 0; shuffled < 2; ++shuffled) {
+    if (shuffled) std::shuffle(ids.begin(), ids.end(), std::mt19937_64(3));
+    const auto d = exact_duplicates(view, ids.data(), ids.size(), rank.data(), 2);
+    const std::vector<std::pair<std::uint32_t, std::uint32_t>> expect = {{10, 5001}, {5000, 5001}, {5003, 5002}};
+    CHECK(d == expect);
+  }
+}
+
 // ---- triangulation ----------------------------------------------------------------------
 TEST_CASE("triangulation: uniform random points are fully valid (several seeds, 1k-50k)") {
   for (auto [n, seed] : {std::pair<std::size_t, std::uint64_t>{1000, 1}, {1000, 2}, {10000, 3}, {50000, 4}}) {
@@ -580,9 +601,11 @@ TEST_CASE("canonicalize: a valid triangulation whose arrays depend only on the t
 
 TEST_CASE("triangulation: 2-thread construction gives the 1-thread arrays in reproducible mode") {
   // 70k points: the last two BRIO rounds (17k, 35k points) are inserted in parallel.
-  for (int family = 0; family < 2; ++family) {
+  for (int family = 0; family < 3; ++family) {
     CAPTURE(family);
-    const Points p = family == 0 ? random_points(70000, 43) : grid_points(42);  // 74,088 grid points
+    Points p = family == 1 ? grid_points(42) : random_points(70000, 43);  // grid: 74,088 points
+    if (family == 2)  // every 20th point repeated later: duplicates found by both threads
+      for (std::size_t i = 0; i < 70000; i += 20) p.push_back(p[i]);
     Triangulation one, two;
     one.set_threads(1, true);
     two.set_threads(2, true);
@@ -591,6 +614,14 @@ TEST_CASE("triangulation: 2-thread construction gives the 1-thread arrays in rep
     CHECK(two.times.deferred > 0);                 // some cavities met the other slab
     CHECK(two.times.deferred < p.size() / 2);      // but most points went in parallel
     require_valid(two, false);
+    auto dup_set = [](const Triangulation& t) {
+      std::set<std::pair<std::uint32_t, std::uint32_t>> d;
+      for (const Duplicate& x : t.duplicates()) d.insert({x.input, t.input_id[x.existing]});
+      return d;
+    };
+    CHECK(dup_set(one) == dup_set(two));
+    CHECK(two.duplicates().size() == (family == 2 ? 3500u : 0u));
+    CHECK(one.vertex_of_input == two.vertex_of_input);
     CHECK(one.tet_v == two.tet_v);
     CHECK(one.tet_adj == two.tet_adj);
     CHECK(one.vertex_tet == two.vertex_tet);

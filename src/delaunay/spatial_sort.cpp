@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include <omp.h>
@@ -148,6 +149,51 @@ void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* las
   finest_keys(pts, first, n, lo, hi, bits, keyed.data(), threads);
   sort_at_level(keyed.data(), n, bits, bits, tmp, threads);
   for (std::size_t k = 0; k < n; ++k) first[k] = keyed[k].id;
+}
+
+std::vector<std::pair<std::uint32_t, std::uint32_t>> exact_duplicates(const PointView& pts, const std::uint32_t* ids,
+                                                                       std::size_t n, const std::uint32_t* rank,
+                                                                       int threads) {
+  // Sort by a 64-bit hash of the coordinate bits, then compare exactly inside equal runs.
+  std::vector<Keyed> keyed(n), tmp;
+  const std::int64_t nk = std::int64_t(n);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && n >= 65536)
+  for (std::int64_t ks = 0; ks < nk; ++ks) {
+    const std::uint32_t v = ids[std::size_t(ks)];
+    std::uint64_t h = 0x9e3779b97f4a7c15ULL;
+    for (int c = 0; c < 3; ++c) {
+      double x = pts(v, c);
+      if (x == 0) x = 0;  // -0 == +0
+      std::uint64_t bits;
+      std::memcpy(&bits, &x, sizeof bits);
+      h = (h ^ bits) * 0xff51afd7ed558ccdULL;
+      h ^= h >> 33;
+    }
+    keyed[std::size_t(ks)] = {h >> 31, v};  // 33 bits: three radix passes, rare collisions
+  }
+  radix_sort(keyed.data(), n, tmp, 33, threads);
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> out;
+  auto same = [&](std::uint32_t a, std::uint32_t b) {
+    return pts(a, 0) == pts(b, 0) && pts(a, 1) == pts(b, 1) && pts(a, 2) == pts(b, 2);
+  };
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i + 1;
+    while (j < n && keyed[j].key == keyed[i].key) ++j;
+    for (std::size_t a = i; a < j; ++a) {  // runs are tiny: quadratic is fine
+      const std::uint32_t va = keyed[a].id;
+      std::uint32_t rep = va;
+      bool seen = false;
+      for (std::size_t b = i; b < j; ++b)
+        if (b != a && same(va, keyed[b].id)) {
+          seen = true;
+          if (rank[keyed[b].id] < rank[rep]) rep = keyed[b].id;
+        }
+      if (seen && rep != va) out.emplace_back(va, rep);
+    }
+    i = j;
+  }
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options) {

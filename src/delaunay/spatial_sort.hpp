@@ -15,6 +15,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace vseg {
@@ -41,6 +42,13 @@ void brio_sort(const PointView& points, std::vector<std::uint32_t>& ids, const S
 // Sorts ids[first, last) along the Hilbert curve of a 2^bits grid over [lo, hi]^3.
 void hilbert_sort(const PointView& points, std::uint32_t* first, std::uint32_t* last, const double lo[3],
                   const double hi[3], int bits, int threads = 1);
+
+// Exact duplicates among the points ids[0..n): (p, r) for every point p that has the same
+// coordinates as another, r being the one of its group with the smallest rank[] (so the
+// choice does not depend on the order of ids). Sorted by p. O(n) passes (hash + radix sort).
+std::vector<std::pair<std::uint32_t, std::uint32_t>> exact_duplicates(const PointView& points, const std::uint32_t* ids,
+                                                                       std::size_t n, const std::uint32_t* rank,
+                                                                       int threads = 1);
 
 // The low 21 bits of x spread to every third bit (bit b -> bit 3b): Morton interleaving.
 std::uint64_t spread_bits3(std::uint32_t x);

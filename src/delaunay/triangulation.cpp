@@ -102,11 +102,23 @@ int Triangulation::resolved_threads() const {
 // insert_round_parallel, the small early ones sequentially.
 void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups) {
   if (ids.empty()) return;
-  if (num_slots() == 0 && !build_initial_tet(ids))
+  const double d0 = wall_seconds();
+  const int nthreads = resolved_threads();
+  // Exact duplicates inside ids are set aside first: of each group of equal points the one
+  // with the smallest input id is inserted (whatever the insertion order, so the result
+  // does not depend on it or on the thread count), the others are marked like inserted
+  // corners so that no thread inserts them.
+  constexpr TetId kSetAside = NO_TET - 1;
+  const auto twins = exact_duplicates(PointView::packed(xyz.data()), ids.data(), ids.size(), input_id.data(), nthreads);
+  for (const auto& [v, rep] : twins) vertex_tet[v] = kSetAside;
+  times.sort += wall_seconds() - d0;  // counted with the sort: preparation of the batch
+  const double w0 = wall_seconds();
+  if (num_slots() == 0 && !build_initial_tet(ids)) {
+    for (const auto& [v, rep] : twins) vertex_tet[v] = NO_TET;
     throw Error("delaunay: the " + std::to_string(num_vertices()) +
                 " points are coplanar (or fewer than 4 distinct): no 3-D triangulation");
-  const double w0 = wall_seconds();
-  const int nthreads = resolved_threads();
+  }
+  for (const auto& [v, rep] : twins) vertex_tet[v] = kSetAside;  // clear_tets() forgot them
   auto reset = [](Inserter& w) {
     w.cycles[0] = w.cycles[1] = w.cycles[2] = 0;
     w.walk_steps = w.cavity_tets = w.inserted = 0;
@@ -133,7 +145,22 @@ void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate
     }
     begin = end;
   }
+  for (const auto& [v, rep] : twins) vertex_tet[v] = NO_TET;
   update_vertex_tets();
+  if (!twins.empty()) {
+    // rep may itself duplicate a vertex of an earlier batch: then report that vertex.
+    std::vector<std::pair<VertexId, VertexId>> older;
+    for (const Duplicate& d : dups) older.emplace_back(d.vertex, d.existing);
+    std::sort(older.begin(), older.end());
+    for (const auto& [v, rep] : twins) {
+      VertexId existing = rep;
+      if (vertex_tet[rep] == NO_TET) {
+        auto it = std::lower_bound(older.begin(), older.end(), std::make_pair(rep, VertexId(0)));
+        if (it != older.end() && it->first == rep) existing = it->second;
+      }
+      dups.push_back({0, v, existing});
+    }
+  }
   double cycles[3] = {0, 0, 0};
   auto gather = [&](const Inserter& w) {
     for (int i = 0; i < 3; ++i) cycles[i] += double(w.cycles[i]);
@@ -179,8 +206,12 @@ void Triangulation::clear_tets() {
 
 // Finds the first four affinely independent points in insertion order and builds the tet
 // (a, b, c, d), orient3d > 0, closed by four ghost tets on its outward faces.
-bool Triangulation::build_initial_tet(std::vector<VertexId>& ids) {
+bool Triangulation::build_initial_tet(std::vector<VertexId>& all) {
+  std::vector<VertexId> ids;  // without the points set aside as duplicates
+  for (VertexId v : all)
+    if (vertex_tet[v] == NO_TET) ids.push_back(v);
   const std::size_t n = ids.size();
+  if (n == 0) return false;
   std::size_t k1 = 1, k2, k3;
   const double* a = point(ids[0]);
   auto same = [](const double* p, const double* q) { return p[0] == q[0] && p[1] == q[1] && p[2] == q[2]; };

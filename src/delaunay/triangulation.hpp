@@ -19,8 +19,10 @@
 //                      of every batch (O(#T)), not maintained point by point.
 //   free_tets          slots freed by cavities that shrank, reused first.
 //   input_id[v]        the index of vertex v in the caller's input (all batches concatenated);
-//   vertex_of_input[i] the vertex holding input point i (for a duplicate: the earlier vertex
-//                      at the same position).
+//   vertex_of_input[i] the vertex holding input point i (for a duplicate: the vertex at the
+//                      same position that was inserted: of a group of equal points in one
+//                      batch the one with the smallest input id, whatever the insertion
+//                      order; a vertex of an earlier batch before any of a later one).
 // Vertex ids are given in insertion order (BRIO/Hilbert order within each batch), so
 // vertices close in space are close in memory: the walk and the cavity touch few cache
 // lines (with ids in input order every coordinate read of a 1M-point build was a likely
@@ -74,7 +76,7 @@ inline constexpr TetId NO_TET = ~TetId(0);
 // Accumulated cost of the insertion phases. Cycle counts per phase are apportioned to the
 // wall time of each batch, so the four numbers add up to the insertion time.
 struct DelaunayTimes {
-  double sort = 0, locate = 0, cavity = 0, fill = 0;  // seconds
+  double sort = 0, locate = 0, cavity = 0, fill = 0;  // seconds (sort: with duplicate detection)
   double canonical = 0;            // seconds in canonicalize() (reproducible mode)
   std::uint64_t inserted = 0;      // vertices inserted
   std::uint64_t walk_steps = 0;    // tets visited by locate_point
