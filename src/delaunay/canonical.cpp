@@ -121,7 +121,7 @@ void Triangulation::canonicalize() {
   // Old corner f of t is new corner newpos(t, f).
   auto pos = [&](TetId t, std::uint32_t f) { return FaceRef((newpos[t] >> (2 * f)) & 3u); };
   {
-    std::vector<FaceRef> adj(4 * live);
+    UninitVector<FaceRef> adj(4 * live);
 #pragma omp parallel for schedule(static)
     for (std::int64_t i = 0; i < L; ++i) {
       const TetId t = order[std::size_t(i)];
@@ -133,7 +133,7 @@ void Triangulation::canonicalize() {
     tet_adj.swap(adj);
   }
   {
-    std::vector<VertexId> v(4 * live);
+    UninitVector<VertexId> v(4 * live);
 #pragma omp parallel for schedule(static)
     for (std::int64_t i = 0; i < L; ++i)
       std::memcpy(&v[4 * std::size_t(i)], &tet_v[4 * std::size_t(order[std::size_t(i)])], 4 * sizeof(VertexId));

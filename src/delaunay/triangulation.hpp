@@ -62,6 +62,7 @@
 #include <vector>
 
 #include "core/mesh.hpp"
+#include "core/uninit_vector.hpp"
 #include "delaunay/spatial_sort.hpp"
 
 namespace vseg {
@@ -165,8 +166,8 @@ class Triangulation {
 
   // ---- data (read freely; modify only through the methods) ---------------------------
   std::vector<double> xyz;
-  std::vector<VertexId> tet_v;
-  std::vector<FaceRef> tet_adj;
+  UninitVector<VertexId> tet_v;   // resize() leaves new slots unwritten (core/uninit_vector.hpp)
+  UninitVector<FaceRef> tet_adj;
   std::vector<std::uint32_t> stamp;
   std::vector<TetId> vertex_tet;
   std::vector<TetId> free_tets;
