@@ -747,6 +747,29 @@ TEST_CASE("relocate: local repair and rebuild restore the Delaunay triangulation
   }
 }
 
+TEST_CASE("relocate: a 2-thread rebuild gives the 1-thread arrays in reproducible mode") {
+  const Points p = random_points(60000, 67);
+  Triangulation one, two;
+  one.set_threads(1, true);
+  two.set_threads(2, true);
+  one.insert_points(p);
+  two.insert_points(p);
+  std::mt19937_64 rng(71);
+  std::normal_distribution<double> g(0.0, 0.002);
+  std::vector<VertexId> ids;
+  std::vector<double> pos;
+  for (VertexId v = 0; v < one.num_vertices(); v += 3) {
+    ids.push_back(v);
+    for (int c = 0; c < 3; ++c) pos.push_back(one.point(v)[c] + g(rng));
+  }
+  one.relocate(ids, pos, RelocateMethod::Rebuild);
+  two.relocate(ids, pos, RelocateMethod::Rebuild);
+  CHECK(two.times.deferred > 0);  // the rebuild ran parallel rounds
+  require_valid(two, false);
+  CHECK(one.tet_v == two.tet_v);
+  CHECK(one.tet_adj == two.tet_adj);
+}
+
 TEST_CASE("relocate: hull vertices and grid points (degenerate links) stay valid") {
   Points p = grid_points(6);
   Triangulation t(p);
