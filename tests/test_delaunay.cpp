@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -190,6 +191,24 @@ TEST_CASE("insphere: sign convention, inside is positive for a positive tet") {
   CHECK(insphere(a, b, c, d, on) == 0);  // (1,1,1) is on the sphere through the unit corners
 }
 
+#if defined(__SSE2__)
+TEST_CASE("insphere: the SSE2 stage A gives the scalar determinant and bound bit for bit") {
+  std::mt19937_64 rng(71);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> ex(-60, 60);
+  for (int trial = 0; trial < 20000; ++trial) {
+    double p[5][3];
+    const double scale = std::ldexp(1.0, ex(rng));
+    for (auto& q : p)
+      for (double& c : q) c = trial % 3 == 0 ? std::round(u(rng) * 8) : u(rng) * scale;  // lattice or random
+    const detail::Filtered s = detail::insphere_filter_scalar(p[0], p[1], p[2], p[3], p[4]);
+    const detail::Filtered v = detail::insphere_filter_sse2(p[0], p[1], p[2], p[3], p[4]);
+    REQUIRE(std::memcmp(&s.det, &v.det, sizeof(double)) == 0);
+    REQUIRE(std::memcmp(&s.bound, &v.bound, sizeof(double)) == 0);
+  }
+}
+#endif
+
 TEST_CASE("orient3d: the sign is monotone along one-ulp steps through a plane") {
   // Plane through three points with non-representable normal; sweep d's z across it.
   const double a[3] = {0.1, 0.2, 0.3}, b[3] = {1.7, 0.35, 0.9}, c[3] = {0.45, 1.3, 0.15};
@@ -337,6 +356,39 @@ TEST_CASE("brio_sort: a deterministic permutation with short steps inside rounds
   }
   step /= double(p.size() / 2 - 1);
   CHECK(step < 0.1);
+}
+
+TEST_CASE("brio_sort: the same order with 1 and 2 threads (parallel keys and radix passes)") {
+  const Points p = random_points(300000, 5);  // rounds of >= 65536 points use the threads
+  const PointView view{p.x.data(), p.y.data(), p.z.data(), 1};
+  std::vector<std::uint32_t> a(p.size()), b(p.size());
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = std::uint32_t(i);
+  SpatialSortOptions two;
+  two.threads = 2;
+  brio_sort(view, a);
+  brio_sort(view, b, two);
+  CHECK(a == b);
+}
+
+TEST_CASE("exact_duplicates: groups of equal points map to their smallest rank, in any order") {
+  Points p = random_points(5000, 9);
+  p.push_back(p[10]);                 // 5000 ~ 10
+  p.push_back(p[10]);                 // 5001 ~ 10
+  p.push_back({0.0, 0.5, 0.25});      // 5002
+  p.push_back({-0.0, 0.5, 0.25});     // 5003 ~ 5002 (-0 == +0)
+  p.push_back({0.5, 0.5, std::nextafter(0.25, 1.0)});  // one ulp away: not a duplicate
+  const PointView view{p.x.data(), p.y.data(), p.z.data(), 1};
+  std::vector<std::uint32_t> ids(p.size()), rank(p.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = std::uint32_t(i);
+  rank = ids;
+  rank[5001] = 0;  // the smallest rank of the group {10, 5000, 5001} is point 5001
+  rank[0] = 5001;
+  for (int shuffled = 0; shuffled < 2; ++shuffled) {
+    if (shuffled) std::shuffle(ids.begin(), ids.end(), std::mt19937_64(3));
+    const auto d = exact_duplicates(view, ids.data(), ids.size(), rank.data(), 2);
+    const std::vector<std::pair<std::uint32_t, std::uint32_t>> expect = {{10, 5001}, {5000, 5001}, {5003, 5002}};
+    CHECK(d == expect);
+  }
 }
 
 // ---- triangulation ----------------------------------------------------------------------
@@ -511,6 +563,79 @@ TEST_CASE("triangulation: batch insertion gives the same tet set as bulk constru
   }
 }
 
+TEST_CASE("canonicalize: a valid triangulation whose arrays depend only on the tet set") {
+  const Points p = random_points(3000, 41);
+  Triangulation a(p);
+  Triangulation b(p);
+  // Another slot history, same vertex ids: remove and re-insert 50 vertices in place.
+  std::vector<VertexId> ids;
+  std::vector<double> same;
+  for (VertexId v = 0; v < 3000; v += 60) {
+    ids.push_back(v);
+    for (int c = 0; c < 3; ++c) same.push_back(b.point(v)[c]);
+  }
+  b.relocate(ids, same, RelocateMethod::Local);
+  const auto set_before = tet_set(a);
+  CHECK(a.tet_v != b.tet_v);  // different histories, different slot numbering
+  a.canonicalize();
+  b.canonicalize();
+  require_valid(a, false);
+  CHECK(tet_set(a) == set_before);
+  CHECK(a.tet_v == b.tet_v);
+  CHECK(a.tet_adj == b.tet_adj);
+  CHECK(a.num_slots() == a.num_tets() + a.num_ghost_tets());  // free slots dropped
+  for (TetId t = 0; t < a.num_slots(); ++t) {  // the canonical rotation, sorted
+    const VertexId* v = &a.tet_v[4 * t];
+    CHECK_MESSAGE(v[0] > v[1], t);
+    if (a.is_ghost(t)) {
+      CHECK(v[0] > v[2]);
+    } else {
+      CHECK(v[1] > std::max(v[2], v[3]));
+    }
+    if (t > 0) CHECK(!std::lexicographical_compare(v, v + 4, v - 4, v));
+  }
+  const auto copy = a.tet_v;
+  a.canonicalize();
+  CHECK(a.tet_v == copy);  // idempotent
+}
+
+TEST_CASE("triangulation: 2-thread construction gives the 1-thread arrays in reproducible mode") {
+  // 70k points: the last two BRIO rounds (17k, 35k points) are inserted in parallel.
+  for (int family = 0; family < 3; ++family) {
+    CAPTURE(family);
+    Points p = family == 1 ? grid_points(42) : random_points(70000, 43);  // grid: 74,088 points
+    if (family == 2)  // every 20th point repeated later: duplicates found by both threads
+      for (std::size_t i = 0; i < 70000; i += 20) p.push_back(p[i]);
+    Triangulation one, two;
+    one.set_threads(1, true);
+    two.set_threads(2, true);
+    one.insert_points(p);
+    two.insert_points(p);
+    CHECK(two.times.deferred > 0);                 // some cavities met the other slab
+    CHECK(two.times.deferred < p.size() / 2);      // but most points went in parallel
+    require_valid(two, false);
+    auto dup_set = [](const Triangulation& t) {
+      std::set<std::pair<std::uint32_t, std::uint32_t>> d;
+      for (const Duplicate& x : t.duplicates()) d.insert({x.input, t.input_id[x.existing]});
+      return d;
+    };
+    CHECK(dup_set(one) == dup_set(two));
+    CHECK(two.duplicates().size() == (family == 2 ? 3500u : 0u));
+    CHECK(one.vertex_of_input == two.vertex_of_input);
+    CHECK(one.tet_v == two.tet_v);
+    CHECK(one.tet_adj == two.tet_adj);
+    CHECK(one.vertex_tet == two.vertex_tet);
+    // A further batch into the parallel-built triangulation, also in parallel.
+    Points more = random_points(40000, 44);
+    if (family == 1)
+      for (std::size_t i = 0; i < more.size(); ++i) more.x[i] = more.x[i] * 41, more.y[i] *= 41, more.z[i] *= 41;
+    one.insert_points(more);
+    two.insert_points(more);
+    require_valid(two, false);
+    CHECK(one.tet_v == two.tet_v);
+  }
+}
+
 TEST_CASE("triangulation: coordinates outside the exact range are rejected") {
   Points p = random_points(10, 61);
   p.x[3] = 1e-200;
@@ -622,6 +747,29 @@ TEST_CASE("relocate: local repair and rebuild restore the Delaunay triangulation
   }
 }
 
+TEST_CASE("relocate: a 2-thread rebuild gives the 1-thread arrays in reproducible mode") {
+  const Points p = random_points(60000, 67);
+  Triangulation one, two;
+  one.set_threads(1, true);
+  two.set_threads(2, true);
+  one.insert_points(p);
+  two.insert_points(p);
+  std::mt19937_64 rng(71);
+  std::normal_distribution<double> g(0.0, 0.002);
+  std::vector<VertexId> ids;
+  std::vector<double> pos;
+  for (VertexId v = 0; v < one.num_vertices(); v += 3) {
+    ids.push_back(v);
+    for (int c = 0; c < 3; ++c) pos.push_back(one.point(v)[c] + g(rng));
+  }
+  one.relocate(ids, pos, RelocateMethod::Rebuild);
+  two.relocate(ids, pos, RelocateMethod::Rebuild);
+  CHECK(two.times.deferred > 0);  // the rebuild ran parallel rounds
+  require_valid(two, false);
+  CHECK(one.tet_v == two.tet_v);
+  CHECK(one.tet_adj == two.tet_adj);
+}
+
 TEST_CASE("relocate: hull vertices and grid points (degenerate links) stay valid") {
   Points p = grid_points(6);
   Triangulation t(p);
@@ -672,5 +820,35 @@ TEST_CASE("vseg delaunay: writes TetGen files and --check passes") {
   const std::string bad = std::string(VSEG_CLI) + " delaunay " + (dir / "missing.xyz").string() + " 2> " +
                           (dir / "err.txt").string();
   CHECK(std::system(bad.c_str()) != 0);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("vseg delaunay: --threads 1 and --threads 2 write the same file") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "vseg_test_delaunay_threads";
+  fs::create_directories(dir);
+  const Points p = random_points(40000, 61);  // the last round (20k points) runs in parallel
+  {
+    std::ofstream f(dir / "pts.xyz");
+    char line[128];
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      std::snprintf(line, sizeof line, "%.17g %.17g %.17g\n", p.x[i], p.y[i], p.z[i]);
+      f << line;
+    }
+  }
+  std::string text[2];
+  for (int t = 1; t <= 2; ++t) {
+    const std::string ele = (dir / ("t" + std::to_string(t) + ".ele")).string();
+    const std::string cmd = std::string(VSEG_CLI) + " delaunay " + (dir / "pts.xyz").string() + " -o " + ele +
+                            " --threads " + std::to_string(t) + " > " + (dir / "log.txt").string();
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    std::ifstream f(ele);
+    text[t - 1].assign((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  }
+  CHECK(text[0].size() > 100000);
+  CHECK(text[0] == text[1]);
+  std::ifstream log(dir / "log.txt");
+  const std::string out((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  CHECK(out.find("2 threads") != std::string::npos);
   fs::remove_all(dir);
 }

@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+
+#include <omp.h>
 
 namespace vseg {
 
@@ -11,31 +14,37 @@ namespace vseg {
 // to the "transposed" Hilbert index by undoing the excess work of the reflected Gray code
 // level by level, then Gray-encode; the index is the bits of X[0], X[1], X[2] interleaved
 // from the most significant level down.
+std::uint64_t spread_bits3(std::uint32_t x) {
+  std::uint64_t v = x & 0x1fffffu;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
 std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits) {
   std::uint32_t X[3] = {x, y, z};
   const std::uint32_t top = 1u << (bits - 1);
   for (std::uint32_t q = top; q > 1; q >>= 1) {
     const std::uint32_t p = q - 1;
     for (int i = 0; i < 3; ++i) {
-      if (X[i] & q) {
-        X[0] ^= p;  // invert the low bits of X[0]
-      } else {      // exchange the low bits of X[0] and X[i]
-        const std::uint32_t t = (X[0] ^ X[i]) & p;
-        X[0] ^= t;
-        X[i] ^= t;
-      }
+      // if bit q of X[i] is set, invert the low bits of X[0]; else exchange the low bits of
+      // X[0] and X[i]. Branch-free: the bit is random, a branch would mispredict half the time.
+      const std::uint32_t set = 0u - std::uint32_t((X[i] & q) != 0);
+      const std::uint32_t t = (X[0] ^ X[i]) & p & ~set;
+      X[0] ^= (p & set) | t;
+      X[i] ^= t;
     }
   }
   X[1] ^= X[0];
   X[2] ^= X[1];
   std::uint32_t t = 0;
-  for (std::uint32_t q = top; q > 1; q >>= 1)
-    if (X[2] & q) t ^= q - 1;
+  for (std::uint32_t q = top; q > 1; q >>= 1) t ^= (q - 1) & (0u - std::uint32_t((X[2] & q) != 0));
   for (auto& c : X) c ^= t;
-  std::uint64_t key = 0;
-  for (int b = bits - 1; b >= 0; --b)
-    for (int i = 0; i < 3; ++i) key = (key << 1) | ((X[i] >> b) & 1u);
-  return key;
+  // Interleave from the top level down, X[0] first: bit b of X[i] goes to bit 3b + 2 - i.
+  return (spread_bits3(X[0]) << 2) | (spread_bits3(X[1]) << 1) | spread_bits3(X[2]);
 }
 
 namespace {
@@ -45,24 +54,74 @@ struct Keyed {
   std::uint32_t id;
 };
 
-// Stable LSD radix sort on the low `key_bits` bits, 11 bits per pass.
-void radix_sort(std::vector<Keyed>& a, std::vector<Keyed>& tmp, int key_bits) {
+// Stable LSD radix sort of a[0, n) on the low `key_bits` bits, 11 bits per pass; tmp is
+// scratch. With several threads each pass splits the range into equal contiguous chunks,
+// one histogram per chunk; chunk c writes bucket b after chunks < c, so the result is the
+// same for every thread count.
+void radix_sort(Keyed* a, std::size_t n, std::vector<Keyed>& tmp, int key_bits, int threads) {
   constexpr int kDigit = 11;
   constexpr std::size_t kBuckets = std::size_t(1) << kDigit;
-  tmp.resize(a.size());
-  std::vector<std::size_t> count(kBuckets);
+  if (tmp.size() < n) tmp.resize(n);
+  const int T = n < 65536 ? 1 : std::max(1, threads);
+  std::vector<std::size_t> count(kBuckets * std::size_t(T));
+  Keyed* src = a;
+  Keyed* dst = tmp.data();
   for (int shift = 0; shift < key_bits; shift += kDigit) {
-    std::fill(count.begin(), count.end(), 0);
-    for (const Keyed& k : a) ++count[(k.key >> shift) & (kBuckets - 1)];
-    std::size_t sum = 0;
-    for (auto& c : count) {
-      const std::size_t n = c;
-      c = sum;
-      sum += n;
+#pragma omp parallel num_threads(T) if (T > 1)
+    {
+      const int c = T > 1 ? omp_get_thread_num() : 0;
+      const std::size_t lo = n * std::size_t(c) / std::size_t(T), hi = n * std::size_t(c + 1) / std::size_t(T);
+      std::size_t* h = &count[kBuckets * std::size_t(c)];
+      std::fill(h, h + kBuckets, 0);
+      for (std::size_t i = lo; i < hi; ++i) ++h[(src[i].key >> shift) & (kBuckets - 1)];
+#pragma omp barrier
+#pragma omp single
+      {
+        std::size_t sum = 0;
+        for (std::size_t b = 0; b < kBuckets; ++b)
+          for (int t = 0; t < T; ++t) {
+            std::size_t& x = count[kBuckets * std::size_t(t) + b];
+            const std::size_t m = x;
+            x = sum;
+            sum += m;
+          }
+      }
+      for (std::size_t i = lo; i < hi; ++i) dst[h[(src[i].key >> shift) & (kBuckets - 1)]++] = src[i];
     }
-    for (const Keyed& k : a) tmp[count[(k.key >> shift) & (kBuckets - 1)]++] = k;
-    a.swap(tmp);
+    std::swap(src, dst);
   }
+  if (src != a) std::copy(src, src + n, a);
+}
+
+// Keys are computed once, at the finest level F any round needs: the cell of coordinate c
+// is floor(2^F (c - lo) / (hi - lo)) (clamped), and the level-L cell is that >> (F - L).
+// Because a Hilbert index's top 3L bits depend only on the top L bits of each coordinate
+// (Skilling's transform works from the top level down), the level-L index is the level-F
+// index >> 3 (F - L): one pass over the points in input order, none per round.
+void finest_keys(const PointView& pts, const std::uint32_t* ids, std::size_t n, const double lo[3],
+                 const double hi[3], int finest, Keyed* out, int threads) {
+  const double cells = double(std::uint32_t(1) << finest);
+  double scale[3];
+  for (int i = 0; i < 3; ++i) scale[i] = hi[i] > lo[i] ? cells / (hi[i] - lo[i]) : 0.0;
+  const std::int64_t nk = std::int64_t(n);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && n >= 65536)
+  for (std::int64_t ks = 0; ks < nk; ++ks) {
+    const std::size_t k = std::size_t(ks);
+    const std::uint32_t v = ids[k];
+    std::uint32_t c[3];
+    for (int i = 0; i < 3; ++i) {
+      const double q = std::min(std::max((pts(v, i) - lo[i]) * scale[i], 0.0), cells - 1);
+      c[i] = std::uint32_t(q);
+    }
+    out[k] = {hilbert_index(c[0], c[1], c[2], finest), v};
+  }
+}
+
+// Sorts keyed[0, n) (level-`finest` keys) by the level-`bits` index, stable.
+void sort_at_level(Keyed* keyed, std::size_t n, int finest, int bits, std::vector<Keyed>& tmp, int threads) {
+  const int shift = 3 * (finest - bits);
+  for (std::size_t k = 0; k < n; ++k) keyed[k].key >>= shift;
+  radix_sort(keyed, n, tmp, 3 * bits, threads);
 }
 
 std::uint64_t splitmix64(std::uint64_t& s) {
@@ -82,25 +141,59 @@ int bits_for(std::size_t n) {
 }  // namespace
 
 void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* last, const double lo[3],
-                  const double hi[3], int bits) {
+                  const double hi[3], int bits, int threads) {
   const std::size_t n = std::size_t(last - first);
   if (n < 2) return;
-  const double cells = double((std::uint32_t(1) << bits) - 1);
-  double scale[3];
-  for (int i = 0; i < 3; ++i) scale[i] = hi[i] > lo[i] ? cells / (hi[i] - lo[i]) : 0.0;
   std::vector<Keyed> keyed(n), tmp;
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t v = first[k];
-    std::uint32_t c[3];
-    for (int i = 0; i < 3; ++i) {
-      double q = (pts(v, i) - lo[i]) * scale[i];
-      q = std::min(std::max(q, 0.0), cells);
-      c[i] = std::uint32_t(q);
-    }
-    keyed[k] = {hilbert_index(c[0], c[1], c[2], bits), first[k]};
-  }
-  radix_sort(keyed, tmp, 3 * bits);
+  bits = std::max(1, std::min(bits, 21));
+  finest_keys(pts, first, n, lo, hi, bits, keyed.data(), threads);
+  sort_at_level(keyed.data(), n, bits, bits, tmp, threads);
   for (std::size_t k = 0; k < n; ++k) first[k] = keyed[k].id;
+}
+
+std::vector<std::pair<std::uint32_t, std::uint32_t>> exact_duplicates(const PointView& pts, const std::uint32_t* ids,
+                                                                       std::size_t n, const std::uint32_t* rank,
+                                                                       int threads) {
+  // Sort by a 64-bit hash of the coordinate bits, then compare exactly inside equal runs.
+  std::vector<Keyed> keyed(n), tmp;
+  const std::int64_t nk = std::int64_t(n);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && n >= 65536)
+  for (std::int64_t ks = 0; ks < nk; ++ks) {
+    const std::uint32_t v = ids[std::size_t(ks)];
+    std::uint64_t h = 0x9e3779b97f4a7c15ULL;
+    for (int c = 0; c < 3; ++c) {
+      double x = pts(v, c);
+      if (x == 0) x = 0;  // -0 == +0
+      std::uint64_t bits;
+      std::memcpy(&bits, &x, sizeof bits);
+      h = (h ^ bits) * 0xff51afd7ed558ccdULL;
+      h ^= h >> 33;
+    }
+    keyed[std::size_t(ks)] = {h >> 31, v};  // 33 bits: three radix passes, rare collisions
+  }
+  radix_sort(keyed.data(), n, tmp, 33, threads);
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> out;
+  auto same = [&](std::uint32_t a, std::uint32_t b) {
+    return pts(a, 0) == pts(b, 0) && pts(a, 1) == pts(b, 1) && pts(a, 2) == pts(b, 2);
+  };
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i + 1;
+    while (j < n && keyed[j].key == keyed[i].key) ++j;
+    for (std::size_t a = i; a < j; ++a) {  // runs are tiny: quadratic is fine
+      const std::uint32_t va = keyed[a].id;
+      std::uint32_t rep = va;
+      bool seen = false;
+      for (std::size_t b = i; b < j; ++b)
+        if (b != a && same(va, keyed[b].id)) {
+          seen = true;
+          if (rank[keyed[b].id] < rank[rep]) rep = keyed[b].id;
+        }
+      if (seen && rep != va) out.emplace_back(va, rep);
+    }
+    i = j;
+  }
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options) {
@@ -116,22 +209,30 @@ void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const Spat
       lo[i] = std::min(lo[i], pts(v, i));
       hi[i] = std::max(hi[i], pts(v, i));
     }
+  // Keys first, in the given order (streaming reads of the coordinates), then shuffle the
+  // (key, id) pairs: the rounds are then contiguous slices, sorted without touching the
+  // points again.
+  std::vector<Keyed> keyed(n), tmp;
+  // The largest round: all points without BRIO, else the last half (or all below min_round).
+  const int finest = bits_for(!options.brio || n <= options.min_round ? n : n - n / 2);
+  finest_keys(pts, ids.data(), n, lo, hi, finest, keyed.data(), options.threads);
   if (!options.brio) {
-    hilbert_sort(pts, ids.data(), ids.data() + n, lo, hi, bits_for(n));
-    return;
+    sort_at_level(keyed.data(), n, finest, finest, tmp, options.threads);
+  } else {
+    std::uint64_t state = options.seed;
+    for (std::size_t i = n - 1; i > 0; --i) {  // Fisher-Yates
+      const std::size_t j = std::size_t(splitmix64(state) % (i + 1));
+      std::swap(keyed[i], keyed[j]);
+    }
+    std::size_t end = n;
+    while (end > options.min_round) {
+      const std::size_t mid = end / 2;
+      sort_at_level(keyed.data() + mid, end - mid, finest, bits_for(end - mid), tmp, options.threads);
+      end = mid;
+    }
+    sort_at_level(keyed.data(), end, finest, bits_for(end), tmp, options.threads);
   }
-  std::uint64_t state = options.seed;
-  for (std::size_t i = n - 1; i > 0; --i) {  // Fisher-Yates
-    const std::size_t j = std::size_t(splitmix64(state) % (i + 1));
-    std::swap(ids[i], ids[j]);
-  }
-  std::size_t end = n;
-  while (end > options.min_round) {
-    const std::size_t mid = end / 2;
-    hilbert_sort(pts, ids.data() + mid, ids.data() + end, lo, hi, bits_for(end - mid));
-    end = mid;
-  }
-  hilbert_sort(pts, ids.data(), ids.data() + end, lo, hi, bits_for(end));
+  for (std::size_t k = 0; k < n; ++k) ids[k] = keyed[k].id;
 }
 
 }  // namespace vseg

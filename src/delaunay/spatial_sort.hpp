@@ -15,6 +15,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace vseg {
@@ -23,6 +24,7 @@ struct SpatialSortOptions {
   std::uint64_t seed = 0x5eed5eedULL;  // shuffle seed
   std::size_t min_round = 1000;        // rounds stop halving below this size
   bool brio = true;                    // false: a single Hilbert-sorted round, no shuffle
+  int threads = 1;                     // for the keys and the radix sort; same order for any count
 };
 
 // Coordinates of point i: x[i * stride], y[i * stride], z[i * stride] (packed xyz: stride 3
@@ -39,7 +41,17 @@ void brio_sort(const PointView& points, std::vector<std::uint32_t>& ids, const S
 
 // Sorts ids[first, last) along the Hilbert curve of a 2^bits grid over [lo, hi]^3.
 void hilbert_sort(const PointView& points, std::uint32_t* first, std::uint32_t* last, const double lo[3],
-                  const double hi[3], int bits);
+                  const double hi[3], int bits, int threads = 1);
+
+// Exact duplicates among the points ids[0..n): (p, r) for every point p that has the same
+// coordinates as another, r being the one of its group with the smallest rank[] (so the
+// choice does not depend on the order of ids). Sorted by p. O(n) passes (hash + radix sort).
+std::vector<std::pair<std::uint32_t, std::uint32_t>> exact_duplicates(const PointView& points, const std::uint32_t* ids,
+                                                                       std::size_t n, const std::uint32_t* rank,
+                                                                       int threads = 1);
+
+// The low 21 bits of x spread to every third bit (bit b -> bit 3b): Morton interleaving.
+std::uint64_t spread_bits3(std::uint32_t x);
 
 // Index of cell (x, y, z), each coordinate < 2^bits, along the 3-D Hilbert curve (3*bits bits).
 std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits);

@@ -19,8 +19,10 @@
 //                      of every batch (O(#T)), not maintained point by point.
 //   free_tets          slots freed by cavities that shrank, reused first.
 //   input_id[v]        the index of vertex v in the caller's input (all batches concatenated);
-//   vertex_of_input[i] the vertex holding input point i (for a duplicate: the earlier vertex
-//                      at the same position).
+//   vertex_of_input[i] the vertex holding input point i (for a duplicate: the vertex at the
+//                      same position that was inserted: of a group of equal points in one
+//                      batch the one with the smallest input id, whatever the insertion
+//                      order; a vertex of an earlier batch before any of a later one).
 // Vertex ids are given in insertion order (BRIO/Hilbert order within each batch), so
 // vertices close in space are close in memory: the walk and the cavity touch few cache
 // lines (with ids in input order every coordinate read of a 1M-point build was a likely
@@ -43,7 +45,15 @@
 // independent of insertion order and batching, never a flat tet (predicates.hpp).
 //
 // Threading: one Triangulation is used by one thread at a time; const queries may run
-// concurrently with each other.
+// concurrently with each other. Construction itself can use several threads
+// (set_threads): the large BRIO rounds are split into slabs along one axis, one per thread,
+// and each thread inserts the points of its slab into the shared triangulation, touching
+// only tets whose finite corners all lie in its slab (see insert_round_parallel in
+// insert.cpp for why two threads then never read what the other writes). A point whose walk
+// or cavity reaches another slab's tet is deferred and inserted afterwards by one thread.
+// The Delaunay triangulation being unique, the tet *set* is the same for every thread count;
+// the slot numbering depends on scheduling unless the reproducible option canonicalises it
+// (canonicalize()), which makes tet_v / tet_adj identical for any thread count.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -52,6 +62,7 @@
 #include <vector>
 
 #include "core/mesh.hpp"
+#include "core/uninit_vector.hpp"
 #include "delaunay/spatial_sort.hpp"
 
 namespace vseg {
@@ -66,10 +77,16 @@ inline constexpr TetId NO_TET = ~TetId(0);
 // Accumulated cost of the insertion phases. Cycle counts per phase are apportioned to the
 // wall time of each batch, so the four numbers add up to the insertion time.
 struct DelaunayTimes {
-  double sort = 0, locate = 0, cavity = 0, fill = 0;  // seconds
+  double sort = 0, locate = 0, cavity = 0, fill = 0;  // seconds (sort: with duplicate detection)
+  double canonical = 0;            // seconds in canonicalize() (reproducible mode)
   std::uint64_t inserted = 0;      // vertices inserted
   std::uint64_t walk_steps = 0;    // tets visited by locate_point
   std::uint64_t cavity_tets = 0;   // tets removed by cavities
+  std::uint64_t deferred = 0;      // parallel rounds: points left to the sequential pass (after a
+                                   // second parallel pass across another axis)
+  double parallel_setup = 0;       // parallel rounds: wall seconds partitioning, sizing, giving back
+  double parallel_insert = 0;      //   ... inside the threads' insertion loop
+  double parallel_deferred = 0;    //   ... inserting the deferred points
 };
 
 struct Duplicate {
@@ -106,6 +123,18 @@ class Triangulation {
   RelocateResult relocate(const std::vector<VertexId>& ids, const std::vector<double>& new_xyz,
                           RelocateMethod method = RelocateMethod::Auto, double local_fraction = 0.05);
 
+  // Threads used by later insertions (1: sequential, the default; <= 0: the OpenMP
+  // maximum). With reproducible set, every insert_points / relocate ends with
+  // canonicalize(), so the arrays do not depend on the thread count or the schedule.
+  void set_threads(int threads, bool reproducible = true);
+  int threads() const { return threads_; }
+  int resolved_threads() const;  // threads() with <= 0 replaced by the OpenMP maximum, capped at 64
+  // Renumbers the tets into a canonical order that depends only on the tet set: each tet's
+  // corners rotated by an even permutation so that the smallest vertex id comes first and
+  // the smallest of the others second (ghost tets keep GHOST at corner 3 and rotate the
+  // other three), tets sorted by their corner lists, free slots dropped. O(#T).
+  void canonicalize();
+
   // ---- sizes and state ------------------------------------------------------------
   std::size_t num_vertices() const { return xyz.size() / 3; }  // all ids, duplicates included
   std::size_t num_inserted() const;                             // vertices in the triangulation
@@ -137,8 +166,8 @@ class Triangulation {
 
   // ---- data (read freely; modify only through the methods) ---------------------------
   std::vector<double> xyz;
-  std::vector<VertexId> tet_v;
-  std::vector<FaceRef> tet_adj;
+  UninitVector<VertexId> tet_v;   // resize() leaves new slots unwritten (core/uninit_vector.hpp)
+  UninitVector<FaceRef> tet_adj;
   std::vector<std::uint32_t> stamp;
   std::vector<TetId> vertex_tet;
   std::vector<TetId> free_tets;
@@ -157,33 +186,59 @@ class Triangulation {
     FaceRef ref;
     std::uint32_t gen;
   };
+  // The state of one inserting thread: scratch, walk and stamp state, phase counters, and
+  // in a parallel round its slab [lo, hi) along `axis` and its own slot supply.
+  struct alignas(64) Inserter {  // own cache lines: two threads update theirs per insertion
+    std::vector<TetId> cavity;
+    std::vector<BoundaryFace> boundary;
+    std::vector<EdgeSlot> edge_table;
+    std::uint32_t edge_gen = 0;
+    std::uint32_t rng = 0x9e3779b9u;
+    std::uint32_t stamp_base = 0, stamp_step = 2;
+    TetId last_tet = NO_TET;
+    std::uint64_t cycles[3] = {0, 0, 0};  // locate, cavity, fill
+    std::uint64_t walk_steps = 0, cavity_tets = 0, inserted = 0;
+    // parallel round only
+    bool owns_all = true;
+    int axis = 0;
+    double lo = 0, hi = 0;
+    std::vector<TetId> free;     // slots this thread freed
+    TetId chunk_next = 0, chunk_end = 0;  // slots taken from the shared supply, not yet used
+    void* supply = nullptr;      // std::atomic<TetId>* of the round; nullptr: sequential
+    TetId supply_end = 0;
+    bool exhausted = false;      // the shared supply ran out: defer the rest
+  };
 
   void clear_tets();
   void update_vertex_tets();  // vertex_tet for every vertex of a live tet
   void insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups);
   bool build_initial_tet(std::vector<VertexId>& ids);
   TetId new_tet();
-  // Returns the existing vertex equal to v, or GHOST after inserting v.
-  VertexId insert_vertex(VertexId v);
-  TetId locate_point(const double* p, TetId start);
-  void find_cavity(VertexId v, TetId start);
-  TetId fill_cavity(VertexId v);  // v: the vertex being inserted (already in boundary_)
+  // Returns the existing vertex equal to v, GHOST after inserting v, or DEAD when w does
+  // not own the tets the insertion needs (parallel rounds only; nothing was changed).
+  VertexId insert_vertex(Inserter& w, VertexId v);
+  bool owns(const Inserter& w, TetId t) const;
+  // NO_TET when the walk left w's tets.
+  TetId locate_point(Inserter& w, const double* p, TetId start);
+  bool find_cavity(Inserter& w, VertexId v, TetId start);  // false: left w's tets
+  bool reserve_slots(Inserter& w, std::size_t n);
+  TetId fill_cavity(Inserter& w, VertexId v);  // v: the vertex being inserted (already in boundary)
+  // skip_axis >= 0: a second pass over deferred points, slabs across another axis.
+  void insert_round_parallel(const VertexId* ids, std::size_t n, int threads, std::vector<Duplicate>& dups,
+                             int skip_axis = -1);
   void remove_vertex(VertexId v);
   VertexId sos(VertexId v) const { return input_id[v]; }
   // Appends a batch; input ids are given (sub-triangulations) or continue the sequence.
   std::vector<Duplicate> insert_batch(const PointView& batch, std::size_t n, const std::uint32_t* ids);
-  TetId live_finite_tet() const;
+  TetId live_finite_tet(TetId hint) const;  // a live finite tet, near hint if possible
 
   std::vector<Duplicate> duplicates_;
-  std::uint32_t stamp_base_ = 0;
-  std::uint32_t edge_gen_ = 0;
-  std::uint32_t rng_ = 0x9e3779b9u;
-  TetId last_tet_ = NO_TET;
-  std::uint64_t cycles_[3] = {0, 0, 0};  // locate, cavity, fill (this batch)
-  // Scratch reused by every insertion (no allocation per point once warm).
-  std::vector<TetId> cavity_;
-  std::vector<BoundaryFace> boundary_;
-  std::vector<EdgeSlot> edge_table_;
+  int threads_ = 1;
+  bool reproducible_ = false;
+  // The sequential inserter (its scratch is reused by every insertion: no allocation per
+  // point once warm); parallel rounds add one per thread.
+  Inserter seq_;
+  std::vector<Inserter> workers_;
 };
 
 }  // namespace vseg
