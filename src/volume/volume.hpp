@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/uninit_vector.hpp"
 #include "core/vec3.hpp"
 
 namespace vseg {
@@ -84,10 +85,10 @@ void validate_grid(const Grid& g, const std::string& what,
                    std::size_t max_voxels = std::size_t(1) << 34);
 
 // Allocator of voxel storage: std::allocator, except that
-//  - value-less construction (vector(n), resize(n)) default-initialises, i.e. leaves
-//    arithmetic voxels unwritten. A kernel that writes every voxel of its output can then
-//    allocate it without a serial zero pass and touch its pages first inside its own parallel
-//    loop: a serial zero fill of a 256^3 float output cost 35 ms, of the same order as a
+//  - value-less construction (vector(n), resize(n)) default-initialises (as UninitVector,
+//    core/uninit_vector.hpp), i.e. leaves arithmetic voxels unwritten. A kernel that writes
+//    every voxel of its output can then allocate it without a serial zero pass and touch its
+//    pages first inside its own parallel loop: a serial zero fill of a 256^3 float output cost 35 ms, of the same order as a
 //    2-thread Gaussian (bench_volume). Construction with a value (vector(n, v), assign,
 //    insert, copies) is unchanged;
 //  - blocks of >= 4 MiB are aligned to 2 MiB and marked for transparent huge pages (Linux
@@ -97,7 +98,7 @@ void* allocate_voxels(std::size_t bytes);
 void deallocate_voxels(void* p, std::size_t bytes) noexcept;
 
 template <class T>
-struct VoxelAllocator {
+struct VoxelAllocator : DefaultInitAllocator<T> {  // construct(): core/uninit_vector.hpp
   using value_type = T;
   template <class U>
   struct rebind {
@@ -111,14 +112,6 @@ struct VoxelAllocator {
     return static_cast<T*>(allocate_voxels(n * sizeof(T)));
   }
   void deallocate(T* p, std::size_t n) noexcept { deallocate_voxels(p, n * sizeof(T)); }
-  template <class U>
-  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
-    ::new (static_cast<void*>(p)) U;
-  }
-  template <class U, class... A>
-  void construct(U* p, A&&... a) {
-    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
-  }
   template <class U>
   bool operator==(const VoxelAllocator<U>&) const noexcept {
     return true;
