@@ -1,19 +1,55 @@
-// UninitVector<T>: a std::vector whose resize(n) / vector(n) leave new trivial elements
-// unwritten (default-initialised) instead of zeroing them.
+// Allocators for the project's big flat arrays (tet arrays, coordinates, voxels).
 //
-// Why: zeroing a large array before a parallel kernel writes it is a serial pass over the
-// memory, and it is also where the pages are first touched (faulted in). Leaving it to the
-// kernel makes that work parallel and puts each page on the core that produces it. Use it
-// only where every element is written before it is read; resize(n, value) still fills.
+// PageAllocator<T>: std::allocator, except that blocks of >= 4 MiB are aligned to 2 MiB and
+//   marked for transparent huge pages (Linux madvise). A fresh array is then faulted in
+//   2 MiB instead of 4 KiB pages: 512 times fewer page faults. Where a fault is expensive
+//   (virtual machines) this is measurable: 1M-point Delaunay, 217k faults and 1.2-1.6 s of
+//   system time with 4 KiB pages (bench_delaunay, docs/tet_mesh.md). Reserved capacity
+//   that is never written still costs no memory, up to the last 2 MiB page touched.
+// DefaultInitAllocator<T>: a PageAllocator whose value-less construction (vector(n),
+//   resize(n)) default-initialises, i.e. leaves trivial elements unwritten.
+//
+// Why leave elements unwritten: zeroing a large array before a parallel kernel writes it is
+// a serial pass over the memory, and it is also where the pages are first touched. Leaving
+// it to the kernel makes that work parallel and puts each page on the core that produces
+// it. Use UninitVector only where every element is written before it is read;
+// resize(n, value), assign, insert and copies still write values.
 #pragma once
+#include <cstddef>
 #include <memory>
+#include <new>
 #include <utility>
 #include <vector>
 
 namespace vseg {
 
+void* allocate_pages(std::size_t bytes);                     // core/uninit_vector.cpp
+void deallocate_pages(void* p, std::size_t bytes) noexcept;  // bytes as allocated
+
 template <class T>
-struct DefaultInitAllocator : std::allocator<T> {
+struct PageAllocator : std::allocator<T> {
+  using value_type = T;
+  template <class U>
+  struct rebind {
+    using other = PageAllocator<U>;
+  };
+  PageAllocator() noexcept = default;
+  template <class U>
+  PageAllocator(const PageAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) {
+    if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+    return static_cast<T*>(allocate_pages(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept { deallocate_pages(p, n * sizeof(T)); }
+  template <class U>
+  bool operator==(const PageAllocator<U>&) const noexcept {
+    return true;
+  }
+};
+
+template <class T>
+struct DefaultInitAllocator : PageAllocator<T> {
+  using value_type = T;
   template <class U>
   struct rebind {
     using other = DefaultInitAllocator<U>;
@@ -29,9 +65,15 @@ struct DefaultInitAllocator : std::allocator<T> {
   void construct(U* p, Args&&... args) {
     ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
+  template <class U>
+  bool operator==(const DefaultInitAllocator<U>&) const noexcept {
+    return true;
+  }
 };
 
 template <class T>
-using UninitVector = std::vector<T, DefaultInitAllocator<T>>;
+using UninitVector = std::vector<T, DefaultInitAllocator<T>>;  // resize(n) leaves new slots unwritten
+template <class T>
+using PagedVector = std::vector<T, PageAllocator<T>>;  // a std::vector on huge pages when big
 
 }  // namespace vseg

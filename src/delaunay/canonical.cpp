@@ -30,8 +30,8 @@ void Triangulation::canonicalize() {
   const std::size_t S = num_slots();
   const std::size_t V = num_vertices();
   // newpos[t]: for each old corner f, its new corner (2 bits each).
-  std::vector<std::uint8_t> newpos(S, 0);
-  std::vector<std::uint32_t> count(V + 1, 0);
+  PagedVector<std::uint8_t> newpos(S, 0);
+  PagedVector<std::uint32_t> count(V + 1, 0);
   const std::int64_t nslots = std::int64_t(S);
 #pragma omp parallel for schedule(static)
   for (std::int64_t ts = 0; ts < nslots; ++ts) {
@@ -86,9 +86,9 @@ void Triangulation::canonicalize() {
     VertexId v1, v2, v3;
     TetId t;
   };
-  std::vector<TetId> order;
+  UninitVector<TetId> order;
   {
-    std::vector<Item> items(live);
+    UninitVector<Item> items(live);
     for (TetId t = 0; t < S; ++t) {
       const VertexId* tv = &tet_v[4 * std::size_t(t)];
       if (tv[0] != DEAD) items[count[tv[0]]++] = Item{tv[1], tv[2], tv[3], t};
@@ -112,7 +112,7 @@ void Triangulation::canonicalize() {
   }
   count = {};
   // newid[old slot] (in the stamp array, which holds nothing between insertions).
-  std::vector<std::uint32_t>& newid = stamp;
+  PagedVector<std::uint32_t>& newid = stamp;
   newid.assign(S, 0);
   const std::int64_t L = std::int64_t(live);
 #pragma omp parallel for schedule(static)

@@ -8,6 +8,8 @@
 
 #include <omp.h>
 
+#include "core/uninit_vector.hpp"
+
 namespace vseg {
 
 // Skilling, "Programming the Hilbert curve" (AIP Conf. Proc. 707, 2004): convert the axes
@@ -58,7 +60,7 @@ struct Keyed {
 // scratch. With several threads each pass splits the range into equal contiguous chunks,
 // one histogram per chunk; chunk c writes bucket b after chunks < c, so the result is the
 // same for every thread count.
-void radix_sort(Keyed* a, std::size_t n, std::vector<Keyed>& tmp, int key_bits, int threads) {
+void radix_sort(Keyed* a, std::size_t n, UninitVector<Keyed>& tmp, int key_bits, int threads) {
   constexpr int kDigit = 11;
   constexpr std::size_t kBuckets = std::size_t(1) << kDigit;
   if (tmp.size() < n) tmp.resize(n);
@@ -118,7 +120,7 @@ void finest_keys(const PointView& pts, const std::uint32_t* ids, std::size_t n, 
 }
 
 // Sorts keyed[0, n) (level-`finest` keys) by the level-`bits` index, stable.
-void sort_at_level(Keyed* keyed, std::size_t n, int finest, int bits, std::vector<Keyed>& tmp, int threads) {
+void sort_at_level(Keyed* keyed, std::size_t n, int finest, int bits, UninitVector<Keyed>& tmp, int threads) {
   const int shift = 3 * (finest - bits);
   for (std::size_t k = 0; k < n; ++k) keyed[k].key >>= shift;
   radix_sort(keyed, n, tmp, 3 * bits, threads);
@@ -144,7 +146,7 @@ void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* las
                   const double hi[3], int bits, int threads) {
   const std::size_t n = std::size_t(last - first);
   if (n < 2) return;
-  std::vector<Keyed> keyed(n), tmp;
+  UninitVector<Keyed> keyed(n), tmp;
   bits = std::max(1, std::min(bits, 21));
   finest_keys(pts, first, n, lo, hi, bits, keyed.data(), threads);
   sort_at_level(keyed.data(), n, bits, bits, tmp, threads);
@@ -155,7 +157,7 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> exact_duplicates(const Poin
                                                                        std::size_t n, const std::uint32_t* rank,
                                                                        int threads) {
   // Sort by a 64-bit hash of the coordinate bits, then compare exactly inside equal runs.
-  std::vector<Keyed> keyed(n), tmp;
+  UninitVector<Keyed> keyed(n), tmp;
   const std::int64_t nk = std::int64_t(n);
 #pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && n >= 65536)
   for (std::int64_t ks = 0; ks < nk; ++ks) {
@@ -212,7 +214,7 @@ void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const Spat
   // Keys first, in the given order (streaming reads of the coordinates), then shuffle the
   // (key, id) pairs: the rounds are then contiguous slices, sorted without touching the
   // points again.
-  std::vector<Keyed> keyed(n), tmp;
+  UninitVector<Keyed> keyed(n), tmp;
   // The largest round: all points without BRIO, else the last half (or all below min_round).
   const int finest = bits_for(!options.brio || n <= options.min_round ? n : n - n / 2);
   finest_keys(pts, ids.data(), n, lo, hi, finest, keyed.data(), options.threads);

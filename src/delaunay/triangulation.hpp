@@ -165,14 +165,16 @@ class Triangulation {
   bool in_conflict(TetId t, VertexId q) const;
 
   // ---- data (read freely; modify only through the methods) ---------------------------
-  std::vector<double> xyz;
-  UninitVector<VertexId> tet_v;   // resize() leaves new slots unwritten (core/uninit_vector.hpp)
+  // Big arrays are on 2 MiB pages (core/uninit_vector.hpp); tet_v and tet_adj resize()
+  // without writing the new slots.
+  PagedVector<double> xyz;
+  UninitVector<VertexId> tet_v;
   UninitVector<FaceRef> tet_adj;
-  std::vector<std::uint32_t> stamp;
-  std::vector<TetId> vertex_tet;
+  PagedVector<std::uint32_t> stamp;
+  PagedVector<TetId> vertex_tet;
   std::vector<TetId> free_tets;
-  std::vector<std::uint32_t> input_id;       // #V; also the order of the symbolic perturbation
-  std::vector<VertexId> vertex_of_input;     // #inputs
+  PagedVector<std::uint32_t> input_id;    // #V; also the order of the symbolic perturbation
+  PagedVector<VertexId> vertex_of_input;  // #inputs
   DelaunayTimes times;
 
  private:

@@ -84,39 +84,14 @@ struct Grid {
 void validate_grid(const Grid& g, const std::string& what,
                    std::size_t max_voxels = std::size_t(1) << 34);
 
-// Allocator of voxel storage: std::allocator, except that
-//  - value-less construction (vector(n), resize(n)) default-initialises (as UninitVector,
-//    core/uninit_vector.hpp), i.e. leaves arithmetic voxels unwritten. A kernel that writes
-//    every voxel of its output can then allocate it without a serial zero pass and touch its
-//    pages first inside its own parallel loop: a serial zero fill of a 256^3 float output cost 35 ms, of the same order as a
-//    2-thread Gaussian (bench_volume). Construction with a value (vector(n, v), assign,
-//    insert, copies) is unchanged;
-//  - blocks of >= 4 MiB are aligned to 2 MiB and marked for transparent huge pages (Linux
-//    madvise), so a fresh volume is faulted in 2 MiB instead of 4 KiB pages (first touch of
-//    64 MiB: see "probe: new 64 MiB" in bench_volume).
-void* allocate_voxels(std::size_t bytes);
-void deallocate_voxels(void* p, std::size_t bytes) noexcept;
-
+// Allocator of voxel storage (core/uninit_vector.hpp): value-less construction (vector(n),
+// resize(n)) leaves arithmetic voxels unwritten, so a kernel that writes every voxel of its
+// output allocates it without a serial zero pass and first touches its pages inside its own
+// parallel loop (a serial zero fill of a 256^3 float output cost 35 ms, of the same order as
+// a 2-thread Gaussian: bench_volume); blocks of >= 4 MiB are on 2 MiB transparent huge pages
+// (first touch of 64 MiB: "probe: new 64 MiB" in bench_volume).
 template <class T>
-struct VoxelAllocator : DefaultInitAllocator<T> {  // construct(): core/uninit_vector.hpp
-  using value_type = T;
-  template <class U>
-  struct rebind {
-    using other = VoxelAllocator<U>;
-  };
-  VoxelAllocator() noexcept = default;
-  template <class U>
-  VoxelAllocator(const VoxelAllocator<U>&) noexcept {}
-  T* allocate(std::size_t n) {
-    if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
-    return static_cast<T*>(allocate_voxels(n * sizeof(T)));
-  }
-  void deallocate(T* p, std::size_t n) noexcept { deallocate_voxels(p, n * sizeof(T)); }
-  template <class U>
-  bool operator==(const VoxelAllocator<U>&) const noexcept {
-    return true;
-  }
-};
+using VoxelAllocator = DefaultInitAllocator<T>;
 
 // Voxel storage; NOTE: data.resize(n) leaves new voxels unwritten (VoxelAllocator).
 template <class T>
