@@ -316,6 +316,40 @@ TEST_CASE("insphere_sos: cospherical cube corners are resolved consistently by v
   CHECK(checked > 100);
 }
 
+TEST_CASE("insphere_sos: the lattice path (64-bit minors) equals insphere + insphere_sos_zero") {
+  // Points of a 4x4x4 lattice, shifted so that some differences are negative and some
+  // coordinates exceed the small-integer bound: many exact zeros and coplanar sub-tets,
+  // so every branch of the perturbation order is taken. Ids are random and distinct.
+  std::mt19937 rng(20261217);
+  std::uniform_int_distribution<int> g(0, 3), id(0, 1000);
+  int zeros = 0, compared = 0;
+  for (int it = 0; it < 200000; ++it) {
+    double p[5][3];
+    const double scale = (it % 7 == 0) ? 600.0 : 1.0;  // 600: differences beyond 2^10
+    const double shift = (it % 3 == 0) ? -2.0 : 5.0;
+    for (auto& q : p)
+      for (double& c : q) c = scale * g(rng) + shift;
+    if (orient3d(p[0], p[1], p[2], p[3]) <= 0) continue;
+    std::uint32_t ids[5];
+    for (int k = 0; k < 5; ++k) {
+      bool fresh;
+      do {
+        ids[k] = std::uint32_t(id(rng));
+        fresh = true;
+        for (int j = 0; j < k; ++j) fresh &= ids[j] != ids[k];
+      } while (!fresh);
+    }
+    const double s = insphere(p[0], p[1], p[2], p[3], p[4]);
+    const int generic = s != 0 ? sign_of(s) : insphere_sos_zero(p[0], p[1], p[2], p[3], p[4], ids[0], ids[1], ids[2], ids[3], ids[4]);
+    const int fused = insphere_sos(p[0], p[1], p[2], p[3], p[4], ids[0], ids[1], ids[2], ids[3], ids[4]);
+    CHECK(fused == generic);
+    zeros += s == 0;
+    ++compared;
+  }
+  CHECK(compared > 50000);
+  CHECK(zeros > 5000);
+}
+
 // ---- spatial sort -----------------------------------------------------------------------
 TEST_CASE("hilbert_index: a bijection whose consecutive cells are face neighbours") {
   const int bits = 3, n = 1 << bits;

@@ -41,9 +41,7 @@ bool Triangulation::in_conflict(TetId t, VertexId q) const {
   const double* b = point(tv[1]);
   const double* c = point(tv[2]);
   const double* d = point(tv[3]);
-  const double s = insphere(a, b, c, d, p);
-  if (s != 0) return s > 0;
-  return insphere_sos_zero(a, b, c, d, p, sos(tv[0]), sos(tv[1]), sos(tv[2]), sos(tv[3]), sos(q)) > 0;
+  return insphere_sos(a, b, c, d, p, sos(tv[0]), sos(tv[1]), sos(tv[2]), sos(tv[3]), sos(q)) > 0;
 }
 
 // True iff w may modify tet t: every finite corner lies in w's slab. Sequential insertion

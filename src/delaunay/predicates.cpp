@@ -118,6 +118,50 @@ inline bool small_integers(const double* v, int n) {
   return true;
 }
 
+// The small-integer insphere of stage B (see small_integers): r[k] = p_k - e for
+// p = a, b, c, d, the four 3x3 minors m[k] = det of the rows other than k (in order), and
+// D = (L_d M(a,b,c) - L_c M(a,b,d)) + (L_b M(a,c,d) - L_a M(b,c,d)), insphere = -D.
+// m[k] are the orient3d of the tets through e:  orient3d(p, q, s, e) = -det[p-e; q-e; s-e],
+// so they also resolve an exact zero by simulation of simplicity (lattice_sos below).
+struct LatticeInsphere {
+  std::int64_t m[4];  // m[0] = M(b,c,d), m[1] = M(a,c,d), m[2] = M(a,b,d), m[3] = M(a,b,c)
+  std::int64_t det;
+  explicit LatticeInsphere(const double* all) {
+    std::int64_t r[4][3], lift[4];
+    for (int k = 0; k < 4; ++k) {
+      for (int i = 0; i < 3; ++i) r[k][i] = std::int64_t(all[3 * k + i]);
+      lift[k] = r[k][0] * r[k][0] + r[k][1] * r[k][1] + r[k][2] * r[k][2];
+    }
+    // M(p,q,s) = p_z m_qs - q_z m_ps + s_z m_pq with m_pq = p_x q_y - q_x p_y
+    auto m2 = [&](int p, int q) { return r[p][0] * r[q][1] - r[q][0] * r[p][1]; };
+    auto m3 = [&](int p, int q, int s3) { return r[p][2] * m2(q, s3) - r[q][2] * m2(p, s3) + r[s3][2] * m2(p, q); };
+    m[0] = m3(1, 2, 3);
+    m[1] = m3(0, 2, 3);
+    m[2] = m3(0, 1, 3);
+    m[3] = m3(0, 1, 2);
+    det = (lift[3] * m[3] - lift[2] * m[2]) + (lift[1] * m[1] - lift[0] * m[0]);
+  }
+  // The perturbed sign of insphere when det == 0, as insphere_sos_zero computes it, from
+  // the minors instead of five orient3d calls: the cofactor of point k (0-based, a..e) is
+  // orient3d of the other four: -m[k] for k < 4 (they and e), and for k = 4 orient3d(a,b,c,d)
+  // = m[0] - m[1] + m[2] - m[3] (the 4x4 [r_k 1] determinant expanded along its ones).
+  int sos(const std::uint32_t* ids) const {
+    bool used[5] = {false, false, false, false, false};
+    for (int r = 0; r < 5; ++r) {
+      int k = -1;  // the largest id not yet visited
+      for (int i = 0; i < 5; ++i)
+        if (!used[i] && (k < 0 || ids[i] > ids[k])) k = i;
+      used[k] = true;
+      const std::int64_t o = k < 4 ? -m[k] : m[0] - m[1] + m[2] - m[3];
+      if (o != 0) {
+        const int so = o > 0 ? 1 : -1;
+        return (k % 2 == 0) ? -so : so;
+      }
+    }
+    return 0;
+  }
+};
+
 }  // namespace
 
 int orient3d_exact(const double* a, const double* b, const double* c, const double* d) {
@@ -181,17 +225,8 @@ double insphere_adapt(const double* a, const double* b, const double* c, const d
     const double* rows[4] = {pa, pb, pc, pd};
     const double all[12] = {pa[0], pa[1], pa[2], pb[0], pb[1], pb[2], pc[0], pc[1], pc[2], pd[0], pd[1], pd[2]};
     if (small_integers(all, 12)) {
-      std::int64_t r[4][3], lift[4];
-      for (int k = 0; k < 4; ++k) {
-        for (int i = 0; i < 3; ++i) r[k][i] = std::int64_t(rows[k][i]);
-        lift[k] = r[k][0] * r[k][0] + r[k][1] * r[k][1] + r[k][2] * r[k][2];
-      }
-      // M(p,q,r) = p_z m_qr - q_z m_pr + r_z m_pq with m_pq = p_x q_y - q_x p_y
-      auto m2 = [&](int p, int q) { return r[p][0] * r[q][1] - r[q][0] * r[p][1]; };
-      auto m3 = [&](int p, int q, int s3) { return r[p][2] * m2(q, s3) - r[q][2] * m2(p, s3) + r[s3][2] * m2(p, q); };
-      const std::int64_t det =
-          (lift[3] * m3(0, 1, 2) - lift[2] * m3(0, 1, 3)) + (lift[1] * m3(0, 2, 3) - lift[0] * m3(1, 2, 3));
-      return -double(det);
+      LatticeInsphere L(all);
+      return -double(L.det);
     }
     double m[24], l[6], t[4][288], work[576], s1[576], s2[576], h[1152];
     int len[4];
@@ -214,14 +249,25 @@ double insphere_adapt(const double* a, const double* b, const double* c, const d
   return insphere_exact(a, b, c, d, e);  // stage C
 }
 
-}  // namespace detail
 
-int insphere_sos(const double* a, const double* b, const double* c, const double* d, const double* e,
-                 std::uint32_t ia, std::uint32_t ib, std::uint32_t ic, std::uint32_t id, std::uint32_t ie) {
-  const double s = insphere(a, b, c, d, e);
+int insphere_sos_adapt(const double* a, const double* b, const double* c, const double* d, const double* e,
+                       const std::uint32_t* ids) {
+  double all[12];
+  if (exact_difference(a, e, all) && exact_difference(b, e, all + 3) && exact_difference(c, e, all + 6) &&
+      exact_difference(d, e, all + 9) && small_integers(all, 12)) {
+    const LatticeInsphere L(all);  // lattice input: one integer evaluation settles it
+    if (L.det != 0) return L.det < 0 ? 1 : -1;
+#ifdef VSEG_PREDICATE_COUNTERS
+    g_insphere_zero.fetch_add(1, std::memory_order_relaxed);
+#endif
+    return L.sos(ids);
+  }
+  const double s = insphere_adapt(a, b, c, d, e);
   if (s != 0) return sign_of(s);
-  return insphere_sos_zero(a, b, c, d, e, ia, ib, ic, id, ie);
+  return insphere_sos_zero(a, b, c, d, e, ids[0], ids[1], ids[2], ids[3], ids[4]);
 }
+
+}  // namespace detail
 
 int insphere_sos_zero(const double* a, const double* b, const double* c, const double* d, const double* e,
                       std::uint32_t ia, std::uint32_t ib, std::uint32_t ic, std::uint32_t id, std::uint32_t ie) {

@@ -223,10 +223,35 @@ inline double insphere(const double* a, const double* b, const double* c, const 
   return detail::insphere_adapt(a, b, c, d, e);
 }
 
+namespace detail {
+// Stages B and C of insphere_sos. Lattice input (small-integer differences) is settled by one
+// 64-bit evaluation whose minors also give the perturbed sign (no further orient3d calls);
+// anything else is insphere_adapt, then insphere_sos_zero on an exact zero.
+int insphere_sos_adapt(const double* a, const double* b, const double* c, const double* d, const double* e,
+                       const std::uint32_t* ids);
+}  // namespace detail
+
 // insphere with simulation of simplicity by vertex id (ids distinct). Returns +1 or -1,
 // and 0 only if all five points are coplanar (never for a non-flat tet a b c d).
-int insphere_sos(const double* a, const double* b, const double* c, const double* d, const double* e,
-                 std::uint32_t ia, std::uint32_t ib, std::uint32_t ic, std::uint32_t id, std::uint32_t ie);
+inline int insphere_sos(const double* a, const double* b, const double* c, const double* d, const double* e,
+                        std::uint32_t ia, std::uint32_t ib, std::uint32_t ic, std::uint32_t id, std::uint32_t ie) {
+#if defined(__SSE2__)
+  const detail::Filtered f = detail::insphere_filter_sse2(a, b, c, d, e);
+#else
+  const detail::Filtered f = detail::insphere_filter_scalar(a, b, c, d, e);
+#endif
+  if (f.det > f.bound || -f.det > f.bound) {
+#ifdef VSEG_PREDICATE_COUNTERS
+    detail::count_insphere(false);
+#endif
+    return f.det < 0 ? 1 : -1;  // insphere = -det
+  }
+#ifdef VSEG_PREDICATE_COUNTERS
+  detail::count_insphere(true);
+#endif
+  const std::uint32_t ids[5] = {ia, ib, ic, id, ie};
+  return detail::insphere_sos_adapt(a, b, c, d, e, ids);
+}
 
 // The perturbed sign when insphere(a,b,c,d,e) is known to be exactly 0.
 int insphere_sos_zero(const double* a, const double* b, const double* c, const double* d, const double* e,
