@@ -204,22 +204,28 @@ inline Filtered insphere_filter_sse2(const double* a, const double* b, const dou
 
 }  // namespace detail
 
+namespace detail {
+// Stage A of insphere, counted: true when the filter settles the sign (det is then D).
+inline bool insphere_stage_a(const double* a, const double* b, const double* c, const double* d, const double* e,
+                             double& det) {
+#if defined(__SSE2__)
+  const Filtered f = insphere_filter_sse2(a, b, c, d, e);
+#else
+  const Filtered f = insphere_filter_scalar(a, b, c, d, e);
+#endif
+  const bool certain = f.det > f.bound || -f.det > f.bound;
+#ifdef VSEG_PREDICATE_COUNTERS
+  count_insphere(!certain);
+#endif
+  det = f.det;
+  return certain;
+}
+}  // namespace detail
+
 // Sign-exact insphere (see the header comment for the sign convention).
 inline double insphere(const double* a, const double* b, const double* c, const double* d, const double* e) {
-#if defined(__SSE2__)
-  const detail::Filtered f = detail::insphere_filter_sse2(a, b, c, d, e);
-#else
-  const detail::Filtered f = detail::insphere_filter_scalar(a, b, c, d, e);
-#endif
-  if (f.det > f.bound || -f.det > f.bound) {
-#ifdef VSEG_PREDICATE_COUNTERS
-    detail::count_insphere(false);
-#endif
-    return -f.det;
-  }
-#ifdef VSEG_PREDICATE_COUNTERS
-  detail::count_insphere(true);
-#endif
+  double det;
+  if (detail::insphere_stage_a(a, b, c, d, e, det)) return -det;
   return detail::insphere_adapt(a, b, c, d, e);
 }
 
@@ -235,20 +241,8 @@ int insphere_sos_adapt(const double* a, const double* b, const double* c, const 
 // and 0 only if all five points are coplanar (never for a non-flat tet a b c d).
 inline int insphere_sos(const double* a, const double* b, const double* c, const double* d, const double* e,
                         std::uint32_t ia, std::uint32_t ib, std::uint32_t ic, std::uint32_t id, std::uint32_t ie) {
-#if defined(__SSE2__)
-  const detail::Filtered f = detail::insphere_filter_sse2(a, b, c, d, e);
-#else
-  const detail::Filtered f = detail::insphere_filter_scalar(a, b, c, d, e);
-#endif
-  if (f.det > f.bound || -f.det > f.bound) {
-#ifdef VSEG_PREDICATE_COUNTERS
-    detail::count_insphere(false);
-#endif
-    return f.det < 0 ? 1 : -1;  // insphere = -det
-  }
-#ifdef VSEG_PREDICATE_COUNTERS
-  detail::count_insphere(true);
-#endif
+  double det;
+  if (detail::insphere_stage_a(a, b, c, d, e, det)) return det < 0 ? 1 : -1;  // insphere = -det
   const std::uint32_t ids[5] = {ia, ib, ic, id, ie};
   return detail::insphere_sos_adapt(a, b, c, d, e, ids);
 }
