@@ -122,7 +122,7 @@ inline bool small_integers(const double* v, int n) {
 // p = a, b, c, d, the four 3x3 minors m[k] = det of the rows other than k (in order), and
 // D = (L_d M(a,b,c) - L_c M(a,b,d)) + (L_b M(a,c,d) - L_a M(b,c,d)), insphere = -D.
 // m[k] are the orient3d of the tets through e:  orient3d(p, q, s, e) = -det[p-e; q-e; s-e],
-// so they also resolve an exact zero by simulation of simplicity (lattice_sos below).
+// so they also resolve an exact zero by simulation of simplicity (sos() below).
 struct LatticeInsphere {
   std::int64_t m[4];  // m[0] = M(b,c,d), m[1] = M(a,c,d), m[2] = M(a,b,d), m[3] = M(a,b,c)
   std::int64_t det;
@@ -216,53 +216,59 @@ double orient3d_adapt(const double* a, const double* b, const double* c, const d
   return h[n - 1];
 }
 
-double insphere_adapt(const double* a, const double* b, const double* c, const double* d, const double* e) {
-  double pa[3], pb[3], pc[3], pd[3];
-  if (exact_difference(a, e, pa) && exact_difference(b, e, pb) && exact_difference(c, e, pc) &&
-      exact_difference(d, e, pd)) {
-    // Stage B: D = (L_d M(a,b,c) - L_c M(a,b,d)) + (L_b M(a,c,d) - L_a M(b,c,d)) on the
-    // exact differences; insphere = -D.
-    const double* rows[4] = {pa, pb, pc, pd};
-    const double all[12] = {pa[0], pa[1], pa[2], pb[0], pb[1], pb[2], pc[0], pc[1], pc[2], pd[0], pd[1], pd[2]};
-    if (small_integers(all, 12)) {
-      LatticeInsphere L(all);
-      return -double(L.det);
-    }
-    double m[24], l[6], t[4][288], work[576], s1[576], s2[576], h[1152];
-    int len[4];
-    for (int k = 0; k < 4; ++k) {
-      const double* q[3];
-      for (int i = 0, n = 0; i < 4; ++i)
-        if (i != k) q[n++] = rows[i];
-      const int lm = det3_exact(q[0], q[1], q[2], m);
-      const int ll = lift_exact(rows[k], l);
-      len[k] = expansion_product(lm, m, ll, l, t[k], work);
-    }
-    // D = -L_a M_a + L_b M_b - L_c M_c + L_d M_d, so -D = L_a M_a - L_b M_b + L_c M_c - L_d M_d.
-    negate(len[1], t[1]);
-    negate(len[3], t[3]);
-    const int l1 = expansion_sum(len[0], t[0], len[1], t[1], s1);
-    const int l2 = expansion_sum(len[2], t[2], len[3], t[3], s2);
-    const int n = expansion_sum(l1, s1, l2, s2, h);
-    return h[n - 1];
+// Stage B in expansion arithmetic: D = (L_d M(a,b,c) - L_c M(a,b,d)) + (L_b M(a,c,d) -
+// L_a M(b,c,d)) on the exact differences rows = (a-e, b-e, c-e, d-e); returns -D's sign-
+// exact approximation (its largest component).
+static double insphere_rows(const double* all) {
+  const double* rows[4] = {all, all + 3, all + 6, all + 9};
+  double m[24], l[6], t[4][288], work[576], s1[576], s2[576], h[1152];
+  int len[4];
+  for (int k = 0; k < 4; ++k) {
+    const double* q[3];
+    for (int i = 0, n = 0; i < 4; ++i)
+      if (i != k) q[n++] = rows[i];
+    const int lm = det3_exact(q[0], q[1], q[2], m);
+    const int ll = lift_exact(rows[k], l);
+    len[k] = expansion_product(lm, m, ll, l, t[k], work);
   }
-  return insphere_exact(a, b, c, d, e);  // stage C
+  // D = -L_a M_a + L_b M_b - L_c M_c + L_d M_d, so -D = L_a M_a - L_b M_b + L_c M_c - L_d M_d.
+  negate(len[1], t[1]);
+  negate(len[3], t[3]);
+  const int l1 = expansion_sum(len[0], t[0], len[1], t[1], s1);
+  const int l2 = expansion_sum(len[2], t[2], len[3], t[3], s2);
+  const int n = expansion_sum(l1, s1, l2, s2, h);
+  return h[n - 1];
 }
 
+static bool exact_differences(const double* a, const double* b, const double* c, const double* d, const double* e,
+                              double* all) {
+  return exact_difference(a, e, all) && exact_difference(b, e, all + 3) && exact_difference(c, e, all + 6) &&
+         exact_difference(d, e, all + 9);
+}
+
+double insphere_adapt(const double* a, const double* b, const double* c, const double* d, const double* e) {
+  double all[12];
+  if (!exact_differences(a, b, c, d, e, all)) return insphere_exact(a, b, c, d, e);  // stage C
+  if (small_integers(all, 12)) return -double(LatticeInsphere(all).det);
+  return insphere_rows(all);
+}
 
 int insphere_sos_adapt(const double* a, const double* b, const double* c, const double* d, const double* e,
                        const std::uint32_t* ids) {
   double all[12];
-  if (exact_difference(a, e, all) && exact_difference(b, e, all + 3) && exact_difference(c, e, all + 6) &&
-      exact_difference(d, e, all + 9) && small_integers(all, 12)) {
+  double s;
+  if (!exact_differences(a, b, c, d, e, all)) {
+    s = insphere_exact(a, b, c, d, e);  // stage C
+  } else if (small_integers(all, 12)) {
     const LatticeInsphere L(all);  // lattice input: one integer evaluation settles it
     if (L.det != 0) return L.det < 0 ? 1 : -1;
 #ifdef VSEG_PREDICATE_COUNTERS
     g_insphere_zero.fetch_add(1, std::memory_order_relaxed);
 #endif
     return L.sos(ids);
+  } else {
+    s = insphere_rows(all);
   }
-  const double s = insphere_adapt(a, b, c, d, e);
   if (s != 0) return sign_of(s);
   return insphere_sos_zero(a, b, c, d, e, ids[0], ids[1], ids[2], ids[3], ids[4]);
 }
