@@ -4,7 +4,7 @@
 //   marked for transparent huge pages (Linux madvise). A fresh array is then faulted in
 //   2 MiB instead of 4 KiB pages: 512 times fewer page faults. Where a fault is expensive
 //   (virtual machines) this is measurable: 1M-point Delaunay, 217k faults and 1.2-1.6 s of
-//   system time with 4 KiB pages (bench_delaunay, docs/tet_mesh.md). Reserved capacity
+//   system time with 4 KiB pages (vseg delaunay, docs/tet_mesh.md). Reserved capacity
 //   that is never written still costs no memory, up to the last 2 MiB page touched.
 // DefaultInitAllocator<T>: a PageAllocator whose value-less construction (vector(n),
 //   resize(n)) default-initialises, i.e. leaves trivial elements unwritten.
@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <memory>
 #include <new>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -48,8 +49,7 @@ struct PageAllocator : std::allocator<T> {
 };
 
 template <class T>
-struct DefaultInitAllocator : PageAllocator<T> {
-  using value_type = T;
+struct DefaultInitAllocator : PageAllocator<T> {  // allocate, deallocate, == inherited
   template <class U>
   struct rebind {
     using other = DefaultInitAllocator<U>;
@@ -64,10 +64,6 @@ struct DefaultInitAllocator : PageAllocator<T> {
   template <class U, class... Args>
   void construct(U* p, Args&&... args) {
     ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
-  }
-  template <class U>
-  bool operator==(const DefaultInitAllocator<U>&) const noexcept {
-    return true;
   }
 };
 

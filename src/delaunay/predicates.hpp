@@ -232,7 +232,7 @@ inline double insphere(const double* a, const double* b, const double* c, const 
 namespace detail {
 // Stages B and C of insphere_sos. Lattice input (small-integer differences) is settled by one
 // 64-bit evaluation whose minors also give the perturbed sign (no further orient3d calls);
-// anything else is insphere_adapt, then insphere_sos_zero on an exact zero.
+// anything else takes insphere_adapt's other stages, then insphere_sos_zero on an exact zero.
 int insphere_sos_adapt(const double* a, const double* b, const double* c, const double* d, const double* e,
                        const std::uint32_t* ids);
 }  // namespace detail
