@@ -486,6 +486,12 @@ TEST_CASE("triangulation: points on a sphere (exactly cospherical integer points
   REQUIRE(p.size() > 150);
   Triangulation hull_only(p);
   require_valid(hull_only, true);
+  // The centre as a batch of its own: its cavity is every tet, with all points as corners,
+  // more than fill_cavity's dense table takes (the sorted fallback links the new tets).
+  const std::uint64_t large = hull_only.times.large_cavities;
+  hull_only.insert_points(std::vector<double>{0, 0, 0});
+  CHECK(hull_only.times.large_cavities == large + 1);
+  require_valid(hull_only, true);
   p.push_back({0, 0, 0});
   Triangulation t(p);
   require_valid(t, true);
@@ -684,6 +690,8 @@ TEST_CASE("triangulation: all points coplanar is an error naming the problem") {
   Points p;
   for (int i = 0; i < 50; ++i) p.push_back({double(i % 7), double(i / 7), 2.0});
   CHECK_THROWS_WITH_AS(Triangulation{p}, doctest::Contains("coplanar"), Error);
+  p.z.pop_back();
+  CHECK_THROWS_WITH_AS(Triangulation{p}, doctest::Contains("differ in length"), Error);
 }
 
 TEST_CASE("triangulation: incident tets, 1-ring, edges, hull faces and TetMesh export agree") {

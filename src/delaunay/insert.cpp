@@ -17,13 +17,20 @@ inline std::uint32_t xorshift(std::uint32_t& s) {
   s ^= s << 5;
   return s;
 }
-// kEdgeCorners[f][j]: the two corners of a tet other than f and j (f != j).
-constexpr std::uint32_t kEdgeCorners[4][4][2] = {
-    {{0, 0}, {2, 3}, {1, 3}, {1, 2}},
-    {{2, 3}, {0, 0}, {0, 3}, {0, 2}},
-    {{1, 3}, {0, 3}, {0, 0}, {0, 1}},
-    {{1, 2}, {0, 2}, {0, 1}, {0, 0}},
+// kOutEdge[f][j]: the two corners x, y other than f and j in the order that makes
+// (x, y, f, j) an even permutation of (0, 1, 2, 3). Then (x, y, f) is face j seen from
+// outside the tet (counter-clockwise), so the two positively oriented tets sharing a face
+// through corner f's vertex run its edge x y in opposite directions.
+constexpr std::uint8_t kOutEdge[4][4][2] = {
+    {{0, 0}, {2, 3}, {3, 1}, {1, 2}},
+    {{3, 2}, {0, 0}, {0, 3}, {2, 0}},
+    {{1, 3}, {3, 0}, {0, 0}, {0, 1}},
+    {{2, 1}, {0, 2}, {1, 0}, {0, 0}},
 };
+constexpr std::uint8_t kOther[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};  // corners != f
+constexpr std::uint32_t kLocal = 64;            // side of the dense edge table
+constexpr std::uint8_t kGhostLocal = kLocal - 1;  // GHOST's local index
+constexpr std::uint8_t kNoLocal = 0xff;         // vertex_local between insertions
 }  // namespace
 
 bool Triangulation::in_conflict(TetId t, VertexId q) const {
@@ -125,11 +132,13 @@ bool Triangulation::find_cavity(Inserter& w, VertexId v, TetId start) {
         if (in_conflict(n, v)) {
           if (!owns(w, n)) return false;
           stamp[n] = in;
+          __builtin_prefetch(&tet_adj[4 * std::size_t(n)]);  // read when n's turn comes
           cavity.push_back(n);
           continue;
         }
         stamp[n] = out;
       }
+      __builtin_prefetch(&tet_adj[r], 1);  // fill_cavity writes the back-link
       BoundaryFace b;
       std::memcpy(b.v, &tet_v[4 * std::size_t(t)], sizeof b.v);
       b.v[f] = v;
@@ -178,11 +187,19 @@ bool Triangulation::reserve_slots(Inserter& w, std::size_t n) {
 }
 
 // One new tet per boundary face (cavity tets reused first). vertex_tet is not maintained
-// here (-8% of the insertion time); insert_ids rebuilds it once per batch. Face b.f of the new tet is the
-// boundary face; each other face j contains v and the edge of the boundary face formed by
-// the corners other than j and b.f; the two new tets sharing that edge are neighbours.
+// here (-8% of the insertion time); insert_ids rebuilds it once per batch. Face b.f of the
+// new tet is the boundary face; each other face j contains v and one edge of the boundary
+// face, and the new tet across it is the other new tet on that edge. Every boundary edge is
+// run along once in each direction by the new faces through it (the boundary is a closed
+// oriented surface), so a table indexed by directed edge links them: the face running
+// x -> y is filed at [x][y] and finds its neighbour at [y][x]. Vertices are given small
+// local indices (vertex_local) so the table is a dense kLocal x kLocal array: no hashing,
+// no probing and no branch on whether an edge was seen before (a hashed one-pass version
+// spent a quarter of the insertion time here, mostly in mispredicted branches). A cavity
+// with kLocal - 1 or more distinct corners (rare: about 16 for uniform points) takes the
+// sorted fallback.
 TetId Triangulation::fill_cavity(Inserter& w, VertexId) {
-  const auto& cavity = w.cavity;
+  auto& cavity = w.cavity;
   const auto& boundary = w.boundary;
   const std::size_t nb = boundary.size(), nc = cavity.size();
   const bool parallel = w.supply != nullptr;
@@ -190,74 +207,95 @@ TetId Triangulation::fill_cavity(Inserter& w, VertexId) {
     tet_v[4 * std::size_t(cavity[i])] = DEAD;
     (parallel ? w.free : free_tets).push_back(cavity[i]);
   }
-  // Edge table: open addressing, >= 4x the 3 nb / 2 keys, emptied by a generation bump.
-  auto& table = w.edge_table;
-  std::size_t size = 64;
-  while (size < 6 * nb) size *= 2;
-  if (table.size() < size) table.assign(size, EdgeSlot{0, 0, 0});
-  size = table.size();
-  if (++w.edge_gen == 0) {
-    for (auto& e : table) e.gen = 0;
-    w.edge_gen = 1;
+  // The slots of the new tets, in cavity[0, nb): the cavity's, then free or new ones.
+  if (nb > nc) {
+    std::size_t more = nb - nc;
+    if (parallel) {
+      for (; more > 0 && !w.free.empty(); --more) {
+        cavity.push_back(w.free.back());
+        w.free.pop_back();
+      }
+      for (; more > 0; --more) cavity.push_back(w.chunk_next++);
+    } else {
+      for (; more > 0 && !free_tets.empty(); --more) {
+        cavity.push_back(free_tets.back());
+        free_tets.pop_back();
+      }
+      if (more > 0) {
+        const TetId grown = TetId(num_slots());
+        tet_v.resize(tet_v.size() + 4 * more);
+        tet_adj.resize(tet_adj.size() + 4 * more);
+        stamp.resize(stamp.size() + more, 0u);
+        for (std::size_t k = 0; k < more; ++k) cavity.push_back(grown + TetId(k));
+      }
+    }
   }
-  const std::uint32_t gen = w.edge_gen;
-  const int shift = 64 - __builtin_ctzll(size);
-  TetId grown = NO_TET;  // sequential: the slots beyond the free list, appended at once
-  if (!parallel && nb > nc + free_tets.size()) {
-    const std::size_t more = nb - nc - free_tets.size();
-    grown = TetId(num_slots());
-    tet_v.resize(tet_v.size() + 4 * more);
-    tet_adj.resize(tet_adj.size() + 4 * more);
-    stamp.resize(stamp.size() + more, 0u);
-  }
+  // Local indices of the corners, 0, 1, ... in order of appearance (GHOST: kGhostLocal).
+  auto& local = w.local_vertex;
+  local.resize(4 * nb + 1);
+  std::uint32_t count = 0;
+  for (std::size_t i = 0; i < nb && count < kGhostLocal; ++i)
+    for (std::uint32_t k = 0; k < 4; ++k) {
+      const VertexId u = boundary[i].v[k];
+      if (u == GHOST) continue;
+      const std::uint8_t m = vertex_local[u];
+      const bool fresh = m == kNoLocal;
+      vertex_local[u] = fresh ? std::uint8_t(count) : m;
+      local[count] = u;
+      count += fresh;
+    }
+  const bool dense = count < kGhostLocal;
+  auto local_of = [&](VertexId u) { return u == GHOST ? kGhostLocal : vertex_local[u]; };
+
+  auto& half = w.half_edges;
+  half.resize(3 * nb);
+  HalfEdge* h = half.data();
   TetId last_finite = NO_TET;
   for (std::size_t i = 0; i < nb; ++i) {
     const BoundaryFace& b = boundary[i];
-    TetId t;
-    if (i < nc) {
-      t = cavity[i];
-    } else if (parallel) {
-      if (!w.free.empty()) {
-        t = w.free.back();
-        w.free.pop_back();
-      } else {
-        t = w.chunk_next++;
-      }
-    } else if (!free_tets.empty()) {
-      t = free_tets.back();
-      free_tets.pop_back();
-    } else {
-      t = grown++;
-    }
+    const TetId t = cavity[i];
     VertexId* tv = &tet_v[4 * std::size_t(t)];
     std::memcpy(tv, b.v, sizeof b.v);
-    FaceRef* ta = &tet_adj[4 * std::size_t(t)];
-    ta[b.f] = b.outside;
+    tet_adj[4 * std::size_t(t) + b.f] = b.outside;
     tet_adj[b.outside] = 4 * t + b.f;
-    for (std::uint32_t j = 0; j < 4; ++j) {
-      if (j == b.f) continue;
-      const std::uint32_t* e = kEdgeCorners[b.f][j];  // the two corners other than j, b.f
-      VertexId e0 = tv[e[0]], e1 = tv[e[1]];
-      if (e1 < e0) std::swap(e0, e1);  // GHOST, the largest id, sorts last
-      const std::uint64_t key = (std::uint64_t(e0) << 32) | e1;
-      std::size_t h = std::size_t((key * 0x9e3779b97f4a7c15ULL) >> shift);
-      for (;; h = (h + 1) & (size - 1)) {
-        EdgeSlot& s = table[h];
-        if (s.gen != gen) {  // empty: first of the pair
-          s = EdgeSlot{key, 4 * t + j, gen};
-          break;
-        }
-        if (s.key == key) {  // second of the pair: link both ways
-          ta[j] = s.ref;
-          tet_adj[s.ref] = 4 * t + j;
-          s.key = ~std::uint64_t(0);  // keep the probe chain, never matches again
-          break;
-        }
-      }
+    std::uint8_t l[4];
+    if (dense)
+      for (std::uint32_t k = 0; k < 4; ++k) l[k] = local_of(b.v[k]);
+    for (std::uint32_t k = 0; k < 3; ++k) {
+      const std::uint32_t j = kOther[b.f][k];
+      const std::uint8_t x = kOutEdge[b.f][j][0], y = kOutEdge[b.f][j][1];
+      *h++ = dense ? HalfEdge{4 * t + j, l[x], l[y]} : HalfEdge{4 * t + j, x, y};
     }
     if (tv[3] != GHOST) last_finite = t;
   }
+  if (dense) {
+    auto& table = w.edge_face;
+    if (table.empty()) table.resize(kLocal * kLocal);
+    for (const HalfEdge& e : half) table[e.from * kLocal + e.to] = e.face;
+    for (const HalfEdge& e : half) tet_adj[e.face] = table[e.to * kLocal + e.from];
+  } else {
+    link_sorted(half);
+    ++w.large_cavities;
+  }
+  for (std::uint32_t k = 0; k < count; ++k) vertex_local[local[k]] = kNoLocal;
   return last_finite;
+}
+
+// The fallback of fill_cavity for cavities with many corners (e.from / e.to are tet corner
+// numbers here): the new faces keyed by their boundary edge in vertex ids; sorted, the two
+// faces through each edge are next to each other.
+void Triangulation::link_sorted(const std::vector<HalfEdge>& half) {
+  std::vector<std::pair<std::uint64_t, FaceRef>> keyed(half.size());
+  for (std::size_t i = 0; i < half.size(); ++i) {
+    const VertexId* tv = &tet_v[4 * std::size_t(half[i].face >> 2)];
+    const VertexId x = tv[half[i].from], y = tv[half[i].to];
+    keyed[i] = {(std::uint64_t(std::min(x, y)) << 32) | std::max(x, y), half[i].face};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  for (std::size_t i = 0; i + 1 < keyed.size(); i += 2) {
+    tet_adj[keyed[i].second] = keyed[i + 1].second;
+    tet_adj[keyed[i + 1].second] = keyed[i].second;
+  }
 }
 
 VertexId Triangulation::insert_vertex(Inserter& w, VertexId v) {

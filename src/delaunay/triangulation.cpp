@@ -18,6 +18,8 @@ namespace vseg {
 Triangulation::Triangulation(const Points& points) { insert_points(points); }
 
 std::vector<Duplicate> Triangulation::insert_points(const Points& batch) {
+  if (batch.y.size() != batch.x.size() || batch.z.size() != batch.x.size())
+    throw Error("delaunay: insert_points: the x, y and z arrays differ in length");
   return insert_batch(PointView{batch.x.data(), batch.y.data(), batch.z.data(), 1}, batch.size(), nullptr);
 }
 
@@ -45,6 +47,7 @@ std::vector<Duplicate> Triangulation::insert_batch(const PointView& batch, std::
   xyz.resize(3 * (first + n));
   input_id.resize(first + n);
   vertex_tet.resize(first + n, NO_TET);
+  vertex_local.resize(first + n, 0xff);
   if (!ids_in) vertex_of_input.resize(input_base + n);
   const int threads = resolved_threads();
   const std::int64_t nk = std::int64_t(n);
@@ -121,7 +124,7 @@ void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate
   for (const auto& [v, rep] : twins) vertex_tet[v] = kSetAside;  // clear_tets() forgot them
   auto reset = [](Inserter& w) {
     w.cycles[0] = w.cycles[1] = w.cycles[2] = 0;
-    w.walk_steps = w.cavity_tets = w.inserted = 0;
+    w.walk_steps = w.cavity_tets = w.inserted = w.large_cavities = 0;
   };
   reset(seq_);
   for (Inserter& w : workers_) reset(w);
@@ -167,6 +170,7 @@ void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate
     times.walk_steps += w.walk_steps;
     times.cavity_tets += w.cavity_tets;
     times.inserted += w.inserted;
+    times.large_cavities += w.large_cavities;
   };
   gather(seq_);
   for (const Inserter& w : workers_) gather(w);

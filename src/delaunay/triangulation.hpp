@@ -82,6 +82,7 @@ struct DelaunayTimes {
   std::uint64_t inserted = 0;      // vertices inserted
   std::uint64_t walk_steps = 0;    // tets visited by locate_point
   std::uint64_t cavity_tets = 0;   // tets removed by cavities
+  std::uint64_t large_cavities = 0;  // cavities with too many corners for fill_cavity's dense table
   std::uint64_t deferred = 0;      // parallel rounds: points left to the sequential pass (after a
                                    // second parallel pass across another axis)
   double parallel_setup = 0;       // parallel rounds: wall seconds partitioning, sizing, giving back
@@ -172,6 +173,8 @@ class Triangulation {
   UninitVector<FaceRef> tet_adj;
   PagedVector<std::uint32_t> stamp;
   PagedVector<TetId> vertex_tet;
+  // fill_cavity scratch, kNoLocal between insertions: a cavity corner's local index.
+  PagedVector<std::uint8_t> vertex_local;
   std::vector<TetId> free_tets;
   PagedVector<std::uint32_t> input_id;    // #V; also the order of the symbolic perturbation
   PagedVector<VertexId> vertex_of_input;  // #inputs
@@ -183,23 +186,25 @@ class Triangulation {
     FaceRef outside;
     std::uint32_t f;
   };
-  struct EdgeSlot {
-    std::uint64_t key;
-    FaceRef ref;
-    std::uint32_t gen;
+  // A new face through the new vertex, with the directed boundary edge it runs along
+  // (outward), as the two corners' local indices in the cavity (fill_cavity).
+  struct HalfEdge {
+    FaceRef face;
+    std::uint8_t from, to;
   };
   // The state of one inserting thread: scratch, walk and stamp state, phase counters, and
   // in a parallel round its slab [lo, hi) along `axis` and its own slot supply.
   struct alignas(64) Inserter {  // own cache lines: two threads update theirs per insertion
     std::vector<TetId> cavity;
     std::vector<BoundaryFace> boundary;
-    std::vector<EdgeSlot> edge_table;
-    std::uint32_t edge_gen = 0;
+    std::vector<HalfEdge> half_edges;
+    std::vector<FaceRef> edge_face;       // kLocal x kLocal: [from * kLocal + to] -> face
+    std::vector<VertexId> local_vertex;   // local index -> vertex (to clear the marks)
     std::uint32_t rng = 0x9e3779b9u;
     std::uint32_t stamp_base = 0, stamp_step = 2;
     TetId last_tet = NO_TET;
     std::uint64_t cycles[3] = {0, 0, 0};  // locate, cavity, fill
-    std::uint64_t walk_steps = 0, cavity_tets = 0, inserted = 0;
+    std::uint64_t walk_steps = 0, cavity_tets = 0, inserted = 0, large_cavities = 0;
     // parallel round only
     bool owns_all = true;
     int axis = 0;
@@ -224,7 +229,8 @@ class Triangulation {
   TetId locate_point(Inserter& w, const double* p, TetId start);
   bool find_cavity(Inserter& w, VertexId v, TetId start);  // false: left w's tets
   bool reserve_slots(Inserter& w, std::size_t n);
-  TetId fill_cavity(Inserter& w, VertexId v);  // v: the vertex being inserted (already in boundary)
+  TetId fill_cavity(Inserter& w, VertexId v);
+  void link_sorted(const std::vector<HalfEdge>& half);  // fill_cavity's fallback  // v: the vertex being inserted (already in boundary)
   // skip_axis >= 0: a second pass over deferred points, slabs across another axis.
   void insert_round_parallel(const VertexId* ids, std::size_t n, int threads, std::vector<Duplicate>& dups,
                              int skip_axis = -1);
