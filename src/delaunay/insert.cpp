@@ -48,7 +48,11 @@ bool Triangulation::in_conflict(TetId t, VertexId q) const {
   const double* b = point(tv[1]);
   const double* c = point(tv[2]);
   const double* d = point(tv[3]);
-  return insphere_sos(a, b, c, d, p, sos(tv[0]), sos(tv[1]), sos(tv[2]), sos(tv[3]), sos(q)) > 0;
+  // insphere_sos, with the perturbation ids read only when the filter fails.
+  double det;
+  if (detail::insphere_stage_a(a, b, c, d, p, det)) return det < 0;  // insphere = -det
+  const std::uint32_t ids[5] = {sos(tv[0]), sos(tv[1]), sos(tv[2]), sos(tv[3]), sos(q)};
+  return detail::insphere_sos_adapt(a, b, c, d, p, ids) > 0;
 }
 
 // True iff w may modify tet t: every finite corner lies in w's slab. Sequential insertion

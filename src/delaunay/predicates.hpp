@@ -90,7 +90,7 @@ inline double orient3d(const double* a, const double* b, const double* c, const 
                            (std::fabs(wu1) + std::fabs(wu2)) * std::fabs(vz) +
                            (std::fabs(uv1) + std::fabs(uv2)) * std::fabs(wz);
   const double bound = detail::kOrientBoundA * permanent;
-  if (det > bound || -det > bound) {
+  if (std::fabs(det) > bound) {  // one branch, nearly always taken (a two-sided test branched on the sign)
 #ifdef VSEG_PREDICATE_COUNTERS
     detail::count_orient3d(false);
 #endif
@@ -213,7 +213,7 @@ inline bool insphere_stage_a(const double* a, const double* b, const double* c, 
 #else
   const Filtered f = insphere_filter_scalar(a, b, c, d, e);
 #endif
-  const bool certain = f.det > f.bound || -f.det > f.bound;
+  const bool certain = std::fabs(f.det) > f.bound;  // (not det > bound || -det > bound: that branches on the sign)
 #ifdef VSEG_PREDICATE_COUNTERS
   count_insphere(!certain);
 #endif
