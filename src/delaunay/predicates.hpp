@@ -17,8 +17,10 @@
 //   A  floating-point determinant of the rounded differences with the a-priori bound
 //      |error| <= B * permanent (Shewchuk's errboundA: 7 eps + 56 eps^2 for orient3d,
 //      16 eps + 224 eps^2 for insphere, eps = 2^-53). Inline; almost every call ends here.
-//      insphere evaluates it two lanes at a time with SSE2 where available (bit-identical
-//      to the scalar form, which stays as the reference: -7% instructions per insertion).
+//      For insphere the permanent is bounded semi-statically, from the largest difference
+//      per axis (insphere_filter_scalar), which needs a third of the operations; it is
+//      evaluated two lanes at a time with SSE2 where available (bit-identical to the
+//      scalar form, which stays as the reference).
 //   B  the differences were exact (all two_diff tails zero, e.g. integer or grid input):
 //      the determinant of those doubles in expansion arithmetic: exact, short expansions;
 //      when they are all integers of magnitude <= 2^10 (lattice input), in 64-bit integers.
@@ -73,6 +75,10 @@ void count_insphere(bool exact);
 inline constexpr double kEps = 1.1102230246251565e-16;  // 2^-53
 inline constexpr double kOrientBoundA = (7.0 + 56.0 * kEps) * kEps;
 inline constexpr double kInsphereBoundA = (16.0 + 224.0 * kEps) * kEps;
+// Stage A of insphere bounds the permanent from the largest difference per axis (see
+// insphere_filter_scalar): kInsphereBoundA * 24 L mx my mz, with 1e-12 relative slack for
+// the roundings of that product.
+inline constexpr double kInsphereSemiStatic = kInsphereBoundA * 24.0 * (1.0 + 1e-12);
 }  // namespace detail
 
 // Sign-exact orient3d: the returned value has the sign of the exact determinant (its
@@ -104,8 +110,8 @@ inline double orient3d(const double* a, const double* b, const double* c, const 
 
 namespace detail {
 
-// Stage A of insphere: the determinant of the differences p - e and its error bound
-// kInsphereBoundA * permanent. The sign of det is certain when |det| > bound.
+// Stage A of insphere: the determinant of the differences p - e and an error bound (a
+// bound on kInsphereBoundA * permanent). The sign of det is certain when |det| > bound.
 struct Filtered {
   double det, bound;
 };
@@ -134,13 +140,19 @@ inline Filtered insphere_filter_scalar(const double* a, const double* b, const d
   const double ld = dx * dx + dy * dy + dz * dz;
   // D expanded along the lift column, paired as (d, c) + (b, a).
   const double det = (ld * abc - lc * abd) + (lb * acd - la * bcd);
-  const double pab = std::fabs(ab1) + std::fabs(ab2), pac = std::fabs(ac1) + std::fabs(ac2);
-  const double pad = std::fabs(ad1) + std::fabs(ad2), pbc = std::fabs(bc1) + std::fabs(bc2);
-  const double pbd = std::fabs(bd1) + std::fabs(bd2), pcd = std::fabs(cd1) + std::fabs(cd2);
-  const double faz = std::fabs(az), fbz = std::fabs(bz), fcz = std::fabs(cz), fdz = std::fabs(dz);
-  const double permanent = ld * (faz * pbc + fbz * pac + fcz * pab) + lc * (faz * pbd + fbz * pad + fdz * pab) +
-                           lb * (faz * pcd + fcz * pad + fdz * pac) + la * (fbz * pcd + fcz * pbd + fdz * pbc);
-  return {det, kInsphereBoundA * permanent};
+  // Error bound. Shewchuk's is kInsphereBoundA * permanent, the permanent being D's
+  // expression with every product of absolute values (computed in floating point). Each of
+  // its 24 products is |p_x q_y| * |r_z| * l_s, so with mx, my, mz the largest absolute
+  // difference per axis and L = mx^2 + my^2 + mz^2 it is at most 24 L mx my mz; rounding
+  // is monotone, so the computed permanent is at most that expression computed alike, and
+  // 1e-12 of slack covers the few roundings of the product form. A semi-static bound: 20
+  // operations instead of 60, and at most 24x looser, which costs nothing measurable: on
+  // 200k uniform or sphere-clustered points stage A failed on no call with either bound.
+  const double mx = std::max(std::max(std::fabs(ax), std::fabs(bx)), std::max(std::fabs(cx), std::fabs(dx)));
+  const double my = std::max(std::max(std::fabs(ay), std::fabs(by)), std::max(std::fabs(cy), std::fabs(dy)));
+  const double mz = std::max(std::max(std::fabs(az), std::fabs(bz)), std::max(std::fabs(cz), std::fabs(dz)));
+  const double L = (mx * mx + my * my) + mz * mz;
+  return {det, kInsphereSemiStatic * (((L * mx) * my) * mz)};
 }
 
 #if defined(__SSE2__)
@@ -152,7 +164,6 @@ inline Filtered insphere_filter_sse2(const double* a, const double* b, const dou
                                      const double* e) {
   auto swap = [](__m128d v) { return _mm_shuffle_pd(v, v, 1); };
   auto lo_minus_hi = [](__m128d v) { return _mm_cvtsd_f64(_mm_sub_sd(v, _mm_unpackhi_pd(v, v))); };
-  auto lo_plus_hi = [](__m128d v) { return _mm_cvtsd_f64(_mm_add_sd(v, _mm_unpackhi_pd(v, v))); };
   const __m128d sign = _mm_set1_pd(-0.0);
   auto abs = [&](__m128d v) { return _mm_andnot_pd(sign, v); };
   const __m128d ex = _mm_set1_pd(e[0]), ey = _mm_set1_pd(e[1]), ez = _mm_set1_pd(e[2]);
@@ -181,24 +192,13 @@ inline Filtered insphere_filter_sse2(const double* a, const double* b, const dou
   const __m128d L1 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(X1, X1), _mm_mul_pd(Y1, Y1)), _mm_mul_pd(Z1, Z1));  // (la, lb)
   const __m128d L2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(X2, X2), _mm_mul_pd(Y2, Y2)), _mm_mul_pd(Z2, Z2));  // (lc, ld)
   const double det = lo_minus_hi(_mm_mul_pd(swap(L2), M1)) + lo_minus_hi(_mm_mul_pd(swap(L1), M2));
-  // Permanent: the same shapes with absolute values.
-  const __m128d pab = _mm_set1_pd(lo_plus_hi(abs(Pab))), pcd = _mm_set1_pd(lo_plus_hi(abs(Pcd)));
-  const __m128d PACBD = _mm_add_pd(abs(Q1), abs(Q2));  // (pac, pbd)
-  const __m128d PADBC = _mm_add_pd(abs(R1), abs(R2));  // (pad, pbc)
-  const __m128d FZ1 = abs(Z1), FZ2 = abs(Z2);
-  const __m128d faz = _mm_unpacklo_pd(FZ1, FZ1), fbz = _mm_unpackhi_pd(FZ1, FZ1);
-  const __m128d fcz = _mm_unpacklo_pd(FZ2, FZ2), fdz = _mm_unpackhi_pd(FZ2, FZ2);
-  // (G1, G2) = (faz (pbc, pbd) + fbz (pac, pad)) + (fcz, fdz) pab
-  const __m128d G12 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(faz, _mm_unpackhi_pd(PADBC, PACBD)),
-                                            _mm_mul_pd(fbz, _mm_unpacklo_pd(PACBD, PADBC))),
-                                 _mm_mul_pd(FZ2, pab));
-  // (G3, G4) = ((faz, fbz) pcd + fcz (pad, pbd)) + fdz (pac, pbc)
-  const __m128d G34 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(FZ1, pcd), _mm_mul_pd(fcz, _mm_move_sd(PACBD, PADBC))),
-                                 _mm_mul_pd(fdz, _mm_move_sd(PADBC, PACBD)));
-  // ((ld G1 + lc G2) + lb G3) + la G4, left to right as in the scalar form
-  const __m128d U = _mm_mul_pd(swap(L2), G12), V = _mm_mul_pd(swap(L1), G34);
-  const double permanent = (lo_plus_hi(U) + _mm_cvtsd_f64(V)) + _mm_cvtsd_f64(_mm_unpackhi_pd(V, V));
-  return {det, kInsphereBoundA * permanent};
+  // The bound of insphere_filter_scalar.
+  const __m128d MX = _mm_max_pd(abs(X1), abs(X2)), MY = _mm_max_pd(abs(Y1), abs(Y2)), MZ = _mm_max_pd(abs(Z1), abs(Z2));
+  const double mx = _mm_cvtsd_f64(_mm_max_sd(MX, _mm_unpackhi_pd(MX, MX)));
+  const double my = _mm_cvtsd_f64(_mm_max_sd(MY, _mm_unpackhi_pd(MY, MY)));
+  const double mz = _mm_cvtsd_f64(_mm_max_sd(MZ, _mm_unpackhi_pd(MZ, MZ)));
+  const double L = (mx * mx + my * my) + mz * mz;
+  return {det, kInsphereSemiStatic * (((L * mx) * my) * mz)};
 }
 #endif
 
