@@ -234,25 +234,33 @@ TetId Triangulation::fill_cavity(Inserter& w, VertexId) {
       }
     }
   }
-  // Local indices of the corners, 0, 1, ... in order of appearance (GHOST: kGhostLocal).
+  // Local indices of the corners, 0, 1, ... in order of appearance (GHOST: kGhostLocal),
+  // per boundary face in face_local[4i + k].
   auto& local = w.local_vertex;
+  auto& face_local = w.face_local;
   local.resize(4 * nb + 1);
+  face_local.resize(4 * nb);
   std::uint32_t count = 0;
   for (std::size_t i = 0; i < nb && count < kGhostLocal; ++i)
     for (std::uint32_t k = 0; k < 4; ++k) {
       const VertexId u = boundary[i].v[k];
-      if (u == GHOST) continue;
-      const std::uint8_t m = vertex_local[u];
-      const bool fresh = m == kNoLocal;
-      vertex_local[u] = fresh ? std::uint8_t(count) : m;
-      local[count] = u;
-      count += fresh;
+      std::uint8_t m = kGhostLocal;
+      if (u != GHOST) {
+        m = vertex_local[u];
+        const bool fresh = m == kNoLocal;
+        m = fresh ? std::uint8_t(count) : m;
+        vertex_local[u] = m;
+        local[count] = u;
+        count += fresh;
+      }
+      face_local[4 * i + k] = m;
     }
   const bool dense = count < kGhostLocal;
-  auto local_of = [&](VertexId u) { return u == GHOST ? kGhostLocal : vertex_local[u]; };
 
+  auto& table = w.edge_face;
+  if (table.empty()) table.resize(kLocal * kLocal);
   auto& half = w.half_edges;
-  half.resize(3 * nb);
+  half.resize(dense ? 3 * nb : 0);
   HalfEdge* h = half.data();
   TetId last_finite = NO_TET;
   for (std::size_t i = 0; i < nb; ++i) {
@@ -262,38 +270,43 @@ TetId Triangulation::fill_cavity(Inserter& w, VertexId) {
     std::memcpy(tv, b.v, sizeof b.v);
     tet_adj[4 * std::size_t(t) + b.f] = b.outside;
     tet_adj[b.outside] = 4 * t + b.f;
-    std::uint8_t l[4];
-    if (dense)
-      for (std::uint32_t k = 0; k < 4; ++k) l[k] = local_of(b.v[k]);
-    for (std::uint32_t k = 0; k < 3; ++k) {
-      const std::uint32_t j = kOther[b.f][k];
-      const std::uint8_t x = kOutEdge[b.f][j][0], y = kOutEdge[b.f][j][1];
-      *h++ = dense ? HalfEdge{4 * t + j, l[x], l[y]} : HalfEdge{4 * t + j, x, y};
+    if (dense) {
+      const std::uint8_t* l = &face_local[4 * i];
+      for (std::uint32_t k = 0; k < 3; ++k) {
+        const std::uint32_t j = kOther[b.f][k];
+        const std::uint32_t from = l[kOutEdge[b.f][j][0]], to = l[kOutEdge[b.f][j][1]];
+        table[from * kLocal + to] = 4 * t + j;
+        *h++ = HalfEdge{4 * t + j, std::uint16_t(to * kLocal + from)};
+      }
     }
     if (tv[3] != GHOST) last_finite = t;
   }
   if (dense) {
-    auto& table = w.edge_face;
-    if (table.empty()) table.resize(kLocal * kLocal);
-    for (const HalfEdge& e : half) table[e.from * kLocal + e.to] = e.face;
-    for (const HalfEdge& e : half) tet_adj[e.face] = table[e.to * kLocal + e.from];
+    for (const HalfEdge& e : half) tet_adj[e.face] = table[e.reverse];
   } else {
-    link_sorted(half);
+    link_sorted(w);
     ++w.large_cavities;
   }
   for (std::uint32_t k = 0; k < count; ++k) vertex_local[local[k]] = kNoLocal;
   return last_finite;
 }
 
-// The fallback of fill_cavity for cavities with many corners (e.from / e.to are tet corner
-// numbers here): the new faces keyed by their boundary edge in vertex ids; sorted, the two
-// faces through each edge are next to each other.
-void Triangulation::link_sorted(const std::vector<HalfEdge>& half) {
-  std::vector<std::pair<std::uint64_t, FaceRef>> keyed(half.size());
-  for (std::size_t i = 0; i < half.size(); ++i) {
-    const VertexId* tv = &tet_v[4 * std::size_t(half[i].face >> 2)];
-    const VertexId x = tv[half[i].from], y = tv[half[i].to];
-    keyed[i] = {(std::uint64_t(std::min(x, y)) << 32) | std::max(x, y), half[i].face};
+// The fallback of fill_cavity for cavities with many corners: the new faces through the
+// new vertex keyed by their boundary edge in vertex ids; sorted, the two faces through
+// each edge are next to each other.
+void Triangulation::link_sorted(Inserter& w) {
+  const std::size_t nb = w.boundary.size();
+  std::vector<std::pair<std::uint64_t, FaceRef>> keyed;
+  keyed.reserve(3 * nb);
+  for (std::size_t i = 0; i < nb; ++i) {
+    const std::uint32_t f = w.boundary[i].f;
+    const TetId t = w.cavity[i];
+    const VertexId* tv = &tet_v[4 * std::size_t(t)];
+    for (std::uint32_t k = 0; k < 3; ++k) {
+      const std::uint32_t j = kOther[f][k];
+      const VertexId x = tv[kOutEdge[f][j][0]], y = tv[kOutEdge[f][j][1]];
+      keyed.push_back({(std::uint64_t(std::min(x, y)) << 32) | std::max(x, y), 4 * t + j});
+    }
   }
   std::sort(keyed.begin(), keyed.end());
   for (std::size_t i = 0; i + 1 < keyed.size(); i += 2) {

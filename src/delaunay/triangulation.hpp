@@ -186,11 +186,11 @@ class Triangulation {
     FaceRef outside;
     std::uint32_t f;
   };
-  // A new face through the new vertex, with the directed boundary edge it runs along
-  // (outward), as the two corners' local indices in the cavity (fill_cavity).
+  // A new face through the new vertex and the edge_face entry of the face across its
+  // boundary edge (fill_cavity).
   struct HalfEdge {
     FaceRef face;
-    std::uint8_t from, to;
+    std::uint16_t reverse;
   };
   // The state of one inserting thread: scratch, walk and stamp state, phase counters, and
   // in a parallel round its slab [lo, hi) along `axis` and its own slot supply.
@@ -200,6 +200,7 @@ class Triangulation {
     std::vector<HalfEdge> half_edges;
     std::vector<FaceRef> edge_face;       // kLocal x kLocal: [from * kLocal + to] -> face
     std::vector<VertexId> local_vertex;   // local index -> vertex (to clear the marks)
+    std::vector<std::uint8_t> face_local;  // 4 per boundary face: its corners' local indices
     std::uint32_t rng = 0x9e3779b9u;
     std::uint32_t stamp_base = 0, stamp_step = 2;
     TetId last_tet = NO_TET;
@@ -229,8 +230,8 @@ class Triangulation {
   TetId locate_point(Inserter& w, const double* p, TetId start);
   bool find_cavity(Inserter& w, VertexId v, TetId start);  // false: left w's tets
   bool reserve_slots(Inserter& w, std::size_t n);
-  TetId fill_cavity(Inserter& w, VertexId v);
-  void link_sorted(const std::vector<HalfEdge>& half);  // fill_cavity's fallback  // v: the vertex being inserted (already in boundary)
+  TetId fill_cavity(Inserter& w, VertexId v);  // v: the vertex being inserted (already in boundary)
+  void link_sorted(Inserter& w);               // fill_cavity's fallback for large cavities
   // skip_axis >= 0: a second pass over deferred points, slabs across another axis.
   void insert_round_parallel(const VertexId* ids, std::size_t n, int threads, std::vector<Duplicate>& dups,
                              int skip_axis = -1);
