@@ -7,9 +7,12 @@
 // Inputs (fixed seeds): uniform in the unit cube (100k, 1M, 4M); clustered near a surface
 // (90% in a sphere shell of radius 0.4, thickness 0.01, 10% uniform; 100k, 1M); integer
 // grids 50^3 and 100^3. Each (input, implementation) runs in its own child process (fork):
-// it generates the points, builds once as a warm-up, then R timed builds; the parent reads
-// the median time and the child's peak RSS (wait4), so the two implementations' memory is
-// measured separately and includes their input arrays (24 bytes/point each). Ours runs
+// it generates the points and builds once as a warm-up; then R rounds, each asking every
+// child in turn for one timed build. Times are medians over the rounds; ratios are the
+// median over rounds of the ratio within a round (builds run back to back, so a drifting
+// machine speed cancels), and the range of the per-round ratios is printed. The parent
+// reads each child's peak RSS (wait4), so the implementations' memory is measured
+// separately and includes their input arrays (24 bytes/point each). Ours runs
 // three times: sequential; with T threads; with T threads in reproducible mode
 // (set_threads(T, true): the result is canonicalised, identical for every thread count; the
 // canonicalisation is included in the time).
@@ -22,6 +25,7 @@
 //   csv,sha,date,cpu,compiler,flags,threads,seed,input,n,impl,phase,seconds,peak_rss_bytes
 #include <sys/resource.h>
 #include <sys/wait.h>
+#include <csignal>
 #include <unistd.h>
 
 #include <algorithm>
@@ -97,6 +101,7 @@ double median(std::vector<double> v) {
 }
 
 // Runs fn in a child process; returns what it wrote and the child's peak RSS.
+// Runs fn() in a child process (fork) and returns its Measure with the child's peak RSS.
 template <class Fn>
 Measure in_child(Fn fn) {
   int fd[2];
@@ -120,32 +125,89 @@ Measure in_child(Fn fn) {
   return m;
 }
 
+// One timed build, as a child process reports it.
+struct Run {
+  double seconds = 0;
+  double phase[4] = {0, 0, 0, 0};  // sort, locate, cavity, fill (ours)
+  double tets = 0, deferred = 0;
+};
+
+// A child process that prepares an input (points, one warm-up build), then does one timed
+// build each time the parent asks. Keeping the children alive lets the implementations'
+// runs alternate (ours, ours T-thr, ours repro, CGAL, ours, ...): on a shared machine whose
+// speed drifts over minutes, the ratio of two builds run back to back is far steadier than
+// the ratio of two medians taken at different times. Each child's peak RSS (wait4) is its
+// own: input arrays plus the largest triangulation, nothing of the other implementation.
+class Worker {
+ public:
+  template <class Prepare>  // Prepare() -> a callable returning Run
+  explicit Worker(Prepare prepare) {
+    int cmd[2], res[2];
+    if (pipe(cmd) != 0 || pipe(res) != 0) return;
+    std::fflush(stdout);
+    pid_ = fork();
+    if (pid_ == 0) {
+      close(cmd[1]);
+      close(res[0]);
+      auto run = prepare();
+      run();  // warm-up
+      char c;
+      while (read(cmd[0], &c, 1) == 1 && c == 1) {  // 0: quit (EOF may never come: later
+                                                      // children hold copies of this pipe)
+        const Run r = run();
+        if (write(res[1], &r, sizeof r) != ssize_t(sizeof r)) _exit(1);
+      }
+      _exit(0);
+    }
+    close(cmd[0]);
+    close(res[1]);
+    cmd_ = cmd[1];
+    res_ = res[0];
+  }
+  Run run() {
+    Run r;
+    r.seconds = -1;
+    const char c = 1;
+    if (pid_ <= 0 || write(cmd_, &c, 1) != 1 || read(res_, &r, sizeof r) != ssize_t(sizeof r)) r.seconds = -1;
+    return r;
+  }
+  double finish() {  // ends the child; its peak RSS in bytes
+    if (pid_ <= 0) return 0;
+    const char quit = 0;
+    if (write(cmd_, &quit, 1) != 1) kill(pid_, SIGKILL);
+    close(cmd_);
+    close(res_);
+    int status = 0;
+    struct rusage ru {};
+    wait4(pid_, &status, 0, &ru);
+    pid_ = -1;
+    return double(ru.ru_maxrss) * 1024.0;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int cmd_ = -1, res_ = -1;
+};
+
 // threads > 1: parallel rounds; reproducible: canonicalize() at the end (timed).
-Measure bench_ours(const std::string& name, std::size_t n, int runs, int threads, bool reproducible) {
-  return in_child([&] {
-    const Points p = make_points(name, n);
-    std::vector<double> t;
-    std::vector<std::array<double, 4>> phases;
-    Measure m;
-    for (int r = -1; r < runs; ++r) {  // r = -1: warm-up
+auto prepare_ours(const std::string& name, std::size_t n, int threads, bool reproducible) {
+  return [=] {
+    return [p = make_points(name, n), threads, reproducible] {
       const double t0 = wall_seconds();
       Triangulation tri;
       tri.set_threads(threads, reproducible);
       tri.insert_points(p);
-      const double s = wall_seconds() - t0;
-      if (r >= 0) {
-        t.push_back(s);
-        phases.push_back({tri.times.sort, tri.times.locate, tri.times.cavity, tri.times.fill});
-      }
-      m.tets = double(tri.num_tets());
-      m.extra = double(tri.times.deferred);
-    }
-    m.seconds = median(t);
-    // phases of the run whose time is the median
-    const std::size_t k = std::size_t(std::find(t.begin(), t.end(), m.seconds) - t.begin());
-    for (int i = 0; i < 4; ++i) m.phase[i] = phases[k][i];
-    return m;
-  });
+      Run r;
+      r.seconds = wall_seconds() - t0;
+      r.phase[0] = tri.times.sort;
+      r.phase[1] = tri.times.locate;
+      r.phase[2] = tri.times.cavity;
+      r.phase[3] = tri.times.fill;
+      r.tets = double(tri.num_tets());
+      r.deferred = double(tri.times.deferred);
+      return r;
+    };
+  };
 }
 
 #ifdef VSEG_HAVE_CGAL
@@ -155,26 +217,21 @@ using CgalVb = CGAL::Triangulation_vertex_base_with_info_3<std::uint32_t, K>;
 using CgalTds = CGAL::Triangulation_data_structure_3<CgalVb, CGAL::Delaunay_triangulation_cell_base_3<K>>;
 using CgalDtInfo = CGAL::Delaunay_triangulation_3<K, CgalTds>;
 
-Measure bench_cgal(const std::string& name, std::size_t n, int runs) {
-  return in_child([&] {
+auto prepare_cgal(const std::string& name, std::size_t n) {
+  return [=] {
     std::vector<K::Point_3> pts;
-    {
-      const Points p = make_points(name, n);
-      pts.reserve(n);
-      for (std::size_t i = 0; i < n; ++i) pts.emplace_back(p.x[i], p.y[i], p.z[i]);
-    }
-    std::vector<double> t;
-    Measure m;
-    for (int r = -1; r < runs; ++r) {
+    const Points p = make_points(name, n);
+    pts.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) pts.emplace_back(p.x[i], p.y[i], p.z[i]);
+    return [pts = std::move(pts)] {
       const double t0 = wall_seconds();
       CgalDt dt(pts.begin(), pts.end());
-      const double s = wall_seconds() - t0;
-      if (r >= 0) t.push_back(s);
-      m.tets = double(dt.number_of_finite_cells());
-    }
-    m.seconds = median(t);
-    return m;
-  });
+      Run r;
+      r.seconds = wall_seconds() - t0;
+      r.tets = double(dt.number_of_finite_cells());
+      return r;
+    };
+  };
 }
 #endif
 
@@ -257,29 +314,64 @@ int main(int argc, char** argv) {
                 "input", "n", "1-thr s", "pts/s", "sort", "locate", "cavity", "fill", "B/pt", "T-thr s", "defer%", "B/pt",
                 "repro s", "B/pt", "CGAL s", "B/pt", "1/CGAL", "T/CGAL", "R/CGAL", "1/T", "mem 1", "mem T");
     for (const Input& in : inputs) {
-      const Measure a = bench_ours(in.name, in.n, runs, 1, false);
-      csv.add(in.name, in.n, "ours", "total", a.seconds, a.rss);
-      const char* phase_names[4] = {"sort", "locate", "cavity", "fill"};
-      for (int i = 0; i < 4; ++i) csv.add(in.name, in.n, "ours", phase_names[i], a.phase[i], a.rss);
-      const Measure p = bench_ours(in.name, in.n, runs, threads, false);
-      csv.add(in.name, in.n, "ours", "total", p.seconds, p.rss, threads);
-      const Measure r = bench_ours(in.name, in.n, runs, threads, true);
-      csv.add(in.name, in.n, "ours_reproducible", "total", r.seconds, r.rss, threads);
-      Measure b;
+      // Four children, then R rounds, each running every implementation once in turn.
+      std::vector<Worker> workers;
+      workers.emplace_back(prepare_ours(in.name, in.n, 1, false));
+      workers.emplace_back(prepare_ours(in.name, in.n, threads, false));
+      workers.emplace_back(prepare_ours(in.name, in.n, threads, true));
 #ifdef VSEG_HAVE_CGAL
-      b = bench_cgal(in.name, in.n, runs);
-      csv.add(in.name, in.n, "cgal", "total", b.seconds, b.rss);
+      workers.emplace_back(prepare_cgal(in.name, in.n));
 #endif
-      auto ratio = [](double x, double y) { return y > 0 ? x / y : 0.0; };
+      const std::size_t W = workers.size();
+      std::vector<std::vector<Run>> runs_of(W);
+      for (int r = 0; r < runs; ++r)
+        for (std::size_t k = 0; k < W; ++k) runs_of[k].push_back(workers[k].run());
+      std::vector<double> rss(W);
+      for (std::size_t k = 0; k < W; ++k) rss[k] = workers[k].finish();
+      auto seconds = [&](std::size_t k) {
+        std::vector<double> v;
+        for (const Run& r : runs_of[k]) v.push_back(r.seconds);
+        return median(v);
+      };
+      // Ratio x / y: the median over rounds of the ratio within each round.
+      auto ratio = [&](std::size_t x, std::size_t y) {
+        if (x >= W || y >= W) return 0.0;
+        std::vector<double> v;
+        for (int r = 0; r < runs; ++r)
+          if (runs_of[y][std::size_t(r)].seconds > 0) v.push_back(runs_of[x][std::size_t(r)].seconds / runs_of[y][std::size_t(r)].seconds);
+        return median(v);
+      };
+      const double s1 = seconds(0), sT = seconds(1), sR = seconds(2), sC = W > 3 ? seconds(3) : 0;
+      const Run& m1 = *std::find_if(runs_of[0].begin(), runs_of[0].end(), [&](const Run& r) { return r.seconds == s1; });
+      const Run& mT = runs_of[1][0];
+      csv.add(in.name, in.n, "ours", "total", s1, rss[0]);
+      const char* phase_names[4] = {"sort", "locate", "cavity", "fill"};
+      for (int i = 0; i < 4; ++i) csv.add(in.name, in.n, "ours", phase_names[i], m1.phase[i], rss[0]);
+      csv.add(in.name, in.n, "ours", "total", sT, rss[1], threads);
+      csv.add(in.name, in.n, "ours_reproducible", "total", sR, rss[2], threads);
+      const double cgal_tets = W > 3 ? runs_of[3][0].tets : 0;
+      if (W > 3) csv.add(in.name, in.n, "cgal", "total", sC, rss[3]);
+      const std::size_t C = 3;  // CGAL's index (ratios are 0 without it)
+      auto mem = [&](std::size_t x) { return W > 3 && rss[3] > 0 ? rss[x] / rss[3] : 0.0; };
       std::printf(
           "%-10s %8zu | %7.3f %9.0f %6.3f %6.3f %6.3f %6.3f %6.0f | %7.3f %6.2f %6.0f | %7.3f %6.0f | %7.3f %6.0f | "
           "%6.2f %6.2f %6.2f %6.2f | %6.2f %6.2f%s%s\n",
-          in.name.c_str(), in.n, a.seconds, double(in.n) / a.seconds, a.phase[0], a.phase[1], a.phase[2], a.phase[3],
-          a.rss / double(in.n), p.seconds, 100.0 * p.extra / double(in.n), p.rss / double(in.n), r.seconds,
-          r.rss / double(in.n), b.seconds, b.rss / double(in.n), ratio(a.seconds, b.seconds),
-          ratio(p.seconds, b.seconds), ratio(r.seconds, b.seconds), ratio(a.seconds, p.seconds), ratio(a.rss, b.rss),
-          ratio(p.rss, b.rss), (b.tets > 0 && b.tets != a.tets) ? "  (tet counts differ)" : "",
-          (p.tets != a.tets || r.tets != a.tets) ? "  (1 vs T threads: tet counts differ)" : "");
+          in.name.c_str(), in.n, s1, double(in.n) / s1, m1.phase[0], m1.phase[1], m1.phase[2], m1.phase[3],
+          rss[0] / double(in.n), sT, 100.0 * mT.deferred / double(in.n), rss[1] / double(in.n), sR,
+          rss[2] / double(in.n), sC, W > 3 ? rss[3] / double(in.n) : 0.0, ratio(0, C), ratio(1, C), ratio(2, C),
+          ratio(0, 1), mem(0), mem(1), (cgal_tets > 0 && cgal_tets != m1.tets) ? "  (tet counts differ)" : "",
+          (mT.tets != m1.tets || runs_of[2][0].tets != m1.tets) ? "  (1 vs T threads: tet counts differ)" : "");
+      std::string spread;
+      for (std::size_t k : {std::size_t(0), std::size_t(1)}) {
+        if (W <= 3) break;
+        std::vector<double> v;
+        for (int r = 0; r < runs; ++r) v.push_back(runs_of[k][std::size_t(r)].seconds / runs_of[C][std::size_t(r)].seconds);
+        std::sort(v.begin(), v.end());
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "%s/CGAL per round %.2f-%.2f", k == 0 ? "1-thr" : "T-thr", v.front(), v.back());
+        spread += (spread.empty() ? "    (" : "; ") + std::string(buf);
+      }
+      if (!spread.empty()) std::printf("%s)\n", spread.c_str());
       std::fflush(stdout);
     }
     std::printf(
