@@ -40,7 +40,8 @@
 //                 (a,b,c,G) conflicts iff the point is strictly above a b c, or on its plane
 //                 and in conflict with the finite tet behind a b c;
 //   fill_cavity   one new tet per cavity boundary face, neighbours across the new faces
-//                 matched through a per-cavity edge hash (all new faces contain the point).
+//                 matched through a dense table indexed by directed boundary edge (local
+//                 vertex indices; all new faces contain the point).
 // The result is the Delaunay triangulation of the symbolically perturbed point set: unique,
 // independent of insertion order and batching, never a flat tet (predicates.hpp).
 //
