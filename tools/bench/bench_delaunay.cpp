@@ -290,9 +290,9 @@ int main(int argc, char** argv) {
   }
   csv.cpu = shell("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//; s/,/ /g'");
   csv.compiler = std::string("gcc ") + __VERSION__;
-  std::printf("bench_delaunay: median of %d runs after a warm-up; each case in its own process; %s\n", runs,
-              csv.cpu.c_str());
-  std::printf("(the machine may be shared: compare the side-by-side ratios, not absolute times)\n\n");
+  std::printf("bench_delaunay: median of %d rounds after a warm-up; one process per implementation, their builds "
+              "alternating; %s\n", runs, csv.cpu.c_str());
+  std::printf("(the machine may be shared: compare the ratios, medians of per-round ratios, not absolute times)\n\n");
 
   std::vector<Input> inputs;
   if (want("uniform")) {
