@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cstring>
 
+#include "core/target_clones.hpp"
 #include "delaunay/predicates.hpp"
 #include "delaunay/triangulation.hpp"
 #include "delaunay/tick.hpp"
@@ -33,7 +34,8 @@ constexpr std::uint8_t kGhostLocal = kLocal - 1;  // GHOST's local index
 constexpr std::uint8_t kNoLocal = 0xff;         // vertex_local between insertions
 }  // namespace
 
-bool Triangulation::in_conflict(TetId t, VertexId q) const {
+// Inlined into find_cavity, so that each of its clones (below) has its own copy.
+[[gnu::always_inline]] inline bool Triangulation::conflict(TetId t, VertexId q) const {
   const VertexId* tv = &tet_v[4 * std::size_t(t)];
   const double* p = point(q);
   if (tv[3] == GHOST) {
@@ -55,6 +57,8 @@ bool Triangulation::in_conflict(TetId t, VertexId q) const {
   return detail::insphere_sos_adapt(a, b, c, d, p, ids) > 0;
 }
 
+bool Triangulation::in_conflict(TetId t, VertexId q) const { return conflict(t, q); }
+
 // True iff w may modify tet t: every finite corner lies in w's slab. Sequential insertion
 // owns everything.
 bool Triangulation::owns(const Inserter& w, TetId t) const {
@@ -73,6 +77,7 @@ bool Triangulation::owns(const Inserter& w, TetId t) const {
 // (stochastic walk: no cycles). Ends in the finite tet whose closure contains p, or in the
 // ghost tet behind the first hull face that p sees strictly from outside. In a parallel
 // round the walk gives up (NO_TET) on entering a tet that w does not own.
+VSEG_CLONES_AVX2
 TetId Triangulation::locate_point(Inserter& w, const double* p, TetId t) {
   TetId prev = NO_TET;
   std::uint64_t steps = 0;
@@ -111,6 +116,7 @@ TetId Triangulation::locate_point(Inserter& w, const double* p, TetId t) {
 // Breadth-first search of the conflict region from `start` (which is in conflict). Fills
 // w.cavity with the tets to delete and w.boundary with one record per boundary face.
 // Returns false, having changed nothing but stamps, when a tet in conflict is not w's.
+VSEG_CLONES_AVX2  // core/target_clones.hpp
 bool Triangulation::find_cavity(Inserter& w, VertexId v, TetId start) {
   if (w.owns_all && w.stamp_base >= 0xfffffff0u) {  // wrap: forget all marks
     std::fill(stamp.begin(), stamp.end(), 0u);
@@ -133,7 +139,7 @@ bool Triangulation::find_cavity(Inserter& w, VertexId v, TetId start) {
       const std::uint32_t s = stamp[n];
       if (s == in) continue;
       if (s != out) {
-        if (in_conflict(n, v)) {
+        if (conflict(n, v)) {
           if (!owns(w, n)) return false;
           stamp[n] = in;
           __builtin_prefetch(&tet_adj[4 * std::size_t(n)]);  // read when n's turn comes

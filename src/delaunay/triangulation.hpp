@@ -227,6 +227,7 @@ class Triangulation {
   // not own the tets the insertion needs (parallel rounds only; nothing was changed).
   VertexId insert_vertex(Inserter& w, VertexId v);
   bool owns(const Inserter& w, TetId t) const;
+  bool conflict(TetId t, VertexId q) const;  // in_conflict, inline for find_cavity
   // NO_TET when the walk left w's tets.
   TetId locate_point(Inserter& w, const double* p, TetId start);
   bool find_cavity(Inserter& w, VertexId v, TetId start);  // false: left w's tets
