@@ -174,8 +174,6 @@ class Triangulation {
   UninitVector<FaceRef> tet_adj;
   PagedVector<std::uint32_t> stamp;
   PagedVector<TetId> vertex_tet;
-  // fill_cavity scratch, kNoLocal between insertions: a cavity corner's local index.
-  PagedVector<std::uint8_t> vertex_local;
   std::vector<TetId> free_tets;
   PagedVector<std::uint32_t> input_id;    // #V; also the order of the symbolic perturbation
   PagedVector<VertexId> vertex_of_input;  // #inputs
@@ -244,6 +242,8 @@ class Triangulation {
   TetId live_finite_tet(TetId hint) const;  // a live finite tet, near hint if possible
 
   std::vector<Duplicate> duplicates_;
+  // #V, fill_cavity scratch: 0xff between insertions, a cavity corner's local index during one.
+  PagedVector<std::uint8_t> vertex_local;
   int threads_ = 1;
   bool reproducible_ = false;
   // The sequential inserter (its scratch is reused by every insertion: no allocation per
