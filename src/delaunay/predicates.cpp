@@ -118,6 +118,22 @@ inline bool small_integers(const double* v, int n) {
   return true;
 }
 
+// The perturbed sign of insphere(p_0..p_4) when it is exactly 0. D(eps) = D + sum_k eps_k C_k
+// with C_k = (-1)^(k+1) orient3d(the four points other than p_k), k = 1..5 (1-based), and
+// insphere = -D: visit the points by decreasing id (the largest eps first) and return the
+// sign of the first nonzero cofactor. orient_without(k) is the sign of that orient3d
+// (0-based k).
+template <class OrientWithout>
+int sos_sign(const std::uint32_t* ids, OrientWithout orient_without) {
+  int order[5] = {0, 1, 2, 3, 4};
+  std::sort(order, order + 5, [&](int i, int j) { return ids[i] > ids[j]; });
+  for (const int k : order) {
+    const int o = orient_without(k);
+    if (o != 0) return (k % 2 == 0) ? -o : o;  // 0-based k even <=> 1-based k odd: C_k = +o
+  }
+  return 0;
+}
+
 // The small-integer insphere of stage B (see small_integers): r[k] = p_k - e for
 // p = a, b, c, d, the four 3x3 minors m[k] = det of the rows other than k (in order), and
 // D = (L_d M(a,b,c) - L_c M(a,b,d)) + (L_b M(a,c,d) - L_a M(b,c,d)), insphere = -D.
@@ -146,19 +162,10 @@ struct LatticeInsphere {
   // orient3d of the other four: -m[k] for k < 4 (they and e), and for k = 4 orient3d(a,b,c,d)
   // = m[0] - m[1] + m[2] - m[3] (the 4x4 [r_k 1] determinant expanded along its ones).
   int sos(const std::uint32_t* ids) const {
-    bool used[5] = {false, false, false, false, false};
-    for (int r = 0; r < 5; ++r) {
-      int k = -1;  // the largest id not yet visited
-      for (int i = 0; i < 5; ++i)
-        if (!used[i] && (k < 0 || ids[i] > ids[k])) k = i;
-      used[k] = true;
+    return sos_sign(ids, [&](int k) {
       const std::int64_t o = k < 4 ? -m[k] : m[0] - m[1] + m[2] - m[3];
-      if (o != 0) {
-        const int so = o > 0 ? 1 : -1;
-        return (k % 2 == 0) ? -so : so;
-      }
-    }
-    return 0;
+      return (o > 0) - (o < 0);
+    });
   }
 };
 
@@ -280,21 +287,14 @@ int insphere_sos_zero(const double* a, const double* b, const double* c, const d
 #ifdef VSEG_PREDICATE_COUNTERS
   g_insphere_zero.fetch_add(1, std::memory_order_relaxed);
 #endif
-  // D(eps) = D + sum_k eps_k C_k with C_k = (-1)^(k+1) orient3d(others), k = 1..5, and
-  // insphere = -D. Visit the points by decreasing id (the largest eps first).
   const double* p[5] = {a, b, c, d, e};
-  std::uint32_t ids[5] = {ia, ib, ic, id, ie};
-  int order[5] = {0, 1, 2, 3, 4};
-  std::sort(order, order + 5, [&](int i, int j) { return ids[i] > ids[j]; });
-  for (int r = 0; r < 5; ++r) {
-    const int k = order[r];
+  const std::uint32_t ids[5] = {ia, ib, ic, id, ie};
+  return sos_sign(ids, [&](int k) {
     const double* q[4];
     for (int i = 0, n = 0; i < 5; ++i)
       if (i != k) q[n++] = p[i];
-    const int o = sign_of(orient3d(q[0], q[1], q[2], q[3]));
-    if (o != 0) return (k % 2 == 0) ? -o : o;  // 0-based k even <=> 1-based k odd: C_k = +o
-  }
-  return 0;
+    return sign_of(orient3d(q[0], q[1], q[2], q[3]));
+  });
 }
 
 bool collinear_exact(const double* a, const double* b, const double* c) {
