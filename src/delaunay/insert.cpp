@@ -213,32 +213,26 @@ TetId Triangulation::fill_cavity(Inserter& w, VertexId) {
   const auto& boundary = w.boundary;
   const std::size_t nb = boundary.size(), nc = cavity.size();
   const bool parallel = w.supply != nullptr;
+  auto& free_list = parallel ? w.free : free_tets;  // a thread reuses only slots it freed
   for (std::size_t i = nb; i < nc; ++i) {  // the cavity shrank: free the surplus
     tet_v[4 * std::size_t(cavity[i])] = DEAD;
-    (parallel ? w.free : free_tets).push_back(cavity[i]);
+    free_list.push_back(cavity[i]);
   }
-  // The slots of the new tets, in cavity[0, nb): the cavity's, then free or new ones.
-  if (nb > nc) {
-    std::size_t more = nb - nc;
-    if (parallel) {
-      for (; more > 0 && !w.free.empty(); --more) {
-        cavity.push_back(w.free.back());
-        w.free.pop_back();
-      }
-      for (; more > 0; --more) cavity.push_back(w.chunk_next++);
-    } else {
-      for (; more > 0 && !free_tets.empty(); --more) {
-        cavity.push_back(free_tets.back());
-        free_tets.pop_back();
-      }
-      if (more > 0) {
-        const TetId grown = TetId(num_slots());
-        tet_v.resize(tet_v.size() + 4 * more);
-        tet_adj.resize(tet_adj.size() + 4 * more);
-        stamp.resize(stamp.size() + more, 0u);
-        for (std::size_t k = 0; k < more; ++k) cavity.push_back(grown + TetId(k));
-      }
-    }
+  // The slots of the new tets, in cavity[0, nb): the cavity's, then free ones, then new
+  // ones (parallel: from the thread's chunk, sized by reserve_slots; sequential: appended).
+  std::size_t more = nb > nc ? nb - nc : 0;
+  for (; more > 0 && !free_list.empty(); --more) {
+    cavity.push_back(free_list.back());
+    free_list.pop_back();
+  }
+  if (more > 0 && parallel) {
+    for (; more > 0; --more) cavity.push_back(w.chunk_next++);
+  } else if (more > 0) {
+    const TetId grown = TetId(num_slots());
+    tet_v.resize(tet_v.size() + 4 * more);
+    tet_adj.resize(tet_adj.size() + 4 * more);
+    stamp.resize(stamp.size() + more, 0u);
+    for (std::size_t k = 0; k < more; ++k) cavity.push_back(grown + TetId(k));
   }
   // Local indices of the corners, 0, 1, ... in order of appearance (GHOST: kGhostLocal),
   // per boundary face in face_local[4i + k].
