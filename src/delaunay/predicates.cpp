@@ -123,11 +123,16 @@ inline bool small_integers(const double* v, int n) {
 // insphere = -D: visit the points by decreasing id (the largest eps first) and return the
 // sign of the first nonzero cofactor. orient_without(k) is the sign of that orient3d
 // (0-based k).
+// (A selection of the next largest id, not std::sort: on lattice input this runs for a third
+// of all insphere calls, and the sort made a 100^3 grid build 10% slower.)
 template <class OrientWithout>
-int sos_sign(const std::uint32_t* ids, OrientWithout orient_without) {
-  int order[5] = {0, 1, 2, 3, 4};
-  std::sort(order, order + 5, [&](int i, int j) { return ids[i] > ids[j]; });
-  for (const int k : order) {
+inline int sos_sign(const std::uint32_t* ids, OrientWithout orient_without) {
+  bool used[5] = {false, false, false, false, false};
+  for (int r = 0; r < 5; ++r) {
+    int k = -1;  // the largest id not yet visited
+    for (int i = 0; i < 5; ++i)
+      if (!used[i] && (k < 0 || ids[i] > ids[k])) k = i;
+    used[k] = true;
     const int o = orient_without(k);
     if (o != 0) return (k % 2 == 0) ? -o : o;  // 0-based k even <=> 1-based k odd: C_k = +o
   }
