@@ -29,6 +29,10 @@ constexpr std::uint8_t kOutEdge[4][4][2] = {
     {{2, 1}, {0, 2}, {1, 0}, {0, 0}},
 };
 constexpr std::uint8_t kOther[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};  // corners != f
+// kFace[f]: face f's corners (x, y, z) in the order that makes (x, y, z, f) an even
+// permutation of (0, 1, 2, 3), so replacing corner f by a point and moving it last keeps
+// the orientation.
+constexpr std::uint8_t kFace[4][3] = {{1, 3, 2}, {0, 2, 3}, {0, 3, 1}, {0, 1, 2}};
 constexpr std::uint32_t kLocal = 64;            // side of the dense edge table
 constexpr std::uint8_t kGhostLocal = kLocal - 1;  // GHOST's local index
 constexpr std::uint8_t kNoLocal = 0xff;         // vertex_local between insertions
@@ -151,7 +155,6 @@ bool Triangulation::find_cavity(Inserter& w, VertexId v, TetId start) {
       __builtin_prefetch(&tet_adj[r], 1);  // fill_cavity writes the back-link
       BoundaryFace b;
       std::memcpy(b.v, &tet_v[4 * std::size_t(t)], sizeof b.v);
-      b.v[f] = v;
       b.outside = r;
       b.f = f;
       boundary.push_back(b);
@@ -197,18 +200,23 @@ bool Triangulation::reserve_slots(Inserter& w, std::size_t n) {
 }
 
 // One new tet per boundary face (cavity tets reused first). vertex_tet is not maintained
-// here (-8% of the insertion time); insert_ids rebuilds it once per batch. Face b.f of the
-// new tet is the boundary face; each other face j contains v and one edge of the boundary
-// face, and the new tet across it is the other new tet on that edge. Every boundary edge is
-// run along once in each direction by the new faces through it (the boundary is a closed
-// oriented surface), so a table indexed by directed edge links them: the face running
-// x -> y is filed at [x][y] and finds its neighbour at [y][x]. Vertices are given small
-// local indices (vertex_local) so the table is a dense kLocal x kLocal array: no hashing,
-// no probing and no branch on whether an edge was seen before (a hashed one-pass version
-// spent a quarter of the insertion time here, mostly in mispredicted branches). A cavity
-// with kLocal - 1 or more distinct corners takes the sorted fallback: a typical cavity has
-// about 16; 1 insertion in 1M uniform points and none on the 100^3 grid needed more.
-TetId Triangulation::fill_cavity(Inserter& w, VertexId) {
+// here (-8% of the insertion time); insert_ids rebuilds it once per batch.
+//
+// Layout of a new tet: the boundary face x y z (kFace order) and the new vertex v last,
+// (x, y, z, v), which has the cavity tet's orientation; when the face is on the hull side
+// (x, y, GHOST), (y, x, v, GHOST) keeps GHOST at corner 3. Every face of a new tet but the
+// boundary face contains v and one boundary edge, and the new tet across it is the other
+// new tet on that edge. Every boundary edge is run along once in each direction by the new
+// faces through it (the boundary is a closed oriented surface), so a table indexed by
+// directed edge links them: the face running x -> y is filed at [x][y] and finds its
+// neighbour at [y][x]. Vertices are given small local indices (vertex_local) so the table
+// is a dense kLocal x kLocal array: no hashing, no probing and no branch on whether an edge
+// was seen before (a hashed one-pass version spent a quarter of the insertion time here,
+// mostly in mispredicted branches), and with v in a fixed corner the indices are constants.
+// A cavity with more than kGhostLocal - 3 distinct corners takes the sorted fallback: a
+// typical cavity has about 16; 1 insertion in 1M uniform points and none on the 100^3 grid
+// needed more.
+TetId Triangulation::fill_cavity(Inserter& w, VertexId v) {
   auto& cavity = w.cavity;
   const auto& boundary = w.boundary;
   const std::size_t nb = boundary.size(), nc = cavity.size();
@@ -234,55 +242,67 @@ TetId Triangulation::fill_cavity(Inserter& w, VertexId) {
     stamp.resize(stamp.size() + more, 0u);
     for (std::size_t k = 0; k < more; ++k) cavity.push_back(grown + TetId(k));
   }
-  // Local indices of the corners, 0, 1, ... in order of appearance (GHOST: kGhostLocal),
-  // per boundary face in face_local[4i + k].
-  auto& local = w.local_vertex;
-  auto& face_local = w.face_local;
-  local.resize(4 * nb + 1);
-  face_local.resize(4 * nb);
-  std::uint32_t count = 0;
-  for (std::size_t i = 0; i < nb && count < kGhostLocal; ++i)
-    for (std::uint32_t k = 0; k < 4; ++k) {
-      const VertexId u = boundary[i].v[k];
-      std::uint8_t m = kGhostLocal;
-      if (u != GHOST) {
-        m = vertex_local[u];
-        const bool fresh = m == kNoLocal;
-        m = fresh ? std::uint8_t(count) : m;
-        vertex_local[u] = m;
-        local[count] = u;
-        count += fresh;
-      }
-      face_local[4 * i + k] = m;
-    }
-  const bool dense = count < kGhostLocal;
 
   auto& table = w.edge_face;
-  if (table.empty()) table.resize(kLocal * kLocal);
-  auto& half = w.half_edges;
-  half.resize(dense ? 3 * nb : 0);
-  HalfEdge* h = half.data();
+  if (table.empty()) {
+    table.resize(kLocal * kLocal);
+    w.local_vertex.resize(kLocal);
+  }
+  if (w.half_edges.size() < 3 * nb) w.half_edges.resize(3 * nb);  // grow only: no refill
+  VertexId* local = w.local_vertex.data();  // local index -> vertex, to clear the marks
+  HalfEdge* const half = w.half_edges.data();
+  HalfEdge* h = half;
+  std::uint32_t count = 0;  // distinct corners so far: local indices 0 .. count - 1
+  // A corner's local index, given on first sight (branch-free).
+  auto local_of = [&](VertexId u) -> std::uint32_t {
+    const std::uint32_t seen = vertex_local[u];
+    const std::uint32_t m = std::min(seen, count);  // kNoLocal > count > any index given
+    vertex_local[u] = std::uint8_t(m);
+    local[count] = u;
+    count += seen == kNoLocal;
+    return m;
+  };
+  auto file = [&](std::uint32_t from, std::uint32_t to, FaceRef face) {
+    table[from * kLocal + to] = face;
+    *h++ = HalfEdge{face, std::uint16_t(to * kLocal + from)};
+  };
+  bool dense = true;
   TetId last_finite = NO_TET;
   for (std::size_t i = 0; i < nb; ++i) {
     const BoundaryFace& b = boundary[i];
     const TetId t = cavity[i];
-    VertexId* tv = &tet_v[4 * std::size_t(t)];
-    std::memcpy(tv, b.v, sizeof b.v);
-    tet_adj[4 * std::size_t(t) + b.f] = b.outside;
-    tet_adj[b.outside] = 4 * t + b.f;
-    if (dense) {
-      const std::uint8_t* l = &face_local[4 * i];
-      for (std::uint32_t k = 0; k < 3; ++k) {
-        const std::uint32_t j = kOther[b.f][k];
-        const std::uint32_t from = l[kOutEdge[b.f][j][0]], to = l[kOutEdge[b.f][j][1]];
-        table[from * kLocal + to] = 4 * t + j;
-        *h++ = HalfEdge{4 * t + j, std::uint16_t(to * kLocal + from)};
+    const FaceRef t4 = 4 * t;
+    VertexId* tv = &tet_v[t4];
+    const std::uint8_t* c = kFace[b.f];
+    VertexId x = b.v[c[0]], y = b.v[c[1]], z = b.v[c[2]];
+    dense = dense && count <= kGhostLocal - 3;  // room for this face's corners
+    if (x != GHOST && y != GHOST && z != GHOST) [[likely]] {
+      tv[0] = x, tv[1] = y, tv[2] = z, tv[3] = v;
+      tet_adj[t4 + 3] = b.outside;
+      tet_adj[b.outside] = t4 + 3;
+      last_finite = t;
+      if (dense) {  // faces 0, 1, 2 run the boundary edges z -> y, x -> z, y -> x
+        const std::uint32_t lx = local_of(x), ly = local_of(y), lz = local_of(z);
+        file(lz, ly, t4 + 0);
+        file(lx, lz, t4 + 1);
+        file(ly, lx, t4 + 2);
+      }
+    } else {
+      if (x == GHOST) x = y, y = z;  // rotate the face (x, y, GHOST)
+      else if (y == GHOST) y = x, x = z;
+      tv[0] = y, tv[1] = x, tv[2] = v, tv[3] = GHOST;
+      tet_adj[t4 + 2] = b.outside;
+      tet_adj[b.outside] = t4 + 2;
+      if (dense) {  // faces 0, 1, 3 run x -> GHOST, GHOST -> y, y -> x
+        const std::uint32_t lx = local_of(x), ly = local_of(y);
+        file(lx, kGhostLocal, t4 + 0);
+        file(kGhostLocal, ly, t4 + 1);
+        file(ly, lx, t4 + 3);
       }
     }
-    if (tv[3] != GHOST) last_finite = t;
   }
   if (dense) {
-    for (const HalfEdge& e : half) tet_adj[e.face] = table[e.reverse];
+    for (const HalfEdge* e = half; e != h; ++e) tet_adj[e->face] = table[e->reverse];
   } else {
     link_sorted(w);
     ++w.large_cavities;
@@ -299,9 +319,9 @@ void Triangulation::link_sorted(Inserter& w) {
   std::vector<std::pair<std::uint64_t, FaceRef>> keyed;
   keyed.reserve(3 * nb);
   for (std::size_t i = 0; i < nb; ++i) {
-    const std::uint32_t f = w.boundary[i].f;
     const TetId t = w.cavity[i];
     const VertexId* tv = &tet_v[4 * std::size_t(t)];
+    const std::uint32_t f = tv[3] == GHOST ? 2 : 3;  // the new vertex's corner
     for (std::uint32_t k = 0; k < 3; ++k) {
       const std::uint32_t j = kOther[f][k];
       const VertexId x = tv[kOutEdge[f][j][0]], y = tv[kOutEdge[f][j][1]];

@@ -181,7 +181,7 @@ class Triangulation {
 
  private:
   struct BoundaryFace {
-    VertexId v[4];  // the new tet: the cavity tet with corner f replaced by the new vertex
+    VertexId v[4];  // the cavity tet's corners; the new tet is face f of it and the new vertex
     FaceRef outside;
     std::uint32_t f;
   };
@@ -199,7 +199,6 @@ class Triangulation {
     std::vector<HalfEdge> half_edges;
     std::vector<FaceRef> edge_face;       // kLocal x kLocal: [from * kLocal + to] -> face
     std::vector<VertexId> local_vertex;   // local index -> vertex (to clear the marks)
-    std::vector<std::uint8_t> face_local;  // 4 per boundary face: its corners' local indices
     std::uint32_t rng = 0x9e3779b9u;
     std::uint32_t stamp_base = 0, stamp_step = 2;
     TetId last_tet = NO_TET;
@@ -230,7 +229,7 @@ class Triangulation {
   TetId locate_point(Inserter& w, const double* p, TetId start);
   bool find_cavity(Inserter& w, VertexId v, TetId start);  // false: left w's tets
   bool reserve_slots(Inserter& w, std::size_t n);
-  TetId fill_cavity(Inserter& w, VertexId v);  // v: the vertex being inserted (already in boundary)
+  TetId fill_cavity(Inserter& w, VertexId v);  // v: the vertex being inserted
   void link_sorted(Inserter& w);               // fill_cavity's fallback for large cavities
   // skip_axis >= 0: a second pass over deferred points, slabs across another axis.
   void insert_round_parallel(const VertexId* ids, std::size_t n, int threads, std::vector<Duplicate>& dups,
