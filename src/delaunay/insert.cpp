@@ -120,6 +120,10 @@ TetId Triangulation::locate_point(Inserter& w, const double* p, TetId t) {
 // Breadth-first search of the conflict region from `start` (which is in conflict). Fills
 // w.cavity with the tets to delete and w.boundary with one record per boundary face.
 // Returns false, having changed nothing but stamps, when a tet in conflict is not w's.
+// The queue holds each tet as the face through which it was reached (4 t + g), so the
+// search skips that face, whose neighbour is known to be in the cavity: a third of the
+// "already in the cavity" outcomes, the least predictable branch here. fill_cavity turns
+// the entries back into tet ids.
 VSEG_CLONES_AVX2  // core/target_clones.hpp
 bool Triangulation::find_cavity(Inserter& w, VertexId v, TetId start) {
   if (w.owns_all && w.stamp_base >= 0xfffffff0u) {  // wrap: forget all marks
@@ -133,32 +137,39 @@ bool Triangulation::find_cavity(Inserter& w, VertexId v, TetId start) {
   cavity.clear();
   boundary.clear();
   if (!owns(w, start)) return false;
-  stamp[start] = in;
-  cavity.push_back(start);
-  for (std::size_t i = 0; i < cavity.size(); ++i) {
-    const TetId t = cavity[i];
-    for (std::uint32_t f = 0; f < 4; ++f) {
-      const FaceRef r = tet_adj[4 * std::size_t(t) + f];
-      const TetId n = r >> 2;
-      const std::uint32_t s = stamp[n];
-      if (s == in) continue;
-      if (s != out) {
-        if (conflict(n, v)) {
-          if (!owns(w, n)) return false;
-          stamp[n] = in;
-          __builtin_prefetch(&tet_adj[4 * std::size_t(n)]);  // read when n's turn comes
-          cavity.push_back(n);
-          continue;
-        }
-        stamp[n] = out;
+  // Face f of cavity tet t: queue the tet across it if in conflict, else record a boundary
+  // face. False when that tet is in conflict but not w's.
+  auto visit = [&](TetId t, std::uint32_t f) __attribute__((always_inline)) {
+    const FaceRef r = tet_adj[4 * std::size_t(t) + f];
+    const TetId n = r >> 2;
+    const std::uint32_t s = stamp[n];
+    if (s == in) return true;
+    if (s != out) {
+      if (conflict(n, v)) {
+        if (!owns(w, n)) return false;
+        stamp[n] = in;
+        __builtin_prefetch(&tet_adj[4 * std::size_t(n)]);  // read when n's turn comes
+        cavity.push_back(r);
+        return true;
       }
-      __builtin_prefetch(&tet_adj[r], 1);  // fill_cavity writes the back-link
-      BoundaryFace b;
-      std::memcpy(b.v, &tet_v[4 * std::size_t(t)], sizeof b.v);
-      b.outside = r;
-      b.f = f;
-      boundary.push_back(b);
+      stamp[n] = out;
     }
+    __builtin_prefetch(&tet_adj[r], 1);  // fill_cavity writes the back-link
+    BoundaryFace b;
+    std::memcpy(b.v, &tet_v[4 * std::size_t(t)], sizeof b.v);
+    b.outside = r;
+    b.f = f;
+    boundary.push_back(b);
+    return true;
+  };
+  stamp[start] = in;
+  cavity.push_back(4 * start);
+  for (std::uint32_t f = 0; f < 4; ++f)
+    if (!visit(start, f)) return false;
+  for (std::size_t i = 1; i < cavity.size(); ++i) {
+    const FaceRef e = cavity[i];
+    for (std::uint32_t k = 1; k < 4; ++k)
+      if (!visit(e >> 2, (e + k) & 3u)) return false;
   }
   w.cavity_tets += cavity.size();
   return true;
@@ -222,6 +233,7 @@ TetId Triangulation::fill_cavity(Inserter& w, VertexId v) {
   const std::size_t nb = boundary.size(), nc = cavity.size();
   const bool parallel = w.supply != nullptr;
   auto& free_list = parallel ? w.free : free_tets;  // a thread reuses only slots it freed
+  for (std::size_t i = 0; i < nc; ++i) cavity[i] >>= 2;  // find_cavity's entries: 4 t + face
   for (std::size_t i = nb; i < nc; ++i) {  // the cavity shrank: free the surplus
     tet_v[4 * std::size_t(cavity[i])] = DEAD;
     free_list.push_back(cavity[i]);

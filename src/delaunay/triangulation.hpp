@@ -194,7 +194,7 @@ class Triangulation {
   // The state of one inserting thread: scratch, walk and stamp state, phase counters, and
   // in a parallel round its slab [lo, hi) along `axis` and its own slot supply.
   struct alignas(64) Inserter {  // own cache lines: two threads update theirs per insertion
-    std::vector<TetId> cavity;
+    std::vector<TetId> cavity;  // find_cavity: 4 t + entry face; fill_cavity: the new tets' slots
     std::vector<BoundaryFace> boundary;
     std::vector<HalfEdge> half_edges;
     std::vector<FaceRef> edge_face;       // kLocal x kLocal: [from * kLocal + to] -> face
