@@ -425,6 +425,41 @@ TEST_CASE("exact_duplicates: groups of equal points map to their smallest rank, 
   }
 }
 
+TEST_CASE("brio_sort: the twins it finds are exact_duplicates', also in one crowded cell") {
+  // A tight cluster and one far point: the cluster shares a handful of Hilbert cells, so
+  // the runs of equal keys are long and hold distinct points next to equal ones.
+  Points p;
+  std::mt19937_64 rng(17);
+  std::uniform_int_distribution<int> cell(0, 9);
+  for (int i = 0; i < 3000; ++i) p.push_back({1e-6 * cell(rng), 1e-6 * cell(rng), 0.5 + 1e-6 * cell(rng)});
+  p.push_back({1000.0, -1000.0, 1000.0});
+  p.push_back({0.0, 0.0, 0.5});
+  p.push_back({-0.0, 0.0, 0.5});  // -0 == +0
+  const PointView view{p.x.data(), p.y.data(), p.z.data(), 1};
+  std::vector<std::uint32_t> ids(p.size()), rank(p.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = std::uint32_t(i);
+  for (std::size_t i = 0; i < rank.size(); ++i) rank[i] = std::uint32_t((i * 7919) % rank.size());  // a permutation
+  const Twins expect = exact_duplicates(view, ids.data(), ids.size(), rank.data());
+  REQUIRE(expect.size() > 1500);  // 3000 points on 10^3 positions: most have twins
+  for (bool brio : {true, false}) {
+    SpatialSortOptions options;
+    options.brio = brio;
+    std::vector<std::uint32_t> order = ids;
+    Twins twins;
+    brio_sort(view, order, options, &twins, rank.data());
+    CHECK(twins == expect);
+    std::vector<std::uint32_t> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    CHECK(sorted == ids);
+  }
+  // Without ranks, a point's rank is its id.
+  const Twins by_id = exact_duplicates(view, ids.data(), ids.size(), ids.data());
+  std::vector<std::uint32_t> order = ids;
+  Twins twins;
+  brio_sort(view, order, {}, &twins);
+  CHECK(twins == by_id);
+}
+
 // ---- triangulation ----------------------------------------------------------------------
 TEST_CASE("triangulation: uniform random points are fully valid (several seeds, 1k-50k)") {
   for (auto [n, seed] : {std::pair<std::size_t, std::uint64_t>{1000, 1}, {1000, 2}, {10000, 3}, {50000, 4}}) {

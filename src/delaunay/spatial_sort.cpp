@@ -51,23 +51,28 @@ std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, i
 
 namespace {
 
-struct Keyed {
-  std::uint64_t key;
+// A point's id and its sort key. Keys of at most 32 bits (Hilbert levels <= 10: up to
+// 2^27 points per round) use 8-byte records, halving the sort's memory and traffic.
+template <typename Key>
+struct KeyedT {
+  Key key;
   std::uint32_t id;
 };
+using Keyed = KeyedT<std::uint64_t>;
 
 // Stable LSD radix sort of a[0, n) on the low `key_bits` bits, 11 bits per pass; tmp is
 // scratch. With several threads each pass splits the range into equal contiguous chunks,
 // one histogram per chunk; chunk c writes bucket b after chunks < c, so the result is the
 // same for every thread count.
-void radix_sort(Keyed* a, std::size_t n, UninitVector<Keyed>& tmp, int key_bits, int threads) {
+template <typename Record>
+void radix_sort(Record* a, std::size_t n, UninitVector<Record>& tmp, int key_bits, int threads) {
   constexpr int kDigit = 11;
   constexpr std::size_t kBuckets = std::size_t(1) << kDigit;
   if (tmp.size() < n) tmp.resize(n);
   const int T = n < 65536 ? 1 : std::max(1, threads);
   std::vector<std::size_t> count(kBuckets * std::size_t(T));
-  Keyed* src = a;
-  Keyed* dst = tmp.data();
+  Record* src = a;
+  Record* dst = tmp.data();
   for (int shift = 0; shift < key_bits; shift += kDigit) {
 #pragma omp parallel num_threads(T) if (T > 1)
     {
@@ -100,8 +105,9 @@ void radix_sort(Keyed* a, std::size_t n, UninitVector<Keyed>& tmp, int key_bits,
 // Because a Hilbert index's top 3L bits depend only on the top L bits of each coordinate
 // (Skilling's transform works from the top level down), the level-L index is the level-F
 // index >> 3 (F - L): one pass over the points in input order, none per round.
+template <typename Record>
 void finest_keys(const PointView& pts, const std::uint32_t* ids, std::size_t n, const double lo[3],
-                 const double hi[3], int finest, Keyed* out, int threads) {
+                 const double hi[3], int finest, Record* out, int threads) {
   const double cells = double(std::uint32_t(1) << finest);
   double scale[3];
   for (int i = 0; i < 3; ++i) scale[i] = hi[i] > lo[i] ? cells / (hi[i] - lo[i]) : 0.0;
@@ -115,15 +121,8 @@ void finest_keys(const PointView& pts, const std::uint32_t* ids, std::size_t n, 
       const double q = std::min(std::max((pts(v, i) - lo[i]) * scale[i], 0.0), cells - 1);
       c[i] = std::uint32_t(q);
     }
-    out[k] = {hilbert_index(c[0], c[1], c[2], finest), v};
+    out[k] = {decltype(Record::key)(hilbert_index(c[0], c[1], c[2], finest)), v};
   }
-}
-
-// Sorts keyed[0, n) (level-`finest` keys) by the level-`bits` index, stable.
-void sort_at_level(Keyed* keyed, std::size_t n, int finest, int bits, UninitVector<Keyed>& tmp, int threads) {
-  const int shift = 3 * (finest - bits);
-  for (std::size_t k = 0; k < n; ++k) keyed[k].key >>= shift;
-  radix_sort(keyed, n, tmp, 3 * bits, threads);
 }
 
 std::uint64_t splitmix64(std::uint64_t& s) {
@@ -149,13 +148,12 @@ void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* las
   UninitVector<Keyed> keyed(n), tmp;
   bits = std::max(1, std::min(bits, 21));
   finest_keys(pts, first, n, lo, hi, bits, keyed.data(), threads);
-  sort_at_level(keyed.data(), n, bits, bits, tmp, threads);
+  radix_sort(keyed.data(), n, tmp, 3 * bits, threads);
   for (std::size_t k = 0; k < n; ++k) first[k] = keyed[k].id;
 }
 
-std::vector<std::pair<std::uint32_t, std::uint32_t>> exact_duplicates(const PointView& pts, const std::uint32_t* ids,
-                                                                       std::size_t n, const std::uint32_t* rank,
-                                                                       int threads) {
+Twins exact_duplicates(const PointView& pts, const std::uint32_t* ids, std::size_t n, const std::uint32_t* rank,
+                       int threads) {
   // Sort by a 64-bit hash of the coordinate bits, then compare exactly inside equal runs.
   UninitVector<Keyed> keyed(n), tmp;
   const std::int64_t nk = std::int64_t(n);
@@ -174,7 +172,7 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> exact_duplicates(const Poin
     keyed[std::size_t(ks)] = {h >> 31, v};  // 33 bits: three radix passes, rare collisions
   }
   radix_sort(keyed.data(), n, tmp, 33, threads);
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> out;
+  Twins out;
   auto same = [&](std::uint32_t a, std::uint32_t b) {
     return pts(a, 0) == pts(b, 0) && pts(a, 1) == pts(b, 1) && pts(a, 2) == pts(b, 2);
   };
@@ -198,8 +196,91 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> exact_duplicates(const Poin
   return out;
 }
 
-void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options) {
+namespace {
+
+// The exact duplicates among the points of sorted[0, n): equal points have equal cells,
+// hence equal keys, so each group lies in one run of equal keys. A run (usually one
+// point; about one point in eight shares its cell with another) is sorted by coordinates
+// then rank, and every member of a group of equal points but the first is paired with it.
+template <typename Record>
+void twins_in_runs(const PointView& pts, const Record* sorted, std::size_t n, const std::uint32_t* rank,
+                   Twins& twins) {
+  twins.clear();
+  auto rank_of = [&](std::uint32_t v) { return rank ? rank[v] : v; };
+  auto before = [&](std::uint32_t a, std::uint32_t b) {
+    for (int c = 0; c < 3; ++c)
+      if (pts(a, c) != pts(b, c)) return pts(a, c) < pts(b, c);  // -0 == +0: equal here
+    return rank_of(a) < rank_of(b);
+  };
+  auto same = [&](std::uint32_t a, std::uint32_t b) {
+    return pts(a, 0) == pts(b, 0) && pts(a, 1) == pts(b, 1) && pts(a, 2) == pts(b, 2);
+  };
+  std::vector<std::uint32_t> run;
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i + 1;
+    while (j < n && sorted[j].key == sorted[i].key) ++j;
+    if (j - i > 1) {
+      run.clear();
+      for (std::size_t k = i; k < j; ++k) run.push_back(sorted[k].id);
+      std::sort(run.begin(), run.end(), before);
+      for (std::size_t k = 1, first = 0; k < run.size(); ++k) {
+        if (!same(run[k], run[first])) {
+          first = k;
+          continue;
+        }
+        twins.emplace_back(run[k], run[first]);
+      }
+    }
+    i = j;
+  }
+  std::sort(twins.begin(), twins.end());
+}
+
+template <typename Key>
+void brio_sort_keyed(const PointView& pts, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options,
+                     const double lo[3], const double hi[3], int finest, Twins* twins, const std::uint32_t* rank) {
   const std::size_t n = ids.size();
+  // One radix sort of every point by its finest-level key. A round's own, coarser index
+  // is a prefix of that key (see finest_keys), so every subset of this order is ordered
+  // along the round's curve too, ties broken by the finer levels.
+  UninitVector<KeyedT<Key>> keyed(n), tmp;
+  finest_keys(pts, ids.data(), n, lo, hi, finest, keyed.data(), options.threads);
+  radix_sort(keyed.data(), n, tmp, 3 * finest, options.threads);
+  tmp = {};
+  if (twins) twins_in_runs(pts, keyed.data(), n, rank, *twins);
+  if (!options.brio || n <= options.min_round) {
+    for (std::size_t k = 0; k < n; ++k) ids[k] = keyed[k].id;
+    return;
+  }
+  // The rounds' ends in insertion order: ..., n / 4, n / 2, n (the first round is at most
+  // min_round points). Each point draws its round: a shuffled array of round labels with
+  // exactly the rounds' sizes (Fisher-Yates on bytes, which stay in cache), then a stable
+  // partition of the sorted points by label.
+  std::vector<std::size_t> ends;
+  for (std::size_t e = n; e > options.min_round; e /= 2) ends.push_back(e);
+  ends.push_back(ends.back() / 2);
+  std::reverse(ends.begin(), ends.end());
+  std::vector<std::uint8_t> label(n);
+  std::vector<std::size_t> next(ends.size());
+  for (std::size_t r = 0, begin = 0; r < ends.size(); begin = ends[r++]) {
+    std::fill(label.begin() + std::ptrdiff_t(begin), label.begin() + std::ptrdiff_t(ends[r]), std::uint8_t(r));
+    next[r] = begin;
+  }
+  std::uint64_t state = options.seed;
+  for (std::size_t i = n - 1; i > 0; --i) {
+    // j uniform in [0, i]: the high word of a 64-bit draw times i + 1 (bias below 2^-32)
+    const std::size_t j = std::size_t((unsigned __int128)splitmix64(state) * (i + 1) >> 64);
+    std::swap(label[i], label[j]);
+  }
+  for (std::size_t k = 0; k < n; ++k) ids[next[label[k]]++] = keyed[k].id;
+}
+
+}  // namespace
+
+void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options,
+               Twins* twins, const std::uint32_t* rank) {
+  const std::size_t n = ids.size();
+  if (twins) twins->clear();
   if (n < 2) return;
   double lo[3], hi[3];
   for (int i = 0; i < 3; ++i) {
@@ -211,30 +292,12 @@ void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const Spat
       lo[i] = std::min(lo[i], pts(v, i));
       hi[i] = std::max(hi[i], pts(v, i));
     }
-  // Keys first, in the given order (streaming reads of the coordinates), then shuffle the
-  // (key, id) pairs: the rounds are then contiguous slices, sorted without touching the
-  // points again.
-  UninitVector<Keyed> keyed(n), tmp;
   // The largest round: all points without BRIO, else the last half (or all below min_round).
   const int finest = bits_for(!options.brio || n <= options.min_round ? n : n - n / 2);
-  finest_keys(pts, ids.data(), n, lo, hi, finest, keyed.data(), options.threads);
-  if (!options.brio) {
-    sort_at_level(keyed.data(), n, finest, finest, tmp, options.threads);
-  } else {
-    std::uint64_t state = options.seed;
-    for (std::size_t i = n - 1; i > 0; --i) {  // Fisher-Yates
-      const std::size_t j = std::size_t(splitmix64(state) % (i + 1));
-      std::swap(keyed[i], keyed[j]);
-    }
-    std::size_t end = n;
-    while (end > options.min_round) {
-      const std::size_t mid = end / 2;
-      sort_at_level(keyed.data() + mid, end - mid, finest, bits_for(end - mid), tmp, options.threads);
-      end = mid;
-    }
-    sort_at_level(keyed.data(), end, finest, bits_for(end), tmp, options.threads);
-  }
-  for (std::size_t k = 0; k < n; ++k) ids[k] = keyed[k].id;
+  if (3 * finest <= 32)
+    brio_sort_keyed<std::uint32_t>(pts, ids, options, lo, hi, finest, twins, rank);
+  else
+    brio_sort_keyed<std::uint64_t>(pts, ids, options, lo, hi, finest, twins, rank);
 }
 
 }  // namespace vseg

@@ -8,10 +8,13 @@
 // expected work.
 //
 // Hilbert order: coordinates are quantised on a 2^L grid over the bounding box of all
-// points (L per round, so that the grid has about 8 cells per point, 2 <= L <= 21) and
-// sorted by the index of their cell along the curve (Skilling's transpose form of the
-// Hilbert index, 3L bits), ties by position in the shuffled sequence. The sort is an LSD
-// radix sort, so the whole order is a deterministic function of (points, ids, seed).
+// points (L for the largest round, so that its grid has about 8 cells per point,
+// 2 <= L <= 21) and sorted by the index of their cell along the curve (Skilling's
+// transpose form of the Hilbert index, 3L bits), ties by position in ids. All points are
+// sorted once; then each draws its round (a shuffle of round labels with the rounds'
+// exact sizes) and a stable partition by round keeps every round in curve order. The sort
+// is an LSD radix sort, so the whole order is a deterministic function of (points, ids,
+// seed).
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -36,8 +39,16 @@ struct PointView {
   double operator()(std::size_t i, int c) const { return (c == 0 ? x : c == 1 ? y : z)[i * stride]; }
 };
 
-// Reorders ids[0..n) (indices of points) into insertion order.
-void brio_sort(const PointView& points, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options = {});
+// (p, r): point p has the same coordinates as point r, the member of their group of equal
+// points with the smallest rank. Sorted by p.
+using Twins = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
+
+// Reorders ids[0..n) (indices of points) into insertion order. With `twins`, also finds
+// the exact duplicates among the points, as exact_duplicates would with the same ranks
+// (rank == nullptr: a point's rank is its id); the sort finds them almost for free, since
+// equal points share a Hilbert cell.
+void brio_sort(const PointView& points, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options = {},
+               Twins* twins = nullptr, const std::uint32_t* rank = nullptr);
 
 // Sorts ids[first, last) along the Hilbert curve of a 2^bits grid over [lo, hi]^3.
 void hilbert_sort(const PointView& points, std::uint32_t* first, std::uint32_t* last, const double lo[3],
@@ -46,9 +57,8 @@ void hilbert_sort(const PointView& points, std::uint32_t* first, std::uint32_t* 
 // Exact duplicates among the points ids[0..n): (p, r) for every point p that has the same
 // coordinates as another, r being the one of its group with the smallest rank[] (so the
 // choice does not depend on the order of ids). Sorted by p. O(n) passes (hash + radix sort).
-std::vector<std::pair<std::uint32_t, std::uint32_t>> exact_duplicates(const PointView& points, const std::uint32_t* ids,
-                                                                       std::size_t n, const std::uint32_t* rank,
-                                                                       int threads = 1);
+Twins exact_duplicates(const PointView& points, const std::uint32_t* ids, std::size_t n, const std::uint32_t* rank,
+                       int threads = 1);
 
 // The low 21 bits of x spread to every third bit (bit b -> bit 3b): Morton interleaving.
 std::uint64_t spread_bits3(std::uint32_t x);

@@ -42,7 +42,8 @@ std::vector<Duplicate> Triangulation::insert_batch(const PointView& batch, std::
   for (std::size_t i = 0; i < n; ++i) order[i] = VertexId(i);
   SpatialSortOptions sort_options;
   sort_options.threads = resolved_threads();
-  brio_sort(batch, order, sort_options);
+  Twins twins;  // in batch indices; ranks are the input ids, increasing with the index without ids_in
+  brio_sort(batch, order, sort_options, &twins, ids_in);
   const std::uint32_t input_base = std::uint32_t(vertex_of_input.size());
   xyz.resize(3 * (first + n));
   input_id.resize(first + n);
@@ -80,9 +81,16 @@ std::vector<Duplicate> Triangulation::insert_batch(const PointView& batch, std::
     duplicates_.clear();
   }
   for (std::size_t k = 0; k < n; ++k) ids.push_back(VertexId(first + k));
+  const bool twins_known = ids.size() == n;  // else earlier points joined: look again
+  if (twins_known && !twins.empty()) {
+    std::vector<VertexId> vertex_of(n);
+    for (std::size_t k = 0; k < n; ++k) vertex_of[order[k]] = VertexId(first + k);
+    for (auto& [p, r] : twins) p = vertex_of[p], r = vertex_of[r];
+    std::sort(twins.begin(), twins.end());
+  }
   times.sort += wall_seconds() - t0;
   std::vector<Duplicate> dups;
-  insert_ids(ids, dups);
+  insert_ids(ids, dups, twins_known ? &twins : nullptr);
   for (Duplicate& d : dups) {
     d.input = input_id[d.vertex];
     if (!ids_in) vertex_of_input[d.input] = d.existing;
@@ -103,7 +111,7 @@ int Triangulation::resolved_threads() const {
 // Inserts ids in order. The order is BRIO rounds (spatial_sort.hpp: the last half, the
 // quarter before it, ...); with several threads each large round is inserted by
 // insert_round_parallel, the small early ones sequentially.
-void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups) {
+void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups, const Twins* known) {
   if (ids.empty()) return;
   const double d0 = wall_seconds();
   const int nthreads = resolved_threads();
@@ -112,7 +120,8 @@ void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate
   // does not depend on it or on the thread count), the others are marked like inserted
   // corners so that no thread inserts them.
   constexpr TetId kSetAside = NO_TET - 1;
-  const auto twins = exact_duplicates(PointView::packed(xyz.data()), ids.data(), ids.size(), input_id.data(), nthreads);
+  const Twins twins =
+      known ? *known : exact_duplicates(PointView::packed(xyz.data()), ids.data(), ids.size(), input_id.data(), nthreads);
   for (const auto& [v, rep] : twins) vertex_tet[v] = kSetAside;
   times.sort += wall_seconds() - d0;  // counted with the sort: preparation of the batch
   const double w0 = wall_seconds();
