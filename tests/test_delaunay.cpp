@@ -369,6 +369,23 @@ TEST_CASE("hilbert_index: a bijection whose consecutive cells are face neighbour
   }
 }
 
+TEST_CASE("hilbert_index: the automaton equals Skilling's transform on every cell up to 2^7, and at 21 bits") {
+  std::size_t differ = 0;
+  for (int bits = 1; bits <= 7; ++bits) {
+    const std::uint32_t n = 1u << bits;
+    for (std::uint32_t x = 0; x < n; ++x)
+      for (std::uint32_t y = 0; y < n; ++y)
+        for (std::uint32_t z = 0; z < n; ++z) differ += hilbert_index(x, y, z, bits) != hilbert_index_reference(x, y, z, bits);
+  }
+  CHECK(differ == 0);
+  std::mt19937_64 rng(5);
+  for (int i = 0; i < 100000; ++i) {
+    const std::uint32_t x = rng() & 0x1fffff, y = rng() & 0x1fffff, z = rng() & 0x1fffff;
+    differ += hilbert_index(x, y, z, 21) != hilbert_index_reference(x, y, z, 21);
+  }
+  CHECK(differ == 0);
+}
+
 TEST_CASE("brio_sort: a deterministic permutation with short steps inside rounds") {
   const Points p = random_points(20000, 3);
   std::vector<std::uint32_t> a(p.size()), b;

@@ -12,10 +12,6 @@
 
 namespace vseg {
 
-// Skilling, "Programming the Hilbert curve" (AIP Conf. Proc. 707, 2004): convert the axes
-// to the "transposed" Hilbert index by undoing the excess work of the reflected Gray code
-// level by level, then Gray-encode; the index is the bits of X[0], X[1], X[2] interleaved
-// from the most significant level down.
 std::uint64_t spread_bits3(std::uint32_t x) {
   std::uint64_t v = x & 0x1fffffu;
   v = (v | v << 32) & 0x1f00000000ffffULL;
@@ -26,7 +22,11 @@ std::uint64_t spread_bits3(std::uint32_t x) {
   return v;
 }
 
-std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits) {
+// Skilling, "Programming the Hilbert curve" (AIP Conf. Proc. 707, 2004): convert the axes
+// to the "transposed" Hilbert index by undoing the excess work of the reflected Gray code
+// level by level, then Gray-encode; the index is the bits of X[0], X[1], X[2] interleaved
+// from the most significant level down.
+constexpr std::uint64_t skilling_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits) {
   std::uint32_t X[3] = {x, y, z};
   const std::uint32_t top = 1u << (bits - 1);
   for (std::uint32_t q = top; q > 1; q >>= 1) {
@@ -44,9 +44,110 @@ std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, i
   X[2] ^= X[1];
   std::uint32_t t = 0;
   for (std::uint32_t q = top; q > 1; q >>= 1) t ^= (q - 1) & (0u - std::uint32_t((X[2] & q) != 0));
-  for (auto& c : X) c ^= t;
-  // Interleave from the top level down, X[0] first: bit b of X[i] goes to bit 3b + 2 - i.
-  return (spread_bits3(X[0]) << 2) | (spread_bits3(X[1]) << 1) | spread_bits3(X[2]);
+  std::uint64_t h = 0;  // interleave from the top level down, X[0] first
+  for (int b = bits - 1; b >= 0; --b)
+    for (int i = 0; i < 3; ++i) h = h << 1 | (((X[i] ^ t) >> b) & 1u);
+  return h;
+}
+
+std::uint64_t hilbert_index_reference(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits) {
+  return skilling_index(x, y, z, bits);
+}
+
+namespace {
+
+// The same curve as a finite automaton, one table lookup per level. A Hilbert curve is
+// self-similar: inside the child cell of octant o the curve is the whole curve seen
+// through a symmetry of the cube S_o (an axis permutation and reflections, acting alike on
+// the octant bits of every level). So after some levels the rest of the index is the whole
+// curve's index of the remaining octants mapped through the product T of the symmetries
+// met so far: the state. With o = 4 x_bit + 2 y_bit + z_bit, level by level:
+//   digit = D(T(o)), T <- S_{T(o)} T,
+// D being the top-level digit. D and S_o are read off the 1- and 2-level curves of
+// skilling_index at compile time; the test compares both forms on every cell up to 2^7.
+struct Symmetry {
+  std::uint8_t axis[3];  // output bit i (0: x) is input bit axis[i], flipped by bit i of flip
+  std::uint8_t flip;
+};
+
+constexpr std::uint32_t apply(const Symmetry& s, std::uint32_t o) {
+  std::uint32_t r = 0;
+  for (int i = 0; i < 3; ++i) r |= ((((o >> (2 - s.axis[i])) & 1u) ^ ((s.flip >> i) & 1u)) << (2 - i));
+  return r;
+}
+
+constexpr Symmetry compose(const Symmetry& second, const Symmetry& first) {  // second after first
+  Symmetry r{};
+  for (int i = 0; i < 3; ++i) {
+    r.axis[i] = first.axis[second.axis[i]];
+    r.flip = std::uint8_t(r.flip | ((((first.flip >> second.axis[i]) ^ (second.flip >> i)) & 1u) << i));
+  }
+  return r;
+}
+
+constexpr bool same_symmetry(const Symmetry& a, const Symmetry& b) {
+  for (std::uint32_t o = 0; o < 8; ++o)
+    if (apply(a, o) != apply(b, o)) return false;
+  return true;
+}
+
+constexpr std::uint64_t skilling_octants(std::uint32_t top, std::uint32_t sub) {  // the 2-level index
+  auto bit = [](std::uint32_t o, int i) { return (o >> (2 - i)) & 1u; };
+  return skilling_index(bit(top, 0) << 1 | bit(sub, 0), bit(top, 1) << 1 | bit(sub, 1), bit(top, 2) << 1 | bit(sub, 2), 2);
+}
+
+struct HilbertAutomaton {
+  static constexpr int kMaxStates = 48;
+  std::uint8_t step[kMaxStates][8] = {};  // digit | next state << 3
+  int states = 0;
+};
+
+constexpr HilbertAutomaton make_automaton() {
+  std::uint32_t digit[8] = {};  // D
+  for (std::uint32_t o = 0; o < 8; ++o) digit[o] = std::uint32_t(skilling_octants(o, 0) >> 3);
+  Symmetry child[8] = {};  // S_o: sub-octant s is visited as the whole curve visits S_o(s)
+  for (std::uint32_t o = 0; o < 8; ++o) {
+    bool found = false;
+    for (int perm = 0; perm < 6 && !found; ++perm)
+      for (std::uint32_t flip = 0; flip < 8 && !found; ++flip) {
+        constexpr std::uint8_t kPerm[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+        const Symmetry s{{kPerm[perm][0], kPerm[perm][1], kPerm[perm][2]}, std::uint8_t(flip)};
+        bool all = true;
+        for (std::uint32_t sub = 0; sub < 8; ++sub) all = all && (skilling_octants(o, sub) & 7u) == digit[apply(s, sub)];
+        if (all) child[o] = s, found = true;
+      }
+    if (!found) throw "not self-similar";  // a compile-time error
+  }
+  HilbertAutomaton a;
+  Symmetry state[HilbertAutomaton::kMaxStates] = {{{0, 1, 2}, 0}};
+  a.states = 1;
+  for (int k = 0; k < a.states; ++k)
+    for (std::uint32_t o = 0; o < 8; ++o) {
+      const std::uint32_t m = apply(state[k], o);
+      const Symmetry next = compose(child[m], state[k]);
+      int j = 0;
+      while (j < a.states && !same_symmetry(state[j], next)) ++j;
+      if (j == a.states) state[a.states++] = next;
+      a.step[k][o] = std::uint8_t(digit[m] | std::uint32_t(j) << 3);
+    }
+  return a;
+}
+
+constexpr HilbertAutomaton kHilbert = make_automaton();
+static_assert(kHilbert.states <= 32, "states must fit in the 5 high bits of a step");
+
+}  // namespace
+
+std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits) {
+  std::uint64_t h = 0;
+  std::uint32_t state = 0;
+  for (int b = bits - 1; b >= 0; --b) {
+    const std::uint32_t o = ((x >> b) & 1u) << 2 | ((y >> b) & 1u) << 1 | ((z >> b) & 1u);
+    const std::uint32_t step = kHilbert.step[state][o];
+    h = h << 3 | (step & 7u);
+    state = step >> 3;
+  }
+  return h;
 }
 
 namespace {

@@ -63,7 +63,12 @@ Twins exact_duplicates(const PointView& points, const std::uint32_t* ids, std::s
 // The low 21 bits of x spread to every third bit (bit b -> bit 3b): Morton interleaving.
 std::uint64_t spread_bits3(std::uint32_t x);
 
-// Index of cell (x, y, z), each coordinate < 2^bits, along the 3-D Hilbert curve (3*bits bits).
+// Index of cell (x, y, z), each coordinate < 2^bits, along the 3-D Hilbert curve (3*bits
+// bits): a table-driven automaton, one lookup per level.
 std::uint64_t hilbert_index(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits);
+
+// The same index by Skilling's transform, from which the automaton's table is derived (for
+// tests: the two must agree on every cell).
+std::uint64_t hilbert_index_reference(std::uint32_t x, std::uint32_t y, std::uint32_t z, int bits);
 
 }  // namespace vseg
