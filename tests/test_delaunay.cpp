@@ -386,12 +386,13 @@ TEST_CASE("hilbert_index: the automaton equals Skilling's transform on every cel
   CHECK(differ == 0);
 }
 
-TEST_CASE("brio_sort: a deterministic permutation with short steps inside rounds") {
+TEST_CASE("brio_sort: a deterministic permutation in rounds of doubling size, short steps inside them") {
   const Points p = random_points(20000, 3);
   std::vector<std::uint32_t> a(p.size()), b;
   for (std::size_t i = 0; i < a.size(); ++i) a[i] = std::uint32_t(i);
   const PointView view{p.x.data(), p.y.data(), p.z.data(), 1};
-  brio_sort(view, a);
+  BrioRounds rounds;
+  brio_sort(view, a, {}, &rounds);
   b.resize(p.size());
   for (std::size_t i = 0; i < b.size(); ++i) b[i] = std::uint32_t(i);
   brio_sort(view, b);
@@ -399,14 +400,27 @@ TEST_CASE("brio_sort: a deterministic permutation with short steps inside rounds
   std::vector<std::uint32_t> s = a;
   std::sort(s.begin(), s.end());
   for (std::size_t i = 0; i < s.size(); ++i) REQUIRE(s[i] == i);
-  // The last round (second half) is Hilbert-ordered: mean step far below random (~0.66).
-  double step = 0;
-  for (std::size_t i = p.size() / 2 + 1; i < p.size(); ++i) {
-    const Vec3 d = p[a[i]] - p[a[i - 1]];
-    step += std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+  // 20000 points, min_round 1000: 6 rounds, the last holding about half of them, the first
+  // (20000 / 32 expected) at most about min_round.
+  const std::vector<std::size_t>& ends = rounds.ends;
+  REQUIRE(ends.size() == 6);
+  CHECK(ends.back() == p.size());
+  CHECK(std::is_sorted(ends.begin(), ends.end()));
+  const double last = double(ends[5] - ends[4]), before = double(ends[4] - ends[3]);
+  CHECK(std::abs(last - 10000.0) < 500.0);  // binomial: sigma ~ 71
+  CHECK(std::abs(before - 5000.0) < 400.0);
+  CHECK(ends[0] < 1000);
+  // Every round is Hilbert-ordered: mean step far below random (~0.66), largest in the
+  // smallest rounds (sparser points).
+  for (std::size_t r = 3; r < ends.size(); ++r) {
+    double step = 0;
+    for (std::size_t i = ends[r - 1] + 1; i < ends[r]; ++i) {
+      const Vec3 d = p[a[i]] - p[a[i - 1]];
+      step += std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    }
+    step /= double(ends[r] - ends[r - 1] - 1);
+    CHECK(step < 0.2);
   }
-  step /= double(p.size() / 2 - 1);
-  CHECK(step < 0.1);
 }
 
 TEST_CASE("brio_sort: the same order with 1 and 2 threads (parallel keys and radix passes)") {
@@ -462,9 +476,9 @@ TEST_CASE("brio_sort: the twins it finds are exact_duplicates', also in one crow
     SpatialSortOptions options;
     options.brio = brio;
     std::vector<std::uint32_t> order = ids;
-    Twins twins;
-    brio_sort(view, order, options, &twins, rank.data());
-    CHECK(twins == expect);
+    BrioRounds rounds;
+    brio_sort(view, order, options, &rounds, rank.data());
+    CHECK(rounds.twins == expect);
     std::vector<std::uint32_t> sorted = order;
     std::sort(sorted.begin(), sorted.end());
     CHECK(sorted == ids);
@@ -472,9 +486,9 @@ TEST_CASE("brio_sort: the twins it finds are exact_duplicates', also in one crow
   // Without ranks, a point's rank is its id.
   const Twins by_id = exact_duplicates(view, ids.data(), ids.size(), ids.data());
   std::vector<std::uint32_t> order = ids;
-  Twins twins;
-  brio_sort(view, order, {}, &twins);
-  CHECK(twins == by_id);
+  BrioRounds rounds;
+  brio_sort(view, order, {}, &rounds);
+  CHECK(rounds.twins == by_id);
 }
 
 // ---- triangulation ----------------------------------------------------------------------

@@ -203,10 +203,10 @@ RelocateResult Triangulation::relocate(const std::vector<VertexId>& ids, const s
       std::vector<VertexId> order(ids.begin(), ids.end());
       SpatialSortOptions sort_options;
       sort_options.threads = resolved_threads();
-      Twins twins;
-      brio_sort(PointView::packed(xyz.data()), order, sort_options, &twins, input_id.data());
+      BrioRounds rounds;
+      brio_sort(PointView::packed(xyz.data()), order, sort_options, &rounds, input_id.data());
       std::vector<Duplicate> dups;
-      insert_ids(order, dups, &twins);
+      insert_ids(order, rounds, dups);
       for (Duplicate& d : dups) {
         d.input = input_id[d.vertex];
         vertex_of_input[d.input] = d.existing;
@@ -230,12 +230,12 @@ RelocateResult Triangulation::relocate(const std::vector<VertexId>& ids, const s
     const double t0 = wall_seconds();
     SpatialSortOptions sort_options;
     sort_options.threads = resolved_threads();
-    Twins twins;
-    brio_sort(PointView::packed(xyz.data()), order, sort_options, &twins, input_id.data());
+    BrioRounds rounds;
+    brio_sort(PointView::packed(xyz.data()), order, sort_options, &rounds, input_id.data());
     times.sort += wall_seconds() - t0;
     std::vector<Duplicate> dups;
     duplicates_.clear();
-    insert_ids(order, dups, &twins);
+    insert_ids(order, rounds, dups);
     for (VertexId v = 0; v < num_vertices(); ++v)
       if (is_inserted(v)) vertex_of_input[input_id[v]] = v;
     for (Duplicate& d : dups) {

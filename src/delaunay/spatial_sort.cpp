@@ -161,44 +161,46 @@ struct KeyedT {
 };
 using Keyed = KeyedT<std::uint64_t>;
 
-// Stable LSD radix sort of a[0, n) on the low `key_bits` bits, 11 bits per pass; tmp is
-// scratch. With several threads each pass splits the range into equal contiguous chunks,
-// one histogram per chunk; chunk c writes bucket b after chunks < c, so the result is the
-// same for every thread count.
+// Stable LSD radix sort of a on the low `key_bits` bits, in passes of at most 12 bits
+// (24-bit keys: two passes); tmp is scratch, and the two may be swapped. With several
+// threads each pass splits the range into equal contiguous chunks, one histogram per
+// chunk; chunk c writes bucket b after chunks < c, so the result is the same for every
+// thread count.
 template <typename Record>
-void radix_sort(Record* a, std::size_t n, UninitVector<Record>& tmp, int key_bits, int threads) {
-  constexpr int kDigit = 11;
-  constexpr std::size_t kBuckets = std::size_t(1) << kDigit;
-  if (tmp.size() < n) tmp.resize(n);
+void radix_sort(UninitVector<Record>& a, UninitVector<Record>& tmp, int key_bits, int threads) {
+  const std::size_t n = a.size();
+  tmp.resize(n);
+  const int passes = std::max(1, (key_bits + 11) / 12), digit = (key_bits + passes - 1) / passes;
+  const std::size_t buckets = std::size_t(1) << digit;
   const int T = n < 65536 ? 1 : std::max(1, threads);
-  std::vector<std::size_t> count(kBuckets * std::size_t(T));
-  Record* src = a;
+  std::vector<std::size_t> count(buckets * std::size_t(T));
+  Record* src = a.data();
   Record* dst = tmp.data();
-  for (int shift = 0; shift < key_bits; shift += kDigit) {
+  for (int shift = 0; shift < key_bits; shift += digit) {
 #pragma omp parallel num_threads(T) if (T > 1)
     {
       const int c = T > 1 ? omp_get_thread_num() : 0;
       const std::size_t lo = n * std::size_t(c) / std::size_t(T), hi = n * std::size_t(c + 1) / std::size_t(T);
-      std::size_t* h = &count[kBuckets * std::size_t(c)];
-      std::fill(h, h + kBuckets, 0);
-      for (std::size_t i = lo; i < hi; ++i) ++h[(src[i].key >> shift) & (kBuckets - 1)];
+      std::size_t* h = &count[buckets * std::size_t(c)];
+      std::fill(h, h + buckets, 0);
+      for (std::size_t i = lo; i < hi; ++i) ++h[(src[i].key >> shift) & (buckets - 1)];
 #pragma omp barrier
 #pragma omp single
       {
         std::size_t sum = 0;
-        for (std::size_t b = 0; b < kBuckets; ++b)
+        for (std::size_t b = 0; b < buckets; ++b)
           for (int t = 0; t < T; ++t) {
-            std::size_t& x = count[kBuckets * std::size_t(t) + b];
+            std::size_t& x = count[buckets * std::size_t(t) + b];
             const std::size_t m = x;
             x = sum;
             sum += m;
           }
       }
-      for (std::size_t i = lo; i < hi; ++i) dst[h[(src[i].key >> shift) & (kBuckets - 1)]++] = src[i];
+      for (std::size_t i = lo; i < hi; ++i) dst[h[(src[i].key >> shift) & (buckets - 1)]++] = src[i];
     }
     std::swap(src, dst);
   }
-  if (src != a) std::copy(src, src + n, a);
+  if (src != a.data()) std::swap(a, tmp);
 }
 
 // Keys are computed once, at the finest level F any round needs: the cell of coordinate c
@@ -249,7 +251,7 @@ void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* las
   UninitVector<Keyed> keyed(n), tmp;
   bits = std::max(1, std::min(bits, 21));
   finest_keys(pts, first, n, lo, hi, bits, keyed.data(), threads);
-  radix_sort(keyed.data(), n, tmp, 3 * bits, threads);
+  radix_sort(keyed, tmp, 3 * bits, threads);
   for (std::size_t k = 0; k < n; ++k) first[k] = keyed[k].id;
 }
 
@@ -272,7 +274,7 @@ Twins exact_duplicates(const PointView& pts, const std::uint32_t* ids, std::size
     }
     keyed[std::size_t(ks)] = {h >> 31, v};  // 33 bits: three radix passes, rare collisions
   }
-  radix_sort(keyed.data(), n, tmp, 33, threads);
+  radix_sort(keyed, tmp, 33, threads);
   Twins out;
   auto same = [&](std::uint32_t a, std::uint32_t b) {
     return pts(a, 0) == pts(b, 0) && pts(a, 1) == pts(b, 1) && pts(a, 2) == pts(b, 2);
@@ -339,49 +341,68 @@ void twins_in_runs(const PointView& pts, const Record* sorted, std::size_t n, co
 
 template <typename Key>
 void brio_sort_keyed(const PointView& pts, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options,
-                     const double lo[3], const double hi[3], int finest, Twins* twins, const std::uint32_t* rank) {
+                     const double lo[3], const double hi[3], int finest, BrioRounds* rounds, const std::uint32_t* rank) {
   const std::size_t n = ids.size();
+  const int threads = options.threads;
   // One radix sort of every point by its finest-level key. A round's own, coarser index
   // is a prefix of that key (see finest_keys), so every subset of this order is ordered
   // along the round's curve too, ties broken by the finer levels.
   UninitVector<KeyedT<Key>> keyed(n), tmp;
-  finest_keys(pts, ids.data(), n, lo, hi, finest, keyed.data(), options.threads);
-  radix_sort(keyed.data(), n, tmp, 3 * finest, options.threads);
+  finest_keys(pts, ids.data(), n, lo, hi, finest, keyed.data(), threads);
+  radix_sort(keyed, tmp, 3 * finest, threads);
+  if (rounds) twins_in_runs(pts, keyed.data(), n, rank, rounds->twins);
+  // Rounds: R of them, so that the first expects at most min_round points. Each point
+  // flips coins, a hash of (its id, seed): it joins the last round with probability 1/2,
+  // the one before with 1/4, ..., the first with what remains. Then a stable partition by
+  // round (counts per chunk, as in radix_sort) keeps every round in curve order. Hashing
+  // ids (rather than shuffling) makes the draw a pure function of (id, seed), computed in
+  // parallel.
+  int R = 1;
+  if (options.brio)
+    for (std::size_t e = n; e > options.min_round && R < 60; e /= 2) ++R;
+  std::vector<std::size_t> ends(std::size_t(R), n);
   tmp = {};
-  if (twins) twins_in_runs(pts, keyed.data(), n, rank, *twins);
-  if (!options.brio || n <= options.min_round) {
-    for (std::size_t k = 0; k < n; ++k) ids[k] = keyed[k].id;
-    return;
+  const int T = threads > 1 && n >= 65536 ? threads : 1;
+  std::vector<std::size_t> count(64 * std::size_t(T), 0);
+#pragma omp parallel num_threads(T) if (T > 1)
+  {
+    const int c = T > 1 ? omp_get_thread_num() : 0;
+    const std::size_t first = n * std::size_t(c) / std::size_t(T), last = n * std::size_t(c + 1) / std::size_t(T);
+    std::size_t* h = &count[64 * std::size_t(c)];
+    for (std::size_t k = first; k < last; ++k) {
+      std::uint64_t draw = options.seed ^ (std::uint64_t(keyed[k].id) * 0x9e3779b97f4a7c15ULL);
+      const int level = std::min(__builtin_ctzll(splitmix64(draw) | (std::uint64_t(1) << 62)), R - 1);  // 0: last
+      keyed[k].key = Key(R - 1 - level);
+      ++h[R - 1 - level];
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      std::size_t sum = 0;  // chunk c writes round r after chunks < c: a stable partition
+      for (int r = 0; r < R; ++r) {
+        for (int t = 0; t < T; ++t) {
+          std::size_t& x = count[64 * std::size_t(t) + std::size_t(r)];
+          const std::size_t m = x;
+          x = sum;
+          sum += m;
+        }
+        ends[std::size_t(r)] = sum;
+      }
+    }
+    for (std::size_t k = first; k < last; ++k) ids[h[keyed[k].key]++] = keyed[k].id;
   }
-  // The rounds' ends in insertion order: ..., n / 4, n / 2, n (the first round is at most
-  // min_round points). Each point draws its round: a shuffled array of round labels with
-  // exactly the rounds' sizes (Fisher-Yates on bytes, which stay in cache), then a stable
-  // partition of the sorted points by label.
-  std::vector<std::size_t> ends;
-  for (std::size_t e = n; e > options.min_round; e /= 2) ends.push_back(e);
-  ends.push_back(ends.back() / 2);
-  std::reverse(ends.begin(), ends.end());
-  std::vector<std::uint8_t> label(n);
-  std::vector<std::size_t> next(ends.size());
-  for (std::size_t r = 0, begin = 0; r < ends.size(); begin = ends[r++]) {
-    std::fill(label.begin() + std::ptrdiff_t(begin), label.begin() + std::ptrdiff_t(ends[r]), std::uint8_t(r));
-    next[r] = begin;
-  }
-  std::uint64_t state = options.seed;
-  for (std::size_t i = n - 1; i > 0; --i) {
-    // j uniform in [0, i]: the high word of a 64-bit draw times i + 1 (bias below 2^-32)
-    const std::size_t j = std::size_t((unsigned __int128)splitmix64(state) * (i + 1) >> 64);
-    std::swap(label[i], label[j]);
-  }
-  for (std::size_t k = 0; k < n; ++k) ids[next[label[k]]++] = keyed[k].id;
+  if (rounds) rounds->ends = std::move(ends);
 }
 
 }  // namespace
 
 void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options,
-               Twins* twins, const std::uint32_t* rank) {
+               BrioRounds* rounds, const std::uint32_t* rank) {
   const std::size_t n = ids.size();
-  if (twins) twins->clear();
+  if (rounds) {
+    rounds->twins.clear();
+    rounds->ends.assign(1, n);
+  }
   if (n < 2) return;
   double lo[3], hi[3];
   for (int i = 0; i < 3; ++i) {
@@ -396,9 +417,9 @@ void brio_sort(const PointView& pts, std::vector<std::uint32_t>& ids, const Spat
   // The largest round: all points without BRIO, else the last half (or all below min_round).
   const int finest = bits_for(!options.brio || n <= options.min_round ? n : n - n / 2);
   if (3 * finest <= 32)
-    brio_sort_keyed<std::uint32_t>(pts, ids, options, lo, hi, finest, twins, rank);
+    brio_sort_keyed<std::uint32_t>(pts, ids, options, lo, hi, finest, rounds, rank);
   else
-    brio_sort_keyed<std::uint64_t>(pts, ids, options, lo, hi, finest, twins, rank);
+    brio_sort_keyed<std::uint64_t>(pts, ids, options, lo, hi, finest, rounds, rank);
 }
 
 }  // namespace vseg

@@ -1,8 +1,8 @@
 // Spatial sort for incremental Delaunay insertion: BRIO rounds along a Hilbert curve.
 //
-// Biased randomized insertion order (Amenta, Choi, Rote 2003): the points are shuffled,
-// then split into rounds of doubling size (the last round holds the last half, the one
-// before it a quarter, ...; the first round at most `min_round` points). Each round is
+// Biased randomized insertion order (Amenta, Choi, Rote 2003): every point joins the last
+// round with probability 1/2, the one before it with 1/4, and so on (a hash of its id and
+// the seed decides), the first round expecting at most `min_round` points. Each round is
 // ordered along a 3-D Hilbert curve so that consecutive insertions are close in space
 // (short walks, warm caches) while the rounds keep the randomness that bounds the
 // expected work.
@@ -11,10 +11,9 @@
 // points (L for the largest round, so that its grid has about 8 cells per point,
 // 2 <= L <= 21) and sorted by the index of their cell along the curve (Skilling's
 // transpose form of the Hilbert index, 3L bits), ties by position in ids. All points are
-// sorted once; then each draws its round (a shuffle of round labels with the rounds'
-// exact sizes) and a stable partition by round keeps every round in curve order. The sort
-// is an LSD radix sort, so the whole order is a deterministic function of (points, ids,
-// seed).
+// sorted once; a stable partition by round then keeps every round in curve order. The
+// sorts are LSD radix sorts, so the whole order is a deterministic function of (points,
+// ids, seed), the same for any thread count.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -24,9 +23,9 @@
 namespace vseg {
 
 struct SpatialSortOptions {
-  std::uint64_t seed = 0x5eed5eedULL;  // shuffle seed
-  std::size_t min_round = 1000;        // rounds stop halving below this size
-  bool brio = true;                    // false: a single Hilbert-sorted round, no shuffle
+  std::uint64_t seed = 0x5eed5eedULL;  // for the draw of the rounds
+  std::size_t min_round = 1000;        // the first round expects at most this many points
+  bool brio = true;                    // false: a single Hilbert-sorted round
   int threads = 1;                     // for the keys and the radix sort; same order for any count
 };
 
@@ -43,12 +42,18 @@ struct PointView {
 // points with the smallest rank. Sorted by p.
 using Twins = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
 
-// Reorders ids[0..n) (indices of points) into insertion order. With `twins`, also finds
-// the exact duplicates among the points, as exact_duplicates would with the same ranks
-// (rank == nullptr: a point's rank is its id); the sort finds them almost for free, since
-// equal points share a Hilbert cell.
+// What brio_sort reports besides the order.
+struct BrioRounds {
+  std::vector<std::size_t> ends;  // end of each round in the sorted ids (the last is n)
+  Twins twins;                    // the exact duplicates among the points (see brio_sort)
+};
+
+// Reorders ids[0..n) (indices of points) into insertion order. With `rounds`, also
+// reports the rounds and finds the exact duplicates among the points, as exact_duplicates
+// would with the same ranks (rank == nullptr: a point's rank is its id); the sort finds
+// them almost for free, since equal points share a Hilbert cell.
 void brio_sort(const PointView& points, std::vector<std::uint32_t>& ids, const SpatialSortOptions& options = {},
-               Twins* twins = nullptr, const std::uint32_t* rank = nullptr);
+               BrioRounds* rounds = nullptr, const std::uint32_t* rank = nullptr);
 
 // Sorts ids[first, last) along the Hilbert curve of a 2^bits grid over [lo, hi]^3.
 void hilbert_sort(const PointView& points, std::uint32_t* first, std::uint32_t* last, const double lo[3],

@@ -42,8 +42,8 @@ std::vector<Duplicate> Triangulation::insert_batch(const PointView& batch, std::
   for (std::size_t i = 0; i < n; ++i) order[i] = VertexId(i);
   SpatialSortOptions sort_options;
   sort_options.threads = resolved_threads();
-  Twins twins;  // in batch indices; ranks are the input ids, increasing with the index without ids_in
-  brio_sort(batch, order, sort_options, &twins, ids_in);
+  BrioRounds rounds;  // twins in batch indices; ranks: the input ids (increasing with the index without ids_in)
+  brio_sort(batch, order, sort_options, &rounds, ids_in);
   const std::uint32_t input_base = std::uint32_t(vertex_of_input.size());
   xyz.resize(3 * (first + n));
   input_id.resize(first + n);
@@ -80,17 +80,22 @@ std::vector<Duplicate> Triangulation::insert_batch(const PointView& batch, std::
       if (vertex_tet[v] == NO_TET) ids.push_back(VertexId(v));
     duplicates_.clear();
   }
+  const std::size_t joined = ids.size();
   for (std::size_t k = 0; k < n; ++k) ids.push_back(VertexId(first + k));
-  const bool twins_known = ids.size() == n;  // else earlier points joined: look again
-  if (twins_known && !twins.empty()) {
+  if (joined > 0) {  // earlier points go first, as a round of their own; look for twins again
+    for (std::size_t& e : rounds.ends) e += joined;
+    rounds.ends.insert(rounds.ends.begin(), joined);
+    rounds.twins = exact_duplicates(PointView::packed(xyz.data()), ids.data(), ids.size(), input_id.data(),
+                                    resolved_threads());
+  } else if (!rounds.twins.empty()) {  // batch indices -> vertex ids
     std::vector<VertexId> vertex_of(n);
     for (std::size_t k = 0; k < n; ++k) vertex_of[order[k]] = VertexId(first + k);
-    for (auto& [p, r] : twins) p = vertex_of[p], r = vertex_of[r];
-    std::sort(twins.begin(), twins.end());
+    for (auto& [p, r] : rounds.twins) p = vertex_of[p], r = vertex_of[r];
+    std::sort(rounds.twins.begin(), rounds.twins.end());
   }
   times.sort += wall_seconds() - t0;
   std::vector<Duplicate> dups;
-  insert_ids(ids, dups, twins_known ? &twins : nullptr);
+  insert_ids(ids, rounds, dups);
   for (Duplicate& d : dups) {
     d.input = input_id[d.vertex];
     if (!ids_in) vertex_of_input[d.input] = d.existing;
@@ -108,22 +113,19 @@ int Triangulation::resolved_threads() const {
   return std::max(1, std::min(threads_ > 0 ? threads_ : omp_get_max_threads(), 64));
 }
 
-// Inserts ids in order. The order is BRIO rounds (spatial_sort.hpp: the last half, the
-// quarter before it, ...); with several threads each large round is inserted by
-// insert_round_parallel, the small early ones sequentially.
-void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups, const Twins* known) {
+// Inserts ids in order. The order is BRIO rounds (spatial_sort.hpp; rounds.ends); with
+// several threads each large round is inserted by insert_round_parallel, the small early
+// ones sequentially.
+void Triangulation::insert_ids(std::vector<VertexId>& ids, const BrioRounds& rounds, std::vector<Duplicate>& dups) {
   if (ids.empty()) return;
-  const double d0 = wall_seconds();
   const int nthreads = resolved_threads();
-  // Exact duplicates inside ids are set aside first: of each group of equal points the one
-  // with the smallest input id is inserted (whatever the insertion order, so the result
-  // does not depend on it or on the thread count), the others are marked like inserted
-  // corners so that no thread inserts them.
+  // Exact duplicates inside ids (rounds.twins) are set aside first: of each group of equal
+  // points the one with the smallest input id is inserted (whatever the insertion order,
+  // so the result does not depend on it or on the thread count), the others are marked
+  // like inserted corners so that no thread inserts them.
   constexpr TetId kSetAside = NO_TET - 1;
-  const Twins twins =
-      known ? *known : exact_duplicates(PointView::packed(xyz.data()), ids.data(), ids.size(), input_id.data(), nthreads);
+  const Twins& twins = rounds.twins;
   for (const auto& [v, rep] : twins) vertex_tet[v] = kSetAside;
-  times.sort += wall_seconds() - d0;  // counted with the sort: preparation of the batch
   const double w0 = wall_seconds();
   if (num_slots() == 0 && !build_initial_tet(ids)) {
     for (const auto& [v, rep] : twins) vertex_tet[v] = NO_TET;
@@ -137,14 +139,9 @@ void Triangulation::insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate
   };
   reset(seq_);
   for (Inserter& w : workers_) reset(w);
-  // Round boundaries, as brio_sort cuts them (SpatialSortOptions::min_round).
-  std::vector<std::size_t> ends;
-  for (std::size_t e = ids.size(); e > SpatialSortOptions{}.min_round; e /= 2) ends.push_back(e);
-  ends.push_back(ends.empty() ? ids.size() : ends.back() / 2);
-  std::reverse(ends.begin(), ends.end());
   constexpr std::size_t kParallelRound = 16384;  // smaller rounds: not worth the set-up
   std::size_t begin = 0;
-  for (std::size_t end : ends) {
+  for (std::size_t end : rounds.ends) {
     if (nthreads > 1 && end - begin >= kParallelRound && begin >= 4096) {
       insert_round_parallel(ids.data() + begin, end - begin, nthreads, dups);
     } else {

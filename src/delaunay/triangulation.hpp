@@ -217,8 +217,8 @@ class Triangulation {
 
   void clear_tets();
   void update_vertex_tets();  // vertex_tet for every vertex of a live tet
-  // known: the exact duplicates among ids (brio_sort's twins, ranks input_id), or nullptr.
-  void insert_ids(std::vector<VertexId>& ids, std::vector<Duplicate>& dups, const Twins* known = nullptr);
+  // ids in brio_sort order; rounds: its rounds and twins (ranks: input_id) in vertex ids.
+  void insert_ids(std::vector<VertexId>& ids, const BrioRounds& rounds, std::vector<Duplicate>& dups);
   bool build_initial_tet(std::vector<VertexId>& ids);
   TetId new_tet();
   // Returns the existing vertex equal to v, GHOST after inserting v, or DEAD when w does
