@@ -78,37 +78,40 @@ bool Triangulation::owns(const Inserter& w, TetId t) const {
 
 // Visibility walk: from tet t, cross a face whose plane separates t from p (orient3d of the
 // face with p in place of the opposite corner is negative); the first face tried is random
-// (stochastic walk: no cycles). Ends in the finite tet whose closure contains p, or in the
+// (stochastic walk: no cycles), the face just crossed is not tried. Ends in the finite tet whose closure contains p, or in the
 // ghost tet behind the first hull face that p sees strictly from outside. In a parallel
 // round the walk gives up (NO_TET) on entering a tet that w does not own.
 VSEG_CLONES_AVX2
 TetId Triangulation::locate_point(Inserter& w, const double* p, TetId t) {
-  TetId prev = NO_TET;
+  std::uint32_t entry = 4;  // the face we came through (none at the start)
   std::uint64_t steps = 0;
   for (;;) {
     ++steps;
     const VertexId* tv = &tet_v[4 * std::size_t(t)];
     const double* q[4] = {point(tv[0]), point(tv[1]), point(tv[2]), point(tv[3])};
-    const std::uint32_t first = xorshift(w.rng) & 3u;
-    TetId next = NO_TET;
-    for (std::uint32_t k = 0; k < 4; ++k) {
-      const std::uint32_t f = (first + k) & 3u;
-      const TetId n = tet_adj[4 * std::size_t(t) + f] >> 2;
-      if (n == prev) continue;  // p is strictly on our side of the face we came through
+    // The faces to try: all four at the start, then the three but the entry face (p is
+    // strictly on our side of it), from a random one of them on.
+    const std::uint32_t count = entry == 4 ? 4 : 3, base = entry == 4 ? 0 : entry + 1;
+    const std::uint32_t first = std::uint32_t((std::uint64_t(xorshift(w.rng)) * count) >> 32);
+    FaceRef next = ~FaceRef(0);
+    for (std::uint32_t k = 0; k < count; ++k) {
+      std::uint32_t j = first + k;
+      j -= j >= count ? count : 0;
+      const std::uint32_t f = (base + j) & 3u;
       const double* save = q[f];
       q[f] = p;
       const double o = orient3d(q[0], q[1], q[2], q[3]);
       q[f] = save;
       if (o < 0) {
-        next = n;
+        next = tet_adj[4 * std::size_t(t) + f];
         break;
       }
     }
-    if (next == NO_TET) break;
-    prev = t;
-    t = next;
-    if (!owns(w, t)) {  // give up (w.last_tet stays: starting the next walk from prev,
-      t = NO_TET;       // next to the other slab, doubled the deferrals on 1M points)
+    if (next == ~FaceRef(0)) break;
+    t = next >> 2;
+    entry = next & 3u;
+    if (!owns(w, t)) {  // give up (w.last_tet stays: starting the next walk from the tet
+      t = NO_TET;       // before, next to the other slab, doubled the deferrals on 1M points)
       break;
     }
     if (is_ghost(t)) break;
