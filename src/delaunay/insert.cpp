@@ -78,9 +78,10 @@ bool Triangulation::owns(const Inserter& w, TetId t) const {
 
 // Visibility walk: from tet t, cross a face whose plane separates t from p (orient3d of the
 // face with p in place of the opposite corner is negative); the first face tried is random
-// (stochastic walk: no cycles), the face just crossed is not tried. Ends in the finite tet whose closure contains p, or in the
-// ghost tet behind the first hull face that p sees strictly from outside. In a parallel
-// round the walk gives up (NO_TET) on entering a tet that w does not own.
+// (stochastic walk: no cycles), the face just crossed is not tried. Ends in the finite tet
+// whose closure contains p, or in the ghost tet behind the first hull face that p sees
+// strictly from outside. In a parallel round the walk gives up (NO_TET) on entering a tet
+// that w does not own.
 VSEG_CLONES_AVX2
 TetId Triangulation::locate_point(Inserter& w, const double* p, TetId t) {
   std::uint32_t entry = 4;  // the face we came through (none at the start)
@@ -239,7 +240,7 @@ bool Triangulation::reserve_slots(Inserter& w, std::size_t n) {
 // was seen before (a hashed one-pass version spent a quarter of the insertion time here,
 // mostly in mispredicted branches), and with v in a fixed corner the indices are constants.
 // A cavity with more than kGhostLocal - 3 distinct corners takes the sorted fallback: a
-// typical cavity has about 16; 1 insertion in 1M uniform points and none on the 100^3 grid
+// typical cavity has about 16; 0-2 insertions of 1M uniform points and none on the 100^3 grid
 // needed more.
 TetId Triangulation::fill_cavity(Inserter& w, VertexId v) {
   auto& cavity = w.cavity;
