@@ -255,6 +255,13 @@ void hilbert_sort(const PointView& pts, std::uint32_t* first, std::uint32_t* las
   for (std::size_t k = 0; k < n; ++k) first[k] = keyed[k].id;
 }
 
+namespace {
+// Points a and b have equal coordinates (-0 == +0).
+bool same_point(const PointView& pts, std::uint32_t a, std::uint32_t b) {
+  return pts(a, 0) == pts(b, 0) && pts(a, 1) == pts(b, 1) && pts(a, 2) == pts(b, 2);
+}
+}  // namespace
+
 Twins exact_duplicates(const PointView& pts, const std::uint32_t* ids, std::size_t n, const std::uint32_t* rank,
                        int threads) {
   // Sort by a 64-bit hash of the coordinate bits, then compare exactly inside equal runs.
@@ -276,9 +283,6 @@ Twins exact_duplicates(const PointView& pts, const std::uint32_t* ids, std::size
   }
   radix_sort(keyed, tmp, 33, threads);
   Twins out;
-  auto same = [&](std::uint32_t a, std::uint32_t b) {
-    return pts(a, 0) == pts(b, 0) && pts(a, 1) == pts(b, 1) && pts(a, 2) == pts(b, 2);
-  };
   for (std::size_t i = 0; i < n;) {
     std::size_t j = i + 1;
     while (j < n && keyed[j].key == keyed[i].key) ++j;
@@ -287,7 +291,7 @@ Twins exact_duplicates(const PointView& pts, const std::uint32_t* ids, std::size
       std::uint32_t rep = va;
       bool seen = false;
       for (std::size_t b = i; b < j; ++b)
-        if (b != a && same(va, keyed[b].id)) {
+        if (b != a && same_point(pts, va, keyed[b].id)) {
           seen = true;
           if (rank[keyed[b].id] < rank[rep]) rep = keyed[b].id;
         }
@@ -315,9 +319,6 @@ void twins_in_runs(const PointView& pts, const Record* sorted, std::size_t n, co
       if (pts(a, c) != pts(b, c)) return pts(a, c) < pts(b, c);  // -0 == +0: equal here
     return rank_of(a) < rank_of(b);
   };
-  auto same = [&](std::uint32_t a, std::uint32_t b) {
-    return pts(a, 0) == pts(b, 0) && pts(a, 1) == pts(b, 1) && pts(a, 2) == pts(b, 2);
-  };
   std::vector<std::uint32_t> run;
   for (std::size_t i = 0; i < n;) {
     std::size_t j = i + 1;
@@ -327,7 +328,7 @@ void twins_in_runs(const PointView& pts, const Record* sorted, std::size_t n, co
       for (std::size_t k = i; k < j; ++k) run.push_back(sorted[k].id);
       std::sort(run.begin(), run.end(), before);
       for (std::size_t k = 1, first = 0; k < run.size(); ++k) {
-        if (!same(run[k], run[first])) {
+        if (!same_point(pts, run[k], run[first])) {
           first = k;
           continue;
         }
