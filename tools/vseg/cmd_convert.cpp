@@ -1,5 +1,6 @@
-// vseg convert IN OUT [--type T] [--compress] [--ascii]: volume or mesh format conversion by
-// extension. Meshes: --ascii for STL/PLY/VTU text, --compress for zlib'd VTU arrays.
+// vseg convert IN OUT (or IN -o OUT) [--type T] [--compress] [--ascii] [--msh-version V]:
+// volume or mesh format conversion by extension. Meshes: --ascii for STL/PLY/VTU text,
+// --compress for zlib'd VTU arrays, --msh-version for Gmsh files.
 //
 // The geometry (dims, spacing, origin, direction) is carried over exactly. --type converts
 // the voxel values (uint8 int16 uint16 int32 float32 float64): narrowing rounds to nearest
@@ -46,23 +47,29 @@ AnyVolume convert_to(const AnyVolume& in, const std::string& type, std::size_t& 
   if (type == "int32") return to_type<std::int32_t>(in, saturated);
   if (type == "float32" || type == "float") return to_type<float>(in, saturated);
   if (type == "float64" || type == "double") return to_type<double>(in, saturated);
-  throw Error("convert: unknown --type '" + type + "' (uint8 int16 uint16 int32 float32 float64)");
+  throw Error("unknown --type '" + type + "' (uint8 int16 uint16 int32 float32 float64)");
 }
 
 int run_convert(cli::Args& a) {
   std::string in = a.positional("IN");
-  std::string out = a.positional("OUT");
+  const auto out_arg = a.positional_opt();
+  const auto out_opt = a.take("--output");
+  if (out_arg && out_opt) throw Error("give OUT either as an argument or with -o, not both");
+  if (!out_arg && !out_opt) throw Error("missing argument OUT (see vseg convert --help)");
+  const std::string out = out_arg ? *out_arg : *out_opt;
   auto type = a.take("--type");
   bool compress = a.take_flag("--compress");
   bool ascii = a.take_flag("--ascii");
-  auto msh = a.take("--msh-version");
+  const std::string msh = a.take_string("--msh-version");
   a.finish();
+  if (msh != "4.1" && msh != "41" && msh != "2.2" && msh != "22")
+    throw Error("--msh-version must be 4.1 or 2.2, got '" + msh + "'");
   if (cli::is_mesh_path(in) && !is_volume_path(in)) {
     if (!cli::is_mesh_path(out)) fail(out, "unsupported mesh output format '" + file_extension(out) + "'");
     MeshWriteOptions mo;
     mo.binary = !ascii;
     mo.compress = compress;
-    if (msh) mo.msh_version = *msh == "2.2" || *msh == "22" ? 22 : 41;
+    mo.msh_version = msh == "2.2" || msh == "22" ? 22 : 41;
     cli::AnyMesh m = cli::read_any_mesh(in);
     if (m.has_tets) {
       if (!is_tet_mesh_path(out)) fail(out, "cannot hold tetrahedra (use .vtu .vtk .msh .mesh .node)");
@@ -78,7 +85,7 @@ int run_convert(cli::Args& a) {
   const std::string oext = file_extension(out);
   const bool meta = oext == ".mha" || oext == ".mhd";
   if (compress && !meta)
-    throw Error("convert: --compress applies to .mha/.mhd (use a .gz extension for NIfTI and INRIMAGE)");
+    throw Error("--compress applies to .mha/.mhd (use a .gz extension for NIfTI and INRIMAGE)");
   if (!is_volume_path(out) || oext == ".nrrd" || oext == ".nhdr")
     fail(out, "unsupported output format '" + oext + "' (write: .nii .nii.gz .mha .mhd .inr .inr.gz .raw)");
   if (type) {
@@ -105,9 +112,23 @@ int run_convert(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg_convert{{"convert", "IN OUT [--type uint8|int16|uint16|int32|float32|float64] [--compress] [--ascii] [--msh-version 4.1|2.2]",
-                            "convert a volume or a mesh between formats (by extension); volumes may change voxel type",
-                            run_convert}};
+cli::Registrar reg_convert{{
+    .name = "convert",
+    .stage = cli::Stage::data,
+    .rank = 2,
+    .usage = "IN OUT",
+    .summary = "convert a volume or a mesh between formats (by extension); volumes may change voxel type",
+    .options =
+        {
+            cli::described("-o, --output", "FILE", "the OUT argument", "output file, instead of the OUT argument"),
+            cli::described("--type", "TYPE", "the input's type",
+                           "volumes: voxel type uint8 int16 uint16 int32 float32 float64 (rounds, saturates)"),
+            cli::flag("--compress", "zlib-compressed data: .mha/.mhd volumes, .vtu meshes"),
+            cli::flag("--ascii", "meshes: text STL/PLY/VTU instead of binary"),
+            cli::option("--msh-version", "4.1|2.2", "4.1", "meshes: Gmsh .msh file format version"),
+        },
+    .run = run_convert,
+}};
 
 }  // namespace
 }  // namespace vseg

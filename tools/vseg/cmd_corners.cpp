@@ -1,5 +1,7 @@
-// vseg corners IN -o OUT.xyz [--radius MM] [--t T] [--g FRACTION] [--compactness C]
-// 3-D SUSAN corners, written as world-mm points; strengths are printed with --verbose.
+// vseg corners IN -o OUT.xyz [--radius MM] [--brightness-threshold T] [--geometric-threshold F]
+//                            [--compactness C] [--verbose]
+// 3-D SUSAN corners (volume/susan3d.hpp), written as world-mm points; strengths are printed
+// with --verbose.
 #include <cstdio>
 #include <string>
 
@@ -14,13 +16,12 @@ namespace {
 
 int run_corners(cli::Args& a) {
   const std::string in = a.positional("IN");
-  const std::string out = a.take_or("-o", "");
-  if (out.empty()) throw Error("corners: -o OUT.xyz is required");
+  const std::string out = a.take_string("--output");
   SusanParams p;
-  p.radius_mm = a.take_double("--radius", p.radius_mm);
-  p.t = a.take_double("--t", p.t);
-  p.g_fraction = a.take_double("--g", p.g_fraction);
-  p.min_compactness = a.take_double("--compactness", p.min_compactness);
+  p.radius_mm = a.take_double("--radius");
+  p.t = a.take_double("--brightness-threshold");
+  p.g_fraction = a.take_double("--geometric-threshold");
+  p.min_compactness = a.take_double("--compactness");
   const bool verbose = a.take_flag("--verbose");
   a.finish();
   Volume<float> v = cli::read_float_volume(in);
@@ -37,8 +38,28 @@ int run_corners(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg{{"corners", "IN -o OUT.xyz [--radius MM --t T --g FRACTION --compactness C --verbose]",
-                    "3-D SUSAN corner points (world mm)", run_corners}};
+const SusanParams kSusan{};
+
+cli::Registrar reg{{
+    .name = "corners",
+    .stage = cli::Stage::image,
+    .rank = 3,
+    .usage = "IN",
+    .summary = "3-D SUSAN corner points (world mm), §5.1",
+    .options =
+        {
+            cli::required("-o, --output", "FILE.xyz", "corner points, one 'x y z' line each (world mm)"),
+            cli::option("--radius", "MM", cli::num(kSusan.radius_mm), "radius r of the spherical SUSAN mask"),
+            cli::option("--brightness-threshold", "T", cli::num(kSusan.t),
+                        "brightness threshold t: similarity exp(-((I - I0)/t)^6), intensity units"),
+            cli::option("--geometric-threshold", "FRACTION", cli::num(kSusan.g_fraction),
+                        "geometric threshold g as a fraction of the mask size N: a corner has USAN < g N"),
+            cli::option("--compactness", "C", cli::num(kSusan.min_compactness),
+                        "USAN shape test: min eigenvalue ratio of its covariance (0 = off)"),
+            cli::flag("--verbose", "print every corner with its strength on stdout"),
+        },
+    .run = run_corners,
+}};
 
 }  // namespace
 }  // namespace vseg

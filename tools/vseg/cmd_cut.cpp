@@ -18,19 +18,19 @@ namespace {
 
 int run_cut(cli::Args& a) {
   std::string in = a.positional("VOLUME");
-  auto out = a.take("-o");
-  if (!out) out = a.take("--output");
+  const std::string out = a.take_string("--output");
   cluster::GridSegmentationOptions o;
-  o.classes = int(a.take_int("--classes", 0));
-  o.lambda = a.take_double("--lambda", 1.0);
+  o.classes = int(a.take_int("--classes"));
+  o.lambda = a.take_double("--lambda");
   o.sigma = a.take_double("--sigma", 0.0);
-  o.gmm.seed = std::uint64_t(a.take_int("--seed", 1));
-  o.max_samples = std::size_t(a.take_int("--max-samples", 200000));
+  o.gmm.seed = std::uint64_t(a.take_int("--seed"));
+  const long long max_samples = a.take_int("--max-samples");
   a.finish();
-  if (!out) throw Error("cut: -o LABELS is required");
-  if (o.classes < 1 || o.classes > 255) throw Error("cut: --classes K (1..255) is required");
-  if (!(o.lambda >= 0)) throw Error("cut: --lambda must be >= 0");
-  if (!is_volume_path(*out)) fail(*out, "unsupported output volume format");
+  if (o.classes < 1 || o.classes > 255) throw Error("--classes must be in 1..255");
+  if (!(o.lambda >= 0)) throw Error("--lambda must be >= 0");
+  if (max_samples < 1) throw Error("--max-samples must be >= 1");
+  o.max_samples = std::size_t(max_samples);
+  if (!is_volume_path(out)) fail(out, "unsupported output volume format");
   Volume<float> v;
   {
     StageTimer t("read");
@@ -49,7 +49,7 @@ int run_cut(cli::Args& a) {
   }
   {
     StageTimer t("write");
-    write_volume(*out, lab);
+    write_volume(out, lab);
   }
   for (int k = 0; k < seg.model.k; ++k)
     std::printf("class %d: weight %.4f  mean %.6g  sd %.6g  voxels %zu\n", k, seg.model.weights[k], seg.model.means[k],
@@ -59,8 +59,26 @@ int run_cut(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg{{"cut", "VOLUME --classes K -o LABELS [--lambda 1] [--sigma S] [--seed S] [--max-samples N]",
-                    "segment a volume: GMM data terms + alpha-expansion on the 6-connected grid", run_cut}};
+const cluster::GridSegmentationOptions kCut{};
+
+cli::Registrar reg{{
+    .name = "cut",
+    .stage = cli::Stage::baselines,
+    .rank = 5,
+    .usage = "VOLUME",
+    .summary = "segment a volume: GMM data terms + alpha-expansion on the 6-connected grid",
+    .options =
+        {
+            cli::required("-o, --output", "FILE", "uint8 label volume on the input grid, 0..K-1 by increasing class mean"),
+            cli::required("--classes", "K", "number of intensity classes K (1..255)"),
+            cli::option("--lambda", "L", cli::num(kCut.lambda), "Potts smoothness weight of the pairwise term (>= 0)"),
+            cli::described("--sigma", "S", "RMS of the 6-neighbour differences",
+                           "intensity scale of the pairwise weight lambda exp(-(Ip - Iq)^2 / 2 sigma^2) / dist"),
+            cli::option("--seed", "S", cli::num(kCut.gmm.seed), "k-means++ seed of the GMM initialisation"),
+            cli::option("--max-samples", "N", cli::num(kCut.max_samples), "voxels sampled for the GMM fit"),
+        },
+    .run = run_cut,
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -4,7 +4,10 @@
 // IN.xyz: one point per line, three numbers separated by white space. Prints the counts
 // (points, duplicates, tets, hull triangles) and the phase times (sort, locate, cavity,
 // fill). -o OUT writes the finite tets: OUT.node + OUT.ele when OUT ends in .node or .ele,
-// else .mesh / .vtu / .vtk / .msh by extension. Without -o nothing is written. --check runs
+// else .mesh / .vtu / .vtk / .msh by extension. The written points are the input points in
+// input order (point i of the file is vertex i of the mesh, whatever order the triangulation
+// inserted them in); a duplicate input point stays in the list, referenced by no tet (as
+// TetGen does). Without -o nothing is written. --check runs
 // the validators (adjacency, orientation, local Delaunay, Euler characteristic); --brute
 // adds the O(#T #V) empty-sphere check (small inputs only). A failed check exits with 1.
 // --threads N (default: all OpenMP threads) inserts the large rounds in parallel; the
@@ -24,15 +27,26 @@
 namespace vseg {
 namespace {
 
+// The finite tets over the caller's numbering: every input point, in input order, and each
+// tet corner v renumbered to input_id[v]. Duplicates are never inserted, so no tet uses them.
+TetMesh tets_in_input_order(const Triangulation& tri, const Points& input) {
+  TetMesh mesh;
+  mesh.points = input;
+  mesh.tet.reserve(4 * tri.num_tets());
+  for (TetId t = 0; t < tri.num_slots(); ++t)
+    if (tri.is_live(t) && !tri.is_ghost(t))
+      for (int k = 0; k < 4; ++k) mesh.tet.push_back(tri.input_id[tri.tet_v[4 * std::size_t(t) + std::size_t(k)]]);
+  return mesh;
+}
+
 int run_delaunay(cli::Args& a) {
   const std::string in = a.positional("IN.xyz");
-  const auto out = a.take("-o");
+  const auto out = a.take("--output");
   const bool check = a.take_flag("--check");
   const bool brute = a.take_flag("--brute");
   const int threads = int(a.take_int("--threads", 0));
   a.finish();
-  if (out && !is_tet_mesh_path(*out))
-    throw Error(*out + ": not a tet mesh extension (.node .ele .mesh .vtu .vtk .msh)");
+  if (out && !is_tet_mesh_path(*out)) fail(*out, "not a tet mesh extension (.node .ele .mesh .vtu .vtk .msh)");
   const Points points = read_points_xyz(in);
   const double t0 = wall_seconds();
   Triangulation tri;
@@ -70,16 +84,30 @@ int run_delaunay(cli::Args& a) {
     }
   }
   if (out) {
-    const TetMesh mesh = tri.to_tet_mesh();
+    const TetMesh mesh = tets_in_input_order(tri, points);
     write_tet_mesh(*out, mesh);
     std::printf("wrote       %s\n", out->c_str());
   }
   return status;
 }
 
-cli::Registrar reg_delaunay{{"delaunay", "IN.xyz [-o OUT.node|.ele|.mesh|.vtu] [--threads N] [--check] [--brute]",
-                             "3-D Delaunay triangulation of a point list, with optional validation",
-                             run_delaunay}};
+cli::Registrar reg_delaunay{{
+    .name = "delaunay",
+    .stage = cli::Stage::delaunay,
+    .rank = 1,
+    .usage = "IN.xyz",
+    .summary = "3-D Delaunay triangulation of a point list, with optional validation (§5.2)",
+    .options =
+        {
+            cli::described("-o, --output", "FILE", "not written",
+                           "the tets (.node+.ele .mesh .vtu .vtk .msh), vertices in input order"),
+            cli::described("--threads", "N", "all threads", "insertion threads; the output is the same for every N"),
+            cli::flag("--check", "validate adjacency, orientation, local Delaunay, Euler; exit 1 on failure"),
+            cli::flag("--brute", "also the O(#T #V) empty-sphere check (small inputs only)"),
+        },
+    .run = run_delaunay,
+    .details = {"IN.xyz: one point per line, three numbers separated by white space."},
+}};
 
 }  // namespace
 }  // namespace vseg

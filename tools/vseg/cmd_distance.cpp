@@ -12,8 +12,7 @@ namespace {
 
 int run_distance(cli::Args& a) {
   const std::string in = a.positional("MASK");
-  const std::string out = a.take_or("-o", "");
-  if (out.empty()) throw Error("distance: -o OUT is required");
+  const std::string out = a.take_string("--output");
   const bool squared = a.take_flag("--squared");
   a.finish();
   const AnyVolume any = read_volume(in);
@@ -38,8 +37,19 @@ int run_distance(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg{{"distance", "MASK -o OUT [--squared]",
-                    "exact Euclidean distance (mm) to the nearest non-zero voxel", run_distance}};
+cli::Registrar reg{{
+    .name = "distance",
+    .stage = cli::Stage::image,
+    .rank = 4,
+    .usage = "MASK",
+    .summary = "exact Euclidean distance (mm) to the nearest non-zero voxel",
+    .options =
+        {
+            cli::required("-o, --output", "FILE", "float32 distance volume on the grid of MASK, mm"),
+            cli::flag("--squared", "write the squared distance (mm^2)"),
+        },
+    .run = run_distance,
+}};
 
 }  // namespace
 }  // namespace vseg

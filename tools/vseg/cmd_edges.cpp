@@ -13,11 +13,12 @@
 namespace vseg {
 namespace {
 
+const double kEdgesKappa = 50;  // conductance of --diffuse, intensity units per mm
+
 int run_edges(cli::Args& a) {
   const std::string in = a.positional("IN");
-  const std::string out = a.take_or("-o", "");
-  if (out.empty()) throw Error("edges: -o OUT is required");
-  const int diffuse = int(a.take_int("--diffuse", 0));
+  const std::string out = a.take_string("--output");
+  const int diffuse = int(a.take_int("--diffuse"));
   std::vector<TissueWindow> w = cli::take_edge_options(a);
   a.finish();
   Volume<float> v = cli::read_float_volume(in);
@@ -25,7 +26,7 @@ int run_edges(cli::Args& a) {
     StageTimer t("diffusion");
     DiffusionParams p;
     p.iterations = diffuse;
-    p.kappa = 50;
+    p.kappa = kEdgesKappa;
     v = anisotropic_diffusion(v, p);
   }
   CannyResult r;
@@ -39,8 +40,25 @@ int run_edges(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg{{"edges", "IN -o OUT [--tissue bone,soft | --window lo:hi[:gamma] ...] [--sigma MM --low T --high T] [--diffuse N]",
-                    "tissue-selective 3-D Canny edges (mask + sub-voxel .xyz beside it)", run_edges}};
+std::vector<cli::Option> edges_options() {
+  std::vector<cli::Option> o = {
+      cli::required("-o, --output", "FILE", "uint8 edge mask; the sub-voxel edge points go beside it as FILE-stem.xyz"),
+      cli::option("--diffuse", "N", "0",
+                  "first run N Perona-Malik diffusion iterations (kappa " + cli::num(kEdgesKappa) + "), ch. 5 step 1"),
+  };
+  for (cli::Option& e : cli::edge_options()) o.push_back(e);
+  return o;
+}
+
+cli::Registrar reg{{
+    .name = "edges",
+    .stage = cli::Stage::image,
+    .rank = 2,
+    .usage = "IN",
+    .summary = "tissue-selective 3-D Canny edges (mask + sub-voxel .xyz beside it), §5.1",
+    .options = edges_options(),
+    .run = run_edges,
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -55,7 +55,7 @@ Points sample_solid_surface(const Solid& solid, const Grid& g, int factor, std::
             float(-signed_distance(solid, fine.index_to_world({double(i), double(j), double(k)})));
   TriMesh ref = marching_cubes_closed(v, 0.0f);
   v = Volume<float>();
-  if (ref.num_faces() == 0) throw Error("eval sdf: the solid does not cross the grid");
+  if (ref.num_faces() == 0) throw Error("the solid does not cross the grid");
   Points s = sample_surface(ref, n, seed);
   const double h = 1e-4 * std::min({g.spacing.x, g.spacing.y, g.spacing.z});
   const std::int64_t ns = std::int64_t(s.size());
@@ -86,18 +86,17 @@ int run_eval_sdf(cli::Args& a, const std::string& first_mesh) {
   while (auto p = a.positional_opt()) meshes.push_back(*p);
   std::string name = a.take_or("--solid", "");
   std::string grid_path = a.take_or("--grid", "");
-  long long samples = a.take_int("--samples", 1000000);
-  long long seed = a.take_int("--seed", 1);
-  long long factor = a.take_int("--ref-factor", 2);
+  long long samples = a.take_int("--samples");
+  long long seed = a.take_int("--seed");
+  long long factor = a.take_int("--ref-factor");
   bool both = a.take_flag("--both");
   a.finish();
   SolidKind kind;
   if (!parse_solid_name(name, kind))
-    throw Error("eval sdf: --solid must be one of box, cylinder, cone, hemisphere, pyramid, sphere (got '" + name +
-                "')");
-  if (grid_path.empty()) throw Error("eval sdf: --grid VOLUME is required (the volume the solid was rasterised into)");
-  if (samples <= 0) throw Error("eval sdf: --samples must be positive");
-  if (factor < 1 || factor > 8) throw Error("eval sdf: --ref-factor must be in 1..8");
+    throw Error("--solid must be one of box, cylinder, cone, hemisphere, pyramid, sphere (got '" + name + "')");
+  if (grid_path.empty()) throw Error("--grid VOLUME is required (the volume the solid was rasterised into)");
+  if (samples <= 0) throw Error("--samples must be positive");
+  if (factor < 1 || factor > 8) throw Error("--ref-factor must be in 1..8");
   const Grid g = grid_of(read_volume(grid_path));
   const Solid solid = default_solid(kind, g);
   const double vox = g.spacing.x;
@@ -129,10 +128,10 @@ int run_eval(cli::Args& a) {
   if (what == "sdf") return run_eval_sdf(a, a.positional("MESH"));
   std::string pa = a.positional("A"), pb = a.positional("B");
   if (what == "surface") {
-    long long samples = a.take_int("--samples", 1000000);
-    long long seed = a.take_int("--seed", 1);
+    long long samples = a.take_int("--samples");
+    long long seed = a.take_int("--seed");
     a.finish();
-    if (samples <= 0) throw Error("eval: --samples must be positive");
+    if (samples <= 0) throw Error("--samples must be positive");
     TriMesh ma = read_tri_mesh(pa), mb = read_tri_mesh(pb);
     MetroResult r = metro_distance(ma, mb, std::size_t(samples), std::uint64_t(seed));
     std::printf("A = %s (%zu faces)\nB = %s (%zu faces)\n", pa.c_str(), ma.num_faces(), pb.c_str(), mb.num_faces());
@@ -154,15 +153,29 @@ int run_eval(cli::Args& a) {
                   s.recall, s.f_measure);
     return 0;
   }
-  throw Error("eval: unknown kind '" + what + "' (surface, labels or sdf)");
+  throw Error("unknown kind '" + what + "' (surface, labels or sdf)");
 }
 
-cli::Registrar reg_eval{{"eval",
-                         "surface A B [--samples N] [--seed S] | labels A B | sdf MESH... --solid NAME --grid VOLUME "
-                         "[--samples N] [--seed S] [--both] [--ref-factor F]",
-                         "compare two surfaces (Metro mean/RMS/max, Hausdorff), two label volumes (precision/recall/F), "
-                         "or a mesh with a phantom solid's exact surface (mm and voxels)",
-                         run_eval}};
+cli::Registrar reg_eval{{
+    .name = "eval",
+    .stage = cli::Stage::evaluation,
+    .rank = 1,
+    .usage = "surface A B | labels A B | sdf MESH...",
+    .summary = "compare two surfaces (Metro mean/RMS/max, Hausdorff), two label volumes (precision/recall/F), "
+               "or a mesh with a phantom solid's exact surface (mm and voxels), §6",
+    .options =
+        {
+            cli::option("--samples", "N", "1000000", "surface, sdf: area-uniform surface samples per direction"),
+            cli::option("--seed", "S", "1", "surface, sdf: sampling seed"),
+            cli::described("--solid", "NAME", "none; sdf needs it",
+                           "sdf: the phantom solid (box cylinder cone hemisphere pyramid sphere)"),
+            cli::described("--grid", "VOLUME", "none; sdf needs it",
+                           "sdf: the volume the solid was rasterised into (places the solid)"),
+            cli::flag("--both", "sdf: also the solid -> mesh direction and the symmetric Hausdorff distance"),
+            cli::option("--ref-factor", "F", "2", "sdf --both: reference mesh F times finer than the grid (1..8)"),
+        },
+    .run = run_eval,
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -1,4 +1,5 @@
-// vseg fcm IN --classes K -o LABELS [--m 1.5] [--seed S] [--max-iter N]: voxel FCM baseline.
+// vseg fcm IN -o LABELS [--classes K] [--fuzziness M] [--seed S] [--iterations N] [--tol T]:
+// the voxel FCM baseline (vseg/voxel_fcm.hpp).
 #include <cstdio>
 
 #include "cli.hpp"
@@ -12,16 +13,18 @@ namespace {
 
 int run_fcm(cli::Args& a) {
   std::string in = a.positional("IN");
-  long long k = a.take_int("--classes", 3);
-  std::string out = a.take_or("-o", a.take_or("--output", ""));
+  const std::string out = a.take_string("--output");
+  const long long k = a.take_int("--classes");
   cluster::FcmOptions opt;
-  opt.m = a.take_double("--m", 1.5);
-  opt.seed = std::uint64_t(a.take_int("--seed", 1));
-  opt.max_iter = int(a.take_int("--max-iter", 100));
+  opt.m = a.take_double("--fuzziness");
+  opt.seed = std::uint64_t(a.take_int("--seed"));
+  opt.max_iter = int(a.take_int("--iterations"));
+  opt.tol = a.take_double("--tol");
   a.finish();
-  if (out.empty()) throw Error("fcm: -o LABELS is required");
   if (!is_volume_path(out)) fail(out, "unsupported volume output format");
-  if (k < 1 || k > 64) throw Error("fcm: --classes must be in 1..64");
+  if (k < 1 || k > 64) throw Error("--classes must be in 1..64");
+  if (!(opt.m > 1)) throw Error("--fuzziness must be > 1");
+  if (opt.max_iter < 1) throw Error("--iterations must be >= 1");
   Volume<float> vol;
   {
     StageTimer t("read");
@@ -39,8 +42,25 @@ int run_fcm(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg_fcm{{"fcm", "IN --classes K -o LABELS [--m 1.5] [--seed S] [--max-iter N]",
-                        "voxel fuzzy C-means baseline: label volume 1..K by increasing class intensity", run_fcm}};
+const cluster::FcmOptions kFcm{};
+
+cli::Registrar reg_fcm{{
+    .name = "fcm",
+    .stage = cli::Stage::baselines,
+    .rank = 3,
+    .usage = "IN",
+    .summary = "voxel fuzzy C-means baseline (§6.3): label volume 1..K by increasing class intensity",
+    .options =
+        {
+            cli::required("-o, --output", "FILE", "uint8 label volume on the input grid, labels 1..K"),
+            cli::option("--classes", "K", "3", "number of classes K (1..64)"),
+            cli::option("--fuzziness", "M", cli::num(kFcm.m), "fuzziness exponent m of the memberships (> 1)"),
+            cli::option("--seed", "S", cli::num(kFcm.seed), "k-means++ seed of the initial centres"),
+            cli::option("--iterations", "N", cli::num(kFcm.max_iter), "maximum FCM iterations"),
+            cli::option("--tol", "T", cli::num(kFcm.tol), "stop when the largest centre move is below T times the intensity range"),
+        },
+    .run = run_fcm,
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -1,9 +1,10 @@
-// vseg gmm SAMPLES.txt [--k K | --kmax 8] [--incremental] [--weights] [--seed 1]
-//          [--max-iter 200] [--tol 1e-7] [--reg 1e-6]
+// vseg gmm SAMPLES.txt [--classes K | --max-classes 8] [--incremental] [--weights] [--seed 1]
+//          [--iterations 200] [--tol 1e-7] [--reg 1e-6]
 // Fits a full-covariance Gaussian mixture by EM. SAMPLES.txt: one sample a line, numbers
 // separated by blanks or commas, '#' starts a comment; with --weights the last column is
-// the sample weight. Without --k the number of components is chosen by BIC over 1..kmax
-// (or, with --incremental, by splitting the widest component while the gain >= 0.001).
+// the sample weight. Without --classes the number of components is chosen by BIC over
+// 1..max-classes (or, with --incremental, by splitting the widest component while the gain
+// >= 0.001).
 // Output: k, per component weight / mean / covariance rows, the average log-likelihood
 // per unit weight, BIC (and the BIC of every k tried).
 #include <charconv>
@@ -60,16 +61,20 @@ std::vector<double> read_rows(const std::string& path, int& cols) {
 
 int run_gmm(cli::Args& a) {
   std::string path = a.positional("SAMPLES.txt");
-  long long k = a.take_int("--k", 0);
-  long long kmax = a.take_int("--kmax", 8);
-  bool incremental = a.take_flag("--incremental");
-  bool weighted = a.take_flag("--weights");
+  const long long k = a.take_int("--classes", 0);
+  const long long kmax = a.take_int("--max-classes");
+  const bool incremental = a.take_flag("--incremental");
+  const bool weighted = a.take_flag("--weights");
   cluster::GmmOptions o;
-  o.seed = std::uint64_t(a.take_int("--seed", 1));
-  o.max_iter = int(a.take_int("--max-iter", 200));
-  o.tol = a.take_double("--tol", 1e-7);
-  o.reg_covar = a.take_double("--reg", 1e-6);
+  o.seed = std::uint64_t(a.take_int("--seed"));
+  o.max_iter = int(a.take_int("--iterations"));
+  o.tol = a.take_double("--tol");
+  o.reg_covar = a.take_double("--reg");
   a.finish();
+  if (k < 0 || k > 255) throw Error("--classes must be in 1..255");
+  if (kmax < 1 || kmax > 255) throw Error("--max-classes must be in 1..255");
+  if (k > 0 && incremental) throw Error("--incremental chooses the number of classes: drop --classes");
+  if (o.max_iter < 1) throw Error("--iterations must be >= 1");
   int cols = 0;
   std::vector<double> raw = read_rows(path, cols);
   const int d = weighted ? cols - 1 : cols;
@@ -117,8 +122,28 @@ int run_gmm(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg{{"gmm", "SAMPLES.txt [--k K | --kmax 8] [--incremental] [--weights] [--seed S] [--max-iter N] [--tol T] [--reg R]",
-                    "Gaussian mixture by EM (full covariance; BIC picks k when --k is omitted)", run_gmm}};
+const cluster::GmmOptions kGmm{};
+
+cli::Registrar reg{{
+    .name = "gmm",
+    .stage = cli::Stage::baselines,
+    .rank = 4,
+    .usage = "SAMPLES.txt",
+    .summary = "Gaussian mixture by EM, full covariance (§5.3); BIC picks the class count when --classes is omitted",
+    .options =
+        {
+            cli::described("--classes", "K", "BIC over 1..--max-classes", "fit exactly K components"),
+            cli::option("--max-classes", "N", "8", "largest class count tried by BIC or --incremental"),
+            cli::flag("--incremental", "choose the count by splitting the widest component while the gain >= 0.001"),
+            cli::flag("--weights", "the last column of SAMPLES.txt is the sample weight"),
+            cli::option("--seed", "S", cli::num(kGmm.seed), "k-means++ seed of the initialisation"),
+            cli::option("--iterations", "N", cli::num(kGmm.max_iter), "maximum EM iterations"),
+            cli::option("--tol", "T", cli::num(kGmm.tol), "stop when the average log-likelihood gains less than T"),
+            cli::option("--reg", "R", cli::num(kGmm.reg_covar), "added to every covariance diagonal after the M-step"),
+        },
+    .run = run_gmm,
+    .details = {"SAMPLES.txt: one sample a line, numbers separated by blanks or commas, '#' starts a comment."},
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -122,9 +122,16 @@ int run_info(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg_info{{"info", "FILE",
-                         "print a volume's dims, spacing, origin, direction, type, value range and histogram",
-                         run_info}};
+cli::Registrar reg_info{{
+    .name = "info",
+    .stage = cli::Stage::data,
+    .rank = 1,
+    .usage = "FILE",
+    .summary = "a volume's dims, spacing, origin, direction, type, value range and histogram; a mesh's counts",
+    .run = run_info,
+    .details = {"Meshes (.stl .ply .off .obj .vtu .vtk .msh .mesh .node ...): points, triangles or tets, bounds,",
+                "labels, and for triangle meshes topology, area and enclosed volume."},
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -51,7 +51,14 @@ int run_maxflow(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg{{"maxflow", "GRAPH.max", "min-cut/max-flow of a DIMACS graph (Boykov-Kolmogorov)", run_maxflow}};
+cli::Registrar reg{{
+    .name = "maxflow",
+    .stage = cli::Stage::baselines,
+    .rank = 6,
+    .usage = "GRAPH.max",
+    .summary = "min-cut/max-flow of a DIMACS graph (Boykov-Kolmogorov)",
+    .run = run_maxflow,
+}};
 
 }  // namespace
 }  // namespace vseg

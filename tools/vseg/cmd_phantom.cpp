@@ -44,24 +44,24 @@ std::string labels_path(const std::string& path) {
 }
 
 std::array<std::int64_t, 3> parse_size(const std::string& s) {
-  std::vector<double> v = cli::parse_numbers(s, "phantom: --size");
+  std::vector<double> v = cli::parse_numbers(s, "--size");
   if (v.size() == 1) v = {v[0], v[0], v[0]};
-  if (v.size() != 3) throw Error("phantom: --size expects N or NxNxN, got '" + s + "'");
+  if (v.size() != 3) throw Error("--size expects N or NxNxN, got '" + s + "'");
   std::array<std::int64_t, 3> d{};
   for (int a = 0; a < 3; ++a) {
     if (!(v[a] >= 1 && v[a] <= 1e5) || v[a] != std::floor(v[a]))
-      throw Error("phantom: --size expects positive integers, got '" + s + "'");
+      throw Error("--size expects positive integers, got '" + s + "'");
     d[a] = std::int64_t(v[a]);
   }
   return d;
 }
 
 Vec3 parse_spacing(const std::string& s) {
-  std::vector<double> v = cli::parse_numbers(s, "phantom: --spacing");
+  std::vector<double> v = cli::parse_numbers(s, "--spacing");
   if (v.size() == 1) v = {v[0], v[0], v[0]};
-  if (v.size() != 3) throw Error("phantom: --spacing expects s or sx,sy,sz, got '" + s + "'");
+  if (v.size() != 3) throw Error("--spacing expects s or sx,sy,sz, got '" + s + "'");
   for (double x : v)
-    if (!(x > 0) || !std::isfinite(x)) throw Error("phantom: --spacing must be positive, got '" + s + "'");
+    if (!(x > 0) || !std::isfinite(x)) throw Error("--spacing must be positive, got '" + s + "'");
   return {v[0], v[1], v[2]};
 }
 
@@ -138,27 +138,26 @@ void print_written(const std::string& path, const Grid& g) {
 
 int run_phantom(cli::Args& args) {
   const std::string name = args.positional("NAME");
-  auto out = args.take("-o");
-  if (!out) out = args.take("--output");
-  if (!out) throw Error("phantom: missing -o FILE (see vseg phantom --help)");
+  const std::string out = args.take_string("--output");
   auto size_s = args.take("--size");
   auto spacing_s = args.take("--spacing");
   const bool is_head = name == "head";
-  const double noise = args.take_double("--noise", is_head ? 20.0 : 0.0);
-  const double blur = args.take_double("--blur", is_head ? 0.6 : 0.0);
-  const long long ss = args.take_int("--supersample", 4);
-  const long long seed = args.take_int("--seed", 1);
+  const HeadPhantomParams head_defaults;
+  const double noise = args.take_double("--noise", is_head ? head_defaults.noise_sigma_hu : 0.0);
+  const double blur = args.take_double("--blur", is_head ? head_defaults.blur_sigma_mm : 0.0);
+  const long long ss = args.take_int("--supersample");
+  const long long seed = args.take_int("--seed");
   args.finish();
-  if (!(noise >= 0) || !std::isfinite(noise)) throw Error("phantom: --noise must be >= 0");
-  if (!(blur >= 0) || !std::isfinite(blur)) throw Error("phantom: --blur must be >= 0");
-  if (ss < 1 || ss > 16) throw Error("phantom: --supersample must be in 1..16");
-  if (seed < 0) throw Error("phantom: --seed must be >= 0");
-  if (!is_volume_path(*out)) throw Error(*out + ": not a volume format vseg can write (by extension)");
+  if (!(noise >= 0) || !std::isfinite(noise)) throw Error("--noise must be >= 0");
+  if (!(blur >= 0) || !std::isfinite(blur)) throw Error("--blur must be >= 0");
+  if (ss < 1 || ss > 16) throw Error("--supersample must be in 1..16");
+  if (seed < 0) throw Error("--seed must be >= 0");
+  if (!is_volume_path(out)) throw Error(out + ": not a volume format vseg can write (by extension)");
   {
-    std::filesystem::path parent = std::filesystem::path(*out).parent_path();
-    if (!parent.empty() && !std::filesystem::is_directory(parent)) throw Error(*out + ": output directory does not exist");
+    std::filesystem::path parent = std::filesystem::path(out).parent_path();
+    if (!parent.empty() && !std::filesystem::is_directory(parent)) throw Error(out + ": output directory does not exist");
   }
-  const std::string lab_path = labels_path(*out);
+  const std::string lab_path = labels_path(out);
   const bool have_size = bool(size_s), have_spacing = bool(spacing_s);
   const std::array<std::int64_t, 3> dims = have_size ? parse_size(*size_s) : std::array<std::int64_t, 3>{128, 128, 128};
   const Vec3 spacing = have_spacing ? parse_spacing(*spacing_s) : Vec3{1, 1, 1};
@@ -177,8 +176,8 @@ int run_phantom(cli::Args& args) {
       StageTimer t("phantom head");
       h = make_head_phantom(p);
     }
-    write_both(*out, to_hu16(h.hu), lab_path, h.labels);
-    print_written(*out, h.hu);
+    write_both(out, to_hu16(h.hu), lab_path, h.labels);
+    print_written(out, h.hu);
     print_written(lab_path, h.labels);
     if (!is_quiet()) {
       if (h.head_scale != 1.0) std::printf("head scaled by %.4g to fit the grid\n", h.head_scale);
@@ -192,7 +191,7 @@ int run_phantom(cli::Args& args) {
   Volume<float> frac;
   if (name.rfind("mesh:", 0) == 0) {
     const std::string mesh_path = name.substr(5);
-    if (mesh_path.empty()) throw Error("phantom: mesh:PATH needs a path");
+    if (mesh_path.empty()) throw Error("mesh:PATH needs a path");
     // Input checks come before any stage timer, so a bad input prints exactly one line.
     TriMesh mesh = read_tri_mesh(mesh_path);
     if (std::size_t open = count_open_edges(mesh))
@@ -203,7 +202,7 @@ int run_phantom(cli::Args& args) {
   } else {
     SolidKind kind;
     if (!parse_solid_name(name, kind))
-      throw Error("phantom: unknown phantom '" + name + "' (box cylinder cone hemisphere pyramid sphere head mesh:PATH)");
+      throw Error("unknown phantom '" + name + "' (box cylinder cone hemisphere pyramid sphere head mesh:PATH)");
     Grid g;
     g.dims = dims;
     g.spacing = spacing;
@@ -218,17 +217,37 @@ int run_phantom(cli::Args& args) {
     blur_volume(frac, blur);
     add_gaussian_noise(frac, noise, std::uint64_t(seed));
   }
-  write_both(*out, frac, lab_path, mask);
-  print_written(*out, frac);
+  write_both(out, frac, lab_path, mask);
+  print_written(out, frac);
   print_written(lab_path, mask);
   return 0;
 }
 
-cli::Registrar reg_phantom{{"phantom",
-                            "NAME -o FILE [--size N|NxNxN] [--spacing s|sx,sy,sz] [--noise SIGMA] [--blur SIGMA_MM] "
-                            "[--supersample N] [--seed S]   NAME: box cylinder cone hemisphere pyramid sphere head mesh:PATH",
-                            "synthetic volumes: test solids, CT head phantom, voxelised mesh (+ <stem>_labels)",
-                            run_phantom}};
+const HeadPhantomParams kHead{};
+
+cli::Registrar reg_phantom{{
+    .name = "phantom",
+    .stage = cli::Stage::data,
+    .rank = 3,
+    .usage = "NAME",
+    .summary = "synthetic volumes: test solids, CT head phantom, voxelised mesh (+ <stem>_labels)",
+    .options =
+        {
+            cli::required("-o, --output", "FILE", "the volume; the labels go beside it as <stem>_labels.<ext>"),
+            cli::described("--size", "N|NxNxN", "128 (head: 176; mesh: 128 along its longest side)", "grid dimensions"),
+            cli::described("--spacing", "S|SX,SY,SZ", "1 (head, mesh: fitted to the size)", "voxel spacing, mm"),
+            cli::described("--noise", "SIGMA", "0 (head: " + cli::num(kHead.noise_sigma_hu) + " HU)",
+                           "additive Gaussian noise, intensity units"),
+            cli::described("--blur", "MM", "0 (head: " + cli::num(kHead.blur_sigma_mm) + ")",
+                           "Gaussian blur (scanner PSF) sigma, mm"),
+            cli::option("--supersample", "N", cli::num(kHead.supersample),
+                        "N^3 sub-samples per voxel for the partial-volume fraction (1..16)"),
+            cli::option("--seed", "S", cli::num(kHead.seed), "noise seed"),
+        },
+    .run = run_phantom,
+    .details = {"NAME: box cylinder cone hemisphere pyramid sphere (analytic solids, §6.1), head (CT head phantom in",
+                "HU), mesh:PATH (a closed triangle mesh, voxelised)"},
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -11,17 +11,17 @@ namespace {
 
 int run_run(cli::Args& a) {
   std::string in = a.positional("IN");
-  std::string out = a.take_or("-o", a.take_or("--output", "out"));
+  std::string out = a.take_string("--output");
   PipelineParams p;
-  p.phantom_size = int(a.take_int("--size", p.phantom_size));
-  p.phantom_noise = a.take_double("--noise", p.phantom_noise);
-  p.seed = std::uint64_t(a.take_int("--seed", (long long)p.seed));
-  p.K = a.take_double("--K", p.K);
-  p.T_avg = a.take_double("--T_avg", p.T_avg);
-  p.L_min = a.take_double("--L_min", p.L_min);
-  p.tissues = a.take_or("--tissue", p.tissues);
-  p.bone_iso = a.take_double("--bone-iso", p.bone_iso);
-  p.fcm_classes = int(a.take_int("--classes", p.fcm_classes));
+  p.phantom_size = int(a.take_int("--size"));
+  p.phantom_noise = a.take_double("--noise");
+  p.seed = std::uint64_t(a.take_int("--seed"));
+  p.K = a.take_double("--K");
+  p.T_avg = a.take_double("--T_avg");
+  p.L_min = a.take_double("--L_min");
+  p.tissues = a.take_string("--tissue");
+  p.bone_iso = a.take_double("--bone-iso");
+  p.fcm_classes = int(a.take_int("--classes"));
   p.write_volumes = !a.take_flag("--no-volumes");
   a.finish();
   Json r = run_pipeline(in, out, p);
@@ -54,11 +54,32 @@ int run_run(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg_run{{"run",
-                        "IN -o OUTDIR [--size N --noise HU --seed S] [--K --T_avg --L_min] [--tissue bone,soft] "
-                        "[--bone-iso HU] [--classes K] [--no-volumes]   (IN: a volume, a DICOM directory or phantom:head)",
-                        "the whole pipeline on a volume or the built-in CT head phantom; outputs and report.json",
-                        run_run}};
+const PipelineParams kPipeline{};
+
+cli::Registrar reg_run{{
+    .name = "run",
+    .stage = cli::Stage::pipeline,
+    .rank = 1,
+    .usage = "IN",
+    .summary = "the whole pipeline on a volume or the built-in CT head phantom; outputs and report.json",
+    .options =
+        {
+            cli::required("-o, --output", "DIR", "output directory (created if needed)"),
+            cli::option("--size", "N", cli::num(kPipeline.phantom_size),
+                        "phantom input: N^3 voxels (0 = the phantom's default grid)"),
+            cli::option("--noise", "HU", cli::num(kPipeline.phantom_noise), "phantom input: Gaussian noise sigma"),
+            cli::option("--seed", "S", cli::num(kPipeline.seed), "phantom noise and clustering seed"),
+            cli::option("--K", "K", cli::num(kPipeline.K), "gradation of the sizing field, eq. 4.5"),
+            cli::option("--T_avg", "MM", cli::num(kPipeline.T_avg), "desired mean edge length, eq. 5.1"),
+            cli::option("--L_min", "MM", cli::num(kPipeline.L_min), "minimal edge length, eq. 5.1"),
+            cli::option("--tissue", "LIST", kPipeline.tissues, "tissue presets of the edge detection (soft, bone), §5.1"),
+            cli::option("--bone-iso", "HU", cli::num(kPipeline.bone_iso), "iso-value of the marching-cubes bone baseline"),
+            cli::option("--classes", "K", cli::num(kPipeline.fcm_classes), "classes of the voxel FCM baseline, §6.3"),
+            cli::flag("--no-volumes", "do not write the intermediate volumes (filtered, edges, sizing)"),
+        },
+    .run = run_run,
+    .details = {"IN: a volume file, a DICOM directory or phantom:head (the built-in CT head phantom)."},
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -16,12 +16,11 @@ namespace {
 
 int run_sizing(cli::Args& a) {
   const std::string in = a.positional("IN");
-  const std::string out = a.take_or("-o", "");
-  if (out.empty()) throw Error("sizing: -o OUT is required");
+  const std::string out = a.take_string("--output");
   SizingParams p;
-  p.K = a.take_double("--K", p.K);
-  p.T_avg = a.take_double("--T_avg", p.T_avg);
-  p.L_min = a.take_double("--L_min", p.L_min);
+  p.K = a.take_double("--K");
+  p.T_avg = a.take_double("--T_avg");
+  p.L_min = a.take_double("--L_min");
   const bool is_mask = a.take_flag("--mask");
   const std::string medial_out = a.take_or("--medial", "");
   const std::string raw_out = a.take_or("--raw", "");
@@ -53,8 +52,31 @@ int run_sizing(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg{{"sizing", "IN -o OUT [--K 0.8 --T_avg 50 --L_min 1.5] [--mask] [--tissue .. | --window ..] [--medial F --raw F --distance F]",
-                    "sizing field (control space) from image edges, eq. 4.5 and 5.1", run_sizing}};
+std::vector<cli::Option> sizing_options() {
+  const SizingParams d{};
+  std::vector<cli::Option> o = {
+      cli::required("-o, --output", "FILE", "float32 sizing field h on the input grid, mm"),
+      cli::option("--K", "K", cli::num(d.K), "gradation of the field, eq. 4.5 (0 = uniform)"),
+      cli::option("--T_avg", "MM", cli::num(d.T_avg), "desired mean edge length, eq. 5.1 (<= 0: keep the raw field)"),
+      cli::option("--L_min", "MM", cli::num(d.L_min), "minimal edge length, eq. 5.1"),
+      cli::flag("--mask", "IN is already an edge mask (non-zero = edge): skip the edge detection"),
+      cli::described("--medial", "FILE", "not written", "also write the uint8 medial-axis mask"),
+      cli::described("--raw", "FILE", "not written", "also write the field of eq. 4.5 before normalisation"),
+      cli::described("--distance", "FILE", "not written", "also write the distance to the nearest edge voxel, mm"),
+  };
+  for (cli::Option& e : cli::edge_options()) o.push_back(e);
+  return o;
+}
+
+cli::Registrar reg{{
+    .name = "sizing",
+    .stage = cli::Stage::image,
+    .rank = 5,
+    .usage = "IN",
+    .summary = "sizing field (control space) from image edges, eq. 4.5 and 5.1",
+    .options = sizing_options(),
+    .run = run_sizing,
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -35,25 +35,24 @@ RGB ramp(double t) {  // t in [0,1]: dark blue -> teal -> green -> yellow
 
 int run_slice(cli::Args& a) {
   const std::string in = a.positional("VOLUME");
-  const std::string out = a.take_or("-o", "");
-  if (out.empty()) throw Error("slice: -o OUT.png is required");
-  const std::string axis = a.take_or("--axis", "z");
+  const std::string out = a.take_string("--output");
+  const std::string axis = a.take_string("--axis");
   const long long index_arg = a.take_int("--index", -1);
   const std::string window = a.take_or("--window", "");
   const bool color = a.take_flag("--color");
-  const double depth = a.take_double("--depth", 0.5);
-  const double scale = a.take_double("--scale", 1.0);
-  if (!(scale > 0 && scale <= 16)) throw Error("slice: --scale must be in (0, 16]");
+  const double depth = a.take_double("--depth");
+  const double scale = a.take_double("--scale");
+  if (!(scale > 0 && scale <= 16)) throw Error("--scale must be in (0, 16]");
   std::vector<std::string> overlays, points;
   while (auto o = a.take("--overlay")) overlays.push_back(*o);
   while (auto p = a.take("--points")) points.push_back(*p);
   a.finish();
   const int ax = axis == "x" ? 0 : axis == "y" ? 1 : axis == "z" ? 2 : -1;
-  if (ax < 0) throw Error("slice: --axis must be x, y or z, got '" + axis + "'");
+  if (ax < 0) throw Error("--axis must be x, y or z, got '" + axis + "'");
   const Volume<float> v = cli::read_float_volume(in);
   const std::int64_t n_ax = v.dims[std::size_t(ax)];
   const std::int64_t K = index_arg < 0 ? n_ax / 2 : index_arg;
-  if (K >= n_ax) throw Error("slice: --index " + std::to_string(K) + " outside 0.." + std::to_string(n_ax - 1));
+  if (K >= n_ax) throw Error("--index " + std::to_string(K) + " outside 0.." + std::to_string(n_ax - 1));
   // In-plane axes: u across, v down.
   const int au = ax == 0 ? 1 : 0, av = ax == 2 ? 1 : 2;
   const bool flip_v = ax != 2;  // superior up for coronal/sagittal
@@ -73,7 +72,7 @@ int run_slice(cli::Args& a) {
   double lo, hi;
   if (!window.empty()) {
     const auto c = window.find(':');
-    if (c == std::string::npos) throw Error("slice: --window expects lo:hi, got '" + window + "'");
+    if (c == std::string::npos) throw Error("--window expects lo:hi, got '" + window + "'");
     lo = cli::parse_numbers(window.substr(0, c), "--window")[0];
     hi = cli::parse_numbers(window.substr(c + 1), "--window")[0];
   } else {
@@ -108,7 +107,7 @@ int run_slice(cli::Args& a) {
   for (std::size_t o = 0; o < overlays.size(); ++o) {
     const AnyVolume m = read_volume(overlays[o]);
     if (!grid_of(m).same_geometry(v.grid()) && grid_of(m).dims != v.dims)
-      throw Error("slice: overlay " + overlays[o] + " is not on the grid of " + in);
+      fail(overlays[o], "not on the grid of " + in);
     const Volume<float> mf = convert_volume<float>(m);
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < W; ++x)
@@ -133,8 +132,28 @@ int run_slice(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg{{"slice", "VOLUME --axis x|y|z --index K -o OUT.png [--window lo:hi] [--color] [--overlay MASK ...] [--points P.xyz ...] [--depth VOXELS] [--scale S]",
-                    "PNG of one slice with optional edge/corner overlays", run_slice}};
+cli::Registrar reg{{
+    .name = "slice",
+    .stage = cli::Stage::image,
+    .rank = 6,
+    .usage = "VOLUME",
+    .summary = "PNG of one slice with optional edge/corner overlays",
+    .options =
+        {
+            cli::required("-o, --output", "FILE.png", "the slice image (RGB PNG, square pixels)"),
+            cli::option("--axis", "x|y|z", "z", "slice normal: z axial (anterior up), x/y sagittal/coronal (superior up)"),
+            cli::described("--index", "K", "the middle slice", "slice index along --axis, 0-based"),
+            cli::described("--window", "LO:HI", "the slice's min..max", "intensities mapped to black..white"),
+            cli::flag("--color", "a blue-green-yellow ramp instead of grey"),
+            cli::described("--overlay", "MASK", "none", "paint MASK's non-zero voxels (red, then cyan, magenta, ...)")
+                .repeated(),
+            cli::described("--points", "FILE.xyz", "none", "draw the points near the slice as crosses (green, orange, ...)")
+                .repeated(),
+            cli::option("--depth", "VOXELS", "0.5", "points within +-VOXELS of the slice are drawn"),
+            cli::option("--scale", "S", "1", "pixel = the smaller in-plane spacing / S (0 < S <= 16)"),
+        },
+    .run = run_slice,
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -1,5 +1,5 @@
 // Baseline surface commands (the thesis's MC + smoothing + decimation pipeline, §6.1):
-//   vseg surface mc IN --iso V [--smooth taubin|hc] [--iters N] [--decimate FACES] -o OUT
+//   vseg surface mc IN --iso V -o OUT [--smooth taubin|hc|none] [--iterations N] [--faces N]
 //   vseg decimate IN --faces N -o OUT
 #include <cstdio>
 
@@ -17,21 +17,23 @@
 namespace vseg {
 namespace {
 
+const TaubinParams kTaubin{};
+const HcParams kHc{};
+
+// iters < 0: the method's default.
 void smooth(TriMesh& m, const std::string& how, long long iters, double lambda, double mu) {
-  if (how.empty() || how == "none") return;
+  if (how == "none") return;
   StageTimer t("smooth " + how);
   if (how == "taubin") {
     TaubinParams p;
-    p.steps = int(iters < 0 ? 10 : iters);
+    p.steps = int(iters < 0 ? kTaubin.steps : iters);
     p.lambda = lambda;
     p.mu = mu;
     taubin_smooth(m, p);
-  } else if (how == "hc") {
-    HcParams p;
-    p.iterations = int(iters < 0 ? 1 : iters);
-    hc_smooth(m, p);
   } else {
-    throw Error("surface: unknown --smooth '" + how + "' (taubin, hc or none)");
+    HcParams p;
+    p.iterations = int(iters < 0 ? kHc.iterations : iters);
+    hc_smooth(m, p);
   }
 }
 
@@ -52,19 +54,18 @@ void report(const TriMesh& m, const std::string& out) {
 
 int run_surface(cli::Args& a) {
   std::string verb = a.positional("mc");
-  if (verb != "mc") throw Error("surface: unknown method '" + verb + "' (mc)");
+  if (verb != "mc") throw Error("unknown method '" + verb + "' (mc)");
   std::string in = a.positional("IN");
-  auto iso = a.take("--iso");
-  std::string out = a.take_or("-o", a.take_or("--output", ""));
-  std::string how = a.take_or("--smooth", "");
-  long long iters = a.take_int("--iters", -1);
-  double lambda = a.take_double("--lambda", 0.5), mu = a.take_double("--mu", -0.53);
-  long long faces = a.take_int("--decimate", 0);
+  const double isov = a.take_double("--iso");
+  const std::string out = a.take_string("--output");
+  const std::string how = a.take_string("--smooth");
+  const long long iters = a.take_int("--iterations", -1);
+  const double lambda = a.take_double("--lambda"), mu = a.take_double("--mu");
+  const long long faces = a.take_int("--faces");
   a.finish();
-  if (!iso) throw Error("surface: --iso VALUE is required");
-  if (out.empty()) throw Error("surface: -o OUT is required");
+  if (how != "taubin" && how != "hc" && how != "none") throw Error("unknown --smooth '" + how + "' (taubin, hc or none)");
+  if (faces < 0) throw Error("--faces must be >= 0");
   if (!is_tri_mesh_path(out)) fail(out, "unsupported surface output format");
-  double isov = std::stod(*iso);
   Volume<float> vol;
   {
     StageTimer t("read");
@@ -84,11 +85,10 @@ int run_surface(cli::Args& a) {
 
 int run_decimate(cli::Args& a) {
   std::string in = a.positional("IN");
-  long long faces = a.take_int("--faces", 0);
-  std::string out = a.take_or("-o", a.take_or("--output", ""));
+  const long long faces = a.take_int("--faces");
+  const std::string out = a.take_string("--output");
   a.finish();
-  if (faces <= 0) throw Error("decimate: --faces N (N > 0) is required");
-  if (out.empty()) throw Error("decimate: -o OUT is required");
+  if (faces <= 0) throw Error("--faces must be > 0");
   if (!is_tri_mesh_path(out)) fail(out, "unsupported surface output format");
   TriMesh m = read_tri_mesh(in);
   decimate(m, faces);
@@ -97,13 +97,39 @@ int run_decimate(cli::Args& a) {
   return 0;
 }
 
-cli::Registrar reg_surface{{"surface",
-                            "mc IN --iso V -o OUT [--smooth taubin|hc|none] [--iters N] [--lambda L --mu M] "
-                            "[--decimate FACES]",
-                            "iso-surface by marching cubes, optional Taubin/HC smoothing and QEM decimation",
-                            run_surface}};
-cli::Registrar reg_decimate{{"decimate", "IN --faces N -o OUT",
-                             "quadric edge-collapse decimation of a triangle mesh to N faces", run_decimate}};
+cli::Registrar reg_surface{{
+    .name = "surface",
+    .stage = cli::Stage::baselines,
+    .rank = 1,
+    .usage = "mc IN",
+    .summary = "iso-surface by marching cubes, optional Taubin/HC smoothing and QEM decimation (§6.1)",
+    .options =
+        {
+            cli::required("--iso", "V", "iso-value, in the volume's intensity units"),
+            cli::required("-o, --output", "FILE", "the triangle mesh (.stl .ply .off .obj .vtu .vtk ...)"),
+            cli::option("--smooth", "taubin|hc|none", "none", "smoothing after marching cubes"),
+            cli::described("--iterations", "N",
+                           cli::num(kTaubin.steps) + " (taubin), " + cli::num(kHc.iterations) + " (hc)",
+                           "smoothing iterations (taubin: one lambda and one mu pass each)"),
+            cli::option("--lambda", "L", cli::num(kTaubin.lambda), "taubin: shrinking step factor"),
+            cli::option("--mu", "M", cli::num(kTaubin.mu), "taubin: inflating step factor (negative)"),
+            cli::option("--faces", "N", "0", "decimate to N faces by quadric edge collapse (0 = no decimation)"),
+        },
+    .run = run_surface,
+}};
+cli::Registrar reg_decimate{{
+    .name = "decimate",
+    .stage = cli::Stage::baselines,
+    .rank = 2,
+    .usage = "IN",
+    .summary = "quadric edge-collapse decimation of a triangle mesh to N faces (topology kept), §6.1",
+    .options =
+        {
+            cli::required("--faces", "N", "target face count"),
+            cli::required("-o, --output", "FILE", "the decimated mesh"),
+        },
+    .run = run_decimate,
+}};
 
 }  // namespace
 }  // namespace vseg

@@ -1,4 +1,4 @@
-// Options shared by the image-stage subcommands (edges, sizing, corners, filter, slice).
+// Options and helpers shared by the image-stage subcommands (edges, sizing, corners, filter, slice).
 #pragma once
 #include <string>
 #include <vector>
@@ -16,9 +16,29 @@ namespace vseg::cli {
 // Reads any volume as float (with its geometry).
 inline Volume<float> read_float_volume(const std::string& path) { return convert_volume<float>(read_volume(path)); }
 
-// "--tissue bone,soft" and/or repeated "--window lo:hi:gamma" (gamma optional), with
-// "--sigma MM --low T --high T" overriding the Canny parameters of every window.
-// Without any: --tissue bone,soft for CT-like data. Returns the window list.
+// The edge-detection options of edges, sizing (and their table rows): "--tissue bone,soft"
+// and/or repeated "--window lo:hi:gamma" (gamma optional), with "--sigma MM --low T --high T"
+// overriding the Canny parameters of every window. Without any: --tissue bone,soft.
+inline std::vector<Option> edge_options() {
+  const CannyParams soft = tissue_preset("soft").canny, bone = tissue_preset("bone").canny, plain{};
+  auto per_window = [&](double s, double b, double w) {
+    return "per window: soft " + num(s) + ", bone " + num(b) + ", --window " + num(w);
+  };
+  return {
+      described("--tissue", "LIST", "bone,soft unless --window is given",
+                "tissue presets (soft, bone), comma-separated; each is an intensity window + Canny, §5.1"),
+      described("--window", "LO:HI[:GAMMA]", "none",
+                "intensity window mapped to [0,1] by a power law with exponent GAMMA (default 1), §5.1")
+          .repeated(),
+      described("--sigma", "MM", per_window(soft.sigma_mm, bone.sigma_mm, plain.sigma_mm),
+                "Gaussian smoothing before the gradient (Canny), mm"),
+      described("--low", "T", per_window(soft.low, bone.low, plain.low),
+                "hysteresis low threshold on |grad| of the windowed image, per mm"),
+      described("--high", "T", per_window(soft.high, bone.high, plain.high),
+                "hysteresis high threshold on |grad| of the windowed image, per mm"),
+  };
+}
+
 inline std::vector<TissueWindow> take_edge_options(Args& a) {
   std::vector<TissueWindow> w;
   if (auto t = a.take("--tissue")) w = tissue_presets(*t);
@@ -33,18 +53,23 @@ inline std::vector<TissueWindow> take_edge_options(Args& a) {
         cur += c;
       }
     }
-    if (v.size() != 2 && v.size() != 3) throw Error(a.command() + ": --window expects lo:hi[:gamma], got '" + *s + "'");
+    if (v.size() != 2 && v.size() != 3) throw Error("--window expects lo:hi[:gamma], got '" + *s + "'");
     TissueWindow tw;
     tw.name = "window " + *s;
     tw.window = {v[0], v[1], v.size() == 3 ? v[2] : 1.0};
     w.push_back(tw);
   }
   if (w.empty()) w = tissue_presets("bone,soft");
-  const double sigma = a.take_double("--sigma", -1), low = a.take_double("--low", -1), high = a.take_double("--high", -1);
+  const auto sigma = a.take("--sigma"), low = a.take("--low"), high = a.take("--high");
+  auto number = [](const std::string& name, const std::string& v) {
+    std::vector<double> d = parse_numbers(v, name);
+    if (d.size() != 1 || !(d[0] >= 0)) throw Error(name + " expects a number >= 0, got '" + v + "'");
+    return d[0];
+  };
   for (TissueWindow& t : w) {
-    if (sigma >= 0) t.canny.sigma_mm = sigma;
-    if (low >= 0) t.canny.low = low;
-    if (high >= 0) t.canny.high = high;
+    if (sigma) t.canny.sigma_mm = number("--sigma", *sigma);
+    if (low) t.canny.low = number("--low", *low);
+    if (high) t.canny.high = number("--high", *high);
   }
   return w;
 }

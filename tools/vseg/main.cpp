@@ -1,4 +1,8 @@
 // vseg: the command-line front end. Subcommands live in tools/vseg/cmd_*.cpp.
+//
+// Errors: main prints every error once as "vseg CMD: message" (the messages themselves do
+// not name the command) and exits with 2; a programming error in an option table or getter
+// (cli::TableError) exits with 3.
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -18,9 +22,16 @@ static void print_help() {
   std::printf(
       "vseg %s: Delaunay-based vector segmentation of CT/MRI volumes\n\n"
       "usage: vseg COMMAND [ARGS] [--quiet]\n"
-      "       vseg COMMAND --help\n\ncommands:\n",
+      "       vseg COMMAND --help\n",
       VSEG_VERSION);
-  for (const auto& c : cli::commands()) std::printf("  %-12s %s\n", c.name.c_str(), c.summary.c_str());
+  bool first = true;
+  cli::Stage stage{};
+  for (const cli::Command* c : cli::in_help_order()) {
+    if (first || c->stage != stage) std::printf("\n%s:\n", cli::stage_title(c->stage));
+    first = false;
+    stage = c->stage;
+    std::printf("  %-10s %s\n", c->name.c_str(), c->summary.c_str());
+  }
   std::printf("\nErrors print one line naming the file and the problem and exit with code 2.\n");
 }
 
@@ -43,15 +54,18 @@ int main(int argc, char** argv) {
   std::vector<std::string> rest(argv + 2, argv + argc);
   for (const auto& a : rest)
     if (a == "--help" || a == "-h") {
-      std::printf("usage: vseg %s %s\n  %s\n", cmd->name.c_str(), cmd->usage.c_str(), cmd->summary.c_str());
+      std::fputs(cli::help_text(*cmd).c_str(), stdout);
       return 0;
     }
   try {
-    cli::Args args(cmd->name, rest);
-    set_quiet(args.take_flag("--quiet") || args.take_flag("-q"));
+    cli::Args args(*cmd, rest);
+    set_quiet(args.take_flag("--quiet"));
     return cmd->run(args);
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "vseg %s: out of memory\n", cmd->name.c_str());
+  } catch (const cli::TableError& e) {
+    std::fprintf(stderr, "vseg %s: internal error: %s\n", cmd->name.c_str(), e.what());
+    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vseg %s: %s\n", cmd->name.c_str(), e.what());
   }
