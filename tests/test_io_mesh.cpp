@@ -25,6 +25,7 @@
 #include "core/file_util.hpp"
 #include "core/mesh.hpp"
 #include "io/mesh_io.hpp"
+#include "skip.hpp"
 
 using namespace vseg;
 namespace fs = std::filesystem;
@@ -390,15 +391,12 @@ TEST_CASE("xyz: round trip is bit-exact; comments and blank lines skipped") {
 // external readers
 // ---------------------------------------------------------------------------------------
 
-TEST_CASE("tetgen: .node/.ele written by vseg are read by tetgen -r with all tets and regions") {
+TEST_CASE("tetgen: .node/.ele written by vseg are read by tetgen -r with all tets and regions" *
+          doctest::skip(vseg::testing::skip_unless(fs::exists("/usr/bin/tetgen"), "/usr/bin/tetgen (Debian tetgen)"))) {
   TetMesh m = grid_tets(3, 5);
   write_tet_mesh(tmp("tg.ele"), m);
   CHECK(fs::exists(tmp("tg.node")));
   CHECK(fs::exists(tmp("tg.ele")));
-  if (!fs::exists("/usr/bin/tetgen")) {
-    MESSAGE("tetgen not installed: skipping the TetGen check");
-    return;
-  }
   std::string out;
   // -r: reconstruct from .node/.ele; -A: keep region attributes; -F -N: no face / node output
   int rc = run("cd " + test_dir().string() + " && /usr/bin/tetgen -rAFN tg", out);
@@ -547,11 +545,8 @@ void check_vtk_dump(const std::string& path, const Mesh& m, const std::vector<st
 
 }  // namespace
 
-TEST_CASE("vtk: VTK's own readers load our .vtu (raw, zlib, ascii) and .vtk (binary, ascii) exactly") {
-  if (!have_python_vtk()) {
-    MESSAGE("python3 with vtk not available: skipping the VTK reader check");
-    return;
-  }
+TEST_CASE("vtk: VTK's own readers load our .vtu (raw, zlib, ascii) and .vtk (binary, ascii) exactly" *
+          doctest::skip(vseg::testing::skip_unless(have_python_vtk(), "/usr/bin/python3 with vtk (Debian python3-vtk9)"))) {
   // 8^3 grid: 729 points (17 KB of Float64) and 3072 tets; the zlib case gets a 12^3 grid
   // so that its arrays span several 64 KiB blocks.
   TetMesh small = grid_tets(8, 21), big = grid_tets(12, 22);
@@ -589,14 +584,15 @@ TEST_CASE("vtk: VTK's own readers load our .vtu (raw, zlib, ascii) and .vtk (bin
   for (const Case& c : tri_cases) check_vtk_dump(tmp(c.name), ico, ico.tri, 3, 5, {"face_label"});
 }
 
-TEST_CASE("gmsh: Gmsh reads our .msh 4.1 / 2.2 and .mesh and writes back the same mesh and physical groups") {
-  // /usr/bin/gmsh, or the binary named by VSEG_GMSH
+// /usr/bin/gmsh, or the binary named by VSEG_GMSH
+static std::string gmsh_path() {
   const char* env = std::getenv("VSEG_GMSH");
-  std::string gmsh = env && *env ? env : "/usr/bin/gmsh";
-  if (!fs::exists(gmsh)) {
-    MESSAGE("gmsh not installed: skipping the Gmsh reader check");
-    return;
-  }
+  return env && *env ? env : "/usr/bin/gmsh";
+}
+
+TEST_CASE("gmsh: Gmsh reads our .msh 4.1 / 2.2 and .mesh and writes back the same mesh and physical groups" *
+          doctest::skip(vseg::testing::skip_unless(fs::exists(gmsh_path()), "gmsh (Debian gmsh, or VSEG_GMSH)"))) {
+  const std::string gmsh = gmsh_path();
   TetMesh m = grid_tets(3, 8);
   std::map<std::int32_t, std::size_t> hist;
   for (auto r : m.region) ++hist[r];
@@ -627,12 +623,10 @@ TEST_CASE("gmsh: Gmsh reads our .msh 4.1 / 2.2 and .mesh and writes back the sam
   CHECK(r.num_points() == m.num_points());  // Gmsh prints 16 digits: not bit-exact
 }
 
-TEST_CASE("off/stl: the Stanford bunny (data/bunny00.off) reads closed and survives a binary STL round trip") {
-  std::string path = std::string(VSEG_SOURCE_DIR) + "/data/bunny00.off";
-  if (!fs::exists(path)) {
-    MESSAGE("data/bunny00.off missing (run tools/get_sample_data): skipping");
-    return;
-  }
+TEST_CASE("off/stl: the Stanford bunny (data/bunny00.off) reads closed and survives a binary STL round trip" *
+          doctest::skip(vseg::testing::skip_unless(!vseg::testing::sample_data("bunny00.off").empty(),
+                                                   "data/bunny00.off (tools/get_sample_data)"))) {
+  const std::string path = vseg::testing::sample_data("bunny00.off");
   TriMesh b = read_tri_mesh(path);
   CHECK(b.num_points() == 37706);
   CHECK(b.num_faces() == 75408);

@@ -28,6 +28,7 @@
 #include "io/nrrd.hpp"
 #include "io/raw_json.hpp"
 #include "io/volume_io.hpp"
+#include "skip.hpp"
 
 using namespace vseg;
 namespace fs = std::filesystem;
@@ -884,12 +885,10 @@ TEST_CASE("cli: info prints geometry, range and histogram; convert keeps the geo
 
 // ==== real data (when tools/get_sample_data has fetched it) =========================================
 
-TEST_CASE("real data: the ITK T1 MRI NIfTI reads with its known geometry and round-trips through every writer") {
-  const std::string path = std::string(VSEG_SOURCE_DIR) + "/data/KmeansTest_T1UCharRaw.nii.gz";
-  if (!fs::exists(path)) {
-    MESSAGE("skipped: " << path << " not present (run tools/get_sample_data)");
-    return;
-  }
+TEST_CASE("real data: the ITK T1 MRI NIfTI reads with its known geometry and round-trips through every writer" *
+          doctest::skip(vseg::testing::skip_unless(!vseg::testing::sample_data("KmeansTest_T1UCharRaw.nii.gz").empty(),
+                                                   "data/KmeansTest_T1UCharRaw.nii.gz (tools/get_sample_data)"))) {
+  const std::string path = vseg::testing::sample_data("KmeansTest_T1UCharRaw.nii.gz");
   NiftiInfo info;
   AnyVolume v = read_nifti(path, &info);
   // Header facts of this file: datatype int16, sform_code 1 with RAS columns (-2,0,0),
