@@ -36,8 +36,8 @@
 
 #include "core/error.hpp"
 #include "core/file_util.hpp"
-#include "delaunay/kdtree.hpp"
 #include "delaunay/spatial_sort.hpp"
+#include "spatial/kdtree.hpp"
 
 #ifdef VSEG_HAVE_NANOFLANN
 #include <nanoflann.hpp>

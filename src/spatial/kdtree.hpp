@@ -1,4 +1,6 @@
 // KdTree: exact nearest, k-nearest and radius queries over a fixed 3-D point set.
+// Module spatial (depends only on core): the point index for the pipeline's candidate filter
+// (vseg/candidates), the mesher and the delaunay module.
 //
 // Layout (all flat arrays, 32-bit ids; the tree never stores a pointer):
 //   nodes_[#nodes]   pre-order; the left child of internal node u is u + 1, the right child

@@ -22,7 +22,7 @@
 //   -> default 16.  Prefetching the right child on entering a node: +10-20 %.  Float node
 //   bounds (16-byte nodes instead of 24): +10-15 %.  Leaf points packed x,y,z vs three SoA
 //   arrays: equal within noise -> packed (one stream per leaf).
-#include "delaunay/kdtree.hpp"
+#include "spatial/kdtree.hpp"
 
 #include <omp.h>
 

@@ -1,4 +1,4 @@
-// Tests of src/delaunay/kdtree: every query against the brute-force twins on point sets
+// Tests of src/spatial/kdtree: every query against the brute-force twins on point sets
 // with and without exact ties, the (d2, id) tie rule, batch == single queries, and thread
 // count independence.
 #include <doctest/doctest.h>
@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "core/error.hpp"
-#include "delaunay/kdtree.hpp"
+#include "spatial/kdtree.hpp"
 
 using namespace vseg;
 
