@@ -1,0 +1,319 @@
+#include "vseg/stages.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <unordered_map>
+
+#include "core/error.hpp"
+#include "core/report.hpp"
+#include "delaunay/triangulation.hpp"
+#include "io/mesh_io.hpp"
+#include "io/volume_io.hpp"
+#include "surface/decimate.hpp"
+#include "surface/marching_cubes.hpp"
+#include "surface/mesh_topology.hpp"
+#include "surface/smoothing.hpp"
+#include "volume/diffusion.hpp"
+#include "volume/label_metrics.hpp"
+#include "volume/phantom_head.hpp"
+#include "volume/tissue_edges.hpp"
+
+namespace vseg {
+
+Json PipelineParams::to_json() const {
+  Json j = Json::object();
+  j.set("K", K);
+  j.set("T_avg_mm", T_avg);
+  j.set("L_min_mm", L_min);
+  j.set("diffusion_iterations", diffusion_iterations);
+  j.set("diffusion_kappa", diffusion_kappa);
+  j.set("tissues", tissues);
+  j.set("susan_radius_mm", susan_radius_mm);
+  j.set("susan_t", susan_t);
+  j.set("bone_iso_hu", bone_iso);
+  j.set("bone_faces", (unsigned long long)bone_faces);
+  j.set("fcm_classes", fcm_classes);
+  j.set("seed", (unsigned long long)seed);
+  return j;
+}
+
+Outputs::Outputs(const std::string& dir, bool intermediates) : dir_(dir), intermediates_(intermediates) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir_, ec);
+  if (ec) fail(dir_, "cannot create output directory (" + ec.message() + ")");
+}
+
+std::string Outputs::path(const std::string& name) const { return (std::filesystem::path(dir_) / name).string(); }
+
+Json stage_seconds() {
+  Json t = Json::object();
+  for (const StageTime& s : stage_log()) t.set(s.name, s.seconds);
+  return t;
+}
+
+// ---- input ------------------------------------------------------------------------------
+
+InputStage load_input(const std::string& input, const PipelineParams& p) {
+  StageTimer t("input");
+  InputStage in;
+  if (input == "phantom:head") {
+    HeadPhantomParams hp;
+    if (p.phantom_size > 0) hp.dims = {p.phantom_size, p.phantom_size, p.phantom_size};
+    hp.noise_sigma_hu = p.phantom_noise;
+    hp.seed = p.seed;
+    HeadPhantom h = make_head_phantom(hp);
+    in.image = std::move(h.hu);
+    in.truth = convert_volume<std::int32_t>(h.labels);
+    in.description = "built-in CT head phantom";
+    return in;
+  }
+  if (input.rfind("phantom:", 0) == 0)
+    throw Error(input + ": unknown phantom (the pipeline runs on phantom:head or a volume file)");
+  in.image = convert_volume<float>(read_volume(input));
+  in.description = input;
+  return in;
+}
+
+Json InputStage::report() const {
+  const Grid& g = image.grid();
+  Json j = Json::object();
+  j.set("description", description);
+  j.set("dims", Json::array({g.dims[0], g.dims[1], g.dims[2]}));
+  j.set("spacing_mm", Json::array({g.spacing.x, g.spacing.y, g.spacing.z}));
+  return j;
+}
+
+void InputStage::write(const Outputs& out) const {
+  if (!out.intermediates()) return;
+  StageTimer t("write input");
+  write_volume(out.path("input.nii.gz"), image);
+  if (!truth.data.empty()) write_volume(out.path("truth_labels.nii.gz"), convert_volume<std::uint8_t>(truth));
+}
+
+// ---- image stages -----------------------------------------------------------------------
+
+FilterStage filter_stage(const Volume<float>& image, const PipelineParams& p) {
+  StageTimer t("anisotropic diffusion");
+  DiffusionParams dp;
+  dp.iterations = p.diffusion_iterations;
+  dp.kappa = p.diffusion_kappa;
+  return {anisotropic_diffusion(image, dp)};
+}
+
+void FilterStage::write(const Outputs& out) const {
+  if (!out.intermediates()) return;
+  StageTimer t("write filtered");
+  write_volume(out.path("filtered.nii.gz"), filtered);
+}
+
+FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& p) {
+  FeatureStage f;
+  {
+    StageTimer t("tissue edges");
+    f.edges = tissue_edges(filtered, tissue_presets(p.tissues));
+  }
+  {
+    StageTimer t("susan corners");
+    SusanParams sp;
+    sp.radius_mm = p.susan_radius_mm;
+    sp.t = p.susan_t;
+    f.corners = susan_3d(filtered, sp);
+  }
+  return f;
+}
+
+Json FeatureStage::report() const {
+  Json j = Json::object();
+  j.set("edge_voxels", (unsigned long long)edges.voxel.size());
+  j.set("corners", (unsigned long long)corners.corners.size());
+  return j;
+}
+
+void FeatureStage::write(const Outputs& out) const {
+  if (!out.intermediates()) return;
+  StageTimer t("write edges and corners");
+  write_volume(out.path("edges.nii.gz"), edges.edges);
+  write_points_xyz(out.path("edges.xyz"), edges.position);
+  write_points_xyz(out.path("corners.xyz"), corners.corners);
+}
+
+SizingStage sizing_stage(const Volume<std::uint8_t>& edges, const PipelineParams& p) {
+  StageTimer t("sizing field");
+  SizingParams sp;
+  sp.K = p.K;
+  sp.T_avg = p.T_avg;
+  sp.L_min = p.L_min;
+  return {control_space(edges, sp)};
+}
+
+Json SizingStage::report() const {
+  double lo = 1e300, hi = 0, sum = 0;
+  for (float v : cs.h.data) lo = std::min(lo, double(v)), hi = std::max(hi, double(v)), sum += v;
+  Json j = Json::object();
+  j.set("sizing_min_mm", lo);
+  j.set("sizing_max_mm", hi);
+  j.set("sizing_mean_mm", sum / double(cs.h.data.size()));
+  return j;
+}
+
+void SizingStage::write(const Outputs& out) const {
+  if (!out.intermediates()) return;
+  StageTimer t("write sizing");
+  write_volume(out.path("sizing.nii.gz"), cs.h);
+}
+
+// ---- initial mesh -----------------------------------------------------------------------
+
+namespace {
+
+// Candidate points of the initial triangulation: SUSAN corners, then sub-voxel edge points
+// kept only when no kept point lies within h(P) of them (a greedy filter over a hash grid
+// of cell L_min), and the eight corners of the volume's bounding box.
+Points candidate_points(const Volume<float>& h, const Points& corners, const Points& edge_points, double L_min,
+                        std::size_t* from_edges) {
+  Points out;
+  const double cell = std::max(L_min, 1e-3);
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
+  auto key = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return (std::uint64_t(i + (1 << 20)) << 42) | (std::uint64_t(j + (1 << 20)) << 21) | std::uint64_t(k + (1 << 20));
+  };
+  auto cell_of = [&](Vec3 p, std::int64_t c[3]) {
+    for (int a = 0; a < 3; ++a) c[a] = std::int64_t(std::floor(p[a] / cell));
+  };
+  auto sizing_at = [&](Vec3 p) {
+    Vec3 q = h.world_to_index(p);
+    std::int64_t i = std::clamp<std::int64_t>(std::llround(q.x), 0, h.nx() - 1);
+    std::int64_t j = std::clamp<std::int64_t>(std::llround(q.y), 0, h.ny() - 1);
+    std::int64_t k = std::clamp<std::int64_t>(std::llround(q.z), 0, h.nz() - 1);
+    return double(h(i, j, k));
+  };
+  auto try_add = [&](Vec3 p, double r) {
+    std::int64_t c[3];
+    cell_of(p, c);
+    std::int64_t reach = std::int64_t(std::ceil(r / cell));
+    for (std::int64_t dk = -reach; dk <= reach; ++dk)
+      for (std::int64_t dj = -reach; dj <= reach; ++dj)
+        for (std::int64_t di = -reach; di <= reach; ++di) {
+          auto it = grid.find(key(c[0] + di, c[1] + dj, c[2] + dk));
+          if (it == grid.end()) continue;
+          for (std::uint32_t q : it->second)
+            if (norm2(out[q] - p) < r * r) return false;
+        }
+    grid[key(c[0], c[1], c[2])].push_back(std::uint32_t(out.size()));
+    out.push_back(p);
+    return true;
+  };
+  for (std::size_t i = 0; i < corners.size(); ++i) try_add(corners[i], L_min);
+  std::size_t before = out.size();
+  for (std::size_t i = 0; i < edge_points.size(); ++i) try_add(edge_points[i], std::max(L_min, sizing_at(edge_points[i])));
+  *from_edges = out.size() - before;
+  for (int c = 0; c < 8; ++c)
+    out.push_back(h.index_to_world({double((c & 1) * (h.nx() - 1)), double(((c >> 1) & 1) * (h.ny() - 1)),
+                                    double(((c >> 2) & 1) * (h.nz() - 1))}));
+  return out;
+}
+
+}  // namespace
+
+InitialMeshStage initial_mesh_stage(const SizingStage& sizing, const FeatureStage& features, const PipelineParams& p) {
+  InitialMeshStage m;
+  Points cand;
+  {
+    StageTimer t("candidate points");
+    cand = candidate_points(sizing.cs.h, features.corners.corners, features.edges.position, p.L_min, &m.from_edges);
+    m.from_box = 8;
+    m.from_corners = cand.size() - m.from_edges - m.from_box;
+  }
+  StageTimer t("initial delaunay");
+  Triangulation tri;
+  tri.set_threads(0, true);  // every OpenMP thread; canonical: the same mesh for any count
+  tri.insert_points(cand);
+  m.mesh = tri.to_tet_mesh();
+  const TetMeshQuality q = tet_mesh_quality(m.mesh);
+  m.min_dihedral = summarize(q.min_dihedral);
+  m.radius_ratio = summarize(q.radius_ratio);
+  return m;
+}
+
+Json InitialMeshStage::report() const {
+  Json j = Json::object();
+  j.set("candidate_points", (unsigned long long)(from_corners + from_edges + from_box));
+  j.set("from_corners", (unsigned long long)from_corners);
+  j.set("from_edges", (unsigned long long)from_edges);
+  j.set("from_box", (unsigned long long)from_box);
+  j.set("vertices", (unsigned long long)mesh.num_points());
+  j.set("tets", (unsigned long long)mesh.num_tets());
+  j.set("min_dihedral_deg", min_dihedral.min);
+  j.set("median_min_dihedral_deg", min_dihedral.p50);
+  j.set("mean_radius_ratio", radius_ratio.mean);
+  return j;
+}
+
+void InitialMeshStage::write(const Outputs& out) const {
+  StageTimer t("write initial mesh");
+  write_tet_mesh(out.path("initial_mesh.vtu"), mesh);
+}
+
+// ---- baselines --------------------------------------------------------------------------
+
+BoneSurfaceStage bone_surface_stage(const Volume<float>& image, const PipelineParams& p) {
+  StageTimer t("baseline mc+taubin+qem");
+  BoneSurfaceStage b;
+  b.iso_hu = p.bone_iso;
+  b.surface = marching_cubes_closed(image, float(p.bone_iso));
+  taubin_smooth(b.surface);
+  DecimateParams dp;
+  dp.target_faces = p.bone_faces;
+  decimate_qem(b.surface, dp);
+  return b;
+}
+
+Json BoneSurfaceStage::report() const {
+  const TopologyReport topo = analyze_topology(surface);
+  Json j = Json::object();
+  j.set("iso_hu", iso_hu);
+  j.set("faces", (unsigned long long)surface.num_faces());
+  j.set("closed_manifold", topo.closed_manifold());
+  j.set("components", (unsigned long long)topo.components);
+  return j;
+}
+
+void BoneSurfaceStage::write(const Outputs& out) const { write_tri_mesh(out.path("bone_mc.stl"), surface); }
+
+VoxelFcmStage voxel_fcm_stage(const Volume<float>& filtered, const Volume<std::int32_t>& truth, const PipelineParams& p) {
+  StageTimer t("baseline voxel fcm");
+  VoxelFcmStage f;
+  cluster::FcmOptions fo;
+  fo.seed = p.seed;
+  f.fcm = voxel_fcm(filtered, p.fcm_classes, fo);
+  if (truth.data.empty()) return f;
+  const Volume<std::int32_t> matched = match_labels(f.fcm.labels, truth);
+  for (const LabelScore& s : label_scores(matched, truth)) {
+    Json row = Json::object();
+    row.set("label", s.label);
+    if (s.label >= 0 && s.label < kHeadLabelCount) row.set("name", head_label_name(HeadLabel(s.label)));
+    row.set("precision", s.precision);
+    row.set("recall", s.recall);
+    row.set("f_measure", s.f_measure);
+    f.scores.push_back(row);
+  }
+  return f;
+}
+
+Json VoxelFcmStage::report() const {
+  Json j = Json::object();
+  j.set("classes", int(fcm.centers.size()));
+  j.set("iterations", fcm.iterations);
+  Json centres = Json::array();
+  for (double c : fcm.centers) centres.push_back(c);
+  j.set("centres", centres);
+  if (!scores.items().empty()) j.set("scores_vs_truth", scores);
+  return j;
+}
+
+void VoxelFcmStage::write(const Outputs& out) const {
+  write_volume(out.path("fcm_labels.nii.gz"), convert_volume<std::uint8_t>(fcm.labels));
+}
+
+}  // namespace vseg

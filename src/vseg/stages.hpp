@@ -1,0 +1,134 @@
+// The stages of the vseg pipeline (thesis ch. 5), each a function from its inputs to a
+// result struct. A result keeps what later stages need, says what it reports (report(): a
+// JSON object, its key in report.json is the struct's `key`) and writes its own output files
+// (write()). run_pipeline (vseg/pipeline.hpp) calls them in order; tools and experiments
+// may call any prefix of the sequence.
+//
+//   load_input            file, DICOM directory or phantom -> float volume (+ truth labels)
+//   filter_stage          anisotropic diffusion (ch. 5, step 1)
+//   feature_stage         tissue-selective 3-D Canny edges + 3-D SUSAN corners (§5.1)
+//   sizing_stage          control space: edge distance, medial axis, lfs, h (eq. 4.5, 5.1)
+//   initial_mesh_stage    candidate points and their Delaunay triangulation (§5.2, Fig. 5.2a)
+//   [planned] adaptation loop (§5.2, issue 13) and tet classification (§5.3, issue 14)
+//   bone_surface_stage    baseline: marching cubes + Taubin + QEM (§6.1)
+//   voxel_fcm_stage       baseline: voxel FCM, scored against the truth when there is one
+//
+// Every stage times itself (StageTimer: stderr and the stage log of report.json).
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "core/mesh.hpp"
+#include "delaunay/quality.hpp"
+#include "io/json.hpp"
+#include "volume/canny3d.hpp"
+#include "volume/sizing.hpp"
+#include "volume/susan3d.hpp"
+#include "volume/volume.hpp"
+#include "vseg/voxel_fcm.hpp"
+
+namespace vseg {
+
+struct PipelineParams {
+  // input
+  int phantom_size = 0;           // 0: the phantom's default grid
+  double phantom_noise = 20;      // HU
+  std::uint64_t seed = 1;
+  // preprocessing
+  int diffusion_iterations = 5;
+  double diffusion_kappa = 30;    // HU per mm
+  // edges and corners
+  std::string tissues = "bone,soft";
+  double susan_radius_mm = 4;
+  double susan_t = 150;           // HU
+  // control space (eq. 4.5, 5.1)
+  double K = 0.8;
+  double T_avg = 50;              // mm
+  double L_min = 1.5;             // mm
+  // baselines
+  double bone_iso = 300;          // HU
+  std::size_t bone_faces = 50000;
+  int fcm_classes = 4;
+  bool write_volumes = true;      // intermediate volumes (filtered, edges, sizing)
+
+  Json to_json() const;
+};
+
+// Where a run writes: OUTDIR (created) and whether intermediate volumes are wanted.
+class Outputs {
+ public:
+  Outputs(const std::string& dir, bool intermediates);
+  std::string path(const std::string& name) const;
+  bool intermediates() const { return intermediates_; }
+
+ private:
+  std::string dir_;
+  bool intermediates_;
+};
+
+struct InputStage {
+  static constexpr const char* key = "volume";
+  Volume<float> image;
+  Volume<std::int32_t> truth;  // empty unless the input is a phantom
+  std::string description;
+  Json report() const;
+  void write(const Outputs& out) const;  // input.nii.gz, truth_labels.nii.gz (intermediates)
+};
+// "phantom:head" (p.phantom_size, p.phantom_noise, p.seed) or a volume file / DICOM directory.
+InputStage load_input(const std::string& input, const PipelineParams& p);
+
+struct FilterStage {
+  Volume<float> filtered;
+  void write(const Outputs& out) const;  // filtered.nii.gz (intermediates)
+};
+FilterStage filter_stage(const Volume<float>& image, const PipelineParams& p);
+
+struct FeatureStage {
+  CannyResult edges;
+  SusanResult corners;
+  Json report() const;                   // merged into "image_stages"
+  void write(const Outputs& out) const;  // edges.nii.gz, edges.xyz, corners.xyz (intermediates)
+};
+FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& p);
+
+struct SizingStage {
+  ControlSpace cs;
+  Json report() const;                   // merged into "image_stages"
+  void write(const Outputs& out) const;  // sizing.nii.gz (intermediates)
+};
+SizingStage sizing_stage(const Volume<std::uint8_t>& edges, const PipelineParams& p);
+
+struct InitialMeshStage {
+  static constexpr const char* key = "initial_mesh";
+  std::size_t from_corners = 0, from_edges = 0, from_box = 0;
+  TetMesh mesh;
+  QualitySummary min_dihedral, radius_ratio;  // over the tets: degrees, ratio
+  Json report() const;
+  void write(const Outputs& out) const;  // initial_mesh.vtu
+};
+InitialMeshStage initial_mesh_stage(const SizingStage& sizing, const FeatureStage& features, const PipelineParams& p);
+
+struct BoneSurfaceStage {
+  static constexpr const char* key = "baseline_bone_surface";
+  double iso_hu = 0;
+  TriMesh surface;
+  Json report() const;
+  void write(const Outputs& out) const;  // bone_mc.stl
+};
+BoneSurfaceStage bone_surface_stage(const Volume<float>& image, const PipelineParams& p);
+
+struct VoxelFcmStage {
+  static constexpr const char* key = "baseline_voxel_fcm";
+  VoxelFcmResult fcm;
+  Json scores = Json::array();  // per truth label, when there is a truth
+  Json report() const;
+  void write(const Outputs& out) const;  // fcm_labels.nii.gz
+};
+// Each FCM class is named by the truth label it overlaps most; the F-measure is then per
+// truth label (labels FCM never reaches score 0).
+VoxelFcmStage voxel_fcm_stage(const Volume<float>& filtered, const Volume<std::int32_t>& truth, const PipelineParams& p);
+
+// {"name": seconds} of every stage finished since clear_stage_log().
+Json stage_seconds();
+
+}  // namespace vseg
