@@ -3,11 +3,14 @@
 
 #include "cli_runner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 #include <unistd.h>
 
 #include "cluster/grid_segmentation.hpp"
@@ -72,19 +75,92 @@ TEST_CASE("vseg gmm: two blobs, weights column, BIC when k is omitted") {
       f << (a ? 10 : 30) + g1 << ", " << (a ? 5 : -5) + 0.5 * g2 << ", 1\n";
     }
   }
-  Run r = run("gmm " + (d / "s.txt").string() + " --k 2 --weights");
+  Run r = run("gmm " + (d / "s.txt").string() + " --classes 2 --weights");
   CHECK(r.code == 0);
   CHECK(r.out.find("k: 2") != std::string::npos);
   CHECK(r.out.find("(weighted)") != std::string::npos);
   CHECK(std::isfinite(field(r.out, "avg log-likelihood:")));
-  Run s = run("gmm " + (d / "s.txt").string() + " --weights --kmax 4");
+  Run s = run("gmm " + (d / "s.txt").string() + " --weights --max-classes 4");
   CHECK(s.code == 0);
   CHECK(s.out.find("k: 2") != std::string::npos);
   CHECK(s.out.find("bic k=4:") != std::string::npos);
   std::ofstream(d / "bad.txt") << "1 2\n3\n";
-  Run b = run("gmm " + (d / "bad.txt").string() + " --k 1");
+  Run b = run("gmm " + (d / "bad.txt").string() + " --classes 1");
   CHECK(b.code == 2);
   CHECK(b.out.find("line 2: expected 2 numbers, found 1") != std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST_CASE("vseg gmm: --classes 3 fits three components; the old --k and --kmax are refused") {
+  fs::path d = tmpdir();
+  SplitMix64 rng(11);
+  {
+    std::ofstream f(d / "three.txt");
+    for (int i = 0; i < 3000; ++i) {
+      double g = std::sqrt(-2 * std::log(1 - rng.uniform())) * std::cos(6.283185307 * rng.uniform());
+      f << 20.0 * (i % 3) + g << "\n";  // blobs at 0, 20, 40, sd 1
+    }
+  }
+  const std::string s = (d / "three.txt").string();
+  Run r = run("gmm " + s + " --classes 3 --iterations 300 --seed 2");
+  REQUIRE_MESSAGE(r.code == 0, r.out);
+  CHECK(r.out.find("k: 3") != std::string::npos);
+  CHECK(r.out.find("bic k=") == std::string::npos);  // the count was given, not selected
+  std::vector<double> means;
+  for (std::size_t p = r.out.find("mean:"); p != std::string::npos; p = r.out.find("mean:", p + 1))
+    means.push_back(std::stod(r.out.substr(p + 5)));
+  REQUIRE(means.size() == 3);
+  std::sort(means.begin(), means.end());
+  CHECK(std::abs(means[0]) < 0.15);  // 1000 samples of sd 1: standard error 0.03
+  CHECK(means[1] == doctest::Approx(20).epsilon(0.01));
+  CHECK(means[2] == doctest::Approx(40).epsilon(0.01));
+  Run k = run("gmm " + s + " --k 3");
+  CHECK(k.code == 2);
+  CHECK(k.out.find("unknown option --k ") != std::string::npos);
+  CHECK(run("gmm " + s + " --kmax 4").code == 2);
+  CHECK(run("gmm " + s + " --max-iter 10").code == 2);
+  fs::remove_all(d);
+}
+
+TEST_CASE("vseg fcm: labels 1..K ordered by intensity, old option names refused") {
+  fs::path d = tmpdir();
+  Volume<float> v(30, 20, 10);
+  v.spacing = {1, 1, 2};
+  SplitMix64 rng(8);
+  // three slabs along x at intensities 90, 10, 50 (not in intensity order), noise sd 3
+  auto level = [](int i) { return i < 10 ? 90.0 : i < 20 ? 10.0 : 50.0; };
+  for (int k = 0; k < 10; ++k)
+    for (int j = 0; j < 20; ++j)
+      for (int i = 0; i < 30; ++i) {
+        double g = std::sqrt(-2 * std::log(1 - rng.uniform())) * std::cos(6.283185307 * rng.uniform());
+        v(i, j, k) = float(level(i) + 3 * g);
+      }
+  write_volume((d / "in.nii").string(), v);
+  Run r = run("fcm " + (d / "in.nii").string() + " --classes 3 --fuzziness 2 --iterations 50 -o " +
+              (d / "lab.nii").string() + " --quiet");
+  REQUIRE_MESSAGE(r.code == 0, r.out);
+  Volume<std::uint8_t> lab = convert_volume<std::uint8_t>(read_volume((d / "lab.nii").string()));
+  REQUIRE(lab.same_geometry(v));
+  std::size_t wrong = 0;
+  for (int k = 0; k < 10; ++k)
+    for (int j = 0; j < 20; ++j)
+      for (int i = 0; i < 30; ++i) {
+        const int want = level(i) == 10.0 ? 1 : level(i) == 50.0 ? 2 : 3;  // by increasing intensity
+        wrong += lab(i, j, k) != want;
+      }
+  CHECK(wrong == 0);
+  // the printed centres increase
+  std::size_t c = r.out.find("centres");
+  REQUIRE(c != std::string::npos);
+  std::istringstream centres(r.out.substr(c + 7));
+  double c1, c2, c3;
+  centres >> c1 >> c2 >> c3;
+  CHECK(c1 == doctest::Approx(10).epsilon(0.05));
+  CHECK(c2 == doctest::Approx(50).epsilon(0.05));
+  CHECK(c3 == doctest::Approx(90).epsilon(0.05));
+  CHECK(run("fcm " + (d / "in.nii").string() + " --m 2 -o " + (d / "x.nii").string()).code == 2);
+  CHECK(run("fcm " + (d / "in.nii").string() + " --max-iter 5 -o " + (d / "x.nii").string()).code == 2);
+  CHECK(!fs::exists(d / "x.nii"));
   fs::remove_all(d);
 }
 
