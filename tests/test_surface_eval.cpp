@@ -132,3 +132,49 @@ TEST_CASE("vseg eval sdf: MC of a sphere is sub-voxel from the exact sphere, in 
   CHECK(bad.out.find("torus") != std::string::npos);
   fs::remove_all(d);
 }
+
+TEST_CASE("vseg surface mc on a generated sphere: a closed 2-manifold, decimated to the requested face count") {
+  fs::path d = tmpdir();
+  const std::string D = d.string() + "/";
+  REQUIRE(run("phantom sphere -o " + D + "s.nii --size 40 --quiet").code == 0);
+  const Grid g = grid_of(read_volume(D + "s.nii"));
+  const double r = 0.5 * default_solid(SolidKind::sphere, g).size.x;  // mm; voxels are 1 mm
+  const double area = 4 * 3.14159265358979 * r * r;
+
+  Run mc = run("surface mc " + D + "s.nii --iso 0.5 -o " + D + "mc.off --quiet");
+  REQUIRE_MESSAGE(mc.code == 0, mc.out);
+  const TriMesh m = read_tri_mesh(D + "mc.off");
+  const TopologyReport t = analyze_topology(m);
+  CHECK(t.closed_manifold());
+  CHECK(t.components == 1);
+  CHECK(t.euler == 2);
+  // marching cubes cuts about 3 triangles per mm^2 of surface at 1 mm voxels
+  CHECK(double(m.num_faces()) > 2 * area);
+  CHECK(double(m.num_faces()) < 4.5 * area);
+  CHECK(signed_volume(m) == doctest::Approx(4.0 / 3.0 * 3.14159265358979 * r * r * r).epsilon(0.02));
+  CHECK(mc.out.find("closed 2-manifold") != std::string::npos);
+
+  // smoothed and decimated in the same command
+  Run dec = run("surface mc " + D + "s.nii --iso 0.5 --smooth taubin --iterations 5 --faces 2000 -o " + D +
+                "mc2000.ply --quiet");
+  REQUIRE_MESSAGE(dec.code == 0, dec.out);
+  const TriMesh m2 = read_tri_mesh(D + "mc2000.ply");
+  CHECK(analyze_topology(m2).closed_manifold());
+  CHECK(double(m2.num_faces()) <= 2000 * 1.01);
+  CHECK(double(m2.num_faces()) >= 2000 * 0.99);
+
+  // vseg decimate alone, on the marching-cubes mesh
+  Run alone = run("decimate " + D + "mc.off --faces 500 --output " + D + "d500.off --quiet");
+  REQUIRE_MESSAGE(alone.code == 0, alone.out);
+  const TriMesh m3 = read_tri_mesh(D + "d500.off");
+  const TopologyReport t3 = analyze_topology(m3);
+  CHECK(t3.closed_manifold());
+  CHECK(t3.euler == 2);
+  CHECK(double(m3.num_faces()) <= 500 * 1.01);
+  CHECK(double(m3.num_faces()) >= 500 * 0.99);
+  CHECK(signed_volume(m3) == doctest::Approx(signed_volume(m)).epsilon(0.05));
+  // without --faces: exit 2, nothing written
+  CHECK(run("decimate " + D + "mc.off -o " + D + "none.off").code == 2);
+  CHECK_FALSE(fs::exists(D + "none.off"));
+  fs::remove_all(d);
+}
