@@ -47,6 +47,14 @@ TEST_CASE("vseg filter/edges/corners/distance/sizing/slice: outputs on the input
   CHECK(err / double(ep.size()) < 0.5);
   CHECK(run("corners " + in + " -o " + d + "c.xyz") == 0);
   CHECK(read_points_xyz(d + "c.xyz").size() == 8);
+  // SUSAN's t and g by their names; a box corner's USAN is about N/8, below g = 0.25 N
+  CHECK(run("corners " + in + " --output " + d + "c2.xyz --brightness-threshold 40 --geometric-threshold 0.25") == 0);
+  CHECK(read_points_xyz(d + "c2.xyz").size() == 8);
+  CHECK(run("corners " + in + " -o " + d + "c3.xyz --t 40") == 2);
+  CHECK(!fs::exists(d + "c3.xyz"));
+  // a window starting below zero: the value after --window is a value, not an option
+  CHECK(run("edges " + in + " -o " + d + "e2.mha --window -50:120 --sigma 1 --low 0.05 --high 0.15") == 0);
+  CHECK(read_points_xyz(d + "e2.xyz").size() > 500);
   CHECK(run("distance " + d + "e.mha -o " + d + "dist.mha") == 0);
   CHECK(dims_of(d + "dist.mha") == v.dims);
   CHECK(run("sizing " + d + "e.mha --mask -o " + d + "h.mha --T_avg 10 --L_min 1 --medial " + d + "ma.mha") == 0);
