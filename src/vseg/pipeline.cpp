@@ -6,10 +6,11 @@
 namespace vseg {
 
 Json run_pipeline(const std::string& input, const std::string& outdir, const PipelineParams& p) {
-  const Outputs out(outdir, p.write_volumes);
   clear_stage_log();
-
+  // A bad input leaves nothing behind: OUTDIR is created once the input has been read.
+  check_output_dir(outdir);
   const InputStage in = load_input(input, p);
+  const Outputs out(outdir, p.write_volumes);
   in.write(out);
   const FilterStage filtered = filter_stage(in.image, p);
   filtered.write(out);

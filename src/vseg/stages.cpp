@@ -38,6 +38,11 @@ Json PipelineParams::to_json() const {
   return j;
 }
 
+void check_output_dir(const std::string& dir) {
+  std::error_code ec;
+  if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec)) fail(dir, "exists and is not a directory");
+}
+
 Outputs::Outputs(const std::string& dir, bool intermediates) : dir_(dir), intermediates_(intermediates) {
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);

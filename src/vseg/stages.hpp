@@ -54,6 +54,9 @@ struct PipelineParams {
   Json to_json() const;
 };
 
+// Throws Error when `dir` exists and is not a directory (before any work is done).
+void check_output_dir(const std::string& dir);
+
 // Where a run writes: OUTDIR (created) and whether intermediate volumes are wanted.
 class Outputs {
  public:

@@ -1,0 +1,161 @@
+// `vseg run` as a user runs it, on a small head phantom: report.json's fields agree with the
+// files written beside it, every output file reads back, the voxel FCM baseline reaches an
+// F-measure floor against the phantom's truth, and bad input leaves nothing behind.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <variant>
+
+#include "cli_runner.hpp"
+#include "core/file_util.hpp"
+#include "io/json.hpp"
+#include "io/mesh_io.hpp"
+#include "io/volume_io.hpp"
+#include "volume/volume.hpp"
+
+namespace fs = std::filesystem;
+using namespace vseg;
+using vseg::testing::run_vseg;
+
+namespace {
+
+const fs::path kDir = fs::temp_directory_path() / "vseg_test_run";
+
+Json read_report(const fs::path& dir) {
+  const std::vector<std::uint8_t> b = read_file_bytes((dir / "report.json").string());
+  return Json::parse(std::string(b.begin(), b.end()), "report.json");
+}
+
+std::size_t count(const Json& j, const char* key) { return std::size_t(j.at(key).as_int(0)); }
+
+// One run shared by the test cases of this file (the phantom at 64^3: ~3 s).
+const Json& phantom_run() {
+  static const Json report = [] {
+    fs::remove_all(kDir);
+    const auto r = run_vseg("run phantom:head --size 64 -o " + (kDir / "full").string() + " --quiet");
+    REQUIRE_MESSAGE(r.code == 0, r.out);
+    return read_report(kDir / "full");
+  }();
+  return report;
+}
+
+}  // namespace
+
+TEST_CASE("vseg run: report.json has every stage, its parameters and its times") {
+  const Json& r = phantom_run();
+  CHECK(r.at("input").as_string() == "phantom:head");
+  const Json& p = r.at("parameters");
+  CHECK(p.at("K").as_number() == 0.8);
+  CHECK(p.at("T_avg_mm").as_number() == 50);
+  CHECK(p.at("L_min_mm").as_number() == 1.5);
+  CHECK(p.at("fcm_classes").as_number() == 4);
+  const Json& v = r.at("volume");
+  CHECK(v.at("dims")[0].as_number() == 64);
+  CHECK(v.at("dims")[2].as_number() == 64);
+  CHECK(v.at("spacing_mm")[0].as_number() > 0);
+  const Json& im = r.at("image_stages");
+  CHECK(count(im, "edge_voxels") > 1000);
+  CHECK(count(im, "corners") > 0);
+  CHECK(im.at("sizing_min_mm").as_number() >= 1.5);  // clamped to L_min (eq. 5.1)
+  CHECK(im.at("sizing_min_mm").as_number() <= im.at("sizing_mean_mm").as_number());
+  CHECK(im.at("sizing_mean_mm").as_number() <= im.at("sizing_max_mm").as_number());
+  const Json& m = r.at("initial_mesh");
+  CHECK(count(m, "candidate_points") == count(m, "from_corners") + count(m, "from_edges") + count(m, "from_box"));
+  CHECK(count(m, "from_box") == 8);
+  CHECK(count(m, "from_corners") <= count(im, "corners"));
+  CHECK(count(m, "vertices") == count(m, "candidate_points"));  // distinct points, all inserted
+  CHECK(count(m, "tets") > count(m, "vertices"));
+  const Json& b = r.at("baseline_bone_surface");
+  CHECK(b.at("closed_manifold").as_bool());
+  CHECK(count(b, "faces") > 1000);
+  const std::set<std::string> stages = [&] {
+    std::set<std::string> s;
+    for (const auto& [name, sec] : r.at("stage_seconds").members()) {
+      CHECK(sec.as_number() >= 0);
+      s.insert(name);
+    }
+    return s;
+  }();
+  for (const char* s : {"input", "anisotropic diffusion", "tissue edges", "susan corners", "sizing field",
+                        "candidate points", "initial delaunay", "baseline mc+taubin+qem", "baseline voxel fcm"}) {
+    CAPTURE(s);
+    CHECK(stages.count(s) == 1);
+  }
+}
+
+TEST_CASE("vseg run: every output file reads back and agrees with the report") {
+  const Json& r = phantom_run();
+  const fs::path d = kDir / "full";
+  for (const char* f : {"input.nii.gz", "truth_labels.nii.gz", "filtered.nii.gz", "edges.nii.gz", "sizing.nii.gz",
+                        "fcm_labels.nii.gz"}) {
+    CAPTURE(f);
+    const Grid g = grid_of(read_volume((d / f).string()));
+    CHECK(g.dims == std::array<std::int64_t, 3>{64, 64, 64});
+  }
+  const std::size_t edge_voxels = count(r.at("image_stages"), "edge_voxels");
+  const auto edges = convert_volume<std::uint8_t>(read_volume((d / "edges.nii.gz").string()));
+  CHECK(std::size_t(std::count(edges.data.begin(), edges.data.end(), std::uint8_t(1))) == edge_voxels);
+  CHECK(read_points_xyz((d / "edges.xyz").string()).size() == edge_voxels);
+  CHECK(read_points_xyz((d / "corners.xyz").string()).size() == count(r.at("image_stages"), "corners"));
+  const auto h = convert_volume<float>(read_volume((d / "sizing.nii.gz").string()));
+  const auto [lo, hi] = std::minmax_element(h.data.begin(), h.data.end());
+  CHECK(double(*lo) == r.at("image_stages").at("sizing_min_mm").as_number());
+  CHECK(double(*hi) == r.at("image_stages").at("sizing_max_mm").as_number());
+  // .vtu is written for ParaView, not read by vseg: its piece header names the counts.
+  const std::vector<std::uint8_t> vtu = read_file_bytes((d / "initial_mesh.vtu").string());
+  const std::string piece = "<Piece NumberOfPoints=\"" + std::to_string(count(r.at("initial_mesh"), "vertices")) +
+                            "\" NumberOfCells=\"" + std::to_string(count(r.at("initial_mesh"), "tets")) + "\"";
+  CHECK(std::string(vtu.begin(), vtu.end()).find(piece) != std::string::npos);
+  const TriMesh bone = read_tri_mesh((d / "bone_mc.stl").string());
+  CHECK(bone.num_faces() == count(r.at("baseline_bone_surface"), "faces"));
+  const auto labels = convert_volume<std::int32_t>(read_volume((d / "fcm_labels.nii.gz").string()));
+  const auto [l0, l1] = std::minmax_element(labels.data.begin(), labels.data.end());
+  CHECK(*l0 == 1);
+  CHECK(*l1 == 4);
+}
+
+TEST_CASE("vseg run: the voxel FCM baseline separates air, bone and brain (F-measure floors)") {
+  const Json& f = phantom_run().at("baseline_voxel_fcm");
+  const Json& centres = f.at("centres");
+  REQUIRE(centres.items().size() == 4);
+  for (std::size_t c = 1; c < 4; ++c) CHECK(centres[c].as_number() > centres[c - 1].as_number());
+  double air = 0, cortical = 0, white = 0;
+  for (const Json& row : f.at("scores_vs_truth").items()) {
+    const std::string name = row.contains("name") ? row.at("name").as_string() : "";
+    if (name == "air") air = row.at("f_measure").as_number();
+    if (name == "cortical") cortical = row.at("f_measure").as_number();
+    if (name == "white") white = row.at("f_measure").as_number();
+  }
+  CHECK(air > 0.95);
+  CHECK(cortical > 0.5);
+  CHECK(white > 0.6);
+}
+
+TEST_CASE("vseg run: --no-volumes writes the outputs a user needs and no intermediate volume") {
+  const fs::path d = kDir / "lean";
+  const auto r = run_vseg("run phantom:head --size 40 --no-volumes -o " + d.string() + " --quiet");
+  REQUIRE_MESSAGE(r.code == 0, r.out);
+  std::set<std::string> files;
+  for (const auto& e : fs::directory_iterator(d)) files.insert(e.path().filename().string());
+  CHECK(files == std::set<std::string>{"bone_mc.stl", "fcm_labels.nii.gz", "initial_mesh.vtu", "report.json"});
+}
+
+TEST_CASE("vseg run: bad input is one line, exit 2, and no output directory") {
+  const fs::path d = kDir / "bad";
+  const auto missing = run_vseg("run " + (kDir / "missing.nii").string() + " -o " + d.string());
+  CHECK(missing.code == 2);
+  CHECK(std::count(missing.out.begin(), missing.out.end(), '\n') == 1);
+  CHECK(missing.out.rfind("vseg run: ", 0) == 0);
+  CHECK(missing.out.find("missing.nii") != std::string::npos);
+  CHECK_FALSE(fs::exists(d));
+  const auto phantom = run_vseg("run phantom:nothing -o " + d.string());
+  CHECK(phantom.code == 2);
+  CHECK(phantom.out.find("unknown phantom") != std::string::npos);
+  CHECK_FALSE(fs::exists(d));
+  const auto no_out = run_vseg("run phantom:head");
+  CHECK(no_out.code == 2);
+  CHECK(std::count(no_out.out.begin(), no_out.out.end(), '\n') == 1);
+}
