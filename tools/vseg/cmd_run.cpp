@@ -69,7 +69,7 @@ cli::Registrar reg_run{{
                         "phantom input: N^3 voxels (0 = the phantom's default grid)"),
             cli::option("--noise", "HU", cli::num(kPipeline.phantom_noise), "phantom input: Gaussian noise sigma"),
             cli::option("--seed", "S", cli::num(kPipeline.seed), "phantom noise and clustering seed"),
-            cli::option("--K", "K", cli::num(kPipeline.K), "gradation of the sizing field, eq. 4.5"),
+            cli::option("--K", "FACTOR", cli::num(kPipeline.K), "gradation of the sizing field, eq. 4.5"),
             cli::option("--T_avg", "MM", cli::num(kPipeline.T_avg), "desired mean edge length, eq. 5.1"),
             cli::option("--L_min", "MM", cli::num(kPipeline.L_min), "minimal edge length, eq. 5.1"),
             cli::option("--tissue", "LIST", kPipeline.tissues, "tissue presets of the edge detection (soft, bone), §5.1"),

@@ -56,7 +56,7 @@ std::vector<cli::Option> sizing_options() {
   const SizingParams d{};
   std::vector<cli::Option> o = {
       cli::required("-o, --output", "FILE", "float32 sizing field h on the input grid, mm"),
-      cli::option("--K", "K", cli::num(d.K), "gradation of the field, eq. 4.5 (0 = uniform)"),
+      cli::option("--K", "FACTOR", cli::num(d.K), "gradation of the field, eq. 4.5 (0 = uniform)"),
       cli::option("--T_avg", "MM", cli::num(d.T_avg), "desired mean edge length, eq. 5.1 (<= 0: keep the raw field)"),
       cli::option("--L_min", "MM", cli::num(d.L_min), "minimal edge length, eq. 5.1"),
       cli::flag("--mask", "IN is already an edge mask (non-zero = edge): skip the edge detection"),
