@@ -136,6 +136,12 @@ class KdTree {
   static constexpr std::uint32_t LEAF = 0x80000000u;
   const std::vector<Node>& nodes() const { return nodes_; }
   const std::vector<PointId>& leaf_ids() const { return id_; }
+  // The stored points in leaf order, packed x, y, z (slot s holds point leaf_ids()[s]), and
+  // the slot of every caller's id: for algorithms that keep their own per-node or per-slot
+  // state on the tree (vseg/candidates marks the points it has kept). A node covering
+  // `count` slots from `first` has its left child over the first count / 2 of them.
+  const std::vector<double>& leaf_xyz() const { return xyz_; }
+  const std::vector<std::uint32_t>& id_slots() const { return slot_; }
 
  private:
   void build(const double* x, const double* y, const double* z, std::size_t n);

@@ -1,0 +1,219 @@
+// Candidate points: the greedy thinning rule (candidates.hpp) on a KdTree with kept marks,
+// and the pipeline's original hash-grid filter as its twin.
+//
+// Why a static tree over every candidate rather than an index of the kept points: the kept
+// set grows one point at a time, while the KdTree is built once; marking the kept points in
+// a tree over all candidates gives an index of exactly the kept points (unmarked subtrees are
+// skipped) at the cost of one build over C + E points and one root-to-leaf walk per kept
+// point. Every query point is a tree point, so it lies inside the root cell and the search
+// starts with zero gaps. The pruning bound is the kd-tree's (kdtree.cpp): it never exceeds
+// the computed distance of any point of the cell, so "bound >= r^2" safely skips a cell for
+// the strict test d2 < r^2, and the answer "is some kept point strictly within r" is exact
+// whatever the visiting order. Which kept point is found does not matter: the rule only asks
+// whether one exists, so the witness cache (the point that rejected or was the previous
+// candidate) changes the time, never the result.
+#include "vseg/candidates.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include "spatial/kdtree.hpp"
+
+namespace vseg {
+namespace {
+
+// h at the voxel nearest p (llround: halves away from zero), clamped to the grid.
+double sizing_at(const Volume<float>& h, Vec3 p) {
+  Vec3 q = h.world_to_index(p);
+  std::int64_t i = std::clamp<std::int64_t>(std::llround(q.x), 0, h.nx() - 1);
+  std::int64_t j = std::clamp<std::int64_t>(std::llround(q.y), 0, h.ny() - 1);
+  std::int64_t k = std::clamp<std::int64_t>(std::llround(q.z), 0, h.nz() - 1);
+  return double(h(i, j, k));
+}
+
+// r(p) of an edge point; std::max returns L_min for a NaN h.
+double edge_radius(const Volume<float>& h, Vec3 p, double L_min) {
+  return std::max(L_min, sizing_at(h, p));
+}
+
+void append_box_corners(const Volume<float>& h, CandidatePoints& c) {
+  for (int k = 0; k < 8; ++k)
+    c.points.push_back(h.index_to_world({double((k & 1) * (h.nx() - 1)),
+                                         double(((k >> 1) & 1) * (h.ny() - 1)),
+                                         double(((k >> 2) & 1) * (h.nz() - 1))}));
+  c.from_box = 8;
+}
+
+using Node = KdTree::Node;
+constexpr std::uint32_t LEAF = KdTree::LEAF;
+// Leaves keep their kept slots as a 32-bit mask.
+constexpr std::uint32_t LEAF_SIZE = 16;
+static_assert(LEAF_SIZE <= 32);
+
+// The kept points as marks on a KdTree over all candidates. mark_[u] != 0 iff the subtree
+// of node u holds a kept point; for a leaf, bit b of mark_[u] is slot first + b.
+class KeptIndex {
+ public:
+  explicit KeptIndex(const KdTree& t)
+      : nodes_(t.nodes().data()), xyz_(t.leaf_xyz().data()), mark_(t.num_nodes(), 0),
+        size_(std::uint32_t(t.size())) {}
+
+  const double* slot_xyz(std::uint32_t s) const { return xyz_ + 3 * std::size_t(s); }
+
+  // Marks slot s kept: one walk from the root, choosing the child by slot range.
+  void keep(std::uint32_t s) {
+    std::uint32_t u = 0, first = 0, count = size_;
+    while (!(nodes_[u].b & LEAF)) {
+      mark_[u] = 1;
+      std::uint32_t left = count / 2;
+      if (s < first + left) {
+        u = u + 1;
+        count = left;
+      } else {
+        u = nodes_[u].a;
+        first += left;
+        count -= left;
+      }
+    }
+    mark_[u] |= std::uint32_t(1) << (s - nodes_[u].a);
+  }
+
+  // A kept slot with sq_dist(slot, q) < r2, or NO_POINT when there is none.
+  // q must lie inside the tree's bounding box (every query here is a tree point).
+  std::uint32_t find(const double q[3], double r2) const {
+    if (!mark_[0]) return NO_POINT;
+    Search s{nodes_, xyz_, mark_.data(), q[0], q[1], q[2], r2, {0, 0, 0}};
+    return s.visit(0);
+  }
+
+ private:
+  struct Search {
+    const Node* nodes;
+    const double* xyz;
+    const std::uint32_t* mark;
+    double q0, q1, q2, r2;
+    double off2[3];  // squared per-axis gap between q and the current cell
+
+    std::uint32_t visit(std::uint32_t u) {
+      const Node& n = nodes[u];
+      if (n.b & LEAF) {
+        for (std::uint32_t m = mark[u]; m; m &= m - 1) {
+          std::uint32_t s = n.a + std::uint32_t(std::countr_zero(m));
+          const double* p = xyz + 3 * std::size_t(s);
+          if (sq_dist(p[0], p[1], p[2], q0, q1, q2) < r2) return s;
+        }
+        return NO_POINT;
+      }
+      int ax = int(n.b);
+      double qa = ax == 0 ? q0 : (ax == 1 ? q1 : q2);
+      double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
+      std::uint32_t near_c, far_c;
+      double cut;
+      if (dlo + dhi < 0) {  // q nearer the left child; gap to the right one is hi - q
+        near_c = u + 1; far_c = n.a; cut = dhi < 0 ? dhi : 0.0;
+      } else {
+        near_c = n.a; far_c = u + 1; cut = dlo > 0 ? dlo : 0.0;
+      }
+      if (mark[near_c]) {
+        std::uint32_t f = visit(near_c);
+        if (f != NO_POINT) return f;
+      }
+      if (!mark[far_c]) return NO_POINT;
+      double save = off2[ax];
+      off2[ax] = cut * cut;
+      double bound = (off2[0] + off2[1]) + off2[2];
+      std::uint32_t f = bound < r2 ? visit(far_c) : NO_POINT;
+      off2[ax] = save;
+      return f;
+    }
+  };
+
+  const Node* nodes_;
+  const double* xyz_;
+  std::vector<std::uint32_t> mark_;
+  std::uint32_t size_;
+};
+
+}  // namespace
+
+CandidatePoints candidate_points(const Volume<float>& h, const Points& corners,
+                                 const Points& edge_points, double L_min) {
+  CandidatePoints c;
+  const std::size_t nc = corners.size(), n = nc + edge_points.size();
+  if (n > 0) {
+    std::vector<double> x(n), y(n), z(n);
+    std::copy(corners.x.begin(), corners.x.end(), x.begin());
+    std::copy(corners.y.begin(), corners.y.end(), y.begin());
+    std::copy(corners.z.begin(), corners.z.end(), z.begin());
+    std::copy(edge_points.x.begin(), edge_points.x.end(), x.begin() + std::ptrdiff_t(nc));
+    std::copy(edge_points.y.begin(), edge_points.y.end(), y.begin() + std::ptrdiff_t(nc));
+    std::copy(edge_points.z.begin(), edge_points.z.end(), z.begin() + std::ptrdiff_t(nc));
+    KdTree tree(x.data(), y.data(), z.data(), n, KdTreeOptions{LEAF_SIZE});
+    KeptIndex kept(tree);
+    const std::vector<std::uint32_t>& slot = tree.id_slots();
+    const double r2_corner = L_min * L_min;
+    std::uint32_t witness = NO_POINT;  // the kept slot that rejected (or was) the last candidate
+    for (std::size_t i = 0; i < n; ++i) {
+      double q[3] = {x[i], y[i], z[i]};
+      double r2 = r2_corner;
+      if (i >= nc) {
+        double r = edge_radius(h, {q[0], q[1], q[2]}, L_min);
+        r2 = r * r;
+      }
+      if (witness != NO_POINT) {
+        const double* w = kept.slot_xyz(witness);
+        if (sq_dist(w[0], w[1], w[2], q[0], q[1], q[2]) < r2) continue;
+      }
+      std::uint32_t f = kept.find(q, r2);
+      if (f != NO_POINT) {
+        witness = f;
+        continue;
+      }
+      witness = slot[i];
+      kept.keep(witness);
+      c.points.push_back({q[0], q[1], q[2]});
+      ++(i < nc ? c.from_corners : c.from_edges);
+    }
+  }
+  append_box_corners(h, c);
+  return c;
+}
+
+CandidatePoints candidate_points_grid(const Volume<float>& h, const Points& corners,
+                                      const Points& edge_points, double L_min) {
+  CandidatePoints c;
+  Points& out = c.points;
+  const double cell = std::max(L_min, 1e-3);
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
+  auto key = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return (std::uint64_t(i + (1 << 20)) << 42) | (std::uint64_t(j + (1 << 20)) << 21) |
+           std::uint64_t(k + (1 << 20));
+  };
+  auto try_add = [&](Vec3 p, double r) {
+    std::int64_t cp[3];
+    for (int a = 0; a < 3; ++a) cp[a] = std::int64_t(std::floor(p[a] / cell));
+    std::int64_t reach = std::int64_t(std::ceil(r / cell));
+    for (std::int64_t dk = -reach; dk <= reach; ++dk)
+      for (std::int64_t dj = -reach; dj <= reach; ++dj)
+        for (std::int64_t di = -reach; di <= reach; ++di) {
+          auto it = grid.find(key(cp[0] + di, cp[1] + dj, cp[2] + dk));
+          if (it == grid.end()) continue;
+          for (std::uint32_t q : it->second)
+            if (norm2(out[q] - p) < r * r) return false;
+        }
+    grid[key(cp[0], cp[1], cp[2])].push_back(std::uint32_t(out.size()));
+    out.push_back(p);
+    return true;
+  };
+  for (std::size_t i = 0; i < corners.size(); ++i) c.from_corners += try_add(corners[i], L_min);
+  for (std::size_t i = 0; i < edge_points.size(); ++i)
+    c.from_edges += try_add(edge_points[i], edge_radius(h, edge_points[i], L_min));
+  append_box_corners(h, c);
+  return c;
+}
+
+}  // namespace vseg

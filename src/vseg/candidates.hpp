@@ -1,0 +1,42 @@
+// Candidate points of the initial Delaunay triangulation (thesis Fig. 5.2a): a greedy
+// thinning of the image's feature points by the sizing field.
+//
+// The rule, in this order:
+//   1. the SUSAN corners, each kept when no already-kept point lies strictly within L_min;
+//   2. the sub-voxel edge points, each kept when no already-kept point lies strictly within
+//      r(p) = max(L_min, h(p)), h sampled at the voxel nearest p (index rounded half away
+//      from zero, clamped to the grid); a NaN h gives L_min, an infinite h rejects p as soon
+//      as anything is kept;
+//   3. the 8 corners of the volume's bounding box (voxel centres), always appended.
+// "Strictly within r" is sq_dist(p, q) < r * r, with sq_dist the kd-tree's distance
+// expression (spatial/kdtree.hpp), which is also the old filter's norm2(q - p) bit for bit.
+// The answer depends on the input order only, never on the thread count.
+#pragma once
+#include <cstddef>
+
+#include "core/mesh.hpp"
+#include "volume/volume.hpp"
+
+namespace vseg {
+
+struct CandidatePoints {
+  Points points;  // corners kept, then edge points kept, then the 8 box corners
+  std::size_t from_corners = 0, from_edges = 0, from_box = 0;
+};
+
+// The rule above on a static KdTree over all corners and edge points: every node carries a
+// "holds a kept point" mark (a bit mask of kept slots in a leaf), and the query "is a kept
+// point within r of p" is an early-exit descent that skips unmarked subtrees and subtrees
+// whose cell lies at r or farther. The point that rejected the previous candidate is tried
+// first (consecutive edge points are neighbours). O((C + E) log(C + E)) in practice.
+CandidatePoints candidate_points(const Volume<float>& h, const Points& corners,
+                                 const Points& edge_points, double L_min);
+
+// The pipeline's original filter, kept as the slow twin of candidate_points (tests, bench):
+// kept points in a hash grid of cell max(L_min, 1e-3) mm, each query scanning the
+// (2 ceil(r / cell) + 1)^3 cells around p, so its cost grows with (h / L_min)^3.
+// Same rule and same output, except that h must be finite (the reach would overflow).
+CandidatePoints candidate_points_grid(const Volume<float>& h, const Points& corners,
+                                      const Points& edge_points, double L_min);
+
+}  // namespace vseg

@@ -1,0 +1,263 @@
+// Tests of src/vseg/candidates: the kd-tree filter and the old hash-grid filter against a
+// brute-force twin (every candidate compared with every point kept before it) on random
+// clouds, dense surface samples in voxel scan order, duplicates, points exactly at distance
+// r, infinite and NaN sizing, for several seeds and thread counts; and hand-made cases whose
+// answer is known.
+#include <doctest/doctest.h>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "vseg/candidates.hpp"
+
+using namespace vseg;
+
+namespace {
+
+// The slow twin: the rule of candidates.hpp written out directly, O(n * kept).
+CandidatePoints brute_candidates(const Volume<float>& h, const Points& corners, const Points& edges,
+                                 double L_min) {
+  CandidatePoints c;
+  Points& out = c.points;
+  auto near_kept = [&](Vec3 p, double r) {
+    for (std::size_t k = 0; k < out.size(); ++k) {
+      double dx = out.x[k] - p.x, dy = out.y[k] - p.y, dz = out.z[k] - p.z;
+      if ((dx * dx + dy * dy) + dz * dz < r * r) return true;
+    }
+    return false;
+  };
+  for (std::size_t i = 0; i < corners.size(); ++i)
+    if (!near_kept(corners[i], L_min)) out.push_back(corners[i]), ++c.from_corners;
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    Vec3 q = h.world_to_index(edges[i]);
+    std::int64_t v[3], n[3] = {h.nx(), h.ny(), h.nz()};
+    for (int a = 0; a < 3; ++a) v[a] = std::min(std::max(std::llround(q[a]), 0LL), (long long)n[a] - 1);
+    double hv = h(v[0], v[1], v[2]);
+    double r = hv > L_min ? hv : L_min;  // NaN -> L_min
+    if (!near_kept(edges[i], r)) out.push_back(edges[i]), ++c.from_edges;
+  }
+  for (int k = 0; k < 8; ++k)
+    out.push_back(h.index_to_world({double(k & 1) * double(h.nx() - 1), double((k >> 1) & 1) * double(h.ny() - 1),
+                                    double((k >> 2) & 1) * double(h.nz() - 1)}));
+  c.from_box = 8;
+  return c;
+}
+
+bool same(const CandidatePoints& a, const CandidatePoints& b) {
+  return a.points.x == b.points.x && a.points.y == b.points.y && a.points.z == b.points.z &&
+         a.from_corners == b.from_corners && a.from_edges == b.from_edges && a.from_box == b.from_box;
+}
+
+// A sizing volume of 24 x 20 x 16 voxels (spacing 0.5 x 0.6 x 0.7 mm, origin off zero) whose
+// values vary smoothly between lo and hi plus voxel noise; some fall below L_min.
+Volume<float> sizing_volume(std::uint32_t seed, double lo, double hi) {
+  Grid g;
+  g.dims = {24, 20, 16};
+  g.spacing = {0.5, 0.6, 0.7};
+  g.origin = {-1.25, 2.5, 0.75};
+  Volume<float> h(g);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> noise(-0.1, 0.1);
+  for (std::int64_t k = 0; k < g.nz(); ++k)
+    for (std::int64_t j = 0; j < g.ny(); ++j)
+      for (std::int64_t i = 0; i < g.nx(); ++i) {
+        double t = 0.5 + 0.5 * std::sin(0.3 * double(i) + 0.2 * double(j) - 0.25 * double(k));
+        h(i, j, k) = float(std::max(0.0, lo + (hi - lo) * t + noise(rng)));
+      }
+  return h;
+}
+
+// n points uniform in the sizing volume's box enlarged by 1 mm (some outside: clamped h).
+Points random_cloud(const Volume<float>& h, std::size_t n, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  Vec3 lo = h.index_to_world({0, 0, 0}), hi = h.index_to_world({double(h.nx() - 1), double(h.ny() - 1), double(h.nz() - 1)});
+  std::uniform_real_distribution<double> ux(lo.x - 1, hi.x + 1), uy(lo.y - 1, hi.y + 1), uz(lo.z - 1, hi.z + 1);
+  Points p;
+  for (std::size_t i = 0; i < n; ++i) p.push_back({ux(rng), uy(rng), uz(rng)});
+  return p;
+}
+
+// Edge-like points: two spheres and a plane sampled every ~0.08 mm with jitter, sorted in
+// voxel scan order (z, then y, then x of the nearest voxel) as tissue_edges emits them.
+Points surface_points(const Volume<float>& h, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jit(-0.01, 0.01);
+  Points p;
+  const double pi = 3.14159265358979323846;
+  Vec3 centres[2] = {{4.0, 8.0, 6.0}, {7.0, 9.5, 5.0}};
+  double radii[2] = {2.5, 1.8};
+  for (int s = 0; s < 2; ++s) {
+    int nt = int(pi * radii[s] / 0.08);
+    for (int a = 0; a <= nt; ++a) {
+      double th = pi * a / nt;
+      int nf = std::max(1, int(2 * pi * radii[s] * std::sin(th) / 0.08));
+      for (int b = 0; b < nf; ++b) {
+        double ph = 2 * pi * b / nf;
+        p.push_back({centres[s].x + radii[s] * std::sin(th) * std::cos(ph) + jit(rng),
+                     centres[s].y + radii[s] * std::sin(th) * std::sin(ph) + jit(rng),
+                     centres[s].z + radii[s] * std::cos(th) + jit(rng)});
+      }
+    }
+  }
+  for (double u = -1.0; u < 10.0; u += 0.08)
+    for (double v = 2.5; v < 13.0; v += 0.08) p.push_back({u + jit(rng), v + jit(rng), 8.0 + jit(rng)});
+  std::vector<std::size_t> order(p.size());
+  std::vector<std::int64_t> key(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    Vec3 q = h.world_to_index(p[i]);
+    key[i] = (std::llround(q.z) * 1000 + std::llround(q.y)) * 1000 + std::llround(q.x);
+    order[i] = i;
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key[a] < key[b]; });
+  Points sorted;
+  for (std::size_t i : order) sorted.push_back(p[i]);
+  return sorted;
+}
+
+// Checks tree == brute (== grid unless with_grid is false: the grid's cost grows with
+// (h / L_min)^3), and that the case is not trivial (some kept, some rejected).
+void check_all(const Volume<float>& h, const Points& corners, const Points& edges, double L_min,
+               bool with_grid = true) {
+  CandidatePoints fast = candidate_points(h, corners, edges, L_min);
+  CandidatePoints brute = brute_candidates(h, corners, edges, L_min);
+  CHECK(same(fast, brute));
+  if (with_grid) CHECK(same(candidate_points_grid(h, corners, edges, L_min), brute));
+  CHECK(brute.from_edges > 0);
+  CHECK(brute.from_edges < edges.size());
+}
+
+}  // namespace
+
+TEST_CASE("candidates: random clouds with a varying sizing volume equal the brute-force twin") {
+  for (std::uint32_t seed : {1u, 2u, 3u, 4u}) {
+    CAPTURE(seed);
+    Volume<float> h = sizing_volume(seed, 0.2, 2.0);
+    Points corners = random_cloud(h, 300, seed + 100);
+    Points edges = random_cloud(h, 6000, seed + 200);
+    check_all(h, corners, edges, 0.4);
+    check_all(h, corners, edges, 0.9);  // L_min above much of h: r = L_min there
+  }
+}
+
+TEST_CASE("candidates: dense surface samples in scan order equal the brute-force twin") {
+  for (std::uint32_t seed : {5u, 6u, 7u}) {
+    CAPTURE(seed);
+    Volume<float> h = sizing_volume(seed, 0.15, 1.5);
+    Points edges = surface_points(h, seed);
+    REQUIRE(edges.size() > 20000);
+    CAPTURE(edges.size());
+    Points corners;
+    for (std::size_t i = 0; i < edges.size(); i += 997) corners.push_back(edges[i]);
+    check_all(h, corners, edges, 0.3);
+    check_all(h, Points{}, edges, 0.1, false);
+  }
+}
+
+TEST_CASE("candidates: duplicated points and corners repeated among the edge points") {
+  for (std::uint32_t seed : {8u, 9u}) {
+    CAPTURE(seed);
+    Volume<float> h = sizing_volume(seed, 0.3, 1.2);
+    Points base = random_cloud(h, 2000, seed);
+    Points edges, corners;
+    std::mt19937 rng(seed);
+    for (std::size_t i = 0; i < base.size(); ++i) {
+      edges.push_back(base[i]);
+      if (rng() % 3 == 0) edges.push_back(base[i]);                   // adjacent duplicate
+      if (rng() % 5 == 0) edges.push_back(base[rng() % base.size()]);  // distant duplicate
+      if (rng() % 50 == 0) corners.push_back(base[i]), corners.push_back(base[i]);
+    }
+    check_all(h, corners, edges, 0.25);
+    CandidatePoints fast = candidate_points(h, corners, edges, 0.25);
+    CHECK(fast.from_corners == corners.size() / 2);  // each corner's copy is rejected (d = 0 < L_min)
+  }
+}
+
+TEST_CASE("candidates: a point at exactly distance r is kept, one ulp closer is not") {
+  // Unit voxels, h = 2 everywhere, L_min = 1: on a line of integer points the greedy keeps
+  // every other one (distance 2 is not strictly within r = 2).
+  Grid g;
+  g.dims = {12, 3, 3};
+  Volume<float> h(g, 2.0f);
+  Points line;
+  for (int i = 0; i <= 10; ++i) line.push_back({double(i), 1.0, 1.0});
+  CandidatePoints c = candidate_points(h, Points{}, line, 1.0);
+  REQUIRE(c.from_edges == 6);
+  for (int k = 0; k < 6; ++k) CHECK(c.points.x[k] == 2.0 * k);
+  CHECK(same(c, brute_candidates(h, Points{}, line, 1.0)));
+  CHECK(same(c, candidate_points_grid(h, Points{}, line, 1.0)));
+
+  // Corners on a unit lattice with L_min = 1: all kept. Pairs at distance 1 - ulp: the
+  // second of each is rejected; pairs at distance 1: both kept.
+  Points lattice, pairs;
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 12; ++i) lattice.push_back({double(i), double(j), double(k)});
+  const double below = std::nextafter(1.0, 0.0);
+  for (int k = 0; k < 6; ++k) {
+    pairs.push_back({0.0, 3.0 * k, 0.0}), pairs.push_back({below, 3.0 * k, 0.0});
+    pairs.push_back({0.0, 3.0 * k, 2.0}), pairs.push_back({0.0, 3.0 * k, 3.0});
+  }
+  CHECK(candidate_points(h, lattice, Points{}, 1.0).from_corners == lattice.size());
+  CandidatePoints s = candidate_points(h, pairs, Points{}, 1.0);
+  CHECK(s.from_corners == 18);
+  CHECK(same(s, brute_candidates(h, pairs, Points{}, 1.0)));
+  CHECK(same(s, candidate_points_grid(h, pairs, Points{}, 1.0)));
+
+  // Random points on a lattice of step 0.5 with h in {0.5, 1, 1.5} (many exact distances r).
+  Volume<float> hq(g);
+  std::mt19937 rng(11);
+  for (float& v : hq.data) v = 0.5f * float(1 + rng() % 3);
+  Points pts;
+  for (int i = 0; i < 3000; ++i)
+    pts.push_back({0.5 * double(rng() % 22), 0.5 * double(rng() % 5), 0.5 * double(rng() % 5)});
+  check_all(hq, Points{}, pts, 0.5);
+}
+
+TEST_CASE("candidates: the result does not depend on the thread count") {
+  Volume<float> h = sizing_volume(12, 0.15, 1.5);
+  Points edges = surface_points(h, 12);
+  Points corners = random_cloud(h, 500, 13);
+  int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  CandidatePoints one = candidate_points(h, corners, edges, 0.2);
+  omp_set_num_threads(2);
+  CandidatePoints two = candidate_points(h, corners, edges, 0.2);
+  omp_set_num_threads(saved);
+  CHECK(same(one, two));
+  CHECK(same(one, brute_candidates(h, corners, edges, 0.2)));
+}
+
+TEST_CASE("candidates: empty inputs, box corners, NaN and infinite sizing") {
+  Grid g;
+  g.dims = {5, 4, 3};
+  g.spacing = {2, 1, 0.5};
+  g.origin = {10, 20, 30};
+  Volume<float> h(g, 1.0f);
+  CandidatePoints none = candidate_points(h, Points{}, Points{}, 1.0);
+  REQUIRE(none.points.size() == 8);
+  CHECK(none.from_box == 8);
+  CHECK(none.from_corners + none.from_edges == 0);
+  CHECK(none.points[0] == Vec3{10, 20, 30});
+  CHECK(none.points[7] == Vec3{18, 23, 31});
+  CHECK(none.points[1] == Vec3{18, 20, 30});
+
+  // NaN sizing falls back to L_min; infinite sizing rejects every point after the first kept.
+  Points pts = random_cloud(h, 400, 14);
+  Volume<float> hn(g, std::numeric_limits<float>::quiet_NaN());
+  CandidatePoints nan_h = candidate_points(hn, Points{}, pts, 0.7);
+  CHECK(same(nan_h, brute_candidates(hn, Points{}, pts, 0.7)));
+  CHECK(same(nan_h, candidate_points(Volume<float>(g, 0.0f), Points{}, pts, 0.7)));
+  Volume<float> hi(g, std::numeric_limits<float>::infinity());
+  CandidatePoints inf_h = candidate_points(hi, Points{}, pts, 0.7);
+  CHECK(inf_h.from_edges == 1);
+  CHECK(same(inf_h, brute_candidates(hi, Points{}, pts, 0.7)));
+  Points one_corner;
+  one_corner.push_back({100, 100, 100});
+  CHECK(candidate_points(hi, one_corner, pts, 0.7).from_edges == 0);
+}
