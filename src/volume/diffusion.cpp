@@ -41,7 +41,8 @@ inline float face_flux(float D, float w, float inv_k2) {
 // reuses them; at the first slice of its block it evaluates the k-1/2 faces itself, with the
 // same operations, so the result does not depend on the number of threads). 3 conductance
 // evaluations per voxel instead of 5, no copy of the input and no zero-filled ping-pong
-// volume: a 1-iteration call on 256^3 at 1 thread 0.62 -> 0.22 s (bench_volume).
+// volume, which together cut the time of an iteration (figures:
+// paper/measurements_from_code_comments.md).
 template <bool Exponential>
 void perona_malik_step(const Volume<float>& in, Volume<float>& out, float inv_k2, float dt) {
   const std::int64_t nx = in.nx(), ny = in.ny(), nz = in.nz(), slice = nx * ny;

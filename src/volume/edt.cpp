@@ -244,8 +244,8 @@ Volume<float> edt(const Volume<std::uint8_t>& features, std::vector<std::uint32_
   }
   // The squared distances of the x and y passes stay in double (exactness, see edt.hpp); the
   // z pass writes sqrt straight into the float output, so D^2 is never stored in full and
-  // re-read. With the fused x+y pass and unwritten allocations: edt() on the 256^3 ball at
-  // 1 thread 0.43 -> 0.30 s (bench_volume).
+  // re-read. Together with the fused x+y pass and unwritten allocations this cut the time of
+  // edt() (figures: paper/measurements_from_code_comments.md).
   VoxelVector<double> D(features.num_voxels());
   float* o = d.data.data();
   edt_dispatch(features, D.data(), nearest, [o](std::size_t n, double v) { o[n] = float(std::sqrt(v)); });

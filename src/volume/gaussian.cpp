@@ -83,7 +83,8 @@ inline void smooth_row_across(const float* base, std::int64_t stride, std::int64
 
 // x and y passes fused per z-slice: the x-smoothed slice lives in a per-thread buffer
 // (nx*ny floats, 256 KB for 256^2, in L2), so the volume is read once and written once
-// for both axes (-8% at 1 thread against three separate passes, 256^3, sigma 1 voxel).
+// for both axes, which is cheaper than three separate passes (figures:
+// paper/measurements_from_code_comments.md).
 void smooth_xy(const float* in, float* out, std::int64_t nx, std::int64_t ny, std::int64_t nz,
                const std::vector<float>& wx, const std::vector<float>& wy) {
 #pragma omp parallel

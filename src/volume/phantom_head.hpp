@@ -42,8 +42,8 @@
 // evaluates every f_m exactly at every sub-cell instead (the slow reference).
 // Then an optional Gaussian PSF (volume/gaussian.hpp) and additive Gaussian noise
 // (phantom_solids.hpp's counter-based generator: identical for any thread count).
-// Cost (measured): the default 176^3 head with n = 4, PSF and noise takes ~1.8 s of CPU time
-// in total (rasterisation ~1.6 s), i.e. about 1 s wall on 2 idle cores.
+// Cost: the rasterisation dominates; the PSF and the noise add little (figures:
+// paper/measurements_from_code_comments.md).
 #pragma once
 #include <array>
 #include <cstdint>

@@ -53,8 +53,9 @@ double chamfer26_ratio(Vec3 s) {
 // source to all its neighbours: h(P) <= K |S(Q) - P| + lfs(S(Q)) <= h(Q) + K |PQ| for all
 // 26-neighbours, the fixed point behind the error bound in sizing.hpp. Bucket order is
 // only approximately increasing (within w); that costs re-insertions, not accuracy.
-// Measured on the Cranium edge mask (256x256x108, 518k edge voxels): 31 rounds of
-// row sweeps took 14 s of CPU for the whole command, this queue 6.1 s (load ~10 on 2 cores).
+// The queue replaced repeated rounds of six-direction row sweeps, which on a real edge mask
+// needed many rounds to converge and far more CPU time (figures:
+// paper/measurements_from_code_comments.md).
 struct EdgePoint {
   double x, y, z, lfs;  // mm (grid frame), packed: one cache line fetch per relaxation
 };
@@ -82,7 +83,8 @@ struct Propagator {
                     std::int64_t pk, float hq, double tol, Push&& push) {
     // Only "downstream" neighbours (h(P) > h(Q)) are offered Q's source: for the others
     // h(P) <= h(Q) <= h(Q) + K |PQ| holds already, so the fixed point (and the bound) is
-    // unchanged. Cranium: user time of `vseg sizing --mask` 8.6 s -> 6.1 s, same field.
+    // unchanged, and the skipped offers make `vseg sizing --mask` markedly cheaper with the
+    // same field (figures: paper/measurements_from_code_comments.md).
     const Cell cp = C[p];
     if (cp.h <= hq || cp.src == e) return;
     // Reject without a square root: K d + lfs < H - tol  <=>  K^2 d^2 < (H - tol - lfs)^2.
@@ -139,8 +141,9 @@ struct Propagator {
       for (std::int64_t z = slabs[std::size_t(s)].z0; z < slabs[std::size_t(s)].z1; ++z) slab_of_z[std::size_t(z)] = std::uint8_t(s);
     }
     // Initial queue: only voxels with a 26-neighbour of another source (a voxel inside its
-    // source's region has nothing to offer). Only -4% queue insertions on Cranium: most
-    // voxels border another source's region.
+    // source's region has nothing to offer). This saves few queue insertions on a real edge
+    // mask, since most voxels border another source's region (figures:
+    // paper/measurements_from_code_comments.md).
 #pragma omp parallel for schedule(dynamic, 1)
     for (std::int64_t s = 0; s < NS; ++s) {
       Slab& S = slabs[std::size_t(s)];
@@ -203,8 +206,8 @@ struct Propagator {
         S.cur.swap(S.buckets[b]);
         S.buckets[b].clear();
         // A bucket is processed in index order: neighbouring pops then touch neighbouring
-        // cells, most of them still in cache (Cranium, `vseg sizing --mask`, 1 thread:
-        // eq. 4.5 3.6 s -> 3.1 s; with the wider buckets below 2.7 s).
+        // cells, most of them still in cache, which makes the propagation faster than in pop
+        // order (figures: paper/measurements_from_code_comments.md).
         std::sort(S.cur.begin(), S.cur.end());
         const std::size_t ncur = S.cur.size();
         for (std::size_t t = 0; t < ncur; ++t) {
@@ -317,8 +320,8 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
   // at the rounding level. This adds at most tol per voxel step to the bound in sizing.hpp,
   // i.e. 1e-3 d(S*, P) / s_min.
   // Bucket width K s_min (one axis step of the field's growth): sorted buckets make wide
-  // buckets cheap, and the extra re-insertions are few (Cranium: 14.97M -> 15.23M insertions,
-  // 3.1 s -> 2.7 s against width K s_min / 2).
+  // buckets cheap, and the extra re-insertions are few, so it beats width K s_min / 2
+  // (figures: paper/measurements_from_code_comments.md).
   if (ne > 0) P.run(std::max(K, 0.05) * hmin, 1e-3 * hmin);
 
   Volume<float> h(g, uninitialized);

@@ -87,9 +87,10 @@ void validate_grid(const Grid& g, const std::string& what,
 // Allocator of voxel storage (core/uninit_vector.hpp): value-less construction (vector(n),
 // resize(n)) leaves arithmetic voxels unwritten, so a kernel that writes every voxel of its
 // output allocates it without a serial zero pass and first touches its pages inside its own
-// parallel loop (a serial zero fill of a 256^3 float output cost 35 ms, of the same order as
-// a 2-thread Gaussian: bench_volume); blocks of >= 4 MiB are on 2 MiB transparent huge pages
-// (first touch of 64 MiB: "probe: new 64 MiB" in bench_volume).
+// parallel loop (a serial zero fill of a large volume costs about as much as a 2-thread
+// Gaussian of it; figures: paper/measurements_from_code_comments.md); blocks of >= 4 MiB are
+// on 2 MiB transparent huge pages, so a fresh volume is faulted in far fewer pages
+// (bench_volume's "probe: new 64 MiB" times that first touch).
 template <class T>
 using VoxelAllocator = DefaultInitAllocator<T>;
 
