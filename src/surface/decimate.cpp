@@ -77,8 +77,9 @@ constexpr int kRetryRounds = 4;
 // costs >= the last cost popped (quadric costs only grow), which is what a radix heap needs:
 // entries sit in 33 buckets by the highest bit in which their key differs from the last
 // popped key, so a push is an append and a pop redistributes one bucket into lower ones —
-// no sift through a heap far larger than the caches. (A binary heap spent 58% of
-// decimation time in sift-down cache misses at 1M faces; a 4-ary heap 45%.) Keys are the
+// no sift through a heap far larger than the caches. (Binary and 4-ary heaps spent a large
+// share of the decimation time in sift-down cache misses at a million faces; figures:
+// paper/measurements_from_code_comments.md.) Keys are the
 // float costs' bit patterns, ordered like the costs since costs are >= 0. Within equal keys
 // the order is last-in first-out: deterministic, as the whole decimation is sequential.
 class RadixHeap {

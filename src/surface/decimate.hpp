@@ -14,14 +14,15 @@
 // quadric that keeps flat regions from drifting and sliding (like MeshLab's PlanarQuadric).
 //
 // MeshLab 2020.09 equivalence ("Simplification: Quadric Edge Collapse Decimation"; the
-// thesis's setting PreserveNormal + PreserveTopology + PlanarQuadric), measured side by side
+// thesis's setting PreserveNormal + PreserveTopology + PlanarQuadric), compared side by side
 // by tools/bench/compare_meshlab.py: preserve_normals + max_normal_angle_deg 90 ~ PreserveNormal
 // (MeshLab's normal threshold is also 90 deg); preserve_topology ~ PreserveTopology (link
 // condition); planar_weight 1e-3 ~ PlanarWeight 0.001 (MeshLab adds edge-perpendicular planes,
 // vseg the isotropic point term above); optimal_placement ~ OptimalPlacement. MeshLab's
-// QualityThr 0.3 (penalising badly shaped faces) has no counterpart here: on the six solids
-// at 2k..100k faces vseg's mean and RMS distance to the true surface are within 10% of
-// MeshLab's in every cell without it, so the defaults below are kept as they are.
+// QualityThr 0.3 (penalising badly shaped faces) has no counterpart here: without it vseg
+// met compare_meshlab.py's criterion (mean and RMS distance to the true surface within 10% of
+// MeshLab's, or better) on the six solids in every cell of its first full run (figures:
+// paper/measurements_from_code_comments.md), so the defaults below are kept as they are.
 #pragma once
 #include "core/mesh.hpp"
 

@@ -21,8 +21,8 @@
 // (for a closed surface this is the parity rule, but insensitive to the mesh's orientation).
 //
 // Cost: O(#F + #crossings log) with triangles binned to z slabs; OpenMP over slabs.
-// Measured: the Stanford bunny (75,408 triangles) at 128^3 with n = 4 in ~0.3 s wall, 256^3 in
-// ~0.9 s (2 cores, shared), volume within 1e-5 of the mesh's divergence-theorem volume.
+// (Timings and a volume check against the divergence theorem on the Stanford bunny:
+// paper/measurements_from_code_comments.md.)
 #pragma once
 #include "core/mesh.hpp"
 #include "volume/volume.hpp"
