@@ -321,8 +321,9 @@ template <int D>
 // Each dimension's chunk kernel compiled twice, for AVX2 and for the baseline, picked at
 // load time (GCC function multi-versioning). Both give the same result for any thread
 // count; the two ISAs may differ in the last bits (vector width changes the order of
-// the per-block sums). bench_cluster gmm, 200 k samples, 1 thread, loaded 2-core Xeon:
-// std::exp / std::log per sample 35-42 ms per iteration, 4-lane inline exp/log 22-25 ms.
+// the per-block sums). The 4-lane inline exp/log makes an EM iteration clearly faster than
+// std::exp / std::log per sample (bench_cluster gmm; figures:
+// paper/measurements_from_code_comments.md).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
 #define VSEG_GMM_CLONES __attribute__((target_clones("avx2", "default")))
 #else

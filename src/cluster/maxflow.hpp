@@ -32,17 +32,13 @@
 //
 // Node layout (template parameter L): `packed` keeps the per-node fields of the hot loops
 // (first arc, parent, next active, ts, dist, tree, tr) in one struct (32 bytes for
-// double); `split` keeps one array per field (30 bytes per node for double). Measured by
-// tools/bench/bench_cluster on the 2-core Xeon shared with ~8 helpers (load 7-15), median
-// of 5, double capacities, flow phase, packed / split, three separate runs:
-//   100^3 6-connected two-region grid (1 M nodes, 3 M edges):
-//     0.353 / 0.370 s, 0.804 / 0.910 s, 0.221 / 0.290 s
-//   Kuhn tet face graph (1 M tets, 2 M edges):       0.514 / 0.509 s, 0.621 / 0.664 s
-//   Delaunay tet face graph (1.04 M tets, 2.1 M edges): 0.403 / 0.389 s
-// Packed wins the grid and ties the tet graphs (a node's fields share one cache line when
-// a path visits it), so it is the default; split builds ~25% faster (the CSR pass streams
-// one array) and is ~5-10% smaller (127 vs 144 MiB resident on the grid; Kolmogorov's
-// 3.0: 227 MiB).
+// double); `split` keeps one array per field (30 bytes per node for double). Compared by
+// tools/bench/bench_cluster (flow phase, double capacities) on a 6-connected grid, a Kuhn
+// tet face graph and a Delaunay tet face graph (figures:
+// paper/measurements_from_code_comments.md): packed wins the grid and ties the tet graphs
+// (a node's fields share one cache line when a path visits it), so it is the default;
+// split builds faster (the CSR pass streams one array) and is a little smaller in resident
+// memory (both layouts well below Kolmogorov's maxflow 3.0).
 // Limits: #N < 2^32 - 3, #arcs < 2^31 (32-bit ids; ~1 G edges).
 #pragma once
 #include <cstddef>
