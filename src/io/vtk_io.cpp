@@ -156,8 +156,8 @@ std::vector<RawArray> vtu_arrays(const CellSet& s) {
 
 // The zlib appended-data encoding of one array: header [#blocks, block size, partial last
 // block size, compressed sizes] (UInt64) followed by the blocks' zlib streams.
-// Level 1: on our Float64 point arrays it is 2.5x faster than level 6 for a 5% larger
-// output (0.295 vs 0.280 of the raw size, measured on a 1M-tet grid mesh).
+// Level 1: on our Float64 point arrays it is much faster than level 6 for a slightly larger
+// output (figures: paper/measurements_from_code_comments.md).
 std::vector<std::uint8_t> encode_zlib_blocks(const std::vector<std::uint8_t>& raw) {
   std::vector<std::uint8_t> out;
   constexpr std::size_t kBlock = std::size_t(1) << 16;
