@@ -129,8 +129,8 @@ cli::Registrar reg_info{{
     .usage = "FILE",
     .summary = "a volume's dims, spacing, origin, direction, type, value range and histogram; a mesh's counts",
     .run = run_info,
-    .details = {"Meshes (.stl .ply .off .obj .vtu .vtk .msh .mesh .node ...): points, triangles or tets, bounds,",
-                "labels, and for triangle meshes topology, area and enclosed volume."},
+    .details = {"Meshes (.stl .ply .off .obj .mesh .msh): points, triangles or tets, bounds, labels, and for",
+                "triangle meshes topology, area and enclosed volume."},
 }};
 
 }  // namespace

@@ -234,11 +234,11 @@ cli::Registrar reg_phantom{{
     .options =
         {
             cli::required("-o, --output", "FILE", "the volume; the labels go beside it as <stem>_labels.<ext>"),
-            cli::described("--size", "N|NxNxN", "128 (head: 176; mesh: 128 along its longest side)", "grid dimensions"),
-            cli::described("--spacing", "S|SX,SY,SZ", "1 (head, mesh: fitted to the size)", "voxel spacing, mm"),
-            cli::described("--noise", "SIGMA", "0 (head: " + cli::num(kHead.noise_sigma_hu) + " HU)",
+            cli::described("--size", "N|NxNxN", "128; head: 176; mesh: 128 along its longest side", "grid dimensions"),
+            cli::described("--spacing", "S|SX,SY,SZ", "1; head and mesh: fitted to the size", "voxel spacing, mm"),
+            cli::described("--noise", "SIGMA", "0; head: " + cli::num(kHead.noise_sigma_hu) + " HU",
                            "additive Gaussian noise, intensity units"),
-            cli::described("--blur", "MM", "0 (head: " + cli::num(kHead.blur_sigma_mm) + ")",
+            cli::described("--blur", "MM", "0; head: " + cli::num(kHead.blur_sigma_mm),
                            "Gaussian blur (scanner PSF) sigma, mm"),
             cli::option("--supersample", "N", cli::num(kHead.supersample),
                         "N^3 sub-samples per voxel for the partial-volume fraction (1..16)"),

@@ -109,7 +109,7 @@ cli::Registrar reg_surface{{
             cli::required("-o, --output", "FILE", "the triangle mesh (.stl .ply .off .obj .vtu .vtk ...)"),
             cli::option("--smooth", "taubin|hc|none", "none", "smoothing after marching cubes"),
             cli::described("--iterations", "N",
-                           cli::num(kTaubin.steps) + " (taubin), " + cli::num(kHc.iterations) + " (hc)",
+                           "taubin " + cli::num(kTaubin.steps) + ", hc " + cli::num(kHc.iterations),
                            "smoothing iterations (taubin: one lambda and one mu pass each)"),
             cli::option("--lambda", "L", cli::num(kTaubin.lambda), "taubin: shrinking step factor"),
             cli::option("--mu", "M", cli::num(kTaubin.mu), "taubin: inflating step factor (negative)"),

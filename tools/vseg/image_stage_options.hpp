@@ -28,7 +28,7 @@ inline std::vector<Option> edge_options() {
       described("--tissue", "LIST", "bone,soft unless --window is given",
                 "tissue presets (soft, bone), comma-separated; each is an intensity window + Canny, §5.1"),
       described("--window", "LO:HI[:GAMMA]", "none",
-                "intensity window mapped to [0,1] by a power law with exponent GAMMA (default 1), §5.1")
+                "intensity window mapped to [0,1] by a power law with exponent GAMMA (1 if left out), §5.1")
           .repeated(),
       described("--sigma", "MM", per_window(soft.sigma_mm, bone.sigma_mm, plain.sigma_mm),
                 "Gaussian smoothing before the gradient (Canny), mm"),
