@@ -10,7 +10,8 @@
 //   3. the 8 corners of the volume's bounding box (voxel centres), always appended.
 // "Strictly within r" is sq_dist(p, q) < r * r, with sq_dist the kd-tree's distance
 // expression (spatial/kdtree.hpp), which is also the old filter's norm2(q - p) bit for bit.
-// The answer depends on the input order only, never on the thread count.
+// The answer depends on the input order only, never on the thread count. Coordinates must
+// be finite (the KdTree rejects NaN and infinities with vseg::Error).
 #pragma once
 #include <cstddef>
 

@@ -3,7 +3,7 @@
 // `vseg run` wrote.
 //
 //   bench_candidates [--edges F] [--corners F] [--sizing F] [--report F] [--L_min MM]
-//                    [--runs R] [--grid-from VOLUME]
+//                    [--runs R] [--grid-from VOLUME] [--new-only K]
 //
 // Inputs (defaults from `vseg run data/Cranium.inv3 -o /tmp/cranium_run`):
 //   --edges    /tmp/cranium_run/edges.xyz      sub-voxel edge points (round-trip decimal)
@@ -15,7 +15,8 @@
 //              the NIfTI header, whose spacing and origin are float32; reports any difference.
 // The two versions run alternately, R rounds (default 3), after one warm-up run of the new
 // one; prints the median, min and max of each, the ratio of the medians, and checks on every
-// run that both keep the same points in the same order.
+// run that both keep the same points in the same order. --new-only K runs only the kd-tree
+// version, K times (for perf record), and prints its median.
 #include <omp.h>
 
 #include <algorithm>
@@ -55,7 +56,7 @@ int main(int argc, char** argv) {
                 sizing_path = "/tmp/cranium_run/sizing.nii.gz", report_path = "/tmp/cranium_run/report.json",
                 grid_from;
     double L_min = -1;
-    int runs = 3;
+    int runs = 3, new_only = 0;
     for (int i = 1; i < argc; ++i) {
       std::string a = argv[i];
       if (i + 1 >= argc) throw Error("bench_candidates: " + a + " needs a value (or is unknown)");
@@ -67,6 +68,7 @@ int main(int argc, char** argv) {
       else if (a == "--grid-from") grid_from = v;
       else if (a == "--L_min") L_min = std::atof(v.c_str());
       else if (a == "--runs") runs = std::max(1, std::atoi(v.c_str()));
+      else if (a == "--new-only") new_only = std::max(1, std::atoi(v.c_str()));
       else throw Error("bench_candidates: unknown argument " + a);
     }
 
@@ -103,6 +105,14 @@ int main(int argc, char** argv) {
     }
 
     CandidatePoints ref = candidate_points(h, corners, edges, L_min);  // warm-up
+    if (new_only > 0) {
+      bench::Timing t = bench::time_runs(new_only, 0, [&] {
+        if (!same(candidate_points(h, corners, edges, L_min), ref)) throw Error("bench_candidates: runs differ");
+      });
+      std::printf("  kd-tree only: median %.4f s, min %.4f s, max %.4f s over %d runs; %zu points kept\n",
+                  t.median, t.min, t.max, new_only, ref.points.size());
+      return 0;
+    }
     std::vector<double> t_old, t_new;
     bool all_same = true;
     for (int r = 0; r < runs; ++r) {
