@@ -3,11 +3,13 @@
 //
 // Each tools/vseg/cmd_<name>.cpp registers its subcommands with a static Registrar:
 //
-//   int run_info(cli::Args& a) { ... return 0; }
-//   cli::Registrar reg{{.name = "info", .stage = cli::Stage::data, .rank = 1, .usage = "FILE",
-//                       .summary = "print geometry and value summary",
-//                       .options = {cli::option("--bins", "N", "10", "histogram bins")},
-//                       .run = run_info}};
+//   int run_sizing(cli::Args& a) { ... p.L_min = a.take_double("--L_min"); ... return 0; }
+//   cli::Registrar reg{{.name = "sizing", .stage = cli::Stage::image, .rank = 5, .usage = "IN",
+//                       .summary = "sizing field from image edges",
+//                       .options = {cli::option("--L_min", "MM", cli::num(SizingParams{}.L_min),
+//                                               "minimal edge length, eq. 5.1")},
+//                       .run = run_sizing}};
+// `vseg sizing --help` then shows "  --L_min MM  minimal edge length, eq. 5.1 (default 1.5)".
 //
 // Option convention: long options are kebab-case (--bone-iso), except the thesis's own
 // symbols, which keep its spelling (--K, --T_avg, --L_min, --alpha, --alpha_min); no
