@@ -2,7 +2,7 @@
 // pick one at load time (GCC/Clang target_clones, resolved once through an ifunc). The
 // clone's code is the same source: the compiler just encodes the SSE2 intrinsics and the
 // scalar floating point with 3-operand VEX instructions, which removes most register
-// copies (find_cavity with insphere inlined: -18% instructions). AVX2 does not include FMA
+// copies (the instruction counts are in paper/delaunay_measurements.md). AVX2 does not include FMA
 // and the project compiles with -ffp-contract=off, so every rounding, hence every
 // predicate's filter, is unchanged. Elsewhere (other compilers, other CPUs) it expands to
 // nothing.

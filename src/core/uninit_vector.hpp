@@ -2,9 +2,9 @@
 //
 // PageAllocator<T>: std::allocator, except that blocks of >= 4 MiB are aligned to 2 MiB and
 //   marked for transparent huge pages (Linux madvise). A fresh array is then faulted in
-//   2 MiB instead of 4 KiB pages: 512 times fewer page faults. Where a fault is expensive
-//   (virtual machines) this is measurable: 1M-point Delaunay, 217k faults and 1.2-1.6 s of
-//   system time with 4 KiB pages (vseg delaunay, docs/tet_mesh.md). Reserved capacity
+//   2 MiB instead of 4 KiB pages: up to 512 times fewer page faults, and fewer TLB misses.
+//   Where a fault is expensive (virtual machines) this is measurable in the system time of
+//   a Delaunay build (paper/delaunay_measurements.md). Reserved capacity
 //   that is never written still costs no memory, up to the last 2 MiB page touched.
 // DefaultInitAllocator<T>: a PageAllocator whose value-less construction (vector(n),
 //   resize(n)) default-initialises, i.e. leaves trivial elements unwritten.

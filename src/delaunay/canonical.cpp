@@ -9,15 +9,15 @@
 //    six tets), then insertion sort on corners 1..3 within each bucket. Free slots go last
 //    and are dropped. Why the largest id first: a tet is created when its newest corner is
 //    inserted, so this order is close to the creation order and to the slot order, and the
-//    gather below reads the old arrays almost sequentially (smallest-first: 1.5 s on 1M
-//    points, tets of the oldest vertices being spread over the whole domain).
+//    gather below reads the old arrays almost sequentially (smallest-first spreads the tets
+//    of the oldest vertices over the whole domain: much slower, paper/delaunay_measurements.md).
 // 3. The arrays are gathered into the new order, the adjacency rewritten through the
 //    old -> new slot map and each tet's corner permutation (in parallel: every new slot is
 //    written by one iteration).
 // Extra memory: one 16-byte array per live tet plus 5 bytes per slot (the stamp array,
 // which holds no information between insertions, stores the slot map). Gathering rather
 // than permuting in place by cycles: the cycle walk is a chain of dependent cache misses
-// (2.7 s on 1M points against ~0.3 s).
+// (several times slower, paper/delaunay_measurements.md).
 #include <algorithm>
 #include <array>
 #include <cstring>

@@ -123,8 +123,9 @@ inline bool small_integers(const double* v, int n) {
 // insphere = -D: visit the points by decreasing id (the largest eps first) and return the
 // sign of the first nonzero cofactor. orient_without(k) is the sign of that orient3d
 // (0-based k).
-// (A selection of the next largest id, not std::sort: on lattice input this runs for a third
-// of all insphere calls, and the sort made a 100^3 grid build 10% slower.)
+// (A selection of the next largest id, not std::sort: on lattice input this runs for a large
+// share of all insphere calls, and the sort made grid builds measurably slower,
+// paper/delaunay_measurements.md.)
 template <class OrientWithout>
 inline int sos_sign(const std::uint32_t* ids, OrientWithout orient_without) {
   bool used[5] = {false, false, false, false, false};

@@ -146,8 +146,8 @@ inline Filtered insphere_filter_scalar(const double* a, const double* b, const d
   // difference per axis and L = mx^2 + my^2 + mz^2 it is at most 24 L mx my mz; rounding
   // is monotone, so the computed permanent is at most that expression computed alike, and
   // 1e-12 of slack covers the few roundings of the product form. A semi-static bound: 20
-  // operations instead of 60, and at most 24x looser, which costs nothing measurable: on
-  // 200k uniform or sphere-clustered points stage A failed on no call with either bound.
+  // operations instead of 60, and at most 24x looser; on ordinary input the filter fails
+  // about as rarely with it as with the full permanent (paper/delaunay_measurements.md).
   const double mx = std::max(std::max(std::fabs(ax), std::fabs(bx)), std::max(std::fabs(cx), std::fabs(dx)));
   const double my = std::max(std::max(std::fabs(ay), std::fabs(by)), std::max(std::fabs(cy), std::fabs(dy)));
   const double mz = std::max(std::max(std::fabs(az), std::fabs(bz)), std::max(std::fabs(cz), std::fabs(dz)));
