@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <unordered_map>
 
 #include "core/error.hpp"
 #include "core/report.hpp"
@@ -18,6 +17,7 @@
 #include "volume/label_metrics.hpp"
 #include "volume/phantom_head.hpp"
 #include "volume/tissue_edges.hpp"
+#include "vseg/candidates.hpp"
 
 namespace vseg {
 
@@ -170,70 +170,20 @@ void SizingStage::write(const Outputs& out) const {
 
 // ---- initial mesh -----------------------------------------------------------------------
 
-namespace {
-
-// Candidate points of the initial triangulation: SUSAN corners, then sub-voxel edge points
-// kept only when no kept point lies within h(P) of them (a greedy filter over a hash grid
-// of cell L_min), and the eight corners of the volume's bounding box.
-Points candidate_points(const Volume<float>& h, const Points& corners, const Points& edge_points, double L_min,
-                        std::size_t* from_edges) {
-  Points out;
-  const double cell = std::max(L_min, 1e-3);
-  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
-  auto key = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
-    return (std::uint64_t(i + (1 << 20)) << 42) | (std::uint64_t(j + (1 << 20)) << 21) | std::uint64_t(k + (1 << 20));
-  };
-  auto cell_of = [&](Vec3 p, std::int64_t c[3]) {
-    for (int a = 0; a < 3; ++a) c[a] = std::int64_t(std::floor(p[a] / cell));
-  };
-  auto sizing_at = [&](Vec3 p) {
-    Vec3 q = h.world_to_index(p);
-    std::int64_t i = std::clamp<std::int64_t>(std::llround(q.x), 0, h.nx() - 1);
-    std::int64_t j = std::clamp<std::int64_t>(std::llround(q.y), 0, h.ny() - 1);
-    std::int64_t k = std::clamp<std::int64_t>(std::llround(q.z), 0, h.nz() - 1);
-    return double(h(i, j, k));
-  };
-  auto try_add = [&](Vec3 p, double r) {
-    std::int64_t c[3];
-    cell_of(p, c);
-    std::int64_t reach = std::int64_t(std::ceil(r / cell));
-    for (std::int64_t dk = -reach; dk <= reach; ++dk)
-      for (std::int64_t dj = -reach; dj <= reach; ++dj)
-        for (std::int64_t di = -reach; di <= reach; ++di) {
-          auto it = grid.find(key(c[0] + di, c[1] + dj, c[2] + dk));
-          if (it == grid.end()) continue;
-          for (std::uint32_t q : it->second)
-            if (norm2(out[q] - p) < r * r) return false;
-        }
-    grid[key(c[0], c[1], c[2])].push_back(std::uint32_t(out.size()));
-    out.push_back(p);
-    return true;
-  };
-  for (std::size_t i = 0; i < corners.size(); ++i) try_add(corners[i], L_min);
-  std::size_t before = out.size();
-  for (std::size_t i = 0; i < edge_points.size(); ++i) try_add(edge_points[i], std::max(L_min, sizing_at(edge_points[i])));
-  *from_edges = out.size() - before;
-  for (int c = 0; c < 8; ++c)
-    out.push_back(h.index_to_world({double((c & 1) * (h.nx() - 1)), double(((c >> 1) & 1) * (h.ny() - 1)),
-                                    double(((c >> 2) & 1) * (h.nz() - 1))}));
-  return out;
-}
-
-}  // namespace
-
 InitialMeshStage initial_mesh_stage(const SizingStage& sizing, const FeatureStage& features, const PipelineParams& p) {
   InitialMeshStage m;
-  Points cand;
+  CandidatePoints cand;
   {
     StageTimer t("candidate points");
-    cand = candidate_points(sizing.cs.h, features.corners.corners, features.edges.position, p.L_min, &m.from_edges);
-    m.from_box = 8;
-    m.from_corners = cand.size() - m.from_edges - m.from_box;
+    cand = candidate_points(sizing.cs.h, features.corners.corners, features.edges.position, p.L_min);
+    m.from_corners = cand.from_corners;
+    m.from_edges = cand.from_edges;
+    m.from_box = cand.from_box;
   }
   StageTimer t("initial delaunay");
   Triangulation tri;
   tri.set_threads(0, true);  // every OpenMP thread; canonical: the same mesh for any count
-  tri.insert_points(cand);
+  tri.insert_points(cand.points);
   m.mesh = tri.to_tet_mesh();
   const TetMeshQuality q = tet_mesh_quality(m.mesh);
   m.min_dihedral = summarize(q.min_dihedral);
