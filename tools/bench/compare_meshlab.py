@@ -15,7 +15,7 @@ Then per smoothing arm (none | Taubin | HC) and face budget (2k 5k 10k 20k 35k 5
                    thesis's settings); every other parameter at MeshLab 2020.09's default.
   meshlab-default  the same with MeshLab's default decimation settings (all three false), at the
                    --default-budgets only (2k, 10k, 50k: it only has to show the spikes).
-  vseg             vseg surface mc VOL --iso 0.5 --smooth ... --decimate N (taubin_smooth /
+  vseg             vseg surface mc VOL --iso 0.5 --smooth ... --faces N (taubin_smooth /
                    hc_smooth + decimate_qem with DecimateParams defaults).
 Distances: vseg eval sdf MESH... --solid NAME --grid VOL --both (mesh -> exact surface of the
 solid, and exact surface -> mesh), voxel units. Tables: mean and RMS of mesh -> solid averaged
@@ -157,9 +157,9 @@ def meshlab_job(mc, outs, smooth, tuned, work):
 def vseg_job(vseg, vol, smooth, faces, out):
     cmd = [vseg, "surface", "mc", vol, "--iso", "0.5", "-o", out]
     if smooth != "none":
-        cmd += ["--smooth", smooth, "--iters", "10" if smooth == "taubin" else "1"]
+        cmd += ["--smooth", smooth, "--iterations", "10" if smooth == "taubin" else "1"]
     if faces:
-        cmd += ["--decimate", str(faces)]
+        cmd += ["--faces", str(faces)]
     return parse_wrote(run(cmd))
 
 
