@@ -2,6 +2,7 @@
 // allowed by the dependency table of docs/architecture.md, and the CMake links of each
 // module (vseg_module(NAME DEPS ...) in CMakeLists.txt) must be exactly the modules its code
 // includes (no link that no code uses, no include that only works through another link).
+// The documents' file references must name files that exist.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -201,4 +202,31 @@ TEST_CASE("layering: the checker reports a forbidden include, an unknown module 
   CHECK(links.at("a") == std::set<std::string>{"core"});
   CHECK(links.at("b") == std::set<std::string>{"core", "a"});
   fs::remove_all(root);
+}
+
+TEST_CASE("docs: every repository path named in README.md and docs/*.md exists (or is marked planned)") {
+  // "src/volume/edt" names edt.hpp/.cpp; a line that says "planned" may name what is not built.
+  const std::regex path(R"(\b(?:src|tools|tests|docs|paper)/[A-Za-z0-9_./-]*[A-Za-z0-9_])");
+  std::vector<fs::path> docs = {kRoot / "README.md"};
+  for (const auto& e : fs::directory_iterator(kRoot / "docs"))
+    if (e.path().extension() == ".md") docs.push_back(e.path());
+  std::vector<std::string> missing;
+  for (const fs::path& doc : docs) {
+    std::istringstream text(read_text(doc));
+    std::string line;
+    int n = 0;
+    while (std::getline(text, line)) {
+      ++n;
+      if (line.find("planned") != std::string::npos) continue;
+      for (std::sregex_iterator it(line.begin(), line.end(), path), end; it != end; ++it) {
+        const std::string p = it->str();
+        const std::string next = line.substr(it->position() + it->length(), 1);
+        if (next == "<" || next == "*") continue;  // a pattern such as tests/test_<module>.cpp
+        const fs::path f = kRoot / p;
+        if (fs::exists(f) || fs::exists(f.string() + ".hpp") || fs::exists(f.string() + ".cpp")) continue;
+        missing.push_back(doc.filename().string() + ":" + std::to_string(n) + " names " + p);
+      }
+    }
+  }
+  CHECK_MESSAGE(missing.empty(), joined(missing));
 }
