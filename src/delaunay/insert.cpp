@@ -1,5 +1,9 @@
-// Bowyer-Watson insertion of one vertex: locate_point, find_cavity, fill_cavity.
-// The layout and the conflict rule are described in triangulation.hpp and docs/tet_mesh.md.
+// Bowyer-Watson insertion of one vertex (insert_vertex): locate, cavity, fill.
+//   locate_point  walk to the tet that contains the point;
+//   find_cavity   the tets whose circumsphere contains it (breadth-first search);
+//   fill_cavity   one new tet per boundary face of the cavity, joined to the point.
+// The layout and the conflict rule are described in triangulation.hpp and docs/tet_mesh.md;
+// bowyer_watson_reference.cpp is the same algorithm without the speed-ups.
 #include <algorithm>
 #include <atomic>
 #include <cstring>
@@ -36,6 +40,26 @@ constexpr std::uint8_t kFace[4][3] = {{1, 3, 2}, {0, 2, 3}, {0, 3, 1}, {0, 1, 2}
 constexpr std::uint32_t kLocal = 64;            // side of the dense edge table
 constexpr std::uint8_t kGhostLocal = kLocal - 1;  // GHOST's local index
 constexpr std::uint8_t kNoLocal = 0xff;         // vertex_local between insertions
+
+// Cache hints: data needed a little later (read), or a line about to be written.
+[[gnu::always_inline]] inline void prefetch_read(const void* p) { __builtin_prefetch(p, 0); }
+[[gnu::always_inline]] inline void prefetch_write(const void* p) { __builtin_prefetch(p, 1); }
+
+// The phase counters of insert_vertex: lap(phase) adds the ticks since the last lap.
+enum Phase : int { kLocate = 0, kCavity = 1, kFill = 2 };
+class PhaseClock {
+ public:
+  explicit PhaseClock(std::uint64_t* cycles) : cycles_(cycles), last_(tick()) {}
+  void lap(Phase phase) {
+    const std::uint64_t now = tick();
+    cycles_[phase] += now - last_;
+    last_ = now;
+  }
+
+ private:
+  std::uint64_t* cycles_;
+  std::uint64_t last_;
+};
 }  // namespace
 
 // Inlined into find_cavity, so that each of its clones (below) has its own copy.
@@ -62,19 +86,6 @@ constexpr std::uint8_t kNoLocal = 0xff;         // vertex_local between insertio
 }
 
 bool Triangulation::in_conflict(TetId t, VertexId q) const { return conflict(t, q); }
-
-// True iff w may modify tet t: every finite corner lies in w's slab. Sequential insertion
-// owns everything.
-bool Triangulation::owns(const Inserter& w, TetId t) const {
-  if (w.owns_all) return true;
-  const VertexId* tv = &tet_v[4 * std::size_t(t)];
-  for (int k = 0; k < 4; ++k) {
-    if (tv[k] == GHOST) continue;
-    const double c = xyz[3 * std::size_t(tv[k]) + w.axis];
-    if (!(c >= w.lo && c < w.hi)) return false;
-  }
-  return true;
-}
 
 // Visibility walk: from tet t, cross a face whose plane separates t from p (orient3d of the
 // face with p in place of the opposite corner is negative); the first face tried is random
@@ -111,14 +122,37 @@ TetId Triangulation::locate_point(Inserter& w, const double* p, TetId t) {
     if (next == ~FaceRef(0)) break;
     t = next >> 2;
     entry = next & 3u;
-    if (!owns(w, t)) {  // give up (w.last_tet stays: starting the next walk from the tet
-      t = NO_TET;       // before, next to the other slab, doubled the deferrals on 1M points)
+    if (!owns(w, t)) {  // give up; w.last_tet stays (the tet before, next to the other
+      t = NO_TET;       // slab, is a worse start for the next walk: more deferrals)
       break;
     }
     if (is_ghost(t)) break;
   }
   w.walk_steps += steps;
   return t;
+}
+
+// Moves w.stamp_base on to two values that no tet carries: w.stamp_base ("in the cavity")
+// and w.stamp_base + 1 ("tested, outside"). Sequential insertion forgets all marks when the
+// values would wrap; a parallel round makes room for its threads' values beforehand.
+inline void Triangulation::fresh_marks(Inserter& w) {
+  if (w.owns_all && w.stamp_base >= 0xfffffff0u) {
+    std::fill(stamp.begin(), stamp.end(), 0u);
+    w.stamp_base = 0;
+  }
+  w.stamp_base += w.stamp_step;
+}
+
+// Prefetches the marks and corners of the neighbours of the queued tet `entry` (4 t + face):
+// the cavity search reads them when that tet's turn comes, and at a million points those
+// loads miss the cache on most visits. Issued one tet ahead, about one memory latency of
+// work (paper/delaunay_measurements.md).
+[[gnu::always_inline]] inline void Triangulation::prefetch_neighbours(FaceRef entry) const {
+  const FaceRef* na = &tet_adj[entry & ~3u];
+  for (std::uint32_t k = 0; k < 4; ++k) {
+    prefetch_read(&stamp[na[k] >> 2]);
+    prefetch_read(&tet_v[na[k] & ~3u]);
+  }
 }
 
 // Breadth-first search of the conflict region from `start` (which is in conflict). Fills
@@ -130,11 +164,7 @@ TetId Triangulation::locate_point(Inserter& w, const double* p, TetId t) {
 // the entries back into tet ids.
 VSEG_CLONES_AVX2  // core/target_clones.hpp
 bool Triangulation::find_cavity(Inserter& w, VertexId v, TetId start) {
-  if (w.owns_all && w.stamp_base >= 0xfffffff0u) {  // wrap: forget all marks
-    std::fill(stamp.begin(), stamp.end(), 0u);
-    w.stamp_base = 0;
-  }
-  w.stamp_base += w.stamp_step;
+  fresh_marks(w);
   const std::uint32_t in = w.stamp_base, out = w.stamp_base + 1;
   auto& cavity = w.cavity;
   auto& boundary = w.boundary;
@@ -152,13 +182,13 @@ bool Triangulation::find_cavity(Inserter& w, VertexId v, TetId start) {
       if (conflict(n, v)) {
         if (!owns(w, n)) return false;
         stamp[n] = in;
-        __builtin_prefetch(&tet_adj[4 * std::size_t(n)]);  // read when n's turn comes
+        prefetch_read(&tet_adj[4 * std::size_t(n)]);  // read when n's turn comes
         cavity.push_back(r);
         return true;
       }
       stamp[n] = out;
     }
-    __builtin_prefetch(&tet_adj[r], 1);  // fill_cavity writes the back-link
+    prefetch_write(&tet_adj[r]);  // fill_cavity writes the back-link
     BoundaryFace b;
     std::memcpy(b.v, &tet_v[4 * std::size_t(t)], sizeof b.v);
     b.outside = r;
@@ -172,17 +202,7 @@ bool Triangulation::find_cavity(Inserter& w, VertexId v, TetId start) {
     if (!visit(start, f)) return false;
   for (std::size_t i = 1; i < cavity.size(); ++i) {
     const FaceRef e = cavity[i];
-    // Prefetch the marks and corners of the next queued tet's neighbours: at 1M points
-    // those two loads missed the cache on most visits and were a quarter of this
-    // function's samples (perf). One tet ahead is about one memory latency of work.
-    // Measured: cavity phase -8% on 1M uniform points (paired).
-    if (i + 1 < cavity.size()) {
-      const FaceRef* na = &tet_adj[cavity[i + 1] & ~3u];
-      for (std::uint32_t k = 0; k < 4; ++k) {
-        __builtin_prefetch(&stamp[na[k] >> 2]);
-        __builtin_prefetch(&tet_v[na[k] & ~3u]);
-      }
-    }
+    if (i + 1 < cavity.size()) prefetch_neighbours(cavity[i + 1]);
     for (std::uint32_t k = 1; k < 4; ++k)
       if (!visit(e >> 2, (e + k) & 3u)) return false;
   }
@@ -203,14 +223,19 @@ TetId Triangulation::new_tet() {
   return t;
 }
 
-// Parallel rounds: makes sure w can take n slots without touching the shared arrays' sizes
-// (its own free list, then chunks of the round's pre-sized slot range). False when the
-// range is used up.
+// The slot supply of a parallel round. A thread may not grow the shared arrays, so before
+// fill_cavity it makes sure it holds the slots the fill needs beyond the cavity's own: its
+// free list, then chunks claimed from the round's pre-sized slot range with one atomic
+// counter. False when that range is used up (the point is deferred).
+[[gnu::always_inline]] inline bool Triangulation::reserve_fill_slots(Inserter& w) {
+  const std::size_t nb = w.boundary.size(), nc = w.cavity.size();
+  return w.supply == nullptr || nb <= nc || reserve_slots(w, nb - nc);
+}
+
 bool Triangulation::reserve_slots(Inserter& w, std::size_t n) {
   constexpr TetId kChunk = 512;
   while (w.free.size() + (w.chunk_end - w.chunk_next) < n) {
-    auto* supply = static_cast<std::atomic<TetId>*>(w.supply);
-    const TetId c = supply->fetch_add(kChunk, std::memory_order_relaxed);
+    const TetId c = w.supply->fetch_add(kChunk, std::memory_order_relaxed);
     if (c >= w.supply_end || w.supply_end - c < kChunk) {
       w.exhausted = true;
       return false;
@@ -225,36 +250,21 @@ bool Triangulation::reserve_slots(Inserter& w, std::size_t n) {
   return true;
 }
 
-// One new tet per boundary face (cavity tets reused first). vertex_tet is not maintained
-// here (-8% of the insertion time); insert_ids rebuilds it once per batch.
-//
-// Layout of a new tet: the boundary face x y z (kFace order) and the new vertex v last,
-// (x, y, z, v), which has the cavity tet's orientation; when the face is on the hull side
-// (x, y, GHOST), (y, x, v, GHOST) keeps GHOST at corner 3. Every face of a new tet but the
-// boundary face contains v and one boundary edge, and the new tet across it is the other
-// new tet on that edge. Every boundary edge is run along once in each direction by the new
-// faces through it (the boundary is a closed oriented surface), so a table indexed by
-// directed edge links them: the face running x -> y is filed at [x][y] and finds its
-// neighbour at [y][x]. Vertices are given small local indices (vertex_local) so the table
-// is a dense kLocal x kLocal array: no hashing, no probing and no branch on whether an edge
-// was seen before (a hashed one-pass version spent a quarter of the insertion time here,
-// mostly in mispredicted branches), and with v in a fixed corner the indices are constants.
-// A cavity with more than kGhostLocal - 3 distinct corners takes the sorted fallback: a
-// typical cavity has about 16; 0-2 insertions of 1M uniform points and none on the 100^3 grid
-// needed more.
-TetId Triangulation::fill_cavity(Inserter& w, VertexId v) {
+// The slots of the new tets, in w.cavity[0, #boundary): the cavity's own (find_cavity's
+// entries 4 t + face turned back into tets), then free ones, then new ones (parallel: from
+// the thread's chunk, which reserve_fill_slots sized; sequential: appended to the arrays).
+// A cavity with more tets than boundary faces frees the surplus. A thread reuses only the
+// slots it freed.
+[[gnu::always_inline]] inline void Triangulation::take_fill_slots(Inserter& w) {
   auto& cavity = w.cavity;
-  const auto& boundary = w.boundary;
-  const std::size_t nb = boundary.size(), nc = cavity.size();
+  const std::size_t nb = w.boundary.size(), nc = cavity.size();
   const bool parallel = w.supply != nullptr;
-  auto& free_list = parallel ? w.free : free_tets;  // a thread reuses only slots it freed
-  for (std::size_t i = 0; i < nc; ++i) cavity[i] >>= 2;  // find_cavity's entries: 4 t + face
-  for (std::size_t i = nb; i < nc; ++i) {  // the cavity shrank: free the surplus
+  auto& free_list = parallel ? w.free : free_tets;
+  for (std::size_t i = 0; i < nc; ++i) cavity[i] >>= 2;
+  for (std::size_t i = nb; i < nc; ++i) {
     tet_v[4 * std::size_t(cavity[i])] = DEAD;
     free_list.push_back(cavity[i]);
   }
-  // The slots of the new tets, in cavity[0, nb): the cavity's, then free ones, then new
-  // ones (parallel: from the thread's chunk, sized by reserve_slots; sequential: appended).
   std::size_t more = nb > nc ? nb - nc : 0;
   for (; more > 0 && !free_list.empty(); --more) {
     cavity.push_back(free_list.back());
@@ -269,6 +279,30 @@ TetId Triangulation::fill_cavity(Inserter& w, VertexId v) {
     stamp.resize(stamp.size() + more, 0u);
     for (std::size_t k = 0; k < more; ++k) cavity.push_back(grown + TetId(k));
   }
+}
+
+// One new tet per boundary face (cavity tets reused first). vertex_tet is not maintained
+// here (it cost time on every insertion); insert_ids rebuilds it once per batch.
+//
+// Layout of a new tet: the boundary face x y z (kFace order) and the new vertex v last,
+// (x, y, z, v), which has the cavity tet's orientation; when the face is on the hull side
+// (x, y, GHOST), (y, x, v, GHOST) keeps GHOST at corner 3. Every face of a new tet but the
+// boundary face contains v and one boundary edge, and the new tet across it is the other
+// new tet on that edge. Every boundary edge is run along once in each direction by the new
+// faces through it (the boundary is a closed oriented surface), so a table indexed by
+// directed edge links them: the face running x -> y is filed at [x][y] and finds its
+// neighbour at [y][x]. Vertices are given small local indices (vertex_local) so the table
+// is a dense kLocal x kLocal array: no hashing, no probing and no branch on whether an edge
+// was seen before (a hashed one-pass version spent much of the insertion time here, mostly
+// in mispredicted branches), and with v in a fixed corner the indices are constants.
+// A cavity with more than kGhostLocal - 3 distinct corners takes the sorted fallback: rare
+// on ordinary input (how rare: paper/delaunay_measurements.md), but the centre of points on
+// a sphere, for one, has them all.
+TetId Triangulation::fill_cavity(Inserter& w, VertexId v) {
+  take_fill_slots(w);
+  const auto& cavity = w.cavity;
+  const auto& boundary = w.boundary;
+  const std::size_t nb = boundary.size();
 
   auto& table = w.edge_face;
   if (table.empty()) {
@@ -362,39 +396,55 @@ void Triangulation::link_sorted(Inserter& w) {
   }
 }
 
-VertexId Triangulation::insert_vertex(Inserter& w, VertexId v) {
-  std::uint64_t c0 = tick();
-  TetId start = w.last_tet;
-  if (w.owns_all && (start == NO_TET || !is_live(start) || is_ghost(start))) start = live_finite_tet(start);
-  const double* p = point(v);
-  const TetId t = start == NO_TET ? NO_TET : locate_point(w, p, start);
-  std::uint64_t c1 = tick();
-  w.cycles[0] += c1 - c0;
-  if (t == NO_TET) return DEAD;
-  if (!is_ghost(t)) {
-    // p lies in the closed tet t; if p equals a vertex, that vertex is a corner of t.
-    for (int k = 0; k < 4; ++k) {
-      const VertexId u = tet_v[4 * std::size_t(t) + k];
-      const double* q = point(u);
-      if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) {
-        w.last_tet = t;
-        return u;
-      }
+// p equals a vertex only if that vertex is a corner of the closed finite tet containing p.
+[[gnu::always_inline]] inline bool Triangulation::corner_at(TetId t, const double* p, VertexId& u) const {
+  if (is_ghost(t)) return false;
+  for (int k = 0; k < 4; ++k) {
+    const VertexId c = tet_v[4 * std::size_t(t) + k];
+    const double* q = point(c);
+    if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) {
+      u = c;
+      return true;
     }
   }
-  const bool ok = find_cavity(w, v, t);
-  std::uint64_t c2 = tick();
-  w.cycles[1] += c2 - c1;
-  if (!ok) return DEAD;
-  if (w.supply) {
-    const std::size_t nb = w.boundary.size(), nc = w.cavity.size();
-    if (nb > nc && !reserve_slots(w, nb - nc)) return DEAD;
+  return false;
+}
+
+// The walk starts from the last tet w created, close to p in insertion order. Sequential
+// insertion falls back on any live finite tet; a thread without an owned start defers.
+[[gnu::always_inline]] inline TetId Triangulation::locate(Inserter& w, const double* p) {
+  TetId start = w.last_tet;
+  if (w.owns_all && (start == NO_TET || !is_live(start) || is_ghost(start))) start = live_finite_tet(start);
+  return start == NO_TET ? NO_TET : locate_point(w, p, start);
+}
+
+Triangulation::InsertResult Triangulation::insert_vertex(Inserter& w, VertexId v) {
+  PhaseClock clock(w.cycles);
+  const double* p = point(v);
+  // 1. Locate the tet containing p (a ghost tet when p is outside the hull).
+  const TetId t = locate(w, p);
+  clock.lap(kLocate);
+  if (t == NO_TET) return {InsertOutcome::deferred, 0};
+  VertexId existing;
+  if (corner_at(t, p, existing)) {
+    w.last_tet = t;
+    return {InsertOutcome::duplicate, existing};
   }
-  const TetId nt = fill_cavity(w, v);
-  if (nt != NO_TET) w.last_tet = nt;
-  w.cycles[2] += tick() - c2;
+  // 2. The cavity: every tet whose circumsphere contains p.
+  const bool owned = find_cavity(w, v, t);
+  clock.lap(kCavity);
+  if (!owned || !reserve_fill_slots(w)) return {InsertOutcome::deferred, 0};
+  // 3. Fill it: p joined to each boundary face.
+  const TetId created = fill_cavity(w, v);
+  if (created != NO_TET) w.last_tet = created;
+  clock.lap(kFill);
   ++w.inserted;
-  return GHOST;
+  return {InsertOutcome::inserted, 0};
+}
+
+void Triangulation::insert_one(VertexId v, std::vector<Duplicate>& dups) {
+  const InsertResult r = insert_vertex(seq_, v);
+  if (r.outcome == InsertOutcome::duplicate) dups.push_back({0, v, r.existing});
 }
 
 }  // namespace vseg

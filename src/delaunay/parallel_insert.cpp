@@ -43,17 +43,70 @@ namespace {
 constexpr std::size_t kSecondPass = 4096;  // fewer deferred points: one thread
 }  // namespace
 
+// A start tet for w's walks: the owned finite tet containing a point of w's slab near its
+// middle `mid` along the cut axis (the slab's first points along the curve often lie on
+// its boundary), else one of its first points'. NO_TET if none is owned (w defers then).
+TetId Triangulation::slab_start(const Inserter& w, const std::vector<VertexId>& mine, double mid) {
+  std::vector<VertexId> tries(mine.begin(), mine.begin() + std::ptrdiff_t(std::min<std::size_t>(mine.size(), 16)));
+  if (!mine.empty())
+    tries.insert(tries.begin(), *std::min_element(mine.begin(), mine.end(), [&](VertexId x, VertexId y) {
+      return std::fabs(point(x)[w.axis] - mid) < std::fabs(point(y)[w.axis] - mid);
+    }));
+  for (VertexId v : tries) {
+    const TetId t = locate_point(seq_, point(v), live_finite_tet(seq_.last_tet));
+    if (t != NO_TET && !is_ghost(t)) {
+      seq_.last_tet = t;
+      if (owns(w, t)) return t;
+    }
+  }
+  return NO_TET;
+}
+
+// One thread's share of a round: its slab's points in order; the ones it may not insert
+// go to `deferred`, duplicates to `found`. Once the slot supply is used up, the rest is
+// deferred.
+void Triangulation::insert_slab(Inserter& w, const std::vector<VertexId>& mine, std::vector<VertexId>& deferred,
+                                std::vector<Duplicate>& found) {
+  for (VertexId v : mine) {
+    if (vertex_tet[v] != NO_TET) continue;  // a corner of the initial tet
+    const InsertResult r = w.exhausted ? InsertResult{InsertOutcome::deferred, 0} : insert_vertex(w, v);
+    if (r.outcome == InsertOutcome::deferred) deferred.push_back(v);
+    if (r.outcome == InsertOutcome::duplicate) found.push_back({0, v, r.existing});
+  }
+}
+
+// After a round: the threads' unused slots (chunk remainders, free lists) go to free_tets,
+// the arrays shrink to the chunks granted out of [base, supply_end) (top: the counter's
+// final value), and the sequential inserter takes stamps past every thread's.
+void Triangulation::close_slot_supply(TetId base, TetId top, TetId supply_end) {
+  const TetId granted = TetId(base + 512 * std::min<std::size_t>((top - base) / 512, (supply_end - base) / 512));
+  std::uint32_t max_stamp = seq_.stamp_base;
+  for (Inserter& w : workers_) {
+    for (TetId t = w.chunk_next; t < w.chunk_end; ++t) {
+      tet_v[4 * std::size_t(t)] = DEAD;
+      free_tets.push_back(t);
+    }
+    free_tets.insert(free_tets.end(), w.free.begin(), w.free.end());
+    w.free.clear();
+    w.chunk_next = w.chunk_end = 0;
+    w.supply = nullptr;
+    max_stamp = std::max(max_stamp, w.stamp_base + 1);
+  }
+  tet_v.resize(4 * std::size_t(granted));
+  tet_adj.resize(4 * std::size_t(granted));
+  stamp.resize(granted);
+  seq_.stamp_base = max_stamp;
+  if (workers_[0].last_tet != NO_TET) seq_.last_tet = workers_[0].last_tet;
+}
+
 void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, int threads,
                                           std::vector<Duplicate>& dups, int skip_axis) {
   const int T = threads;
   const std::size_t base = num_slots();
   const std::size_t extra = std::size_t(7.0 * double(n)) + 4096 * std::size_t(T);
   if (base + extra >= (std::size_t(1) << 30)) {  // FaceRef range: insert sequentially
-    for (std::size_t k = 0; k < n; ++k) {
-      if (vertex_tet[ids[k]] != NO_TET) continue;
-      const VertexId u = insert_vertex(seq_, ids[k]);
-      if (u != GHOST) dups.push_back({0, ids[k], u});
-    }
+    for (std::size_t k = 0; k < n; ++k)
+      if (vertex_tet[ids[k]] == NO_TET) insert_one(ids[k], dups);
     return;
   }
   const double t_setup = wall_seconds();
@@ -91,7 +144,8 @@ void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, in
     list[s].push_back(ids[k]);
   }
 
-  // Slot supply and stamp ranges.
+  // The slot supply (a range of slots past the arrays' end, claimed in chunks through one
+  // atomic counter) and the stamp ranges.
   tet_v.resize(4 * (base + extra));
   tet_adj.resize(4 * (base + extra));
   stamp.resize(base + extra, 0u);
@@ -117,23 +171,8 @@ void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, in
     w.exhausted = false;
     w.chunk_next = w.chunk_end = 0;
     w.free.clear();
-    // Start tet: the (owned, finite) tet containing a point near the middle of the slab
-    // (the slab's first points along the curve often lie on its boundary).
-    w.last_tet = NO_TET;
-    const auto& mine = list[std::size_t(k)];
     const double mid = 0.5 * (std::max(w.lo, lo[axis]) + std::min(w.hi, hi[axis]));
-    std::vector<VertexId> tries(mine.begin(), mine.begin() + std::ptrdiff_t(std::min<std::size_t>(mine.size(), 16)));
-    if (!mine.empty())
-      tries.insert(tries.begin(), *std::min_element(mine.begin(), mine.end(), [&](VertexId x, VertexId y) {
-        return std::fabs(point(x)[axis] - mid) < std::fabs(point(y)[axis] - mid);
-      }));
-    for (std::size_t i = 0; i < tries.size() && w.last_tet == NO_TET; ++i) {
-      const TetId t = locate_point(seq_, point(tries[i]), live_finite_tet(seq_.last_tet));
-      if (t != NO_TET && !is_ghost(t)) {
-        seq_.last_tet = t;
-        if (owns(w, t)) w.last_tet = t;
-      }
-    }
+    w.last_tet = slab_start(w, list[std::size_t(k)], mid);
   }
   // Free slots: each thread gets an equal share.
   for (std::size_t i = 0; i < free_tets.size(); ++i) workers_[i % std::size_t(T)].free.push_back(free_tets[i]);
@@ -141,41 +180,11 @@ void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, in
 
   const double t_insert = wall_seconds();
 #pragma omp parallel for num_threads(T) schedule(static, 1)
-  for (int k = 0; k < T; ++k) {
-    Inserter& w = workers_[std::size_t(k)];
-    for (VertexId v : list[std::size_t(k)]) {
-      if (vertex_tet[v] != NO_TET) continue;  // a corner of the initial tet
-      const VertexId u = w.exhausted ? DEAD : insert_vertex(w, v);
-      if (u == DEAD) {
-        deferred[std::size_t(k)].push_back(v);
-      } else if (u != GHOST) {
-        found[std::size_t(k)].push_back({0, v, u});
-      }
-    }
-  }
+  for (int k = 0; k < T; ++k)
+    insert_slab(workers_[std::size_t(k)], list[std::size_t(k)], deferred[std::size_t(k)], found[std::size_t(k)]);
 
   const double t_back = wall_seconds();
-  // Give back what the round did not use: chunk remainders, then the untouched range.
-  const TetId top = supply.load();
-  const TetId granted =
-      TetId(base + 512 * std::min<std::size_t>((top - base) / 512, (supply_end - base) / 512));
-  std::uint32_t max_stamp = seq_.stamp_base;
-  for (Inserter& w : workers_) {
-    for (TetId t = w.chunk_next; t < w.chunk_end; ++t) {
-      tet_v[4 * std::size_t(t)] = DEAD;
-      free_tets.push_back(t);
-    }
-    free_tets.insert(free_tets.end(), w.free.begin(), w.free.end());
-    w.free.clear();
-    w.chunk_next = w.chunk_end = 0;
-    w.supply = nullptr;
-    max_stamp = std::max(max_stamp, w.stamp_base + 1);
-  }
-  tet_v.resize(4 * std::size_t(granted));
-  tet_adj.resize(4 * std::size_t(granted));
-  stamp.resize(granted);
-  seq_.stamp_base = max_stamp;
-  if (workers_[0].last_tet != NO_TET) seq_.last_tet = workers_[0].last_tet;
+  close_slot_supply(TetId(base), supply.load(), supply_end);
 
   const double t_deferred = wall_seconds();
   times.parallel_setup += (t_insert - t_setup) + (t_deferred - t_back);
@@ -192,10 +201,7 @@ void Triangulation::insert_round_parallel(const VertexId* ids, std::size_t n, in
     return;
   }
   times.deferred += rest.size();
-  for (VertexId v : rest) {
-    const VertexId u = insert_vertex(seq_, v);
-    if (u != GHOST) dups.push_back({0, v, u});
-  }
+  for (VertexId v : rest) insert_one(v, dups);
   times.parallel_deferred += wall_seconds() - t_deferred;
 }
 

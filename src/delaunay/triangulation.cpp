@@ -1,5 +1,6 @@
 // Triangulation: construction (initial tet, batches), adjacency queries and TetMesh export.
-// Insertion of one vertex is in insert.cpp, relocation in relocate.cpp.
+// Insertion of one vertex is in insert.cpp, parallel rounds in parallel_insert.cpp,
+// relocation in relocate.cpp, the canonical numbering in canonical.cpp.
 #include "delaunay/triangulation.hpp"
 
 #include <algorithm>
@@ -147,9 +148,7 @@ void Triangulation::insert_ids(std::vector<VertexId>& ids, const BrioRounds& rou
     } else {
       for (std::size_t k = begin; k < end; ++k) {
         const VertexId v = ids[k];
-        if (vertex_tet[v] != NO_TET) continue;  // a corner of the initial tet
-        const VertexId u = insert_vertex(seq_, v);
-        if (u != GHOST) dups.push_back({0, v, u});
+        if (vertex_tet[v] == NO_TET) insert_one(v, dups);  // (else a corner of the initial tet)
       }
     }
     begin = end;

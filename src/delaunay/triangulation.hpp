@@ -25,8 +25,8 @@
 //                      order; a vertex of an earlier batch before any of a later one).
 // Vertex ids are given in insertion order (BRIO/Hilbert order within each batch), so
 // vertices close in space are close in memory: the walk and the cavity touch few cache
-// lines (with ids in input order every coordinate read of a 1M-point build was a likely
-// cache miss).
+// lines (with ids in input order, consecutive insertions read coordinates scattered over
+// the whole array).
 // A duplicate keeps its vertex id but is never inserted (is_inserted() is false).
 // The simulation of simplicity orders points by input_id, so the triangulation is the
 // same for every insertion order and batching.
@@ -44,18 +44,22 @@
 //                 vertex indices; all new faces contain the point).
 // The result is the Delaunay triangulation of the symbolically perturbed point set: unique,
 // independent of insertion order and batching, never a flat tet (predicates.hpp).
+// insert_vertex (insert.cpp) is these three steps; bowyer_watson_reference.hpp builds the
+// same tets the textbook way (the tests' oracle).
 //
 // Threading: one Triangulation is used by one thread at a time; const queries may run
 // concurrently with each other. Construction itself can use several threads
 // (set_threads): the large BRIO rounds are split into slabs along one axis, one per thread,
 // and each thread inserts the points of its slab into the shared triangulation, touching
-// only tets whose finite corners all lie in its slab (see insert_round_parallel in
-// insert.cpp for why two threads then never read what the other writes). A point whose walk
-// or cavity reaches another slab's tet is deferred and inserted afterwards by one thread.
+// only tets whose finite corners all lie in its slab (parallel_insert.cpp explains why two
+// threads then never read what the other writes). A point whose walk or cavity reaches
+// another slab's tet is deferred: the deferred points get a second parallel pass with slabs
+// across another axis, and what is left is inserted by one thread.
 // The Delaunay triangulation being unique, the tet *set* is the same for every thread count;
 // the slot numbering depends on scheduling unless the reproducible option canonicalises it
 // (canonicalize()), which makes tet_v / tet_adj identical for any thread count.
 #pragma once
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -120,8 +124,8 @@ class Triangulation {
   // Moves vertices ids[i] to new_xyz[3i .. 3i+2] and restores the Delaunay property:
   // Rebuild constructs from scratch; Local removes each moved vertex (re-triangulating its
   // ball by the Delaunay triangulation of its link) and re-inserts it; Auto picks Local when
-  // fewer than local_fraction of the vertices move (measured crossover on
-  // 50k uniform points, small displacements: about 5% — bench_delaunay "relocate"). Throws vseg::Error on bad ids.
+  // fewer than local_fraction of the vertices move (the default is the crossover measured by
+  // bench_delaunay "relocate": paper/delaunay_measurements.md). Throws vseg::Error on bad ids.
   RelocateResult relocate(const std::vector<VertexId>& ids, const std::vector<double>& new_xyz,
                           RelocateMethod method = RelocateMethod::Auto, double local_fraction = 0.05);
 
@@ -132,9 +136,9 @@ class Triangulation {
   int threads() const { return threads_; }
   int resolved_threads() const;  // threads() with <= 0 replaced by the OpenMP maximum, capped at 64
   // Renumbers the tets into a canonical order that depends only on the tet set: each tet's
-  // corners rotated by an even permutation so that the smallest vertex id comes first and
-  // the smallest of the others second (ghost tets keep GHOST at corner 3 and rotate the
-  // other three), tets sorted by their corner lists, free slots dropped. O(#T).
+  // corners rotated by an even permutation so that the largest vertex id comes first and
+  // the largest of the others second (ghost tets keep GHOST at corner 3 and rotate the
+  // other three), tets sorted by their corner lists, free slots dropped (canonical.cpp).
   void canonicalize();
 
   // ---- sizes and state ------------------------------------------------------------
@@ -202,7 +206,7 @@ class Triangulation {
     std::uint32_t rng = 0x9e3779b9u;
     std::uint32_t stamp_base = 0, stamp_step = 2;
     TetId last_tet = NO_TET;
-    std::uint64_t cycles[3] = {0, 0, 0};  // locate, cavity, fill
+    std::uint64_t cycles[3] = {0, 0, 0};  // locate, cavity, fill (tick() units)
     std::uint64_t walk_steps = 0, cavity_tets = 0, inserted = 0, large_cavities = 0;
     // parallel round only
     bool owns_all = true;
@@ -210,9 +214,20 @@ class Triangulation {
     double lo = 0, hi = 0;
     std::vector<TetId> free;     // slots this thread freed
     TetId chunk_next = 0, chunk_end = 0;  // slots taken from the shared supply, not yet used
-    void* supply = nullptr;      // std::atomic<TetId>* of the round; nullptr: sequential
+    std::atomic<TetId>* supply = nullptr;  // the round's next unclaimed slot; nullptr: sequential
     TetId supply_end = 0;
     bool exhausted = false;      // the shared supply ran out: defer the rest
+  };
+  // What insert_vertex did with a vertex.
+  enum class InsertOutcome : std::uint8_t {
+    inserted,   // it is a vertex of the triangulation now
+    duplicate,  // it has the coordinates of the vertex `existing`; nothing was changed
+    deferred,   // parallel rounds: the insertion needs tets the thread does not own;
+                // nothing was changed but stamps
+  };
+  struct InsertResult {
+    InsertOutcome outcome;
+    VertexId existing;  // duplicate only
   };
 
   void clear_tets();
@@ -221,17 +236,37 @@ class Triangulation {
   void insert_ids(std::vector<VertexId>& ids, const BrioRounds& rounds, std::vector<Duplicate>& dups);
   bool build_initial_tet(std::vector<VertexId>& ids);
   TetId new_tet();
-  // Returns the existing vertex equal to v, GHOST after inserting v, or DEAD when w does
-  // not own the tets the insertion needs (parallel rounds only; nothing was changed).
-  VertexId insert_vertex(Inserter& w, VertexId v);
+  // One Bowyer-Watson step, locate -> cavity -> fill (insert.cpp).
+  InsertResult insert_vertex(Inserter& w, VertexId v);
+  // Sequential insertion of v (seq_, never deferred); a duplicate is appended to dups.
+  void insert_one(VertexId v, std::vector<Duplicate>& dups);
+  // The parallel ownership rule: w may modify tet t only if every finite corner c of t
+  // lies in w's slab, w.lo <= c[w.axis] < w.hi (parallel_insert.cpp says why). Sequential
+  // insertion owns every tet.
   bool owns(const Inserter& w, TetId t) const;
   bool conflict(TetId t, VertexId q) const;  // in_conflict, inline for find_cavity
-  // NO_TET when the walk left w's tets.
+  // The walk from w's last tet to the tet containing p (locate_point); NO_TET when w has no
+  // start tet or the walk left w's tets.
+  TetId locate(Inserter& w, const double* p);
   TetId locate_point(Inserter& w, const double* p, TetId start);
+  bool corner_at(TetId t, const double* p, VertexId& u) const;  // p equals corner u of finite t
+  void fresh_marks(Inserter& w);  // w.stamp_base (in) and + 1 (out): two unused stamp values
+  void prefetch_neighbours(FaceRef entry) const;  // for the cavity search's next tet
   bool find_cavity(Inserter& w, VertexId v, TetId start);  // false: left w's tets
+  // The slot supply. reserve_fill_slots: before fill_cavity in a parallel round, makes sure
+  // w holds the slots it needs beyond the cavity's own (reserve_slots: n more), false when
+  // the round's range is used up. take_fill_slots: fill_cavity's slots in w.cavity.
+  bool reserve_fill_slots(Inserter& w);
   bool reserve_slots(Inserter& w, std::size_t n);
+  void take_fill_slots(Inserter& w);
   TetId fill_cavity(Inserter& w, VertexId v);  // v: the vertex being inserted
   void link_sorted(Inserter& w);               // fill_cavity's fallback for large cavities
+  // Parallel rounds (parallel_insert.cpp): a start tet for a thread, one thread's share
+  // of the points, the round's end (unused slots given back).
+  TetId slab_start(const Inserter& w, const std::vector<VertexId>& mine, double mid);
+  void insert_slab(Inserter& w, const std::vector<VertexId>& mine, std::vector<VertexId>& deferred,
+                   std::vector<Duplicate>& found);
+  void close_slot_supply(TetId base, TetId top, TetId supply_end);
   // skip_axis >= 0: a second pass over deferred points, slabs across another axis.
   void insert_round_parallel(const VertexId* ids, std::size_t n, int threads, std::vector<Duplicate>& dups,
                              int skip_axis = -1);
@@ -251,5 +286,16 @@ class Triangulation {
   Inserter seq_;
   std::vector<Inserter> workers_;
 };
+
+inline bool Triangulation::owns(const Inserter& w, TetId t) const {
+  if (w.owns_all) return true;
+  const VertexId* tv = &tet_v[4 * std::size_t(t)];
+  for (int k = 0; k < 4; ++k) {
+    if (tv[k] == GHOST) continue;
+    const double c = xyz[3 * std::size_t(tv[k]) + w.axis];
+    if (!(c >= w.lo && c < w.hi)) return false;
+  }
+  return true;
+}
 
 }  // namespace vseg

@@ -3,6 +3,8 @@
 //   bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,relocate,equality]
 //                  [--min-n N] [--max-n N]   (construction inputs with N_min <= n <= N_max)
 //                  [--threads T]             (the parallel column, default 2)
+//   bench_delaunay --single N                  (one sequential build of N uniform points,
+//                                               no children: for callgrind / perf)
 //
 // Inputs (fixed seeds): uniform in the unit cube (100k, 1M, 4M); clustered near a surface
 // (90% in a sphere shell of radius 0.4, thickness 0.01, 10% uniform; 100k, 1M); integer
@@ -267,17 +269,30 @@ int main(int argc, char** argv) {
   std::string cases = "uniform,clustered,grid,equality,relocate";
   std::size_t min_n = 0, max_n = ~std::size_t(0);
   int threads = 2;
+  std::size_t single = 0;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--single") && i + 1 < argc) single = std::size_t(std::atoll(argv[++i]));
     else if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--cases") && i + 1 < argc) cases = argv[++i];
     else if (!std::strcmp(argv[i], "--min-n") && i + 1 < argc) min_n = std::size_t(std::atoll(argv[++i]));
     else if (!std::strcmp(argv[i], "--max-n") && i + 1 < argc) max_n = std::size_t(std::atoll(argv[++i]));
     else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::max(2, std::atoi(argv[++i]));
     else {
-      std::fprintf(stderr, "usage: bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,equality,relocate] [--min-n N] [--max-n N] [--threads T]\n");
+      std::fprintf(stderr, "usage: bench_delaunay [--quick] [--runs R] [--cases uniform,clustered,grid,equality,relocate] [--min-n N] [--max-n N] [--threads T]\n"
+                           "       bench_delaunay --single N\n");
       return 2;
     }
+  }
+  if (single > 0) {  // the points of the "uniform" input of that size, one build
+    const Points p = make_points("uniform", single);
+    const double t0 = wall_seconds();
+    Triangulation tri;
+    tri.set_threads(1, false);
+    tri.insert_points(p);
+    std::printf("uniform %zu: %.3f s, %zu tets (sort %.3f locate %.3f cavity %.3f fill %.3f)\n", single,
+                wall_seconds() - t0, tri.num_tets(), tri.times.sort, tri.times.locate, tri.times.cavity, tri.times.fill);
+    return 0;
   }
   auto want = [&](const char* c) { return cases.find(c) != std::string::npos; };
   Csv csv;
