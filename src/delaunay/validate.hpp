@@ -1,4 +1,4 @@
-// Validators of a Triangulation (the oracles of tests/test_delaunay.cpp and `vseg delaunay
+// Validators of a Triangulation (the oracles of tests/test_delaunay_*.cpp and `vseg delaunay
 // --check`). Each returns a report; ok() is true when no check failed. Messages name the
 // first few offending tets.
 //
