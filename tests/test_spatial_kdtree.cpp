@@ -259,11 +259,20 @@ TEST_CASE("kdtree: tree structure invariants (leaf sizes, split gaps, permutatio
         auto [l0, l1] = range(std::uint32_t(u + 1));
         auto [r0, r1] = range(n.a);
         CHECK(l1 == r0);
+        CHECK(l1 - l0 == (r1 - l0) / 2);  // the left child holds the first count / 2 slots
         for (std::uint32_t s = l0; s < l1; ++s) CHECK(p[t.leaf_ids()[s]][int(n.b)] <= double(n.lo));
         for (std::uint32_t s = r0; s < r1; ++s) CHECK(p[t.leaf_ids()[s]][int(n.b)] >= double(n.hi));
       }
     }
     for (std::size_t i = 0; i < p.size(); ++i) CHECK(t.point(PointId(i)) == p[i]);
+    // leaf_xyz: slot s holds point leaf_ids()[s]; id_slots inverts leaf_ids.
+    REQUIRE(t.leaf_xyz().size() == 3 * p.size());
+    REQUIRE(t.id_slots().size() == p.size());
+    for (std::size_t s = 0; s < p.size(); ++s) {
+      PointId id = t.leaf_ids()[s];
+      CHECK(t.id_slots()[id] == s);
+      CHECK(Vec3{t.leaf_xyz()[3 * s], t.leaf_xyz()[3 * s + 1], t.leaf_xyz()[3 * s + 2]} == p[id]);
+    }
   }
 }
 
