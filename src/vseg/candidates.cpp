@@ -152,18 +152,22 @@ CandidatePoints candidate_points(const Volume<float>& h, const Points& corners,
     std::copy(edge_points.x.begin(), edge_points.x.end(), x.begin() + std::ptrdiff_t(nc));
     std::copy(edge_points.y.begin(), edge_points.y.end(), y.begin() + std::ptrdiff_t(nc));
     std::copy(edge_points.z.begin(), edge_points.z.end(), z.begin() + std::ptrdiff_t(nc));
+    // The squared radii first, in parallel (a map, so the same for any thread count): the
+    // sizing loads are independent there, while in the greedy loop each one stalls it.
+    std::vector<double> radius2(n);
+    const double r2_corner = L_min * L_min;
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      double r = i < nc ? L_min : edge_radius(h, {x[i], y[i], z[i]}, L_min);
+      radius2[i] = i < nc ? r2_corner : r * r;
+    }
     KdTree tree(x.data(), y.data(), z.data(), n, KdTreeOptions{LEAF_SIZE});
     KeptIndex kept(tree);
     const std::vector<std::uint32_t>& slot = tree.id_slots();
-    const double r2_corner = L_min * L_min;
     std::uint32_t witness = NO_POINT;  // the kept slot that rejected (or was) the last candidate
     for (std::size_t i = 0; i < n; ++i) {
       double q[3] = {x[i], y[i], z[i]};
-      double r2 = r2_corner;
-      if (i >= nc) {
-        double r = edge_radius(h, {q[0], q[1], q[2]}, L_min);
-        r2 = r * r;
-      }
+      const double r2 = radius2[i];
       if (witness != NO_POINT) {
         const double* w = kept.slot_xyz(witness);
         if (sq_dist(w[0], w[1], w[2], q[0], q[1], q[2]) < r2) continue;
