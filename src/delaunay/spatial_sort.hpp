@@ -9,9 +9,9 @@
 //
 // Hilbert order: coordinates are quantised on a 2^L grid over the bounding box of all
 // points (L for the largest round, so that its grid has about 8 cells per point,
-// 2 <= L <= 21) and sorted by the index of their cell along the curve (Skilling's
-// transpose form of the Hilbert index, 3L bits), ties by position in ids. All points are
-// sorted once; a stable partition by round then keeps every round in curve order. The
+// 2 <= L <= 21) and sorted by the index of their cell along the curve (3L bits, from a
+// table-driven automaton derived from Skilling's transform), ties by position in ids. All
+// points are sorted once; a stable partition by round then keeps every round in curve order. The
 // sorts are LSD radix sorts, so the whole order is a deterministic function of (points,
 // ids, seed), the same for any thread count.
 #pragma once
