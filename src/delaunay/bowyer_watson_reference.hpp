@@ -21,7 +21,8 @@
 namespace vseg {
 
 // The finite tets, each as its four input indices in increasing order, sorted.
-// Throws vseg::Error when the points are all coplanar (no 3-D tet).
+// Throws vseg::Error when the points are all coplanar (no 3-D tet). Coordinates must lie in
+// the predicates' exact range (coordinate_in_exact_range, predicates.hpp); not checked.
 std::vector<std::array<std::uint32_t, 4>> bowyer_watson_reference(const Points& points);
 
 }  // namespace vseg
