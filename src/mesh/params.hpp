@@ -1,0 +1,55 @@
+// The mesher's parameters (thesis ch. 4, §5.2), with the thesis's names, units and defaults,
+// read from and written to JSON (`vseg mesh --config FILE`, and echoed in every report).
+//
+// One table (mesh_param_fields()) lists every field with its JSON key, unit and meaning;
+// to_json, from_json and the documentation are made from it, so they cannot disagree.
+// JSON keys are the thesis's symbols where it has one (K, T_avg, L_min, alpha, alpha_min, T).
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "io/json.hpp"
+
+namespace vseg {
+
+struct MeshParams {
+  // control space (eq. 4.5, 5.1)
+  double K = 0.8;              // gradation of the sizing field (0: uniform)
+  double T_avg = 50;           // mm, desired mean edge length
+  double L_min = 1.5;          // mm, minimal edge length (guard)
+  // isotropic edge splitting (§5.2, eq. 4.1-4.3)
+  double alpha = 10;           // degrees: mesh edges within alpha of parallel to an image edge are not split
+  double T = 0.1;              // eq. 4.2: sub-edges are halved until l_H < T
+  double min_metric_spacing = 0.5;  // new points closer than this in the control-space metric are dropped
+  // quality guards
+  double alpha_min = 15;       // degrees: minimal dihedral angle of the tets a new vertex creates
+  // variational step (eq. 4.4) and boundary attraction
+  double corner_weight = 10;   // weight of a corner point against an edge point in the attraction
+  // loop control
+  int iterations = 10;         // at most this many adaptation iterations
+  std::uint64_t max_vertices = 0;  // 0: the sizing field decides; else grow to this count (+-10%)
+  double tolerance = 0.01;     // converged when an iteration adds fewer than tolerance * #V vertices
+  std::uint64_t seed = 1;      // the sliver perturbation's random stream
+
+  Json to_json() const;
+  // Starts from the defaults and sets the members present; an unknown key, a value of the
+  // wrong type or out of range throws Error("<what>: ...") naming the key.
+  static MeshParams from_json(const Json& j, const std::string& what = "mesh parameters");
+  // Throws Error naming the parameter when a value is outside its range.
+  void validate(const std::string& what = "mesh parameters") const;
+};
+
+// The table behind to_json / from_json (and the `vseg mesh --help` lines of issue 13).
+struct MeshParamField {
+  const char* key;     // JSON key
+  const char* unit;    // "mm", "deg", "" (a ratio or a count)
+  const char* meaning; // one line, with the thesis equation or section
+  double lo, hi;       // valid range (inclusive)
+  bool integer;        // an integral count
+  double (*get)(const MeshParams&);
+  void (*set)(MeshParams&, double);
+};
+const std::vector<MeshParamField>& mesh_param_fields();
+
+}  // namespace vseg
