@@ -1,0 +1,204 @@
+// Variational targets (eq. 4.4, boundary attraction) and boundary refinement candidates;
+// see variational.hpp.
+#include "mesh/variational.hpp"
+
+#include <omp.h>
+
+#include <cmath>
+
+#include "core/error.hpp"
+
+namespace vseg {
+
+namespace {
+
+int thread_count(int threads) { return threads > 0 ? threads : omp_get_max_threads(); }
+
+Vec3 vertex_of(const Triangulation& tri, VertexId v) {
+  const double* p = tri.point(v);
+  return {p[0], p[1], p[2]};
+}
+
+// The inserted vertices of tri in id order, and their ids.
+Points inserted_points(const Triangulation& tri, std::vector<VertexId>& ids) {
+  Points pts;
+  ids.clear();
+  for (VertexId v = 0; v < tri.num_vertices(); ++v)
+    if (tri.is_inserted(v)) {
+      pts.push_back(vertex_of(tri, v));
+      ids.push_back(v);
+    }
+  return pts;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> hull_vertices(const Triangulation& tri) {
+  std::vector<std::uint8_t> hull(tri.num_vertices(), 0);
+  for (TetId t = 0; t < tri.num_slots(); ++t)
+    if (tri.is_live(t) && tri.is_ghost(t))
+      for (int k = 0; k < 3; ++k) hull[tri.tet_v[4 * std::size_t(t) + k]] = 1;
+  return hull;
+}
+
+std::vector<double> odt_targets(const Triangulation& tri, const SizingSampler& h, int threads) {
+  const std::size_t nv = tri.num_vertices(), ns = tri.num_slots();
+  // Per slot: w = |T| / h^3(G) and w c = (|T| p0 + N / 12) / h^3(G) (header); 0 for free
+  // and ghost slots.
+  std::vector<double> w(ns, 0), wc(3 * ns, 0);
+#pragma omp parallel for schedule(static) num_threads(thread_count(threads))
+  for (std::size_t t = 0; t < ns; ++t) {
+    if (!tri.is_live(TetId(t)) || tri.is_ghost(TetId(t))) continue;
+    const VertexId* tv = &tri.tet_v[4 * t];
+    const Vec3 p0 = vertex_of(tri, tv[0]), p1 = vertex_of(tri, tv[1]), p2 = vertex_of(tri, tv[2]),
+               p3 = vertex_of(tri, tv[3]);
+    const Vec3 d1 = p1 - p0, d2 = p2 - p0, d3 = p3 - p0;
+    const Vec3 c23 = cross(d2, d3), c31 = cross(d3, d1), c12 = cross(d1, d2);
+    const double vol = dot(d1, c23) / 6;
+    const Vec3 N = norm2(d1) * c23 + norm2(d2) * c31 + norm2(d3) * c12;
+    const double hg = h(0.25 * (((p0 + p1) + p2) + p3));
+    const double inv_h3 = 1.0 / (hg * hg * hg);
+    const Vec3 m = (vol * p0 + N / 12) * inv_h3;
+    w[t] = vol * inv_h3;
+    wc[3 * t] = m.x;
+    wc[3 * t + 1] = m.y;
+    wc[3 * t + 2] = m.z;
+  }
+  // Scatter to the corners in slot order (deterministic sums).
+  std::vector<double> sw(nv, 0), swc(3 * nv, 0);
+  for (std::size_t t = 0; t < ns; ++t) {
+    if (w[t] == 0) continue;
+    for (int k = 0; k < 4; ++k) {
+      const std::size_t v = tri.tet_v[4 * t + std::size_t(k)];
+      sw[v] += w[t];
+      for (int a = 0; a < 3; ++a) swc[3 * v + std::size_t(a)] += wc[3 * t + std::size_t(a)];
+    }
+  }
+  const std::vector<std::uint8_t> hull = hull_vertices(tri);
+  std::vector<double> target(tri.xyz.begin(), tri.xyz.end());
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (!tri.is_inserted(VertexId(v)) || hull[v] || !(sw[v] > 0)) continue;
+    for (int a = 0; a < 3; ++a) target[3 * v + std::size_t(a)] = swc[3 * v + std::size_t(a)] / sw[v];
+  }
+  return target;
+}
+
+Vec3 Attraction::target(std::size_t j, Vec3 fallback) const {
+  if (!(sum_w[j] > 0)) return fallback;
+  return Vec3{sum_wx[3 * j], sum_wx[3 * j + 1], sum_wx[3 * j + 2]} / sum_w[j];
+}
+
+Attraction attraction_sums(const KdTree& vertices, const Points& edge_points, const Points& corners,
+                           const AttractionParams& params, int threads) {
+  if (!(params.corner_weight >= 0)) throw Error("variational: corner_weight must be >= 0");
+  const std::size_t n = vertices.size();
+  Attraction acc;
+  acc.sum_w.assign(n, 0);
+  acc.sum_wx.assign(3 * n, 0);
+  acc.count.assign(n, 0);
+  if (n == 0) return acc;
+  std::vector<Neighbor> nearest;
+  auto accumulate = [&](const Points& pts, double weight) {
+    nearest.resize(pts.size());
+    vertices.nearest_batch(pts.x.data(), pts.y.data(), pts.z.data(), pts.size(), nearest.data(), nullptr,
+                           thread_count(threads));
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const std::size_t j = nearest[i].id;
+      const double wd = weight * std::sqrt(nearest[i].d2);
+      acc.sum_w[j] += wd;
+      acc.sum_wx[3 * j] += wd * pts.x[i];
+      acc.sum_wx[3 * j + 1] += wd * pts.y[i];
+      acc.sum_wx[3 * j + 2] += wd * pts.z[i];
+      ++acc.count[j];
+    }
+  };
+  accumulate(edge_points, 1.0);
+  accumulate(corners, params.corner_weight);
+  return acc;
+}
+
+VariationalTargets variational_targets(const Triangulation& tri, const SizingSampler& h, const Points& edge_points,
+                                       const Points& corners, const AttractionParams& params, int threads) {
+  VariationalTargets out;
+  out.xyz = odt_targets(tri, h, threads);
+  const std::size_t nv = tri.num_vertices();
+  const std::vector<std::uint8_t> hull = hull_vertices(tri);
+  out.role.assign(nv, VertexRole::absent);
+  for (std::size_t v = 0; v < nv; ++v)
+    if (tri.is_inserted(VertexId(v))) out.role[v] = hull[v] ? VertexRole::hull : VertexRole::interior;
+  std::vector<VertexId> ids;
+  const Points pts = inserted_points(tri, ids);
+  const KdTree tree(pts);
+  const Attraction acc = attraction_sums(tree, edge_points, corners, params, threads);
+  for (std::size_t j = 0; j < ids.size(); ++j) {
+    const VertexId v = ids[j];
+    if (hull[v] || acc.count[j] == 0) continue;
+    out.role[v] = VertexRole::boundary;
+    const Vec3 x = acc.target(j, pts[j]);
+    out.xyz[3 * std::size_t(v)] = x.x;
+    out.xyz[3 * std::size_t(v) + 1] = x.y;
+    out.xyz[3 * std::size_t(v) + 2] = x.z;
+  }
+  return out;
+}
+
+void moved_vertices(const Triangulation& tri, const VariationalTargets& targets, std::vector<VertexId>& ids,
+                    std::vector<double>& new_xyz) {
+  if (targets.xyz.size() != tri.xyz.size()) throw Error("variational: targets do not match the triangulation");
+  ids.clear();
+  new_xyz.clear();
+  for (std::size_t v = 0; v < tri.num_vertices(); ++v) {
+    const double* t = &targets.xyz[3 * v];
+    const double* p = tri.point(VertexId(v));
+    if (t[0] == p[0] && t[1] == p[1] && t[2] == p[2]) continue;
+    ids.push_back(VertexId(v));
+    new_xyz.insert(new_xyz.end(), t, t + 3);
+  }
+}
+
+RefinementCandidates boundary_refinement_points(const KdTree& vertices, const Points& edge_points,
+                                                const Volume<std::uint8_t>& edge_mask, double d_max, int threads) {
+  RefinementCandidates out;
+  const std::size_t n = vertices.size(), m = edge_points.size();
+  if (n == 0 || m == 0) return out;
+  std::vector<Neighbor> nearest(m);
+  vertices.nearest_batch(edge_points.x.data(), edge_points.y.data(), edge_points.z.data(), m, nearest.data(),
+                         nullptr, thread_count(threads));
+  // Accumulators: squared distance (d_max^2 initially) and the edge point holding it.
+  const double d2_max = d_max * d_max;
+  std::vector<double> best_d2(n, d2_max);
+  std::vector<std::uint32_t> best(n, ~std::uint32_t(0));
+  for (std::size_t i = 0; i < m; ++i) {
+    const std::size_t j = nearest[i].id;
+    if (nearest[i].d2 < best_d2[j]) {
+      best_d2[j] = nearest[i].d2;
+      best[j] = std::uint32_t(i);
+    }
+  }
+  const Grid& g = edge_mask;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (best[j] == ~std::uint32_t(0)) continue;
+    const Vec3 p = vertices.point(PointId(j));
+    const Vec3 q = g.world_to_index(p);
+    const std::int64_t i0 = std::int64_t(std::floor(q.x + 0.5)), j0 = std::int64_t(std::floor(q.y + 0.5)),
+                       k0 = std::int64_t(std::floor(q.z + 0.5));
+    const bool inside = i0 >= 0 && i0 < g.nx() && j0 >= 0 && j0 < g.ny() && k0 >= 0 && k0 < g.nz();
+    if (inside && edge_mask(i0, j0, k0) != 0) continue;  // the vertex is on an image edge
+    out.points.push_back(edge_points[best[j]]);
+    out.vertex.push_back(std::uint32_t(j));
+    out.distance.push_back(std::sqrt(best_d2[j]));
+  }
+  return out;
+}
+
+RefinementCandidates boundary_refinement_points(const Triangulation& tri, const Points& edge_points,
+                                                const Volume<std::uint8_t>& edge_mask, double d_max, int threads) {
+  std::vector<VertexId> ids;
+  const Points pts = inserted_points(tri, ids);
+  const KdTree tree(pts);
+  RefinementCandidates out = boundary_refinement_points(tree, edge_points, edge_mask, d_max, threads);
+  for (std::uint32_t& v : out.vertex) v = ids[v];
+  return out;
+}
+
+}  // namespace vseg
