@@ -1,0 +1,419 @@
+// Exact rasterisation of tets into voxel centres (the rule and its proof: rasterize.hpp).
+#include "mesh/rasterize.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <string>
+
+#include "core/error.hpp"
+#include "delaunay/expansion.hpp"
+#include "delaunay/predicates.hpp"
+
+namespace vseg {
+
+namespace {
+
+constexpr double kEps = 0x1p-53;       // unit round-off of double
+constexpr double kSnap = 1e-9;         // index coordinates this close to an integer are put on it
+constexpr double kMaxCoord = 0x1p40;   // largest index coordinate accepted
+constexpr std::size_t kChunk = 4096;   // tets per parallel work item
+
+// Corner order of the four faces (a, b, c) of a positively oriented tet (v0, v1, v2, v3):
+// face f is opposite corner f and has that corner on its positive side. Each row is an even
+// permutation of (0..3) with f last: orient3d(a, b, c, v_f) = orient3d(v0, v1, v2, v3) > 0.
+constexpr int kFace[4][3] = {{1, 3, 2}, {0, 2, 3}, {1, 0, 3}, {0, 1, 2}};
+
+// One component of n = (b - a) x (c - a) exactly: over the axis pair (i, j),
+// n = (a_i b_j - a_j b_i) + (b_i c_j - b_j c_i) + (c_i a_j - c_j a_i) (the a_i a_j terms of
+// the expanded product cancel). At most 12 terms in h.
+int normal_component(const double* a, const double* b, const double* c, int i, int j, double* h) {
+  using namespace expansion;
+  double m1[4], m2[4], m3[4], s[8];
+  const int l1 = two_by_two(a[i], b[j], a[j], b[i], m1);
+  const int l2 = two_by_two(b[i], c[j], b[j], c[i], m2);
+  const int l3 = two_by_two(c[i], a[j], c[j], a[i], m3);
+  const int ls = expansion_sum(l1, m1, l2, m2, s);
+  return expansion_sum(ls, s, l3, m3, h);
+}
+
+void check_dims(const std::array<std::int64_t, 3>& dims, const char* what) {
+  if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
+    throw Error(std::string(what) + ": grid dimensions must be positive");
+  const double n = double(dims[0]) * double(dims[1]) * double(dims[2]);
+  if (n >= 4294967296.0)
+    throw Error(std::string(what) + ": grid of 2^32 voxels or more (32-bit voxel indices)");
+}
+
+inline bool coordinate_ok(double c) { return std::isfinite(c) && std::fabs(c) <= kMaxCoord; }
+
+// A face of the tet being scanned: its corners (for the exact path), a copy of corner a,
+// the floating-point normal m = fl((b - a) x (c - a)) and the static error bound of
+//   g~(p) = fl(m_x fl(p_x - a_x) + fl(m_y fl(p_y - a_y) + m_z fl(p_z - a_z)))
+// over the tet's bounding box. Error analysis: each of u = b - a, v = c - a, w = p - a is
+// rounded once, each 2x2 minor takes two products and a difference, its product with w_x
+// one more rounding and the sum of three terms two more; every term thus carries at most 8
+// factors (1 + d), |d| <= eps, so
+//   |g~(p) - g(p)| <= 8 eps (1 + 8 eps) sum_x (|u_y v_z| + |u_z v_y|) |w_x|
+// (exact quantities on the right; the sum is reassociated freely, which the bound allows).
+// |w_x| <= the tet's bounding-box extent E_x for every p in that box, and the computed
+// products and extents are within a few eps of the exact ones, so 10 eps times the
+// floating-point sum with E in place of |w| bounds the error rigorously.
+struct Face {
+  const double *a, *b, *c;
+  double ax, ay, az;
+  double mx, my, mz;
+  double bound;
+};
+
+// Scans one tet; calls emit(linear index) for every voxel centre in it, ascending.
+struct TetScanner {
+  std::array<std::int64_t, 3> dims;
+
+  // Returns 0 for a normal tet, 1 for a flat one (nothing emitted), 2 for a reversed one.
+  template <class Emit>
+  int scan(const double* p0, const double* p1, const double* p2, const double* p3, Emit&& emit) const {
+    const double* v[4] = {p0, p1, p2, p3};
+    const double o = orient3d(p0, p1, p2, p3);
+    if (o == 0) return 1;
+    const int kind = o < 0 ? 2 : 0;
+    if (o < 0) std::swap(v[2], v[3]);
+
+    double lo[3], hi[3], mag = 0;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(std::min(v[0][a], v[1][a]), std::min(v[2][a], v[3][a]));
+      hi[a] = std::max(std::max(v[0][a], v[1][a]), std::max(v[2][a], v[3][a]));
+      mag = std::max(mag, std::max(std::fabs(lo[a]), std::fabs(hi[a])));
+    }
+    // The closed bounding box's lattice points inside the grid (outside it a point is
+    // strictly outside the closed tet, so no perturbation can bring it in).
+    std::int64_t b0[3], b1[3];
+    for (int a = 0; a < 3; ++a) {
+      b0[a] = std::max<std::int64_t>(0, std::int64_t(std::ceil(lo[a])));
+      b1[a] = std::min<std::int64_t>(dims[a] - 1, std::int64_t(std::floor(hi[a])));
+      if (b0[a] > b1[a]) return kind;
+    }
+    const double ex = hi[0] - lo[0], ey = hi[1] - lo[1], ez = hi[2] - lo[2];
+
+    Face face[4];
+    for (int f = 0; f < 4; ++f) {
+      Face& F = face[f];
+      F.a = v[kFace[f][0]];
+      F.b = v[kFace[f][1]];
+      F.c = v[kFace[f][2]];
+      F.ax = F.a[0];
+      F.ay = F.a[1];
+      F.az = F.a[2];
+      const double ux = F.b[0] - F.ax, uy = F.b[1] - F.ay, uz = F.b[2] - F.az;
+      const double vx = F.c[0] - F.ax, vy = F.c[1] - F.ay, vz = F.c[2] - F.az;
+      const double x1 = uy * vz, x2 = uz * vy, y1 = uz * vx, y2 = ux * vz, z1 = ux * vy, z2 = uy * vx;
+      F.mx = x1 - x2;
+      F.my = y1 - y2;
+      F.mz = z1 - z2;
+      F.bound = 10 * kEps *
+                (((std::fabs(x1) + std::fabs(x2)) * ex + (std::fabs(y1) + std::fabs(y2)) * ey) +
+                 (std::fabs(z1) + std::fabs(z2)) * ez);
+    }
+
+    // Cross-section y extents: edge-plane intersections y = p_y + t (q_y - p_y), t =
+    // (k - p_z) / (q_z - p_z). Each is within 7 eps (|p_y| + |q_y - p_y|) <= 21 eps mag of
+    // the exact value (t has relative error <= 3 eps, t in [0, 1]); the margin below is
+    // three times that, so no lattice point of the closed cross-section is cut off.
+    const double margin = 64 * kEps * (mag + 1);
+    constexpr int kEdge[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+
+    const std::int64_t nx = dims[0], ny = dims[1];
+    double r[4];  // per face: the row part fl(m_y w_y + m_z w_z)
+    auto value = [&](int f, std::int64_t i) { return face[f].mx * (double(i) - face[f].ax) + r[f]; };
+    auto inside = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+      for (int f = 0; f < 4; ++f) {
+        const double g = value(f, i);
+        if (g > face[f].bound) continue;
+        if (g < -face[f].bound) return false;
+        const double p[3] = {double(i), double(j), double(k)};
+        const std::array<int, 3> sigma = perturbation_sign(i, j, k, dims);
+        if (face_sign(face[f].a, face[f].b, face[f].c, p, sigma) < 0) return false;
+      }
+      return true;
+    };
+    // True when one face is certainly negative at both ends of [i0, i1] (hence on all of it).
+    auto outside_range = [&](std::int64_t i0, std::int64_t i1) {
+      for (int f = 0; f < 4; ++f)
+        if (value(f, i0) < -face[f].bound && value(f, i1) < -face[f].bound) return true;
+      return false;
+    };
+    auto scan_range = [&](std::int64_t i0, std::int64_t i1, std::int64_t j, std::int64_t k, std::size_t row) {
+      for (std::int64_t i = i0; i <= i1; ++i)
+        if (inside(i, j, k)) emit(std::uint32_t(std::size_t(i) + row));
+    };
+
+    for (std::int64_t k = b0[2]; k <= b1[2]; ++k) {
+      const double kd = double(k);
+      double ylo = INFINITY, yhi = -INFINITY;
+      for (const auto& e : kEdge) {
+        const double* p = v[e[0]];
+        const double* q = v[e[1]];
+        if (!((p[2] <= kd && kd <= q[2]) || (q[2] <= kd && kd <= p[2]))) continue;
+        if (p[2] == q[2]) {
+          ylo = std::min(ylo, std::min(p[1], q[1]));
+          yhi = std::max(yhi, std::max(p[1], q[1]));
+        } else {
+          const double t = (kd - p[2]) / (q[2] - p[2]);
+          const double y = p[1] + t * (q[1] - p[1]);
+          ylo = std::min(ylo, y);
+          yhi = std::max(yhi, y);
+        }
+      }
+      if (!(ylo <= yhi)) continue;
+      const std::int64_t j0 = std::max(b0[1], std::int64_t(std::ceil(ylo - margin)));
+      const std::int64_t j1 = std::min(b1[1], std::int64_t(std::floor(yhi + margin)));
+      for (std::int64_t j = j0; j <= j1; ++j) {
+        // Row part of each face value, and the x interval where the estimates are positive.
+        double xlo = -INFINITY, xhi = INFINITY;
+        bool empty = false;
+        for (int f = 0; f < 4; ++f) {
+          const Face& F = face[f];
+          r[f] = F.my * (double(j) - F.ay) + F.mz * (kd - F.az);
+          if (F.mx > 0) xlo = std::max(xlo, F.ax - r[f] / F.mx);
+          else if (F.mx < 0) xhi = std::min(xhi, F.ax - r[f] / F.mx);
+          else if (r[f] < 0) empty = true;
+        }
+        // [x0, x1] the estimate within [b0, b1]; left [b0, x0 - 1] and right [x1 + 1, b1]
+        // are shown outside in two evaluations each, or tested point by point.
+        std::int64_t x0, x1;
+        if (empty || !(xlo <= xhi)) {
+          x0 = b0[0];
+          x1 = b0[0] - 1;
+        } else {
+          const double c0 = std::ceil(xlo), c1 = std::floor(xhi);
+          x0 = c0 <= double(b0[0]) ? b0[0] : (c0 > double(b1[0]) ? b1[0] + 1 : std::int64_t(c0));
+          x1 = c1 >= double(b1[0]) ? b1[0] : (c1 < double(b0[0]) ? b0[0] - 1 : std::int64_t(c1));
+          if (x1 < x0 - 1) x1 = x0 - 1;
+        }
+        const std::size_t row = std::size_t(nx) * (std::size_t(j) + std::size_t(ny) * std::size_t(k));
+        if (b0[0] <= x0 - 1 && !outside_range(b0[0], x0 - 1)) scan_range(b0[0], x0 - 1, j, k, row);
+        scan_range(x0, x1, j, k, row);
+        if (x1 + 1 <= b1[0] && !outside_range(x1 + 1, b1[0])) scan_range(x1 + 1, b1[0], j, k, row);
+      }
+    }
+    return kind;
+  }
+};
+
+}  // namespace
+
+std::vector<double> index_coordinates(const Points& points, const Grid& grid) {
+  const std::size_t n = points.size();
+  std::vector<double> ijk(3 * n);
+  // Grid::world_to_index with the inverse computed once (the same operations per point).
+  const Mat3 inv = inverse(grid.direction);
+  bool bad = false;
+#pragma omp parallel for schedule(static) reduction(|| : bad)
+  for (std::size_t v = 0; v < n; ++v) {
+    const Vec3 q = inv * (Vec3{points.x[v], points.y[v], points.z[v]} - grid.origin);
+    const double c[3] = {q.x / grid.spacing.x, q.y / grid.spacing.y, q.z / grid.spacing.z};
+    for (int a = 0; a < 3; ++a) {
+      double x = c[a];
+      const double r = std::nearbyint(x);
+      if (std::fabs(x - r) <= kSnap) x = r + 0.0;  // + 0.0: no negative zero
+      if (!coordinate_ok(x)) bad = true;
+      ijk[3 * v + std::size_t(a)] = x;
+    }
+  }
+  if (bad) throw Error("rasterize: a mesh point is not finite or too far from the grid (|index| > 2^40)");
+  return ijk;
+}
+
+std::array<int, 3> perturbation_sign(std::int64_t i, std::int64_t j, std::int64_t k,
+                                     const std::array<std::int64_t, 3>& dims) {
+  return {2 * i <= dims[0] - 1 ? 1 : -1, 2 * j <= dims[1] - 1 ? 1 : -1, 2 * k <= dims[2] - 1 ? 1 : -1};
+}
+
+int face_sign(const double* a, const double* b, const double* c, const double* p, const std::array<int, 3>& sigma) {
+  using namespace expansion;
+  const double o = orient3d(a, b, c, p);
+  if (o != 0) return o > 0 ? 1 : -1;
+  // g(p) = 0: the eps term n . sigma, then n_x (eps^2), then n_y (eps^3).
+  double nx[12], ny[12], nz[12], sx[12], sy[12], sz[12], sxy[24], all[36];
+  const int lx = normal_component(a, b, c, 1, 2, nx);
+  const int ly = normal_component(a, b, c, 2, 0, ny);
+  const int lz = normal_component(a, b, c, 0, 1, nz);
+  for (int t = 0; t < lx; ++t) sx[t] = sigma[0] * nx[t];
+  for (int t = 0; t < ly; ++t) sy[t] = sigma[1] * ny[t];
+  for (int t = 0; t < lz; ++t) sz[t] = sigma[2] * nz[t];
+  const int lxy = expansion_sum(lx, sx, ly, sy, sxy);
+  const int ls = expansion_sum(lxy, sxy, lz, sz, all);
+  if (int s = sign(ls, all)) return s;
+  if (int s = sign(lx, nx)) return s;
+  return sign(ly, ny);
+}
+
+bool voxel_in_tet(const double* a, const double* b, const double* c, const double* d, std::int64_t i,
+                  std::int64_t j, std::int64_t k, const std::array<std::int64_t, 3>& dims) {
+  const double* v[4] = {a, b, c, d};
+  const double o = orient3d(a, b, c, d);
+  if (o == 0) return false;
+  if (o < 0) std::swap(v[2], v[3]);
+  const double p[3] = {double(i), double(j), double(k)};
+  const std::array<int, 3> sigma = perturbation_sign(i, j, k, dims);
+  for (const auto& f : kFace)
+    if (face_sign(v[f[0]], v[f[1]], v[f[2]], p, sigma) < 0) return false;
+  return true;
+}
+
+TetVoxels rasterize_index_space(const std::vector<double>& ijk, const std::vector<std::uint32_t>& tet,
+                                const std::array<std::int64_t, 3>& dims) {
+  check_dims(dims, "rasterize");
+  if (ijk.size() % 3 != 0 || tet.size() % 4 != 0) throw Error("rasterize: coordinate or tet array of bad length");
+  const std::size_t nv = ijk.size() / 3, nt = tet.size() / 4;
+  for (std::uint32_t id : tet)
+    if (id >= nv) throw Error("rasterize: tet vertex id " + std::to_string(id) + " out of range");
+  for (double c : ijk)
+    if (!coordinate_ok(c) || (c != 0 && std::fabs(c) < 0x1p-100))
+      throw Error("rasterize: index coordinate out of the exact range");
+
+  TetVoxels out;
+  out.dims = dims;
+  out.begin.assign(nt + 1, 0);
+  const std::size_t nchunks = (nt + kChunk - 1) / kChunk;
+  std::vector<std::vector<std::uint32_t>> chunk_voxels(nchunks);
+  std::size_t flat = 0, reversed = 0;
+  const TetScanner scanner{dims};
+  const double* xyz = ijk.data();
+#pragma omp parallel for schedule(dynamic, 1) reduction(+ : flat, reversed)
+  for (std::size_t c = 0; c < nchunks; ++c) {
+    const std::size_t t0 = c * kChunk, t1 = std::min(nt, t0 + kChunk);
+    std::vector<std::uint32_t>& buf = chunk_voxels[c];
+    buf.reserve(16 * (t1 - t0));
+    for (std::size_t t = t0; t < t1; ++t) {
+      const std::uint32_t* tv = &tet[4 * t];
+      const std::size_t before = buf.size();
+      const int kind = scanner.scan(xyz + 3 * std::size_t(tv[0]), xyz + 3 * std::size_t(tv[1]),
+                                    xyz + 3 * std::size_t(tv[2]), xyz + 3 * std::size_t(tv[3]),
+                                    [&](std::uint32_t voxel) { buf.push_back(voxel); });
+      flat += kind == 1;
+      reversed += kind == 2;
+      out.begin[t + 1] = buf.size() - before;  // count for now
+    }
+  }
+  out.flat_tets = flat;
+  out.reversed_tets = reversed;
+  for (std::size_t t = 0; t < nt; ++t) out.begin[t + 1] += out.begin[t];
+  out.voxel.resize(out.begin[nt]);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::size_t c = 0; c < nchunks; ++c) {
+    const std::vector<std::uint32_t>& buf = chunk_voxels[c];
+    std::copy(buf.begin(), buf.end(), out.voxel.begin() + std::ptrdiff_t(out.begin[c * kChunk]));
+    std::vector<std::uint32_t>().swap(chunk_voxels[c]);
+  }
+  return out;
+}
+
+TetVoxels rasterize(const TetMesh& mesh, const Grid& grid) {
+  return rasterize_index_space(index_coordinates(mesh.points, grid), mesh.tet, grid.dims);
+}
+
+Volume<std::int32_t> tet_of_voxel(const TetVoxels& tv, const Grid& grid) {
+  if (grid.dims != tv.dims) throw Error("tet_of_voxel: grid dimensions differ from the rasterised grid");
+  const std::size_t nt = tv.num_tets();
+  if (nt > std::size_t(INT32_MAX)) throw Error("tet_of_voxel: more than 2^31 - 1 tets");
+  Volume<std::int32_t> out(grid, uninitialized);
+  std::int32_t* data = out.data.data();
+  const std::size_t nvox = out.data.size();
+#pragma omp parallel
+  {
+#pragma omp for schedule(static)
+    for (std::size_t n = 0; n < nvox; ++n) data[n] = -1;
+#pragma omp for schedule(dynamic, 4096)
+    for (std::size_t t = 0; t < nt; ++t) {
+      const std::int32_t id = std::int32_t(t);
+      for (std::uint64_t e = tv.begin[t]; e < tv.begin[t + 1]; ++e) {
+        std::atomic_ref<std::int32_t> cell(data[tv.voxel[e]]);
+        std::int32_t cur = cell.load(std::memory_order_relaxed);
+        while (cur < id && !cell.compare_exchange_weak(cur, id, std::memory_order_relaxed)) {
+        }
+      }
+    }
+  }
+  return out;
+}
+
+Volume<std::int32_t> labels_to_volume(const std::vector<std::int32_t>& tet_labels,
+                                      const Volume<std::int32_t>& tov, std::int32_t outside) {
+  Volume<std::int32_t> out(tov.grid(), uninitialized);
+  const std::size_t nvox = out.data.size(), nt = tet_labels.size();
+  bool bad = false;
+#pragma omp parallel for schedule(static) reduction(|| : bad)
+  for (std::size_t n = 0; n < nvox; ++n) {
+    const std::int32_t t = tov.data[n];
+    if (t >= 0 && std::size_t(t) >= nt) bad = true;
+    out.data[n] = t < 0 || std::size_t(t) >= nt ? outside : tet_labels[std::size_t(t)];
+  }
+  if (bad) throw Error("labels_to_volume: a voxel's tet id is beyond the tet labels");
+  return out;
+}
+
+Volume<std::int32_t> labels_to_volume(const std::vector<std::int32_t>& tet_labels, const TetVoxels& tv,
+                                      const Grid& grid, std::int32_t outside) {
+  if (tet_labels.size() != tv.num_tets())
+    throw Error("labels_to_volume: " + std::to_string(tet_labels.size()) + " labels for " +
+                std::to_string(tv.num_tets()) + " tets");
+  return labels_to_volume(tet_labels, tet_of_voxel(tv, grid), outside);
+}
+
+TetLabels majority_labels(const TetVoxels& tv, const Volume<std::int32_t>& labels, const TetMesh& mesh) {
+  if (labels.dims != tv.dims) throw Error("majority_labels: label volume dimensions differ from the rasterised grid");
+  const std::size_t nt = tv.num_tets();
+  if (mesh.num_tets() != nt) throw Error("majority_labels: the mesh is not the one rasterised");
+  TetLabels out;
+  out.label.resize(nt);
+  out.from_nearest.assign(nt, 0);
+  const Mat3 inv = inverse(labels.direction);
+  const std::int64_t nx = labels.nx(), ny = labels.ny(), nz = labels.nz();
+  std::size_t nearest = 0;
+#pragma omp parallel reduction(+ : nearest)
+  {
+    std::vector<std::int32_t> scratch;
+#pragma omp for schedule(dynamic, 4096)
+    for (std::size_t t = 0; t < nt; ++t) {
+      const std::uint64_t e0 = tv.begin[t], e1 = tv.begin[t + 1];
+      if (e0 == e1) {
+        Vec3 c{0, 0, 0};
+        for (int q = 0; q < 4; ++q) c += mesh.points[mesh.tet[4 * t + std::size_t(q)]];
+        const Vec3 w = inv * (0.25 * c - labels.origin);
+        const double idx[3] = {w.x / labels.spacing.x, w.y / labels.spacing.y, w.z / labels.spacing.z};
+        const std::int64_t n[3] = {nx, ny, nz};
+        std::int64_t ii[3];
+        for (int a = 0; a < 3; ++a) {
+          const double r = std::floor(idx[a] + 0.5);
+          ii[a] = !(r > 0) ? 0 : (r >= double(n[a] - 1) ? n[a] - 1 : std::int64_t(r));
+        }
+        out.label[t] = labels(ii[0], ii[1], ii[2]);
+        out.from_nearest[t] = 1;
+        ++nearest;
+        continue;
+      }
+      scratch.clear();
+      for (std::uint64_t e = e0; e < e1; ++e) scratch.push_back(labels.data[tv.voxel[e]]);
+      std::sort(scratch.begin(), scratch.end());
+      std::int32_t best = scratch[0];
+      std::size_t best_count = 0;
+      for (std::size_t s = 0; s < scratch.size();) {
+        std::size_t u = s;
+        while (u < scratch.size() && scratch[u] == scratch[s]) ++u;
+        if (u - s > best_count) {  // strictly more: ties keep the smaller label
+          best_count = u - s;
+          best = scratch[s];
+        }
+        s = u;
+      }
+      out.label[t] = best;
+    }
+  }
+  out.num_from_nearest = nearest;
+  return out;
+}
+
+}  // namespace vseg
