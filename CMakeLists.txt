@@ -58,7 +58,7 @@ vseg_module(delaunay DEPS vseg_core)
 vseg_module(surface  DEPS vseg_core vseg_volume)
 vseg_module(cluster  DEPS vseg_core Eigen3::Eigen)
 vseg_module(io       DEPS vseg_core vseg_volume ZLIB::ZLIB)
-vseg_module(mesh     DEPS vseg_core vseg_io)
+vseg_module(mesh     DEPS vseg_core vseg_volume vseg_spatial vseg_delaunay vseg_io)
 vseg_module(vseg     DEPS vseg_core vseg_volume vseg_spatial vseg_delaunay vseg_surface vseg_cluster vseg_io)
 
 add_library(vseg_all INTERFACE)
