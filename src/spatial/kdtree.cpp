@@ -15,13 +15,13 @@
 // node's index is fixed in advance, and the top levels are built by OpenMP tasks into
 // pre-sized arrays without changing the result.
 //
-// Measurements (1M uniform points, 2M uniform queries in random order, one thread, CPU time,
-// on the shared 2-core build machine, so +-15 % noise): the search is memory-latency bound
-// (most samples sit on the first load of a node and of a leaf's first point).
-//   leaf size 4 / 8 / 12 / 16 / 24 / 32:  0.44 / 0.64 / 0.62 / 0.66 / 0.66 / 0.64 M queries/s
-//   -> default 16.  Prefetching the right child on entering a node: +10-20 %.  Float node
-//   bounds (16-byte nodes instead of 24): +10-15 %.  Leaf points packed x,y,z vs three SoA
-//   arrays: equal within noise -> packed (one stream per leaf).
+// The search is memory-latency bound (in a profile most samples sit on the first load of a
+// node and of a leaf's first point), so the layout choices aim at fewer and earlier loads:
+// the right child is prefetched on entering a node, node bounds are floats (16-byte nodes
+// instead of 24), and a leaf's points are packed x,y,z (one memory stream per leaf; three
+// SoA arrays were no faster). The default leaf size, 16, is the smallest of the fastest in
+// bench_kdtree --sweep (single-thread random-order nearest queries on uniform points). The
+// figures behind these choices are in paper/measurements_from_code_comments.md (src/spatial).
 #include "spatial/kdtree.hpp"
 
 #include <omp.h>

@@ -11,7 +11,7 @@
 //                    A leaf keeps [first, first + count) into the leaf-ordered arrays.
 //   xyz_[3 * #P]     the points permuted into leaf order, packed x, y, z per point (a leaf
 //                    scan reads one contiguous run of 24 bytes per point; SoA leaf arrays
-//                    measured the same within noise, see kdtree.cpp).
+//                    were no faster, see kdtree.cpp).
 //   id_[#P]          id_[s] = caller's index of the point stored in slot s.
 // Build: recursive median split (std::nth_element on (coordinate, id)) along the axis of
 // widest extent of the points in the node, until a node holds <= leaf_size points:
@@ -73,7 +73,9 @@ inline double sq_dist(double ax, double ay, double az, double bx, double by, dou
 
 struct KdTreeOptions {
   // Maximal points per leaf; leaves hold between leaf_size/2 and leaf_size points.
-  // 16: measured best for random-order nearest queries on 1M uniform points (see kdtree.cpp).
+  // 16: the smallest of the fastest in bench_kdtree's leaf-size sweep of random-order
+  // nearest queries on uniform points (see kdtree.cpp; the figures are in
+  // paper/measurements_from_code_comments.md).
   std::uint32_t leaf_size = 16;
 };
 
