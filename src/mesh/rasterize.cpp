@@ -61,12 +61,44 @@ inline bool coordinate_ok(double c) { return std::isfinite(c) && std::fabs(c) <=
 // |w_x| <= the tet's bounding-box extent E_x for every p in that box, and the computed
 // products and extents are within a few eps of the exact ones, so 10 eps times the
 // floating-point sum with E in place of |w| bounds the error rigorously.
+// Two more facts per face, for speed:
+//   slope: +1 / -1 when the exact n_x is certainly positive / negative (m_x farther from 0
+//     than its error bound 4 eps (1 + 4 eps) (|u_y v_z| + |u_z v_y|), taken as 6 eps (...)),
+//     0 when unsure. With a certain slope g is monotone along a row, so one certainly
+//     negative value shows a whole half-row outside.
+//   axis: >= 0 when a, b, c have the same coordinate `plane` on that axis (a hull face on a
+//     side of the box, typically). Then g(p) = n_axis (p_axis - plane) exactly, the other
+//     components of n being exactly 0, and n . sigma = n_axis sigma_axis: the exact
+//     decision is sign(n_axis) times sign(p_axis - plane), or sigma_axis when p is on the
+//     plane (nsign: the exact sign of n_axis, computed once).
 struct Face {
   const double *a, *b, *c;
   double ax, ay, az;
   double mx, my, mz;
   double bound;
+  int slope;
+  int axis, nsign;
+  double plane;
 };
+
+// The exact decision of face F at voxel centre (i, j, k): out of line, as it is rarely taken.
+[[gnu::noinline]] int exact_face(const Face& F, std::int64_t i, std::int64_t j, std::int64_t k,
+                                 const std::array<std::int64_t, 3>& dims) {
+  const double p[3] = {double(i), double(j), double(k)};
+  if (F.axis >= 0) {
+    const double c = p[F.axis];
+    if (c != F.plane) return c > F.plane ? F.nsign : -F.nsign;
+    return F.nsign * perturbation_sign(i, j, k, dims)[std::size_t(F.axis)];
+  }
+  return face_sign(F.a, F.b, F.c, p, perturbation_sign(i, j, k, dims));
+}
+
+// The exact sign of component `axis` of (b - a) x (c - a).
+int normal_sign(const double* a, const double* b, const double* c, int axis) {
+  double h[12];
+  const int n = normal_component(a, b, c, (axis + 1) % 3, (axis + 2) % 3, h);
+  return expansion::sign(n, h);
+}
 
 // Scans one tet; calls emit(linear index) for every voxel centre in it, ascending.
 struct TetScanner {
@@ -98,6 +130,7 @@ struct TetScanner {
     const double ex = hi[0] - lo[0], ey = hi[1] - lo[1], ez = hi[2] - lo[2];
 
     Face face[4];
+    double inv_mx[4];  // 1 / m_x (0 if m_x = 0): the row estimates need no division
     for (int f = 0; f < 4; ++f) {
       Face& F = face[f];
       F.a = v[kFace[f][0]];
@@ -115,36 +148,68 @@ struct TetScanner {
       F.bound = 10 * kEps *
                 (((std::fabs(x1) + std::fabs(x2)) * ex + (std::fabs(y1) + std::fabs(y2)) * ey) +
                  (std::fabs(z1) + std::fabs(z2)) * ez);
+      inv_mx[f] = F.mx != 0 ? 1 / F.mx : 0;
+      const double slope_err = 6 * kEps * (std::fabs(x1) + std::fabs(x2));
+      F.slope = F.mx > slope_err ? 1 : (F.mx < -slope_err ? -1 : 0);
+      F.axis = -1;
+      for (int a = 0; a < 3; ++a)
+        if (F.a[a] == F.b[a] && F.a[a] == F.c[a]) {
+          F.axis = a;
+          F.plane = F.a[a];
+          F.nsign = normal_sign(F.a, F.b, F.c, a);
+        }
     }
 
-    // Cross-section y extents: edge-plane intersections y = p_y + t (q_y - p_y), t =
-    // (k - p_z) / (q_z - p_z). Each is within 7 eps (|p_y| + |q_y - p_y|) <= 21 eps mag of
-    // the exact value (t has relative error <= 3 eps, t in [0, 1]); the margin below is
-    // three times that, so no lattice point of the closed cross-section is cut off.
+    // Cross-section y extents from the edges, each ordered by z: y = p_y + t (q_y - p_y),
+    // t = (k - p_z) * (1 / (q_z - p_z)). Each is within 8 eps (|p_y| + |q_y - p_y|) <=
+    // 24 eps mag of the exact value (t has relative error <= 3 eps and t is in [0, 1]); the
+    // margin below is more than twice that, so no lattice point of the closed cross-section
+    // is cut off.
     const double margin = 64 * kEps * (mag + 1);
-    constexpr int kEdge[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+    struct Edge {
+      double pz, qz, py, qy, dy, inv_dz;
+    };
+    Edge edge[6];
+    {
+      constexpr int kEdge[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+      for (int e = 0; e < 6; ++e) {
+        const double* p = v[kEdge[e][0]];
+        const double* q = v[kEdge[e][1]];
+        if (q[2] < p[2]) std::swap(p, q);
+        edge[e] = {p[2], q[2], p[1], q[1], q[1] - p[1], p[2] < q[2] ? 1 / (q[2] - p[2]) : 0};
+      }
+    }
 
     const std::int64_t nx = dims[0], ny = dims[1];
-    double r[4];  // per face: the row part fl(m_y w_y + m_z w_z)
+    double r[4];   // per face: the row part fl(m_y w_y + m_z w_z)
+    double rz[4];  // per face: the slice's term fl(m_z w_z)
     auto value = [&](int f, std::int64_t i) { return face[f].mx * (double(i) - face[f].ax) + r[f]; };
+    auto certain_in = [&](std::int64_t i) {
+      return value(0, i) > face[0].bound && value(1, i) > face[1].bound && value(2, i) > face[2].bound &&
+             value(3, i) > face[3].bound;
+    };
     auto inside = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
       for (int f = 0; f < 4; ++f) {
         const double g = value(f, i);
         if (g > face[f].bound) continue;
-        if (g < -face[f].bound) return false;
-        const double p[3] = {double(i), double(j), double(k)};
-        const std::array<int, 3> sigma = perturbation_sign(i, j, k, dims);
-        if (face_sign(face[f].a, face[f].b, face[f].c, p, sigma) < 0) return false;
+        if (g < -face[f].bound || exact_face(face[f], i, j, k, dims) < 0) return false;
       }
       return true;
     };
-    // True when one face is certainly negative at both ends of [i0, i1] (hence on all of it).
-    auto outside_range = [&](std::int64_t i0, std::int64_t i1) {
+    // True when one face is certainly negative at both ends of [i0, i1] (hence on all of it
+    // as g is affine). Face `first` (the one that bounds the estimate on that side) is tried
+    // first, at the end `near` alone when its slope makes g decrease away from there.
+    auto outside_range = [&](std::int64_t i0, std::int64_t i1, int first, std::int64_t near, int away) {
+      if (first >= 0) {
+        const Face& F = face[first];
+        if (value(first, near) < -F.bound && (F.slope * away < 0 || value(first, i0 + i1 - near) < -F.bound))
+          return true;
+      }
       for (int f = 0; f < 4; ++f)
-        if (value(f, i0) < -face[f].bound && value(f, i1) < -face[f].bound) return true;
+        if (f != first && value(f, i0) < -face[f].bound && value(f, i1) < -face[f].bound) return true;
       return false;
     };
-    auto scan_range = [&](std::int64_t i0, std::int64_t i1, std::int64_t j, std::int64_t k, std::size_t row) {
+    auto test_range = [&](std::int64_t i0, std::int64_t i1, std::int64_t j, std::int64_t k, std::size_t row) {
       for (std::int64_t i = i0; i <= i1; ++i)
         if (inside(i, j, k)) emit(std::uint32_t(std::size_t(i) + row));
     };
@@ -152,36 +217,41 @@ struct TetScanner {
     for (std::int64_t k = b0[2]; k <= b1[2]; ++k) {
       const double kd = double(k);
       double ylo = INFINITY, yhi = -INFINITY;
-      for (const auto& e : kEdge) {
-        const double* p = v[e[0]];
-        const double* q = v[e[1]];
-        if (!((p[2] <= kd && kd <= q[2]) || (q[2] <= kd && kd <= p[2]))) continue;
-        if (p[2] == q[2]) {
-          ylo = std::min(ylo, std::min(p[1], q[1]));
-          yhi = std::max(yhi, std::max(p[1], q[1]));
+      for (const Edge& e : edge) {
+        if (!(e.pz <= kd && kd <= e.qz)) continue;
+        if (e.pz == e.qz) {
+          ylo = std::min(ylo, std::min(e.py, e.qy));
+          yhi = std::max(yhi, std::max(e.py, e.qy));
         } else {
-          const double t = (kd - p[2]) / (q[2] - p[2]);
-          const double y = p[1] + t * (q[1] - p[1]);
+          const double y = e.py + ((kd - e.pz) * e.inv_dz) * e.dy;
           ylo = std::min(ylo, y);
           yhi = std::max(yhi, y);
         }
       }
       if (!(ylo <= yhi)) continue;
+      for (int f = 0; f < 4; ++f) rz[f] = face[f].mz * (kd - face[f].az);
       const std::int64_t j0 = std::max(b0[1], std::int64_t(std::ceil(ylo - margin)));
       const std::int64_t j1 = std::min(b1[1], std::int64_t(std::floor(yhi + margin)));
       for (std::int64_t j = j0; j <= j1; ++j) {
-        // Row part of each face value, and the x interval where the estimates are positive.
+        // Row part of each face value, and the x interval where the estimates are positive
+        // (flo, fhi: the faces that bound it).
         double xlo = -INFINITY, xhi = INFINITY;
+        int flo = -1, fhi = -1;
         bool empty = false;
         for (int f = 0; f < 4; ++f) {
           const Face& F = face[f];
-          r[f] = F.my * (double(j) - F.ay) + F.mz * (kd - F.az);
-          if (F.mx > 0) xlo = std::max(xlo, F.ax - r[f] / F.mx);
-          else if (F.mx < 0) xhi = std::min(xhi, F.ax - r[f] / F.mx);
-          else if (r[f] < 0) empty = true;
+          r[f] = F.my * (double(j) - F.ay) + rz[f];
+          const double x = F.ax - r[f] * inv_mx[f];
+          if (F.mx > 0) {
+            if (x > xlo) xlo = x, flo = f;
+          } else if (F.mx < 0) {
+            if (x < xhi) xhi = x, fhi = f;
+          } else if (r[f] < 0) {
+            empty = true;
+          }
         }
-        // [x0, x1] the estimate within [b0, b1]; left [b0, x0 - 1] and right [x1 + 1, b1]
-        // are shown outside in two evaluations each, or tested point by point.
+        // [x0, x1]: the estimate within [b0, b1]. Left [b0, x0 - 1] and right [x1 + 1, b1]
+        // are shown outside in two evaluations, or tested point by point.
         std::int64_t x0, x1;
         if (empty || !(xlo <= xhi)) {
           x0 = b0[0];
@@ -193,9 +263,22 @@ struct TetScanner {
           if (x1 < x0 - 1) x1 = x0 - 1;
         }
         const std::size_t row = std::size_t(nx) * (std::size_t(j) + std::size_t(ny) * std::size_t(k));
-        if (b0[0] <= x0 - 1 && !outside_range(b0[0], x0 - 1)) scan_range(b0[0], x0 - 1, j, k, row);
-        scan_range(x0, x1, j, k, row);
-        if (x1 + 1 <= b1[0] && !outside_range(x1 + 1, b1[0])) scan_range(x1 + 1, b1[0], j, k, row);
+        if (b0[0] <= x0 - 1 && !outside_range(b0[0], x0 - 1, flo, x0 - 1, -1)) test_range(b0[0], x0 - 1, j, k, row);
+        // The estimate: points tested one by one from each end up to the first that all four
+        // faces put certainly inside; everything between two such points is inside (the
+        // exact g are affine, positive at both).
+        std::int64_t a = x0;
+        while (a <= x1 && !certain_in(a)) {
+          if (inside(a, j, k)) emit(std::uint32_t(std::size_t(a) + row));
+          ++a;
+        }
+        if (a <= x1) {
+          std::int64_t b = x1;
+          while (b > a && !certain_in(b)) --b;
+          for (std::int64_t i = a; i <= b; ++i) emit(std::uint32_t(std::size_t(i) + row));
+          test_range(b + 1, x1, j, k, row);
+        }
+        if (x1 + 1 <= b1[0] && !outside_range(x1 + 1, b1[0], fhi, x1 + 1, 1)) test_range(x1 + 1, b1[0], j, k, row);
       }
     }
     return kind;
@@ -274,39 +357,53 @@ TetVoxels rasterize_index_space(const std::vector<double>& ijk, const std::vecto
     if (!coordinate_ok(c) || (c != 0 && std::fabs(c) < 0x1p-100))
       throw Error("rasterize: index coordinate out of the exact range");
 
+  // Each thread appends the voxels of the chunks it takes to its own buffer and notes
+  // where each chunk's run starts; the runs are then copied out in chunk order, so the
+  // result does not depend on the schedule. Counts go straight to begin[t + 1].
   TetVoxels out;
   out.dims = dims;
-  out.begin.assign(nt + 1, 0);
+  out.begin.resize(nt + 1);
+  out.begin[0] = 0;
   const std::size_t nchunks = (nt + kChunk - 1) / kChunk;
-  std::vector<std::vector<std::uint32_t>> chunk_voxels(nchunks);
+  const int nthreads = omp_get_max_threads();
+  std::vector<UninitVector<std::uint32_t>> buffers(static_cast<std::size_t>(nthreads));
+  struct Run {
+    int thread;
+    std::size_t offset;
+  };
+  std::vector<Run> runs(nchunks);
   std::size_t flat = 0, reversed = 0;
   const TetScanner scanner{dims};
   const double* xyz = ijk.data();
-#pragma omp parallel for schedule(dynamic, 1) reduction(+ : flat, reversed)
-  for (std::size_t c = 0; c < nchunks; ++c) {
-    const std::size_t t0 = c * kChunk, t1 = std::min(nt, t0 + kChunk);
-    std::vector<std::uint32_t>& buf = chunk_voxels[c];
-    buf.reserve(16 * (t1 - t0));
-    for (std::size_t t = t0; t < t1; ++t) {
-      const std::uint32_t* tv = &tet[4 * t];
-      const std::size_t before = buf.size();
-      const int kind = scanner.scan(xyz + 3 * std::size_t(tv[0]), xyz + 3 * std::size_t(tv[1]),
-                                    xyz + 3 * std::size_t(tv[2]), xyz + 3 * std::size_t(tv[3]),
-                                    [&](std::uint32_t voxel) { buf.push_back(voxel); });
-      flat += kind == 1;
-      reversed += kind == 2;
-      out.begin[t + 1] = buf.size() - before;  // count for now
+#pragma omp parallel num_threads(nthreads) reduction(+ : flat, reversed)
+  {
+    UninitVector<std::uint32_t>& buf = buffers[std::size_t(omp_get_thread_num())];
+    buf.reserve(8 * nt / std::size_t(omp_get_num_threads()) + 1024);
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t c = 0; c < nchunks; ++c) {
+      runs[c] = {omp_get_thread_num(), buf.size()};
+      const std::size_t t0 = c * kChunk, t1 = std::min(nt, t0 + kChunk);
+      for (std::size_t t = t0; t < t1; ++t) {
+        const std::uint32_t* tv = &tet[4 * t];
+        const std::size_t before = buf.size();
+        const int kind = scanner.scan(xyz + 3 * std::size_t(tv[0]), xyz + 3 * std::size_t(tv[1]),
+                                      xyz + 3 * std::size_t(tv[2]), xyz + 3 * std::size_t(tv[3]),
+                                      [&](std::uint32_t voxel) { buf.push_back(voxel); });
+        flat += kind == 1;
+        reversed += kind == 2;
+        out.begin[t + 1] = buf.size() - before;  // the count for now
+      }
     }
   }
   out.flat_tets = flat;
   out.reversed_tets = reversed;
   for (std::size_t t = 0; t < nt; ++t) out.begin[t + 1] += out.begin[t];
   out.voxel.resize(out.begin[nt]);
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nthreads)
   for (std::size_t c = 0; c < nchunks; ++c) {
-    const std::vector<std::uint32_t>& buf = chunk_voxels[c];
-    std::copy(buf.begin(), buf.end(), out.voxel.begin() + std::ptrdiff_t(out.begin[c * kChunk]));
-    std::vector<std::uint32_t>().swap(chunk_voxels[c]);
+    const std::size_t t0 = c * kChunk, t1 = std::min(nt, t0 + kChunk);
+    const std::uint32_t* src = buffers[std::size_t(runs[c].thread)].data() + runs[c].offset;
+    std::copy(src, src + (out.begin[t1] - out.begin[t0]), out.voxel.begin() + std::ptrdiff_t(out.begin[t0]));
   }
   return out;
 }

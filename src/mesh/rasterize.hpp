@@ -74,6 +74,7 @@
 #include <vector>
 
 #include "core/mesh.hpp"
+#include "core/uninit_vector.hpp"
 #include "volume/volume.hpp"
 
 namespace vseg {
@@ -81,8 +82,9 @@ namespace vseg {
 // The voxel centres of every tet, as CSR arrays.
 struct TetVoxels {
   std::array<std::int64_t, 3> dims{0, 0, 0};  // the grid the voxel indices refer to
-  std::vector<std::uint64_t> begin;  // #T + 1: tet t holds voxel[begin[t] .. begin[t+1])
-  std::vector<std::uint32_t> voxel;  // linear voxel indices i + nx (j + ny k), ascending per tet
+  // Big arrays on huge pages, written once by the (parallel) rasteriser (core/uninit_vector.hpp).
+  UninitVector<std::uint64_t> begin;  // #T + 1: tet t holds voxel[begin[t] .. begin[t+1])
+  UninitVector<std::uint32_t> voxel;  // linear voxel indices i + nx (j + ny k), ascending per tet
   std::size_t flat_tets = 0;         // tets of zero volume in index space (hold no voxel)
   std::size_t reversed_tets = 0;     // tets negatively oriented in index space (tested swapped)
 
