@@ -13,9 +13,9 @@
 // with it.
 //
 // Construction, O(#T + #V), no hashing: every face is filed under its smallest vertex id
-// (a counting sort of the 4 #T face references into #V buckets), and within a bucket the
-// faces are sorted by their other two vertex ids, so the two sides of a triangle become
-// neighbours in the bucket. A bucket holds about 4 #T / #V faces (~25 for a Delaunay mesh),
+// (a counting sort of the 4 #T faces into #V buckets, each entry carrying the face's other
+// two vertex ids), and within a bucket the faces are sorted by those ids, so the two sides
+// of a triangle become neighbours in the bucket. A bucket holds about 4 #T / #V faces (~25 for a Delaunay mesh),
 // so the sorts are small and the passes stream through memory. OpenMP over tets and over
 // buckets; the result depends only on the mesh (not on the thread count or schedule).
 //
@@ -42,8 +42,8 @@ struct TetAdjacency {
   std::int32_t operator()(std::size_t t, int i) const { return neighbor[4 * t + std::size_t(i)]; }
 };
 
-// Caps the mesh at 2^30 - 1 tets (face references 4 t + i in 32 bits); throws vseg::Error
-// beyond, or on a non-conforming mesh (see above).
+// Caps the mesh at 2^30 - 1 tets (face references 4 t + i in 32 bits) and 2^31 - 1 points;
+// throws vseg::Error beyond, or on a non-conforming mesh (see above).
 TetAdjacency tet_adjacency(const TetMesh& mesh);
 
 }  // namespace vseg
