@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "core/target_clones.hpp"
 #include "delaunay/expansion.hpp"
 #include "delaunay/predicates.hpp"
 
@@ -106,7 +107,8 @@ struct TetScanner {
 
   // Returns 0 for a normal tet, 1 for a flat one (nothing emitted), 2 for a reversed one.
   template <class Emit>
-  int scan(const double* p0, const double* p1, const double* p2, const double* p3, Emit&& emit) const {
+  [[gnu::always_inline]] inline int scan(const double* p0, const double* p1, const double* p2, const double* p3,
+                                         Emit&& emit) const {
     const double* v[4] = {p0, p1, p2, p3};
     const double o = orient3d(p0, p1, p2, p3);
     if (o == 0) return 1;
@@ -285,6 +287,23 @@ struct TetScanner {
   }
 };
 
+// Tets [t0, t1): their voxels appended to buf, their counts in count[t - t0]. Compiled for
+// AVX2 and the baseline (core/target_clones.hpp; the scan is inlined into each clone).
+VSEG_CLONES_AVX2 void scan_chunk(const TetScanner& scanner, const double* xyz, const std::uint32_t* tet,
+                                 std::size_t t0, std::size_t t1, UninitVector<std::uint32_t>& buf,
+                                 std::uint64_t* count, std::size_t& flat, std::size_t& reversed) {
+  for (std::size_t t = t0; t < t1; ++t) {
+    const std::uint32_t* tv = &tet[4 * t];
+    const std::size_t before = buf.size();
+    const int kind = scanner.scan(xyz + 3 * std::size_t(tv[0]), xyz + 3 * std::size_t(tv[1]),
+                                  xyz + 3 * std::size_t(tv[2]), xyz + 3 * std::size_t(tv[3]),
+                                  [&](std::uint32_t voxel) { buf.push_back(voxel); });
+    flat += kind == 1;
+    reversed += kind == 2;
+    count[t - t0] = buf.size() - before;
+  }
+}
+
 }  // namespace
 
 std::vector<double> index_coordinates(const Points& points, const Grid& grid) {
@@ -383,16 +402,7 @@ TetVoxels rasterize_index_space(const std::vector<double>& ijk, const std::vecto
     for (std::size_t c = 0; c < nchunks; ++c) {
       runs[c] = {omp_get_thread_num(), buf.size()};
       const std::size_t t0 = c * kChunk, t1 = std::min(nt, t0 + kChunk);
-      for (std::size_t t = t0; t < t1; ++t) {
-        const std::uint32_t* tv = &tet[4 * t];
-        const std::size_t before = buf.size();
-        const int kind = scanner.scan(xyz + 3 * std::size_t(tv[0]), xyz + 3 * std::size_t(tv[1]),
-                                      xyz + 3 * std::size_t(tv[2]), xyz + 3 * std::size_t(tv[3]),
-                                      [&](std::uint32_t voxel) { buf.push_back(voxel); });
-        flat += kind == 1;
-        reversed += kind == 2;
-        out.begin[t + 1] = buf.size() - before;  // the count for now
-      }
+      scan_chunk(scanner, xyz, tet.data(), t0, t1, buf, &out.begin[t0 + 1], flat, reversed);  // counts for now
     }
   }
   out.flat_tets = flat;

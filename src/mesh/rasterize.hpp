@@ -59,15 +59,20 @@
 // Cost. Per tet: its closed index-space bounding box clipped to the grid; for each slice k
 // the y extent of the tet's cross-section (edge-plane intersections, widened by a rigorous
 // rounding bound); for each row (j, k) an x interval estimated in floating point from the
-// four face planes. The points of the row left and right of the estimate are shown to be
-// outside at once when one face is certainly negative at both ends of that range (g is
-// affine, so negative at both ends means negative in between); the points of the estimate
-// are tested one by one with each face's value in floating point and a static error bound
-// per face (see rasterize.cpp), and only a value within that bound of zero goes to the exact
-// face_sign. Work is proportional to the voxels found plus a few evaluations per row; the
-// exact path runs for centres on or within rounding distance of a face plane (on a hull face
-// of the box, at a vertex at a voxel centre, ...). OpenMP over fixed chunks of tets, each
-// chunk's voxels concatenated in tet order: the result does not depend on the thread count.
+// four face planes. Every centre of the row is then decided exactly, but mostly in bulk:
+// the parts of the row left and right of the estimate are shown outside by one face that is
+// certainly negative at both ends of the part (g is affine, so negative in between; one end
+// suffices when the face's slope along the row is of certain sign), and inside the estimate
+// the centres are tested one by one from each end only up to the first one that all four
+// faces put certainly inside: everything between two such centres is inside. "Certainly"
+// means a floating-point face value farther from zero than a static error bound per face
+// (rasterize.cpp derives it); only values within that bound go to the exact face_sign, i.e.
+// centres on or within rounding distance of a face plane (on a hull face on a side of the
+// box, which has its own exact shortcut, at a vertex at a voxel centre, ...). Work is a few
+// dozen floating-point operations per row plus one store per voxel found. OpenMP over fixed
+// chunks of tets; each thread appends its chunks' voxels to its own buffer and the chunks
+// are copied out in tet order, so the result does not depend on the thread count or the
+// schedule. The scan is compiled for AVX2 and the baseline (core/target_clones.hpp).
 #pragma once
 #include <array>
 #include <cstdint>
