@@ -59,7 +59,7 @@ vseg_module(surface  DEPS vseg_core vseg_volume)
 vseg_module(cluster  DEPS vseg_core Eigen3::Eigen)
 vseg_module(io       DEPS vseg_core vseg_volume ZLIB::ZLIB)
 vseg_module(mesh     DEPS vseg_core vseg_volume vseg_spatial vseg_delaunay vseg_io)
-vseg_module(vseg     DEPS vseg_core vseg_volume vseg_spatial vseg_delaunay vseg_surface vseg_cluster vseg_io)
+vseg_module(vseg     DEPS vseg_core vseg_volume vseg_delaunay vseg_surface vseg_cluster vseg_io vseg_mesh)
 
 add_library(vseg_all INTERFACE)
 target_link_libraries(vseg_all INTERFACE vseg_vseg vseg_mesh)

@@ -25,7 +25,7 @@ struct MeshParams {
   // quality guards
   double alpha_min = 15;       // degrees: minimal dihedral angle of the tets a new vertex creates
   // variational step (eq. 4.4) and boundary attraction
-  double corner_weight = 10;   // weight of a corner point against an edge point in the attraction
+  double corner_weight = 1000; // weight of a corner point against an edge point in the attraction (mesh/variational.hpp)
   // loop control
   int iterations = 10;         // at most this many adaptation iterations
   std::uint64_t max_vertices = 0;  // 0: the sizing field decides; else grow to this count (+-10%)

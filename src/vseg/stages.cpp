@@ -17,7 +17,7 @@
 #include "volume/label_metrics.hpp"
 #include "volume/phantom_head.hpp"
 #include "volume/tissue_edges.hpp"
-#include "vseg/candidates.hpp"
+#include "mesh/candidates.hpp"
 
 namespace vseg {
 

@@ -32,7 +32,7 @@
 #include "io/json.hpp"
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
-#include "vseg/candidates.hpp"
+#include "mesh/candidates.hpp"
 
 using namespace vseg;
 

@@ -12,7 +12,7 @@
 // whatever the visiting order. Which kept point is found does not matter: the rule only asks
 // whether one exists, so the witness cache (the point that rejected or was the previous
 // candidate) changes the time, never the result.
-#include "vseg/candidates.hpp"
+#include "mesh/candidates.hpp"
 
 #include <algorithm>
 #include <bit>

@@ -1,4 +1,4 @@
-// Tests of src/vseg/candidates: the kd-tree filter and the old hash-grid filter against a
+// Tests of src/mesh/candidates: the kd-tree filter and the old hash-grid filter against a
 // brute-force twin (every candidate compared with every point kept before it) on random
 // clouds, dense surface samples in voxel scan order, duplicates, points exactly at distance
 // r, infinite and NaN sizing, for several seeds and thread counts; and hand-made cases whose
@@ -14,7 +14,7 @@
 #include <random>
 #include <vector>
 
-#include "vseg/candidates.hpp"
+#include "mesh/candidates.hpp"
 
 using namespace vseg;
 

@@ -1,0 +1,102 @@
+// Tests of src/mesh/adapt (the first version of the iterative adaptation, thesis §5.2) on
+// small solid phantoms: after the loop the triangulation is valid Delaunay, its tets
+// tessellate the image box exactly, no tet is inverted, the mesh grew, and the boundary
+// vertices lie closer to the image edges than those of the initial triangulation.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "core/report.hpp"
+#include "delaunay/quality.hpp"
+#include "delaunay/validate.hpp"
+#include "mesh/adapt.hpp"
+#include "volume/canny3d.hpp"
+#include "volume/phantom_solids.hpp"
+#include "volume/sizing.hpp"
+#include "volume/susan3d.hpp"
+
+using namespace vseg;
+
+namespace {
+
+struct Scene {
+  Volume<float> image;
+  CannyResult edges;
+  SusanResult corners;
+  ControlSpace cs;
+};
+
+Scene solid_scene(SolidKind kind, std::int64_t n, double spacing, double T_avg) {
+  set_quiet(true);
+  Grid g;
+  g.dims = {n, n, n};
+  g.spacing = {spacing, spacing, spacing};
+  Scene s;
+  s.image = rasterize_solid(default_solid(kind, g), g);
+  CannyParams cp;
+  cp.sigma_mm = spacing;
+  cp.low = 0.05 / spacing;
+  cp.high = 0.15 / spacing;
+  s.edges = canny_3d(s.image, cp);
+  SusanParams sp;
+  sp.radius_mm = 3 * spacing;
+  sp.t = 0.2;
+  s.corners = susan_3d(s.image, sp);
+  SizingParams zp;
+  zp.T_avg = T_avg;
+  zp.L_min = spacing;
+  s.cs = control_space(s.edges.edges, zp);
+  return s;
+}
+
+// Sum of the tet volumes and the count of tets with volume <= 0.
+std::pair<double, std::size_t> volume_and_inverted(const TetMesh& m) {
+  const TetMeshQuality q = tet_mesh_quality(m);
+  double sum = 0;
+  std::size_t bad = 0;
+  for (double v : q.volume) sum += v, bad += v <= 0;
+  return {sum, bad};
+}
+
+}  // namespace
+
+TEST_CASE("adapt_mesh: on a box and a sphere the mesh stays a valid Delaunay tessellation of the image box") {
+  for (SolidKind kind : {SolidKind::box, SolidKind::sphere}) {
+    CAPTURE(solid_name(kind));
+    const Scene s = solid_scene(kind, 32, 1.0, 6.0);
+    MeshParams p;
+    p.L_min = 1.0;
+    p.T_avg = 6.0;
+    p.iterations = 3;
+    const AdaptResult r = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+    REQUIRE(!r.iterations.empty());
+    const ValidationReport v = validate(r.tri);
+    CHECK_MESSAGE(v.ok(), v.summary());
+    const TetMesh m = r.tri.to_tet_mesh();
+    const auto [volume, inverted] = volume_and_inverted(m);
+    const double box = 31.0 * 31.0 * 31.0;  // voxel centres 0..31 mm
+    CHECK(std::fabs(volume - box) <= 1e-9 * box);
+    CHECK(inverted == 0);
+    CHECK(r.tri.num_inserted() > r.initial_vertices);
+    const AdaptIteration& last = r.iterations.back();
+    CHECK(last.vertices == r.tri.num_inserted());
+    CHECK(last.boundary_distance_mm < 0.5);  // within half a voxel of the detected surface
+  }
+}
+
+TEST_CASE("adapt_mesh: the vertex limit stops the growth, and the result is the same for 1 and 2 threads") {
+  const Scene s = solid_scene(SolidKind::cone, 28, 1.0, 6.0);
+  MeshParams p;
+  p.L_min = 1.0;
+  p.T_avg = 6.0;
+  p.iterations = 2;
+  const AdaptResult one = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 1);
+  const AdaptResult two = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+  CHECK(one.tri.xyz == two.tri.xyz);
+  CHECK(one.tri.tet_v == two.tri.tet_v);
+  p.max_vertices = one.initial_vertices + 50;
+  p.iterations = 5;
+  const AdaptResult capped = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+  CHECK(capped.stop == "max_vertices");
+  CHECK(capped.tri.num_inserted() <= p.max_vertices);
+}
