@@ -147,7 +147,9 @@ TEST_CASE("eq. 4.2-4.3, uniform h: count = round(l_H) - 1 with the min_tail rule
   //   2.7: 2; 3.4: 2 (k = 3 at 2.975 leaves 0.425); 3.6: 3 (k = 3 at 2.98 leaves 0.62).
   const Volume<float> h = uniform(1.0, 16);
   const SizingSampler s(h);
-  const std::pair<double, std::size_t> cases[] = {{0.9, 0}, {1.2, 0}, {2.4, 1}, {2.7, 2}, {3.4, 2}, {3.6, 3}, {9.3, 8}};
+  //   3.52: 3 (k = 3 at Q_54 = 2.97 leaves 0.55, though Q_55 would leave 0.495).
+  const std::pair<double, std::size_t> cases[] = {{0.9, 0}, {1.2, 0}, {2.4, 1}, {2.7, 2}, {3.4, 2},
+                                                  {3.52, 3}, {3.6, 3}, {9.3, 8}};
   for (auto [L, expected] : cases) {
     CAPTURE(L);
     const std::vector<Vec3> p = split_edge(s, {2, 3, 3}, {2 + L, 3, 3});
@@ -187,6 +189,15 @@ TEST_CASE("eq. 4.2-4.3: T sets the precision; the depth guard") {
   REQUIRE(pg.size() == 2);
   CHECK(pg[0].x == 1.75);
   CHECK(pg[1].x == 2.5);
+  // l_H = T exactly is divided again (eq. 4.2 stops at l_H < T): L = 3, T = 0.75 gives
+  // sub-edges 1.5, 0.75 (divided), 0.375: points at Q_2 = 0.75 and Q_5 = 1.875 (with sub-edges
+  // of 0.75 the second would be at 1.5).
+  SplitParams t75;
+  t75.T = 0.75;
+  const std::vector<Vec3> pt = split_edge(s, {1, 2, 2}, {4, 2, 2}, t75);
+  REQUIRE(pt.size() == 2);
+  CHECK(pt[0].x == 1.75);
+  CHECK(pt[1].x == 2.875);
   SplitParams bad;
   bad.T = 1;
   CHECK_THROWS_AS(split_edge(s, {1, 2, 2}, {4, 2, 2}, bad), Error);
@@ -645,7 +656,12 @@ TEST_CASE("attraction: a vertex near a planar edge moves onto the plane") {
   std::vector<VertexId> ids;
   std::vector<double> nx;
   moved_vertices(tri, vt, ids, nx);
-  CHECK(ids.size() == 2);  // the two interior vertices; the box stays
+  CHECK(ids.size() == 2);  // the vertex near the plane and the interior one; the box stays
+  CHECK(nx.size() == 6);
+  const VariationalTargets vt1 = variational_targets(tri, SizingSampler(h), edge, Points{}, {}, 1);
+  const VariationalTargets vt2 = variational_targets(tri, SizingSampler(h), edge, Points{}, {}, 2);
+  CHECK(vt1.xyz == vt2.xyz);
+  CHECK(vt1.xyz == vt.xyz);
 }
 
 TEST_CASE("attraction: the corner weight pulls a vertex onto the corner") {
