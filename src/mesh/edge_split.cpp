@@ -109,15 +109,19 @@ std::int64_t ImageEdges::edge_of_voxel(std::size_t n) const {
   return std::int64_t(it - v.begin());
 }
 
-std::vector<WalkVoxel> walk_voxels(const Grid& g, Vec3 a, Vec3 b) {
-  std::vector<WalkVoxel> out;
+namespace {
+
+// The 3-D DDA: visit(voxel, t0, t1) for every voxel AB passes through, in order from A
+// (a callback, so the crossing search walks without allocating).
+template <class Visit>
+void walk(const Grid& g, Vec3 a, Vec3 b, Visit&& visit) {
   const Vec3 qa = g.world_to_index(a), qb = g.world_to_index(b), d = qb - qa;
   // Clip t in [0, 1] to the grid box [-1/2, n - 1/2] on every axis.
   double t_lo = 0, t_hi = 1;
   for (int ax = 0; ax < 3; ++ax) {
     const double lo = -0.5, hi = double(g.dims[std::size_t(ax)]) - 0.5;
     if (d[ax] == 0) {
-      if (!(qa[ax] >= lo && qa[ax] <= hi)) return out;
+      if (!(qa[ax] >= lo && qa[ax] <= hi)) return;
       continue;
     }
     double t1 = (lo - qa[ax]) / d[ax], t2 = (hi - qa[ax]) / d[ax];
@@ -125,7 +129,7 @@ std::vector<WalkVoxel> walk_voxels(const Grid& g, Vec3 a, Vec3 b) {
     t_lo = std::max(t_lo, t1);
     t_hi = std::min(t_hi, t2);
   }
-  if (!(t_lo <= t_hi)) return out;
+  if (!(t_lo <= t_hi)) return;
   std::int64_t idx[3], step[3];
   for (int ax = 0; ax < 3; ++ax) {
     const double c = qa[ax] + t_lo * d[ax];
@@ -146,12 +150,19 @@ std::vector<WalkVoxel> walk_voxels(const Grid& g, Vec3 a, Vec3 b) {
     double t_next = tx;
     if (ty < t_next) { ax = 1; t_next = ty; }
     if (tz < t_next) { ax = 2; t_next = tz; }
-    out.push_back({g.index(idx[0], idx[1], idx[2]), t, std::min(std::max(t_next, t), t_hi)});
+    visit(g.index(idx[0], idx[1], idx[2]), t, std::min(std::max(t_next, t), t_hi));
     if (!(t_next < t_hi)) break;
     idx[ax] += step[ax];
     if (idx[ax] < 0 || idx[ax] >= g.dims[std::size_t(ax)]) break;
     t = std::max(t, t_next);
   }
+}
+
+}  // namespace
+
+std::vector<WalkVoxel> walk_voxels(const Grid& g, Vec3 a, Vec3 b) {
+  std::vector<WalkVoxel> out;
+  walk(g, a, b, [&](std::size_t voxel, double t0, double t1) { out.push_back({voxel, t0, t1}); });
   return out;
 }
 
@@ -196,11 +207,11 @@ void crossings_impl(const ImageEdges& edges, Vec3 a, Vec3 b, const CrossingParam
     t_prev = t;
     x_prev = x;
   };
-  for (const WalkVoxel& w : walk_voxels(g, a, b)) {
-    const std::int64_t e = edges.edge_of_voxel(w.voxel);
+  walk(g, a, b, [&](std::size_t voxel, double t0, double t1) {
+    const std::int64_t e = edges.edge_of_voxel(voxel);
     if (e < 0) {
       close_run();
-      continue;
+      return;
     }
     const Vec3 n = edges.normal(std::size_t(e));
     if (run.rep >= 0 && dot(n, run.last_normal) < cos_same) close_run();  // another surface
@@ -208,14 +219,14 @@ void crossings_impl(const ImageEdges& edges, Vec3 a, Vec3 b, const CrossingParam
     if (run.rep < 0) {
       run.rep = e;
       run.dist = dist;
-      run.t_in = w.t0;
+      run.t_in = t0;
     } else if (dist < run.dist) {
       run.rep = e;
       run.dist = dist;
     }
-    run.t_out = w.t1;
+    run.t_out = t1;
     run.last_normal = n;
-  }
+  });
   close_run();
 }
 
