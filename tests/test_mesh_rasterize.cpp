@@ -448,6 +448,30 @@ TEST_CASE("rasterize: a mesh that does not cover the box leaves -1 outside") {
   CHECK(tov.same_geometry(g));
 }
 
+TEST_CASE("rasterize: index_coordinates snaps to the lattice within 1e-9 only") {
+  Grid g;
+  g.dims = {5, 5, 5};
+  g.spacing = {0.957, 0.3, 1.1};
+  g.origin = {0.1, -0.2, 0.7};
+  Points p;
+  p.push_back(g.index_to_world({4, 0, 3}));  // a round trip that is not exact in general
+  p.push_back(g.index_to_world({2 + 1e-8, 1 - 1e-8, 0.5}));
+  const std::vector<double> x = index_coordinates(p, g);
+  CHECK(x[0] == 4);
+  CHECK(x[1] == 0);
+  CHECK(x[2] == 3);
+  CHECK(!std::signbit(x[1]));
+  CHECK(x[3] != 2);
+  CHECK(x[3] == doctest::Approx(2 + 1e-8).epsilon(1e-12));
+  CHECK(x[4] != 1);
+  CHECK(x[5] == doctest::Approx(0.5));
+  Points bad;
+  bad.push_back({NAN, 0, 0});
+  CHECK_THROWS_AS(index_coordinates(bad, g), Error);
+  bad.set(0, {1e13, 0, 0});
+  CHECK_THROWS_AS(index_coordinates(bad, g), Error);
+}
+
 TEST_CASE("rasterize: flat tets hold nothing; bad input throws") {
   const Dims dims{5, 5, 5};
   const std::vector<double> x = {0, 0, 0, 4, 0, 0, 0, 4, 0, 2, 2, 0, 0, 0, 4};

@@ -55,10 +55,10 @@ inline bool coordinate_ok(double c) { return std::isfinite(c) && std::fabs(c) <=
 //   g~(p) = fl(m_x fl(p_x - a_x) + fl(m_y fl(p_y - a_y) + m_z fl(p_z - a_z)))
 // over the tet's bounding box. Error analysis: each of u = b - a, v = c - a, w = p - a is
 // rounded once, each 2x2 minor takes two products and a difference, its product with w_x
-// one more rounding and the sum of three terms two more; every term thus carries at most 8
-// factors (1 + d), |d| <= eps, so
-//   |g~(p) - g(p)| <= 8 eps (1 + 8 eps) sum_x (|u_y v_z| + |u_z v_y|) |w_x|
-// (exact quantities on the right; the sum is reassociated freely, which the bound allows).
+// one more rounding and the sum of three terms two more; each of the six products
+// u_y v_z w_x, ... thus carries at most 8 factors (1 + d), |d| <= eps, so
+//   |g~(p) - g(p)| <= gamma_8 sum_x (|u_y v_z| + |u_z v_y|) |w_x|,  gamma_8 = 8 eps / (1 - 8 eps)
+// (exact differences on the right; any association of the three-term sum has this bound).
 // |w_x| <= the tet's bounding-box extent E_x for every p in that box, and the computed
 // products and extents are within a few eps of the exact ones, so 10 eps times the
 // floating-point sum with E in place of |w| bounds the error rigorously.
@@ -164,7 +164,8 @@ struct TetScanner {
 
     // Cross-section y extents from the edges, each ordered by z: y = p_y + t (q_y - p_y),
     // t = (k - p_z) * (1 / (q_z - p_z)). Each is within 8 eps (|p_y| + |q_y - p_y|) <=
-    // 24 eps mag of the exact value (t has relative error <= 3 eps and t is in [0, 1]); the
+    // 24 eps mag of the exact value (four roundings give t a relative error <= 4.01 eps, and
+    // t is in [0, 1]; the product and the sum add two); the
     // margin below is more than twice that, so no lattice point of the closed cross-section
     // is cut off.
     const double margin = 64 * kEps * (mag + 1);
@@ -253,7 +254,7 @@ struct TetScanner {
           }
         }
         // [x0, x1]: the estimate within [b0, b1]. Left [b0, x0 - 1] and right [x1 + 1, b1]
-        // are shown outside in two evaluations, or tested point by point.
+        // are shown outside in one or two evaluations, or else tested point by point.
         std::int64_t x0, x1;
         if (empty || !(xlo <= xhi)) {
           x0 = b0[0];
