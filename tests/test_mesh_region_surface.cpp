@@ -254,7 +254,8 @@ TEST_CASE("tet_adjacency agrees with the brute-force twin") {
     const TetMesh m = box_mesh(200, seed);
     const TetAdjacency adj = tet_adjacency(m);
     REQUIRE(adj.neighbor.size() == 4 * m.num_tets());
-    CHECK(adj.neighbor == brute_adjacency(m));
+    const std::vector<std::int32_t> brute = brute_adjacency(m);
+    CHECK(std::equal(adj.neighbor.begin(), adj.neighbor.end(), brute.begin(), brute.end()));
     CHECK(adj.hull_faces + 2 * adj.interior_faces == 4 * m.num_tets());
     CHECK(adj.hull_faces == Triangulation(m.points).num_ghost_tets());
     // symmetric
@@ -291,7 +292,8 @@ TEST_CASE("tet_adjacency rejects non-conforming meshes") {
   // one tet: four hull faces
   const TetAdjacency one = tet_adjacency(hand_mesh(p, {{0, 1, 2, 3}}));
   CHECK(one.hull_faces == 4);
-  CHECK(one.neighbor == std::vector<std::int32_t>{-1, -1, -1, -1});
+  CHECK(std::count(one.neighbor.begin(), one.neighbor.end(), -1) == 4);
+  CHECK(one.neighbor.size() == 4);
 }
 
 TEST_CASE("region surfaces: a ball, a box-touching slab, a shell") {

@@ -12,11 +12,10 @@ namespace vseg {
 
 namespace {
 
-// One face filed under its smallest vertex: the other two vertex ids lo < hi and the parity of
+// One face filed under its largest vertex: the other two vertex ids lo < hi and the parity of
 // the face's outward order, as key = lo << 33 | hi << 1 | parity (parity 0: the outward order
-// is (min, lo, hi) up to rotation, 1: (min, hi, lo)). The two sides of a triangle differ
-// only in the parity bit, so they are adjacent once a bucket is sorted by key; a conforming
-// mesh has no equal keys, so the sorted order is unique.
+// is (max, lo, hi) up to rotation, 1: (max, hi, lo)). The two sides of a triangle differ
+// only in the parity bit.
 struct FaceEntry {
   std::uint64_t key;
   std::uint32_t ref;  // 4 t + i
@@ -29,18 +28,47 @@ std::string face_name(const TetMesh& mesh, std::uint32_t ref) {
   return s + ")";
 }
 
-void sort_bucket(FaceEntry* b, FaceEntry* e) {
-  if (e - b > 48) {
-    std::sort(b, e, [](const FaceEntry& p, const FaceEntry& q) { return p.key < q.key; });
-    return;
+// Matches the faces of one bucket by their key without sorting them: an open-addressing
+// table over the key without its parity bit, sized for the bucket (a bucket holds ~27 faces
+// on average, but the average face sits in a bucket of ~50, where an insertion sort already
+// costs a dozen moves per face). partner[j]: the entry matched with entry j, -1 if none.
+// Returns 0, or 1 (a triangle in more than two tets) / 2 (two tets on its same side) with
+// bad_ref the smallest reference involved.
+struct BucketMatcher {
+  std::vector<std::int32_t> slot, partner;
+  int match(const FaceEntry* e, std::size_t n, std::uint32_t& bad_ref) {
+    std::size_t cap = 64;
+    while (cap < 2 * n) cap *= 2;
+    if (slot.size() < cap) slot.assign(cap, -1);
+    partner.assign(n, -1);
+    const std::size_t mask = cap - 1;
+    int kind = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const std::uint64_t k = e[j].key >> 1;
+      std::size_t h = std::size_t((k * 0x9E3779B97F4A7C15ull) >> 40) & mask;
+      for (; slot[h] >= 0; h = (h + 1) & mask) {
+        const std::size_t q = std::size_t(slot[h]);
+        if (e[q].key >> 1 != k) continue;
+        int bad = 0;
+        if (partner[q] >= 0) bad = 1;
+        else if (e[q].key == e[j].key) bad = 2;
+        if (bad) {
+          const std::uint32_t r = std::min(e[q].ref, e[j].ref);
+          if (!kind || r < bad_ref) bad_ref = r, kind = bad;
+        } else {
+          partner[q] = std::int32_t(j), partner[j] = std::int32_t(q);
+        }
+        break;
+      }
+      if (slot[h] < 0) slot[h] = std::int32_t(j);
+    }
+    for (std::size_t j = 0; j < n; ++j) {  // clear the used slots for the next bucket
+      std::size_t h = std::size_t(((e[j].key >> 1) * 0x9E3779B97F4A7C15ull) >> 40) & mask;
+      while (slot[h] >= 0) slot[h] = -1, h = (h + 1) & mask;
+    }
+    return kind;
   }
-  for (FaceEntry* i = b + 1; i < e; ++i) {  // insertion sort: a bucket holds ~25 faces
-    const FaceEntry x = *i;
-    FaceEntry* j = i;
-    for (; j > b && (j - 1)->key > x.key; --j) *j = *(j - 1);
-    *j = x;
-  }
-}
+};
 
 }  // namespace
 
@@ -56,7 +84,7 @@ TetAdjacency tet_adjacency(const TetMesh& mesh) {
   const std::int64_t T = std::int64_t(nt);
 
   // Both passes below split the buckets, not the tets, among the threads: each thread reads
-  // every tet and handles the faces whose smallest vertex falls in its range of vertex ids.
+  // every tet and handles the faces whose largest vertex falls in its range of vertex ids.
   // No two threads touch the same counter, so there are no atomics (a locked increment per
   // face cost more than the rest of the pass), and a bucket is filled in tet order.
   std::vector<std::uint32_t> start(nv + 1, 0);
@@ -72,16 +100,15 @@ TetAdjacency tet_adjacency(const TetMesh& mesh) {
   {
     const std::size_t nth = std::size_t(omp_get_num_threads()), me = std::size_t(omp_get_thread_num());
     const std::uint32_t lo = std::uint32_t(nv * me / nth), hi = std::uint32_t(nv * (me + 1) / nth);
-    // Bucket sizes. With the corners sorted s0 < s1 < s2 < s3, the face opposite s0 has
-    // smallest vertex s1 and the other three have s0.
+    // Bucket sizes. With the corners sorted s0 < s1 < s2 < s3, the face opposite s3 has
+    // largest vertex s2 and the other three have s3.
     for (std::int64_t t = 0; t < T; ++t) {
       const std::uint32_t* c = tv + 4 * t;
-      std::uint32_t s0 = std::min(c[0], c[1]), s1 = std::max(c[0], c[1]);
-      const std::uint32_t u0 = std::min(c[2], c[3]), u1 = std::max(c[2], c[3]);
-      s1 = std::min({s1, u1, std::max(s0, u0)});  // second smallest
-      s0 = std::min(s0, u0);
-      if (s0 >= lo && s0 < hi) start[s0 + 1] += 3;
-      if (s1 >= lo && s1 < hi) start[s1 + 1] += 1;
+      const std::uint32_t a0 = std::min(c[0], c[1]), a1 = std::max(c[0], c[1]);
+      const std::uint32_t b0 = std::min(c[2], c[3]), b1 = std::max(c[2], c[3]);
+      const std::uint32_t s3 = std::max(a1, b1), s2 = std::max({a0, b0, std::min(a1, b1)});
+      if (s3 >= lo && s3 < hi) start[s3 + 1] += 3;
+      if (s2 >= lo && s2 < hi) start[s2 + 1] += 1;
     }
 #pragma omp barrier
 #pragma omp single
@@ -93,9 +120,9 @@ TetAdjacency tet_adjacency(const TetMesh& mesh) {
       const std::uint32_t* c = tv + 4 * t;
       for (int i = 0; i < 4; ++i) {
         std::uint32_t x = c[kTetFace[i][0]], y = c[kTetFace[i][1]], z = c[kTetFace[i][2]];
-        // rotate (cyclic: keeps the orientation) so that the smallest comes first
-        if (y < x && y < z) std::swap(x, y), std::swap(y, z);       // (y, z, x)
-        else if (z < x && z < y) std::swap(x, z), std::swap(y, z);  // (z, x, y)
+        // rotate (cyclic: keeps the orientation) so that the largest comes first
+        if (y > x && y > z) std::swap(x, y), std::swap(y, z);       // (y, z, x)
+        else if (z > x && z > y) std::swap(x, z), std::swap(y, z);  // (z, x, y)
         if (x < lo || x >= hi) continue;
         const std::uint64_t key = y < z ? std::uint64_t(y) << 33 | std::uint64_t(z) << 1
                                         : std::uint64_t(z) << 33 | std::uint64_t(y) << 1 | 1u;
@@ -105,36 +132,29 @@ TetAdjacency tet_adjacency(const TetMesh& mesh) {
   }
 
   TetAdjacency adj;
-  adj.neighbor.resize(4 * nt);
+  adj.neighbor.resize(4 * nt);  // every entry is written below
   std::size_t hull = 0, interior = 0;
   std::uint32_t bad = ~0u;  // smallest reference of a face that breaks conformity
   int bad_kind = 0;         // 1: more than two tets, 2: two tets on the same side
   const std::int64_t V = std::int64_t(nv);
-#pragma omp parallel for schedule(dynamic, 1024) reduction(+ : hull, interior)
-  for (std::int64_t v = 0; v < V; ++v) {
-    FaceEntry* e = entries.data() + start[std::size_t(v)];
-    const std::size_t n_e = start[std::size_t(v) + 1] - start[std::size_t(v)];
-    sort_bucket(e, e + n_e);
-    for (std::size_t s = 0; s < n_e;) {
-      std::size_t n = 1;
-      std::uint32_t low = e[s].ref;
-      while (s + n < n_e && e[s + n].key >> 1 == e[s].key >> 1) low = std::min(low, e[s + n].ref), ++n;
-      int kind = 0;
-      if (n == 1) {
-        adj.neighbor[e[s].ref] = -1;
-        ++hull;
-      } else if (n == 2 && e[s].key != e[s + 1].key) {
-        adj.neighbor[e[s].ref] = std::int32_t(e[s + 1].ref / 4);
-        adj.neighbor[e[s + 1].ref] = std::int32_t(e[s].ref / 4);
-        ++interior;
-      } else {
-        kind = n > 2 ? 1 : 2;
-      }
-      if (kind) {
+#pragma omp parallel reduction(+ : hull, interior)
+  {
+    BucketMatcher matcher;
+#pragma omp for schedule(dynamic, 1024)
+    for (std::int64_t v = 0; v < V; ++v) {
+      const FaceEntry* e = entries.data() + start[std::size_t(v)];
+      const std::size_t n = start[std::size_t(v) + 1] - start[std::size_t(v)];
+      std::uint32_t bad_ref = 0;
+      if (const int kind = matcher.match(e, n, bad_ref)) {
 #pragma omp critical(vseg_tet_adjacency_error)
-        if (low < bad) bad = low, bad_kind = kind;
+        if (bad_ref < bad) bad = bad_ref, bad_kind = kind;
       }
-      s += n;
+      for (std::size_t j = 0; j < n; ++j) {
+        const std::int32_t q = matcher.partner[j];
+        adj.neighbor[e[j].ref] = q < 0 ? -1 : std::int32_t(e[q].ref / 4);
+        if (q < 0) ++hull;
+        else interior += std::size_t(q) > j;
+      }
     }
   }
   if (bad != ~0u)

@@ -12,12 +12,15 @@
 // from it (thesis Fig. 5.5a, tetrahedra adjacency); region_surface.hpp walks around edges
 // with it.
 //
-// Construction, O(#T + #V), no hashing: every face is filed under its smallest vertex id
-// (a counting sort of the 4 #T faces into #V buckets, each entry carrying the face's other
-// two vertex ids), and within a bucket the faces are sorted by those ids, so the two sides
-// of a triangle become neighbours in the bucket. A bucket holds about 4 #T / #V faces (~25 for a Delaunay mesh),
-// so the sorts are small and the passes stream through memory. OpenMP over tets and over
-// buckets; the result depends only on the mesh (not on the thread count or schedule).
+// Construction, O(#T + #V): every face is filed under its largest vertex id (a counting sort
+// of the 4 #T faces into #V buckets, each entry carrying the face's other two vertex ids),
+// and within a bucket the two sides of each triangle are matched by those ids in a small
+// hash table local to the bucket (so the result does not depend on the order of its
+// entries). A bucket holds 4 #T / #V faces on average (~27 for a Delaunay mesh), so its
+// table stays in L1. The largest id because Triangulation::canonicalize orders tets by their
+// largest vertex: for its meshes the buckets are filled, and the neighbours written, nearly
+// in memory order. The passes split the vertex range among the OpenMP threads; the result
+// depends only on the mesh (not on the thread count or schedule).
 //
 // The mesh must be conforming: a triangle is a face of one or two tets, and two tets sharing
 // it lie on opposite sides (they list it with opposite orientations). Otherwise, and for a
@@ -28,6 +31,7 @@
 #include <vector>
 
 #include "core/mesh.hpp"
+#include "core/uninit_vector.hpp"
 
 namespace vseg {
 
@@ -35,7 +39,8 @@ namespace vseg {
 inline constexpr int kTetFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
 
 struct TetAdjacency {
-  std::vector<std::int32_t> neighbor;  // 4 #T: tet across face i of tet t, -1 on the hull
+  UninitVector<std::int32_t> neighbor;  // 4 #T: tet across face i of tet t, -1 on the hull
+                                        // (a std::vector on huge pages, core/uninit_vector.hpp)
   std::size_t hull_faces = 0;          // faces with neighbor -1
   std::size_t interior_faces = 0;      // triangles shared by two tets (each counted once)
   std::size_t num_tets() const { return neighbor.size() / 4; }
