@@ -44,8 +44,9 @@ Volume<float> uniform(double h, std::int64_t n = 32) {
   return field(make_grid(n, n, n), [h](double, double, double) { return h; });
 }
 
-// A synthetic edge detector output: every voxel (i, j, k) with i in `columns` is an edge
-// voxel, at position (x_of[i], j + dy, k), normal n_of[i] (unit spacing, origin 0).
+// A synthetic edge detector output: every voxel (i, j, k) of column i = `column` is an edge
+// voxel, at position (x, y(j) + dy, z(k)) with y, z of its centre, normal `normal` (axis-
+// aligned grids).
 struct PlaneSpec {
   std::int64_t column;
   double x;
@@ -62,7 +63,8 @@ CannyResult plane_edges(const Grid& g, const std::vector<PlaneSpec>& planes) {
           if (p.column == i) {
             r.edges(i, j, k) = 1;
             r.voxel.push_back(std::uint32_t(g.index(i, j, k)));
-            r.position.push_back({p.x, double(j) + p.dy, double(k)});
+            r.position.push_back({p.x, g.index_to_world({double(i), double(j), double(k)}).y + p.dy,
+                                  g.index_to_world({double(i), double(j), double(k)}).z});
             r.normal.push_back(normalized(p.normal));
             r.magnitude.push_back(1);
           }
@@ -269,6 +271,23 @@ TEST_CASE("edge_crossings: a planar edge at x = 10.3 is crossed at x = 10.3") {
   // An endpoint on the surface gives no crossing (min_gap), nor does a segment that stops short.
   CHECK(edge_crossings(e, {10.3, 5, 5}, {16, 5, 5}).empty());
   CHECK(edge_crossings(e, {2, 5, 5}, {9.2, 5, 5}).empty());
+}
+
+TEST_CASE("edge_crossings and the sampler on anisotropic and permuted grids") {
+  // Spacing (0.5, 1, 2) mm: the plane x = 10.3 mm lies in column i = 21 ([10.25, 10.75]).
+  const Grid g = make_grid(48, 16, 8, {0.5, 1, 2});
+  const CannyResult c = plane_edges(g, {{21, 10.3, {1, 0, 0}}});
+  const std::vector<Vec3> x = edge_crossings(ImageEdges(c), {4, 5, 6}, {16, 6.5, 7});
+  REQUIRE(x.size() == 1);
+  CHECK(x[0].x == doctest::Approx(10.3));
+  CHECK(x[0].y == doctest::Approx(5 + 1.5 * 6.3 / 12));
+  // Direction with the i and j axes swapped: world x follows j, world y follows i.
+  Grid p = make_grid(8, 6, 4);
+  p.direction = Mat3{{0, 1, 0, 1, 0, 0, 0, 0, 1}};
+  const Volume<float> h = field(p, [](double i, double j, double) { return 1 + i + 10 * j; });
+  const SizingSampler s(h);
+  CHECK(s({2, 3, 0}) == doctest::Approx(1 + 3 + 20));
+  CHECK(s({2.5, 3.25, 1}) == doctest::Approx(1 + 3.25 + 25));
 }
 
 TEST_CASE("edge_crossings: the angle to the surface's tangent plane against alpha") {
