@@ -115,12 +115,12 @@ TetMesh lattice_mesh(const Dims& d, int step) {
 
 // Kuhn (Freudenthal) subdivision of the cubes of side s over the lattice 0, s, 2s, ...: each
 // cube into the 6 tets along its main diagonal, orientation fixed afterwards.
-TetMesh kuhn_mesh(int cx, int cy, int cz, double s) {
+TetMesh kuhn_mesh(int cx, int cy, int cz, double s, Vec3 origin = {0, 0, 0}) {
   TetMesh m;
   auto id = [&](int i, int j, int k) { return std::uint32_t(i + (cx + 1) * (j + (cy + 1) * k)); };
   for (int k = 0; k <= cz; ++k)
     for (int j = 0; j <= cy; ++j)
-      for (int i = 0; i <= cx; ++i) m.points.push_back({s * i, s * j, s * k});
+      for (int i = 0; i <= cx; ++i) m.points.push_back(origin + Vec3{s * i, s * j, s * k});
   const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
   for (int k = 0; k < cz; ++k)
     for (int j = 0; j < cy; ++j)
@@ -285,6 +285,13 @@ TEST_CASE("rasterize: lattice meshes (every vertex a voxel centre) match the twi
       check_exactly_once(tv);
     }
   }
+  SUBCASE("Delaunay of the full 6x6x6 lattice") {
+    const Dims dims{6, 6, 6};
+    const TetMesh m = lattice_mesh(dims, 1);
+    const TetVoxels tv = rasterize(m, unit_grid(6, 6, 6));
+    check_same(tv, brute_force(packed(m.points), m.tet, dims));
+    check_exactly_once(tv);
+  }
   SUBCASE("Kuhn subdivision with half-integer vertices (cube side 1.5)") {
     const TetMesh m = kuhn_mesh(4, 4, 2, 1.5);
     const Dims dims{7, 7, 4};
@@ -292,6 +299,21 @@ TEST_CASE("rasterize: lattice meshes (every vertex a voxel centre) match the twi
     check_same(tv, brute_force(packed(m.points), m.tet, dims));
     check_exactly_once(tv);
   }
+}
+
+TEST_CASE("rasterize: a non-conforming mesh (hanging vertices) still covers every centre once") {
+  // [0, 6] x [0, 6] x [0, 6] in Kuhn cubes of side 6 next to [6, 12] x ... in cubes of side 2:
+  // the faces on x = 6 do not match (vertices of the fine side hang on the coarse faces);
+  // the rule needs only disjoint interiors.
+  const TetMesh coarse = kuhn_mesh(1, 1, 1, 6), fine = kuhn_mesh(3, 3, 3, 2, {6, 0, 0});
+  TetMesh m = coarse;
+  const std::uint32_t off = std::uint32_t(m.num_points());
+  for (std::size_t v = 0; v < fine.num_points(); ++v) m.points.push_back(fine.points[v]);
+  for (std::uint32_t id : fine.tet) m.tet.push_back(id + off);
+  const Dims dims{13, 7, 7};
+  const TetVoxels tv = rasterize(m, unit_grid(13, 7, 7));
+  check_same(tv, brute_force(packed(m.points), m.tet, dims));
+  check_exactly_once(tv);
 }
 
 TEST_CASE("rasterize: vertices moved by a few ulps (floating-point filter at its limit) match the twin") {
