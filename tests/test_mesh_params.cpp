@@ -33,10 +33,10 @@ TEST_CASE("MeshParams: to_json -> from_json is the identity, and a partial objec
   p.K = 0.25;
   p.T_avg = 70;
   p.L_min = 0.75;
-  p.alpha_min = 12.5;
+  p.alpha = 12.5;
   p.iterations = 3;
   p.max_vertices = 52000;
-  p.seed = 42;
+  p.tolerance = 0.05;
   const MeshParams q = MeshParams::from_json(Json::parse(p.to_json().dump(2)));
   CHECK(q.to_json() == p.to_json());
   CHECK(q.max_vertices == 52000);

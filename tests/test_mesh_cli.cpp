@@ -1,0 +1,60 @@
+// `vseg mesh` as a user runs it: the mesh and report.json written, parameters from the
+// defaults, --config and options in that order of precedence, bad parameters refused
+// with one line and no output.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "cli_runner.hpp"
+#include "core/file_util.hpp"
+#include "io/json.hpp"
+
+namespace fs = std::filesystem;
+using vseg::Json;
+using vseg::testing::run_vseg;
+
+namespace {
+const fs::path kDir = fs::temp_directory_path() / "vseg_test_mesh_cli";
+}
+
+TEST_CASE("vseg mesh: a small phantom gives the mesh, report.json, and parameters by precedence") {
+  fs::remove_all(kDir);
+  fs::create_directories(kDir);
+  std::ofstream(kDir / "cfg.json") << R"({"T_avg": 20, "iterations": 2, "alpha": 15})";
+  const std::string out = (kDir / "m.vtu").string();
+  const auto r = run_vseg("mesh phantom:head --size 40 --quiet --config " + (kDir / "cfg.json").string() +
+                          " --iterations 1 -o " + out);
+  REQUIRE_MESSAGE(r.code == 0, r.out);
+  CHECK(fs::file_size(out) > 1000);
+  const Json rep = Json::parse(vseg::read_file_text((kDir / "report.json").string()));
+  const Json& p = rep.at("mesh_parameters");
+  CHECK(p.at("T_avg").as_number() == 20);      // from the config
+  CHECK(p.at("alpha").as_number() == 15);      // from the config
+  CHECK(p.at("iterations").as_number() == 1);  // the option wins over the config
+  CHECK(p.at("L_min").as_number() == 1.5);     // the default
+  const Json& a = rep.at("adaptation");
+  CHECK(a.at("iterations").size() == 1);
+  CHECK(a.at("vertices").as_number() >= a.at("initial_vertices").as_number());
+  double tets = 0;
+  for (const Json& b : rep.at("quality").at("min_dihedral_histogram_5deg").items()) tets += b.as_number();
+  CHECK(tets == a.at("tets").as_number());
+  CHECK(rep.at("stage_seconds").contains("adaptation"));
+}
+
+TEST_CASE("vseg mesh: out-of-range parameters and unknown config keys are one line, exit 2, no output") {
+  fs::create_directories(kDir);
+  std::ofstream(kDir / "bad.json") << R"({"Lmin": 1})";
+  const std::string out = (kDir / "bad.vtu").string();
+  for (const std::string& args : {std::string("--alpha 95"), std::string("--iterations 1.5"), "--config " + (kDir / "bad.json").string(),
+                                  std::string("--split-threshold 0")}) {
+    CAPTURE(args);
+    const auto r = run_vseg("mesh phantom:head --size 24 " + args + " -o " + out);
+    CHECK(r.code == 2);
+    CHECK(std::count(r.out.begin(), r.out.end(), '\n') == 1);
+    CHECK(r.out.rfind("vseg mesh: ", 0) == 0);
+    CHECK_FALSE(fs::exists(out));
+  }
+}

@@ -1,0 +1,149 @@
+// vseg mesh IN -o OUT.vtu|.msh|.mesh [options]: the image stages of `vseg run` (filter,
+// tissue edges, SUSAN corners, sizing field), then the mesher's adaptation loop
+// (mesh/adapt.hpp, thesis §5.2). Writes the tet mesh (cell array min_dihedral and the other
+// quality fields) and report.json beside it: the mesher's parameters, per-iteration
+// statistics, per-stage times, the dihedral histogram.
+//
+// Mesher parameters: defaults < --config FILE (a JSON object of MeshParams keys) < options.
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "cli.hpp"
+#include "core/error.hpp"
+#include "core/file_util.hpp"
+#include "core/report.hpp"
+#include "delaunay/quality.hpp"
+#include "io/mesh_io.hpp"
+#include "mesh/adapt.hpp"
+#include "mesh/params.hpp"
+#include "vseg/stages.hpp"
+
+namespace vseg {
+namespace {
+
+// The command-line name of a MeshParams key: the thesis's symbols keep their spelling,
+// the others are kebab-case; eq. 4.2's one-letter T is --split-threshold.
+std::string option_name(const std::string& key) {
+  if (key == "K" || key == "T_avg" || key == "L_min" || key == "alpha") return "--" + key;
+  if (key == "T") return "--split-threshold";
+  std::string s = "--" + key;
+  for (char& c : s)
+    if (c == '_') c = '-';
+  return s;
+}
+
+int run_mesh(cli::Args& a) {
+  const std::string in = a.positional("IN");
+  const std::string out = a.take_string("--output");
+  if (!is_tet_mesh_path(out)) fail(out, "not a tet mesh output (.vtu .vtk .msh .mesh .node .ele)");
+  PipelineParams pp;
+  pp.phantom_size = int(a.take_int("--size"));
+  pp.phantom_noise = a.take_double("--noise");
+  pp.tissues = a.take_string("--tissue");
+  const int threads = int(a.take_int("--threads", 0));
+  MeshParams mp;
+  if (auto cfg = a.take("--config")) mp = MeshParams::from_json(Json::parse(read_file_text(*cfg), *cfg), *cfg);
+  for (const MeshParamField& f : mesh_param_fields())
+    if (auto v = a.take(option_name(f.key))) {
+      // Checked as a JSON value would be (range, integral counts), then set.
+      Json j = Json::object();
+      j.set(f.key, Json::parse(*v, option_name(f.key)));
+      f.set(mp, f.get(MeshParams::from_json(j, option_name(f.key))));
+    }
+  a.finish();
+  pp.K = mp.K;
+  pp.T_avg = mp.T_avg;
+  pp.L_min = mp.L_min;
+  clear_stage_log();
+
+  const InputStage input = load_input(in, pp);
+  const FilterStage filtered = filter_stage(input.image, pp);
+  const FeatureStage features = feature_stage(filtered.filtered, pp);
+  const SizingStage sizing = sizing_stage(features.edges.edges, pp);
+  AdaptResult r;
+  {
+    StageTimer t("adaptation");
+    r = adapt_mesh(sizing.cs.h, features.edges, features.corners.corners, mp, threads);
+  }
+  TetMesh mesh = r.tri.to_tet_mesh();
+  add_quality_fields(mesh);
+  const TetMeshQuality q = tet_mesh_quality(mesh);
+  const QualitySummary qd = summarize(q.min_dihedral, {5, 10, 15, 20, 30});
+  {
+    StageTimer t("write mesh");
+    write_tet_mesh(out, mesh);
+  }
+
+  Json report = Json::object();
+  report.set("input", in);
+  report.set(InputStage::key, input.report());
+  report.set("mesh_parameters", mp.to_json());
+  Json image = features.report();
+  const Json sizing_report = sizing.report();
+  for (const auto& [k, v] : sizing_report.members()) image.set(k, v);
+  report.set("image_stages", image);
+  report.set("adaptation", r.report());
+  Json quality = Json::object();
+  quality.set("min_dihedral_deg", qd.min);
+  quality.set("median_min_dihedral_deg", qd.p50);
+  Json below = Json::object();
+  for (std::size_t i = 0; i < qd.thresholds.size(); ++i)
+    below.set("below_" + std::to_string(int(qd.thresholds[i])) + "_deg",
+              qd.count ? double(qd.below[i]) / double(qd.count) : 0.0);
+  quality.set("fraction_of_tets_with_min_dihedral", below);
+  Json histogram = Json::array();
+  std::vector<unsigned long long> bins(18, 0);  // 5-degree bins of the min dihedral, 0..90
+  for (double d : q.min_dihedral) ++bins[std::min<std::size_t>(17, std::size_t(std::max(0.0, d) / 5))];
+  for (unsigned long long b : bins) histogram.push_back(b);
+  quality.set("min_dihedral_histogram_5deg", histogram);
+  report.set("quality", quality);
+  report.set("stage_seconds", stage_seconds());
+  const std::filesystem::path dir = std::filesystem::path(out).parent_path();
+  write_file_atomic((dir / "report.json").string(), report.dump(2) + "\n");
+
+  std::printf("vseg mesh: %s\n", input.description.c_str());
+  std::printf("  initial     %zu vertices\n", r.initial_vertices);
+  std::printf("  adapted     %zu vertices, %zu tets in %zu iteration(s) (%s)\n", mesh.num_points(), mesh.num_tets(),
+              r.iterations.size(), r.stop.c_str());
+  std::printf("  quality     min dihedral %.2f deg, median %.2f deg\n", qd.min, qd.p50);
+  std::printf("  wrote       %s and %s\n", out.c_str(), (dir / "report.json").string().c_str());
+  return 0;
+}
+
+std::vector<cli::Option> mesh_options() {
+  const PipelineParams pp{};
+  const MeshParams mp{};
+  std::vector<cli::Option> o = {
+      cli::required("-o, --output", "FILE", "the tet mesh: .vtu .vtk .msh .mesh, or .node/.ele (TetGen)"),
+      cli::option("--size", "N", cli::num(pp.phantom_size), "phantom input: N^3 voxels (0 = the phantom's default grid)"),
+      cli::option("--noise", "HU", cli::num(pp.phantom_noise), "phantom input: Gaussian noise sigma"),
+      cli::option("--tissue", "LIST", pp.tissues, "tissue presets of the edge detection (soft, bone), §5.1"),
+      cli::described("--threads", "N", "all threads", "OpenMP threads (the mesh is the same for any count)"),
+      cli::described("--config", "FILE", "none", "JSON object of mesher parameters (the keys of report.json's mesh_parameters)"),
+  };
+  for (const MeshParamField& f : mesh_param_fields()) {
+    std::string arg = f.unit[0] ? f.unit : (f.integer ? "N" : "X");
+    for (char& c : arg) c = char(std::toupper(static_cast<unsigned char>(c)));
+    const double v = f.get(mp);
+    o.push_back(cli::described(option_name(f.key), arg, f.integer ? cli::num((long long)v) : cli::num(v), f.meaning));
+  }
+  return o;
+}
+
+cli::Registrar reg_mesh{{
+    .name = "mesh",
+    .stage = cli::Stage::pipeline,
+    .rank = 2,
+    .usage = "IN",
+    .summary = "the mesher: a tet mesh of the image box adapted to its edges and corners (§5.2); report.json beside it",
+    .options = mesh_options(),
+    .run = run_mesh,
+    .details = {"IN: a volume file, a DICOM directory or phantom:head. Mesher parameters: defaults, then --config,",
+                "then the options below."},
+}};
+
+}  // namespace
+}  // namespace vseg
