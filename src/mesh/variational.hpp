@@ -30,10 +30,11 @@
 //    (CannyResult::position), not its centre: the average then lies on the detected
 //    surface (a plane of edge points gives a target on the plane) instead of on the voxel
 //    lattice. The weight grows with the distance, as the thesis writes it: a vertex
-//    already at a corner gets no pull from it (d = 0) while the edge points around still
-//    pull, so with edge sum E = sum d_i |V_i - C| the fixed point sits at about
-//    sqrt(E / corner_weight) from the corner C; the default 1000 makes that a fraction of
-//    a voxel for the few hundred edge points a vertex typically collects.
+//    already at a corner C gets no pull from it (d = 0) while the edge points around still
+//    pull. Repeated steps settle where X - C = E / (W_edges + corner_weight |X - C|) with
+//    E = sum_edges d_i (V_i - C), i.e. about sqrt(|E| / corner_weight) from C: with the
+//    default 1000 and 100 edge points about 2 mm away on the faces of an octant
+//    (|E| ~ 400 mm^2) that is ~0.6 mm; a larger weight brings it closer.
 //    Boundary vertex = a vertex that is the nearest vertex of at least one edge or corner
 //    point (count > 0). The thesis's test is "a non-zero distance sum"; the two differ only
 //    for a vertex whose points all coincide with it, which is on the edge already and must
