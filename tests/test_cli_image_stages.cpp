@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include "cli_runner.hpp"
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
 #include "phantom_raster.hpp"
@@ -15,11 +16,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-int run(const std::string& args) {
-  const std::string cmd = std::string(VSEG_CLI) + " " + args + " --quiet > /dev/null 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+// Exit code of `vseg ARGS --quiet` (what it printed is not looked at).
+int run(const std::string& args) { return vseg::testing::run_vseg(args + " --quiet").code; }
 
 }  // namespace
 

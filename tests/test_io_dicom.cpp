@@ -24,6 +24,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "cli_runner.hpp"
 #include "core/error.hpp"
 #include "core/report.hpp"
 #include "io/dicom.hpp"
@@ -772,19 +773,13 @@ TEST_CASE("cli: vseg info on a JPEG series or a truncated .inv3 prints one line 
   SliceSpec s;
   s.pixels.assign(24, 0);
   write_bytes(series / "a.dcm", make_dicom(s, "1.2.840.10008.1.2.4.70"));
-  auto run = [&](const std::string& arg, std::string& err) {
-    fs::path e = dir / "stderr.txt";
-    std::string cmd = std::string("'") + VSEG_CLI + "' info '" + arg + "' >/dev/null 2>'" + e.string() + "'";
-    int rc = std::system(cmd.c_str());
-    std::ifstream f(e);
-    err.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  };
-  std::string err;
-  CHECK(run(series.string(), err) == 2);
-  CHECK(err == "vseg info: " + (series / "a.dcm").string() +
-                   ": unsupported transfer syntax 1.2.840.10008.1.2.4.70 (JPEG Lossless, Non-Hierarchical, "
-                   "First-Order Prediction (Process 14 [Selection Value 1]))\n");
+  using vseg::testing::run_vseg_split;
+  using vseg::testing::shell_quote;
+  const auto series_run = run_vseg_split("info " + shell_quote(series.string()));
+  CHECK(series_run.code == 2);
+  CHECK(series_run.err == "vseg info: " + (series / "a.dcm").string() +
+                              ": unsupported transfer syntax 1.2.840.10008.1.2.4.70 (JPEG Lossless, "
+                              "Non-Hierarchical, First-Order Prediction (Process 14 [Selection Value 1]))\n");
   std::vector<std::uint8_t> t;
   tar_add(t, "tmp/main.plist", inv3_main_plist("int16", 2, 2, 2, "<integer>1</integer>", "1", "1"));
   tar_add(t, "tmp/matrix.dat", std::string(16, '\0'));
@@ -792,8 +787,9 @@ TEST_CASE("cli: vseg info on a JPEG series or a truncated .inv3 prints one line 
   std::vector<std::uint8_t> gz = gzip(t.data(), t.size());
   gz.erase(gz.begin() + std::ptrdiff_t(gz.size() / 2), gz.end());
   write_bytes(dir / "cut.inv3", gz);
-  CHECK(run((dir / "cut.inv3").string(), err) == 2);
-  CHECK(err == "vseg info: " + (dir / "cut.inv3").string() + ": truncated compressed data\n");
+  const auto cut_run = run_vseg_split("info " + shell_quote((dir / "cut.inv3").string()));
+  CHECK(cut_run.code == 2);
+  CHECK(cut_run.err == "vseg info: " + (dir / "cut.inv3").string() + ": truncated compressed data\n");
   fs::remove_all(dir);
 }
 

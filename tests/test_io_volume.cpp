@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_runner.hpp"
 #include "core/error.hpp"
 #include "core/file_util.hpp"
 #include "io/gzip.hpp"
@@ -186,25 +187,8 @@ struct NiftiBuilder {
 };
 
 // ---- the CLI ---------------------------------------------------------------------------------
-struct CliResult {
-  int rc = -1;
-  std::string out, err;
-};
-
-std::string quote(const std::string& s) { return "'" + s + "'"; }
-
-CliResult run_cli(const std::string& args) {
-  std::string o = tmp()("cli_stdout.txt"), e = tmp()("cli_stderr.txt");
-  std::string cmd = quote(VSEG_CLI) + " " + args + " >" + quote(o) + " 2>" + quote(e);
-  int st = std::system(cmd.c_str());
-  CliResult r;
-  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.out = read_file_text(o);
-  r.err = read_file_text(e);
-  fs::remove(o);
-  fs::remove(e);
-  return r;
-}
+using vseg::testing::run_vseg_split;
+using vseg::testing::shell_quote;
 
 std::size_t count_lines(const std::string& s) {
   std::size_t n = 0;
@@ -215,16 +199,16 @@ std::size_t count_lines(const std::string& s) {
 // Bad input through `vseg info`: exit code 2 and one stderr line naming the file and problem.
 void check_bad_input(const std::string& path, const std::string& problem) {
   CAPTURE(path);
-  CliResult r = run_cli("info " + quote(path));
+  const auto r = run_vseg_split("info " + shell_quote(path));
   CAPTURE(r.err);
-  CHECK(r.rc == 2);
+  CHECK(r.code == 2);
   CHECK(count_lines(r.err) == 1);
   CHECK(r.err.find(path) != std::string::npos);
   CHECK(r.err.find(problem) != std::string::npos);
   // convert leaves nothing behind: no output, no temporary.
   std::string out = tmp()("converted_from_bad.nii.gz");
-  CliResult c = run_cli("convert " + quote(path) + " " + quote(out));
-  CHECK(c.rc == 2);
+  const auto c = run_vseg_split("convert " + shell_quote(path) + " " + shell_quote(out));
+  CHECK(c.code == 2);
   CHECK(count_lines(c.err) == 1);
   CHECK(c.err.find(problem) != std::string::npos);
   for (const auto& e : fs::directory_iterator(tmp().dir))
@@ -827,9 +811,9 @@ TEST_CASE("cli: info prints geometry, range and histogram; convert keeps the geo
   Volume<std::int16_t> v(g);
   for (std::size_t i = 0; i < v.data.size(); ++i) v.data[i] = std::int16_t(int(i) * 10 - 500);  // -500 .. 540
   write_volume(tmp()("info.mha"), v);
-  CliResult r = run_cli("info " + quote(tmp()("info.mha")));
+  const auto r = run_vseg_split("info " + shell_quote(tmp()("info.mha")));
   CAPTURE(r.out);
-  CHECK(r.rc == 0);
+  CHECK(r.code == 0);
   CHECK(r.out.find("dims:        7 x 5 x 3\n") != std::string::npos);
   CHECK(r.out.find("spacing:     0.5 x 0.5 x 1.25 mm\n") != std::string::npos);
   CHECK(r.out.find("origin:      -12.3457 45.678 9.87654 mm (LPS)\n") != std::string::npos);
@@ -841,25 +825,25 @@ TEST_CASE("cli: info prints geometry, range and histogram; convert keeps the geo
 
   Volume<float> fv = test_volume<float>(g, 33);  // holds NaN, +-inf, denormals, +-FLT_MAX
   write_volume(tmp()("info_f.nii"), fv);
-  CliResult rf = run_cli("info " + quote(tmp()("info_f.nii")));
+  const auto rf = run_vseg_split("info " + shell_quote(tmp()("info_f.nii")));
   CAPTURE(rf.out);
-  CHECK(rf.rc == 0);
+  CHECK(rf.code == 0);
   CHECK(rf.out.find("non-finite:  2 voxels") != std::string::npos);
   CHECK(rf.out.find("range:       -3.40282e+38 .. 3.40282e+38\n") != std::string::npos);
 
-  CliResult c = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote(tmp()("conv.nii.gz")) + " --type float32");
-  CHECK(c.rc == 0);
+  const auto c = run_vseg_split("convert " + shell_quote(tmp()("info.mha")) + " " + shell_quote(tmp()("conv.nii.gz")) + " --type float32");
+  CHECK(c.code == 0);
   AnyVolume back = read_volume(tmp()("conv.nii.gz"));
   REQUIRE(std::holds_alternative<Volume<float>>(back));
   CHECK(grid_of(back).same_geometry(g));
   CHECK(std::get<Volume<float>>(back).data[3] == -470.0f);
 
-  CliResult bad = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote(tmp()("conv.stl")));
-  CHECK(bad.rc == 2);
+  const auto bad = run_vseg_split("convert " + shell_quote(tmp()("info.mha")) + " " + shell_quote(tmp()("conv.stl")));
+  CHECK(bad.code == 2);
   CHECK(bad.err.find("unsupported output format") != std::string::npos);
   CHECK_FALSE(fs::exists(tmp()("conv.stl")));
-  CliResult badtype = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote(tmp()("conv2.nii")) + " --type int64");
-  CHECK(badtype.rc == 2);
+  const auto badtype = run_vseg_split("convert " + shell_quote(tmp()("info.mha")) + " " + shell_quote(tmp()("conv2.nii")) + " --type int64");
+  CHECK(badtype.code == 2);
   CHECK_FALSE(fs::exists(tmp()("conv2.nii")));
   // A write that fails at the last step (the final name is a directory, so the rename
   // fails): no temporary remains, and for .mhd the already written .raw is removed too.
@@ -868,8 +852,8 @@ TEST_CASE("cli: info prints geometry, range and histogram; convert keeps the geo
     fs::path sub = tmp().dir / "blocked";
     fs::remove_all(sub);
     fs::create_directories(sub / name);
-    CliResult fr = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote((sub / name).string()));
-    CHECK(fr.rc == 2);
+    const auto fr = run_vseg_split("convert " + shell_quote(tmp()("info.mha")) + " " + shell_quote((sub / name).string()));
+    CHECK(fr.code == 2);
     CHECK(count_lines(fr.err) == 1);
     CHECK(fr.err.find("cannot rename") != std::string::npos);
     std::vector<std::string> left;
@@ -877,8 +861,8 @@ TEST_CASE("cli: info prints geometry, range and histogram; convert keeps the geo
     CHECK(left == std::vector<std::string>{name});
   }
   // Output into a folder that does not exist: error, and nothing anywhere.
-  CliResult nodir = run_cli("convert " + quote(tmp()("info.mha")) + " " + quote(tmp()("nodir/x.mhd")));
-  CHECK(nodir.rc == 2);
+  const auto nodir = run_vseg_split("convert " + shell_quote(tmp()("info.mha")) + " " + shell_quote(tmp()("nodir/x.mhd")));
+  CHECK(nodir.code == 2);
   CHECK(count_lines(nodir.err) == 1);
   CHECK_FALSE(fs::exists(tmp()("nodir")));
 }

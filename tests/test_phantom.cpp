@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "core/file_util.hpp"
+#include "cli_runner.hpp"
 #include "core/mesh.hpp"
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
@@ -824,25 +824,8 @@ TEST_CASE("head phantom: grid choices (default, spacing only, both, anisotropic)
 
 // ---- vseg phantom (CLI) -----------------------------------------------------------------------
 
-namespace {
-
-struct Run {
-  int rc;
-  std::string out, err;
-};
-
-Run run_cli(const std::string& args) {
-  namespace fs = std::filesystem;
-  fs::path dir = fs::temp_directory_path() / "vseg_test_phantom";
-  fs::create_directories(dir);
-  std::string o = (dir / "stdout.txt").string(), e = (dir / "stderr.txt").string();
-  std::string cmd = std::string("'") + VSEG_CLI + "' " + args + " >'" + o + "' 2>'" + e + "'";
-  int st = std::system(cmd.c_str());
-  Run r{WIFEXITED(st) ? WEXITSTATUS(st) : -1, read_file_text(o), read_file_text(e)};
-  return r;
-}
-
-}  // namespace
+using vseg::testing::run_vseg_split;
+using vseg::testing::shell_quote;
 
 TEST_CASE("vseg phantom: solids, mesh and head write the volume and <stem>_labels; bad input exits 2") {
   namespace fs = std::filesystem;
@@ -851,8 +834,8 @@ TEST_CASE("vseg phantom: solids, mesh and head write the volume and <stem>_label
   fs::create_directories(dir);
   const std::string d = dir.string() + "/";
   {
-    Run r = run_cli("phantom cone -o '" + d + "cone.mha' --size 24x28x20 --spacing 1,1,1.5 --noise 0.05 --seed 3 --quiet");
-    REQUIRE(r.rc == 0);
+    const auto r = run_vseg_split("phantom cone -o " + shell_quote(d + "cone.mha") + " --size 24x28x20 --spacing 1,1,1.5 --noise 0.05 --seed 3 --quiet");
+    REQUIRE(r.code == 0);
     AnyVolume v = read_volume(d + "cone.mha");
     AnyVolume l = read_volume(d + "cone_labels.mha");
     REQUIRE(std::holds_alternative<Volume<float>>(v));
@@ -874,16 +857,16 @@ TEST_CASE("vseg phantom: solids, mesh and head write the volume and <stem>_label
   {
     TriMesh m = octahedron_mesh({1, 2, 3}, 5.0, rotation({1, 1, 0}, 0.3));
     write_tri_mesh(d + "octa.off", m);
-    Run r = run_cli("phantom 'mesh:" + d + "octa.off' -o '" + d + "octa.mha' --size 40 --quiet");
-    REQUIRE(r.rc == 0);
+    const auto r = run_vseg_split("phantom " + shell_quote("mesh:" + d + "octa.off") + " -o " + shell_quote(d + "octa.mha") + " --size 40 --quiet");
+    REQUIRE(r.code == 0);
     const auto v = std::get<Volume<float>>(read_volume(d + "octa.mha"));
     CHECK(v.dims == std::array<std::int64_t, 3>{40, 40, 40});
     CHECK(volume_of(v) == doctest::Approx(signed_volume(m)).epsilon(0.01));
     CHECK(fs::exists(d + "octa_labels.mha"));
   }
   {
-    Run r = run_cli("phantom head -o '" + d + "head.mha' --size 40 --noise 10 --quiet");
-    REQUIRE(r.rc == 0);
+    const auto r = run_vseg_split("phantom head -o " + shell_quote(d + "head.mha") + " --size 40 --noise 10 --quiet");
+    REQUIRE(r.code == 0);
     AnyVolume v = read_volume(d + "head.mha");
     REQUIRE(std::holds_alternative<Volume<std::int16_t>>(v));
     const auto l = std::get<Volume<std::uint8_t>>(read_volume(d + "head_labels.mha"));
@@ -903,8 +886,8 @@ TEST_CASE("vseg phantom: solids, mesh and head write the volume and <stem>_label
                                  std::string("phantom head -o '") + d + "x.mha' --size 32x0x32",
                                  std::string("phantom sphere")}) {
     CAPTURE(bad);
-    Run r = run_cli(bad);
-    CHECK(r.rc == 2);
+    const auto r = run_vseg_split(bad);
+    CHECK(r.code == 2);
     CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
     CHECK_FALSE(fs::exists(d + "x.mha"));
     CHECK_FALSE(fs::exists(d + "x_labels.mha"));
@@ -913,8 +896,8 @@ TEST_CASE("vseg phantom: solids, mesh and head write the volume and <stem>_label
     TriMesh m = cube_mesh({0, 0, 0}, 1, Mat3::identity());
     m.tri.resize(m.tri.size() - 3);
     write_tri_mesh(d + "open.off", m);
-    Run r = run_cli("phantom 'mesh:" + d + "open.off' -o '" + d + "x.mha'");
-    CHECK(r.rc == 2);
+    const auto r = run_vseg_split("phantom " + shell_quote("mesh:" + d + "open.off") + " -o " + shell_quote(d + "x.mha"));
+    CHECK(r.code == 2);
     CHECK(r.err.find("not closed") != std::string::npos);
     CHECK_FALSE(fs::exists(d + "x.mha"));
   }
