@@ -51,6 +51,19 @@ double SizingSampler::operator()(Vec3 p) const {
   // On an axis of one voxel f is 0, so the upper neighbour (i + 1) is never read.
   const float* d = h_->data.data();
   auto at = [&](std::int64_t a, std::int64_t b, std::int64_t c) { return double(d[g.index(a, b, c)]); };
+  if (fx > 0 && fx < 1 && fy > 0 && fy < 1 && fz > 0 && fz < 1) {
+    // Inside a cell (the usual case): every corner has a positive weight, so the plain
+    // formula is the lazy one below (an infinite corner gives +inf either way).
+    const std::size_t n0 = g.index(i, j, k), sy = std::size_t(g.nx()), sz = sy * std::size_t(g.ny());
+    const float* c = d + n0;
+    const double x00 = (1 - fx) * double(c[0]) + fx * double(c[1]);
+    const double x10 = (1 - fx) * double(c[sy]) + fx * double(c[sy + 1]);
+    const double x01 = (1 - fx) * double(c[sz]) + fx * double(c[sz + 1]);
+    const double x11 = (1 - fx) * double(c[sz + sy]) + fx * double(c[sz + sy + 1]);
+    const double y0 = (1 - fy) * x00 + fy * x10, y1 = (1 - fy) * x01 + fy * x11;
+    const double v = (1 - fz) * y0 + fz * y1;
+    return v > floor_ ? v : floor_;
+  }
   auto row = [&](std::int64_t b, std::int64_t c) {
     return lerp_lazy(fx, [&] { return at(i, b, c); }, [&] { return at(i + 1, b, c); });
   };
