@@ -308,7 +308,7 @@ std::vector<RegionSurface> region_surfaces(const TetMesh& mesh, const TetAdjacen
   };
 
   // ---- step 3: a pinched edge whose gluings pass twice through the same pair of umbrellas --
-  std::sort(pinched.begin(), pinched.end());
+  __gnu_parallel::sort(pinched.begin(), pinched.end());
   for (std::size_t s = 0; s < pinched.size();) {
     std::size_t e = s + 1;
     while (e < pinched.size() && pinched[e].surface == pinched[s].surface && pinched[e].a == pinched[s].a &&
@@ -338,66 +338,75 @@ std::vector<RegionSurface> region_surfaces(const TetMesh& mesh, const TetAdjacen
 #pragma omp parallel for schedule(static)
   for (std::int64_t h = 0; h < 3 * FF; ++h) copy[std::size_t(h)] = kNone;
   std::vector<RegionSurface> out(S);
-  std::vector<u32> seen(nv, 0), split(nv, 0);  // stamps: surface index + 1
-  std::vector<std::uint64_t> edge_keys;
-  for (std::size_t s = 0; s < S; ++s) {
-    RegionSurface& rs = out[s];
-    rs.label = sel.labels[s];
-    const u32 mark = u32(s + 1);
-    for (std::size_t p = soff[s]; p < soff[s + 1]; ++p)
-      for (int k = 0; k < 3; ++k) {
-        const u32 c0 = u32(3 * p) + u32(k);
-        if (copy[c0] != kNone) continue;
-        const u32 r = faces[p];
-        const u32 v = tv[4 * std::size_t(r / 4) + std::size_t(kTetFace[r % 4][k])];
-        if (seen[v] == mark) {
-          ++st.vertex_copies;
-          if (split[v] != mark) split[v] = mark, ++st.nonmanifold_vertices;
+  // Surfaces in parallel, each numbered sequentially; every thread has two stamp arrays over
+  // the mesh vertices (stamp = surface index + 1, never cleared), so the threads used here
+  // are capped to keep that scratch under 512 MiB.
+  const int threads = int(std::max<std::size_t>(
+      1, std::min({std::size_t(omp_get_max_threads()), S, (std::size_t(512) << 20) / (8 * std::max<std::size_t>(nv, 1))})));
+  std::size_t copies = 0, split_vertices = 0, pinched_edges = 0;
+#pragma omp parallel num_threads(threads) reduction(+ : copies, split_vertices, pinched_edges)
+  {
+    std::vector<u32> seen(nv, 0), split(nv, 0);
+    std::vector<std::uint64_t> edge_keys;
+#pragma omp for schedule(dynamic, 1)
+    for (std::int64_t si = 0; si < std::int64_t(S); ++si) {
+      const std::size_t s = std::size_t(si);
+      RegionSurface& rs = out[s];
+      rs.label = sel.labels[s];
+      const u32 mark = u32(s + 1);
+      for (std::size_t p = soff[s]; p < soff[s + 1]; ++p)
+        for (int k = 0; k < 3; ++k) {
+          const u32 c0 = u32(3 * p) + u32(k);
+          if (copy[c0] != kNone) continue;
+          const u32 r = faces[p];
+          const u32 v = tv[4 * std::size_t(r / 4) + std::size_t(kTetFace[r % 4][k])];
+          if (seen[v] == mark) {
+            ++copies;
+            if (split[v] != mark) split[v] = mark, ++split_vertices;
+          }
+          seen[v] = mark;
+          const u32 id = u32(rs.mesh_vertex.size());
+          rs.mesh_vertex.push_back(v);
+          u32 x = c0;
+          do {
+            copy[x] = id;
+            x = next_corner(x);
+          } while (x != c0);
         }
-        seen[v] = mark;
-        const u32 id = u32(rs.mesh_vertex.size());
-        rs.mesh_vertex.push_back(v);
-        u32 x = c0;
-        do {
-          copy[x] = id;
-          x = next_corner(x);
-        } while (x != c0);
+      // Pinched edges, counted on the result (for any mesh, whatever found them): a mesh edge
+      // glued more than once. The copies of its ends then differ, so one end is split.
+      edge_keys.clear();
+      for (std::size_t p = soff[s]; p < soff[s + 1]; ++p)
+        for (int k = 0; k < 3; ++k) {
+          const u32 a = rs.mesh_vertex[copy[3 * p + std::size_t(k)]];
+          const u32 b = rs.mesh_vertex[copy[3 * p + std::size_t((k + 1) % 3)]];
+          if (a < b && (split[a] == mark || split[b] == mark)) edge_keys.push_back(std::uint64_t(a) << 32 | b);
+        }
+      std::sort(edge_keys.begin(), edge_keys.end());
+      for (std::size_t q = 0; q < edge_keys.size();) {
+        std::size_t e = q + 1;
+        while (e < edge_keys.size() && edge_keys[e] == edge_keys[q]) ++e;
+        pinched_edges += e - q > 1;
+        q = e;
       }
-    // Pinched edges, counted on the result (for any mesh, whatever found them): a mesh edge
-    // glued more than once. The copies of its ends then differ, so one end is split.
-    edge_keys.clear();
-    for (std::size_t p = soff[s]; p < soff[s + 1]; ++p)
-      for (int k = 0; k < 3; ++k) {
-        const u32 a = rs.mesh_vertex[copy[3 * p + std::size_t(k)]];
-        const u32 b = rs.mesh_vertex[copy[3 * p + std::size_t((k + 1) % 3)]];
-        if (a < b && (split[a] == mark || split[b] == mark)) edge_keys.push_back(std::uint64_t(a) << 32 | b);
+      // the mesh
+      const std::size_t b = soff[s], nf = soff[s + 1] - b;
+      rs.mesh.points.resize(rs.mesh_vertex.size());
+      for (std::size_t q = 0; q < rs.mesh_vertex.size(); ++q) rs.mesh.points.set(q, mesh.points[rs.mesh_vertex[q]]);
+      rs.mesh.tri.resize(3 * nf);
+      rs.mesh.face_label.resize(nf);
+      rs.face_tet.resize(nf);
+      for (std::size_t f = 0; f < nf; ++f) {
+        const u32 r = faces[b + f];
+        for (int k = 0; k < 3; ++k) rs.mesh.tri[3 * f + std::size_t(k)] = copy[3 * (b + f) + std::size_t(k)];
+        rs.mesh.face_label[f] = nb[r] < 0 ? kHullLabel : lab[nb[r]];
+        rs.face_tet[f] = r;
       }
-    std::sort(edge_keys.begin(), edge_keys.end());
-    for (std::size_t q = 0; q < edge_keys.size();) {
-      std::size_t e = q + 1;
-      while (e < edge_keys.size() && edge_keys[e] == edge_keys[q]) ++e;
-      st.nonmanifold_edges += e - q > 1;
-      q = e;
     }
   }
-  // ---- the meshes ----
-#pragma omp parallel for schedule(dynamic, 1)
-  for (std::int64_t si = 0; si < std::int64_t(S); ++si) {
-    const std::size_t s = std::size_t(si);
-    RegionSurface& rs = out[s];
-    const std::size_t b = soff[s], nf = soff[s + 1] - b;
-    rs.mesh.points.resize(rs.mesh_vertex.size());
-    for (std::size_t q = 0; q < rs.mesh_vertex.size(); ++q) rs.mesh.points.set(q, mesh.points[rs.mesh_vertex[q]]);
-    rs.mesh.tri.resize(3 * nf);
-    rs.mesh.face_label.resize(nf);
-    rs.face_tet.resize(nf);
-    for (std::size_t f = 0; f < nf; ++f) {
-      const u32 r = faces[b + f];
-      for (int k = 0; k < 3; ++k) rs.mesh.tri[3 * f + std::size_t(k)] = copy[3 * (b + f) + std::size_t(k)];
-      rs.mesh.face_label[f] = nb[r] < 0 ? kHullLabel : lab[nb[r]];
-      rs.face_tet[f] = r;
-    }
-  }
+  st.vertex_copies = copies;
+  st.nonmanifold_vertices = split_vertices;
+  st.nonmanifold_edges = pinched_edges;
   st.seconds_vertices = omp_get_wtime() - clock;
   st.surfaces = S;
   st.faces = F;

@@ -51,13 +51,14 @@
 // copies of a split vertex. RegionSurfaceStats counts the pinched edges, the split vertices,
 // the copies added and the swaps.
 //
-// Cost: tet_adjacency (O(#T + #V)), one pass over the 4 #T faces, one walk around each
-// surface edge through its tet ring (~5 tets for a Delaunay mesh), and one pass over the
-// surface's corners for the umbrellas: O(#T + #F * ring). OpenMP over tets, faces and
-// edges; the umbrella numbering is one sequential pass per surface (in face order, which
-// makes the output independent of the thread count). Scratch memory ~ 12 bytes per tet face
-// plus ~ 30 bytes per surface face. Measured figures: paper/bench_mesh_surface_*.txt
-// (tools/bench/bench_mesh_surface.cpp).
+// Cost: tet_adjacency (O(#T + #V)), one pass over the 4 #T faces, two walks around each
+// surface edge through its tet ring (one to glue, one around the whole ring to find pinched
+// edges; ~5 tets each for a Delaunay mesh), and one pass over the corners for the
+// umbrellas: O(#T + #F * ring). OpenMP over tets, faces and edges; the umbrellas of one
+// surface are numbered by one thread, in face order (surfaces in parallel), which makes the
+// output independent of the thread count. Scratch memory: ~ 4 bytes per tet face, ~ 30
+// bytes per surface face, 8 bytes per mesh vertex and thread. Measured figures:
+// paper/bench_mesh_surface_*.txt (tools/bench/bench_mesh_surface.cpp).
 //
 // interface_surface gives the faces between two labels only, oriented out of the first;
 // it is generally open (its boundary is where a third label or the box meets both) and
