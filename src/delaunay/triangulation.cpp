@@ -334,21 +334,44 @@ std::vector<VertexId> Triangulation::vertex_ring(VertexId v) const {
 }
 
 std::vector<std::pair<VertexId, VertexId>> Triangulation::edges() const {
-  std::vector<std::pair<VertexId, VertexId>> out;
-  std::vector<TetId> tets;
-  std::vector<VertexId> ring;
-  for (VertexId v = 0; v < num_vertices(); ++v) {
-    incident_tets(v, tets);
-    ring.clear();
-    for (TetId t : tets)
-      for (int k = 0; k < 4; ++k) {
-        const VertexId u = tet_v[4 * std::size_t(t) + k];
-        if (u > v && u != GHOST) ring.push_back(u);
-      }
-    std::sort(ring.begin(), ring.end());
-    ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
-    for (VertexId u : ring) out.emplace_back(v, u);
+  // Every finite tet lists its 6 edges under their smaller vertex (counting pass, then a
+  // fill pass: a CSR of candidate partners per vertex, each edge once per tet around it);
+  // then each vertex's short list is sorted and deduplicated, and the lists are
+  // concatenated in vertex order: the edges sorted by (a, b).
+  static constexpr int kEdge[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+  const std::size_t nv = num_vertices(), ns = num_slots();
+  std::vector<std::uint64_t> begin(nv + 1, 0);
+  for (std::size_t t = 0; t < ns; ++t) {
+    const VertexId* v = &tet_v[4 * t];
+    if (v[0] == DEAD || v[3] == GHOST) continue;
+    for (const auto& e : kEdge) ++begin[std::min(v[e[0]], v[e[1]]) + 1];
   }
+  for (std::size_t i = 0; i < nv; ++i) begin[i + 1] += begin[i];
+  std::vector<VertexId> partner(begin[nv]);
+  std::vector<std::uint64_t> next(begin.begin(), begin.end() - 1);
+  for (std::size_t t = 0; t < ns; ++t) {
+    const VertexId* v = &tet_v[4 * t];
+    if (v[0] == DEAD || v[3] == GHOST) continue;
+    for (const auto& e : kEdge) {
+      const VertexId a = v[e[0]], b = v[e[1]];
+      partner[next[std::min(a, b)]++] = std::max(a, b);
+    }
+  }
+  // Per vertex: sort and unique in place; count[v] = its distinct partners.
+  std::vector<std::uint64_t> count(nv + 1, 0);
+#pragma omp parallel for schedule(dynamic, 1024) if (nv >= 65536)
+  for (std::size_t v = 0; v < nv; ++v) {
+    VertexId* lo = partner.data() + begin[v];
+    VertexId* hi = partner.data() + begin[v + 1];
+    std::sort(lo, hi);
+    count[v + 1] = std::uint64_t(std::unique(lo, hi) - lo);
+  }
+  for (std::size_t i = 0; i < nv; ++i) count[i + 1] += count[i];
+  std::vector<std::pair<VertexId, VertexId>> out(count[nv]);
+#pragma omp parallel for schedule(static) if (nv >= 65536)
+  for (std::size_t v = 0; v < nv; ++v)
+    for (std::uint64_t k = 0; k < count[v + 1] - count[v]; ++k)
+      out[count[v] + k] = {VertexId(v), partner[begin[v] + k]};
   return out;
 }
 

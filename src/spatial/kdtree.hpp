@@ -1,6 +1,6 @@
 // KdTree: exact nearest, k-nearest and radius queries over a fixed 3-D point set.
 // Module spatial (depends only on core): the point index for the pipeline's candidate filter
-// (vseg/candidates), the mesher and the delaunay module.
+// (mesh/candidates), the mesher and the delaunay module.
 //
 // Layout (all flat arrays, 32-bit ids; the tree never stores a pointer):
 //   nodes_[#nodes]   pre-order; the left child of internal node u is u + 1, the right child
@@ -140,7 +140,7 @@ class KdTree {
   const std::vector<PointId>& leaf_ids() const { return id_; }
   // The stored points in leaf order, packed x, y, z (slot s holds point leaf_ids()[s]), and
   // the slot of every caller's id: for algorithms that keep their own per-node or per-slot
-  // state on the tree (vseg/candidates marks the points it has kept). A node covering
+  // state on the tree (mesh/candidates marks the points it has kept). A node covering
   // `count` slots from `first` has its left child over the first count / 2 of them.
   const std::vector<double>& leaf_xyz() const { return xyz_; }
   const std::vector<std::uint32_t>& id_slots() const { return slot_; }
