@@ -37,23 +37,6 @@ fs::path tmpdir() {
   return d;
 }
 
-// Exit code and stderr alone (stdout discarded).
-struct ErrRun {
-  int code;
-  std::string err;
-};
-ErrRun run_stderr(const std::string& args) {
-  const std::string cmd = std::string(VSEG_CLI) + " " + args + " 2>&1 >/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p);
-  std::string out;
-  char buf[4096];
-  std::size_t k;
-  while ((k = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, k);
-  const int st = pclose(p);
-  return {WEXITSTATUS(st), out};
-}
-
 std::vector<std::string> lines_of(const std::string& s) {
   std::vector<std::string> out;
   std::istringstream in(s);
@@ -304,7 +287,7 @@ TEST_CASE("vseg errors: one stderr line, the command named once, exit 2, no outp
   };
   for (const Case& c : cases) {
     CAPTURE(c.cmd + " " + c.args);
-    const ErrRun r = run_stderr(c.cmd + " " + c.args);
+    const auto r = vseg::testing::run_vseg_split(c.cmd + " " + c.args);
     CAPTURE(r.err);
     CHECK(r.code == 2);
     CHECK(count_of(r.err, "\n") == 1);
