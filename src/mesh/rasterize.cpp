@@ -13,9 +13,18 @@
 #include "delaunay/expansion.hpp"
 #include "delaunay/predicates.hpp"
 
+// The 4-lane values below (one lane per face) stay inside inline functions.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 namespace vseg {
 
 namespace {
+
+// GCC vector extensions, one lane per face: lane-wise arithmetic performs exactly the scalar
+// operations (so every rounding, hence every error bound, is the same); compares give lane
+// masks. Two SSE2 halves on baseline x86-64, one AVX2 instruction in the AVX2 clone.
+typedef double v4d __attribute__((vector_size(32)));
+typedef std::int64_t v4i __attribute__((vector_size(32)));
 
 constexpr double kEps = 0x1p-53;       // unit round-off of double
 constexpr double kSnap = 1e-9;         // index coordinates this close to an integer are put on it
@@ -184,12 +193,26 @@ struct TetScanner {
     }
 
     const std::int64_t nx = dims[0], ny = dims[1];
-    double r[4];   // per face: the row part fl(m_y w_y + m_z w_z)
-    double rz[4];  // per face: the slice's term fl(m_z w_z)
+    v4d MX, AX, MY, AY, MZ, AZ, BOUND, INV;  // the faces' values, a lane each
+    for (int f = 0; f < 4; ++f) {
+      MX[f] = face[f].mx;
+      AX[f] = face[f].ax;
+      MY[f] = face[f].my;
+      AY[f] = face[f].ay;
+      MZ[f] = face[f].mz;
+      AZ[f] = face[f].az;
+      BOUND[f] = face[f].bound;
+      INV[f] = inv_mx[f];
+    }
+    const v4i slope_pos = MX > 0.0, slope_neg = MX < 0.0, slope_zero = MX == 0.0;
+    const v4d minus_inf = {-INFINITY, -INFINITY, -INFINITY, -INFINITY};
+    const v4d plus_inf = {INFINITY, INFINITY, INFINITY, INFINITY};
+    v4d R{}, RZ{};  // per face: the row part fl(m_y w_y + m_z w_z), the slice's term fl(m_z w_z)
+    double r[4];    // R, for the scalar evaluations
     auto value = [&](int f, std::int64_t i) { return face[f].mx * (double(i) - face[f].ax) + r[f]; };
     auto certain_in = [&](std::int64_t i) {
-      return value(0, i) > face[0].bound && value(1, i) > face[1].bound && value(2, i) > face[2].bound &&
-             value(3, i) > face[3].bound;
+      const v4i ok = MX * (double(i) - AX) + R > BOUND;  // value(f, i) > bound, four at once
+      return (ok[0] & ok[1] & ok[2] & ok[3]) != 0;
     };
     auto inside = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
       for (int f = 0; f < 4; ++f) {
@@ -232,27 +255,24 @@ struct TetScanner {
         }
       }
       if (!(ylo <= yhi)) continue;
-      for (int f = 0; f < 4; ++f) rz[f] = face[f].mz * (kd - face[f].az);
+      RZ = MZ * (kd - AZ);
       const std::int64_t j0 = std::max(b0[1], std::int64_t(std::ceil(ylo - margin)));
       const std::int64_t j1 = std::min(b1[1], std::int64_t(std::floor(yhi + margin)));
       for (std::int64_t j = j0; j <= j1; ++j) {
-        // Row part of each face value, and the x interval where the estimates are positive
-        // (flo, fhi: the faces that bound it).
-        double xlo = -INFINITY, xhi = INFINITY;
-        int flo = -1, fhi = -1;
-        bool empty = false;
-        for (int f = 0; f < 4; ++f) {
-          const Face& F = face[f];
-          r[f] = F.my * (double(j) - F.ay) + rz[f];
-          const double x = F.ax - r[f] * inv_mx[f];
-          if (F.mx > 0) {
-            if (x > xlo) xlo = x, flo = f;
-          } else if (F.mx < 0) {
-            if (x < xhi) xhi = x, fhi = f;
-          } else if (r[f] < 0) {
-            empty = true;
-          }
-        }
+        // Row part of each face value, and the x interval where the estimates are positive.
+        R = MY * (double(j) - AY) + RZ;
+        __builtin_memcpy(r, &R, sizeof r);
+        const v4d X = AX - R * INV;
+        const v4d XL = slope_pos ? X : minus_inf, XH = slope_neg ? X : plus_inf;
+        const v4i none = slope_zero & (R < 0.0);
+        const double xlo = std::max(std::max(XL[0], XL[1]), std::max(XL[2], XL[3]));
+        const double xhi = std::min(std::min(XH[0], XH[1]), std::min(XH[2], XH[3]));
+        const bool empty = (none[0] | none[1] | none[2] | none[3]) != 0;
+        // The face that bounds the estimate on the left (XL = xlo) or right, -1 if none.
+        auto bounding = [](const v4d& lanes, double x) {
+          if (std::isinf(x)) return -1;
+          return lanes[0] == x ? 0 : (lanes[1] == x ? 1 : (lanes[2] == x ? 2 : 3));
+        };
         // [x0, x1]: the estimate within [b0, b1]. Left [b0, x0 - 1] and right [x1 + 1, b1]
         // are shown outside in one or two evaluations, or else tested point by point.
         std::int64_t x0, x1;
@@ -260,13 +280,12 @@ struct TetScanner {
           x0 = b0[0];
           x1 = b0[0] - 1;
         } else {
-          const double c0 = std::ceil(xlo), c1 = std::floor(xhi);
-          x0 = c0 <= double(b0[0]) ? b0[0] : (c0 > double(b1[0]) ? b1[0] + 1 : std::int64_t(c0));
-          x1 = c1 >= double(b1[0]) ? b1[0] : (c1 < double(b0[0]) ? b0[0] - 1 : std::int64_t(c1));
-          if (x1 < x0 - 1) x1 = x0 - 1;
+          x0 = std::int64_t(std::clamp(std::ceil(xlo), double(b0[0]), double(b1[0] + 1)));
+          x1 = std::max(x0 - 1, std::int64_t(std::clamp(std::floor(xhi), double(b0[0] - 1), double(b1[0]))));
         }
         const std::size_t row = std::size_t(nx) * (std::size_t(j) + std::size_t(ny) * std::size_t(k));
-        if (b0[0] <= x0 - 1 && !outside_range(b0[0], x0 - 1, flo, x0 - 1, -1)) test_range(b0[0], x0 - 1, j, k, row);
+        if (b0[0] <= x0 - 1 && !outside_range(b0[0], x0 - 1, bounding(XL, xlo), x0 - 1, -1))
+          test_range(b0[0], x0 - 1, j, k, row);
         // The estimate: points tested one by one from each end up to the first that all four
         // faces put certainly inside; everything between two such points is inside (the
         // exact g are affine, positive at both).
@@ -281,7 +300,8 @@ struct TetScanner {
           for (std::int64_t i = a; i <= b; ++i) emit(std::uint32_t(std::size_t(i) + row));
           test_range(b + 1, x1, j, k, row);
         }
-        if (x1 + 1 <= b1[0] && !outside_range(x1 + 1, b1[0], fhi, x1 + 1, 1)) test_range(x1 + 1, b1[0], j, k, row);
+        if (x1 + 1 <= b1[0] && !outside_range(x1 + 1, b1[0], bounding(XH, xhi), x1 + 1, 1))
+          test_range(x1 + 1, b1[0], j, k, row);
       }
     }
     return kind;
@@ -334,15 +354,46 @@ std::array<int, 3> perturbation_sign(std::int64_t i, std::int64_t j, std::int64_
   return {2 * i <= dims[0] - 1 ? 1 : -1, 2 * j <= dims[1] - 1 ? 1 : -1, 2 * k <= dims[2] - 1 ? 1 : -1};
 }
 
+namespace {
+
+// q - base as exact doubles, or false when one difference is not representable.
+bool exact_difference3(const double* q, const double* base, double* out) {
+  for (int a = 0; a < 3; ++a) {
+    double x, y;
+    expansion::two_diff(q[a], base[a], x, y);
+    if (y != 0) return false;
+    out[a] = x;
+  }
+  return true;
+}
+
+}  // namespace
+
 int face_sign(const double* a, const double* b, const double* c, const double* p, const std::array<int, 3>& sigma) {
   using namespace expansion;
-  const double o = orient3d(a, b, c, p);
+  // A cyclic rotation of the face changes neither g nor n. From a corner whose two edge
+  // vectors are exact doubles (a corner of the box, or lattice-like input, typically) both
+  // are cheap: orient3d's exact stage then works on exact differences, and each component
+  // of n is one 2x2 minor of the edge vectors.
+  const double* f[3] = {a, b, c};
+  double u[3], v[3];
+  int base = -1;
+  for (int r = 0; r < 3 && base < 0; ++r)
+    if (exact_difference3(f[(r + 1) % 3], f[r], u) && exact_difference3(f[(r + 2) % 3], f[r], v)) base = r;
+  const double o = base < 0 ? orient3d(a, b, c, p) : orient3d(f[base], f[(base + 1) % 3], f[(base + 2) % 3], p);
   if (o != 0) return o > 0 ? 1 : -1;
   // g(p) = 0: the eps term n . sigma, then n_x (eps^2), then n_y (eps^3).
   double nx[12], ny[12], nz[12], sx[12], sy[12], sz[12], sxy[24], all[36];
-  const int lx = normal_component(a, b, c, 1, 2, nx);
-  const int ly = normal_component(a, b, c, 2, 0, ny);
-  const int lz = normal_component(a, b, c, 0, 1, nz);
+  int lx, ly, lz;
+  if (base >= 0) {
+    lx = two_by_two(u[1], v[2], u[2], v[1], nx);
+    ly = two_by_two(u[2], v[0], u[0], v[2], ny);
+    lz = two_by_two(u[0], v[1], u[1], v[0], nz);
+  } else {
+    lx = normal_component(a, b, c, 1, 2, nx);
+    ly = normal_component(a, b, c, 2, 0, ny);
+    lz = normal_component(a, b, c, 0, 1, nz);
+  }
   for (int t = 0; t < lx; ++t) sx[t] = sigma[0] * nx[t];
   for (int t = 0; t < ly; ++t) sy[t] = sigma[1] * ny[t];
   for (int t = 0; t < lz; ++t) sz[t] = sigma[2] * nz[t];
