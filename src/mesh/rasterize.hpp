@@ -29,9 +29,10 @@
 //   g(q(eps)) = g(p) + eps n.d1 + eps^2 n_x + eps^3 n_y,
 // so its sign for infinitesimal eps > 0 is the sign of the first non-zero of
 //   g(p), n.sigma, n_x, n_y                                        (face_sign below).
-// They are never all zero for a non-flat face: if n_x = n_y = 0 then n.sigma = ±n_z != 0.
+// They are never all zero for a non-flat face: if n_x = n_y = 0 then n.sigma = +-n_z != 0.
 // g(p) is computed by the exact adaptive orient3d; n exactly in expansion arithmetic (each
-// component is a sum of three 2x2 minors of the original coordinates).
+// component is one 2x2 minor of the edge vectors when those are exact doubles, else a sum of
+// three 2x2 minors of the original coordinates).
 // p belongs to T iff all four face signs are positive (voxel_in_tet below).
 //
 // Why every voxel centre lands in exactly one tet. Assume the tets (their index-space
