@@ -501,6 +501,11 @@ TEST_CASE("rasterize: flat tets hold nothing; bad input throws") {
   CHECK(tv.flat_tets == 1);
   CHECK(tv.count(0) == 0);
   CHECK(tv.count(1) > 0);
+  const TetVoxels none = rasterize_index_space(x, {}, dims);
+  CHECK(none.num_tets() == 0);
+  CHECK(none.voxel.empty());
+  const Volume<std::int32_t> tov = tet_of_voxel(none, unit_grid(5, 5, 5));
+  CHECK(std::all_of(tov.data.begin(), tov.data.end(), [](std::int32_t t) { return t == -1; }));
   CHECK_THROWS_AS(rasterize_index_space(x, {0, 1, 2, 7}, dims), Error);
   CHECK_THROWS_AS(rasterize_index_space({0, 0, 0, NAN, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 1, 2, 3}, dims), Error);
   CHECK_THROWS_AS(rasterize_index_space(x, {0, 1, 2, 4}, {0, 5, 5}), Error);
