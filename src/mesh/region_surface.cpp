@@ -113,16 +113,6 @@ std::vector<u32> compact_faces(std::size_t num_tets, Keep keep) {
   return out;
 }
 
-// A half-edge a -> b (a < b) of a surface whose mesh edge is pinched (step 3's input).
-struct PinchedHalf {
-  std::int32_t surface;
-  u32 a, b;
-  u32 half;  // 3 p + k: edge k of surface face p
-  bool operator<(const PinchedHalf& o) const {
-    return surface != o.surface ? surface < o.surface : a != o.a ? a < o.a : b != o.b ? b < o.b : half < o.half;
-  }
-};
-
 // Welds a list of faces into out.mesh.tri and out.mesh_vertex: vertices in order of first use.
 void weld(const TetMesh& mesh, const std::vector<u32>& refs, RegionSurface& out) {
   const u32* tv = mesh.tet.data();
@@ -195,95 +185,47 @@ std::vector<RegionSurface> region_surfaces(const TetMesh& mesh, const TetAdjacen
   for (std::int64_t h = 0; h < 3 * FF; ++h) twin[std::size_t(h)] = kNone;
   const std::size_t max_steps = nt + 1;  // a tet ring visits each tet at most once
   std::atomic<bool> broken{false};       // a walk did not end: not a conforming tessellation
-  std::vector<PinchedHalf> pinched;
   std::size_t hull_faces = 0;
-#pragma omp parallel reduction(+ : hull_faces)
-  {
-    std::vector<PinchedHalf> mine;
-#pragma omp for schedule(dynamic, 4096)
-    for (std::int64_t p = 0; p < FF; ++p) {
-      const u32 r = faces[std::size_t(p)], t = r / 4;
-      const int fi = int(r % 4);
-      const std::int32_t L = lab[t];
-      hull_faces += nb[r] < 0;
-      const u32* c = tv + 4 * std::size_t(t);
-      const u32 v[3] = {c[kTetFace[fi][0]], c[kTetFace[fi][1]], c[kTetFace[fi][2]]};
-      for (int k = 0; k < 3; ++k) {
-        const u32 a = v[k], b = v[(k + 1) % 3], third = v[(k + 2) % 3];
-        if (a > b) continue;  // glued from its twin's side
-        // Through R_L from face {a, b, third} of t to the face G leaving R_L.
-        u32 tt = t, u = third;
-        int iu = 0;
-        std::int32_t across = -1;
-        std::size_t steps = 0;
-        for (;; ++steps) {
-          const u32* cc = tv + 4 * std::size_t(tt);
-          iu = corner_of(cc, u);
-          across = nb[4 * std::size_t(tt) + std::size_t(iu)];
-          const u32 w = fourth(cc, a, b, u);
-          if (across < 0 || lab[across] != L || steps > max_steps) {
-            u = w;  // G = {a, b, w}
-            break;
-          }
-          tt = u32(across);
-          u = w;
+#pragma omp parallel for schedule(dynamic, 4096) reduction(+ : hull_faces)
+  for (std::int64_t p = 0; p < FF; ++p) {
+    const u32 r = faces[std::size_t(p)], t = r / 4;
+    const int fi = int(r % 4);
+    const std::int32_t L = lab[t];
+    hull_faces += nb[r] < 0;
+    const u32* c = tv + 4 * std::size_t(t);
+    const u32 v[3] = {c[kTetFace[fi][0]], c[kTetFace[fi][1]], c[kTetFace[fi][2]]};
+    for (int k = 0; k < 3; ++k) {
+      const u32 a = v[k], b = v[(k + 1) % 3], third = v[(k + 2) % 3];
+      if (a > b) continue;  // glued from its twin's side
+      // Through R_L from face {a, b, third} of t to the face G leaving R_L.
+      u32 tt = t, u = third;
+      int iu = 0;
+      std::int32_t across = -1;
+      std::size_t steps = 0;
+      for (;; ++steps) {
+        const u32* cc = tv + 4 * std::size_t(tt);
+        iu = corner_of(cc, u);
+        across = nb[4 * std::size_t(tt) + std::size_t(iu)];
+        const u32 w = fourth(cc, a, b, u);
+        if (across < 0 || lab[across] != L || steps > max_steps) {
+          u = w;  // G = {a, b, w}
+          break;
         }
-        const u32* cg = tv + 4 * std::size_t(tt);
-        int kg = -1;  // G traverses the edge b -> a unless a tet is inverted
-        for (int q = 0; q < 3; ++q)
-          if (cg[kTetFace[iu][q]] == b && cg[kTetFace[iu][(q + 1) % 3]] == a) kg = q;
-        if (steps > max_steps || kg < 0) {
-          broken = true;
-          continue;
-        }
-        const u32 pg = face_pos[4 * tt + u32(iu)];
-        twin[3 * std::size_t(p) + std::size_t(k)] = 3 * pg + u32(kg);
-        twin[3 * std::size_t(pg) + std::size_t(kg)] = 3 * u32(p) + u32(k);
-
-        // Is there another wedge of R_L about this edge? Continue past G through the other
-        // labels to the next face entering R_L: back at F means no.
-        bool more = false, reached_hull = across < 0;
-        if (!reached_hull) {
-          tt = u32(across);
-          for (steps = 0; steps <= max_steps; ++steps) {
-            const u32* cc = tv + 4 * std::size_t(tt);
-            const std::int32_t m = nb[4 * std::size_t(tt) + std::size_t(corner_of(cc, u))];
-            const u32 w = fourth(cc, a, b, u);
-            if (m < 0) {
-              reached_hull = true;
-              break;
-            }
-            if (lab[m] == L) {
-              more = !(u32(m) == t && w == third);
-              break;
-            }
-            tt = u32(m);
-            u = w;
-          }
-        }
-        if (reached_hull) {
-          // The ring is a chain (a hull edge): the part beyond F, walked backwards from F.
-          std::int32_t n0 = nb[r];
-          tt = n0 < 0 ? 0 : u32(n0);
-          u = third;
-          for (steps = 0; n0 >= 0 && steps <= max_steps; ++steps) {
-            const u32* cc = tv + 4 * std::size_t(tt);
-            const std::int32_t m = nb[4 * std::size_t(tt) + std::size_t(corner_of(cc, u))];
-            if (m < 0) break;
-            if (lab[m] == L) {
-              more = true;
-              break;
-            }
-            u = fourth(cc, a, b, u);
-            tt = u32(m);
-          }
-        }
-        if (steps > max_steps) broken = true;
-        if (more) mine.push_back({sot[t], a, b, 3 * u32(p) + u32(k)});
+        tt = u32(across);
+        u = w;
       }
+      const u32* cg = tv + 4 * std::size_t(tt);
+      int kg = -1;  // G traverses the edge b -> a unless a tet is inverted
+      for (int q = 0; q < 3; ++q)
+        if (cg[kTetFace[iu][q]] == b && cg[kTetFace[iu][(q + 1) % 3]] == a) kg = q;
+      if (steps > max_steps || kg < 0) {
+        broken = true;
+        continue;
+      }
+      const u32 pg = face_pos[4 * tt + u32(iu)];
+      twin[3 * std::size_t(p) + std::size_t(k)] = 3 * pg + u32(kg);
+      twin[3 * std::size_t(pg) + std::size_t(kg)] = 3 * u32(p) + u32(k);
     }
-#pragma omp critical(vseg_region_surface_pinched)
-    pinched.insert(pinched.end(), mine.begin(), mine.end());
   }
   if (!broken) {
 #pragma omp parallel for schedule(static)
@@ -301,35 +243,6 @@ std::vector<RegionSurface> region_surfaces(const TetMesh& mesh, const TetAdjacen
     const u32 h = twin[c];
     return h - h % 3 + (h % 3 + 1) % 3;
   };
-  auto umbrella_rep = [&](u32 c) {  // smallest corner of c's umbrella
-    u32 m = c;
-    for (u32 x = next_corner(c); x != c; x = next_corner(x)) m = std::min(m, x);
-    return m;
-  };
-
-  // ---- step 3: a pinched edge whose gluings pass twice through the same pair of umbrellas --
-  __gnu_parallel::sort(pinched.begin(), pinched.end());
-  for (std::size_t s = 0; s < pinched.size();) {
-    std::size_t e = s + 1;
-    while (e < pinched.size() && pinched[e].surface == pinched[s].surface && pinched[e].a == pinched[s].a &&
-           pinched[e].b == pinched[s].b)
-      ++e;
-    for (bool swapped = true; swapped;) {
-      swapped = false;
-      for (std::size_t i = s; i < e && !swapped; ++i)
-        for (std::size_t j = i + 1; j < e && !swapped; ++j) {
-          const u32 hi = pinched[i].half, hj = pinched[j].half;
-          const u32 bi = hi - hi % 3 + (hi % 3 + 1) % 3, bj = hj - hj % 3 + (hj % 3 + 1) % 3;  // b's corners
-          if (umbrella_rep(hi) != umbrella_rep(hj) || umbrella_rep(bi) != umbrella_rep(bj)) continue;
-          const u32 gi = twin[hi], gj = twin[hj];
-          twin[hi] = gj, twin[gj] = hi;
-          twin[hj] = gi, twin[gi] = hj;
-          ++st.edge_swaps;
-          swapped = true;
-        }
-    }
-    s = e;
-  }
   st.seconds_gluing = omp_get_wtime() - clock;
   clock = omp_get_wtime();
 
@@ -343,11 +256,11 @@ std::vector<RegionSurface> region_surfaces(const TetMesh& mesh, const TetAdjacen
   // are capped to keep that scratch under 512 MiB.
   const int threads = int(std::max<std::size_t>(
       1, std::min({std::size_t(omp_get_max_threads()), S, (std::size_t(512) << 20) / (8 * std::max<std::size_t>(nv, 1))})));
-  std::size_t copies = 0, split_vertices = 0, pinched_edges = 0;
-#pragma omp parallel num_threads(threads) reduction(+ : copies, split_vertices, pinched_edges)
+  std::size_t copies = 0, split_vertices = 0, pinched_edges = 0, swaps = 0;
+#pragma omp parallel num_threads(threads) reduction(+ : copies, split_vertices, pinched_edges, swaps)
   {
     std::vector<u32> seen(nv, 0), split(nv, 0);
-    std::vector<std::uint64_t> edge_keys;
+    std::vector<std::pair<std::uint64_t, u32>> edge_keys;
 #pragma omp for schedule(dynamic, 1)
     for (std::int64_t si = 0; si < std::int64_t(S); ++si) {
       const std::size_t s = std::size_t(si);
@@ -373,20 +286,50 @@ std::vector<RegionSurface> region_surfaces(const TetMesh& mesh, const TetAdjacen
             x = next_corner(x);
           } while (x != c0);
         }
-      // Pinched edges, counted on the result (for any mesh, whatever found them): a mesh edge
-      // glued more than once. The copies of its ends then differ, so one end is split.
+      // Step 3, and the count of pinched edges: the half-edges a -> b (a < b) by mesh edge;
+      // a run of several is a pinched edge, glued once per wedge of R_L. Two of its gluings
+      // between the same two umbrellas are swapped, and the umbrellas this splits at a and
+      // at b get new vertices (numbered after the others).
       edge_keys.clear();
       for (std::size_t p = soff[s]; p < soff[s + 1]; ++p)
         for (int k = 0; k < 3; ++k) {
-          const u32 a = rs.mesh_vertex[copy[3 * p + std::size_t(k)]];
-          const u32 b = rs.mesh_vertex[copy[3 * p + std::size_t((k + 1) % 3)]];
-          if (a < b && (split[a] == mark || split[b] == mark)) edge_keys.push_back(std::uint64_t(a) << 32 | b);
+          const u32 h = u32(3 * p) + u32(k);
+          const u32 a = rs.mesh_vertex[copy[h]], b = rs.mesh_vertex[copy[h - h % 3 + (h % 3 + 1) % 3]];
+          if (a < b) edge_keys.push_back({std::uint64_t(a) << 32 | b, h});
         }
       std::sort(edge_keys.begin(), edge_keys.end());
+      auto b_corner = [](u32 h) { return h - h % 3 + (h % 3 + 1) % 3; };
+      auto renumber = [&](u32 c0) {  // c0's umbrella becomes a new vertex
+        const u32 id = u32(rs.mesh_vertex.size());
+        const u32 v = rs.mesh_vertex[copy[c0]];
+        rs.mesh_vertex.push_back(v);
+        ++copies;
+        if (split[v] != mark) split[v] = mark, ++split_vertices;
+        u32 x = c0;
+        do {
+          copy[x] = id;
+          x = next_corner(x);
+        } while (x != c0);
+      };
       for (std::size_t q = 0; q < edge_keys.size();) {
         std::size_t e = q + 1;
-        while (e < edge_keys.size() && edge_keys[e] == edge_keys[q]) ++e;
+        while (e < edge_keys.size() && edge_keys[e].first == edge_keys[q].first) ++e;
         pinched_edges += e - q > 1;
+        for (bool swapped = e - q > 1; swapped;) {
+          swapped = false;
+          for (std::size_t i = q; i < e && !swapped; ++i)
+            for (std::size_t j = i + 1; j < e && !swapped; ++j) {
+              const u32 hi = edge_keys[i].second, hj = edge_keys[j].second;
+              if (copy[hi] != copy[hj] || copy[b_corner(hi)] != copy[b_corner(hj)]) continue;
+              const u32 gi = twin[hi], gj = twin[hj];
+              twin[hi] = gj, twin[gj] = hi;
+              twin[hj] = gi, twin[gi] = hj;
+              ++swaps;
+              renumber(hj);
+              renumber(b_corner(hj));
+              swapped = true;
+            }
+        }
         q = e;
       }
       // the mesh
@@ -407,6 +350,7 @@ std::vector<RegionSurface> region_surfaces(const TetMesh& mesh, const TetAdjacen
   st.vertex_copies = copies;
   st.nonmanifold_vertices = split_vertices;
   st.nonmanifold_edges = pinched_edges;
+  st.edge_swaps = swaps;
   st.seconds_vertices = omp_get_wtime() - clock;
   st.surfaces = S;
   st.faces = F;

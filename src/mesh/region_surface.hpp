@@ -39,26 +39,24 @@
 //   3. Where R_L is the complement of a pinch (its surface wraps two cavities that touch
 //      along an edge, e.g. the label-0 side of the two-tet bowtie), the gluing of step 1
 //      joins the two cavities into one umbrella that passes the edge twice, which as a
-//      triangle mesh would again be an edge with four faces. Two such gluings are swapped
-//      (each now joins faces of one cavity): this splits the umbrellas at both ends of the
-//      edge, so the cavities come apart. Swaps only ever split umbrellas, so this ends.
-//      The candidates are the edges whose tet ring holds more than one wedge of R_L, found
-//      by walking the whole ring; this relies on the ring of every edge being one cycle or
-//      one chain, as in any tessellation of a box (a Delaunay mesh). A mesh that is itself
-//      pinched (e.g. just two tets sharing an edge) still gets steps 1 and 2.
+//      triangle mesh would again be an edge with four faces. The half-edges of each surface
+//      are sorted by mesh edge; on an edge glued more than once, two gluings between the same
+//      two umbrellas are swapped (each now joins faces of one cavity). This splits the
+//      umbrellas at both ends of the edge, which get new vertices (numbered after the
+//      others), so the cavities come apart. Swaps only ever split umbrellas, so this ends.
 // The result is a closed, oriented 2-manifold triangle mesh (every edge in exactly two faces,
 // every vertex one disk), possibly with several components; coordinates are shared by the
 // copies of a split vertex. RegionSurfaceStats counts the pinched edges, the split vertices,
 // the copies added and the swaps.
 //
-// Cost: tet_adjacency (O(#T + #V)), one pass over the 4 #T faces, two walks around each
-// surface edge through its tet ring (one to glue, one around the whole ring to find pinched
-// edges; ~5 tets each for a Delaunay mesh), and one pass over the corners for the
-// umbrellas: O(#T + #F * ring). OpenMP over tets, faces and edges; the umbrellas of one
-// surface are numbered by one thread, in face order (surfaces in parallel), which makes the
-// output independent of the thread count. Scratch memory: ~ 4 bytes per tet face, ~ 30
-// bytes per surface face, 8 bytes per mesh vertex and thread. Measured figures:
-// paper/bench_mesh_surface_*.txt (tools/bench/bench_mesh_surface.cpp).
+// Cost: tet_adjacency (O(#T + #V)), one pass over the 4 #T faces, one walk through the tet
+// ring of each surface edge (about half of its ~5 tets for a Delaunay mesh), one pass over
+// the corners for the umbrellas and one sort of each surface's edges: O(#T + #F log #F).
+// OpenMP over tets, faces and surfaces; the umbrellas of one surface are numbered by one
+// thread, in face order, which makes the output independent of the thread count. Scratch
+// memory: ~ 4 bytes per tet face, ~ 40 bytes per surface face, 8 bytes per mesh vertex and
+// thread. Measured figures: paper/bench_mesh_surface_*.txt
+// (tools/bench/bench_mesh_surface.cpp).
 //
 // interface_surface gives the faces between two labels only, oriented out of the first;
 // it is generally open (its boundary is where a third label or the box meets both) and
