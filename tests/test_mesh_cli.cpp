@@ -11,6 +11,9 @@
 #include "cli_runner.hpp"
 #include "core/file_util.hpp"
 #include "io/json.hpp"
+#include "io/mesh_io.hpp"
+#include "io/volume_io.hpp"
+#include "surface/mesh_topology.hpp"
 
 namespace fs = std::filesystem;
 using vseg::Json;
@@ -57,4 +60,29 @@ TEST_CASE("vseg mesh: out-of-range parameters and unknown config keys are one li
     CHECK(r.out.rfind("vseg mesh: ", 0) == 0);
     CHECK_FALSE(fs::exists(out));
   }
+}
+
+TEST_CASE("vseg mesh --labels: the labelled mesh, its label volume and one closed surface per label") {
+  fs::create_directories(kDir);
+  const std::string out = (kDir / "lab.vtu").string();
+  const auto r = run_vseg("mesh phantom:head --size 48 --labels --T_avg 20 --iterations 2 --quiet -o " + out);
+  REQUIRE_MESSAGE(r.code == 0, r.out);
+  const Json rep = Json::parse(vseg::read_file_text((kDir / "report.json").string()));
+  CHECK(rep.at("mode").as_string() == "labels");
+  CHECK(rep.at("voxel_weighted_f_measure").as_number() > 0.85);
+  const auto labels = vseg::convert_volume<std::int32_t>(vseg::read_volume((kDir / "lab_labels.nii.gz").string()));
+  CHECK(labels.dims == std::array<std::int64_t, 3>{48, 48, 48});
+  std::size_t surfaces = 0;
+  for (const Json& row : rep.at("labels_vs_input").items()) {
+    const fs::path stl = kDir / ("lab_label" + std::to_string(row.at("label").as_int()) + ".stl");
+    if (!fs::exists(stl)) continue;  // a label the mesh lost has no surface
+    ++surfaces;
+    // STL keeps no vertex identity: the copies of a pinched vertex weld again on reading, so
+    // the file is checked for watertightness (no boundary edge, consistent orientation).
+    const vseg::TopologyReport t = vseg::analyze_topology(vseg::read_tri_mesh(stl.string()));
+    CHECK(t.faces > 0);
+    CHECK(t.boundary_edges == 0);
+    CHECK(t.inconsistent_edges == 0);
+  }
+  CHECK(surfaces >= 3);
 }

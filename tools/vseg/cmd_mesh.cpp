@@ -17,7 +17,10 @@
 #include "core/report.hpp"
 #include "delaunay/quality.hpp"
 #include "io/mesh_io.hpp"
+#include "io/volume_io.hpp"
 #include "mesh/adapt.hpp"
+#include "mesh/labelled.hpp"
+#include "volume/label_metrics.hpp"
 #include "mesh/params.hpp"
 #include "vseg/stages.hpp"
 
@@ -35,6 +38,75 @@ std::string option_name(const std::string& key) {
   return s;
 }
 
+// "dir/head.vtu" -> "dir/head" (the stem of the outputs written beside the mesh).
+std::string stem_of(const std::string& out) {
+  const std::string ext = file_extension(out);
+  return out.substr(0, out.size() - ext.size());
+}
+
+// --labels: the input is a label image (phantom:head: its ground truth), meshed by
+// mesh_labels; writes the labelled mesh, <stem>_labels.nii.gz and <stem>_label<N>.stl.
+int run_labelled(const std::string& in, const std::string& out, const PipelineParams& pp, const MeshParams& mp,
+                 int threads) {
+  Volume<std::int32_t> labels;
+  std::string description = in;
+  {
+    StageTimer t("input");
+    if (in.rfind("phantom:", 0) == 0) {
+      InputStage s = load_input(in, pp);
+      labels = std::move(s.truth);
+      description = s.description + " (its labels)";
+    } else {
+      labels = convert_volume<std::int32_t>(read_volume(in));
+    }
+  }
+  const LabelledMesh m = mesh_labels(labels, mp, threads);
+  TetMesh mesh = m.mesh;
+  add_quality_fields(mesh);
+  const TetMeshQuality q = tet_mesh_quality(mesh);
+  const QualitySummary qd = summarize(q.min_dihedral, {5, 10, 15, 20, 30});
+  const std::string stem = stem_of(out);
+  {
+    StageTimer t("write mesh, labels and surfaces");
+    write_tet_mesh(out, mesh);
+    write_volume(stem + "_labels.nii.gz", m.rasterised);
+    for (const RegionSurface& s : m.surfaces) write_tri_mesh(stem + "_label" + std::to_string(s.label) + ".stl", s.mesh);
+  }
+  Json report = Json::object();
+  report.set("input", in);
+  report.set("mode", "labels");
+  report.set("mesh_parameters", mp.to_json());
+  report.set("adaptation", m.adapt.report());
+  report.set("tets_labelled_by_nearest_voxel", (unsigned long long)m.tets_from_nearest);
+  Json scores = Json::array();
+  double weighted = 0, total = 0;
+  for (const LabelScore& s : label_scores(m.rasterised, labels)) {
+    Json row = Json::object();
+    row.set("label", s.label);
+    row.set("precision", s.precision);
+    row.set("recall", s.recall);
+    row.set("f_measure", s.f_measure);
+    scores.push_back(row);
+    weighted += s.f_measure * double(s.in_b);
+    total += double(s.in_b);
+  }
+  report.set("labels_vs_input", scores);
+  report.set("voxel_weighted_f_measure", total > 0 ? weighted / total : 0.0);
+  Json quality = Json::object();
+  quality.set("min_dihedral_deg", qd.min);
+  quality.set("median_min_dihedral_deg", qd.p50);
+  report.set("quality", quality);
+  report.set("stage_seconds", stage_seconds());
+  const std::filesystem::path dir = std::filesystem::path(out).parent_path();
+  write_file_atomic((dir / "report.json").string(), report.dump(2) + "\n");
+  std::printf("vseg mesh --labels: %s\n", description.c_str());
+  std::printf("  adapted     %zu vertices, %zu tets, %zu region surface(s)\n", mesh.num_points(), mesh.num_tets(),
+              m.surfaces.size());
+  std::printf("  labels      voxel-weighted F-measure %.4f against the input\n", total > 0 ? weighted / total : 0.0);
+  std::printf("  quality     min dihedral %.2f deg, median %.2f deg\n", qd.min, qd.p50);
+  return 0;
+}
+
 int run_mesh(cli::Args& a) {
   const std::string in = a.positional("IN");
   const std::string out = a.take_string("--output");
@@ -44,6 +116,7 @@ int run_mesh(cli::Args& a) {
   pp.phantom_noise = a.take_double("--noise");
   pp.tissues = a.take_string("--tissue");
   const int threads = int(a.take_int("--threads", 0));
+  const bool labelled = a.take_flag("--labels");
   MeshParams mp;
   if (auto cfg = a.take("--config")) mp = MeshParams::from_json(Json::parse(read_file_text(*cfg), *cfg), *cfg);
   for (const MeshParamField& f : mesh_param_fields())
@@ -58,6 +131,7 @@ int run_mesh(cli::Args& a) {
   pp.T_avg = mp.T_avg;
   pp.L_min = mp.L_min;
   clear_stage_log();
+  if (labelled) return run_labelled(in, out, pp, mp, threads);
 
   const InputStage input = load_input(in, pp);
   const FilterStage filtered = filter_stage(input.image, pp);
@@ -122,6 +196,8 @@ std::vector<cli::Option> mesh_options() {
       cli::option("--noise", "HU", cli::num(pp.phantom_noise), "phantom input: Gaussian noise sigma"),
       cli::option("--tissue", "LIST", pp.tissues, "tissue presets of the edge detection (soft, bone), §5.1"),
       cli::described("--threads", "N", "all threads", "OpenMP threads (the mesh is the same for any count)"),
+      cli::flag("--labels", "IN is a label image (phantom:head: its labels): mesh the label interfaces, label the "
+                            "tets by majority (Fig. 6.6); also writes <stem>_labels.nii.gz and <stem>_label<N>.stl"),
       cli::described("--config", "FILE", "none", "JSON object of mesher parameters (the keys of report.json's mesh_parameters)"),
   };
   for (const MeshParamField& f : mesh_param_fields()) {
