@@ -108,16 +108,10 @@ class KeptIndex {
         }
         return NO_POINT;
       }
-      int ax = int(n.b);
-      double qa = ax == 0 ? q0 : (ax == 1 ? q1 : q2);
-      double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
-      std::uint32_t near_c, far_c;
-      double cut;
-      if (dlo + dhi < 0) {  // q nearer the left child; gap to the right one is hi - q
-        near_c = u + 1; far_c = n.a; cut = dhi < 0 ? dhi : 0.0;
-      } else {
-        near_c = n.a; far_c = u + 1; cut = dlo > 0 ? dlo : 0.0;
-      }
+      const KdTree::Descent dsc = KdTree::descend(n, u, q0, q1, q2);
+      const int ax = dsc.axis;
+      const std::uint32_t near_c = dsc.near, far_c = dsc.far;
+      const double cut = dsc.gap;
       if (mark[near_c]) {
         std::uint32_t f = visit(near_c);
         if (f != NO_POINT) return f;

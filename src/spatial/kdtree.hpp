@@ -136,6 +136,22 @@ class KdTree {
     std::uint32_t b = 0;    // internal: split axis 0..2; leaf: LEAF | count
   };
   static constexpr std::uint32_t LEAF = 0x80000000u;
+  // One descent step at internal node u (its left child is u + 1, its right child n.a):
+  // the child on q's side of the split first, the other second, and the gap along the split
+  // axis from q to the other child's cell (0 when q lies between the two cells' bounds).
+  // Every search of the tree descends with it.
+  struct Descent {
+    std::uint32_t near, far;
+    int axis;
+    double gap;
+  };
+  static Descent descend(const Node& n, std::uint32_t u, double q0, double q1, double q2) {
+    const int ax = int(n.b);
+    const double qa = ax == 0 ? q0 : (ax == 1 ? q1 : q2);
+    const double dlo = qa - double(n.lo), dhi = qa - double(n.hi);
+    if (dlo + dhi < 0) return {u + 1, n.a, ax, dhi < 0 ? dhi : 0.0};  // q nearer the left child
+    return {n.a, u + 1, ax, dlo > 0 ? dlo : 0.0};
+  }
   const std::vector<Node>& nodes() const { return nodes_; }
   const std::vector<PointId>& leaf_ids() const { return id_; }
   // The stored points in leaf order, packed x, y, z (slot s holds point leaf_ids()[s]), and
