@@ -86,3 +86,21 @@ TEST_CASE("vseg mesh --labels: the labelled mesh, its label volume and one close
   }
   CHECK(surfaces >= 3);
 }
+
+TEST_CASE("vseg mesh: the image-stage options of vseg edges (--window, --sigma, --low, --high) on a non-CT volume") {
+  fs::create_directories(kDir);
+  const std::string vol = (kDir / "sphere.nii.gz").string(), out = (kDir / "sphere.vtu").string();
+  REQUIRE(run_vseg("phantom sphere --size 32 --quiet -o " + vol).code == 0);
+  const auto r = run_vseg("mesh " + vol + " --window 0:1 --sigma 1 --low 0.05 --high 0.15 --T_avg 8 --L_min 1 " +
+                          "--iterations 2 --quiet -o " + out);
+  REQUIRE_MESSAGE(r.code == 0, r.out);
+  const Json rep = Json::parse(vseg::read_file_text((kDir / "report.json").string()));
+  const Json& w = rep.at("image_parameters").at("windows");
+  REQUIRE(w.size() == 1);
+  CHECK(w[0].at("window")[1].as_number() == 1);
+  CHECK(w[0].at("canny_high").as_number() == 0.15);
+  CHECK(rep.at("image_stages").at("edge_voxels").as_number() > 500);
+  const Json& last = rep.at("adaptation").at("iterations")[1];
+  CHECK(last.at("boundary_distance_mm").as_number() < 0.5);
+  CHECK(run_vseg("mesh " + vol + " --window 1:0 -o " + out).code == 2);  // hi <= lo
+}

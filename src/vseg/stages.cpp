@@ -28,7 +28,21 @@ Json PipelineParams::to_json() const {
   j.set("L_min_mm", L_min);
   j.set("diffusion_iterations", diffusion_iterations);
   j.set("diffusion_kappa", diffusion_kappa);
-  j.set("tissues", tissues);
+  if (windows.empty()) {
+    j.set("tissues", tissues);
+  } else {
+    Json w = Json::array();
+    for (const TissueWindow& t : windows) {
+      Json row = Json::object();
+      row.set("name", t.name);
+      row.set("window", Json::array({t.window.lo, t.window.hi, t.window.gamma}));
+      row.set("canny_sigma_mm", t.canny.sigma_mm);
+      row.set("canny_low", t.canny.low);
+      row.set("canny_high", t.canny.high);
+      w.push_back(row);
+    }
+    j.set("windows", w);
+  }
   j.set("susan_radius_mm", susan_radius_mm);
   j.set("susan_t", susan_t);
   j.set("bone_iso_hu", bone_iso);
@@ -116,7 +130,7 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
   FeatureStage f;
   {
     StageTimer t("tissue edges");
-    f.edges = tissue_edges(filtered, tissue_presets(p.tissues));
+    f.edges = tissue_edges(filtered, p.windows.empty() ? tissue_presets(p.tissues) : p.windows);
   }
   {
     StageTimer t("susan corners");

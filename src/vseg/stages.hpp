@@ -17,6 +17,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/mesh.hpp"
 #include "delaunay/quality.hpp"
@@ -24,6 +25,7 @@
 #include "volume/canny3d.hpp"
 #include "volume/sizing.hpp"
 #include "volume/susan3d.hpp"
+#include "volume/tissue_edges.hpp"
 #include "volume/volume.hpp"
 #include "vseg/voxel_fcm.hpp"
 
@@ -39,6 +41,7 @@ struct PipelineParams {
   double diffusion_kappa = 30;    // HU per mm
   // edges and corners
   std::string tissues = "bone,soft";
+  std::vector<TissueWindow> windows;  // when not empty: these windows instead of `tissues`
   double susan_radius_mm = 4;
   double susan_t = 150;           // HU
   // control space (eq. 4.5, 5.1)

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "cli.hpp"
+#include "image_stage_options.hpp"
 #include "core/error.hpp"
 #include "core/file_util.hpp"
 #include "core/report.hpp"
@@ -114,7 +115,7 @@ int run_mesh(cli::Args& a) {
   PipelineParams pp;
   pp.phantom_size = int(a.take_int("--size"));
   pp.phantom_noise = a.take_double("--noise");
-  pp.tissues = a.take_string("--tissue");
+  pp.windows = cli::take_edge_options(a);  // --tissue / --window / --sigma / --low / --high
   const int threads = int(a.take_int("--threads", 0));
   const bool labelled = a.take_flag("--labels");
   MeshParams mp;
@@ -153,6 +154,7 @@ int run_mesh(cli::Args& a) {
 
   Json report = Json::object();
   report.set("input", in);
+  report.set("image_parameters", pp.to_json());
   report.set(InputStage::key, input.report());
   report.set("mesh_parameters", mp.to_json());
   Json image = features.report();
@@ -194,12 +196,12 @@ std::vector<cli::Option> mesh_options() {
       cli::required("-o, --output", "FILE", "the tet mesh: .vtu .vtk .msh .mesh, or .node/.ele (TetGen)"),
       cli::option("--size", "N", cli::num(pp.phantom_size), "phantom input: N^3 voxels (0 = the phantom's default grid)"),
       cli::option("--noise", "HU", cli::num(pp.phantom_noise), "phantom input: Gaussian noise sigma"),
-      cli::option("--tissue", "LIST", pp.tissues, "tissue presets of the edge detection (soft, bone), §5.1"),
       cli::described("--threads", "N", "all threads", "OpenMP threads (the mesh is the same for any count)"),
       cli::flag("--labels", "IN is a label image (phantom:head: its labels): mesh the label interfaces, label the "
                             "tets by majority (Fig. 6.6); also writes <stem>_labels.nii.gz and <stem>_label<N>.stl"),
       cli::described("--config", "FILE", "none", "JSON object of mesher parameters (the keys of report.json's mesh_parameters)"),
   };
+  for (cli::Option& e : cli::edge_options()) o.push_back(e);
   for (const MeshParamField& f : mesh_param_fields()) {
     std::string arg = f.unit[0] ? f.unit : (f.integer ? "N" : "X");
     for (char& c : arg) c = char(std::toupper(static_cast<unsigned char>(c)));

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "image_stage_options.hpp"
 #include "core/error.hpp"
 #include "vseg/pipeline.hpp"
 
@@ -19,7 +20,7 @@ int run_run(cli::Args& a) {
   p.K = a.take_double("--K");
   p.T_avg = a.take_double("--T_avg");
   p.L_min = a.take_double("--L_min");
-  p.tissues = a.take_string("--tissue");
+  p.windows = cli::take_edge_options(a);  // --tissue / --window / --sigma / --low / --high
   p.bone_iso = a.take_double("--bone-iso");
   p.fcm_classes = int(a.take_int("--classes"));
   p.write_volumes = !a.take_flag("--no-volumes");
@@ -56,27 +57,30 @@ int run_run(cli::Args& a) {
 
 const PipelineParams kPipeline{};
 
+std::vector<cli::Option> run_options() {
+  std::vector<cli::Option> o = {
+      cli::required("-o, --output", "DIR", "output directory (created if needed)"),
+      cli::option("--size", "N", cli::num(kPipeline.phantom_size), "phantom input: N^3 voxels (0 = the phantom's default grid)"),
+      cli::option("--noise", "HU", cli::num(kPipeline.phantom_noise), "phantom input: Gaussian noise sigma"),
+      cli::option("--seed", "S", cli::num(kPipeline.seed), "phantom noise and clustering seed"),
+      cli::option("--K", "FACTOR", cli::num(kPipeline.K), "gradation of the sizing field, eq. 4.5"),
+      cli::option("--T_avg", "MM", cli::num(kPipeline.T_avg), "desired mean edge length, eq. 5.1"),
+      cli::option("--L_min", "MM", cli::num(kPipeline.L_min), "minimal edge length, eq. 5.1"),
+      cli::option("--bone-iso", "HU", cli::num(kPipeline.bone_iso), "iso-value of the marching-cubes bone baseline"),
+      cli::option("--classes", "K", cli::num(kPipeline.fcm_classes), "classes of the voxel FCM baseline, §6.3"),
+      cli::flag("--no-volumes", "do not write the intermediate volumes (filtered, edges, sizing)"),
+  };
+  for (cli::Option& e : cli::edge_options()) o.push_back(e);
+  return o;
+}
+
 cli::Registrar reg_run{{
     .name = "run",
     .stage = cli::Stage::pipeline,
     .rank = 1,
     .usage = "IN",
     .summary = "the whole pipeline on a volume or the built-in CT head phantom; outputs and report.json",
-    .options =
-        {
-            cli::required("-o, --output", "DIR", "output directory (created if needed)"),
-            cli::option("--size", "N", cli::num(kPipeline.phantom_size),
-                        "phantom input: N^3 voxels (0 = the phantom's default grid)"),
-            cli::option("--noise", "HU", cli::num(kPipeline.phantom_noise), "phantom input: Gaussian noise sigma"),
-            cli::option("--seed", "S", cli::num(kPipeline.seed), "phantom noise and clustering seed"),
-            cli::option("--K", "FACTOR", cli::num(kPipeline.K), "gradation of the sizing field, eq. 4.5"),
-            cli::option("--T_avg", "MM", cli::num(kPipeline.T_avg), "desired mean edge length, eq. 5.1"),
-            cli::option("--L_min", "MM", cli::num(kPipeline.L_min), "minimal edge length, eq. 5.1"),
-            cli::option("--tissue", "LIST", kPipeline.tissues, "tissue presets of the edge detection (soft, bone), §5.1"),
-            cli::option("--bone-iso", "HU", cli::num(kPipeline.bone_iso), "iso-value of the marching-cubes bone baseline"),
-            cli::option("--classes", "K", cli::num(kPipeline.fcm_classes), "classes of the voxel FCM baseline, §6.3"),
-            cli::flag("--no-volumes", "do not write the intermediate volumes (filtered, edges, sizing)"),
-        },
+    .options = run_options(),
     .run = run_run,
     .details = {"IN: a volume file, a DICOM directory or phantom:head (the built-in CT head phantom)."},
 }};
