@@ -68,6 +68,13 @@ TEST_CASE("vseg run: report.json has every stage, its parameters and its times")
   CHECK(count(m, "from_corners") <= count(im, "corners"));
   CHECK(count(m, "vertices") == count(m, "candidate_points"));  // distinct points, all inserted
   CHECK(count(m, "tets") > count(m, "vertices"));
+  const Json& am = r.at("adapted_mesh");
+  CHECK(count(am, "initial_vertices") == count(m, "vertices"));  // the same candidates
+  CHECK(count(am, "vertices") > count(am, "initial_vertices"));  // the loop added vertices
+  CHECK(am.at("iterations").size() >= 1);
+  CHECK(am.at("mesh_parameters").at("L_min").as_number() == 1.5);
+  CHECK(am.at("fraction_below_30_deg").as_number() >= am.at("fraction_below_10_deg").as_number());
+  CHECK(am.at("fraction_below_30_deg").as_number() <= 1.0);
   const Json& b = r.at("baseline_bone_surface");
   CHECK(b.at("closed_manifold").as_bool());
   CHECK(count(b, "faces") > 1000);
@@ -80,7 +87,8 @@ TEST_CASE("vseg run: report.json has every stage, its parameters and its times")
     return s;
   }();
   for (const char* s : {"input", "anisotropic diffusion", "tissue edges", "susan corners", "sizing field",
-                        "candidate points", "initial delaunay", "baseline mc+taubin+qem", "baseline voxel fcm"}) {
+                        "candidate points", "initial delaunay", "adaptation", "baseline mc+taubin+qem",
+                        "baseline voxel fcm"}) {
     CAPTURE(s);
     CHECK(stages.count(s) == 1);
   }
@@ -109,6 +117,11 @@ TEST_CASE("vseg run: every output file reads back and agrees with the report") {
   const std::string piece = "<Piece NumberOfPoints=\"" + std::to_string(count(r.at("initial_mesh"), "vertices")) +
                             "\" NumberOfCells=\"" + std::to_string(count(r.at("initial_mesh"), "tets")) + "\"";
   CHECK(std::string(vtu.begin(), vtu.end()).find(piece) != std::string::npos);
+  const std::vector<std::uint8_t> avtu = read_file_bytes((d / "adapted_mesh.vtu").string());
+  const std::string apiece = "<Piece NumberOfPoints=\"" + std::to_string(count(r.at("adapted_mesh"), "vertices")) +
+                             "\" NumberOfCells=\"" + std::to_string(count(r.at("adapted_mesh"), "tets")) + "\"";
+  CHECK(std::string(avtu.begin(), avtu.end()).find(apiece) != std::string::npos);
+  CHECK(std::string(avtu.begin(), avtu.end()).find("Name=\"min_dihedral\"") != std::string::npos);
   const TriMesh bone = read_tri_mesh((d / "bone_mc.stl").string());
   CHECK(bone.num_faces() == count(r.at("baseline_bone_surface"), "faces"));
   const auto labels = convert_volume<std::int32_t>(read_volume((d / "fcm_labels.nii.gz").string()));
@@ -140,7 +153,8 @@ TEST_CASE("vseg run: --no-volumes writes the outputs a user needs and no interme
   REQUIRE_MESSAGE(r.code == 0, r.out);
   std::set<std::string> files;
   for (const auto& e : fs::directory_iterator(d)) files.insert(e.path().filename().string());
-  CHECK(files == std::set<std::string>{"bone_mc.stl", "fcm_labels.nii.gz", "initial_mesh.vtu", "report.json"});
+  CHECK(files == std::set<std::string>{"adapted_mesh.vtu", "bone_mc.stl", "fcm_labels.nii.gz", "initial_mesh.vtu",
+                                       "report.json"});
 }
 
 TEST_CASE("vseg run: bad input is one line, exit 2, and no output directory") {

@@ -20,6 +20,8 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   sizing.write(out);
   const InitialMeshStage initial = initial_mesh_stage(sizing, features, p);
   initial.write(out);
+  const AdaptedMeshStage adapted = adapted_mesh_stage(sizing, features, p);
+  adapted.write(out);
   const BoneSurfaceStage bone = bone_surface_stage(in.image, p);
   bone.write(out);
   const VoxelFcmStage fcm = voxel_fcm_stage(filtered.filtered, in.truth, p);
@@ -35,6 +37,7 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   for (const auto& [k, v] : sizing_report.members()) image.set(k, v);
   report.set("image_stages", image);
   report.set(InitialMeshStage::key, initial.report());
+  report.set(AdaptedMeshStage::key, adapted.report());
   report.set(BoneSurfaceStage::key, bone.report());
   report.set(VoxelFcmStage::key, fcm.report());
   report.set("stage_seconds", stage_seconds());

@@ -224,6 +224,35 @@ void InitialMeshStage::write(const Outputs& out) const {
   write_tet_mesh(out.path("initial_mesh.vtu"), mesh);
 }
 
+AdaptedMeshStage adapted_mesh_stage(const SizingStage& sizing, const FeatureStage& features, const PipelineParams& p) {
+  StageTimer t("adaptation");
+  AdaptedMeshStage m;
+  m.params.K = p.K;
+  m.params.T_avg = p.T_avg;
+  m.params.L_min = p.L_min;
+  m.adapt = adapt_mesh(sizing.cs.h, features.edges, features.corners.corners, m.params);
+  m.mesh = m.adapt.tri.to_tet_mesh();
+  add_quality_fields(m.mesh);
+  m.min_dihedral = summarize(tet_mesh_quality(m.mesh).min_dihedral, {10, 20, 30});
+  return m;
+}
+
+Json AdaptedMeshStage::report() const {
+  Json j = adapt.report();
+  j.set("mesh_parameters", params.to_json());
+  j.set("min_dihedral_deg", min_dihedral.min);
+  j.set("median_min_dihedral_deg", min_dihedral.p50);
+  const double n = double(std::max<std::size_t>(1, min_dihedral.count));
+  j.set("fraction_below_10_deg", double(min_dihedral.below[0]) / n);
+  j.set("fraction_below_30_deg", double(min_dihedral.below[2]) / n);
+  return j;
+}
+
+void AdaptedMeshStage::write(const Outputs& out) const {
+  StageTimer t("write adapted mesh");
+  write_tet_mesh(out.path("adapted_mesh.vtu"), mesh);
+}
+
 // ---- baselines --------------------------------------------------------------------------
 
 BoneSurfaceStage bone_surface_stage(const Volume<float>& image, const PipelineParams& p) {

@@ -9,7 +9,8 @@
 //   feature_stage         tissue-selective 3-D Canny edges + 3-D SUSAN corners (§5.1)
 //   sizing_stage          control space: edge distance, medial axis, lfs, h (eq. 4.5, 5.1)
 //   initial_mesh_stage    candidate points and their Delaunay triangulation (§5.2, Fig. 5.2a)
-//   [planned] adaptation loop (§5.2, issue 13) and tet classification (§5.3, issue 14)
+//   adapted_mesh_stage    the mesher's adaptation loop (§5.2; first version, issue 13)
+//   [planned] tet classification (§5.3, issue 14)
 //   bone_surface_stage    baseline: marching cubes + Taubin + QEM (§6.1)
 //   voxel_fcm_stage       baseline: voxel FCM, scored against the truth when there is one
 //
@@ -21,6 +22,7 @@
 
 #include "core/mesh.hpp"
 #include "delaunay/quality.hpp"
+#include "mesh/adapt.hpp"
 #include "io/json.hpp"
 #include "volume/canny3d.hpp"
 #include "volume/sizing.hpp"
@@ -113,6 +115,19 @@ struct InitialMeshStage {
   void write(const Outputs& out) const;  // initial_mesh.vtu
 };
 InitialMeshStage initial_mesh_stage(const SizingStage& sizing, const FeatureStage& features, const PipelineParams& p);
+
+struct AdaptedMeshStage {
+  static constexpr const char* key = "adapted_mesh";
+  MeshParams params;                          // what adapt_mesh ran with
+  AdaptResult adapt;
+  TetMesh mesh;                               // with the quality cell arrays (min_dihedral, ...)
+  QualitySummary min_dihedral;                // degrees, over the tets
+  Json report() const;                        // the mesher's parameters, iterations, quality
+  void write(const Outputs& out) const;       // adapted_mesh.vtu
+};
+// The mesher's adaptation loop (mesh/adapt.hpp, §5.2) with the pipeline's K, T_avg, L_min
+// and the other MeshParams at their defaults.
+AdaptedMeshStage adapted_mesh_stage(const SizingStage& sizing, const FeatureStage& features, const PipelineParams& p);
 
 struct BoneSurfaceStage {
   static constexpr const char* key = "baseline_bone_surface";

@@ -37,6 +37,10 @@ int run_run(cli::Args& a) {
   const Json& m = r.at("initial_mesh");
   std::printf("  initial mesh  %g vertices, %g tets, min dihedral %.2f deg\n", m.at("vertices").as_number(),
               m.at("tets").as_number(), m.at("min_dihedral_deg").as_number());
+  const Json& am = r.at("adapted_mesh");
+  std::printf("  adapted mesh  %g vertices, %g tets in %g iteration(s), %.1f%% of tets below 30 deg (mesher, first version)\n",
+              am.at("vertices").as_number(), am.at("tets").as_number(), double(am.at("iterations").size()),
+              100 * am.at("fraction_below_30_deg").as_number());
   const Json& b = r.at("baseline_bone_surface");
   std::printf("  bone MC       %g faces, %s, %g component(s)\n", b.at("faces").as_number(),
               b.at("closed_manifold").as_bool() ? "closed 2-manifold" : "NOT closed", b.at("components").as_number());
