@@ -69,6 +69,10 @@ TEST_CASE("vseg mesh --labels: the labelled mesh, its label volume and one close
   REQUIRE_MESSAGE(r.code == 0, r.out);
   const Json rep = Json::parse(vseg::read_file_text((kDir / "report.json").string()));
   CHECK(rep.at("mode").as_string() == "labels");
+  const std::string vtu = vseg::read_file_text(out);
+  CHECK(vtu.find("Name=\"label\"") != std::string::npos);  // the labels' cell array, int32
+  CHECK(vtu.find("type=\"Int32\" Name=\"label\"") != std::string::npos);
+  CHECK(vtu.find("Name=\"min_dihedral\"") != std::string::npos);
   CHECK(rep.at("voxel_weighted_f_measure").as_number() > 0.85);
   const auto labels = vseg::convert_volume<std::int32_t>(vseg::read_volume((kDir / "lab_labels.nii.gz").string()));
   CHECK(labels.dims == std::array<std::int64_t, 3>{48, 48, 48});

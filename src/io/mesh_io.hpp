@@ -17,6 +17,7 @@ struct MeshWriteOptions {
   bool binary = true;        // STL, PLY, VTU appended data: binary; false = ASCII
   bool compress = false;     // VTU: zlib-compress the appended arrays
   int msh_version = 41;      // Gmsh: 41 (4.1) or 22 (2.2)
+  std::string region_name = "region";  // VTU / VTK: the name of TetMesh::region's cell array
 };
 
 TriMesh read_tri_mesh(const std::string& path);

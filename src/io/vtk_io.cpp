@@ -3,7 +3,8 @@
 // Both carry the points as Float64 (bit-exact), cells as VTK_TETRA (10) or VTK_TRIANGLE (5)
 // with the node order of the mesh (VTK's tetra convention equals ours: p3 lies on the
 // positive side of p0 p1 p2 by the right-hand rule), and cell data:
-//   TetMesh: "region" (Int32) when present, then every cell_scalars field (Float64);
+//   TetMesh: "region" (Int32; MeshWriteOptions::region_name) when present, then every
+//   cell_scalars field (Float64);
 //   TriMesh: "face_label" (Int32) when present.
 //
 // .vtu (VTK XML file format, version 1.0, header_type UInt64, little endian):
@@ -55,9 +56,9 @@ CellSet cell_set(const TriMesh& m) {
   return s;
 }
 
-CellSet cell_set(const TetMesh& m) {
+CellSet cell_set(const TetMesh& m, const std::string& region_name) {
   CellSet s{&m.points, &m.tet, 4, 10, {}};
-  if (!m.region.empty()) s.arrays.push_back({"region", &m.region, nullptr});
+  if (!m.region.empty()) s.arrays.push_back({region_name, &m.region, nullptr});
   for (const auto& f : m.cell_scalars) s.arrays.push_back({f.name, nullptr, &f.values});
   return s;
 }
@@ -390,13 +391,13 @@ void write_vtu(const std::string& path, const TriMesh& mesh, const MeshWriteOpti
   write_vtu_cells(path, cell_set(mesh), opt);
 }
 void write_vtu(const std::string& path, const TetMesh& mesh, const MeshWriteOptions& opt) {
-  write_vtu_cells(path, cell_set(mesh), opt);
+  write_vtu_cells(path, cell_set(mesh, opt.region_name), opt);
 }
 void write_vtk_legacy(const std::string& path, const TriMesh& mesh, const MeshWriteOptions& opt) {
   write_vtk_cells(path, cell_set(mesh), opt, "vseg triangle mesh");
 }
 void write_vtk_legacy(const std::string& path, const TetMesh& mesh, const MeshWriteOptions& opt) {
-  write_vtk_cells(path, cell_set(mesh), opt, "vseg tet mesh");
+  write_vtk_cells(path, cell_set(mesh, opt.region_name), opt, "vseg tet mesh");
 }
 
 }  // namespace vseg::meshio

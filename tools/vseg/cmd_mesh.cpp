@@ -69,7 +69,9 @@ int run_labelled(const std::string& in, const std::string& out, const PipelinePa
   const std::string stem = stem_of(out);
   {
     StageTimer t("write mesh, labels and surfaces");
-    write_tet_mesh(out, mesh);
+    MeshWriteOptions wo;
+    wo.region_name = "label";  // VTU/VTK cell array; MSH physical groups and MEDIT references carry the same tags
+    write_tet_mesh(out, mesh, wo);
     write_volume(stem + "_labels.nii.gz", m.rasterised);
     for (const RegionSurface& s : m.surfaces) write_tri_mesh(stem + "_label" + std::to_string(s.label) + ".stl", s.mesh);
   }
