@@ -168,15 +168,14 @@ TetMeshQuality tet_mesh_quality(const TetMesh& mesh) {
   return q;
 }
 
-void add_quality_fields(TetMesh& mesh) {
-  TetMeshQuality q = tet_mesh_quality(mesh);
-  auto put = [&](const char* name, std::vector<double>& values) {
+void add_quality_fields(TetMesh& mesh, const TetMeshQuality& q) {
+  auto put = [&](const char* name, const std::vector<double>& values) {
     for (ScalarField& f : mesh.cell_scalars)
       if (f.name == name) {
-        f.values = std::move(values);
+        f.values = values;
         return;
       }
-    mesh.cell_scalars.push_back({name, std::move(values)});
+    mesh.cell_scalars.push_back({name, values});
   };
   put("volume", q.volume);
   put("min_dihedral", q.min_dihedral);
@@ -184,6 +183,8 @@ void add_quality_fields(TetMesh& mesh) {
   put("radius_ratio", q.radius_ratio);
   put("edge_ratio", q.edge_ratio);
 }
+
+void add_quality_fields(TetMesh& mesh) { add_quality_fields(mesh, tet_mesh_quality(mesh)); }
 
 std::vector<double> tri_mesh_angles(const TriMesh& mesh) {
   const std::size_t nf = mesh.num_faces(), np = mesh.num_points();

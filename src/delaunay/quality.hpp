@@ -72,6 +72,8 @@ TetMeshQuality tet_mesh_quality(const TetMesh& mesh);
 // "radius_ratio" and "edge_ratio" to mesh.cell_scalars, for colouring a mesh by quality
 // (thesis Fig 6.4 b).
 void add_quality_fields(TetMesh& mesh);
+// Same, from the measures already computed for this mesh (no second pass over the tets).
+void add_quality_fields(TetMesh& mesh, const TetMeshQuality& quality);
 // 3 * #F angles, angles[3f + i] at corner tri[3f + i]; throws on bad indices.
 std::vector<double> tri_mesh_angles(const TriMesh& mesh);
 // #F minimal angles.

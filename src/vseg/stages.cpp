@@ -232,8 +232,9 @@ AdaptedMeshStage adapted_mesh_stage(const SizingStage& sizing, const FeatureStag
   m.params.L_min = p.L_min;
   m.adapt = adapt_mesh(sizing.cs.h, features.edges, features.corners.corners, m.params);
   m.mesh = m.adapt.tri.to_tet_mesh();
-  add_quality_fields(m.mesh);
-  m.min_dihedral = summarize(tet_mesh_quality(m.mesh).min_dihedral, {10, 20, 30});
+  const TetMeshQuality q = tet_mesh_quality(m.mesh);
+  add_quality_fields(m.mesh, q);
+  m.min_dihedral = summarize(q.min_dihedral, {10, 20, 30});
   return m;
 }
 

@@ -63,8 +63,8 @@ int run_labelled(const std::string& in, const std::string& out, const PipelinePa
   }
   const LabelledMesh m = mesh_labels(labels, mp, threads);
   TetMesh mesh = m.mesh;
-  add_quality_fields(mesh);
   const TetMeshQuality q = tet_mesh_quality(mesh);
+  add_quality_fields(mesh, q);
   const QualitySummary qd = summarize(q.min_dihedral, {5, 10, 15, 20, 30});
   const std::string stem = stem_of(out);
   {
@@ -146,8 +146,8 @@ int run_mesh(cli::Args& a) {
     r = adapt_mesh(sizing.cs.h, features.edges, features.corners.corners, mp, threads);
   }
   TetMesh mesh = r.tri.to_tet_mesh();
-  add_quality_fields(mesh);
   const TetMeshQuality q = tet_mesh_quality(mesh);
+  add_quality_fields(mesh, q);
   const QualitySummary qd = summarize(q.min_dihedral, {5, 10, 15, 20, 30});
   {
     StageTimer t("write mesh");
