@@ -32,10 +32,7 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   report.set("input", input);
   report.set("parameters", p.to_json());
   report.set(InputStage::key, in.report());
-  Json image = features.report();
-  const Json sizing_report = sizing.report();
-  for (const auto& [k, v] : sizing_report.members()) image.set(k, v);
-  report.set("image_stages", image);
+  report.set("image_stages", image_stages_report(features, sizing));
   report.set(InitialMeshStage::key, initial.report());
   report.set(AdaptedMeshStage::key, adapted.report());
   report.set(BoneSurfaceStage::key, bone.report());

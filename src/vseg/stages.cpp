@@ -182,6 +182,13 @@ void SizingStage::write(const Outputs& out) const {
   write_volume(out.path("sizing.nii.gz"), cs.h);
 }
 
+Json image_stages_report(const FeatureStage& features, const SizingStage& sizing) {
+  Json j = features.report();
+  const Json s = sizing.report();
+  for (const auto& [k, v] : s.members()) j.set(k, v);
+  return j;
+}
+
 // ---- initial mesh -----------------------------------------------------------------------
 
 InitialMeshStage initial_mesh_stage(const SizingStage& sizing, const FeatureStage& features, const PipelineParams& p) {

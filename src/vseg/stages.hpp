@@ -149,6 +149,9 @@ struct VoxelFcmStage {
 // truth label (labels FCM never reaches score 0).
 VoxelFcmStage voxel_fcm_stage(const Volume<float>& filtered, const Volume<std::int32_t>& truth, const PipelineParams& p);
 
+// report.json's "image_stages": what the feature and sizing stages report, in one object.
+Json image_stages_report(const FeatureStage& features, const SizingStage& sizing);
+
 // {"name": seconds} of every stage finished since clear_stage_log().
 Json stage_seconds();
 

@@ -45,6 +45,34 @@ std::string stem_of(const std::string& out) {
   return out.substr(0, out.size() - ext.size());
 }
 
+// report.json's "quality": the min dihedral's extremes, the fractions of tets below 5..30
+// degrees, and its histogram in 5-degree bins.
+Json quality_report(const std::vector<double>& min_dihedral) {
+  const QualitySummary qd = summarize(min_dihedral, {5, 10, 15, 20, 30});
+  Json quality = Json::object();
+  quality.set("min_dihedral_deg", qd.min);
+  quality.set("median_min_dihedral_deg", qd.p50);
+  Json below = Json::object();
+  for (std::size_t i = 0; i < qd.thresholds.size(); ++i)
+    below.set("below_" + std::to_string(int(qd.thresholds[i])) + "_deg",
+              qd.count ? double(qd.below[i]) / double(qd.count) : 0.0);
+  quality.set("fraction_of_tets_with_min_dihedral", below);
+  Json histogram = Json::array();
+  std::vector<unsigned long long> bins(18, 0);  // 5-degree bins of the min dihedral, 0..90
+  for (double d : min_dihedral) ++bins[std::min<std::size_t>(17, std::size_t(std::max(0.0, d) / 5))];
+  for (unsigned long long b : bins) histogram.push_back(b);
+  quality.set("min_dihedral_histogram_5deg", histogram);
+  return quality;
+}
+
+// Ends the report with the stage times and writes it as report.json beside the mesh.
+std::string write_report_beside(const std::string& out, Json& report) {
+  report.set("stage_seconds", stage_seconds());
+  const std::string path = (std::filesystem::path(out).parent_path() / "report.json").string();
+  write_file_atomic(path, report.dump(2) + "\n");
+  return path;
+}
+
 // --labels: the input is a label image (phantom:head: its ground truth), meshed by
 // mesh_labels; writes the labelled mesh, <stem>_labels.nii.gz and <stem>_label<N>.stl.
 int run_labelled(const std::string& in, const std::string& out, const PipelineParams& pp, const MeshParams& mp,
@@ -65,7 +93,6 @@ int run_labelled(const std::string& in, const std::string& out, const PipelinePa
   TetMesh mesh = m.mesh;
   const TetMeshQuality q = tet_mesh_quality(mesh);
   add_quality_fields(mesh, q);
-  const QualitySummary qd = summarize(q.min_dihedral, {5, 10, 15, 20, 30});
   const std::string stem = stem_of(out);
   {
     StageTimer t("write mesh, labels and surfaces");
@@ -95,18 +122,15 @@ int run_labelled(const std::string& in, const std::string& out, const PipelinePa
   }
   report.set("labels_vs_input", scores);
   report.set("voxel_weighted_f_measure", total > 0 ? weighted / total : 0.0);
-  Json quality = Json::object();
-  quality.set("min_dihedral_deg", qd.min);
-  quality.set("median_min_dihedral_deg", qd.p50);
+  const Json quality = quality_report(q.min_dihedral);
   report.set("quality", quality);
-  report.set("stage_seconds", stage_seconds());
-  const std::filesystem::path dir = std::filesystem::path(out).parent_path();
-  write_file_atomic((dir / "report.json").string(), report.dump(2) + "\n");
+  write_report_beside(out, report);
   std::printf("vseg mesh --labels: %s\n", description.c_str());
   std::printf("  adapted     %zu vertices, %zu tets, %zu region surface(s)\n", mesh.num_points(), mesh.num_tets(),
               m.surfaces.size());
   std::printf("  labels      voxel-weighted F-measure %.4f against the input\n", total > 0 ? weighted / total : 0.0);
-  std::printf("  quality     min dihedral %.2f deg, median %.2f deg\n", qd.min, qd.p50);
+  std::printf("  quality     min dihedral %.2f deg, median %.2f deg\n", quality.at("min_dihedral_deg").as_number(),
+              quality.at("median_min_dihedral_deg").as_number());
   return 0;
 }
 
@@ -148,7 +172,6 @@ int run_mesh(cli::Args& a) {
   TetMesh mesh = r.tri.to_tet_mesh();
   const TetMeshQuality q = tet_mesh_quality(mesh);
   add_quality_fields(mesh, q);
-  const QualitySummary qd = summarize(q.min_dihedral, {5, 10, 15, 20, 30});
   {
     StageTimer t("write mesh");
     write_tet_mesh(out, mesh);
@@ -159,35 +182,19 @@ int run_mesh(cli::Args& a) {
   report.set("image_parameters", pp.to_json());
   report.set(InputStage::key, input.report());
   report.set("mesh_parameters", mp.to_json());
-  Json image = features.report();
-  const Json sizing_report = sizing.report();
-  for (const auto& [k, v] : sizing_report.members()) image.set(k, v);
-  report.set("image_stages", image);
+  report.set("image_stages", image_stages_report(features, sizing));
   report.set("adaptation", r.report());
-  Json quality = Json::object();
-  quality.set("min_dihedral_deg", qd.min);
-  quality.set("median_min_dihedral_deg", qd.p50);
-  Json below = Json::object();
-  for (std::size_t i = 0; i < qd.thresholds.size(); ++i)
-    below.set("below_" + std::to_string(int(qd.thresholds[i])) + "_deg",
-              qd.count ? double(qd.below[i]) / double(qd.count) : 0.0);
-  quality.set("fraction_of_tets_with_min_dihedral", below);
-  Json histogram = Json::array();
-  std::vector<unsigned long long> bins(18, 0);  // 5-degree bins of the min dihedral, 0..90
-  for (double d : q.min_dihedral) ++bins[std::min<std::size_t>(17, std::size_t(std::max(0.0, d) / 5))];
-  for (unsigned long long b : bins) histogram.push_back(b);
-  quality.set("min_dihedral_histogram_5deg", histogram);
+  const Json quality = quality_report(q.min_dihedral);
   report.set("quality", quality);
-  report.set("stage_seconds", stage_seconds());
-  const std::filesystem::path dir = std::filesystem::path(out).parent_path();
-  write_file_atomic((dir / "report.json").string(), report.dump(2) + "\n");
+  const std::string report_path = write_report_beside(out, report);
 
   std::printf("vseg mesh: %s\n", input.description.c_str());
   std::printf("  initial     %zu vertices\n", r.initial_vertices);
   std::printf("  adapted     %zu vertices, %zu tets in %zu iteration(s) (%s)\n", mesh.num_points(), mesh.num_tets(),
               r.iterations.size(), r.stop.c_str());
-  std::printf("  quality     min dihedral %.2f deg, median %.2f deg\n", qd.min, qd.p50);
-  std::printf("  wrote       %s and %s\n", out.c_str(), (dir / "report.json").string().c_str());
+  std::printf("  quality     min dihedral %.2f deg, median %.2f deg\n", quality.at("min_dihedral_deg").as_number(),
+              quality.at("median_min_dihedral_deg").as_number());
+  std::printf("  wrote       %s and %s\n", out.c_str(), report_path.c_str());
   return 0;
 }
 
