@@ -109,10 +109,36 @@ Json AdaptResult::report() const {
   return j;
 }
 
+InitialMesh initial_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners, double L_min,
+                         int threads) {
+  InitialMesh m;
+  CandidatePoints cand;
+  {
+    StageTimer t("candidate points");
+    cand = candidate_points(h, corners, edges.position, L_min);
+  }
+  m.from_corners = cand.from_corners;
+  m.from_edges = cand.from_edges;
+  m.from_box = cand.from_box;
+  StageTimer t("initial delaunay");
+  m.tri.set_threads(threads, true);
+  m.tri.insert_points(cand.points);
+  return m;
+}
+
 AdaptResult adapt_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners,
                        const MeshParams& p, int threads) {
   p.validate();
+  return adapt_mesh(initial_mesh(h, edges, corners, p.L_min, threads).tri, h, edges, corners, p, threads);
+}
+
+AdaptResult adapt_mesh(Triangulation initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
+                       const MeshParams& p, int threads) {
+  p.validate();
   AdaptResult r;
+  r.tri = std::move(initial);
+  r.tri.set_threads(threads, true);
+  r.initial_vertices = r.tri.num_inserted();
   const SizingSampler sampler(h, std::min(p.L_min, 1e-3));
   const ImageEdges image_edges(edges);
   const KdTree edge_tree(edges.position);
@@ -125,13 +151,6 @@ AdaptResult adapt_mesh(const Volume<float>& h, const CannyResult& edges, const P
   ap.corner_weight = p.corner_weight;
   const std::size_t limit = p.max_vertices ? std::size_t(p.max_vertices) : ~std::size_t(0);
 
-  {
-    StageTimer t("mesh: initial delaunay");
-    const CandidatePoints cand = candidate_points(h, corners, edges.position, p.L_min);
-    r.tri.set_threads(threads, true);
-    r.tri.insert_points(cand.points);
-    r.initial_vertices = r.tri.num_inserted();
-  }
   r.stop = "iterations";
   Progress bar("adaptation", std::uint64_t(p.iterations));
   for (int iteration = 0; iteration < p.iterations; ++iteration) {

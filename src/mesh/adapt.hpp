@@ -51,9 +51,23 @@ struct AdaptResult {
   Json report() const;
 };
 
-// h: the sizing field (mm, eq. 5.1, on the image grid); edges: the image edges; corners:
-// the SUSAN corners (world mm). threads <= 0: every OpenMP thread; the result is the same
-// for any count.
+// The initial triangulation (§5.2, Fig. 5.2a): the candidate points of mesh/candidates.hpp
+// and their Delaunay triangulation (reproducible: the same arrays for any thread count),
+// timed as the stages "candidate points" and "initial delaunay".
+struct InitialMesh {
+  Triangulation tri;
+  std::size_t from_corners = 0, from_edges = 0, from_box = 0;  // the candidates kept, by origin
+};
+InitialMesh initial_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners, double L_min,
+                         int threads = 0);
+
+// Adapts `initial` (its vertices and tets; the candidates of initial_mesh for the same h,
+// edges and corners). h: the sizing field (mm, eq. 5.1, on the image grid); edges: the
+// image edges; corners: the SUSAN corners (world mm). threads <= 0: every OpenMP thread; the
+// result is the same for any count.
+AdaptResult adapt_mesh(Triangulation initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
+                       const MeshParams& params, int threads = 0);
+// initial_mesh, then the adaptation.
 AdaptResult adapt_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners,
                        const MeshParams& params, int threads = 0);
 

@@ -20,7 +20,7 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   sizing.write(out);
   const InitialMeshStage initial = initial_mesh_stage(sizing, features, p);
   initial.write(out);
-  const AdaptedMeshStage adapted = adapted_mesh_stage(sizing, features, p);
+  const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p);
   adapted.write(out);
   const BoneSurfaceStage bone = bone_surface_stage(in.image, p);
   bone.write(out);

@@ -17,7 +17,6 @@
 #include "volume/label_metrics.hpp"
 #include "volume/phantom_head.hpp"
 #include "volume/tissue_edges.hpp"
-#include "mesh/candidates.hpp"
 
 namespace vseg {
 
@@ -193,19 +192,13 @@ Json image_stages_report(const FeatureStage& features, const SizingStage& sizing
 
 InitialMeshStage initial_mesh_stage(const SizingStage& sizing, const FeatureStage& features, const PipelineParams& p) {
   InitialMeshStage m;
-  CandidatePoints cand;
-  {
-    StageTimer t("candidate points");
-    cand = candidate_points(sizing.cs.h, features.corners.corners, features.edges.position, p.L_min);
-    m.from_corners = cand.from_corners;
-    m.from_edges = cand.from_edges;
-    m.from_box = cand.from_box;
-  }
-  StageTimer t("initial delaunay");
-  Triangulation tri;
-  tri.set_threads(0, true);  // every OpenMP thread; canonical: the same mesh for any count
-  tri.insert_points(cand.points);
-  m.mesh = tri.to_tet_mesh();
+  InitialMesh initial = initial_mesh(sizing.cs.h, features.edges, features.corners.corners, p.L_min);
+  m.from_corners = initial.from_corners;
+  m.from_edges = initial.from_edges;
+  m.from_box = initial.from_box;
+  m.tri = std::move(initial.tri);
+  StageTimer t("initial mesh quality");
+  m.mesh = m.tri.to_tet_mesh();
   const TetMeshQuality q = tet_mesh_quality(m.mesh);
   m.min_dihedral = summarize(q.min_dihedral);
   m.radius_ratio = summarize(q.radius_ratio);
@@ -231,13 +224,14 @@ void InitialMeshStage::write(const Outputs& out) const {
   write_tet_mesh(out.path("initial_mesh.vtu"), mesh);
 }
 
-AdaptedMeshStage adapted_mesh_stage(const SizingStage& sizing, const FeatureStage& features, const PipelineParams& p) {
+AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const SizingStage& sizing,
+                                    const FeatureStage& features, const PipelineParams& p) {
   StageTimer t("adaptation");
   AdaptedMeshStage m;
   m.params.K = p.K;
   m.params.T_avg = p.T_avg;
   m.params.L_min = p.L_min;
-  m.adapt = adapt_mesh(sizing.cs.h, features.edges, features.corners.corners, m.params);
+  m.adapt = adapt_mesh(initial.tri, sizing.cs.h, features.edges, features.corners.corners, m.params);
   m.mesh = m.adapt.tri.to_tet_mesh();
   const TetMeshQuality q = tet_mesh_quality(m.mesh);
   add_quality_fields(m.mesh, q);

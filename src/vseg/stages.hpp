@@ -109,6 +109,7 @@ SizingStage sizing_stage(const Volume<std::uint8_t>& edges, const PipelineParams
 struct InitialMeshStage {
   static constexpr const char* key = "initial_mesh";
   std::size_t from_corners = 0, from_edges = 0, from_box = 0;
+  Triangulation tri;                          // what the adaptation starts from
   TetMesh mesh;
   QualitySummary min_dihedral, radius_ratio;  // over the tets: degrees, ratio
   Json report() const;
@@ -125,9 +126,10 @@ struct AdaptedMeshStage {
   Json report() const;                        // the mesher's parameters, iterations, quality
   void write(const Outputs& out) const;       // adapted_mesh.vtu
 };
-// The mesher's adaptation loop (mesh/adapt.hpp, §5.2) with the pipeline's K, T_avg, L_min
-// and the other MeshParams at their defaults.
-AdaptedMeshStage adapted_mesh_stage(const SizingStage& sizing, const FeatureStage& features, const PipelineParams& p);
+// The mesher's adaptation loop (mesh/adapt.hpp, §5.2) from the initial triangulation, with
+// the pipeline's K, T_avg, L_min and the other MeshParams at their defaults.
+AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const SizingStage& sizing,
+                                    const FeatureStage& features, const PipelineParams& p);
 
 struct BoneSurfaceStage {
   static constexpr const char* key = "baseline_bone_surface";
