@@ -15,20 +15,13 @@ namespace vseg {
 
 namespace {
 
-// The inserted vertices as points (tree ids are positions in this list).
-Points inserted_points(const Triangulation& tri) {
-  Points p;
-  for (std::size_t v = 0; v < tri.num_vertices(); ++v)
-    if (tri.is_inserted(VertexId(v))) p.push_back({tri.xyz[3 * v], tri.xyz[3 * v + 1], tri.xyz[3 * v + 2]});
-  return p;
-}
-
 // Steps 1 and 3 end the same way: candidates filtered against each other and the current
 // vertices (control metric and L_min), at most `room` of them kept, inserted.
 std::size_t insert_filtered(Triangulation& tri, const Points& candidates, const SizingSampler& h,
                             const MeshParams& p, std::size_t room, int threads) {
   if (candidates.size() == 0 || room == 0) return 0;
-  const KdTree existing(inserted_points(tri));
+  std::vector<VertexId> ids;
+  const KdTree existing(inserted_points(tri, ids));
   FilterParams fp;
   fp.min_control = p.min_metric_spacing;
   fp.L_min = p.L_min;
@@ -45,7 +38,8 @@ std::size_t insert_filtered(Triangulation& tri, const Points& candidates, const 
 double boundary_distance(const Triangulation& tri, const KdTree& edge_tree, const Points& edge_points,
                          int threads) {
   if (edge_tree.empty()) return 0;
-  const Points v = inserted_points(tri);
+  std::vector<VertexId> ids;
+  const Points v = inserted_points(tri, ids);
   const KdTree vertices(v);
   std::vector<Neighbor> near(edge_points.size());
   vertices.nearest_batch(edge_points.x.data(), edge_points.y.data(), edge_points.z.data(), edge_points.size(),

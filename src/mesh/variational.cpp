@@ -19,7 +19,8 @@ Vec3 vertex_of(const Triangulation& tri, VertexId v) {
   return {p[0], p[1], p[2]};
 }
 
-// The inserted vertices of tri in id order, and their ids.
+}  // namespace
+
 Points inserted_points(const Triangulation& tri, std::vector<VertexId>& ids) {
   Points pts;
   ids.clear();
@@ -30,8 +31,6 @@ Points inserted_points(const Triangulation& tri, std::vector<VertexId>& ids) {
     }
   return pts;
 }
-
-}  // namespace
 
 std::vector<std::uint8_t> hull_vertices(const Triangulation& tri) {
   std::vector<std::uint8_t> hull(tri.num_vertices(), 0);

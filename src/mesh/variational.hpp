@@ -65,6 +65,9 @@
 
 namespace vseg {
 
+// The inserted vertices of tri in id order (points), and their ids.
+Points inserted_points(const Triangulation& tri, std::vector<VertexId>& ids);
+
 // 1 for every vertex that is a corner of a ghost tet (on the convex hull), else 0; #V.
 std::vector<std::uint8_t> hull_vertices(const Triangulation& tri);
 
