@@ -1,0 +1,84 @@
+// Sliver removal: improvement of the adapted mesh's worst tets by local operations, after
+// the adaptation loop (issue 13; the thesis left the slivers near the boundaries open, §6.2).
+//
+// The quality of a tet is its minimal dihedral angle (degrees); the quality of a set of tets
+// is that of its worst. Every operation replaces a small set of tets by another one covering
+// the same region and is kept only when the worst tet of the set gets strictly better, so the
+// mesh's minimum never decreases, every tet stays positively oriented (checked with the exact
+// orient3d) and the tets keep tessellating the same domain. The operations, in the spirit of
+// aggressive tetrahedral mesh improvement (Klingner & Shewchuk 2007):
+//
+//   edge removal     the n tets around an interior edge ab (n = 3..max_ring) are replaced by
+//                    2(n - 2) tets: a triangulation of the ring polygon joined to a and b; the
+//                    best triangulation (max-min quality) is found by dynamic programming over
+//                    the polygon's sub-chains (Shewchuk 2002). n = 3 is the 3-2 flip, n = 4
+//                    the 4-4 flip.
+//   2-3 flip         the two tets sharing a face are replaced by the three around the edge
+//                    joining their apexes.
+//   smoothing        a vertex of a bad tet moves to raise the worst of its tets: the ascent
+//                    direction of the max-min problem (the point of least norm in the convex
+//                    hull of the active tets' quality gradients, Freitag & Ollivier-Gooch
+//                    1997), a backtracking line search, within the vertex's constraints
+//                    (mesh/move_constraints.hpp: box vertices stay on the box, surface
+//                    vertices on their edge surface).
+//
+// Passes of (topological operations on every tet below target_deg, worst first; smoothing of
+// every vertex of such a tet) repeat until a pass no longer improves the worst tet or the
+// number of tets below target_deg. Sequential, so the result depends only on the input.
+// The improved mesh is no longer Delaunay; every later stage (rasterisation, region surfaces,
+// features) takes any conforming tet mesh.
+#pragma once
+#include <array>
+#include <cstddef>
+#include <functional>
+#include <limits>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "io/json.hpp"
+#include "mesh/move_constraints.hpp"
+
+namespace vseg {
+
+struct ImproveParams {
+  double target_deg = 35;  // tets whose min dihedral is below this are worked on
+  int max_passes = 10;
+  int max_ring = 9;         // largest edge ring removed
+  int smooth_steps = 6;     // line searches per vertex and pass
+};
+
+struct ImprovePass {
+  std::size_t edge_removals = 0, flips23 = 0, smoothed = 0;
+  double min_dihedral_deg = 0;
+  std::size_t below_30 = 0;  // tets with min dihedral < 30 deg after the pass
+  std::size_t tets = 0;
+  double seconds = 0;
+};
+
+struct ImproveResult {
+  double initial_min_dihedral_deg = 0;
+  std::size_t initial_below_30 = 0, initial_tets = 0;
+  std::vector<ImprovePass> passes;
+  Json report() const;
+};
+
+// Min dihedral angle of tet (a, b, c, d), degrees, when it is positively oriented (floating
+// point signed volume > 0); -1 otherwise.
+double tet_min_dihedral_deg(const double* a, const double* b, const double* c, const double* d);
+
+// The triangulation of a polygon 0, 1, ..., n-1 (3 <= n <= kMaxRing) that maximises its worst
+// triangle, triangle_quality(i, k, j) for i < k < j (edge removal's dynamic programme,
+// O(n^3) calls at most). quality = -inf and no triangles when every triangulation has a
+// triangle of quality -inf, or n is out of range; otherwise n - 2 triangles (i, k, j).
+inline constexpr int kMaxRing = 16;
+struct RingTriangulation {
+  double quality = -std::numeric_limits<double>::infinity();
+  std::vector<std::array<int, 3>> triangles;
+};
+RingTriangulation best_ring_triangulation(int n, const std::function<double(int, int, int)>& triangle_quality);
+
+// Improves `mesh` in place (its tets; its points move within `constraints`, which must have
+// one entry per point). Cell fields are dropped (the tets change).
+ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, const ImproveParams& params = {});
+
+}  // namespace vseg

@@ -1,0 +1,122 @@
+#include "mesh/move_constraints.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "spatial/kdtree.hpp"
+
+namespace vseg {
+
+namespace {
+
+// A unit vector along a world axis has that coordinate exactly +-1: projections onto planes
+// and lines along world axes then keep the fixed coordinates bit-exact (the box faces of an
+// axis-aligned grid), so the tets keep tessellating the box exactly.
+void snap_plane(Vec3 o, Vec3 n, Vec3& x) {
+  for (int a = 0; a < 3; ++a)
+    if (std::fabs(n[a]) == 1.0) x[a] = o[a];
+}
+void snap_line(Vec3 o, Vec3 d, Vec3& x) {
+  for (int a = 0; a < 3; ++a)
+    if (std::fabs(d[a]) == 1.0)
+      for (int b = 0; b < 3; ++b)
+        if (b != a) x[b] = o[b];
+}
+
+}  // namespace
+
+Vec3 MoveConstraints::project_direction(std::uint32_t v, Vec3 d) const {
+  switch (box[v]) {
+    case kFixed: return {0, 0, 0};
+    case kLine: return axis[v] * dot(d, axis[v]);
+    case kPlane: return d - axis[v] * dot(d, axis[v]);
+    default: return d;
+  }
+}
+
+bool MoveConstraints::project(std::uint32_t v, Vec3& x) const {
+  const Vec3 o = origin[v];
+  const auto onto_box = [&](Vec3& p) {
+    if (box[v] == kFixed) p = o;
+    if (box[v] == kLine) p = o + axis[v] * dot(p - o, axis[v]), snap_line(o, axis[v], p);
+    if (box[v] == kPlane) p = p - axis[v] * dot(p - o, axis[v]), snap_plane(o, axis[v], p);
+  };
+  onto_box(x);
+  if (!surface[v]) return true;
+  const Vec3 n = surface_normal[v];
+  const double off = dot(x - surface_point[v], n);
+  if (off < lo[v] || off > hi[v]) {
+    x = x + n * (std::clamp(off, lo[v], hi[v]) - off);
+    onto_box(x);
+  }
+  const Vec3 step = x - o;
+  const double len = norm(step);
+  if (len > move_radius_mm) {
+    x = o + step * (move_radius_mm / len);
+    onto_box(x);
+  }
+  const double after = dot(x - surface_point[v], n);
+  const double tol = 1e-9 * (hi[v] - lo[v]);
+  return after >= lo[v] - tol && after <= hi[v] + tol && norm(x - o) <= move_radius_mm * (1 + 1e-9);
+}
+
+MoveConstraints free_constraints(std::size_t nv) {
+  MoveConstraints c;
+  c.box.assign(nv, MoveConstraints::kFree);
+  c.axis.assign(nv, Vec3{});
+  c.origin.assign(nv, Vec3{});
+  c.surface.assign(nv, 0);
+  c.surface_point.assign(nv, Vec3{});
+  c.surface_normal.assign(nv, Vec3{});
+  c.lo.assign(nv, 0);
+  c.hi.assign(nv, 0);
+  return c;
+}
+
+MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Points& edge_points,
+                                 const Points& edge_normals, const MoveConstraintParams& params) {
+  const std::size_t nv = mesh.num_points();
+  MoveConstraints c = free_constraints(nv);
+  const double voxel = std::min({grid.spacing.x, grid.spacing.y, grid.spacing.z});
+  const double radius = params.surface_radius_mm > 0 ? params.surface_radius_mm : voxel;
+  const double slack = params.surface_slack_mm > 0 ? params.surface_slack_mm : 0.25 * voxel;
+  c.move_radius_mm = params.move_radius_mm > 0 ? params.move_radius_mm : voxel;
+  // World directions of the index axes (columns of the index-to-world matrix, normalised).
+  Vec3 axis_dir[3];
+  for (int a = 0; a < 3; ++a) axis_dir[a] = normalized(grid.direction.col(a));
+  const KdTree tree(edge_points);
+  for (std::size_t v = 0; v < nv; ++v) {
+    const Vec3 p = mesh.points[v];
+    c.origin[v] = p;
+    const Vec3 q = grid.world_to_index(p);
+    bool on[3];
+    int count = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double hi = double(grid.dims[std::size_t(a)] - 1);
+      const double tol = 1e-9 * std::max(1.0, hi);
+      on[a] = std::fabs(q[a]) <= tol || std::fabs(q[a] - hi) <= tol;
+      count += on[a];
+    }
+    if (count == 3) c.box[v] = MoveConstraints::kFixed;
+    if (count == 2)
+      for (int a = 0; a < 3; ++a)
+        if (!on[a]) c.box[v] = MoveConstraints::kLine, c.axis[v] = axis_dir[a];
+    if (count == 1)
+      for (int a = 0; a < 3; ++a)
+        if (on[a]) c.box[v] = MoveConstraints::kPlane, c.axis[v] = normalized(cross(axis_dir[(a + 1) % 3], axis_dir[(a + 2) % 3]));
+    if (tree.empty()) continue;
+    const Neighbor e = tree.nearest(p);
+    if (std::sqrt(e.d2) > radius) continue;
+    const Vec3 n = normalized(edge_normals[e.id]);
+    if (norm2(n) == 0) continue;
+    c.surface[v] = 1;
+    c.surface_point[v] = edge_points[e.id];
+    c.surface_normal[v] = n;
+    const double off = dot(p - edge_points[e.id], n);
+    c.lo[v] = std::min(-slack, off);
+    c.hi[v] = std::max(slack, off);
+  }
+  return c;
+}
+
+}  // namespace vseg

@@ -1,0 +1,58 @@
+// Where each vertex of the mesh may go while the mesh is improved (mesh/improve.hpp).
+//
+//   box vertices      a vertex on the image box keeps its place on it: a box corner is
+//                     fixed, a vertex on a box edge slides along that edge, one on a box face
+//                     within that face's plane. The tets then keep tessellating the box.
+//   surface vertices  a vertex near an image edge (within `surface_radius_mm` of an edge
+//                     point) slides along the edge surface: its offset along the edge normal
+//                     from the tangent plane at its nearest edge point stays within
+//                     +-`surface_slack_mm` (or within its starting offset, if that is larger;
+//                     the quarter of a voxel), and it moves at most `move_radius_mm`
+//                     from where it started (so that the tangent plane stays a good model of
+//                     the surface).
+//   other vertices    free.
+// A vertex can be both (a surface touching the box): both hold.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "core/vec3.hpp"
+#include "volume/volume.hpp"
+
+namespace vseg {
+
+struct MoveConstraintParams {
+  double surface_radius_mm = 0;  // <= 0: one voxel (the smallest spacing)
+  double surface_slack_mm = 0;   // <= 0: a quarter voxel
+  double move_radius_mm = 0;     // <= 0: one voxel
+};
+
+struct MoveConstraints {
+  enum Kind : std::uint8_t { kFree = 0, kPlane = 1, kLine = 2, kFixed = 3 };
+  std::vector<std::uint8_t> box;       // #V: Kind on the box
+  std::vector<Vec3> axis;              // #V: plane normal / line direction (unit)
+  std::vector<Vec3> origin;            // #V: the starting position
+  std::vector<std::uint8_t> surface;   // #V: 1 for surface vertices
+  std::vector<Vec3> surface_point;     // #V: the nearest edge point (surface vertices)
+  std::vector<Vec3> surface_normal;    // #V: its unit normal
+  std::vector<double> lo, hi;          // #V: allowed offset along surface_normal, mm
+  double move_radius_mm = 0;
+
+  std::size_t size() const { return box.size(); }
+  // The point nearest to x that vertex v may take: x projected onto its box face or edge (a
+  // box corner: its origin), its surface offset clamped, its displacement capped. Returns
+  // false when the projections cannot all be met (the caller then keeps the vertex).
+  bool project(std::uint32_t v, Vec3& x) const;
+  // The part of a direction vertex v may move along (projected onto its box plane or line).
+  Vec3 project_direction(std::uint32_t v, Vec3 d) const;
+};
+
+// Constraints for the vertices of `mesh` on `grid`'s box and near the image edges
+// (edge_points, with unit normals edge_normals; both may be empty).
+MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Points& edge_points,
+                                 const Points& edge_normals, const MoveConstraintParams& params = {});
+// Every vertex free (tests, meshes without an image).
+MoveConstraints free_constraints(std::size_t num_vertices);
+
+}  // namespace vseg

@@ -1,0 +1,129 @@
+#include "mesh/mutable_tets.hpp"
+
+#include <algorithm>
+
+namespace vseg {
+
+MutableTets::MutableTets(const TetMesh& mesh) {
+  const std::size_t nv = mesh.num_points();
+  xyz.resize(3 * nv);
+  for (std::size_t v = 0; v < nv; ++v) {
+    xyz[3 * v] = mesh.points.x[v];
+    xyz[3 * v + 1] = mesh.points.y[v];
+    xyz[3 * v + 2] = mesh.points.z[v];
+  }
+  incident_.resize(nv);
+  const std::size_t nt = mesh.num_tets();
+  tets_.reserve(nt + nt / 8);
+  for (std::size_t t = 0; t < nt; ++t)
+    add_tet({mesh.tet[4 * t], mesh.tet[4 * t + 1], mesh.tet[4 * t + 2], mesh.tet[4 * t + 3]});
+}
+
+std::uint32_t MutableTets::add_tet(const Tet& t) {
+  std::uint32_t slot;
+  if (!free_.empty()) {
+    slot = free_.back();
+    free_.pop_back();
+    tets_[slot] = t;
+  } else {
+    slot = std::uint32_t(tets_.size());
+    tets_.push_back(t);
+  }
+  for (std::uint32_t v : t) incident_[v].push_back(slot);
+  return slot;
+}
+
+void MutableTets::remove_tet(std::uint32_t t) {
+  for (std::uint32_t v : tets_[t]) {
+    std::vector<std::uint32_t>& list = incident_[v];
+    auto it = std::find(list.begin(), list.end(), t);
+    *it = list.back();
+    list.pop_back();
+  }
+  tets_[t] = {kNone, kNone, kNone, kNone};
+  free_.push_back(t);
+}
+
+bool MutableTets::edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::uint32_t>& ring,
+                            std::vector<std::uint32_t>& ring_tets) const {
+  // Each tet around the edge as the pair (c, d) with (a, b, c, d) positive.
+  struct Link {
+    std::uint32_t c, d, tet;
+  };
+  Link links[64];
+  int n = 0;
+  for (std::uint32_t t : incident_[a]) {
+    const Tet& q = tets_[t];
+    int ia = -1, ib = -1;
+    for (int i = 0; i < 4; ++i) {
+      if (q[std::size_t(i)] == a) ia = i;
+      if (q[std::size_t(i)] == b) ib = i;
+    }
+    if (ib < 0) continue;
+    if (n == 64) return false;
+    int rest[2], r = 0;
+    for (int i = 0; i < 4; ++i)
+      if (i != ia && i != ib) rest[r++] = i;
+    // (ia, ib, rest0, rest1) is an even permutation of (0, 1, 2, 3) iff (a, b, c, d) keeps
+    // the tet's orientation; count inversions.
+    const int perm[4] = {ia, ib, rest[0], rest[1]};
+    int inversions = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) inversions += perm[i] > perm[j];
+    Link l{q[std::size_t(rest[0])], q[std::size_t(rest[1])], t};
+    if (inversions & 1) std::swap(l.c, l.d);
+    links[n++] = l;
+  }
+  if (n < 3) return false;
+  ring.clear();
+  ring_tets.clear();
+  // Chain from links[0]: the next link starts where this one ends.
+  std::uint32_t start = links[0].c, at = links[0].c;
+  for (int step = 0; step < n; ++step) {
+    int found = -1;
+    for (int i = 0; i < n; ++i)
+      if (links[i].c == at) {
+        if (found >= 0) return false;  // two links from one vertex: not a simple ring
+        found = i;
+      }
+    if (found < 0) return false;  // open ring
+    ring.push_back(at);
+    ring_tets.push_back(links[found].tet);
+    at = links[found].d;
+    if (at == start) return step + 1 == n;
+  }
+  return false;
+}
+
+std::uint32_t MutableTets::neighbor(std::uint32_t t, int k) const {
+  const Tet& q = tets_[t];
+  std::uint32_t f[3];
+  int m = 0;
+  for (int i = 0; i < 4; ++i)
+    if (i != k) f[m++] = q[std::size_t(i)];
+  for (std::uint32_t u : incident_[f[0]]) {
+    if (u == t) continue;
+    const Tet& r = tets_[u];
+    int hits = 0;
+    for (std::uint32_t v : r) hits += (v == f[1]) + (v == f[2]);
+    if (hits == 2) return u;
+  }
+  return kNone;
+}
+
+TetMesh MutableTets::to_tet_mesh() const {
+  TetMesh m;
+  const std::size_t nv = num_vertices();
+  m.points.resize(nv);
+  for (std::size_t v = 0; v < nv; ++v) {
+    m.points.x[v] = xyz[3 * v];
+    m.points.y[v] = xyz[3 * v + 1];
+    m.points.z[v] = xyz[3 * v + 2];
+  }
+  m.tet.reserve(4 * num_tets());
+  for (const Tet& q : tets_)
+    if (q[0] != kNone) m.tet.insert(m.tet.end(), q.begin(), q.end());
+  return m;
+}
+
+}  // namespace vseg

@@ -1,0 +1,63 @@
+// A tetrahedral mesh that can change: tets are removed and added by local operations (flips,
+// edge removal) and vertices move (smoothing), as the mesh improvement of mesh/improve.hpp
+// needs. Unlike `Triangulation` it keeps no Delaunay property: any conforming mesh of
+// positively oriented tets (core/mesh.hpp) will do.
+//
+// Storage, flat: the coordinates xyz[3v + a]; the tets in slots, tet(t) its four vertex ids
+// (a removed tet's slot is kept on a free list and reused by the next add); per vertex the
+// slots of the tets holding it (vertex-to-tet incidence, a few dozen per vertex). Edges and
+// faces are found through the incidence lists: the tets of edge (a, b) are those of a's list
+// that hold b. Every operation is sequential and depends only on the mesh, so a run gives
+// the same mesh every time.
+#pragma once
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "core/mesh.hpp"
+
+namespace vseg {
+
+class MutableTets {
+ public:
+  using Tet = std::array<std::uint32_t, 4>;
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+
+  // Takes the points and tets of `mesh` (every tet positively oriented; not checked here).
+  explicit MutableTets(const TetMesh& mesh);
+
+  std::size_t num_vertices() const { return xyz.size() / 3; }
+  std::size_t num_slots() const { return tets_.size(); }  // alive or free
+  std::size_t num_tets() const { return tets_.size() - free_.size(); }
+  bool alive(std::uint32_t t) const { return tets_[t][0] != kNone; }
+  const Tet& tet(std::uint32_t t) const { return tets_[t]; }
+  const double* point(std::uint32_t v) const { return xyz.data() + 3 * std::size_t(v); }
+  const std::vector<std::uint32_t>& tets_of(std::uint32_t v) const { return incident_[v]; }
+
+  std::uint32_t add_tet(const Tet& t);
+  void remove_tet(std::uint32_t t);
+
+  // The ring of edge (a, b): the other two corners (c, d) of each tet around the edge,
+  // ordered so that every (a, b, c, d) is positively oriented, chained c -> d. On return
+  // ring[i], ring[i+1] (cyclically) are the two other corners of ring_tets[i]. False, with
+  // the outputs unspecified, when the edge is not in the mesh or its ring is open (an edge on
+  // the mesh hull) or not a single cycle.
+  bool edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::uint32_t>& ring,
+                 std::vector<std::uint32_t>& ring_tets) const;
+  // The tet other than t holding the three corners of t other than corner k (the neighbour
+  // across face k), or kNone on the hull.
+  std::uint32_t neighbor(std::uint32_t t, int k) const;
+
+  // The alive tets, in slot order, and every vertex (also those no tet holds any more).
+  TetMesh to_tet_mesh() const;
+
+  std::vector<double> xyz;  // 3 #V, moved in place by the smoothing
+
+ private:
+  std::vector<Tet> tets_;
+  std::vector<std::uint32_t> free_;
+  std::vector<std::vector<std::uint32_t>> incident_;
+};
+
+}  // namespace vseg

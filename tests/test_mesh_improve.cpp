@@ -1,0 +1,337 @@
+// Tests of the sliver removal (src/mesh/improve, mutable_tets, move_constraints): the min
+// dihedral kernel against delaunay/quality's dihedral angles, edge rings against their
+// definition, the ring dynamic programme against an enumeration of every triangulation, the
+// 2-3 and 3-2 flips on hand cases, the constraints' projections, and improve_mesh on
+// Delaunay meshes of random points in a box: still a conforming tessellation of the box
+// (exact orientations, volumes, hull faces on the box), box vertices on their faces, the
+// worst tet never worse and the number of tets below 30 degrees lower.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <random>
+#include <set>
+#include <vector>
+
+#include "delaunay/predicates.hpp"
+#include "delaunay/quality.hpp"
+#include "delaunay/triangulation.hpp"
+#include "mesh/improve.hpp"
+#include "mesh/move_constraints.hpp"
+#include "mesh/mutable_tets.hpp"
+#include "mesh/tet_adjacency.hpp"
+
+using namespace vseg;
+
+namespace {
+
+TetMesh random_box_mesh(std::size_t n, std::uint64_t seed, double side = 10) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, side);
+  Points p;
+  for (int c = 0; c < 8; ++c) p.push_back({side * (c & 1), side * ((c >> 1) & 1), side * ((c >> 2) & 1)});
+  // a few points on each box face, so that box constraints of every kind occur
+  for (int f = 0; f < 6; ++f)
+    for (int i = 0; i < 6; ++i) {
+      Vec3 q{u(rng), u(rng), u(rng)};
+      q[f / 2] = (f & 1) ? side : 0;
+      p.push_back(q);
+    }
+  for (int e = 0; e < 3; ++e) {
+    Vec3 q{0, 0, 0};
+    q[e] = u(rng);
+    p.push_back(q);
+  }
+  for (std::size_t i = 0; i < n; ++i) p.push_back({u(rng), u(rng), u(rng)});
+  Triangulation tri;
+  tri.insert_points(p);
+  return tri.to_tet_mesh();
+}
+
+Grid box_grid(double side) {
+  Grid g;
+  g.dims = {11, 11, 11};
+  g.spacing = {side / 10, side / 10, side / 10};
+  return g;
+}
+
+double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+std::size_t below(const std::vector<double>& v, double t) {
+  return std::size_t(std::count_if(v.begin(), v.end(), [&](double x) { return x < t; }));
+}
+
+// Every tet positive (exact), the faces conforming (tet_adjacency checks), every hull face on
+// the box, volumes summing to the box's.
+void check_box_tessellation(const TetMesh& m, double side) {
+  double volume = 0;
+  for (std::size_t t = 0; t < m.num_tets(); ++t) {
+    const double* p[4];
+    double xyz[4][3];
+    for (int k = 0; k < 4; ++k) {
+      const Vec3 q = m.points[m.tet[4 * t + std::size_t(k)]];
+      xyz[k][0] = q.x, xyz[k][1] = q.y, xyz[k][2] = q.z;
+      p[k] = xyz[k];
+    }
+    REQUIRE(orient3d(p[0], p[1], p[2], p[3]) > 0);
+    volume += tet_signed_volume(m.points[m.tet[4 * t]], m.points[m.tet[4 * t + 1]], m.points[m.tet[4 * t + 2]],
+                                m.points[m.tet[4 * t + 3]]);
+  }
+  CHECK(volume == doctest::Approx(side * side * side).epsilon(1e-12));
+  const TetAdjacency adj = tet_adjacency(m);
+  for (std::size_t t = 0; t < m.num_tets(); ++t)
+    for (int f = 0; f < 4; ++f) {
+      if (adj(t, f) >= 0) continue;
+      // the hull face lies in one box plane: some coordinate equal at its three corners, 0 or side
+      bool in_plane = false;
+      for (int a = 0; a < 3; ++a) {
+        bool all = true;
+        double c0 = m.points[m.tet[4 * t + std::size_t(kTetFace[f][0])]][a];
+        for (int i = 0; i < 3; ++i) all = all && m.points[m.tet[4 * t + std::size_t(kTetFace[f][i])]][a] == c0;
+        in_plane = in_plane || (all && (c0 == 0 || c0 == side));
+      }
+      REQUIRE(in_plane);
+    }
+}
+
+}  // namespace
+
+TEST_CASE("tet_min_dihedral_deg: the regular tet, random tets against tet_dihedral_angles, inverted and flat tets") {
+  const double s = std::sqrt(2.0);
+  const double a[3] = {1, 1, 1}, b[3] = {1, -1, -1}, c[3] = {-1, 1, -1}, d[3] = {-1, -1, 1};
+  const double q = orient3d(a, b, c, d) > 0 ? tet_min_dihedral_deg(a, b, c, d) : tet_min_dihedral_deg(a, c, b, d);
+  CHECK(q == doctest::Approx(std::acos(1.0 / 3) * 180 / M_PI).epsilon(1e-12));
+  (void)s;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < 2000; ++i) {
+    double p[4][3];
+    for (auto& r : p)
+      for (double& x : r) x = u(rng);
+    if (orient3d(p[0], p[1], p[2], p[3]) < 0) std::swap(p[0], p[1]);
+    const auto ang = tet_dihedral_angles({p[0][0], p[0][1], p[0][2]}, {p[1][0], p[1][1], p[1][2]},
+                                         {p[2][0], p[2][1], p[2][2]}, {p[3][0], p[3][1], p[3][2]});
+    CHECK(tet_min_dihedral_deg(p[0], p[1], p[2], p[3]) ==
+          doctest::Approx(*std::min_element(ang.begin(), ang.end())).epsilon(1e-7));
+    CHECK(tet_min_dihedral_deg(p[1], p[0], p[2], p[3]) == -1);  // inverted
+  }
+  const double f0[3] = {0, 0, 0}, f1[3] = {1, 0, 0}, f2[3] = {0, 1, 0}, f3[3] = {1, 1, 0};
+  CHECK(tet_min_dihedral_deg(f0, f1, f2, f3) == -1);  // flat
+}
+
+TEST_CASE("MutableTets: every edge ring chains its tets positively, and add/remove keep the incidence") {
+  const TetMesh mesh = random_box_mesh(300, 3);
+  MutableTets m(mesh);
+  CHECK(m.num_tets() == mesh.num_tets());
+  std::set<std::pair<std::uint32_t, std::uint32_t>> edges;
+  for (std::size_t t = 0; t < mesh.num_tets(); ++t)
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        std::uint32_t a = mesh.tet[4 * t + std::size_t(i)], b = mesh.tet[4 * t + std::size_t(j)];
+        edges.insert({std::min(a, b), std::max(a, b)});
+      }
+  std::size_t closed = 0, open = 0;
+  std::vector<std::uint32_t> ring, ring_tets;
+  for (auto [a, b] : edges) {
+    std::size_t around = 0;
+    for (std::uint32_t t : m.tets_of(a))
+      for (std::uint32_t v : m.tet(t)) around += v == b;
+    if (!m.edge_ring(a, b, ring, ring_tets)) {
+      ++open;
+      continue;
+    }
+    ++closed;
+    REQUIRE(ring.size() == around);
+    for (std::size_t i = 0; i < ring.size(); ++i) {
+      const std::uint32_t c = ring[i], d = ring[(i + 1) % ring.size()];
+      CHECK(orient3d(m.point(a), m.point(b), m.point(c), m.point(d)) > 0);
+      std::set<std::uint32_t> expect{a, b, c, d}, got(m.tet(ring_tets[i]).begin(), m.tet(ring_tets[i]).end());
+      CHECK(expect == got);
+    }
+  }
+  CHECK(closed > 1000);
+  CHECK(open > 50);  // edges on the box
+  // remove and re-add a tet: incidence and neighbours as before
+  const MutableTets::Tet t0 = m.tet(0);
+  const std::uint32_t n0 = m.neighbor(0, 0);
+  m.remove_tet(0);
+  CHECK(!m.alive(0));
+  for (std::uint32_t v : t0)
+    for (std::uint32_t t : m.tets_of(v)) CHECK(t != 0);
+  CHECK(m.add_tet(t0) == 0);  // the free slot is reused
+  CHECK(m.neighbor(0, 0) == n0);
+}
+
+TEST_CASE("best_ring_triangulation: the dynamic programme finds the best of every triangulation") {
+  // Slow twin: every triangulation of the polygon i..j, recursively (Catalan many).
+  std::function<std::vector<std::vector<std::array<int, 3>>>(int, int)> all = [&](int i, int j) {
+    std::vector<std::vector<std::array<int, 3>>> out;
+    if (j - i < 2) return std::vector<std::vector<std::array<int, 3>>>{{}};
+    for (int k = i + 1; k < j; ++k)
+      for (const auto& l : all(i, k))
+        for (const auto& r : all(k, j)) {
+          auto t = l;
+          t.insert(t.end(), r.begin(), r.end());
+          t.push_back({i, k, j});
+          out.push_back(t);
+        }
+    return out;
+  };
+  std::mt19937_64 rng(11);
+  for (int n = 3; n <= 8; ++n)
+    for (int trial = 0; trial < 20; ++trial) {
+      std::uniform_real_distribution<double> u(0, 100);
+      double table[8][8][8];
+      for (auto& x : table)
+        for (auto& y : x)
+          for (double& z : y) z = (rng() % 5 == 0) ? -std::numeric_limits<double>::infinity() : u(rng);
+      const auto quality = [&](int i, int k, int j) { return table[i][k][j]; };
+      double best = -std::numeric_limits<double>::infinity();
+      const auto every = all(0, n - 1);
+      CHECK(every.size() == std::vector<std::size_t>{1, 2, 5, 14, 42, 132}[std::size_t(n - 3)]);
+      for (const auto& tri : every) {
+        double w = std::numeric_limits<double>::infinity();
+        for (const auto& t : tri) w = std::min(w, quality(t[0], t[1], t[2]));
+        best = std::max(best, w);
+      }
+      const RingTriangulation r = best_ring_triangulation(n, quality);
+      CHECK(r.quality == best);
+      if (best > -std::numeric_limits<double>::infinity()) {
+        REQUIRE(r.triangles.size() == std::size_t(n - 2));
+        double w = std::numeric_limits<double>::infinity();
+        for (const auto& t : r.triangles) w = std::min(w, quality(t[0], t[1], t[2]));
+        CHECK(w == best);
+      } else {
+        CHECK(r.triangles.empty());
+      }
+    }
+}
+
+TEST_CASE("improve_mesh: the 2-3 and 3-2 flips pick the better of the two tetrahedrisations of a bipyramid") {
+  // A triangle 0 1 2 and two apexes 3, 4 at heights +-h over it: two tets on the triangle or
+  // three around the apex edge. Starting from the worse one, with every vertex fixed (no
+  // smoothing), improve_mesh must end in the better one, with its worst tet.
+  for (double h : {0.08, 0.3, 0.8, 2.0, 5.0}) {
+    TetMesh m;
+    m.points.push_back({0, 0, 0});
+    m.points.push_back({1, 0, 0});
+    m.points.push_back({0.5, 0.9, 0});
+    m.points.push_back({0.5, 0.3, h});
+    m.points.push_back({0.5, 0.3, -h});
+    const auto oriented = [&](std::array<std::uint32_t, 4> t) {
+      double p[4][3];
+      for (int k = 0; k < 4; ++k) {
+        const Vec3 q = m.points[t[std::size_t(k)]];
+        p[k][0] = q.x, p[k][1] = q.y, p[k][2] = q.z;
+      }
+      if (orient3d(p[0], p[1], p[2], p[3]) < 0) std::swap(t[0], t[1]);
+      return t;
+    };
+    const std::vector<std::array<std::uint32_t, 4>> two{oriented({0, 1, 2, 3}), oriented({0, 1, 2, 4})};
+    const std::vector<std::array<std::uint32_t, 4>> three{oriented({3, 4, 0, 1}), oriented({3, 4, 1, 2}),
+                                                          oriented({3, 4, 2, 0})};
+    const auto worst = [&](const std::vector<std::array<std::uint32_t, 4>>& ts) {
+      double w = 1e9;
+      for (const auto& t : ts) {
+        double p[4][3];
+        for (int k = 0; k < 4; ++k) {
+          const Vec3 q = m.points[t[std::size_t(k)]];
+          p[k][0] = q.x, p[k][1] = q.y, p[k][2] = q.z;
+        }
+        w = std::min(w, tet_min_dihedral_deg(p[0], p[1], p[2], p[3]));
+      }
+      return w;
+    };
+    const double q2 = worst(two), q3 = worst(three);
+    REQUIRE(q2 > 0);
+    REQUIRE(q3 > 0);
+    const auto& start = q2 < q3 ? two : three;
+    for (const auto& t : start) m.tet.insert(m.tet.end(), t.begin(), t.end());
+    MoveConstraints fixed = free_constraints(5);
+    for (auto& b : fixed.box) b = MoveConstraints::kFixed;
+    ImproveParams ip;
+    ip.target_deg = 90;  // work on every tet
+    const ImproveResult r = improve_mesh(m, fixed, ip);
+    CAPTURE(h);
+    CAPTURE(q2);
+    CAPTURE(q3);
+    CHECK(m.num_tets() == (q2 < q3 ? 3u : 2u));
+    CHECK(min_of(tet_mesh_quality(m).min_dihedral) == doctest::Approx(std::max(q2, q3)).epsilon(1e-12));
+    REQUIRE(!r.passes.empty());
+    CHECK(r.passes[0].flips23 + r.passes[0].edge_removals == 1);
+    CHECK((q2 < q3 ? r.passes[0].flips23 : r.passes[0].edge_removals) == 1);
+  }
+}
+
+TEST_CASE("MoveConstraints: box faces, edges and corners, surface slab and move radius") {
+  TetMesh m;
+  m.points.push_back({0, 0, 0});    // corner
+  m.points.push_back({0, 0, 4});    // on the x=0, y=0 edge
+  m.points.push_back({0, 3, 4});    // on the x=0 face
+  m.points.push_back({5, 5, 5});    // inside, near the plane z = 5.1 of an edge point
+  m.points.push_back({2, 2, 2});    // inside, far from edges
+  Grid g = box_grid(10);
+  Points ep, en;
+  ep.push_back({5, 5, 5.1});
+  en.push_back({0, 0, 1});
+  const MoveConstraints c = move_constraints(m, g, ep, en);
+  CHECK(c.box[0] == MoveConstraints::kFixed);
+  CHECK(c.box[1] == MoveConstraints::kLine);
+  CHECK(c.box[2] == MoveConstraints::kPlane);
+  CHECK(c.box[3] == MoveConstraints::kFree);
+  CHECK(c.surface[3] == 1);
+  CHECK(c.surface[4] == 0);
+  Vec3 x{3, 2, 1};
+  CHECK(c.project(0, x));
+  CHECK(x == Vec3{0, 0, 0});
+  x = {3, 2, 1};
+  CHECK(c.project(1, x));
+  CHECK(x == Vec3{0, 0, 1});
+  x = {3, 2, 1};
+  CHECK(c.project(2, x));
+  CHECK(x == Vec3{0, 2, 1});
+  // the surface vertex: offset -0.1 at the start, may go to +-0.25 (a quarter voxel), not more
+  x = {5.2, 5, 4};
+  CHECK(c.project(3, x));
+  CHECK(x.z == doctest::Approx(5.1 - 0.25));
+  x = {5.3, 5.2, 5.2};
+  CHECK(c.project(3, x));
+  CHECK(x == Vec3{5.3, 5.2, 5.2});
+  x = {9, 5, 5};  // beyond the move radius (one voxel)
+  CHECK(c.project(3, x));
+  CHECK(norm(x - Vec3{5, 5, 5}) == doctest::Approx(1.0));
+  Vec3 d = c.project_direction(2, {1, 1, 1});
+  CHECK(d == Vec3{0, 1, 1});
+}
+
+TEST_CASE("improve_mesh: Delaunay meshes of random points stay tessellations of the box and get better") {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const double side = 10;
+    TetMesh m = random_box_mesh(600, seed, side);
+    const TetMeshQuality before = tet_mesh_quality(m);
+    const MoveConstraints c = move_constraints(m, box_grid(side), {}, {});
+    const ImproveResult r = improve_mesh(m, c);
+    check_box_tessellation(m, side);
+    const TetMeshQuality after = tet_mesh_quality(m);
+    CHECK(r.initial_min_dihedral_deg == doctest::Approx(min_of(before.min_dihedral)).epsilon(1e-9));
+    CHECK(min_of(after.min_dihedral) >= min_of(before.min_dihedral));
+    CHECK(min_of(after.min_dihedral) > 5);
+    CHECK(below(after.min_dihedral, 30) * 2 < below(before.min_dihedral, 30));
+    double worst_so_far = r.initial_min_dihedral_deg;
+    for (const ImprovePass& p : r.passes) {
+      CHECK(p.min_dihedral_deg >= worst_so_far);
+      worst_so_far = p.min_dihedral_deg;
+    }
+    // box vertices kept their place on the box
+    for (std::size_t v = 0; v < m.num_points(); ++v) {
+      if (c.box[v] == MoveConstraints::kFree) continue;
+      int on = 0;
+      for (int a = 0; a < 3; ++a) on += m.points[v][a] == 0 || m.points[v][a] == side;
+      CHECK(on >= int(c.box[v]));
+    }
+    MESSAGE("seed ", seed, ": min dihedral ", min_of(before.min_dihedral), " -> ", min_of(after.min_dihedral),
+            ", tets below 30 deg ", below(before.min_dihedral, 30), " -> ", below(after.min_dihedral, 30), " of ",
+            m.num_tets());
+  }
+}
