@@ -324,12 +324,19 @@ TEST_CASE("improve_mesh: Delaunay meshes of random points stay tessellations of 
       worst_so_far = p.min_dihedral_deg;
     }
     // box vertices kept their place on the box
+    REQUIRE(r.kept_vertices.size() == m.num_points());
+    std::size_t box_vertices = 0;
     for (std::size_t v = 0; v < m.num_points(); ++v) {
-      if (c.box[v] == MoveConstraints::kFree) continue;
+      const std::uint32_t was = r.kept_vertices[v];
+      if (c.box[was] == MoveConstraints::kFree) continue;
+      ++box_vertices;
       int on = 0;
       for (int a = 0; a < 3; ++a) on += m.points[v][a] == 0 || m.points[v][a] == side;
-      CHECK(on >= int(c.box[v]));
+      CHECK(on == int(c.box[was]));
+      for (int a = 0; a < 3; ++a)  // on the same faces as before
+        if (c.origin[was][a] == 0 || c.origin[was][a] == side) CHECK(m.points[v][a] == c.origin[was][a]);
     }
+    CHECK(box_vertices == std::size_t(std::count_if(c.box.begin(), c.box.end(), [](std::uint8_t b) { return b != 0; })));
     MESSAGE("seed ", seed, ": min dihedral ", min_of(before.min_dihedral), " -> ", min_of(after.min_dihedral),
             ", tets below 30 deg ", below(before.min_dihedral, 30), " -> ", below(after.min_dihedral, 30), " of ",
             m.num_tets());

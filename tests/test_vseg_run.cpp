@@ -118,8 +118,10 @@ TEST_CASE("vseg run: every output file reads back and agrees with the report") {
                             "\" NumberOfCells=\"" + std::to_string(count(r.at("initial_mesh"), "tets")) + "\"";
   CHECK(std::string(vtu.begin(), vtu.end()).find(piece) != std::string::npos);
   const std::vector<std::uint8_t> avtu = read_file_bytes((d / "adapted_mesh.vtu").string());
-  const std::string apiece = "<Piece NumberOfPoints=\"" + std::to_string(count(r.at("adapted_mesh"), "vertices")) +
-                             "\" NumberOfCells=\"" + std::to_string(count(r.at("adapted_mesh"), "tets")) + "\"";
+  // the file holds the mesh after the sliver removal
+  const Json& final_mesh = r.at("adapted_mesh").at("sliver_removal");
+  const std::string apiece = "<Piece NumberOfPoints=\"" + std::to_string(count(final_mesh, "vertices")) +
+                             "\" NumberOfCells=\"" + std::to_string(count(final_mesh, "tets")) + "\"";
   CHECK(std::string(avtu.begin(), avtu.end()).find(apiece) != std::string::npos);
   CHECK(std::string(avtu.begin(), avtu.end()).find("Name=\"min_dihedral\"") != std::string::npos);
   const TriMesh bone = read_tri_mesh((d / "bone_mc.stl").string());

@@ -12,33 +12,48 @@
 
 namespace vseg {
 
-double tet_min_dihedral_deg(const double* a, const double* b, const double* c, const double* d) {
+namespace {
+
+// The quality key of a tet: minus the largest cosine of its dihedral angles, an increasing
+// function of its min dihedral angle (-cos theta_min) that needs no acos; -2 for a tet that is
+// not positively oriented.
+double tet_key(const double* a, const double* b, const double* c, const double* d) {
   const Vec3 p[4] = {{a[0], a[1], a[2]}, {b[0], b[1], b[2]}, {c[0], c[1], c[2]}, {d[0], d[1], d[2]}};
   const double volume6 = dot(cross(p[1] - p[0], p[2] - p[0]), p[3] - p[0]);
-  if (!(volume6 > 0)) return -1;
+  if (!(volume6 > 0)) return -2;
   // Outward face normals (face k opposite corner k; the orders of mesh/tet_adjacency.hpp).
   static constexpr int face[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
   Vec3 n[4];
-  double len2[4];
+  double inv[4];
   for (int k = 0; k < 4; ++k) {
     const Vec3 o = p[face[k][0]];
     n[k] = cross(p[face[k][1]] - o, p[face[k][2]] - o);
-    len2[k] = norm2(n[k]);
+    inv[k] = 1 / std::sqrt(norm2(n[k]));
   }
   // The dihedral angle at the edge shared by faces i and j is pi minus the angle between
   // their outward normals: cos(theta) = -n_i . n_j / (|n_i| |n_j|); the smallest angle has the
   // largest cosine.
   double max_cos = -1;
   for (int i = 0; i < 4; ++i)
-    for (int j = i + 1; j < 4; ++j) max_cos = std::max(max_cos, -dot(n[i], n[j]) / std::sqrt(len2[i] * len2[j]));
-  return std::acos(std::clamp(max_cos, -1.0, 1.0)) * (180.0 / 3.14159265358979323846);
+    for (int j = i + 1; j < 4; ++j) max_cos = std::max(max_cos, -dot(n[i], n[j]) * inv[i] * inv[j]);
+  return -std::min(max_cos, 1.0);
+}
+
+constexpr double kDegree = 3.14159265358979323846 / 180;
+double key_of_deg(double deg) { return -std::cos(deg * kDegree); }
+double deg_of_key(double key) { return key < -1 ? -1 : std::acos(-key) / kDegree; }
+
+}  // namespace
+
+double tet_min_dihedral_deg(const double* a, const double* b, const double* c, const double* d) {
+  return deg_of_key(tet_key(a, b, c, d));
 }
 
 namespace {
 
 using Tet = MutableTets::Tet;
 constexpr double kNoTet = std::numeric_limits<double>::infinity();  // min over nothing
-constexpr double kImprovement = 1e-6;                                // degrees: a strict gain
+constexpr double kImprovement = 1e-12;                               // in keys: a strict gain
 
 // The point of least norm in the convex hull of g[0..k-1] (Gilbert's algorithm by
 // Frank-Wolfe steps): the steepest common ascent direction of the active qualities; d . g_i >=
@@ -99,48 +114,60 @@ RingTriangulation best_ring_triangulation(int n, const std::function<double(int,
 
 namespace {
 
+// The improvement's state: the mesh, every tet's quality key, and change stamps that let a
+// pass skip what an earlier attempt left as it was: changed_[v] is the clock of the last
+// change to a tet around v (a tet added or removed, a corner moved); a vertex whose smoothing
+// failed, or a tet whose operations all failed, is not tried again until something around it
+// changes.
 class Improver {
  public:
-  Improver(MutableTets& m, const MoveConstraints& c, const ImproveParams& p) : m_(m), c_(c), p_(p) {
+  Improver(MutableTets& m, const MoveConstraints& c, const ImproveParams& p)
+      : m_(m), c_(c), p_(p), target_(key_of_deg(p.target_deg)) {
     q_.resize(m_.num_slots());
-    for (std::uint32_t t = 0; t < m_.num_slots(); ++t) q_[t] = m_.alive(t) ? quality(m_.tet(t)) : kNoTet;
+    tried_.assign(m_.num_slots(), 0);
+    for (std::uint32_t t = 0; t < m_.num_slots(); ++t) q_[t] = m_.alive(t) ? key(m_.tet(t)) : kNoTet;
+    changed_.assign(m_.num_vertices(), 1);
+    smoothed_at_.assign(m_.num_vertices(), 0);
   }
 
-  double quality(const Tet& t) const {
-    return tet_min_dihedral_deg(m_.point(t[0]), m_.point(t[1]), m_.point(t[2]), m_.point(t[3]));
-  }
-  double quality(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d) const {
-    return quality(Tet{a, b, c, d});
-  }
+  double key(const Tet& t) const { return tet_key(m_.point(t[0]), m_.point(t[1]), m_.point(t[2]), m_.point(t[3])); }
   bool positive(const Tet& t) const {
     return orient3d(m_.point(t[0]), m_.point(t[1]), m_.point(t[2]), m_.point(t[3])) > 0;
   }
 
-  void summary(double& min_q, std::size_t& below_30, std::size_t& tets) const {
-    min_q = kNoTet, below_30 = 0, tets = 0;
+  void summary(double& min_deg, std::size_t& below_30, std::size_t& tets) const {
+    const double k30 = key_of_deg(30);
+    double min_key = kNoTet;
+    below_30 = 0, tets = 0;
     for (std::uint32_t t = 0; t < m_.num_slots(); ++t) {
       if (!m_.alive(t)) continue;
       ++tets;
-      min_q = std::min(min_q, q_[t]);
-      below_30 += q_[t] < 30;
+      min_key = std::min(min_key, q_[t]);
+      below_30 += q_[t] < k30;
     }
+    min_deg = tets ? deg_of_key(min_key) : 0;
   }
 
   // Tets below the target, worst first (ties by slot).
   std::vector<std::uint32_t> bad_tets() const {
     std::vector<std::uint32_t> bad;
     for (std::uint32_t t = 0; t < m_.num_slots(); ++t)
-      if (m_.alive(t) && q_[t] < p_.target_deg) bad.push_back(t);
+      if (m_.alive(t) && q_[t] < target_) bad.push_back(t);
     std::sort(bad.begin(), bad.end(), [&](std::uint32_t a, std::uint32_t b) {
       return q_[a] != q_[b] ? q_[a] < q_[b] : a < b;
     });
     return bad;
   }
+  bool bad(std::uint32_t t) const { return m_.alive(t) && q_[t] < target_; }
 
   // The best improving topological operation on tet t (edge removal around one of its edges,
   // or a 2-3 flip across one of its faces), applied. True when one was applied.
   bool improve_topology(std::uint32_t t, ImprovePass& stats) {
     const Tet tt = m_.tet(t);
+    std::uint64_t latest = 0;
+    for (std::uint32_t v : tt) latest = std::max(latest, changed_[v]);
+    if (tried_[t] > latest) return false;  // nothing changed since the last attempt
+    tried_[t] = ++clock_;
     double best = -kNoTet;
     int kind = 0;  // 1 edge removal, 2 flip 2-3
     std::vector<Tet> best_new;
@@ -149,10 +176,10 @@ class Improver {
     for (const auto& e : edge) {
       const std::uint32_t a = tt[std::size_t(e[0])], b = tt[std::size_t(e[1])];
       if (!m_.edge_ring(a, b, ring_, ring_tets_)) continue;
-      if (int(ring_.size()) > p_.max_ring) continue;
+      if (int(ring_.size()) > std::min(p_.max_ring, kMaxRing)) continue;
       double old_min = kNoTet;
       for (std::uint32_t r : ring_tets_) old_min = std::min(old_min, q_[r]);
-      const double new_min = remove_edge_plan(a, b, plan_);
+      const double new_min = remove_edge_plan(a, b, std::max(old_min, best), plan_);
       if (new_min > old_min + kImprovement && new_min > best) {
         best = new_min, kind = 1, best_new = plan_, best_old = ring_tets_;
       }
@@ -171,16 +198,27 @@ class Improver {
       // t's apex through the face into u these three are positive (when the edge crosses the
       // face's interior, which the orientations test).
       const Tet n0{f0, f1, apex_t, apex_u}, n1{f1, f2, apex_t, apex_u}, n2{f2, f0, apex_t, apex_u};
-      const double new_min = std::min({quality(n0), quality(n1), quality(n2)});
+      const double new_min = std::min({key(n0), key(n1), key(n2)});
       if (new_min > std::min(q_[t], q_[u]) + kImprovement && new_min > best) {
         best = new_min, kind = 2, best_new = {n0, n1, n2}, best_old = {t, u};
+      }
+    }
+    for (const auto& e : edge) {
+      const std::uint32_t a = tt[std::size_t(e[0])], b = tt[std::size_t(e[1])];
+      for (int dir = 0; dir < 2; ++dir) {
+        const std::uint32_t gone = dir ? a : b, keep = dir ? b : a;
+        double old_min = 0;
+        const double new_min = contraction_plan(gone, keep, best, old_min, old_, plan_);
+        if (new_min > old_min + kImprovement && new_min > best) {
+          best = new_min, kind = 3, best_new = plan_, best_old = old_;
+        }
       }
     }
     if (kind == 0) return false;
     for (const Tet& n : best_new)
       if (!positive(n)) return false;  // rounding made a near-flat tet look positive
     replace(best_old, best_new);
-    (kind == 1 ? stats.edge_removals : stats.flips23) += 1;
+    (kind == 1 ? stats.edge_removals : kind == 2 ? stats.flips23 : stats.contractions) += 1;
     return true;
   }
 
@@ -188,33 +226,35 @@ class Improver {
   // direction); true when it moved.
   bool smooth(std::uint32_t v) {
     if (c_.box[v] == MoveConstraints::kFixed) return false;
-    const std::vector<std::uint32_t> around = m_.tets_of(v);
-    if (around.empty()) return false;
+    if (smoothed_at_[v] > changed_[v]) return false;  // nothing changed since the last attempt
+    smoothed_at_[v] = ++clock_;
+    around_ = m_.tets_of(v);
+    if (around_.empty()) return false;
     Vec3 at{m_.point(v)[0], m_.point(v)[1], m_.point(v)[2]};
     double shortest = kNoTet;
-    for (std::uint32_t t : around)
+    for (std::uint32_t t : around_)
       for (std::uint32_t w : m_.tet(t))
         if (w != v) {
           const double* pw = m_.point(w);
           shortest = std::min(shortest, norm(Vec3{pw[0], pw[1], pw[2]} - at));
         }
     double current = kNoTet;
-    for (std::uint32_t t : around) current = std::min(current, q_[t]);
+    for (std::uint32_t t : around_) current = std::min(current, q_[t]);
     bool moved = false;
-    std::vector<double> qs(around.size());
     for (int step = 0; step < p_.smooth_steps; ++step) {
-      // Gradients of the active tets' qualities (those within a degree of the worst), by
-      // central differences.
+      // Gradients of the active tets' keys (those within a degree of the worst), by central
+      // differences.
+      const double active = key_of_deg(std::min(90.0, deg_of_key(current) + 1.0));
       Vec3 g[16];
       int k = 0;
       const double h = 1e-5 * shortest;
-      for (std::size_t i = 0; i < around.size() && k < 16; ++i) {
-        if (q_[around[i]] > current + 1.0) continue;
+      for (std::size_t i = 0; i < around_.size() && k < 16; ++i) {
+        if (q_[around_[i]] > active) continue;
         Vec3 grad;
         for (int a = 0; a < 3; ++a) {
           Vec3 plus = at, minus = at;
           plus[a] += h, minus[a] -= h;
-          grad[a] = (quality_with(around[i], v, plus) - quality_with(around[i], v, minus)) / (2 * h);
+          grad[a] = (key_with(around_[i], v, plus) - key_with(around_[i], v, minus)) / (2 * h);
         }
         g[k++] = c_.project_direction(v, grad);
       }
@@ -223,14 +263,16 @@ class Improver {
       const double dn = norm(d);
       if (!(dn > 1e-12)) break;
       const Vec3 dir = d / dn;
-      // Backtracking from a move of half the shortest incident edge.
+      // Backtracking from a move of half the shortest incident edge; the first improving
+      // step, or a shorter one while it is better still.
       double found = -kNoTet;
       Vec3 target;
       for (double s = 0.5 * shortest; s > 1e-4 * shortest; s *= 0.5) {
         Vec3 x = at + dir * s;
         if (!c_.project(v, x)) continue;
-        const double qn = min_quality_with(around, v, x);
-        if (qn > current + kImprovement && qn > found) {
+        const double bar = std::max(current + kImprovement, found);
+        const double qn = min_key_with(v, x, bar);
+        if (qn > bar) {
           found = qn, target = x;
         } else if (found > -kNoTet) {
           break;  // past the best step of this direction
@@ -238,42 +280,49 @@ class Improver {
       }
       if (!(found > -kNoTet)) break;
       // Keep the move only if every tet around v stays positive exactly.
-      const double old_xyz[3] = {at.x, at.y, at.z};
+      const Vec3 old = at;
       set_point(v, target);
       bool ok = true;
-      for (std::uint32_t t : around) ok = ok && positive(m_.tet(t));
+      for (std::uint32_t t : around_) ok = ok && positive(m_.tet(t));
       if (!ok) {
-        set_point(v, Vec3{old_xyz[0], old_xyz[1], old_xyz[2]});
+        set_point(v, old);
         break;
       }
       at = target;
       current = kNoTet;
-      for (std::uint32_t t : around) q_[t] = quality(m_.tet(t)), current = std::min(current, q_[t]);
+      for (std::uint32_t t : around_) q_[t] = key(m_.tet(t)), current = std::min(current, q_[t]);
       moved = true;
+    }
+    if (moved) {
+      ++clock_;
+      for (std::uint32_t t : around_) touch(m_.tet(t));
+      smoothed_at_[v] = clock_ + 1;  // v's own move is no reason to try v again
     }
     return moved;
   }
 
-  MutableTets& mesh() { return m_; }
-  double q(std::uint32_t t) const { return q_[t]; }
-
  private:
+  void touch(const Tet& t) {
+    for (std::uint32_t v : t) changed_[v] = clock_;
+  }
   void set_point(std::uint32_t v, Vec3 x) {
     double* p = m_.xyz.data() + 3 * std::size_t(v);
     p[0] = x.x, p[1] = x.y, p[2] = x.z;
   }
-  double quality_with(std::uint32_t t, std::uint32_t v, Vec3 x) const {
+  double key_with(std::uint32_t t, std::uint32_t v, Vec3 x) const {
     const double xv[3] = {x.x, x.y, x.z};
     const double* p[4];
     const Tet& tt = m_.tet(t);
     for (int i = 0; i < 4; ++i) p[i] = tt[std::size_t(i)] == v ? xv : m_.point(tt[std::size_t(i)]);
-    return tet_min_dihedral_deg(p[0], p[1], p[2], p[3]);
+    return tet_key(p[0], p[1], p[2], p[3]);
   }
-  double min_quality_with(const std::vector<std::uint32_t>& around, std::uint32_t v, Vec3 x) const {
+  // The worst key around v with v at x; stops early (returning a key <= bar) as soon as one
+  // tet is no better than bar.
+  double min_key_with(std::uint32_t v, Vec3 x, double bar) const {
     double worst = kNoTet;
-    for (std::uint32_t t : around) {
-      worst = std::min(worst, quality_with(t, v, x));
-      if (worst < 0) break;
+    for (std::uint32_t t : around_) {
+      worst = std::min(worst, key_with(t, v, x));
+      if (worst <= bar) break;
     }
     return worst;
   }
@@ -281,12 +330,14 @@ class Improver {
   // The best retriangulation of the ring of edge (a, b) (ring_, as edge_ring returns it):
   // a triangulation of the ring polygon, each triangle (r_i, r_k, r_j), i < k < j, joined to b
   // as (r_i, r_k, r_j, b) and to a as (r_k, r_i, r_j, a) (positive for a ring chained as
-  // edge_ring chains it, when the triangle separates a from b). Returns the worst quality of
-  // the new tets and writes them to `out`.
-  double remove_edge_plan(std::uint32_t a, std::uint32_t b, std::vector<Tet>& out) {
+  // edge_ring chains it, when the triangle separates a from b). Returns the worst key of the
+  // new tets and writes them to `out`; triangles no better than `bar` are not evaluated.
+  double remove_edge_plan(std::uint32_t a, std::uint32_t b, double bar, std::vector<Tet>& out) {
     const RingTriangulation rt = best_ring_triangulation(int(ring_.size()), [&](int i, int k, int j) {
       const std::uint32_t ri = ring_[std::size_t(i)], rk = ring_[std::size_t(k)], rj = ring_[std::size_t(j)];
-      return std::min(quality(ri, rk, rj, b), quality(rk, ri, rj, a));
+      const double first = key(Tet{ri, rk, rj, b});
+      if (first <= bar) return first;
+      return std::min(first, key(Tet{rk, ri, rj, a}));
     });
     out.clear();
     for (const auto& tri : rt.triangles) {
@@ -298,23 +349,120 @@ class Improver {
     return rt.quality;
   }
 
+  // The contraction of edge (keep, gone) into keep: the tets of `gone` (to `old`, their worst
+  // key to old_min) and what replaces them (to `out`). Returns the worst new key, or -inf when
+  // the contraction is not allowed (constraints, link condition) or no better than `bar`.
+  double contraction_plan(std::uint32_t gone, std::uint32_t keep, double bar, double& old_min,
+                          std::vector<std::uint32_t>& old, std::vector<Tet>& out) {
+    if (c_.box[gone] != MoveConstraints::kFree) return -kNoTet;
+    if (!c_.can_replace(gone, keep, Vec3{m_.point(keep)[0], m_.point(keep)[1], m_.point(keep)[2]})) return -kNoTet;
+    old = m_.tets_of(gone);
+    old_min = kNoTet;
+    for (std::uint32_t t : old) old_min = std::min(old_min, q_[t]);
+    bar = std::max(bar, old_min);
+    out.clear();
+    double worst = kNoTet;
+    for (std::uint32_t t : old) {
+      Tet n = m_.tet(t);
+      if (std::find(n.begin(), n.end(), keep) != n.end()) continue;  // a tet of the edge: vanishes
+      for (std::uint32_t& v : n)
+        if (v == gone) v = keep;
+      worst = std::min(worst, key(n));
+      if (worst <= bar) return -kNoTet;
+      out.push_back(n);
+    }
+    if (out.empty() || !link_condition(gone, keep)) return -kNoTet;
+    return worst;
+  }
+
+  // Lk(a) & Lk(b) == Lk(ab) for an interior vertex a: the vertices, edges and triangles that
+  // both links hold are exactly those of the edge's link (its ring vertices and ring edges).
+  bool link_condition(std::uint32_t a, std::uint32_t b) {
+    const auto sorted = [](std::uint32_t x, std::uint32_t y) {
+      return x < y ? std::uint64_t(x) << 32 | y : std::uint64_t(y) << 32 | x;
+    };
+    link_a_.clear(), link_b_.clear(), link_ab_.clear();
+    tri_a_.clear();
+    for (std::uint32_t t : m_.tets_of(a)) {
+      const Tet& q = m_.tet(t);
+      std::uint32_t o[3], n = 0;
+      bool has_b = false;
+      for (std::uint32_t v : q)
+        if (v != a) o[n++] = v, has_b = has_b || v == b;
+      if (has_b) {  // the edge's link: the other two corners and their edge
+        std::uint32_t c = MutableTets::kNone, d = MutableTets::kNone;
+        for (std::uint32_t v : o)
+          if (v != b) (c == MutableTets::kNone ? c : d) = v;
+        link_ab_.push_back(sorted(c, d));
+        link_ab_.push_back(std::uint64_t(c) << 32 | c);
+        link_ab_.push_back(std::uint64_t(d) << 32 | d);
+        continue;
+      }
+      for (int i = 0; i < 3; ++i) link_a_.push_back(std::uint64_t(o[i]) << 32 | o[i]);
+      link_a_.push_back(sorted(o[0], o[1])), link_a_.push_back(sorted(o[1], o[2])), link_a_.push_back(sorted(o[0], o[2]));
+      std::sort(o, o + 3);
+      tri_a_.push_back({o[0], o[1], o[2], 0});
+    }
+    for (std::uint32_t t : m_.tets_of(b)) {
+      const Tet& q = m_.tet(t);
+      std::uint32_t o[3], n = 0;
+      bool has_a = false;
+      for (std::uint32_t v : q)
+        if (v != b) o[n++] = v, has_a = has_a || v == a;
+      if (has_a) continue;
+      for (int i = 0; i < 3; ++i) link_b_.push_back(std::uint64_t(o[i]) << 32 | o[i]);
+      link_b_.push_back(sorted(o[0], o[1])), link_b_.push_back(sorted(o[1], o[2])), link_b_.push_back(sorted(o[0], o[2]));
+      std::sort(o, o + 3);
+      if (std::find(tri_a_.begin(), tri_a_.end(), Tet{o[0], o[1], o[2], 0}) != tri_a_.end()) return false;
+    }
+    // A simplex of Lk(a) outside the edge's link that also is in Lk(b) breaks the condition
+    // (the simplices of the edge's link are in both links by construction).
+    for (auto* v : {&link_a_, &link_b_, &link_ab_}) {
+      std::sort(v->begin(), v->end());
+      v->erase(std::unique(v->begin(), v->end()), v->end());
+    }
+    std::size_t i = 0, j = 0;
+    while (i < link_a_.size() && j < link_b_.size()) {
+      if (link_a_[i] < link_b_[j]) {
+        ++i;
+      } else if (link_b_[j] < link_a_[i]) {
+        ++j;
+      } else {
+        if (!std::binary_search(link_ab_.begin(), link_ab_.end(), link_a_[i])) return false;
+        ++i, ++j;
+      }
+    }
+    return true;
+  }
+
   void replace(const std::vector<std::uint32_t>& old_tets, const std::vector<Tet>& new_tets) {
+    ++clock_;
     for (std::uint32_t t : old_tets) {
+      touch(m_.tet(t));
       m_.remove_tet(t);
       q_[t] = kNoTet;
     }
     for (const Tet& n : new_tets) {
       const std::uint32_t s = m_.add_tet(n);
-      if (s >= q_.size()) q_.resize(s + 1, kNoTet);
-      q_[s] = quality(n);
+      if (s >= q_.size()) q_.resize(s + 1, kNoTet), tried_.resize(s + 1, 0);
+      q_[s] = key(n);
+      tried_[s] = 0;
+      touch(n);
     }
   }
 
   MutableTets& m_;
   const MoveConstraints& c_;
   const ImproveParams& p_;
-  std::vector<double> q_;  // per slot; +inf for free slots
-  std::vector<std::uint32_t> ring_, ring_tets_;
+  const double target_;
+  std::vector<double> q_;               // per slot; +inf for free slots
+  std::vector<std::uint64_t> tried_;    // per slot: clock of the last failed attempt
+  std::vector<std::uint64_t> changed_;  // per vertex
+  std::vector<std::uint64_t> smoothed_at_;
+  std::uint64_t clock_ = 1;
+  std::vector<std::uint32_t> ring_, ring_tets_, around_, old_;
+  std::vector<std::uint64_t> link_a_, link_b_, link_ab_;
+  std::vector<Tet> tri_a_;
   std::vector<Tet> plan_;
 };
 
@@ -325,11 +473,14 @@ Json ImproveResult::report() const {
   j.set("initial_min_dihedral_deg", initial_min_dihedral_deg);
   j.set("initial_tets_below_30_deg", (unsigned long long)initial_below_30);
   j.set("initial_tets", (unsigned long long)initial_tets);
+  j.set("vertices", (unsigned long long)kept_vertices.size());
+  j.set("tets", (unsigned long long)(passes.empty() ? initial_tets : passes.back().tets));
   Json ps = Json::array();
   for (const ImprovePass& p : passes) {
     Json o = Json::object();
     o.set("edge_removals", (unsigned long long)p.edge_removals);
     o.set("flips23", (unsigned long long)p.flips23);
+    o.set("contractions", (unsigned long long)p.contractions);
     o.set("smoothed", (unsigned long long)p.smoothed);
     o.set("min_dihedral_deg", p.min_dihedral_deg);
     o.set("tets_below_30_deg", (unsigned long long)p.below_30);
@@ -355,7 +506,7 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
     const double t0 = wall_seconds();
     ImprovePass s;
     for (std::uint32_t t : im.bad_tets())
-      if (m.alive(t) && im.q(t) < params.target_deg) im.improve_topology(t, s);
+      if (im.bad(t)) im.improve_topology(t, s);
     // Vertices of the bad tets, those of the worst tets first.
     std::vector<std::uint8_t> queued(m.num_vertices(), 0);
     std::vector<std::uint32_t> order;
@@ -366,12 +517,17 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
     im.summary(s.min_dihedral_deg, s.below_30, s.tets);
     s.seconds = wall_seconds() - t0;
     r.passes.push_back(s);
-    const bool better = s.min_dihedral_deg > last_min + kImprovement || s.below_30 < last_below;
+    const bool better = s.min_dihedral_deg > last_min || s.below_30 < last_below;
     last_min = s.min_dihedral_deg, last_below = s.below_30;
     if (!better) break;
   }
-  mesh = m.to_tet_mesh();
+  mesh = m.to_tet_mesh(&r.kept_vertices);
   return r;
+}
+
+ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult& edges, const ImproveParams& params) {
+  const MoveConstraints c = move_constraints(mesh, grid, edges.position, edges.normal);
+  return improve_mesh(mesh, c, params);
 }
 
 }  // namespace vseg

@@ -15,6 +15,12 @@
 //                    the 4-4 flip.
 //   2-3 flip         the two tets sharing a face are replaced by the three around the edge
 //                    joining their apexes.
+//   contraction      an interior vertex b of a short edge ab merges into a (which stays where
+//                    it is): the tets around the edge vanish, b's other tets take a instead;
+//                    only when the mesh stays a manifold tessellation (the link condition,
+//                    Lk(a) & Lk(b) = Lk(ab), Dey et al. 1999) and a meets b's constraints (b on
+//                    no box face; for a surface vertex b, a within b's surface slab), so no
+//                    box feature and no surface is lost.
 //   smoothing        a vertex of a bad tet moves to raise the worst of its tets: the ascent
 //                    direction of the max-min problem (the point of least norm in the convex
 //                    hull of the active tets' quality gradients, Freitag & Ollivier-Gooch
@@ -37,6 +43,8 @@
 #include "core/mesh.hpp"
 #include "io/json.hpp"
 #include "mesh/move_constraints.hpp"
+#include "volume/canny3d.hpp"
+#include "volume/volume.hpp"
 
 namespace vseg {
 
@@ -48,7 +56,7 @@ struct ImproveParams {
 };
 
 struct ImprovePass {
-  std::size_t edge_removals = 0, flips23 = 0, smoothed = 0;
+  std::size_t edge_removals = 0, flips23 = 0, contractions = 0, smoothed = 0;
   double min_dihedral_deg = 0;
   std::size_t below_30 = 0;  // tets with min dihedral < 30 deg after the pass
   std::size_t tets = 0;
@@ -59,6 +67,7 @@ struct ImproveResult {
   double initial_min_dihedral_deg = 0;
   std::size_t initial_below_30 = 0, initial_tets = 0;
   std::vector<ImprovePass> passes;
+  std::vector<std::uint32_t> kept_vertices;  // for each point of the improved mesh, its input point
   Json report() const;
 };
 
@@ -78,7 +87,13 @@ struct RingTriangulation {
 RingTriangulation best_ring_triangulation(int n, const std::function<double(int, int, int)>& triangle_quality);
 
 // Improves `mesh` in place (its tets; its points move within `constraints`, which must have
-// one entry per point). Cell fields are dropped (the tets change).
+// one entry per point, and contractions remove some: kept_vertices maps the new points to
+// the old). Cell fields are dropped (the tets change).
 ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, const ImproveParams& params = {});
+
+// The mesher's sliver removal: improve_mesh with the constraints of the image box (`grid`)
+// and of the image edges the mesh was adapted to (their sub-voxel positions and normals).
+ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult& edges,
+                             const ImproveParams& params = {});
 
 }  // namespace vseg

@@ -60,9 +60,17 @@ bool MoveConstraints::project(std::uint32_t v, Vec3& x) const {
   return after >= lo[v] - tol && after <= hi[v] + tol && norm(x - o) <= move_radius_mm * (1 + 1e-9);
 }
 
+bool MoveConstraints::can_replace(std::uint32_t gone, std::uint32_t keep, Vec3 x) const {
+  if ((box_planes[gone] & ~box_planes[keep]) != 0) return false;
+  if (!surface[gone]) return true;
+  const double off = dot(x - surface_point[gone], surface_normal[gone]);
+  return off >= lo[gone] && off <= hi[gone];
+}
+
 MoveConstraints free_constraints(std::size_t nv) {
   MoveConstraints c;
   c.box.assign(nv, MoveConstraints::kFree);
+  c.box_planes.assign(nv, 0);
   c.axis.assign(nv, Vec3{});
   c.origin.assign(nv, Vec3{});
   c.surface.assign(nv, 0);
@@ -94,8 +102,10 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
     for (int a = 0; a < 3; ++a) {
       const double hi = double(grid.dims[std::size_t(a)] - 1);
       const double tol = 1e-9 * std::max(1.0, hi);
-      on[a] = std::fabs(q[a]) <= tol || std::fabs(q[a] - hi) <= tol;
+      const bool low = std::fabs(q[a]) <= tol, high = std::fabs(q[a] - hi) <= tol;
+      on[a] = low || high;
       count += on[a];
+      c.box_planes[v] |= std::uint8_t((low ? 1 : 0) << (2 * a) | (high ? 1 : 0) << (2 * a + 1));
     }
     if (count == 3) c.box[v] = MoveConstraints::kFixed;
     if (count == 2)

@@ -31,6 +31,7 @@ struct MoveConstraintParams {
 struct MoveConstraints {
   enum Kind : std::uint8_t { kFree = 0, kPlane = 1, kLine = 2, kFixed = 3 };
   std::vector<std::uint8_t> box;       // #V: Kind on the box
+  std::vector<std::uint8_t> box_planes;  // #V: bit 2a (index axis a at 0) and 2a + 1 (at its end)
   std::vector<Vec3> axis;              // #V: plane normal / line direction (unit)
   std::vector<Vec3> origin;            // #V: the starting position
   std::vector<std::uint8_t> surface;   // #V: 1 for surface vertices
@@ -44,6 +45,10 @@ struct MoveConstraints {
   // box corner: its origin), its surface offset clamped, its displacement capped. Returns
   // false when the projections cannot all be met (the caller then keeps the vertex).
   bool project(std::uint32_t v, Vec3& x) const;
+  // True when vertex `keep` at its place meets every constraint of vertex `gone`: on each box
+  // plane `gone` lies on, and (for a surface vertex) within its surface slab. An edge
+  // contraction that removes `gone` then loses no box corner, edge or face and no surface.
+  bool can_replace(std::uint32_t gone, std::uint32_t keep, Vec3 keep_position) const;
   // The part of a direction vertex v may move along (projected onto its box plane or line).
   Vec3 project_direction(std::uint32_t v, Vec3 d) const;
 };

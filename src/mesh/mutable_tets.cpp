@@ -111,18 +111,22 @@ std::uint32_t MutableTets::neighbor(std::uint32_t t, int k) const {
   return kNone;
 }
 
-TetMesh MutableTets::to_tet_mesh() const {
+TetMesh MutableTets::to_tet_mesh(std::vector<std::uint32_t>* kept) const {
   TetMesh m;
   const std::size_t nv = num_vertices();
-  m.points.resize(nv);
+  if (kept) kept->clear();
+  std::vector<std::uint32_t> id(nv, kNone);
+  std::uint32_t n = 0;
   for (std::size_t v = 0; v < nv; ++v) {
-    m.points.x[v] = xyz[3 * v];
-    m.points.y[v] = xyz[3 * v + 1];
-    m.points.z[v] = xyz[3 * v + 2];
+    if (incident_[v].empty()) continue;
+    id[v] = n++;
+    m.points.push_back({xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]});
+    if (kept) kept->push_back(std::uint32_t(v));
   }
   m.tet.reserve(4 * num_tets());
   for (const Tet& q : tets_)
-    if (q[0] != kNone) m.tet.insert(m.tet.end(), q.begin(), q.end());
+    if (q[0] != kNone)
+      for (std::uint32_t v : q) m.tet.push_back(id[v]);
   return m;
 }
 

@@ -49,8 +49,10 @@ class MutableTets {
   // across face k), or kNone on the hull.
   std::uint32_t neighbor(std::uint32_t t, int k) const;
 
-  // The alive tets, in slot order, and every vertex (also those no tet holds any more).
-  TetMesh to_tet_mesh() const;
+  // The alive tets, in slot order, over the vertices some tet still holds (in id order; an
+  // edge contraction leaves its removed vertex in no tet). kept, if given, receives for each
+  // output point its vertex id.
+  TetMesh to_tet_mesh(std::vector<std::uint32_t>* kept = nullptr) const;
 
   std::vector<double> xyz;  // 3 #V, moved in place by the smoothing
 

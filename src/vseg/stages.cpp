@@ -233,6 +233,10 @@ AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const Sizin
   m.params.L_min = p.L_min;
   m.adapt = adapt_mesh(initial.tri, sizing.cs.h, features.edges, features.corners.corners, m.params);
   m.mesh = m.adapt.tri.to_tet_mesh();
+  {
+    StageTimer ts("sliver removal");
+    m.slivers = remove_slivers(m.mesh, sizing.cs.h.grid(), features.edges);
+  }
   const TetMeshQuality q = tet_mesh_quality(m.mesh);
   add_quality_fields(m.mesh, q);
   m.min_dihedral = summarize(q.min_dihedral, {10, 20, 30});
@@ -242,6 +246,7 @@ AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const Sizin
 Json AdaptedMeshStage::report() const {
   Json j = adapt.report();
   j.set("mesh_parameters", params.to_json());
+  j.set("sliver_removal", slivers.report());
   j.set("min_dihedral_deg", min_dihedral.min);
   j.set("median_min_dihedral_deg", min_dihedral.p50);
   const double n = double(std::max<std::size_t>(1, min_dihedral.count));

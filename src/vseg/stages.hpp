@@ -9,7 +9,7 @@
 //   feature_stage         tissue-selective 3-D Canny edges + 3-D SUSAN corners (§5.1)
 //   sizing_stage          control space: edge distance, medial axis, lfs, h (eq. 4.5, 5.1)
 //   initial_mesh_stage    candidate points and their Delaunay triangulation (§5.2, Fig. 5.2a)
-//   adapted_mesh_stage    the mesher's adaptation loop (§5.2; first version, issue 13)
+//   adapted_mesh_stage    the mesher's adaptation loop (§5.2) and sliver removal (issue 13)
 //   [planned] tet classification (§5.3, issue 14)
 //   bone_surface_stage    baseline: marching cubes + Taubin + QEM (§6.1)
 //   voxel_fcm_stage       baseline: voxel FCM, scored against the truth when there is one
@@ -23,6 +23,7 @@
 #include "core/mesh.hpp"
 #include "delaunay/quality.hpp"
 #include "mesh/adapt.hpp"
+#include "mesh/improve.hpp"
 #include "io/json.hpp"
 #include "volume/canny3d.hpp"
 #include "volume/sizing.hpp"
@@ -121,7 +122,8 @@ struct AdaptedMeshStage {
   static constexpr const char* key = "adapted_mesh";
   MeshParams params;                          // what adapt_mesh ran with
   AdaptResult adapt;
-  TetMesh mesh;                               // with the quality cell arrays (min_dihedral, ...)
+  ImproveResult slivers;                      // the sliver removal after the loop (mesh/improve.hpp)
+  TetMesh mesh;                               // improved; with the quality cell arrays (min_dihedral, ...)
   QualitySummary min_dihedral;                // degrees, over the tets
   Json report() const;                        // the mesher's parameters, iterations, quality
   void write(const Outputs& out) const;       // adapted_mesh.vtu

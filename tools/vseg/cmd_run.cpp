@@ -38,8 +38,11 @@ int run_run(cli::Args& a) {
   std::printf("  initial mesh  %g vertices, %g tets, min dihedral %.2f deg\n", m.at("vertices").as_number(),
               m.at("tets").as_number(), m.at("min_dihedral_deg").as_number());
   const Json& am = r.at("adapted_mesh");
-  std::printf("  adapted mesh  %g vertices, %g tets in %g iteration(s), %.1f%% of tets below 30 deg (mesher, first version)\n",
+  const Json& sr = am.at("sliver_removal");
+  std::printf("  adapted mesh  %g vertices, %g tets in %g iteration(s); after sliver removal %g vertices, %g tets,\n"
+              "                min dihedral %.1f deg, %.2f%% of tets below 30 deg\n",
               am.at("vertices").as_number(), am.at("tets").as_number(), double(am.at("iterations").size()),
+              sr.at("vertices").as_number(), sr.at("tets").as_number(), am.at("min_dihedral_deg").as_number(),
               100 * am.at("fraction_below_30_deg").as_number());
   const Json& b = r.at("baseline_bone_surface");
   std::printf("  bone MC       %g faces, %s, %g component(s)\n", b.at("faces").as_number(),
