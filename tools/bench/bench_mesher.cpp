@@ -452,10 +452,12 @@ int main(int argc, char** argv) {
   if (settings.empty()) {
     // ~5k, ~12k, ~25k, ~50k surface faces on the solids (measured; each row prints its count)
     // (K = 16 concentrates the vertices at the boundary; the default K = 0.8 needs ~1M tets for
-    // 20k faces). Measured on sphere / box: 5.0k / 4.2k, 14.1k / 12.0k, 26.6k / 26.6k,
-    // 40.7k / 55.3k; the cone gives ~30k at every setting (its apex keeps h at L_min).
-    settings = {{16, 32, 1}, {16, 20, 1}, {16, 14, 1}, {16, 9, 1}};
-    if (quick) settings = {{16, 20, 1}};
+    // 20k faces). Measured on sphere / box (2026-12-23, with the sliver removal): 4.8k / 4.7k,
+    // 12.7k / 12.2k, 26.3k / 28.9k, 38.3k / 58.0k. Before the sliver removal the cone, the
+    // hemisphere and the pyramid gave ~30-45k faces at every setting (their apex, rim and
+    // edges keep h at L_min); the rows print each count.
+    settings = {{16, 27, 1}, {16, 18, 1}, {16, 12, 1}, {16, 8, 1}};
+    if (quick) settings = {{16, 18, 1}};
   }
   omp_set_num_threads(kThreads);
   set_quiet(true);
