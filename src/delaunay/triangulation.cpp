@@ -401,4 +401,143 @@ TetMesh Triangulation::to_tet_mesh(std::vector<VertexId>* vertex_of_point) const
   return mesh;
 }
 
+// ---- preview of an insertion ----------------------------------------------------------
+
+namespace {
+// kFace[f] of insert.cpp: face f's corners in the order that makes (x, y, z, f) an even
+// permutation of (0, 1, 2, 3), so (x, y, z, p) keeps the tet's orientation.
+constexpr std::uint8_t kPreviewFace[4][3] = {{1, 3, 2}, {0, 2, 3}, {0, 3, 1}, {0, 1, 2}};
+
+// The visited set of the preview: open addressing on (t + 1) << 1 | in, linear probing;
+// 0 is an empty slot.
+struct SeenSet {
+  std::vector<std::uint64_t>& slots;
+  std::size_t used = 0;
+  explicit SeenSet(std::vector<std::uint64_t>& s) : slots(s) {
+    if (slots.size() < 256) slots.assign(256, 0);
+    else std::fill(slots.begin(), slots.end(), 0);
+  }
+  static std::size_t hash(TetId t) { return std::size_t((std::uint64_t(t) * 0x9e3779b97f4a7c15ull) >> 32); }
+  // 0: not seen, 1: seen outside, 2: seen in the cavity.
+  int find(TetId t) const {
+    const std::size_t mask = slots.size() - 1;
+    for (std::size_t i = hash(t) & mask;; i = (i + 1) & mask) {
+      const std::uint64_t e = slots[i];
+      if (e == 0) return 0;
+      if ((e >> 1) == std::uint64_t(t) + 1) return 1 + int(e & 1);
+    }
+  }
+  void put(TetId t, bool in) {
+    if (2 * (used + 1) > slots.size()) grow();
+    const std::size_t mask = slots.size() - 1;
+    std::size_t i = hash(t) & mask;
+    while (slots[i] != 0) i = (i + 1) & mask;
+    slots[i] = ((std::uint64_t(t) + 1) << 1) | std::uint64_t(in);
+    ++used;
+  }
+  void grow() {
+    std::vector<std::uint64_t> old(2 * slots.size(), 0);
+    old.swap(slots);
+    used = 0;
+    for (std::uint64_t e : old)
+      if (e != 0) put(TetId((e >> 1) - 1), (e & 1) != 0);
+  }
+};
+}  // namespace
+
+bool Triangulation::preview_insertion(const double* p, CavityPreview& out, TetId hint) const {
+  out.faces.clear();
+  out.tets.clear();
+  out.existing = GHOST;
+  for (int c = 0; c < 3; ++c)
+    if (!coordinate_in_exact_range(p[c]))
+      throw Error("delaunay: preview_insertion: coordinate " + std::to_string(c) + " (" + std::to_string(p[c]) +
+                  ") is outside the exact range (0 or 2^-100 <= |c| <= 2^100)");
+  TetId t = (hint != NO_TET && hint < num_slots() && is_live(hint)) ? hint : live_finite_tet(NO_TET);
+  if (t == NO_TET) throw Error("delaunay: preview_insertion: the triangulation has no tet");
+  if (is_ghost(t)) t = tet_adj[4 * std::size_t(t) + 3] >> 2;
+  // p's place in the perturbation order: after every existing vertex, as for a new batch
+  // (only the order of the ids matters, and ids stay below DEAD).
+  constexpr std::uint32_t kNewId = ~std::uint32_t(0);
+  auto conflict_p = [&](TetId u) {
+    const VertexId* tv = &tet_v[4 * std::size_t(u)];
+    if (tv[3] == GHOST) {  // the rule of Triangulation::conflict (insert.cpp)
+      const double o = orient3d(point(tv[0]), point(tv[1]), point(tv[2]), p);
+      if (o != 0) return o > 0;
+      u = tet_adj[4 * std::size_t(u) + 3] >> 2;
+      tv = &tet_v[4 * std::size_t(u)];
+    }
+    return insphere_sos(point(tv[0]), point(tv[1]), point(tv[2]), point(tv[3]), p, sos(tv[0]), sos(tv[1]),
+                        sos(tv[2]), sos(tv[3]), kNewId) > 0;
+  };
+  // 1. The visibility walk of locate_point, its random first face from a generator of the
+  // preview's own (the same answer whatever the seed: the tet whose closure holds p).
+  std::uint32_t rng = 0x9e3779b9u, entry = 4;
+  for (;;) {
+    const VertexId* tv = &tet_v[4 * std::size_t(t)];
+    const double* q[4] = {point(tv[0]), point(tv[1]), point(tv[2]), point(tv[3])};
+    const std::uint32_t count = entry == 4 ? 4 : 3, base = entry == 4 ? 0 : entry + 1;
+    rng ^= rng << 13, rng ^= rng >> 17, rng ^= rng << 5;
+    const std::uint32_t first = std::uint32_t((std::uint64_t(rng) * count) >> 32);
+    FaceRef next = ~FaceRef(0);
+    for (std::uint32_t k = 0; k < count; ++k) {
+      std::uint32_t j = first + k;
+      j -= j >= count ? count : 0;
+      const std::uint32_t f = (base + j) & 3u;
+      const double* save = q[f];
+      q[f] = p;
+      const double o = orient3d(q[0], q[1], q[2], q[3]);
+      q[f] = save;
+      if (o < 0) {
+        next = tet_adj[4 * std::size_t(t) + f];
+        break;
+      }
+    }
+    if (next == ~FaceRef(0)) break;
+    t = next >> 2;
+    entry = next & 3u;
+    if (is_ghost(t)) break;
+  }
+  // A duplicate is a corner of the closed tet holding p (insert_vertex's test).
+  if (!is_ghost(t))
+    for (int k = 0; k < 4; ++k) {
+      const VertexId c = tet_v[4 * std::size_t(t) + k];
+      const double* q = point(c);
+      if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) {
+        out.existing = c;
+        return false;
+      }
+    }
+  // 2. The breadth-first search of find_cavity, from the tet holding p (in conflict).
+  SeenSet seen(out.seen);
+  auto& queue = out.queue;
+  queue.clear();
+  seen.put(t, true);
+  queue.push_back(t);
+  for (std::size_t i = 0; i < queue.size(); ++i) {
+    const TetId u = queue[i];
+    for (std::uint32_t f = 0; f < 4; ++f) {
+      const TetId n = tet_adj[4 * std::size_t(u) + f] >> 2;
+      int state = seen.find(n);
+      if (state == 0) {
+        const bool in = conflict_p(n);
+        seen.put(n, in);
+        if (in) queue.push_back(n);
+        state = in ? 2 : 1;
+      }
+      if (state == 2) continue;
+      const VertexId* tv = &tet_v[4 * std::size_t(u)];
+      const std::uint8_t* c = kPreviewFace[f];
+      std::array<VertexId, 3> face = {tv[c[0]], tv[c[1]], tv[c[2]]};
+      const int m = face[1] < face[0] ? (face[2] < face[1] ? 2 : 1) : (face[2] < face[0] ? 2 : 0);
+      std::rotate(face.begin(), face.begin() + m, face.end());
+      out.faces.push_back(face);
+    }
+  }
+  out.tets.assign(queue.begin(), queue.end());
+  std::sort(out.tets.begin(), out.tets.end());
+  std::sort(out.faces.begin(), out.faces.end());
+  return true;
+}
+
 }  // namespace vseg

@@ -59,6 +59,7 @@
 // the slot numbering depends on scheduling unless the reproducible option canonicalises it
 // (canonicalize()), which makes tet_v / tet_adj identical for any thread count.
 #pragma once
+#include <array>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -105,6 +106,24 @@ enum class RelocateMethod { Auto, Rebuild, Local };
 struct RelocateResult {
   RelocateMethod used = RelocateMethod::Rebuild;
   std::vector<Duplicate> duplicates;  // moved vertices that landed on another vertex
+};
+
+// What inserting a point would do to a triangulation, found without changing it
+// (Triangulation::preview_insertion): the Bowyer-Watson cavity of the point (the tets whose
+// circumsphere contains it, with the triangulation's own conflict rule and simulation of
+// simplicity) and its boundary faces; the insertion replaces the cavity by one new tet per
+// boundary face, (face, point). Also the caller's scratch: one object per thread, reused.
+struct CavityPreview {
+  // The boundary faces (a, b, c): (a, b, c, p) is, up to an even permutation, the new tet as
+  // the triangulation would store it, so it is positively oriented when a, b, c are finite;
+  // a face on the hull side holds GHOST (its new tet is a ghost tet). Each face is rotated
+  // (an even permutation) to put its smallest id first, and the list is sorted.
+  std::vector<std::array<VertexId, 3>> faces;
+  std::vector<TetId> tets;   // the cavity (finite and ghost tets), sorted
+  VertexId existing = GHOST;  // p has this vertex's coordinates: no insertion, faces and tets empty
+  // scratch of the walk and the search
+  std::vector<std::uint64_t> seen;  // open-addressing set of visited tets: (t + 1) << 1 | in cavity
+  std::vector<TetId> queue;
 };
 
 class Triangulation {
@@ -169,6 +188,15 @@ class Triangulation {
 
   // True iff vertex q is in conflict with live tet t (the Bowyer-Watson criterion above).
   bool in_conflict(TetId t, VertexId q) const;
+  // The insertion of a point p that is not a vertex yet, previewed (CavityPreview): the
+  // cavity and its boundary faces that insert_points({p}) would find, with p given an input
+  // id after every existing one (the order of the perturbation, as a new batch gets). Walk
+  // from `hint` (any live tet; NO_TET or a dead slot: some live finite tet), then the
+  // breadth-first conflict search, with marks in out's scratch instead of `stamp`: reads
+  // only, so any number of threads may preview at once (one CavityPreview each) while no
+  // thread modifies the triangulation. Returns false when p equals a vertex (out.existing).
+  // Throws vseg::Error when p is outside the predicates' exact range or there is no tet.
+  bool preview_insertion(const double* p, CavityPreview& out, TetId hint = NO_TET) const;
 
   // ---- data (read freely; modify only through the methods) ---------------------------
   // Big arrays are on 2 MiB pages (core/uninit_vector.hpp); tet_v and tet_adj resize()
