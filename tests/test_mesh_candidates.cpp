@@ -42,10 +42,7 @@ CandidatePoints brute_candidates(const Volume<float>& h, const Points& corners, 
     double r = hv > L_min ? hv : L_min;  // NaN -> L_min
     if (!near_kept(edges[i], r)) out.push_back(edges[i]), ++c.from_edges;
   }
-  for (int k = 0; k < 8; ++k)
-    out.push_back(h.index_to_world({double(k & 1) * double(h.nx() - 1), double((k >> 1) & 1) * double(h.ny() - 1),
-                                    double((k >> 2) & 1) * double(h.nz() - 1)}));
-  c.from_box = 8;
+  append_box_points(h, L_min, c);  // step 3 is shared (tested on its own below)
   return c;
 }
 
@@ -260,4 +257,44 @@ TEST_CASE("candidates: empty inputs, box corners, NaN and infinite sizing") {
   Points one_corner;
   one_corner.push_back({100, 100, 100});
   CHECK(candidate_points(hi, one_corner, pts, 0.7).from_edges == 0);
+}
+
+TEST_CASE("append_box_points: a uniform field gives the lattice of its level on and in the box") {
+  // h = 4 mm on a 40 x 30 x 20 mm box, L_min 1: the levels are 40, 20, 10, 5, 2.5 mm; h = 4
+  // matches 2.5 (2.5 <= 4 < 5): 16 x 12 x 8 steps of 2.5 mm, every lattice point kept (the
+  // thinning radius max(1, 4 / 2) = 2 < 2.5).
+  Grid g;
+  g.dims = {41, 31, 21};
+  g.spacing = {1, 1, 1};
+  g.origin = {-3, 5, 7};
+  const Volume<float> h(g, 4.0f);
+  CandidatePoints c;
+  append_box_points(h, 1.0, c);
+  CHECK(c.from_box == std::size_t(17 * 13 * 9));
+  REQUIRE(c.points.size() == c.from_box);
+  std::size_t on_box = 0;
+  for (std::size_t i = 0; i < c.points.size(); ++i) {
+    const Vec3 q = h.world_to_index(c.points[i]);
+    bool face = false;
+    for (int a = 0; a < 3; ++a) {
+      const double hi = double(g.dims[std::size_t(a)] - 1);
+      REQUIRE(q[a] >= 0);
+      REQUIRE(q[a] <= hi);
+      face = face || q[a] == 0 || q[a] == hi;
+      // on the lattice: a multiple of 2.5 mm
+      CHECK(std::fabs(q[a] / 2.5 - std::round(q[a] / 2.5)) < 1e-12);
+    }
+    on_box += face;
+  }
+  CHECK(on_box == std::size_t(17 * 13 * 9 - 15 * 11 * 7));
+  // an existing point thins the lattice around it (radius 2)
+  CandidatePoints d;
+  d.points.push_back(h.index_to_world({10, 10, 10}));
+  append_box_points(h, 1.0, d);
+  CHECK(d.from_box == std::size_t(17 * 13 * 9 - 1));  // (10, 10, 10) itself is the lattice point within 2
+  // a field below 2 L_min everywhere: the corners only
+  const Volume<float> fine(g, 1.5f);
+  CandidatePoints e;
+  append_box_points(fine, 1.0, e);
+  CHECK(e.from_box == 8);
 }

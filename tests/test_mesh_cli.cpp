@@ -104,7 +104,9 @@ TEST_CASE("vseg mesh: the image-stage options of vseg edges (--window, --sigma, 
   CHECK(w[0].at("window")[1].as_number() == 1);
   CHECK(w[0].at("canny_high").as_number() == 0.15);
   CHECK(rep.at("image_stages").at("edge_voxels").as_number() > 500);
-  const Json& last = rep.at("adaptation").at("iterations")[1];
+  const Json& its = rep.at("adaptation").at("iterations");
+  REQUIRE(its.size() >= 1);
+  const Json& last = its[its.size() - 1];
   CHECK(last.at("boundary_distance_mm").as_number() < 0.5);
   CHECK(run_vseg("mesh " + vol + " --window 1:0 -o " + out).code == 2);  // hi <= lo
 }

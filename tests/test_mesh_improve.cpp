@@ -137,13 +137,14 @@ TEST_CASE("MutableTets: every edge ring chains its tets positively, and add/remo
     std::size_t around = 0;
     for (std::uint32_t t : m.tets_of(a))
       for (std::uint32_t v : m.tet(t)) around += v == b;
-    if (!m.edge_ring(a, b, ring, ring_tets)) {
-      ++open;
-      continue;
-    }
-    ++closed;
-    REQUIRE(ring.size() == around);
-    for (std::size_t i = 0; i < ring.size(); ++i) {
+    bool is_closed = false;
+    REQUIRE(m.edge_ring(a, b, ring, ring_tets, is_closed));
+    CHECK(m.edge_ring(a, b, ring, ring_tets) == is_closed);
+    REQUIRE(m.edge_ring(a, b, ring, ring_tets, is_closed));
+    (is_closed ? closed : open) += 1;
+    REQUIRE(ring_tets.size() == around);
+    REQUIRE(ring.size() == around + (is_closed ? 0 : 1));
+    for (std::size_t i = 0; i < ring_tets.size(); ++i) {
       const std::uint32_t c = ring[i], d = ring[(i + 1) % ring.size()];
       CHECK(orient3d(m.point(a), m.point(b), m.point(c), m.point(d)) > 0);
       std::set<std::uint32_t> expect{a, b, c, d}, got(m.tet(ring_tets[i]).begin(), m.tet(ring_tets[i]).end());
@@ -152,6 +153,8 @@ TEST_CASE("MutableTets: every edge ring chains its tets positively, and add/remo
   }
   CHECK(closed > 1000);
   CHECK(open > 50);  // edges on the box
+  // an open ring starts and ends on hull faces: its first and last tets have no neighbour
+  // across the faces (a, b, ring.front()) and (a, b, ring.back())
   // remove and re-add a tet: incidence and neighbours as before
   const MutableTets::Tet t0 = m.tet(0);
   const std::uint32_t n0 = m.neighbor(0, 0);

@@ -64,7 +64,7 @@ TEST_CASE("vseg run: report.json has every stage, its parameters and its times")
   CHECK(im.at("sizing_mean_mm").as_number() <= im.at("sizing_max_mm").as_number());
   const Json& m = r.at("initial_mesh");
   CHECK(count(m, "candidate_points") == count(m, "from_corners") + count(m, "from_edges") + count(m, "from_box"));
-  CHECK(count(m, "from_box") == 8);
+  CHECK(count(m, "from_box") > 8);  // the box corners and lattice points on and in the box
   CHECK(count(m, "from_corners") <= count(im, "corners"));
   CHECK(count(m, "vertices") == count(m, "candidate_points"));  // distinct points, all inserted
   CHECK(count(m, "tets") > count(m, "vertices"));

@@ -40,14 +40,6 @@ double edge_radius(const Volume<float>& h, Vec3 p, double L_min) {
   return std::max(L_min, sizing_at(h, p));
 }
 
-void append_box_corners(const Volume<float>& h, CandidatePoints& c) {
-  for (int k = 0; k < 8; ++k)
-    c.points.push_back(h.index_to_world({double((k & 1) * (h.nx() - 1)),
-                                         double(((k >> 1) & 1) * (h.ny() - 1)),
-                                         double(((k >> 2) & 1) * (h.nz() - 1))}));
-  c.from_box = 8;
-}
-
 using Node = KdTree::Node;
 constexpr std::uint32_t LEAF = KdTree::LEAF;
 // Leaves keep their kept slots as a 32-bit mask.
@@ -177,7 +169,7 @@ CandidatePoints candidate_points(const Volume<float>& h, const Points& corners,
       ++(i < nc ? c.from_corners : c.from_edges);
     }
   }
-  append_box_corners(h, c);
+  append_box_points(h, L_min, c);
   return c;
 }
 
@@ -210,8 +202,53 @@ CandidatePoints candidate_points_grid(const Volume<float>& h, const Points& corn
   for (std::size_t i = 0; i < corners.size(); ++i) c.from_corners += try_add(corners[i], L_min);
   for (std::size_t i = 0; i < edge_points.size(); ++i)
     c.from_edges += try_add(edge_points[i], edge_radius(h, edge_points[i], L_min));
-  append_box_corners(h, c);
+  append_box_points(h, L_min, c);
   return c;
+}
+
+void append_box_points(const Volume<float>& h, double L_min, CandidatePoints& c) {
+  const std::size_t before = c.points.size();
+  const std::int64_t n[3] = {h.nx(), h.ny(), h.nz()};
+  for (int k = 0; k < 8; ++k)
+    c.points.push_back(h.index_to_world({double((k & 1) * (n[0] - 1)), double(((k >> 1) & 1) * (n[1] - 1)),
+                                         double(((k >> 2) & 1) * (n[2] - 1))}));
+  // The lattices, coarse to fine: level s spaces the box's extent on each axis into
+  // ceil(extent / s) equal steps (so its points include the box's faces, edges and corners);
+  // a point is kept on the level that matches the field there, s <= h(p) < 2 s (the coarsest
+  // level keeps every h(p) >= s), and when no point kept so far lies strictly within
+  // max(L_min, h(p) / 2). Levels stop above 2 L_min: finer sizes occur only near the image
+  // edges, which the edge points already sample.
+  const Vec3 extent = h.index_to_world({double(n[0] - 1), double(n[1] - 1), double(n[2] - 1)}) -
+                      h.index_to_world({0, 0, 0});
+  const double mm[3] = {double(n[0] - 1) * h.grid().spacing.x, double(n[1] - 1) * h.grid().spacing.y,
+                        double(n[2] - 1) * h.grid().spacing.z};
+  (void)extent;
+  const double s_max = std::max({mm[0], mm[1], mm[2]});
+  const double s_min = 2 * std::max(L_min, 1e-3);
+  for (double s = s_max; s >= s_min; s *= 0.5) {
+    const KdTree kept(c.points);
+    std::int64_t steps[3];
+    for (int a = 0; a < 3; ++a) steps[a] = n[a] > 1 ? std::max<std::int64_t>(1, std::int64_t(std::ceil(mm[a] / s))) : 0;
+    for (std::int64_t k = 0; k <= steps[2]; ++k)
+      for (std::int64_t j = 0; j <= steps[1]; ++j)
+        for (std::int64_t i = 0; i <= steps[0]; ++i) {
+          const std::int64_t at[3] = {i, j, k};
+          bool corner = true;
+          Vec3 q;
+          for (int a = 0; a < 3; ++a) {
+            q[a] = steps[a] ? double(at[a]) * double(n[a] - 1) / double(steps[a]) : 0.0;
+            corner = corner && (at[a] == 0 || at[a] == steps[a]);
+          }
+          if (corner) continue;  // the 8 corners are in already
+          const Vec3 p = h.index_to_world(q);
+          const double hp = sizing_at(h, p);
+          if (!(hp >= s) || (s < s_max && !(hp < 2 * s))) continue;  // not this level (NaN: none)
+          const double r = std::max(L_min, 0.5 * hp);
+          if (!kept.empty() && kept.nearest(p).d2 < r * r) continue;
+          c.points.push_back(p);
+        }
+  }
+  c.from_box = c.points.size() - before;
 }
 
 }  // namespace vseg

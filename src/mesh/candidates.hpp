@@ -7,7 +7,10 @@
 //      r(p) = max(L_min, h(p)), h sampled at the voxel nearest p (index rounded half away
 //      from zero, clamped to the grid); a NaN h gives L_min, an infinite h rejects p as soon
 //      as anything is kept;
-//   3. the 8 corners of the volume's bounding box (voxel centres), always appended.
+//   3. points of the image box (append_box_points): its 8 corners (voxel centres), always,
+//      then lattice points on its faces, edges and in its interior at the sizing field's
+//      density, so that the tets tessellate the whole box with sizes that follow h there
+//      too (issue 13's covering).
 // "Strictly within r" is sq_dist(p, q) < r * r, with sq_dist the kd-tree's distance
 // expression (spatial/kdtree.hpp), which is also the old filter's norm2(q - p) bit for bit.
 // The answer depends on the input order only, never on the thread count. Coordinates must
@@ -21,7 +24,7 @@
 namespace vseg {
 
 struct CandidatePoints {
-  Points points;  // corners kept, then edge points kept, then the 8 box corners
+  Points points;  // corners kept, then edge points kept, then the box points
   std::size_t from_corners = 0, from_edges = 0, from_box = 0;
 };
 
@@ -39,5 +42,12 @@ CandidatePoints candidate_points(const Volume<float>& h, const Points& corners,
 // Same rule and same output, except that h must be finite (the reach would overflow).
 CandidatePoints candidate_points_grid(const Volume<float>& h, const Points& corners,
                                       const Points& edge_points, double L_min);
+
+// Step 3 of the rule: appends the box's 8 corners, then, level by level from the box's
+// largest extent down to 2 L_min (halving), the points of a lattice spanning the box
+// (ceil(extent / s) equal steps per axis, so faces, edges and corners are on it) where the
+// field matches the level (s <= h < 2 s; any h >= s at the coarsest) and no point of c lies
+// strictly within max(L_min, h / 2). Adds their number to c.from_box.
+void append_box_points(const Volume<float>& h, double L_min, CandidatePoints& c);
 
 }  // namespace vseg

@@ -175,8 +175,13 @@ class Improver {
     static constexpr int edge[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
     for (const auto& e : edge) {
       const std::uint32_t a = tt[std::size_t(e[0])], b = tt[std::size_t(e[1])];
-      if (!m_.edge_ring(a, b, ring_, ring_tets_)) continue;
-      if (int(ring_.size()) > std::min(p_.max_ring, kMaxRing)) continue;
+      bool closed = false;
+      if (!m_.edge_ring(a, b, ring_, ring_tets_, closed)) continue;
+      if (int(ring_.size()) > std::min(p_.max_ring, kMaxRing) || ring_.size() < 3) continue;
+      // An edge on the hull: removable when its two hull faces lie in one plane (a box
+      // face), which then swaps its diagonal: the chord from the first to the last ring
+      // vertex becomes the new hull edge.
+      if (!closed && orient3d(m_.point(a), m_.point(b), m_.point(ring_.front()), m_.point(ring_.back())) != 0) continue;
       double old_min = kNoTet;
       for (std::uint32_t r : ring_tets_) old_min = std::min(old_min, q_[r]);
       const double new_min = remove_edge_plan(a, b, std::max(old_min, best), plan_);
@@ -327,8 +332,9 @@ class Improver {
     return worst;
   }
 
-  // The best retriangulation of the ring of edge (a, b) (ring_, as edge_ring returns it):
-  // a triangulation of the ring polygon, each triangle (r_i, r_k, r_j), i < k < j, joined to b
+  // The best retriangulation of the ring of edge (a, b) (ring_, as edge_ring returns it,
+  // closed or open): a triangulation of the ring polygon (closed by the chord from its last
+  // vertex to its first), each triangle (r_i, r_k, r_j), i < k < j, joined to b
   // as (r_i, r_k, r_j, b) and to a as (r_k, r_i, r_j, a) (positive for a ring chained as
   // edge_ring chains it, when the triangle separates a from b). Returns the worst key of the
   // new tets and writes them to `out`; triangles no better than `bar` are not evaluated.

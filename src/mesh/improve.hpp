@@ -12,7 +12,8 @@
 //                    2(n - 2) tets: a triangulation of the ring polygon joined to a and b; the
 //                    best triangulation (max-min quality) is found by dynamic programming over
 //                    the polygon's sub-chains (Shewchuk 2002). n = 3 is the 3-2 flip, n = 4
-//                    the 4-4 flip.
+//                    the 4-4 flip. An edge on a box face (an open ring of n tets, n + 1
+//                    ring vertices) is removed the same way, the face's diagonal swapped.
 //   2-3 flip         the two tets sharing a face are replaced by the three around the edge
 //                    joining their apexes.
 //   contraction      an interior vertex b of a short edge ab merges into a (which stays where

@@ -119,12 +119,13 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
     if (std::sqrt(e.d2) > radius) continue;
     const Vec3 n = normalized(edge_normals[e.id]);
     if (norm2(n) == 0) continue;
+    const double off = dot(p - edge_points[e.id], n);
+    if (std::fabs(off) > slack) continue;  // near the surface but not on it: free
     c.surface[v] = 1;
     c.surface_point[v] = edge_points[e.id];
     c.surface_normal[v] = n;
-    const double off = dot(p - edge_points[e.id], n);
-    c.lo[v] = std::min(-slack, off);
-    c.hi[v] = std::max(slack, off);
+    c.lo[v] = -slack;
+    c.hi[v] = slack;
   }
   return c;
 }

@@ -45,7 +45,7 @@ void MutableTets::remove_tet(std::uint32_t t) {
 }
 
 bool MutableTets::edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::uint32_t>& ring,
-                            std::vector<std::uint32_t>& ring_tets) const {
+                            std::vector<std::uint32_t>& ring_tets, bool& closed) const {
   // Each tet around the edge as the pair (c, d) with (a, b, c, d) positive.
   struct Link {
     std::uint32_t c, d, tet;
@@ -74,11 +74,20 @@ bool MutableTets::edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::u
     if (inversions & 1) std::swap(l.c, l.d);
     links[n++] = l;
   }
-  if (n < 3) return false;
+  if (n < 1) return false;
   ring.clear();
   ring_tets.clear();
-  // Chain from links[0]: the next link starts where this one ends.
-  std::uint32_t start = links[0].c, at = links[0].c;
+  // An open ring starts at the link whose c ends no other link; a closed one at links[0].
+  int first = 0;
+  closed = true;
+  for (int i = 0; i < n && closed; ++i) {
+    bool ends_one = false;
+    for (int j = 0; j < n; ++j) ends_one = ends_one || links[j].d == links[i].c;
+    if (!ends_one) first = i, closed = false;
+  }
+  if (closed && n < 3) return false;
+  const std::uint32_t start = links[first].c;
+  std::uint32_t at = start;
   for (int step = 0; step < n; ++step) {
     int found = -1;
     for (int i = 0; i < n; ++i)
@@ -86,13 +95,15 @@ bool MutableTets::edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::u
         if (found >= 0) return false;  // two links from one vertex: not a simple ring
         found = i;
       }
-    if (found < 0) return false;  // open ring
+    if (found < 0) return false;  // a second gap: not one chain
     ring.push_back(at);
     ring_tets.push_back(links[found].tet);
     at = links[found].d;
-    if (at == start) return step + 1 == n;
+    if (at == start) return closed && step + 1 == n;
   }
-  return false;
+  if (closed) return false;
+  ring.push_back(at);  // the open ring's last vertex
+  return true;
 }
 
 std::uint32_t MutableTets::neighbor(std::uint32_t t, int k) const {

@@ -40,11 +40,18 @@ class MutableTets {
 
   // The ring of edge (a, b): the other two corners (c, d) of each tet around the edge,
   // ordered so that every (a, b, c, d) is positively oriented, chained c -> d. On return
-  // ring[i], ring[i+1] (cyclically) are the two other corners of ring_tets[i]. False, with
-  // the outputs unspecified, when the edge is not in the mesh or its ring is open (an edge on
-  // the mesh hull) or not a single cycle.
+  // ring_tets[i] has the other corners ring[i] and ring[i+1] (cyclically when the ring is
+  // closed; an open ring, of an edge on the mesh hull, has one more vertex than tets, from
+  // the first hull face's apex to the last's). False, with the outputs unspecified, when the
+  // edge is not in the mesh or its tets do not form one chain.
   bool edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::uint32_t>& ring,
-                 std::vector<std::uint32_t>& ring_tets) const;
+                 std::vector<std::uint32_t>& ring_tets, bool& closed) const;
+  // Only closed rings (interior edges).
+  bool edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::uint32_t>& ring,
+                 std::vector<std::uint32_t>& ring_tets) const {
+    bool closed = false;
+    return edge_ring(a, b, ring, ring_tets, closed) && closed;
+  }
   // The tet other than t holding the three corners of t other than corner k (the neighbour
   // across face k), or kNone on the hull.
   std::uint32_t neighbor(std::uint32_t t, int k) const;

@@ -132,7 +132,11 @@ CannyResult canny_3d(const Volume<float>& in, const CannyParams& p) {
     const double den = double(s.mminus) - 2.0 * double(s.m0) + double(s.mplus);
     double t = den < 0 ? 0.5 * (double(s.mminus) - double(s.mplus)) / den : 0.0;  // in units of h
     t = std::clamp(t, -0.5, 0.5);
-    const Vec3 idx{double(i) + t * s.step_index.x, double(j) + t * s.step_index.y, double(k) + t * s.step_index.z};
+    // Kept inside the image box (the domain the mesher tessellates): at a border voxel the
+    // parabola's vertex may fall beyond the last voxel centre.
+    const Vec3 idx{std::clamp(double(i) + t * s.step_index.x, 0.0, double(nx - 1)),
+                   std::clamp(double(j) + t * s.step_index.y, 0.0, double(ny - 1)),
+                   std::clamp(double(k) + t * s.step_index.z, 0.0, double(nz - 1))};
     res.position.set(std::size_t(e), A * idx + in.origin);
     res.normal.set(std::size_t(e), normalized(in.direction * s.u));
     res.magnitude[std::size_t(e)] = s.m0;

@@ -292,7 +292,11 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p) {
       const Vec3 p0{double(i) * in.spacing.x, double(j) * in.spacing.y, double(k) * in.spacing.z};
       if (norm(x - p0) <= p.radius_mm) pos_mm = x;
     }
-    const Vec3 idx{pos_mm.x / in.spacing.x, pos_mm.y / in.spacing.y, pos_mm.z / in.spacing.z};
+    // Kept inside the image box (the domain the mesher tessellates): near the border the
+    // tangent planes may meet beyond it.
+    const Vec3 idx{std::clamp(pos_mm.x / in.spacing.x, 0.0, double(nx - 1)),
+                   std::clamp(pos_mm.y / in.spacing.y, 0.0, double(ny - 1)),
+                   std::clamp(pos_mm.z / in.spacing.z, 0.0, double(nz - 1))};
     res.voxel.push_back(n0);
     res.corners.push_back(A * idx + in.origin);
     res.strength.push_back(resp[n0]);

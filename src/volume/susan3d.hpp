@@ -16,8 +16,8 @@
 // lower voxel index) whose response is at least min_response_fraction of the largest one.
 // Each is reported at the least-squares intersection of the tangent planes (gradients) of
 // the voxels in its mask (Foerstner's locator; sub-voxel, the meeting point of the faces),
-// or at the response-weighted centroid when that system is near-singular, with its
-// response as strength.
+// or at the response-weighted centroid when that system is near-singular, clamped to the
+// image box, with its response as strength.
 //
 // Speed: c is read from a 2048-entry table of exp(-u^6) over |u| < 2 with linear
 // interpolation (beyond |u| = 2, c < 1e-27 is taken as 0; table error < 1e-6). A voxel whose
