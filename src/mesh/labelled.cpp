@@ -74,8 +74,12 @@ LabelledMesh mesh_labels(const Volume<std::int32_t>& labels, const MeshParams& p
     StageTimer t("adaptation");
     out.adapt = adapt_mesh(cs.h, edges, Points{}, p, threads);
   }
-  StageTimer t("labels of the tets");
   out.mesh = out.adapt.tri.to_tet_mesh();
+  {
+    StageTimer t("sliver removal");
+    out.slivers = remove_slivers(out.mesh, labels.grid(), edges);
+  }
+  StageTimer t("labels of the tets");
   const TetVoxels tv = rasterize(out.mesh, labels.grid());
   const TetLabels tl = majority_labels(tv, labels, out.mesh);
   out.mesh.region = tl.label;

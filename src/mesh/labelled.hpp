@@ -8,7 +8,7 @@
 //                      differently labelled neighbours, and its normal the (normalised) sum
 //                      of the directions to them (pointing out of the voxel's label).
 //   mesh_labels        label_interfaces -> sizing field (eq. 4.5, 5.1) -> adapt_mesh ->
-//                      exact rasterisation (mesh/rasterize.hpp) -> per-tet majority label
+//                      sliver removal (mesh/improve.hpp) -> exact rasterisation (mesh/rasterize.hpp) -> per-tet majority label
 //                      (nearest voxel for tets that hold no centre) -> the label volume of
 //                      the mesh on the input grid -> one closed surface per label
 //                      (mesh/region_surface.hpp).
@@ -18,6 +18,7 @@
 
 #include "core/mesh.hpp"
 #include "mesh/adapt.hpp"
+#include "mesh/improve.hpp"
 #include "mesh/params.hpp"
 #include "mesh/region_surface.hpp"
 #include "volume/canny3d.hpp"
@@ -31,6 +32,7 @@ CannyResult label_interfaces(const Volume<std::int32_t>& labels);
 
 struct LabelledMesh {
   AdaptResult adapt;
+  ImproveResult slivers;              // the sliver removal after the adaptation
   TetMesh mesh;                       // region = the tet's label
   std::size_t tets_from_nearest = 0;  // tets that hold no voxel centre (label of the nearest voxel)
   Volume<std::int32_t> rasterised;    // the mesh's labels on the input grid
