@@ -1,8 +1,9 @@
 // vseg mesh IN -o OUT.vtu|.msh|.mesh [options]: the image stages of `vseg run` (filter,
 // tissue edges, SUSAN corners, sizing field), then the mesher's adaptation loop
-// (mesh/adapt.hpp, thesis §5.2). Writes the tet mesh (cell array min_dihedral and the other
-// quality fields) and report.json beside it: the mesher's parameters, per-iteration
-// statistics, per-stage times, the dihedral histogram.
+// (mesh/adapt.hpp, thesis §5.2) and the sliver removal (mesh/improve.hpp). Writes the tet
+// mesh (cell array min_dihedral and the other quality fields) and report.json beside it:
+// the mesher's parameters, per-iteration statistics, per-stage times, the dihedral
+// histogram.
 //
 // Mesher parameters: defaults < --config FILE (a JSON object of MeshParams keys) < options.
 #include <algorithm>
@@ -20,6 +21,7 @@
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
 #include "mesh/adapt.hpp"
+#include "mesh/improve.hpp"
 #include "mesh/labelled.hpp"
 #include "volume/label_metrics.hpp"
 #include "mesh/params.hpp"
@@ -107,6 +109,7 @@ int run_labelled(const std::string& in, const std::string& out, const PipelinePa
   report.set("mode", "labels");
   report.set("mesh_parameters", mp.to_json());
   report.set("adaptation", m.adapt.report());
+  report.set("sliver_removal", m.slivers.report());
   report.set("tets_labelled_by_nearest_voxel", (unsigned long long)m.tets_from_nearest);
   Json scores = Json::array();
   double weighted = 0, total = 0;
@@ -138,6 +141,8 @@ int run_mesh(cli::Args& a) {
   const std::string in = a.positional("IN");
   const std::string out = a.take_string("--output");
   if (!is_tet_mesh_path(out)) fail(out, "not a tet mesh output (.vtu .vtk .msh .mesh .node .ele)");
+  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
+  if (!parent.empty() && !std::filesystem::is_directory(parent)) fail(out, "output directory does not exist");
   PipelineParams pp;
   pp.phantom_size = int(a.take_int("--size"));
   pp.phantom_noise = a.take_double("--noise");
@@ -170,6 +175,11 @@ int run_mesh(cli::Args& a) {
     r = adapt_mesh(sizing.cs.h, features.edges, features.corners.corners, mp, threads);
   }
   TetMesh mesh = r.tri.to_tet_mesh();
+  ImproveResult slivers;
+  {
+    StageTimer t("sliver removal");
+    slivers = remove_slivers(mesh, input.image.grid(), features.edges);
+  }
   const TetMeshQuality q = tet_mesh_quality(mesh);
   add_quality_fields(mesh, q);
   {
@@ -184,6 +194,7 @@ int run_mesh(cli::Args& a) {
   report.set("mesh_parameters", mp.to_json());
   report.set("image_stages", image_stages_report(features, sizing));
   report.set("adaptation", r.report());
+  report.set("sliver_removal", slivers.report());
   const Json quality = quality_report(q.min_dihedral);
   report.set("quality", quality);
   const std::string report_path = write_report_beside(out, report);
