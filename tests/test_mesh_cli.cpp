@@ -43,7 +43,8 @@ TEST_CASE("vseg mesh: a small phantom gives the mesh, report.json, and parameter
   CHECK(a.at("vertices").as_number() >= a.at("initial_vertices").as_number());
   double tets = 0;
   for (const Json& b : rep.at("quality").at("min_dihedral_histogram_5deg").items()) tets += b.as_number();
-  CHECK(tets == a.at("tets").as_number());
+  CHECK(tets == rep.at("sliver_removal").at("tets").as_number());  // the mesh written: after the sliver removal
+  CHECK(a.at("tets").as_number() >= rep.at("sliver_removal").at("tets").as_number() * 0.5);
   CHECK(rep.at("stage_seconds").contains("adaptation"));
 }
 
