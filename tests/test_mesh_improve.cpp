@@ -345,3 +345,90 @@ TEST_CASE("improve_mesh: Delaunay meshes of random points stay tessellations of 
             m.num_tets());
   }
 }
+
+TEST_CASE("improve_mesh: an edge surface is kept: surface vertices stay in its band, near ones on their side, no new crossing tets") {
+  const double side = 10;
+  TetMesh m = random_box_mesh(800, 5, side);
+  // the plane z = 5.05 as an edge surface, sampled every 0.5 mm, normal +z
+  Points ep, en;
+  for (int i = 0; i <= 20; ++i)
+    for (int j = 0; j <= 20; ++j) ep.push_back({0.5 * i, 0.5 * j, 5.05}), en.push_back({0, 0, 1});
+  // a few vertices put on the surface, as the adaptation's attraction would
+  for (std::size_t v = 0; v < m.num_points(); v += 7)
+    if (std::fabs(m.points.z[v] - 5.05) < 1.0 && m.points.x[v] > 0 && m.points.x[v] < side && m.points.y[v] > 0 &&
+        m.points.y[v] < side)
+      m.points.z[v] = 5.05;
+  Triangulation tri;  // re-triangulate the moved points
+  tri.insert_points(m.points);
+  m = tri.to_tet_mesh();
+  const MoveConstraints c = move_constraints(m, box_grid(side), ep, en);
+  const auto crossing = [&](const TetMesh& mesh, const std::vector<std::uint32_t>* kept) {
+    std::size_t n = 0;
+    for (std::size_t t = 0; t < mesh.num_tets(); ++t) {
+      bool plus = false, minus = false;
+      for (int k = 0; k < 4; ++k) {
+        std::uint32_t v = mesh.tet[4 * t + std::size_t(k)];
+        if (kept) v = (*kept)[v];
+        plus = plus || c.side[v] > 0, minus = minus || c.side[v] < 0;
+      }
+      n += plus && minus;
+    }
+    return n;
+  };
+  std::size_t on = 0, near = 0;
+  for (std::size_t v = 0; v < c.size(); ++v) on += c.surface[v], near += c.side[v] != 0;
+  REQUIRE(on > 20);
+  REQUIRE(near > 100);
+  const std::size_t before = crossing(m, nullptr);
+  const ImproveResult r = improve_mesh(m, c);
+  check_box_tessellation(m, side);
+  MESSAGE("crossing tets ", before, " -> ", crossing(m, &r.kept_vertices));
+  CHECK(crossing(m, &r.kept_vertices) <= before);
+  for (std::size_t v = 0; v < m.num_points(); ++v) {
+    const std::uint32_t was = r.kept_vertices[v];
+    const double z = m.points.z[v];
+    if (c.surface[was]) CHECK(std::fabs(z - 5.05) <= 0.25 + 1e-12);  // a quarter voxel (1 mm voxels)
+    if (c.side[was] > 0) CHECK(z >= 5.05 + std::min(0.25, c.origin[was].z - 5.05) - 1e-12);
+    if (c.side[was] < 0) CHECK(z <= 5.05 - std::min(0.25, 5.05 - c.origin[was].z) + 1e-12);
+  }
+}
+
+TEST_CASE("improve_mesh: a flip that would join vertices on the two sides of an edge surface is refused") {
+  // The bipyramid of the flip test with the triangle on the surface z = 0 and the apexes 0.3
+  // above and below it (near vertices, on opposite sides): the 2-3 flip is better for the
+  // dihedral angles but its three tets would cross the surface.
+  TetMesh m;
+  m.points.push_back({0, 0, 0});
+  m.points.push_back({1, 0, 0});
+  m.points.push_back({0.5, 0.9, 0});
+  m.points.push_back({0.5, 0.3, 0.3});
+  m.points.push_back({0.5, 0.3, -0.3});
+  for (const std::array<std::uint32_t, 4> t : {std::array<std::uint32_t, 4>{0, 1, 2, 3}, {1, 0, 2, 4}}) {
+    double p[4][3];
+    for (int k = 0; k < 4; ++k) p[k][0] = m.points.x[t[k]], p[k][1] = m.points.y[t[k]], p[k][2] = m.points.z[t[k]];
+    REQUIRE(orient3d(p[0], p[1], p[2], p[3]) > 0);
+    m.tet.insert(m.tet.end(), t.begin(), t.end());
+  }
+  Grid g;  // a box far around the points: no vertex on it
+  g.dims = {21, 21, 21};
+  g.origin = {-10, -10, -10};
+  Points ep, en;
+  for (int i = -4; i <= 8; ++i)
+    for (int j = -4; j <= 8; ++j) ep.push_back({0.125 * i, 0.125 * j, 0}), en.push_back({0, 0, 1});
+  ImproveParams ip;
+  ip.target_deg = 90;
+  {
+    TetMesh free_mesh = m;
+    MoveConstraints fixed = free_constraints(5);
+    for (auto& b : fixed.box) b = MoveConstraints::kFixed;
+    improve_mesh(free_mesh, fixed, ip);
+    REQUIRE(free_mesh.num_tets() == 3);  // without the surface the flip is taken
+  }
+  MoveConstraints c = move_constraints(m, g, ep, en);
+  CHECK(c.surface[0] + c.surface[1] + c.surface[2] == 3);
+  CHECK(c.side[3] == 1);
+  CHECK(c.side[4] == -1);
+  for (auto& b : c.box) b = MoveConstraints::kFixed;  // topology only
+  improve_mesh(m, c, ip);
+  CHECK(m.num_tets() == 2);
+}

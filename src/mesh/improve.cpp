@@ -134,6 +134,19 @@ class Improver {
   bool positive(const Tet& t) const {
     return orient3d(m_.point(t[0]), m_.point(t[1]), m_.point(t[2]), m_.point(t[3])) > 0;
   }
+  // A tet with corners on both sides of a surface (MoveConstraints::side).
+  bool crosses(const Tet& t) const {
+    bool plus = false, minus = false;
+    for (std::uint32_t v : t) plus = plus || c_.side[v] > 0, minus = minus || c_.side[v] < 0;
+    return plus && minus;
+  }
+  // Whether replacing the tets in slots `old` by `fresh` adds tets that cross a surface.
+  bool adds_crossings(const std::vector<std::uint32_t>& old, const std::vector<Tet>& fresh) const {
+    int balance = 0;
+    for (std::uint32_t t : old) balance -= crosses(m_.tet(t));
+    for (const Tet& t : fresh) balance += crosses(t);
+    return balance > 0;
+  }
 
   void summary(double& min_deg, std::size_t& below_30, std::size_t& tets) const {
     const double k30 = key_of_deg(30);
@@ -185,7 +198,7 @@ class Improver {
       double old_min = kNoTet;
       for (std::uint32_t r : ring_tets_) old_min = std::min(old_min, q_[r]);
       const double new_min = remove_edge_plan(a, b, std::max(old_min, best), plan_);
-      if (new_min > old_min + kImprovement && new_min > best) {
+      if (new_min > old_min + kImprovement && new_min > best && !adds_crossings(ring_tets_, plan_)) {
         best = new_min, kind = 1, best_new = plan_, best_old = ring_tets_;
       }
     }
@@ -204,7 +217,8 @@ class Improver {
       // face's interior, which the orientations test).
       const Tet n0{f0, f1, apex_t, apex_u}, n1{f1, f2, apex_t, apex_u}, n2{f2, f0, apex_t, apex_u};
       const double new_min = std::min({key(n0), key(n1), key(n2)});
-      if (new_min > std::min(q_[t], q_[u]) + kImprovement && new_min > best) {
+      if (new_min > std::min(q_[t], q_[u]) + kImprovement && new_min > best &&
+          !adds_crossings({t, u}, {n0, n1, n2})) {
         best = new_min, kind = 2, best_new = {n0, n1, n2}, best_old = {t, u};
       }
     }
@@ -214,7 +228,7 @@ class Improver {
         const std::uint32_t gone = dir ? a : b, keep = dir ? b : a;
         double old_min = 0;
         const double new_min = contraction_plan(gone, keep, best, old_min, old_, plan_);
-        if (new_min > old_min + kImprovement && new_min > best) {
+        if (new_min > old_min + kImprovement && new_min > best && !adds_crossings(old_, plan_)) {
           best = new_min, kind = 3, best_new = plan_, best_old = old_;
         }
       }

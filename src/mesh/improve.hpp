@@ -3,7 +3,8 @@
 //
 // The quality of a tet is its minimal dihedral angle (degrees); the quality of a set of tets
 // is that of its worst. Every operation replaces a small set of tets by another one covering
-// the same region and is kept only when the worst tet of the set gets strictly better, so the
+// the same region and is kept only when the worst tet of the set gets strictly better (and it
+// adds no tet crossing an image edge surface, mesh/move_constraints.hpp), so the
 // mesh's minimum never decreases, every tet stays positively oriented (checked with the exact
 // orient3d) and the tets keep tessellating the same domain. The operations, in the spirit of
 // aggressive tetrahedral mesh improvement (Klingner & Shewchuk 2007):

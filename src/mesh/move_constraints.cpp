@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "spatial/kdtree.hpp"
 
@@ -42,7 +43,7 @@ bool MoveConstraints::project(std::uint32_t v, Vec3& x) const {
     if (box[v] == kPlane) p = p - axis[v] * dot(p - o, axis[v]), snap_plane(o, axis[v], p);
   };
   onto_box(x);
-  if (!surface[v]) return true;
+  if (!surface[v] && !side[v]) return true;
   const Vec3 n = surface_normal[v];
   const double off = dot(x - surface_point[v], n);
   if (off < lo[v] || off > hi[v]) {
@@ -51,13 +52,13 @@ bool MoveConstraints::project(std::uint32_t v, Vec3& x) const {
   }
   const Vec3 step = x - o;
   const double len = norm(step);
-  if (len > move_radius_mm) {
+  if (surface[v] && len > move_radius_mm) {
     x = o + step * (move_radius_mm / len);
     onto_box(x);
   }
   const double after = dot(x - surface_point[v], n);
-  const double tol = 1e-9 * (hi[v] - lo[v]);
-  return after >= lo[v] - tol && after <= hi[v] + tol && norm(x - o) <= move_radius_mm * (1 + 1e-9);
+  const double tol = 1e-9 * std::max(1.0, std::fabs(after));
+  return after >= lo[v] - tol && after <= hi[v] + tol && (!surface[v] || norm(x - o) <= move_radius_mm * (1 + 1e-9));
 }
 
 bool MoveConstraints::can_replace(std::uint32_t gone, std::uint32_t keep, Vec3 x) const {
@@ -74,6 +75,7 @@ MoveConstraints free_constraints(std::size_t nv) {
   c.axis.assign(nv, Vec3{});
   c.origin.assign(nv, Vec3{});
   c.surface.assign(nv, 0);
+  c.side.assign(nv, 0);
   c.surface_point.assign(nv, Vec3{});
   c.surface_normal.assign(nv, Vec3{});
   c.lo.assign(nv, 0);
@@ -89,6 +91,7 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
   const double radius = params.surface_radius_mm > 0 ? params.surface_radius_mm : voxel;
   const double slack = params.surface_slack_mm > 0 ? params.surface_slack_mm : 0.25 * voxel;
   c.move_radius_mm = params.move_radius_mm > 0 ? params.move_radius_mm : voxel;
+  const double side_radius = params.side_radius_mm > 0 ? params.side_radius_mm : 3 * voxel;
   // World directions of the index axes (columns of the index-to-world matrix, normalised).
   Vec3 axis_dir[3];
   for (int a = 0; a < 3; ++a) axis_dir[a] = normalized(grid.direction.col(a));
@@ -116,11 +119,20 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
         if (on[a]) c.box[v] = MoveConstraints::kPlane, c.axis[v] = normalized(cross(axis_dir[(a + 1) % 3], axis_dir[(a + 2) % 3]));
     if (tree.empty()) continue;
     const Neighbor e = tree.nearest(p);
-    if (std::sqrt(e.d2) > radius) continue;
+    const double d = std::sqrt(e.d2);
+    if (d > std::max(radius, side_radius)) continue;
     const Vec3 n = normalized(edge_normals[e.id]);
     if (norm2(n) == 0) continue;
     const double off = dot(p - edge_points[e.id], n);
-    if (std::fabs(off) > slack) continue;  // near the surface but not on it: free
+    if (std::fabs(off) > slack || d > radius) {  // near the surface, not on it: keeps its side
+      if (d > side_radius) continue;
+      c.side[v] = off > 0 ? 1 : -1;
+      c.surface_point[v] = edge_points[e.id];
+      c.surface_normal[v] = n;
+      c.lo[v] = off > 0 ? std::min(slack, off) : -std::numeric_limits<double>::infinity();
+      c.hi[v] = off > 0 ? std::numeric_limits<double>::infinity() : std::max(-slack, off);
+      continue;
+    }
     c.surface[v] = 1;
     c.surface_point[v] = edge_points[e.id];
     c.surface_normal[v] = n;

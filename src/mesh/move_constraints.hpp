@@ -10,6 +10,12 @@
 //                     the quarter of a voxel), and it moves at most `move_radius_mm`
 //                     from where it started (so that the tangent plane stays a good model of
 //                     the surface).
+//   near vertices     a vertex off the surface but near it (within `side_radius_mm` of an
+//                     edge point) keeps its side of the tangent plane at its nearest edge
+//                     point, at least `surface_slack_mm` off it: side[v] = +-1. A tet with
+//                     corners on both sides crosses the surface; the improvement never adds
+//                     such tets (their faces would put off-surface vertices on the surface
+//                     the classifier extracts).
 //   other vertices    free.
 // A vertex can be both (a surface touching the box): both hold.
 #pragma once
@@ -26,6 +32,7 @@ struct MoveConstraintParams {
   double surface_radius_mm = 0;  // <= 0: one voxel (the smallest spacing)
   double surface_slack_mm = 0;   // <= 0: a quarter voxel
   double move_radius_mm = 0;     // <= 0: one voxel
+  double side_radius_mm = 0;     // <= 0: three voxels
 };
 
 struct MoveConstraints {
@@ -35,9 +42,11 @@ struct MoveConstraints {
   std::vector<Vec3> axis;              // #V: plane normal / line direction (unit)
   std::vector<Vec3> origin;            // #V: the starting position
   std::vector<std::uint8_t> surface;   // #V: 1 for surface vertices
-  std::vector<Vec3> surface_point;     // #V: the nearest edge point (surface vertices)
+  std::vector<std::int8_t> side;       // #V: +-1 for near vertices, 0 otherwise
+  std::vector<Vec3> surface_point;     // #V: the nearest edge point (surface and near vertices)
   std::vector<Vec3> surface_normal;    // #V: its unit normal
-  std::vector<double> lo, hi;          // #V: allowed offset along surface_normal, mm
+  std::vector<double> lo, hi;          // #V: allowed offset along surface_normal, mm (hi = +inf
+                                       // or lo = -inf for near vertices)
   double move_radius_mm = 0;
 
   std::size_t size() const { return box.size(); }
