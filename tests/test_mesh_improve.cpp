@@ -294,13 +294,17 @@ TEST_CASE("MoveConstraints: box faces, edges and corners, surface slab and move 
   x = {3, 2, 1};
   CHECK(c.project(2, x));
   CHECK(x == Vec3{0, 2, 1});
-  // the surface vertex: offset -0.1 at the start, may go to +-0.25 (a quarter voxel), not more
+  // the surface vertex (offset -0.1 at the start, within a quarter voxel): may take offsets
+  // between its own and +0.05 (a twentieth of a voxel), not farther off the plane
   x = {5.2, 5, 4};
   CHECK(c.project(3, x));
-  CHECK(x.z == doctest::Approx(5.1 - 0.25));
+  CHECK(x.z == doctest::Approx(5.1 - 0.1));
   x = {5.3, 5.2, 5.2};
   CHECK(c.project(3, x));
-  CHECK(x == Vec3{5.3, 5.2, 5.2});
+  CHECK(x.z == doctest::Approx(5.1 + 0.05));
+  x = {5.3, 5.2, 5.12};
+  CHECK(c.project(3, x));
+  CHECK(x == Vec3{5.3, 5.2, 5.12});
   x = {9, 5, 5};  // beyond the move radius (one voxel)
   CHECK(c.project(3, x));
   CHECK(norm(x - Vec3{5, 5, 5}) == doctest::Approx(1.0));
@@ -387,7 +391,8 @@ TEST_CASE("improve_mesh: an edge surface is kept: surface vertices stay in its b
   for (std::size_t v = 0; v < m.num_points(); ++v) {
     const std::uint32_t was = r.kept_vertices[v];
     const double z = m.points.z[v];
-    if (c.surface[was]) CHECK(std::fabs(z - 5.05) <= 0.25 + 1e-12);  // a quarter voxel (1 mm voxels)
+    if (c.surface[was])  // no farther off the plane than a twentieth of a voxel or its start
+      CHECK(std::fabs(z - 5.05) <= std::max(0.05, std::fabs(c.origin[was].z - 5.05)) + 1e-12);
     if (c.side[was] > 0) CHECK(z >= 5.05 + std::min(0.25, c.origin[was].z - 5.05) - 1e-12);
     if (c.side[was] < 0) CHECK(z <= 5.05 - std::min(0.25, 5.05 - c.origin[was].z) + 1e-12);
   }

@@ -90,6 +90,7 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
   const double voxel = std::min({grid.spacing.x, grid.spacing.y, grid.spacing.z});
   const double radius = params.surface_radius_mm > 0 ? params.surface_radius_mm : voxel;
   const double slack = params.surface_slack_mm > 0 ? params.surface_slack_mm : 0.25 * voxel;
+  const double band = params.surface_band_mm >= 0 ? params.surface_band_mm : 0.05 * voxel;
   c.move_radius_mm = params.move_radius_mm > 0 ? params.move_radius_mm : voxel;
   const double side_radius = params.side_radius_mm > 0 ? params.side_radius_mm : 3 * voxel;
   // World directions of the index axes (columns of the index-to-world matrix, normalised).
@@ -136,8 +137,8 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
     c.surface[v] = 1;
     c.surface_point[v] = edge_points[e.id];
     c.surface_normal[v] = n;
-    c.lo[v] = -slack;
-    c.hi[v] = slack;
+    c.lo[v] = std::min(-band, off);
+    c.hi[v] = std::max(band, off);
   }
   return c;
 }

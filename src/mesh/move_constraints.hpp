@@ -3,13 +3,16 @@
 //   box vertices      a vertex on the image box keeps its place on it: a box corner is
 //                     fixed, a vertex on a box edge slides along that edge, one on a box face
 //                     within that face's plane. The tets then keep tessellating the box.
-//   surface vertices  a vertex near an image edge (within `surface_radius_mm` of an edge
-//                     point) slides along the edge surface: its offset along the edge normal
-//                     from the tangent plane at its nearest edge point stays within
-//                     +-`surface_slack_mm` (or within its starting offset, if that is larger;
-//                     the quarter of a voxel), and it moves at most `move_radius_mm`
-//                     from where it started (so that the tangent plane stays a good model of
-//                     the surface).
+//   surface vertices  a vertex on an image edge surface (within `surface_radius_mm` of an
+//                     edge point and within +-`surface_slack_mm` of the tangent plane there,
+//                     the quarter of a voxel) slides along it: its offset from that
+//                     plane stays within +-`surface_band_mm` (a twentieth of a voxel), or
+//                     between that and its starting offset, so it never moves farther off the
+//                     plane than it was; and it moves at most `move_radius_mm` from where it
+//                     started (so that the plane stays a good model of the surface). The band
+//                     is narrow because the surface the classifier extracts runs through these
+//                     vertices: on the solids of bench_mesher a band of a quarter voxel
+//                     doubled the mean distance to the true surface.
 //   near vertices     a vertex off the surface but near it (within `side_radius_mm` of an
 //                     edge point) keeps its side of the tangent plane at its nearest edge
 //                     point, at least `surface_slack_mm` off it: side[v] = +-1. A tet with
@@ -30,7 +33,8 @@ namespace vseg {
 
 struct MoveConstraintParams {
   double surface_radius_mm = 0;  // <= 0: one voxel (the smallest spacing)
-  double surface_slack_mm = 0;   // <= 0: a quarter voxel
+  double surface_slack_mm = 0;   // <= 0: a quarter voxel (who is a surface vertex)
+  double surface_band_mm = -1;   // < 0: a twentieth of a voxel (how far off the plane it may move)
   double move_radius_mm = 0;     // <= 0: one voxel
   double side_radius_mm = 0;     // <= 0: three voxels
 };
