@@ -84,7 +84,7 @@ TEST_CASE("adapt_mesh: on a box and a sphere the mesh stays a valid Delaunay tes
   }
 }
 
-TEST_CASE("adapt_mesh: the vertex limit stops the growth, and the result is the same for 1 and 2 threads") {
+TEST_CASE("adapt_mesh: the result is the same for 1 and 2 threads, and max_vertices grows the mesh to it") {
   const Scene s = solid_scene(SolidKind::cone, 28, 1.0, 6.0);
   MeshParams p;
   p.L_min = 1.0;
@@ -94,9 +94,12 @@ TEST_CASE("adapt_mesh: the vertex limit stops the growth, and the result is the 
   const AdaptResult two = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
   CHECK(one.tri.xyz == two.tri.xyz);
   CHECK(one.tri.tet_v == two.tri.tet_v);
-  p.max_vertices = one.initial_vertices + 50;
-  p.iterations = 5;
-  const AdaptResult capped = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
-  CHECK(capped.stop == "max_vertices");
-  CHECK(capped.tri.num_inserted() <= p.max_vertices);
+  CHECK(one.stop != "max_vertices");  // without a target: the sizing field decides
+  CHECK(one.growth.target == 0);
+  // A target (growth, tests/test_mesh_growth.cpp): the final count within 10% of it.
+  p.max_vertices = 3 * one.tri.num_inserted() / 2;
+  const AdaptResult grown = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+  CHECK(grown.stop == "max_vertices");
+  CHECK(double(grown.tri.num_inserted()) >= 0.9 * double(p.max_vertices));
+  CHECK(double(grown.tri.num_inserted()) <= 1.1 * double(p.max_vertices));
 }

@@ -1,20 +1,68 @@
-// Tests of the read-only cavity preview (Triangulation::preview_insertion) that the
-// adaptation loop's alpha_min guard will rely on (thesis §5.2), against a brute-force twin.
+// Tests of the adaptation loop's growth to a vertex count and of the alpha_min guard
+// (src/mesh/adapt, thesis §5.2), and of the read-only cavity preview they rely on
+// (Triangulation::preview_insertion) against a brute-force twin.
 #include <doctest/doctest.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <random>
+#include <set>
 
+#include "core/report.hpp"
 #include "delaunay/predicates.hpp"
-#include "delaunay/triangulation.hpp"
+#include "delaunay/quality.hpp"
+#include "delaunay/validate.hpp"
+#include "mesh/adapt.hpp"
+#include "mesh/variational.hpp"
+#include "volume/canny3d.hpp"
+#include "volume/phantom_solids.hpp"
+#include "volume/sizing.hpp"
+#include "volume/susan3d.hpp"
 
 using namespace vseg;
 
 namespace {
 
 using Face = std::array<VertexId, 3>;
+
+struct Scene {
+  Volume<float> image;
+  CannyResult edges;
+  SusanResult corners;
+  ControlSpace cs;
+};
+
+Scene solid_scene(SolidKind kind, std::int64_t n, double spacing, double T_avg) {
+  set_quiet(true);
+  Grid g;
+  g.dims = {n, n, n};
+  g.spacing = {spacing, spacing, spacing};
+  Scene s;
+  s.image = rasterize_solid(default_solid(kind, g), g);
+  CannyParams cp;
+  cp.sigma_mm = spacing;
+  cp.low = 0.05 / spacing;
+  cp.high = 0.15 / spacing;
+  s.edges = canny_3d(s.image, cp);
+  SusanParams sp;
+  sp.radius_mm = 3 * spacing;
+  sp.t = 0.2;
+  s.corners = susan_3d(s.image, sp);
+  SizingParams zp;
+  zp.T_avg = T_avg;
+  zp.L_min = spacing;
+  s.cs = control_space(s.edges.edges, zp);
+  return s;
+}
+
+MeshParams small_params() {
+  MeshParams p;
+  p.L_min = 1.0;
+  p.T_avg = 6.0;
+  p.iterations = 3;
+  return p;
+}
 
 // A face rotated (even permutation) to put its smallest id first.
 Face canonical(Face f) {
@@ -108,6 +156,12 @@ std::vector<Face> faces_around(const Triangulation& tri, VertexId v) {
   return out;
 }
 
+double min_dihedral(const Triangulation& tri, const Face& f, const double* p) {
+  auto v = [&](const double* q) { return Vec3{q[0], q[1], q[2]}; };
+  const auto d = tet_dihedral_angles(v(tri.point(f[0])), v(tri.point(f[1])), v(tri.point(f[2])), v(p));
+  return *std::min_element(d.begin(), d.end());
+}
+
 }  // namespace
 
 TEST_CASE("preview_insertion equals its brute-force twin and the real insertion, on random and lattice points") {
@@ -125,6 +179,7 @@ TEST_CASE("preview_insertion equals its brute-force twin and the real insertion,
     Triangulation tri;
     tri.insert_points(pts);
     CavityPreview pv;
+    std::size_t with_ghost_faces = 0, duplicates = 0;
     for (int q = 0; q < 60; ++q) {
       CAPTURE(q);
       const Vec3 c = round == 0 ? Vec3{u(rng) * 1.1 - 0.4, u(rng), u(rng)}  // some outside the hull
@@ -138,6 +193,7 @@ TEST_CASE("preview_insertion equals its brute-force twin and the real insertion,
       CHECK(other.faces == pv.faces);
       CHECK(other.tets == pv.tets);
       if (!inserted) {  // p is a vertex: the twin would find no strict conflict cavity to compare
+        ++duplicates;
         const double* e = tri.point(pv.existing);
         CHECK((e[0] == p[0] && e[1] == p[1] && e[2] == p[2]));
         continue;
@@ -157,6 +213,7 @@ TEST_CASE("preview_insertion equals its brute-force twin and the real insertion,
         ghost.push_back(s);
       }
       std::sort(ghost.begin(), ghost.end());
+      with_ghost_faces += !ghost.empty();
       CHECK(finite == w.finite);
       CHECK(ghost == w.ghost);
       // And the triangulation with p inserted has exactly those tets around p.
@@ -168,5 +225,127 @@ TEST_CASE("preview_insertion equals its brute-force twin and the real insertion,
       REQUIRE(after.is_inserted(v));
       CHECK(faces_around(after, v) == finite);
     }
+    CHECK(with_ghost_faces > 0);          // points outside (round 0) or on (round 1) the hull
+    if (round == 1) CHECK(duplicates > 0);  // lattice queries on vertices
   }
+}
+
+TEST_CASE("alpha_min guard: rejects a point that would make a sliver, keeps a good one") {
+  // The cube [0, 10]^3 with its centre; a point just inside the middle of the bottom face
+  // is nearly coplanar with the bottom's triangles (flat new tets), one halfway between the
+  // centre and that face is not.
+  Points pts;
+  for (int i = 0; i < 8; ++i) pts.push_back({10.0 * (i & 1), 10.0 * ((i >> 1) & 1), 10.0 * ((i >> 2) & 1)});
+  pts.push_back({5, 5, 5});
+  Triangulation tri;
+  tri.insert_points(pts);
+  std::vector<VertexId> ids;
+  const KdTree tree(inserted_points(tri, ids));
+  Points cand;
+  cand.push_back({5, 5, 0.05});  // sliver
+  cand.push_back({5, 5, 2.5});   // good
+  const std::vector<std::uint32_t> keep = {0, 1};
+  const std::vector<std::uint8_t> reject = alpha_min_rejects(tri, tree, ids, cand, keep, 5.0, 2);
+  REQUIRE(reject.size() == 2);
+  CHECK(reject[0] == 1);
+  CHECK(reject[1] == 0);
+  // The guard's verdicts are those of the real insertions.
+  for (int k = 0; k < 2; ++k) {
+    Triangulation after = tri;
+    Points one;
+    one.push_back(cand[std::size_t(k)]);
+    after.insert_points(one);
+    const VertexId v = VertexId(after.num_vertices() - 1);
+    const double* p = after.point(v);
+    double worst = 180;
+    for (const Face& f : faces_around(after, v)) worst = std::min(worst, min_dihedral(after, f, p));
+    CAPTURE(k);
+    CHECK((worst < 5.0) == (reject[std::size_t(k)] == 1));
+  }
+  // A point equal to a vertex is rejected (it would not be inserted), and alpha_min = 0
+  // only rejects those.
+  cand.push_back({5, 5, 5});
+  const std::vector<std::uint8_t> r0 = alpha_min_rejects(tri, tree, ids, cand, {0, 1, 2}, 1e-9, 1);
+  CHECK(r0 == std::vector<std::uint8_t>{0, 0, 1});
+}
+
+TEST_CASE("adapt_mesh with alpha_min: valid Delaunay, the guard drops points, the same for 1 and 2 threads") {
+  const Scene s = solid_scene(SolidKind::sphere, 32, 1.0, 6.0);
+  MeshParams p = small_params();
+  p.alpha_min = 20;
+  const AdaptResult one = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 1);
+  const AdaptResult two = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+  CHECK(one.tri.xyz == two.tri.xyz);
+  CHECK(one.tri.tet_v == two.tri.tet_v);
+  const ValidationReport v = validate(one.tri);
+  CHECK_MESSAGE(v.ok(), v.summary());
+  std::size_t rejected = 0;
+  for (const AdaptIteration& it : one.iterations) rejected += it.split_rejected_alpha_min + it.refine_rejected_alpha_min;
+  CHECK(rejected > 0);
+  p.alpha_min = 0;
+  const AdaptResult none = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+  for (const AdaptIteration& it : none.iterations) CHECK(it.split_rejected_alpha_min + it.refine_rejected_alpha_min == 0);
+  CHECK(none.tri.num_inserted() > one.tri.num_inserted());
+}
+
+TEST_CASE("growth: max_vertices above the sizing field's count is reached within 10%, the same for 1 and 2 threads") {
+  const Scene s = solid_scene(SolidKind::sphere, 32, 1.0, 6.0);
+  MeshParams p = small_params();
+  const AdaptResult plain = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+  CHECK(plain.growth.target == 0);
+  CHECK(plain.report().find("growth") == nullptr);
+  p.max_vertices = 2 * plain.tri.num_inserted();
+  const AdaptResult one = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 1);
+  const AdaptResult two = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+  CHECK(one.stop == "max_vertices");
+  const double n = double(one.tri.num_inserted());
+  CHECK(n >= 0.9 * double(p.max_vertices));
+  CHECK(n <= 1.1 * double(p.max_vertices));
+  CHECK(one.growth.scale < 1);  // a finer field
+  REQUIRE(!one.growth.trials.empty());
+  CHECK(one.growth.trials.front().scale == 1);
+  CHECK(one.growth.trials.back().vertices == one.tri.num_inserted());
+  CHECK(one.tri.xyz == two.tri.xyz);
+  CHECK(one.tri.tet_v == two.tri.tet_v);
+  CHECK(validate(one.tri).ok());
+  // The overload from a given initial triangulation (the pipeline's) gives the same mesh.
+  const AdaptResult given = adapt_mesh(initial_mesh(s.cs.h, s.edges, s.corners.corners, p.L_min, 2).tri, s.cs.h,
+                                       s.edges, s.corners.corners, p, 2);
+  CHECK(given.tri.xyz == one.tri.xyz);
+  CHECK(given.tri.tet_v == one.tri.tet_v);
+}
+
+TEST_CASE("growth: below the initial count the field is coarsened; below the coarsest mesh it says so") {
+  const Scene s = solid_scene(SolidKind::sphere, 32, 1.0, 6.0);
+  MeshParams p = small_params();
+  const InitialMesh initial = initial_mesh(s.cs.h, s.edges, s.corners.corners, p.L_min, 2);
+  const std::size_t n0 = initial.tri.num_inserted();
+  p.max_vertices = n0 / 3;
+  const AdaptResult r = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+  CHECK(r.stop == "max_vertices");
+  CHECK(double(r.tri.num_inserted()) >= 0.9 * double(p.max_vertices));
+  CHECK(double(r.tri.num_inserted()) <= 1.1 * double(p.max_vertices));
+  CHECK(r.growth.scale > 1);
+  CHECK(r.initial_vertices < n0);  // the initial candidates were thinned by the coarser field
+  // 5 vertices: fewer than the 8 box corners every mesh keeps.
+  p.max_vertices = 5;
+  const AdaptResult tiny = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+  CHECK(tiny.stop == "coarsest_field");
+  CHECK(tiny.tri.num_inserted() >= 8);
+  CHECK(tiny.tri.num_inserted() < r.tri.num_inserted());
+  CHECK(validate(tiny.tri).ok());
+}
+
+TEST_CASE("growth: a target beyond what L_min allows stops at the finest field, with l_min_bound") {
+  const Scene s = solid_scene(SolidKind::box, 20, 1.0, 6.0);
+  MeshParams p = small_params();
+  p.L_min = 2.0;
+  p.max_vertices = 20 * 20 * 20;  // a vertex per voxel: impossible with edges >= 2 mm
+  const AdaptResult r = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 2);
+  CHECK(r.stop == "l_min_bound");
+  CHECK(double(r.tri.num_inserted()) < 0.9 * double(p.max_vertices));
+  REQUIRE(!r.growth.trials.empty());
+  CHECK(r.growth.trials.back().vertices == r.tri.num_inserted());
+  CHECK(r.growth.scale == doctest::Approx(2.0 / double(*std::max_element(s.cs.h.data.begin(), s.cs.h.data.end()))));
+  CHECK(r.report().at("growth").at("target").as_number() == 8000);
 }

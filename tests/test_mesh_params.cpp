@@ -16,6 +16,8 @@ TEST_CASE("MeshParams: the thesis's defaults, and one table row per member") {
   CHECK(p.T == 0.1);     // eq. 4.2's example threshold
   CHECK(p.K == 0.8);
   CHECK(p.L_min == 1.5);
+  CHECK(p.alpha_min == 0);
+  CHECK(p.max_vertices == 0);  // the sizing field decides
   std::set<std::string> keys;
   for (const MeshParamField& f : mesh_param_fields()) {
     CAPTURE(f.key);
@@ -36,11 +38,13 @@ TEST_CASE("MeshParams: to_json -> from_json is the identity, and a partial objec
   p.alpha = 12.5;
   p.iterations = 3;
   p.max_vertices = 52000;
+  p.alpha_min = 7.5;
   p.tolerance = 0.05;
   const MeshParams q = MeshParams::from_json(Json::parse(p.to_json().dump(2)));
   CHECK(q.to_json() == p.to_json());
   CHECK(q.max_vertices == 52000);
   CHECK(q.iterations == 3);
+  CHECK(q.alpha_min == 7.5);
   const MeshParams r = MeshParams::from_json(Json::parse(R"({"T_avg": 30, "alpha": 20})"));
   CHECK(r.T_avg == 30);
   CHECK(r.alpha == 20);
@@ -61,6 +65,8 @@ TEST_CASE("MeshParams: unknown keys, wrong types, fractions of counts and out-of
   CHECK(message(R"({"K": "0.8"})") == "cfg.json: K must be a number");
   CHECK(message(R"({"iterations": 2.5})") == "cfg.json: iterations must be an integer");
   CHECK(message(R"({"alpha": 95})").find("cfg.json: alpha = 95 is outside") == 0);
+  CHECK(message(R"({"alpha_min": 75})").find("cfg.json: alpha_min = 75 is outside") == 0);  // > the regular tet's 70.5
+  CHECK(message(R"({"alpha_min": -1})").find("cfg.json: alpha_min") == 0);
   CHECK(message(R"({"L_min": 0})").find("cfg.json: L_min") == 0);
   CHECK(message(R"([1, 2])") == "cfg.json: expected a JSON object of mesh parameters");
   MeshParams bad;

@@ -1,7 +1,11 @@
 #include "mesh/adapt.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 
 #include "core/report.hpp"
 #include "delaunay/quality.hpp"
@@ -16,9 +20,11 @@ namespace vseg {
 namespace {
 
 // Steps 1 and 3 end the same way: candidates filtered against each other and the current
-// vertices (control metric and L_min), at most `room` of them kept, inserted.
+// vertices (control metric and L_min), then by the alpha_min guard, at most `room` of them
+// kept, inserted. rejected: the filtered points the guard dropped.
 std::size_t insert_filtered(Triangulation& tri, const Points& candidates, const SizingSampler& h,
-                            const MeshParams& p, std::size_t room, int threads) {
+                            const MeshParams& p, std::size_t room, int threads, std::size_t& rejected) {
+  rejected = 0;
   if (candidates.size() == 0 || room == 0) return 0;
   std::vector<VertexId> ids;
   const KdTree existing(inserted_points(tri, ids));
@@ -26,6 +32,14 @@ std::size_t insert_filtered(Triangulation& tri, const Points& candidates, const 
   fp.min_control = p.min_metric_spacing;
   fp.L_min = p.L_min;
   std::vector<std::uint32_t> keep = filter_new_points(candidates, existing, h, fp, threads);
+  if (p.alpha_min > 0 && !keep.empty()) {
+    const std::vector<std::uint8_t> reject = alpha_min_rejects(tri, existing, ids, candidates, keep, p.alpha_min, threads);
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < keep.size(); ++k)
+      if (!reject[k]) keep[n++] = keep[k];
+    rejected = keep.size() - n;
+    keep.resize(n);
+  }
   if (keep.size() > room) keep.resize(room);
   Points batch;
   for (std::uint32_t i : keep) batch.push_back(candidates[i]);
@@ -74,15 +88,249 @@ void clamp_to_box(const Grid& g, std::vector<double>& xyz) {
   }
 }
 
+// The smallest of the six dihedral angles of (a, b, c, p), degrees.
+double min_dihedral_deg(const double* a, const double* b, const double* c, const double* p) {
+  auto v = [](const double* q) { return Vec3{q[0], q[1], q[2]}; };
+  const std::array<double, 6> d = tet_dihedral_angles(v(a), v(b), v(c), v(p));
+  return *std::min_element(d.begin(), d.end());
+}
+
+// The loop of the header for one sizing field, from `initial`; it stops at `cap` vertices
+// (stop "trial_cap").
+AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
+                     const MeshParams& p, std::size_t cap, int threads);
+
+// ---- growth ---------------------------------------------------------------------------
+
+// I(s) = sum over the voxels of max(s h_v, L_min)^-3 (times the voxel volume, which only
+// scales c) from a histogram of log2 h: per bin the count and the sum of h^-3, so that a bin
+// wholly above L_min / s contributes s^-3 sum h^-3 and one wholly below count L_min^-3
+// exactly; the bin holding L_min / s is split by its values' share, approximately.
+class DensityIntegral {
+ public:
+  DensityIntegral(const Volume<float>& h, double L_min) : L_(L_min) {
+    double lo = std::numeric_limits<double>::infinity(), hi = 0;
+    for (float v : h.data)
+      if (std::isfinite(v) && v > 0) lo = std::min(lo, double(v)), hi = std::max(hi, double(v));
+    if (!(hi > 0)) return;
+    h_min_ = lo, h_max_ = hi;
+    lo_ = std::log2(lo);
+    width_ = std::max(std::log2(hi) - lo_, 1e-9) / kBins;
+    count_.assign(kBins, 0);
+    inv3_.assign(kBins, 0);
+    for (float v : h.data) {
+      if (!(std::isfinite(v) && v > 0)) continue;
+      const int b = std::min(kBins - 1, std::max(0, int((std::log2(double(v)) - lo_) / width_)));
+      count_[std::size_t(b)] += 1;
+      inv3_[std::size_t(b)] += 1.0 / (double(v) * double(v) * double(v));
+    }
+  }
+  bool empty() const { return count_.empty(); }
+  double h_min() const { return h_min_; }
+  double h_max() const { return h_max_; }
+  double operator()(double s) const {
+    double sum = 0;
+    const double cut = std::log2(L_ / s);  // s h < L_min below it
+    const double Lm3 = 1.0 / (L_ * L_ * L_), s3 = 1.0 / (s * s * s);
+    for (int b = 0; b < kBins; ++b) {
+      const double b0 = lo_ + b * width_, b1 = b0 + width_;
+      if (b1 <= cut) sum += count_[std::size_t(b)] * Lm3;
+      else if (b0 >= cut) sum += s3 * inv3_[std::size_t(b)];
+      else {
+        const double f = (cut - b0) / width_;  // share of the bin below the cut
+        sum += f * count_[std::size_t(b)] * Lm3 + (1 - f) * s3 * inv3_[std::size_t(b)];
+      }
+    }
+    return sum;
+  }
+  // The s in [s_lo, s_hi] with I(s) = target (I decreases with s), by bisection in log s.
+  double solve(double target, double s_lo, double s_hi) const {
+    double a = std::log(s_lo), b = std::log(s_hi);
+    for (int i = 0; i < 100 && b - a > 1e-12; ++i) {
+      const double m = 0.5 * (a + b);
+      if ((*this)(std::exp(m)) > target) a = m;
+      else b = m;
+    }
+    return std::exp(0.5 * (a + b));
+  }
+
+ private:
+  static constexpr int kBins = 4096;
+  double L_;
+  double lo_ = 0, width_ = 1, h_min_ = 0, h_max_ = 0;
+  std::vector<double> count_, inv3_;
+};
+
+AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
+                 const MeshParams& p, int threads) {
+  const std::size_t target = std::size_t(p.max_vertices);
+  const double lo_count = 0.9 * double(target), hi_count = 1.1 * double(target);
+  const std::size_t cap = std::max<std::size_t>(2 * target, 16);
+  constexpr int kTrials = 8;
+  const DensityIntegral I(h, p.L_min);
+  // s_sat: h_s = L_min everywhere; s_max: s h beyond the box diagonal everywhere.
+  const Grid& g = h.grid();
+  const Vec3 corner = g.index_to_world({double(g.nx() - 1), double(g.ny() - 1), double(g.nz() - 1)});
+  const double diagonal = std::max(norm(corner - g.index_to_world({0, 0, 0})), p.L_min);
+  const double s_sat = I.empty() ? 1 : std::min(1.0, p.L_min / I.h_max());
+  const double s_max = I.empty() ? 1 : std::max(1.0, diagonal / I.h_min());
+
+  AdaptResult best;
+  bool have_best = false;
+  double best_miss = std::numeric_limits<double>::infinity();
+  std::vector<GrowthTrial> trials;
+  double small = 0, large = std::numeric_limits<double>::infinity();  // bracket: too many at small, too few at large
+  double s = 1;
+  std::pair<double, double> last_uncapped = {0, 0};  // (scale, vertices)
+  std::string stop = "growth_trials";
+  for (int k = 0; k < kTrials; ++k) {
+    const double t0 = wall_seconds();
+    AdaptResult r;
+    if (s == 1 && initial) {
+      r = run_loop(std::move(*initial), h, edges, corners, p, cap, threads);
+      initial = nullptr;
+    } else if (s == 1) {
+      r = run_loop(initial_mesh(h, edges, corners, p.L_min, threads).tri, h, edges, corners, p, cap, threads);
+    } else {
+      const Volume<float> hs = scaled_sizing(h, s, p.L_min);
+      r = run_loop(initial_mesh(hs, edges, corners, p.L_min, threads).tri, hs, edges, corners, p, cap, threads);
+    }
+    GrowthTrial t;
+    t.scale = s;
+    t.initial_vertices = r.initial_vertices;
+    t.vertices = r.tri.num_inserted();
+    t.iterations = r.iterations.size();
+    t.stop = r.stop;
+    t.seconds = wall_seconds() - t0;
+    trials.push_back(t);
+    const double n = double(t.vertices);
+    const bool capped = r.stop == "trial_cap";
+    const double miss = std::fabs(std::log(std::max(n, 1.0) / double(target))) + (capped ? 1e6 : 0);
+    const bool inside = !capped && n >= lo_count && n <= hi_count;
+    if (!have_best || miss < best_miss) {
+      best = std::move(r);
+      best.growth.scale = s;
+      best_miss = miss;
+      have_best = true;
+    }
+    if (inside) {
+      stop = "max_vertices";
+      break;
+    }
+    const bool too_few = n < lo_count;
+    if (too_few && s <= s_sat) {
+      stop = "l_min_bound";
+      break;
+    }
+    if (!too_few && s >= s_max) {
+      stop = "coarsest_field";
+      break;
+    }
+    if (too_few) large = std::min(large, s);
+    else small = std::max(small, s);
+    // The model #V ~ c I(s)^b: c from this trial; b = 1, or the secant slope in log-log
+    // through this trial and the previous uncapped one (the vertices near the edges, where
+    // h is at L_min, do not scale). A capped trial's c is a lower bound: the bracket then
+    // carries the search.
+    double next = s;
+    const double Is = I.empty() ? 0 : I(s);
+    if (Is > 0 && n > 0) {
+      double b = 1;
+      if (!capped && last_uncapped.first > 0 && last_uncapped.first != s) {
+        const double I0 = I(last_uncapped.first), n0 = last_uncapped.second;
+        if (I0 > 0 && n0 > 0 && I0 != Is) b = std::clamp(std::log(n / n0) / std::log(Is / I0), 0.25, 4.0);
+      }
+      if (!capped) last_uncapped = {s, n};
+      const double want = Is * std::pow(double(target) / n, 1 / b);  // c I(s)^b = N
+      if (I(s_sat) <= want) next = s_sat;             // beyond what L_min allows: try the finest field
+      else if (I(s_max) >= want) next = s_max;
+      else next = I.solve(want, s_sat, s_max);
+    }
+    const double lo_s = small > 0 ? small : s_sat, hi_s = std::isfinite(large) ? large : s_max;
+    if (!(next >= lo_s && next <= hi_s) || next == small || next == large) {
+      if (small > 0 && std::isfinite(large)) next = std::sqrt(small * large);
+      else next = too_few ? std::max(s_sat, s / 2) : std::min(s_max, s * 2);
+    }
+    s = next;
+  }
+  best.growth.target = target;
+  best.growth.trials = std::move(trials);
+  best.stop = stop;
+  return best;
+}
+
 }  // namespace
+
+Volume<float> scaled_sizing(const Volume<float>& h, double s, double L_min) {
+  Volume<float> out = h;
+  const float floor = float(L_min);
+  for (float& v : out.data) {
+    const float x = float(double(v) * s);
+    v = x < floor ? floor : x;  // NaN stays NaN
+  }
+  return out;
+}
+
+std::vector<std::uint8_t> alpha_min_rejects(const Triangulation& tri, const KdTree& vertices,
+                                            const std::vector<VertexId>& vertex_ids, const Points& candidates,
+                                            const std::vector<std::uint32_t>& keep, double alpha_min_deg,
+                                            int threads) {
+  const int nt = threads > 0 ? threads : omp_get_max_threads();
+  std::vector<std::uint8_t> reject(keep.size(), 0);
+  std::vector<CavityPreview> scratch(std::size_t(std::max(nt, 1)));
+  const std::int64_t n = std::int64_t(keep.size());
+#pragma omp parallel for schedule(dynamic, 64) num_threads(nt)
+  for (std::int64_t k = 0; k < n; ++k) {
+    CavityPreview& pv = scratch[std::size_t(omp_get_thread_num())];
+    const Vec3 c = candidates[keep[std::size_t(k)]];
+    const double p[3] = {c.x, c.y, c.z};
+    TetId hint = NO_TET;
+    if (!vertices.empty()) hint = tri.vertex_tet[vertex_ids[vertices.nearest(c).id]];
+    if (!tri.preview_insertion(p, pv, hint)) {
+      reject[std::size_t(k)] = 1;
+      continue;
+    }
+    for (const std::array<VertexId, 3>& f : pv.faces) {
+      if (f[0] == GHOST || f[1] == GHOST || f[2] == GHOST) continue;
+      if (min_dihedral_deg(tri.point(f[0]), tri.point(f[1]), tri.point(f[2]), p) < alpha_min_deg) {
+        reject[std::size_t(k)] = 1;
+        break;
+      }
+    }
+  }
+  return reject;
+}
+
+Json GrowthTrial::to_json() const {
+  Json j = Json::object();
+  j.set("scale", scale);
+  j.set("initial_vertices", (unsigned long long)initial_vertices);
+  j.set("vertices", (unsigned long long)vertices);
+  j.set("iterations", (unsigned long long)iterations);
+  j.set("stop", stop);
+  j.set("seconds", seconds);
+  return j;
+}
+
+Json Growth::to_json() const {
+  Json j = Json::object();
+  j.set("target", (unsigned long long)target);
+  j.set("scale", scale);
+  Json t = Json::array();
+  for (const GrowthTrial& x : trials) t.push_back(x.to_json());
+  j.set("trials", t);
+  return j;
+}
 
 Json AdaptIteration::to_json() const {
   Json j = Json::object();
   j.set("split_candidates", (unsigned long long)split_candidates);
   j.set("split_inserted", (unsigned long long)split_inserted);
+  j.set("split_rejected_alpha_min", (unsigned long long)split_rejected_alpha_min);
   j.set("moved", (unsigned long long)moved);
   j.set("refine_candidates", (unsigned long long)refine_candidates);
   j.set("refine_inserted", (unsigned long long)refine_inserted);
+  j.set("refine_rejected_alpha_min", (unsigned long long)refine_rejected_alpha_min);
   j.set("vertices", (unsigned long long)vertices);
   j.set("tets", (unsigned long long)tets);
   j.set("boundary_distance_mm", boundary_distance_mm);
@@ -100,6 +348,7 @@ Json AdaptResult::report() const {
   Json its = Json::array();
   for (const AdaptIteration& it : iterations) its.push_back(it.to_json());
   j.set("iterations", its);
+  if (growth.target > 0) j.set("growth", growth.to_json());
   return j;
 }
 
@@ -123,12 +372,22 @@ InitialMesh initial_mesh(const Volume<float>& h, const CannyResult& edges, const
 AdaptResult adapt_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners,
                        const MeshParams& p, int threads) {
   p.validate();
-  return adapt_mesh(initial_mesh(h, edges, corners, p.L_min, threads).tri, h, edges, corners, p, threads);
+  if (p.max_vertices > 0) return grow(nullptr, h, edges, corners, p, threads);
+  return run_loop(initial_mesh(h, edges, corners, p.L_min, threads).tri, h, edges, corners, p, ~std::size_t(0),
+                  threads);
 }
 
 AdaptResult adapt_mesh(Triangulation initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
                        const MeshParams& p, int threads) {
   p.validate();
+  if (p.max_vertices > 0) return grow(&initial, h, edges, corners, p, threads);
+  return run_loop(std::move(initial), h, edges, corners, p, ~std::size_t(0), threads);
+}
+
+namespace {
+
+AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
+                     const MeshParams& p, std::size_t limit, int threads) {
   AdaptResult r;
   r.tri = std::move(initial);
   r.tri.set_threads(threads, true);
@@ -143,7 +402,6 @@ AdaptResult adapt_mesh(Triangulation initial, const Volume<float>& h, const Cann
   sp.crossing.min_gap_mm = p.L_min;
   AttractionParams ap;
   ap.corner_weight = p.corner_weight;
-  const std::size_t limit = p.max_vertices ? std::size_t(p.max_vertices) : ~std::size_t(0);
 
   r.stop = "iterations";
   Progress bar("adaptation", std::uint64_t(p.iterations));
@@ -155,7 +413,7 @@ AdaptResult adapt_mesh(Triangulation initial, const Volume<float>& h, const Cann
     const SplitPoints split = split_mesh_edges(r.tri.xyz.data(), r.tri.edges(), sampler, &image_edges, sp, threads);
     it.split_candidates = split.points.size();
     it.split_inserted = insert_filtered(r.tri, split.points, sampler, p, limit - std::min(limit, r.tri.num_inserted()),
-                                        threads);
+                                        threads, it.split_rejected_alpha_min);
     // 2. variational step (eq. 4.4 and the boundary attraction); hull vertices stay
     const VariationalTargets targets = variational_targets(r.tri, sampler, edges.position, corners, ap, threads);
     std::vector<VertexId> ids;
@@ -169,7 +427,7 @@ AdaptResult adapt_mesh(Triangulation initial, const Volume<float>& h, const Cann
         boundary_refinement_points(r.tri, edges.position, edges.edges, std::numeric_limits<double>::infinity(), threads);
     it.refine_candidates = refine.points.size();
     it.refine_inserted = insert_filtered(r.tri, refine.points, sampler, p, limit - std::min(limit, r.tri.num_inserted()),
-                                         threads);
+                                         threads, it.refine_rejected_alpha_min);
 
     it.vertices = r.tri.num_inserted();
     it.tets = r.tri.num_tets();
@@ -180,7 +438,7 @@ AdaptResult adapt_mesh(Triangulation initial, const Volume<float>& h, const Cann
     r.iterations.push_back(it);
     bar.advance();
     if (r.tri.num_inserted() >= limit) {
-      r.stop = "max_vertices";
+      r.stop = "trial_cap";
       break;
     }
     if (double(r.tri.num_inserted() - n0) < p.tolerance * double(n0)) {
@@ -191,5 +449,7 @@ AdaptResult adapt_mesh(Triangulation initial, const Volume<float>& h, const Cann
   bar.finish();
   return r;
 }
+
+}  // namespace
 
 }  // namespace vseg

@@ -2,12 +2,11 @@
 //
 //   candidates: SUSAN corners and edge points thinned by the sizing field, the 8 box
 //               corners (mesh/candidates.hpp): their Delaunay triangulation covers the box
-//   repeat until converged (new vertices < tolerance x #V), the vertex limit, or the
-//   iteration count:
+//   repeat until converged (new vertices < tolerance x #V) or the iteration count:
 //     1. isotropic edge splitting: the crossings of every mesh edge with the image edges
 //        (not within alpha of parallel), sub-edges split by eq. 4.1-4.3, new points
-//        filtered against each other and the vertices (control metric, L_min), inserted
-//        (mesh/edge_split.hpp);
+//        filtered against each other and the vertices (control metric, L_min) and by the
+//        alpha_min guard (below), inserted (mesh/edge_split.hpp);
 //     2. variational step: interior vertices to eq. 4.4's weighted circumcentre average,
 //        boundary vertices attracted by the edge points nearest to them (corners weighted
 //        more), hull (box) vertices fixed; Delaunay restored by Triangulation::relocate
@@ -16,10 +15,47 @@
 //        edge, filtered like the split points, inserted.
 //
 // Every step keeps the triangulation Delaunay and its hull the box, so the tets tessellate
-// the box after every iteration. Planned (issue 13): the alpha_min guard on the tets a new
-// vertex creates, sliver removal, growing to --max-vertices by scaling the sizing field.
+// the box after every iteration. Sliver removal is a later stage.
+//
+// The alpha_min guard (§5.2: "before a new vertex is inserted to the mesh, several
+// constraints are checked - minimal length of edges that will arise (L_min), minimal
+// dihedral angle inside newly created tetrahedra (alpha_min)"). With alpha_min > 0, every
+// point that passed the L_min / control-metric filter of steps 1 and 3 is previewed
+// (Triangulation::preview_insertion, in parallel: its Delaunay cavity in the current
+// triangulation, read only) and dropped when one of the finite tets (boundary face, point)
+// its insertion creates has a min dihedral angle below alpha_min. The guard is evaluated
+// against the triangulation before the batch: the points of one batch do not see each
+// other (a point kept here may, once its neighbours of the same batch are in, end in tets
+// other than those previewed). A dropped point leaves its place to the next iteration's
+// candidates. alpha_min = 0: no guard, no preview.
+//
+// Growth to a vertex count (§5.2: "grow the mesh (in the sense of number of vertices)
+// until a predefined limit is reached"), MeshParams::max_vertices = N > 0. The sizing field
+// is scaled, h_s = max(s h, L_min) (eq. 5.1 with T_avg scaled by s; L_min stays the bound
+// of eq. 5.1 and of the filter), and the whole adaptation - initial candidates and
+// triangulation from h_s, then the loop - is run for trial scales s until the final vertex
+// count is within N +- 10%. The first trial is s = 1. The next scale comes from the model
+// #V(s) ~ c I(s)^b, I(s) = integral over the box of h_s^-3 (the vertex density of a mesh of
+// edge length h_s goes as h_s^-3): c from the last trial, b = 1 after one trial and then
+// the secant slope of log #V against log I through the last two, s solved from
+// c I(s)^b = N, kept inside the bracket of the scales tried (else the geometric mean of
+// the bracket). Each trial stops at 2N vertices (a cost bound; such a trial only tells
+// "too many"). Stops:
+//   "max_vertices"   N +- 10% reached (the result is that trial's mesh);
+//   "l_min_bound"    even s_sat (h_s = L_min everywhere: the finest field L_min allows)
+//                    gives fewer than 0.9 N; the result is the s_sat mesh, with its count;
+//   "coarsest_field" more than 1.1 N even at s_max (s h beyond the box diagonal everywhere:
+//                    no edge is split, the initial candidates are the SUSAN corners, one
+//                    edge point and the 8 box corners); the result is that coarsest mesh;
+//   "growth_trials"  no trial within N +- 10% after 8 trials; the closest one.
+// A target below the count of the unscaled field (even below its initial mesh) is met by
+// coarsening, s > 1: the initial candidates thin out with the field, so the mesh can have
+// fewer vertices than the initial triangulation of h.
+// Growth is as deterministic as one run: the scales depend only on vertex counts. The
+// trials are in AdaptResult::growth; AdaptResult::iterations are those of the kept trial.
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -27,6 +63,7 @@
 #include "delaunay/triangulation.hpp"
 #include "io/json.hpp"
 #include "mesh/params.hpp"
+#include "spatial/kdtree.hpp"
 #include "volume/canny3d.hpp"
 #include "volume/volume.hpp"
 
@@ -34,8 +71,10 @@ namespace vseg {
 
 struct AdaptIteration {
   std::size_t split_candidates = 0, split_inserted = 0;  // step 1
+  std::size_t split_rejected_alpha_min = 0;              //   filtered points dropped by the alpha_min guard
   std::size_t moved = 0;                                 // step 2
   std::size_t refine_candidates = 0, refine_inserted = 0;  // step 3
+  std::size_t refine_rejected_alpha_min = 0;
   std::size_t vertices = 0, tets = 0;                    // after the iteration
   double boundary_distance_mm = 0;  // mean distance of the boundary vertices to their nearest edge point
   double min_dihedral_deg = 0;
@@ -43,12 +82,32 @@ struct AdaptIteration {
   Json to_json() const;
 };
 
+// One trial of the growth: the adaptation with the sizing field scaled by `scale`.
+struct GrowthTrial {
+  double scale = 1;
+  std::size_t initial_vertices = 0, vertices = 0;
+  std::size_t iterations = 0;
+  std::string stop;  // of its loop: "converged", "iterations", "trial_cap" (stopped at 2N)
+  double seconds = 0;
+  Json to_json() const;
+};
+
+struct Growth {
+  std::uint64_t target = 0;  // MeshParams::max_vertices; 0: no growth
+  double scale = 1;          // of the kept trial
+  std::vector<GrowthTrial> trials;
+  Json to_json() const;
+};
+
 struct AdaptResult {
   Triangulation tri;
   std::size_t initial_vertices = 0;
   std::vector<AdaptIteration> iterations;
-  std::string stop;  // "converged", "max_vertices", "iterations"
-  Json report() const;
+  // "converged", "iterations"; with growth: "max_vertices", "l_min_bound", "coarsest_field",
+  // "growth_trials" (header)
+  std::string stop;
+  Growth growth;
+  Json report() const;  // with "growth" when growth.target > 0
 };
 
 // The initial triangulation (§5.2, Fig. 5.2a): the candidate points of mesh/candidates.hpp
@@ -64,11 +123,25 @@ InitialMesh initial_mesh(const Volume<float>& h, const CannyResult& edges, const
 // Adapts `initial` (its vertices and tets; the candidates of initial_mesh for the same h,
 // edges and corners). h: the sizing field (mm, eq. 5.1, on the image grid); edges: the
 // image edges; corners: the SUSAN corners (world mm). threads <= 0: every OpenMP thread; the
-// result is the same for any count.
+// result is the same for any count. With params.max_vertices > 0 (growth, header) `initial`
+// is the trial at s = 1's initial mesh; the other trials build theirs from h_s.
 AdaptResult adapt_mesh(Triangulation initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
                        const MeshParams& params, int threads = 0);
-// initial_mesh, then the adaptation.
+// initial_mesh, then the adaptation (with growth: for every trial scale).
 AdaptResult adapt_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners,
                        const MeshParams& params, int threads = 0);
+
+// The scaled sizing field of the growth, h_s = max(s h, L_min) voxel by voxel (NaN stays).
+Volume<float> scaled_sizing(const Volume<float>& h, double s, double L_min);
+
+// The alpha_min guard of one batch (header): for each of candidates[keep[k]], 1 if inserting
+// it alone into tri would create a finite tet with min dihedral below alpha_min_deg
+// degrees, or it equals a vertex; else 0. vertices: a KdTree over the inserted vertices of
+// tri, its ids indexing vertex_ids (the walk starts at a tet of the nearest vertex).
+// OpenMP; the same answer for any thread count.
+std::vector<std::uint8_t> alpha_min_rejects(const Triangulation& tri, const KdTree& vertices,
+                                            const std::vector<VertexId>& vertex_ids, const Points& candidates,
+                                            const std::vector<std::uint32_t>& keep, double alpha_min_deg,
+                                            int threads = 0);
 
 }  // namespace vseg

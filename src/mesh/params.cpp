@@ -30,10 +30,14 @@ const std::vector<MeshParamField>& mesh_param_fields() {
       VSEG_FIELD(T, "", "split threshold of eq. 4.2: sub-edges halved until l_H < T", 1e-6, 1, false),
       VSEG_FIELD(min_metric_spacing, "", "new points closer than this in the control-space metric (eq. 4.1) are dropped",
                  0, kInf, false),
+      VSEG_FIELD(alpha_min, "deg",
+                 "a new point whose insertion would create a tet of smaller min dihedral angle is dropped, §5.2 "
+                 "(0: no guard)",
+                 0, 70, false),
       VSEG_FIELD(corner_weight, "", "weight of a SUSAN corner against an edge point in the boundary attraction, §5.2",
                  1, kInf, false),
       VSEG_FIELD(iterations, "", "at most this many adaptation iterations, §5.2", 0, 1e6, true),
-      VSEG_FIELD(max_vertices, "", "stop growing at this many vertices (0: the sizing field decides), §5.2", 0,
+      VSEG_FIELD(max_vertices, "", "grow the mesh to this many vertices, +-10%, by scaling the sizing field (0: the field decides), §5.2", 0,
                  kMaxCount, true),
       VSEG_FIELD(tolerance, "", "converged when an iteration adds fewer than tolerance x #vertices", 0, 1, false),
   };

@@ -3,7 +3,7 @@
 //
 // One table (mesh_param_fields()) lists every field with its JSON key, unit and meaning;
 // to_json, from_json and the documentation are made from it, so they cannot disagree.
-// JSON keys are the thesis's symbols where it has one (K, T_avg, L_min, alpha, T).
+// JSON keys are the thesis's symbols where it has one (K, T_avg, L_min, alpha, T, alpha_min).
 #pragma once
 #include <cstdint>
 #include <string>
@@ -22,14 +22,15 @@ struct MeshParams {
   double alpha = 10;           // degrees: mesh edges within alpha of parallel to an image edge are not split
   double T = 0.1;              // eq. 4.2: sub-edges are halved until l_H < T
   double min_metric_spacing = 0.5;  // new points closer than this in the control-space metric are dropped
+  double alpha_min = 0;        // degrees: a new point whose insertion would create a tet with a smaller
+                               // min dihedral angle is dropped (§5.2; 0: no guard)
   // variational step (eq. 4.4) and boundary attraction
   double corner_weight = 1000; // weight of a corner point against an edge point in the attraction (mesh/variational.hpp)
   // loop control
   int iterations = 10;         // at most this many adaptation iterations
-  std::uint64_t max_vertices = 0;  // 0: the sizing field decides; else the loop stops at this count
+  std::uint64_t max_vertices = 0;  // 0: the sizing field decides; else the mesh is grown to this count
+                                   // (+-10%) by scaling the sizing field (mesh/adapt.hpp)
   double tolerance = 0.01;     // converged when an iteration adds fewer than tolerance * #V vertices
-  // Planned with the quality stage (issue 13): alpha_min (the minimal dihedral angle of the
-  // tets a new vertex creates) and the sliver perturbation's seed.
 
   Json to_json() const;
   // Starts from the defaults and sets the members present; an unknown key, a value of the

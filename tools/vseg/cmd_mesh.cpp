@@ -33,7 +33,7 @@ namespace {
 // The command-line name of a MeshParams key: the thesis's symbols keep their spelling,
 // the others are kebab-case; eq. 4.2's one-letter T is --split-threshold.
 std::string option_name(const std::string& key) {
-  if (key == "K" || key == "T_avg" || key == "L_min" || key == "alpha") return "--" + key;
+  if (key == "K" || key == "T_avg" || key == "L_min" || key == "alpha" || key == "alpha_min") return "--" + key;
   if (key == "T") return "--split-threshold";
   std::string s = "--" + key;
   for (char& c : s)
@@ -73,6 +73,19 @@ std::string write_report_beside(const std::string& out, Json& report) {
   const std::string path = (std::filesystem::path(out).parent_path() / "report.json").string();
   write_file_atomic(path, report.dump(2) + "\n");
   return path;
+}
+
+// The summary lines of the growth to --max-vertices and of the --alpha_min guard.
+void print_adaptation_notes(const AdaptResult& r, const MeshParams& mp) {
+  if (r.growth.target > 0)
+    std::printf("  growth      target %llu vertices: the adaptation reached %zu (sizing field x %.4g, %zu trial(s), %s)\n",
+                (unsigned long long)r.growth.target, r.tri.num_inserted(), r.growth.scale, r.growth.trials.size(),
+                r.stop.c_str());
+  if (mp.alpha_min > 0) {
+    std::size_t rejected = 0;
+    for (const AdaptIteration& it : r.iterations) rejected += it.split_rejected_alpha_min + it.refine_rejected_alpha_min;
+    std::printf("  alpha_min   %zu new point(s) dropped (a new tet below %g deg)\n", rejected, mp.alpha_min);
+  }
 }
 
 // --labels: the input is a label image (phantom:head: its ground truth), meshed by
@@ -131,6 +144,7 @@ int run_labelled(const std::string& in, const std::string& out, const PipelinePa
   std::printf("vseg mesh --labels: %s\n", description.c_str());
   std::printf("  adapted     %zu vertices, %zu tets, %zu region surface(s)\n", mesh.num_points(), mesh.num_tets(),
               m.surfaces.size());
+  print_adaptation_notes(m.adapt, mp);
   std::printf("  labels      voxel-weighted F-measure %.4f against the input\n", total > 0 ? weighted / total : 0.0);
   std::printf("  quality     min dihedral %.2f deg, median %.2f deg\n", quality.at("min_dihedral_deg").as_number(),
               quality.at("median_min_dihedral_deg").as_number());
@@ -203,6 +217,7 @@ int run_mesh(cli::Args& a) {
   std::printf("  initial     %zu vertices\n", r.initial_vertices);
   std::printf("  adapted     %zu vertices, %zu tets in %zu iteration(s) (%s)\n", mesh.num_points(), mesh.num_tets(),
               r.iterations.size(), r.stop.c_str());
+  print_adaptation_notes(r, mp);
   std::printf("  quality     min dihedral %.2f deg, median %.2f deg\n", quality.at("min_dihedral_deg").as_number(),
               quality.at("median_min_dihedral_deg").as_number());
   std::printf("  wrote       %s and %s\n", out.c_str(), report_path.c_str());
