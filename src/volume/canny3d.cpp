@@ -132,6 +132,19 @@ CannyResult canny_3d(const Volume<float>& in, const CannyParams& p) {
     const double den = double(s.mminus) - 2.0 * double(s.m0) + double(s.mplus);
     double t = den < 0 ? 0.5 * (double(s.mminus) - double(s.mplus)) / den : 0.0;  // in units of h
     t = std::clamp(t, -0.5, 0.5);
+    // Two refinements: the parabola through M at x - h u, x, x + h u re-centred on the
+    // estimate x (the first fit, centred on the voxel, is biased by the asymmetric
+    // interpolation of M around a peak off the voxel centre).
+    for (int it = 0; it < 2; ++it) {
+      const double cx = double(i) + t * s.step_index.x, cy = double(j) + t * s.step_index.y,
+                   cz = double(k) + t * s.step_index.z;
+      const double m0 = trilinear(M, cx, cy, cz);
+      const double mm = trilinear(M, cx - s.step_index.x, cy - s.step_index.y, cz - s.step_index.z);
+      const double mp = trilinear(M, cx + s.step_index.x, cy + s.step_index.y, cz + s.step_index.z);
+      const double d2 = mm - 2 * m0 + mp;
+      if (!(d2 < 0)) break;
+      t = std::clamp(t + 0.5 * (mm - mp) / d2, -0.5, 0.5);
+    }
     // Kept inside the image box (the domain the mesher tessellates): at a border voxel the
     // parabola's vertex may fall beyond the last voxel centre.
     const Vec3 idx{std::clamp(double(i) + t * s.step_index.x, 0.0, double(nx - 1)),

@@ -11,7 +11,9 @@
 //  5. sub-voxel position of each edge voxel: the vertex of the parabola through
 //     (-h, M(q-)), (0, M(p)), (h, M(q+)) along u:
 //       delta = h (M- - M+) / (2 (M- - 2 M0 + M+)),  |delta| <= h/2,  x = p + delta u,
-//     clamped to the image box (index 0 .. n-1 on each axis).
+//     then refined twice by the same formula with the three samples re-centred on x
+//     (delta accumulated, still |delta| <= h/2), and clamped to the image box (index
+//     0 .. n-1 on each axis).
 //
 // Thresholds are in units of |grad S| (intensity per mm). For a step of height A smoothed
 // with sigma (mm) the peak is A / (sigma sqrt(2 pi)) ~ 0.4 A / sigma.
