@@ -292,6 +292,14 @@ TEST_CASE("append_box_points: a uniform field gives the lattice of its level on 
   d.points.push_back(h.index_to_world({10, 10, 10}));
   append_box_points(h, 1.0, d);
   CHECK(d.from_box == std::size_t(17 * 13 * 9 - 1));  // (10, 10, 10) itself is the lattice point within 2
+  // a point 1 mm from the face x = 0 (within h = 4 of it) gets its foot (0, 10, 10) on the
+  // face; the lattice points within 2 of it or of the foot, (0, 10, 10) and (2.5, 10, 10), go
+  CandidatePoints f;
+  f.points.push_back(h.index_to_world({1, 10, 10}));
+  append_box_points(h, 1.0, f);
+  CHECK(f.from_box == std::size_t(17 * 13 * 9 - 1));
+  REQUIRE(f.points.size() > 9);
+  CHECK(f.points[9] == h.index_to_world({0, 10, 10}));  // after the point and the 8 corners
   // a field below 2 L_min everywhere: the corners only
   const Volume<float> fine(g, 1.5f);
   CandidatePoints e;

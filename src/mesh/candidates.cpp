@@ -212,6 +212,80 @@ void append_box_points(const Volume<float>& h, double L_min, CandidatePoints& c)
   for (int k = 0; k < 8; ++k)
     c.points.push_back(h.index_to_world({double((k & 1) * (n[0] - 1)), double(((k >> 1) & 1) * (n[1] - 1)),
                                          double(((k >> 2) & 1) * (n[2] - 1))}));
+  // Projections onto the box of the points near it: a point within max(L_min, h(p)) of a box
+  // face gets its foot on that face (and, near two faces, on their edge), kept when no point
+  // lies strictly within L_min and no box point (corner or foot) within max(L_min, h / 2)
+  // at the foot. Where tissue meets the box the box is then sampled as densely as the
+  // tissue's edges next to it (a sparse face under dense edge points leaves flat tets
+  // between them).
+  {
+    const std::size_t existing = c.points.size();
+    const KdTree kept(c.points);
+    const double cell = 4 * std::max(L_min, 1e-3);
+    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> added;  // hash grid of the new feet
+    const auto key = [&](Vec3 p) {
+      std::uint64_t k = 0;
+      for (int a = 0; a < 3; ++a) k = k * 2097152u + std::uint64_t(std::int64_t(std::floor(p[a] / cell)) + 1048576);
+      return k;
+    };
+    const auto near_added = [&](Vec3 p, double r) {
+      const std::int64_t reach = std::int64_t(std::ceil(r / cell));
+      for (std::int64_t dk = -reach; dk <= reach; ++dk)
+        for (std::int64_t dj = -reach; dj <= reach; ++dj)
+          for (std::int64_t di = -reach; di <= reach; ++di) {
+            const auto it = added.find(key(p + Vec3{double(di) * cell, double(dj) * cell, double(dk) * cell}));
+            if (it == added.end()) continue;
+            for (std::uint32_t q : it->second)
+              if (norm2(c.points[q] - p) < r * r) return true;
+          }
+      return false;
+    };
+    for (std::size_t i = before; i < existing; ++i) added[key(c.points[i])].push_back(std::uint32_t(i));  // the corners
+    const double sp[3] = {h.grid().spacing.x, h.grid().spacing.y, h.grid().spacing.z};
+    for (std::size_t i = 0; i < existing; ++i) {
+      const Vec3 p = c.points[i];
+      const double hp = sizing_at(h, p);
+      const double reach = std::max(L_min, std::isfinite(hp) ? hp : L_min);
+      const Vec3 q = h.world_to_index(p);
+      // the faces p is near: per axis -1 none, else the index coordinate of the face
+      double face[3];
+      int near_faces = 0;
+      for (int a = 0; a < 3; ++a) {
+        const double hi = double(n[a] - 1);
+        face[a] = -1;
+        if (n[a] < 2) continue;
+        if (q[a] * sp[a] < reach && q[a] <= hi - q[a]) face[a] = 0;
+        else if ((hi - q[a]) * sp[a] < reach) face[a] = hi;
+        near_faces += face[a] >= 0;
+      }
+      if (near_faces == 0) continue;
+      // the feet: on each near face, and on the edge of two near faces
+      Vec3 feet[6];
+      int m = 0;
+      for (int a = 0; a < 3; ++a)
+        if (face[a] >= 0) {
+          Vec3 f = q;
+          f[a] = face[a];
+          feet[m++] = f;
+        }
+      for (int a = 0; a < 3; ++a)
+        for (int b = a + 1; b < 3; ++b)
+          if (face[a] >= 0 && face[b] >= 0) {
+            Vec3 f = q;
+            f[a] = face[a], f[b] = face[b];
+            feet[m++] = f;
+          }
+      for (int f = 0; f < m; ++f) {
+        const Vec3 w = h.index_to_world(feet[f]);
+        const double hw = sizing_at(h, w);
+        const double r = std::max(L_min, 0.5 * (std::isfinite(hw) ? hw : L_min));
+        const double l = std::max(L_min, 1e-3);
+        if (kept.nearest(w).d2 < l * l || near_added(w, r)) continue;
+        added[key(w)].push_back(std::uint32_t(c.points.size()));
+        c.points.push_back(w);
+      }
+    }
+  }
   // The lattices, coarse to fine: level s spaces the box's extent on each axis into
   // ceil(extent / s) equal steps (so its points include the box's faces, edges and corners);
   // a point is kept on the level that matches the field there, s <= h(p) < 2 s (the coarsest

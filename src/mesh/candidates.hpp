@@ -43,11 +43,14 @@ CandidatePoints candidate_points(const Volume<float>& h, const Points& corners,
 CandidatePoints candidate_points_grid(const Volume<float>& h, const Points& corners,
                                       const Points& edge_points, double L_min);
 
-// Step 3 of the rule: appends the box's 8 corners, then, level by level from the box's
-// largest extent down to 2 L_min (halving), the points of a lattice spanning the box
-// (ceil(extent / s) equal steps per axis, so faces, edges and corners are on it) where the
-// field matches the level (s <= h < 2 s; any h >= s at the coarsest) and no point of c lies
-// strictly within max(L_min, h / 2). Adds their number to c.from_box.
+// Step 3 of the rule: appends the box's 8 corners, then the feet on the box of the points
+// of c within max(L_min, h) of a box face (on each near face, and on the edge of two near
+// faces) where no point lies strictly within L_min and no box point strictly within
+// max(L_min, h / 2), then, level by level from the box's largest extent down to 2 L_min
+// (halving), the points of a lattice spanning the box (ceil(extent / s) equal steps per
+// axis, so faces, edges and corners are on it) where the field matches the level
+// (s <= h < 2 s; any h >= s at the coarsest) and no point of c lies strictly within
+// max(L_min, h / 2). Adds their number to c.from_box.
 void append_box_points(const Volume<float>& h, double L_min, CandidatePoints& c);
 
 }  // namespace vseg
