@@ -401,6 +401,11 @@ class Improver {
     const auto sorted = [](std::uint32_t x, std::uint32_t y) {
       return x < y ? std::uint64_t(x) << 32 | y : std::uint64_t(y) << 32 | x;
     };
+    // The vertices and edges of triangle o (the face of a tet opposite the link's vertex).
+    const auto add_triangle = [&](std::vector<std::uint64_t>& link, const std::uint32_t* o) {
+      for (int i = 0; i < 3; ++i) link.push_back(std::uint64_t(o[i]) << 32 | o[i]);
+      link.push_back(sorted(o[0], o[1])), link.push_back(sorted(o[1], o[2])), link.push_back(sorted(o[0], o[2]));
+    };
     link_a_.clear(), link_b_.clear(), link_ab_.clear();
     tri_a_.clear();
     for (std::uint32_t t : m_.tets_of(a)) {
@@ -418,8 +423,7 @@ class Improver {
         link_ab_.push_back(std::uint64_t(d) << 32 | d);
         continue;
       }
-      for (int i = 0; i < 3; ++i) link_a_.push_back(std::uint64_t(o[i]) << 32 | o[i]);
-      link_a_.push_back(sorted(o[0], o[1])), link_a_.push_back(sorted(o[1], o[2])), link_a_.push_back(sorted(o[0], o[2]));
+      add_triangle(link_a_, o);
       std::sort(o, o + 3);
       tri_a_.push_back({o[0], o[1], o[2], 0});
     }
@@ -430,8 +434,7 @@ class Improver {
       for (std::uint32_t v : q)
         if (v != b) o[n++] = v, has_a = has_a || v == a;
       if (has_a) continue;
-      for (int i = 0; i < 3; ++i) link_b_.push_back(std::uint64_t(o[i]) << 32 | o[i]);
-      link_b_.push_back(sorted(o[0], o[1])), link_b_.push_back(sorted(o[1], o[2])), link_b_.push_back(sorted(o[0], o[2]));
+      add_triangle(link_b_, o);
       std::sort(o, o + 3);
       if (std::find(tri_a_.begin(), tri_a_.end(), Tet{o[0], o[1], o[2], 0}) != tri_a_.end()) return false;
     }
