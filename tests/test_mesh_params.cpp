@@ -16,7 +16,7 @@ TEST_CASE("MeshParams: the thesis's defaults, and one table row per member") {
   CHECK(p.T == 0.1);     // eq. 4.2's example threshold
   CHECK(p.K == 0.8);
   CHECK(p.L_min == 1.5);
-  CHECK(p.alpha_min == 0);
+  CHECK(p.alpha_min == 1);  // only the near-flat new tets (mesh/adapt.hpp)
   CHECK(p.max_vertices == 0);  // the sizing field decides
   std::set<std::string> keys;
   for (const MeshParamField& f : mesh_param_fields()) {

@@ -22,8 +22,10 @@ struct MeshParams {
   double alpha = 10;           // degrees: mesh edges within alpha of parallel to an image edge are not split
   double T = 0.1;              // eq. 4.2: sub-edges are halved until l_H < T
   double min_metric_spacing = 0.5;  // new points closer than this in the control-space metric are dropped
-  double alpha_min = 0;        // degrees: a new point whose insertion would create a tet with a smaller
-                               // min dihedral angle is dropped (§5.2; 0: no guard)
+  double alpha_min = 1;        // degrees: a new point whose insertion would create a tet with a smaller
+                               // min dihedral angle is dropped (§5.2; 0: no guard). The default stops
+                               // only near-flat insertions: larger values drop many points, and the
+                               // boundary fidelity and the quality after the loop suffer
   // variational step (eq. 4.4) and boundary attraction
   double corner_weight = 1000; // weight of a corner point against an edge point in the attraction (mesh/variational.hpp)
   // loop control
