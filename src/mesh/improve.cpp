@@ -131,6 +131,11 @@ class Improver {
   }
 
   double key(const Tet& t) const { return tet_key(m_.point(t[0]), m_.point(t[1]), m_.point(t[2]), m_.point(t[3])); }
+  double edge_length(std::uint32_t a, std::uint32_t b) const {
+    const double* p = m_.point(a);
+    const double* q = m_.point(b);
+    return std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+  }
   bool positive(const Tet& t) const {
     return orient3d(m_.point(t[0]), m_.point(t[1]), m_.point(t[2]), m_.point(t[3])) > 0;
   }
@@ -222,8 +227,14 @@ class Improver {
         best = new_min, kind = 2, best_new = {n0, n1, n2}, best_old = {t, u};
       }
     }
+    // Contraction, which removes a vertex, only when no flip helps and only of the tet's short
+    // edges (the mesh keeps the vertices the adaptation placed where it can).
+    double longest = 0;
+    for (const auto& e : edge) longest = std::max(longest, edge_length(tt[std::size_t(e[0])], tt[std::size_t(e[1])]));
     for (const auto& e : edge) {
+      if (kind != 0) break;
       const std::uint32_t a = tt[std::size_t(e[0])], b = tt[std::size_t(e[1])];
+      if (edge_length(a, b) > p_.contract_ratio * longest) continue;
       for (int dir = 0; dir < 2; ++dir) {
         const std::uint32_t gone = dir ? a : b, keep = dir ? b : a;
         double old_min = 0;

@@ -17,8 +17,10 @@
 //                    ring vertices) is removed the same way, the face's diagonal swapped.
 //   2-3 flip         the two tets sharing a face are replaced by the three around the edge
 //                    joining their apexes.
-//   contraction      an interior vertex b of a short edge ab merges into a (which stays where
-//                    it is): the tets around the edge vanish, b's other tets take a instead;
+//   contraction      an interior vertex b of a short edge ab (at most contract_ratio of the
+//                    bad tet's longest edge; tried only when no flip helps the tet) merges
+//                    into a (which stays where it is): the tets around the edge vanish, b's
+//                    other tets take a instead;
 //                    only when the mesh stays a manifold tessellation (the link condition,
 //                    Lk(a) & Lk(b) = Lk(ab), Dey et al. 1999) and a meets b's constraints (b on
 //                    no box face; for a surface vertex b, a within b's surface slab), so no
@@ -55,6 +57,7 @@ struct ImproveParams {
   int max_passes = 10;
   int max_ring = 9;         // largest edge ring removed
   int smooth_steps = 6;     // line searches per vertex and pass
+  double contract_ratio = 0.5;  // contract only edges at most this fraction of the tet's longest
 };
 
 struct ImprovePass {
