@@ -53,7 +53,7 @@
 namespace vseg {
 
 struct ImproveParams {
-  double target_deg = 35;  // tets whose min dihedral is below this are worked on
+  double target_deg = 32;  // tets whose min dihedral is below this are worked on (a margin over 30)
   int max_passes = 10;
   int max_ring = 9;         // largest edge ring removed
   int smooth_steps = 6;     // line searches per vertex and pass
