@@ -1,6 +1,6 @@
 // Tests of the sliver removal (src/mesh/improve, mutable_tets, move_constraints): the min
 // dihedral kernel against delaunay/quality's dihedral angles, edge rings against their
-// definition, the ring dynamic programme against an enumeration of every triangulation, the
+// definition (closed and open), the ring dynamic programme against an enumeration of every triangulation, the
 // 2-3 and 3-2 flips on hand cases, the constraints' projections, and improve_mesh on
 // Delaunay meshes of random points in a box: still a conforming tessellation of the box
 // (exact orientations, volumes, hull faces on the box), box vertices on their faces, the
@@ -332,10 +332,17 @@ TEST_CASE("improve_mesh: Delaunay meshes of random points stay tessellations of 
     }
     // box vertices kept their place on the box
     REQUIRE(r.kept_vertices.size() == m.num_points());
+    // insertions: within the budget (a tenth of the input's vertices), each one counted
+    std::size_t inserted = 0, new_points = 0;
+    for (const ImprovePass& p : r.passes) inserted += p.insertions;
+    for (std::uint32_t was : r.kept_vertices) new_points += was == MutableTets::kNone;
+    CHECK(inserted > 0);
+    CHECK(new_points <= inserted);
+    CHECK(double(inserted) <= 0.1 * double(c.size()) + 1);
     std::size_t box_vertices = 0;
     for (std::size_t v = 0; v < m.num_points(); ++v) {
       const std::uint32_t was = r.kept_vertices[v];
-      if (c.box[was] == MoveConstraints::kFree) continue;
+      if (was == MutableTets::kNone || c.box[was] == MoveConstraints::kFree) continue;  // inserted: interior
       ++box_vertices;
       int on = 0;
       for (int a = 0; a < 3; ++a) on += m.points[v][a] == 0 || m.points[v][a] == side;
@@ -373,6 +380,7 @@ TEST_CASE("improve_mesh: an edge surface is kept: surface vertices stay in its b
       for (int k = 0; k < 4; ++k) {
         std::uint32_t v = mesh.tet[4 * t + std::size_t(k)];
         if (kept) v = (*kept)[v];
+        if (v == MutableTets::kNone) continue;  // inserted: takes no side of its own here
         plus = plus || c.side[v] > 0, minus = minus || c.side[v] < 0;
       }
       n += plus && minus;
@@ -390,6 +398,7 @@ TEST_CASE("improve_mesh: an edge surface is kept: surface vertices stay in its b
   CHECK(crossing(m, &r.kept_vertices) <= before);
   for (std::size_t v = 0; v < m.num_points(); ++v) {
     const std::uint32_t was = r.kept_vertices[v];
+    if (was == MutableTets::kNone) continue;  // inserted by the removal
     const double z = m.points.z[v];
     if (c.surface[was])  // no farther off the plane than a twentieth of a voxel or its start
       CHECK(std::fabs(z - 5.05) <= std::max(0.05, std::fabs(c.origin[was].z - 5.05)) + 1e-12);

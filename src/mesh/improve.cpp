@@ -122,7 +122,7 @@ namespace {
 class Improver {
  public:
   Improver(MutableTets& m, const MoveConstraints& c, const ImproveParams& p)
-      : m_(m), c_(c), p_(p), target_(key_of_deg(p.target_deg)) {
+      : m_(m), c_(c), p_(p), target_(key_of_deg(p.target_deg)), inputs_(m.num_vertices()) {
     q_.resize(m_.num_slots());
     tried_.assign(m_.num_slots(), 0);
     for (std::uint32_t t = 0; t < m_.num_slots(); ++t) q_[t] = m_.alive(t) ? key(m_.tet(t)) : kNoTet;
@@ -244,7 +244,7 @@ class Improver {
         }
       }
     }
-    if (kind == 0) return false;
+    if (kind == 0) return insert_on_longest_edge(t, stats);
     for (const Tet& n : best_new)
       if (!positive(n)) return false;  // rounding made a near-flat tet look positive
     replace(best_old, best_new);
@@ -380,6 +380,92 @@ class Improver {
     return rt.quality;
   }
 
+  // Vertex insertion, the last resort for tet t: a new vertex m at the midpoint of t's longest
+  // (interior) edge ab splits every tet around the edge in two, then moves to raise the worst
+  // of its tets (smooth); kept when the worst tet of the region got better, else undone. m
+  // inherits what a and b share: a surface when both are on one (the mean of their tangent
+  // planes), a side when both keep the same one.
+  bool insert_on_longest_edge(std::uint32_t t, ImprovePass& stats) {
+    const Tet tt = m_.tet(t);
+    static constexpr int edge[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+    std::uint32_t a = 0, b = 0;
+    double longest = -1;
+    for (const auto& e : edge) {
+      const double l = edge_length(tt[std::size_t(e[0])], tt[std::size_t(e[1])]);
+      if (l > longest) longest = l, a = tt[std::size_t(e[0])], b = tt[std::size_t(e[1])];
+    }
+    if (c_.side[a] * c_.side[b] < 0) return false;  // the edge crosses a surface
+    if (double(m_.num_vertices() - inputs_) >= p_.max_insert_fraction * double(inputs_)) return false;  // budget spent
+    if (!m_.edge_ring(a, b, ring_, ring_tets_)) return false;  // hull edges: not here
+    double old_min = kNoTet;
+    for (std::uint32_t r : ring_tets_) old_min = std::min(old_min, q_[r]);
+    const std::vector<std::uint32_t> old_slots = ring_tets_;
+    std::vector<Tet> old_tets;
+    for (std::uint32_t r : old_slots) old_tets.push_back(m_.tet(r));
+    const std::vector<std::uint32_t> ring = ring_;
+    // the new vertex and its constraints
+    const std::uint32_t mid = std::uint32_t(m_.num_vertices());
+    const double* pa = m_.point(a);
+    const double* pb = m_.point(b);
+    const Vec3 x{0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1]), 0.5 * (pa[2] + pb[2])};
+    m_.add_vertex(x);
+    append_constraint(a, b, x);
+    changed_.push_back(clock_);
+    smoothed_at_.push_back(0);
+    std::vector<Tet> split;
+    for (std::size_t i = 0; i < ring.size(); ++i) {
+      const std::uint32_t c = ring[i], d = ring[(i + 1) % ring.size()];
+      split.push_back({a, mid, c, d});  // (a, b, c, d) positive, mid on the segment ab
+      split.push_back({mid, b, c, d});
+    }
+    for (const Tet& n : split)
+      if (!positive(n)) return undo_insert(mid, {}, old_tets, false);
+    replace(old_slots, split);
+    smooth(mid);
+    double new_min = kNoTet;
+    for (std::uint32_t r : m_.tets_of(mid)) new_min = std::min(new_min, q_[r]);
+    if (!(new_min > old_min + kImprovement)) return undo_insert(mid, m_.tets_of(mid), old_tets, true);
+    ++stats.insertions;
+    return true;
+  }
+  // Puts back the tets the insertion replaced; the inserted vertex stays, in no tet.
+  bool undo_insert(std::uint32_t mid, std::vector<std::uint32_t> new_slots, const std::vector<Tet>& old_tets,
+                   bool applied) {
+    if (applied) replace(new_slots, old_tets);
+    c_.box[mid] = MoveConstraints::kFixed;  // never moved again
+    return false;
+  }
+  void append_constraint(std::uint32_t a, std::uint32_t b, Vec3 x) {
+    c_.box.push_back(MoveConstraints::kFree);
+    c_.box_planes.push_back(0);
+    c_.axis.push_back({});
+    c_.origin.push_back(x);
+    std::uint8_t surface = 0;
+    std::int8_t side = 0;
+    Vec3 sp{}, sn{};
+    double lo = 0, hi = 0;
+    if (c_.surface[a] && c_.surface[b] && dot(c_.surface_normal[a], c_.surface_normal[b]) > 0.9) {
+      surface = 1;
+      sp = 0.5 * (c_.surface_point[a] + c_.surface_point[b]);
+      sn = normalized(c_.surface_normal[a] + c_.surface_normal[b]);
+      const double off = dot(x - sp, sn);
+      lo = std::min(off, std::max(c_.lo[a], c_.lo[b]));
+      hi = std::max(off, std::min(c_.hi[a], c_.hi[b]));
+    } else if (c_.side[a] != 0 && c_.side[a] == c_.side[b]) {
+      side = c_.side[a];
+      sp = c_.surface_point[a], sn = c_.surface_normal[a];
+      const double off = dot(x - sp, sn);
+      lo = side > 0 ? std::min(off, c_.lo[a]) : -std::numeric_limits<double>::infinity();
+      hi = side > 0 ? std::numeric_limits<double>::infinity() : std::max(off, c_.hi[a]);
+    }
+    c_.surface.push_back(surface);
+    c_.side.push_back(side);
+    c_.surface_point.push_back(sp);
+    c_.surface_normal.push_back(sn);
+    c_.lo.push_back(lo);
+    c_.hi.push_back(hi);
+  }
+
   // The contraction of edge (keep, gone) into keep: the tets of `gone` (to `old`, their worst
   // key to old_min) and what replaces them (to `out`). Returns the worst new key, or -inf when
   // the contraction is not allowed (constraints, link condition) or no better than `bar`.
@@ -486,7 +572,7 @@ class Improver {
   }
 
   MutableTets& m_;
-  const MoveConstraints& c_;
+  MoveConstraints c_;  // a copy: inserted vertices get constraints too
   const ImproveParams& p_;
   const double target_;
   std::vector<double> q_;               // per slot; +inf for free slots
@@ -494,6 +580,7 @@ class Improver {
   std::vector<std::uint64_t> changed_;  // per vertex
   std::vector<std::uint64_t> smoothed_at_;
   std::uint64_t clock_ = 1;
+  std::size_t inputs_;  // vertices of the input mesh; later ids were inserted
   std::vector<std::uint32_t> ring_, ring_tets_, around_, old_;
   std::vector<std::uint64_t> link_a_, link_b_, link_ab_;
   std::vector<Tet> tri_a_;
@@ -515,6 +602,7 @@ Json ImproveResult::report() const {
     o.set("edge_removals", (unsigned long long)p.edge_removals);
     o.set("flips23", (unsigned long long)p.flips23);
     o.set("contractions", (unsigned long long)p.contractions);
+    o.set("insertions", (unsigned long long)p.insertions);
     o.set("smoothed", (unsigned long long)p.smoothed);
     o.set("min_dihedral_deg", p.min_dihedral_deg);
     o.set("tets_below_30_deg", (unsigned long long)p.below_30);
@@ -555,7 +643,10 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
     last_min = s.min_dihedral_deg, last_below = s.below_30;
     if (!better) break;
   }
+  const std::size_t inputs = mesh.num_points();
   mesh = m.to_tet_mesh(&r.kept_vertices);
+  for (std::uint32_t& v : r.kept_vertices)
+    if (v >= inputs) v = MutableTets::kNone;  // inserted by the removal
   return r;
 }
 

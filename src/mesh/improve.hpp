@@ -25,6 +25,11 @@
 //                    Lk(a) & Lk(b) = Lk(ab), Dey et al. 1999) and a meets b's constraints (b on
 //                    no box face; for a surface vertex b, a within b's surface slab), so no
 //                    box feature and no surface is lost.
+//   insertion        the last resort for a tet no flip or contraction helps: a vertex at the
+//                    midpoint of its longest interior edge splits the tets around the edge,
+//                    then is smoothed; kept only if the region's worst tet got better. At most
+//                    max_insert_fraction of the input's vertex count in all (worst tets
+//                    first), so the mesh keeps the size the sizing field gave it.
 //   smoothing        a vertex of a bad tet moves to raise the worst of its tets: the ascent
 //                    direction of the max-min problem (the point of least norm in the convex
 //                    hull of the active tets' quality gradients, Freitag & Ollivier-Gooch
@@ -58,10 +63,11 @@ struct ImproveParams {
   int max_ring = 9;         // largest edge ring removed
   int smooth_steps = 6;     // line searches per vertex and pass
   double contract_ratio = 0.5;  // contract only edges at most this fraction of the tet's longest
+  double max_insert_fraction = 0.1;  // insert at most this fraction of the input's vertices
 };
 
 struct ImprovePass {
-  std::size_t edge_removals = 0, flips23 = 0, contractions = 0, smoothed = 0;
+  std::size_t edge_removals = 0, flips23 = 0, contractions = 0, insertions = 0, smoothed = 0;
   double min_dihedral_deg = 0;
   std::size_t below_30 = 0;  // tets with min dihedral < 30 deg after the pass
   std::size_t tets = 0;
@@ -72,7 +78,8 @@ struct ImproveResult {
   double initial_min_dihedral_deg = 0;
   std::size_t initial_below_30 = 0, initial_tets = 0;
   std::vector<ImprovePass> passes;
-  std::vector<std::uint32_t> kept_vertices;  // for each point of the improved mesh, its input point
+  std::vector<std::uint32_t> kept_vertices;  // for each point of the improved mesh, its input
+                                             // point (0xffffffff: inserted by the removal)
   Json report() const;
 };
 

@@ -33,6 +33,12 @@ std::uint32_t MutableTets::add_tet(const Tet& t) {
   return slot;
 }
 
+std::uint32_t MutableTets::add_vertex(Vec3 p) {
+  xyz.push_back(p.x), xyz.push_back(p.y), xyz.push_back(p.z);
+  incident_.emplace_back();
+  return std::uint32_t(incident_.size() - 1);
+}
+
 void MutableTets::remove_tet(std::uint32_t t) {
   for (std::uint32_t v : tets_[t]) {
     std::vector<std::uint32_t>& list = incident_[v];

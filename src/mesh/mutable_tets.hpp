@@ -36,6 +36,8 @@ class MutableTets {
   const std::vector<std::uint32_t>& tets_of(std::uint32_t v) const { return incident_[v]; }
 
   std::uint32_t add_tet(const Tet& t);
+  // A new vertex (in no tet yet); returns its id.
+  std::uint32_t add_vertex(Vec3 p);
   void remove_tet(std::uint32_t t);
 
   // The ring of edge (a, b): the other two corners (c, d) of each tet around the edge,
