@@ -1,5 +1,7 @@
 #include "mesh/labelled.hpp"
 
+#include "mesh/mesher.hpp"
+
 #include <cmath>
 
 #include "core/error.hpp"
@@ -70,15 +72,10 @@ LabelledMesh mesh_labels(const Volume<std::int32_t>& labels, const MeshParams& p
     sp.L_min = p.L_min;
     cs = control_space(edges.edges, sp);
   }
-  {
-    StageTimer t("adaptation");
-    out.adapt = adapt_mesh(cs.h, edges, Points{}, p, threads);
-  }
-  out.mesh = out.adapt.tri.to_tet_mesh();
-  {
-    StageTimer t("sliver removal");
-    out.slivers = remove_slivers(out.mesh, labels.grid(), edges);
-  }
+  MesherResult r = run_mesher(nullptr, labels.grid(), cs.h, edges, Points{}, p, threads);
+  out.adapt = std::move(r.adapt);
+  out.slivers = std::move(r.slivers);
+  out.mesh = std::move(r.mesh);
   StageTimer t("labels of the tets");
   const TetVoxels tv = rasterize(out.mesh, labels.grid());
   const TetLabels tl = majority_labels(tv, labels, out.mesh);

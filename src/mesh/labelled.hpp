@@ -7,8 +7,8 @@
 //                      edge position is the average of the face centres it shares with
 //                      differently labelled neighbours, and its normal the (normalised) sum
 //                      of the directions to them (pointing out of the voxel's label).
-//   mesh_labels        label_interfaces -> sizing field (eq. 4.5, 5.1) -> adapt_mesh ->
-//                      sliver removal (mesh/improve.hpp) -> exact rasterisation (mesh/rasterize.hpp) -> per-tet majority label
+//   mesh_labels        label_interfaces -> sizing field (eq. 4.5, 5.1) -> the adaptation
+//                      and the sliver removal (mesh/mesher.hpp) -> exact rasterisation (mesh/rasterize.hpp) -> per-tet majority label
 //                      (nearest voxel for tets that hold no centre) -> the label volume of
 //                      the mesh on the input grid -> one closed surface per label
 //                      (mesh/region_surface.hpp).

@@ -226,17 +226,15 @@ void InitialMeshStage::write(const Outputs& out) const {
 
 AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const SizingStage& sizing,
                                     const FeatureStage& features, const PipelineParams& p) {
-  StageTimer t("adaptation");
   AdaptedMeshStage m;
   m.params.K = p.K;
   m.params.T_avg = p.T_avg;
   m.params.L_min = p.L_min;
-  m.adapt = adapt_mesh(initial.tri, sizing.cs.h, features.edges, features.corners.corners, m.params);
-  m.mesh = m.adapt.tri.to_tet_mesh();
-  {
-    StageTimer ts("sliver removal");
-    m.slivers = remove_slivers(m.mesh, sizing.cs.h.grid(), features.edges);
-  }
+  MesherResult r = run_mesher(&initial.tri, sizing.cs.h.grid(), sizing.cs.h, features.edges, features.corners.corners,
+                              m.params);
+  m.adapt = std::move(r.adapt);
+  m.slivers = std::move(r.slivers);
+  m.mesh = std::move(r.mesh);
   const TetMeshQuality q = tet_mesh_quality(m.mesh);
   add_quality_fields(m.mesh, q);
   m.min_dihedral = summarize(q.min_dihedral, {10, 20, 30});

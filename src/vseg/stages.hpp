@@ -24,6 +24,7 @@
 #include "delaunay/quality.hpp"
 #include "mesh/adapt.hpp"
 #include "mesh/improve.hpp"
+#include "mesh/mesher.hpp"
 #include "io/json.hpp"
 #include "volume/canny3d.hpp"
 #include "volume/sizing.hpp"

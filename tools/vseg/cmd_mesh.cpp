@@ -22,6 +22,7 @@
 #include "io/volume_io.hpp"
 #include "mesh/adapt.hpp"
 #include "mesh/improve.hpp"
+#include "mesh/mesher.hpp"
 #include "mesh/labelled.hpp"
 #include "volume/label_metrics.hpp"
 #include "mesh/params.hpp"
@@ -183,17 +184,11 @@ int run_mesh(cli::Args& a) {
   const FilterStage filtered = filter_stage(input.image, pp);
   const FeatureStage features = feature_stage(filtered.filtered, pp);
   const SizingStage sizing = sizing_stage(features.edges.edges, pp);
-  AdaptResult r;
-  {
-    StageTimer t("adaptation");
-    r = adapt_mesh(sizing.cs.h, features.edges, features.corners.corners, mp, threads);
-  }
-  TetMesh mesh = r.tri.to_tet_mesh();
-  ImproveResult slivers;
-  {
-    StageTimer t("sliver removal");
-    slivers = remove_slivers(mesh, input.image.grid(), features.edges);
-  }
+  MesherResult m = run_mesher(nullptr, input.image.grid(), sizing.cs.h, features.edges, features.corners.corners, mp,
+                              threads);
+  const AdaptResult& r = m.adapt;
+  const ImproveResult& slivers = m.slivers;
+  TetMesh& mesh = m.mesh;
   const TetMeshQuality q = tet_mesh_quality(mesh);
   add_quality_fields(mesh, q);
   {

@@ -1,0 +1,34 @@
+// The mesher after the image stages (thesis §5.2 and the sliver removal of issue 13): the
+// adaptation loop (mesh/adapt.hpp), then the sliver removal (mesh/improve.hpp), timed as the
+// stages "adaptation" and "sliver removal". The callers (the pipeline's adapted_mesh_stage,
+// `vseg mesh`, mesh_labels) all run this.
+//
+// With params.max_vertices = N the adaptation grows the mesh to N +-10 %; the sliver removal
+// then changes the count (contractions remove vertices, insertions add at most a tenth), so
+// when the final mesh misses N by more than 10 % one more round runs with the adaptation's
+// target scaled by N / (final count), and the round nearer to N is kept.
+#pragma once
+#include "core/mesh.hpp"
+#include "delaunay/triangulation.hpp"
+#include "mesh/adapt.hpp"
+#include "mesh/improve.hpp"
+#include "mesh/params.hpp"
+#include "volume/canny3d.hpp"
+#include "volume/volume.hpp"
+
+namespace vseg {
+
+struct MesherResult {
+  AdaptResult adapt;      // of the round kept
+  ImproveResult slivers;  // of the round kept
+  TetMesh mesh;           // the final mesh (no cell fields)
+  int rounds = 1;         // 2 when the vertex count was corrected
+};
+
+// h, edges, corners and params as for adapt_mesh; `grid` is the image grid (its box is the
+// domain). initial: the triangulation to start from (the candidates of initial_mesh for this
+// h), or nullptr to build it.
+MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
+                        const CannyResult& edges, const Points& corners, const MeshParams& params, int threads = 0);
+
+}  // namespace vseg
