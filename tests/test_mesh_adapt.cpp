@@ -4,6 +4,8 @@
 // vertices lie closer to the image edges than those of the initial triangulation.
 #include <doctest/doctest.h>
 
+#include "mesh_scene.hpp"
+
 #include <cmath>
 
 #include "core/report.hpp"
@@ -19,35 +21,8 @@ using namespace vseg;
 
 namespace {
 
-struct Scene {
-  Volume<float> image;
-  CannyResult edges;
-  SusanResult corners;
-  ControlSpace cs;
-};
-
-Scene solid_scene(SolidKind kind, std::int64_t n, double spacing, double T_avg) {
-  set_quiet(true);
-  Grid g;
-  g.dims = {n, n, n};
-  g.spacing = {spacing, spacing, spacing};
-  Scene s;
-  s.image = rasterize_solid(default_solid(kind, g), g);
-  CannyParams cp;
-  cp.sigma_mm = spacing;
-  cp.low = 0.05 / spacing;
-  cp.high = 0.15 / spacing;
-  s.edges = canny_3d(s.image, cp);
-  SusanParams sp;
-  sp.radius_mm = 3 * spacing;
-  sp.t = 0.2;
-  s.corners = susan_3d(s.image, sp);
-  SizingParams zp;
-  zp.T_avg = T_avg;
-  zp.L_min = spacing;
-  s.cs = control_space(s.edges.edges, zp);
-  return s;
-}
+using test::Scene;
+using test::solid_scene;
 
 // Sum of the tet volumes and the count of tets with volume <= 0.
 std::pair<double, std::size_t> volume_and_inverted(const TetMesh& m) {

@@ -3,6 +3,8 @@
 // (Triangulation::preview_insertion) against a brute-force twin.
 #include <doctest/doctest.h>
 
+#include "mesh_scene.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -26,35 +28,8 @@ namespace {
 
 using Face = std::array<VertexId, 3>;
 
-struct Scene {
-  Volume<float> image;
-  CannyResult edges;
-  SusanResult corners;
-  ControlSpace cs;
-};
-
-Scene solid_scene(SolidKind kind, std::int64_t n, double spacing, double T_avg) {
-  set_quiet(true);
-  Grid g;
-  g.dims = {n, n, n};
-  g.spacing = {spacing, spacing, spacing};
-  Scene s;
-  s.image = rasterize_solid(default_solid(kind, g), g);
-  CannyParams cp;
-  cp.sigma_mm = spacing;
-  cp.low = 0.05 / spacing;
-  cp.high = 0.15 / spacing;
-  s.edges = canny_3d(s.image, cp);
-  SusanParams sp;
-  sp.radius_mm = 3 * spacing;
-  sp.t = 0.2;
-  s.corners = susan_3d(s.image, sp);
-  SizingParams zp;
-  zp.T_avg = T_avg;
-  zp.L_min = spacing;
-  s.cs = control_space(s.edges.edges, zp);
-  return s;
-}
+using test::Scene;
+using test::solid_scene;
 
 MeshParams small_params() {
   MeshParams p;

@@ -4,6 +4,8 @@
 // box tessellated.
 #include <doctest/doctest.h>
 
+#include "mesh_scene.hpp"
+
 #include <cmath>
 
 #include "core/report.hpp"
@@ -18,32 +20,7 @@ using namespace vseg;
 
 namespace {
 
-struct Scene {
-  Volume<float> image;
-  CannyResult edges;
-  SusanResult corners;
-  ControlSpace cs;
-};
-
-Scene sphere_scene() {
-  set_quiet(true);
-  Grid g;
-  g.dims = {32, 32, 32};
-  Scene s;
-  s.image = rasterize_solid(default_solid(SolidKind::sphere, g), g);
-  CannyParams cp;
-  cp.sigma_mm = 1;
-  s.edges = canny_3d(s.image, cp);
-  SusanParams sp;
-  sp.radius_mm = 3;
-  sp.t = 0.2;
-  s.corners = susan_3d(s.image, sp);
-  SizingParams zp;
-  zp.T_avg = 6;
-  zp.L_min = 1;
-  s.cs = control_space(s.edges.edges, zp);
-  return s;
-}
+test::Scene sphere_scene() { return test::solid_scene(SolidKind::sphere, 32, 1.0, 6.0); }
 
 double box_volume(const Grid& g) {
   return double(g.dims[0] - 1) * double(g.dims[1] - 1) * double(g.dims[2] - 1);
@@ -52,7 +29,7 @@ double box_volume(const Grid& g) {
 }  // namespace
 
 TEST_CASE("run_mesher: the final mesh tessellates the box, meets the vertex target, and is thread-count independent") {
-  const Scene s = sphere_scene();
+  const test::Scene s = sphere_scene();
   MeshParams p;
   p.L_min = 1;
   p.T_avg = 6;
