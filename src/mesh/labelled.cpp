@@ -76,6 +76,7 @@ LabelledMesh mesh_labels(const Volume<std::int32_t>& labels, const MeshParams& p
   out.adapt = std::move(r.adapt);
   out.slivers = std::move(r.slivers);
   out.mesh = std::move(r.mesh);
+  out.mesher_rounds = r.rounds;
   StageTimer t("labels of the tets");
   const TetVoxels tv = rasterize(out.mesh, labels.grid());
   const TetLabels tl = majority_labels(tv, labels, out.mesh);

@@ -33,6 +33,7 @@ CannyResult label_interfaces(const Volume<std::int32_t>& labels);
 struct LabelledMesh {
   AdaptResult adapt;
   ImproveResult slivers;              // the sliver removal after the adaptation
+  int mesher_rounds = 1;              // run_mesher's rounds (2: the vertex count corrected)
   TetMesh mesh;                       // region = the tet's label
   std::size_t tets_from_nearest = 0;  // tets that hold no voxel centre (label of the nearest voxel)
   Volume<std::int32_t> rasterised;    // the mesh's labels on the input grid

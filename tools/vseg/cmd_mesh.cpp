@@ -124,6 +124,7 @@ int run_labelled(const std::string& in, const std::string& out, const PipelinePa
   report.set("mesh_parameters", mp.to_json());
   report.set("adaptation", m.adapt.report());
   report.set("sliver_removal", m.slivers.report());
+  report.set("mesher_rounds", m.mesher_rounds);
   report.set("tets_labelled_by_nearest_voxel", (unsigned long long)m.tets_from_nearest);
   Json scores = Json::array();
   double weighted = 0, total = 0;
@@ -204,6 +205,7 @@ int run_mesh(cli::Args& a) {
   report.set("image_stages", image_stages_report(features, sizing));
   report.set("adaptation", r.report());
   report.set("sliver_removal", slivers.report());
+  report.set("mesher_rounds", m.rounds);
   const Json quality = quality_report(q.min_dihedral);
   report.set("quality", quality);
   const std::string report_path = write_report_beside(out, report);
