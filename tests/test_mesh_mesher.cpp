@@ -67,3 +67,46 @@ TEST_CASE("run_mesher: the final mesh tessellates the box, meets the vertex targ
     CHECK(v == doctest::Approx(box_volume(s.image.grid())).epsilon(1e-12));
   }
 }
+
+TEST_CASE("run_mesher: on an oblique grid the mesh is made in the grid's frame: the tilted box covered, no flat tets on its faces") {
+  // The sphere scene's grid tilted by 8 degrees about x (a gantry tilt) and moved.
+  test::Scene s = sphere_scene();
+  Grid g = s.image.grid();
+  const double a = 8 * 3.14159265358979323846 / 180;
+  g.direction = Mat3::identity();
+  g.direction(1, 1) = std::cos(a), g.direction(1, 2) = -std::sin(a);
+  g.direction(2, 1) = std::sin(a), g.direction(2, 2) = std::cos(a);
+  g.origin = {-7, 3, 11};
+  // the same voxels on the tilted grid: positions, normals and corners rotated with it
+  const Grid axis = s.image.grid();
+  for (std::size_t i = 0; i < s.edges.position.size(); ++i) {
+    s.edges.position.set(i, g.index_to_world(axis.world_to_index(s.edges.position[i])));
+    s.edges.normal.set(i, g.direction * s.edges.normal[i]);
+  }
+  for (std::size_t i = 0; i < s.corners.corners.size(); ++i)
+    s.corners.corners.set(i, g.index_to_world(axis.world_to_index(s.corners.corners[i])));
+  static_cast<Grid&>(s.cs.h) = g;
+  static_cast<Grid&>(s.edges.edges) = g;
+  MeshParams p;
+  p.L_min = 1;
+  p.T_avg = 6;
+  p.iterations = 3;
+  const MesherResult r = run_mesher(nullptr, g, s.cs.h, s.edges, s.corners.corners, p, 1);
+  const TetMeshQuality q = tet_mesh_quality(r.mesh);
+  double v = 0, worst = 180;
+  for (std::size_t t = 0; t < q.volume.size(); ++t) {
+    CHECK(q.volume[t] > 0);
+    v += q.volume[t];
+    worst = std::min(worst, q.min_dihedral[t]);
+  }
+  CHECK(v == doctest::Approx(box_volume(g)).epsilon(1e-9));
+  CHECK(worst > 5);  // flat tets in the faces would have ~0
+  // every mesh point inside the tilted box (index space), up to rounding
+  for (std::size_t i = 0; i < r.mesh.num_points(); ++i) {
+    const Vec3 q3 = g.world_to_index(r.mesh.points[i]);
+    for (int k = 0; k < 3; ++k) {
+      CHECK(q3[k] >= -1e-9);
+      CHECK(q3[k] <= double(g.dims[std::size_t(k)] - 1) + 1e-9);
+    }
+  }
+}

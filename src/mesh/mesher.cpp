@@ -29,8 +29,60 @@ double miss(std::size_t count, std::size_t target) {
 
 }  // namespace
 
+namespace {
+
+MesherResult run_axis_aligned(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
+                              const CannyResult& edges, const Points& corners, const MeshParams& params, int threads);
+
+// World mm -> the grid's own frame (origin at voxel 0, axes along the grid's) and back: a
+// rigid map, so Delaunay tets and angles are the same in both.
+Vec3 to_frame(const Grid& g, Vec3 p) { return transpose(g.direction) * (p - g.origin); }
+Vec3 to_world(const Grid& g, Vec3 q) { return g.origin + g.direction * q; }
+
+}  // namespace
+
 MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
                         const CannyResult& edges, const Points& corners, const MeshParams& params, int threads) {
+  if (grid.direction == Mat3::identity()) return run_axis_aligned(initial, grid, h, edges, corners, params, threads);
+  // An oblique grid: its box faces are not planes in world coordinates (index_to_world rounds
+  // the points of a face off it), so the mesher runs in the grid's frame, where the box is
+  // axis-aligned and exact, and the mesh is mapped back.
+  Grid local = grid;
+  local.direction = Mat3::identity();
+  local.origin = {0, 0, 0};
+  Volume<float> h_local = h;
+  static_cast<Grid&>(h_local) = Grid(local);
+  // Points rotated into the frame land a rounding error off the box faces they were on: they
+  // are clamped into the box and put exactly on a face within 1e-9 of the box's extent.
+  const double extent[3] = {double(grid.dims[0] - 1) * grid.spacing.x, double(grid.dims[1] - 1) * grid.spacing.y,
+                            double(grid.dims[2] - 1) * grid.spacing.z};
+  const auto into_box = [&](Vec3 p) {
+    for (int a = 0; a < 3; ++a) {
+      const double tol = 1e-9 * std::max(1.0, extent[a]);
+      p[a] = std::clamp(p[a], 0.0, extent[a]);
+      if (p[a] < tol) p[a] = 0;
+      if (p[a] > extent[a] - tol) p[a] = extent[a];
+    }
+    return p;
+  };
+  CannyResult e_local = edges;
+  for (std::size_t i = 0; i < edges.position.size(); ++i) {
+    e_local.position.set(i, into_box(to_frame(grid, edges.position[i])));
+    e_local.normal.set(i, transpose(grid.direction) * edges.normal[i]);
+  }
+  static_cast<Grid&>(e_local.edges) = Grid(local);
+  Points c_local = corners;
+  for (std::size_t i = 0; i < corners.size(); ++i) c_local.set(i, into_box(to_frame(grid, corners[i])));
+  (void)initial;  // the caller's triangulation is in world mm: rebuilt in the frame
+  MesherResult r = run_axis_aligned(nullptr, local, h_local, e_local, c_local, params, threads);
+  for (std::size_t v = 0; v < r.mesh.num_points(); ++v) r.mesh.points.set(v, to_world(grid, r.mesh.points[v]));
+  return r;
+}
+
+namespace {
+
+MesherResult run_axis_aligned(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
+                              const CannyResult& edges, const Points& corners, const MeshParams& params, int threads) {
   MesherResult first = one_round(initial, grid, h, edges, corners, params, threads);
   const std::size_t target = params.max_vertices > 0 ? std::size_t(params.max_vertices) : 0;
   if (target == 0 || first.mesh.num_points() == 0 || miss(first.mesh.num_points(), target) <= 0.1) return first;
@@ -43,5 +95,7 @@ MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Vo
   first.rounds = 2;
   return first;
 }
+
+}  // namespace
 
 }  // namespace vseg

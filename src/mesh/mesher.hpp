@@ -27,7 +27,10 @@ struct MesherResult {
 
 // h, edges, corners and params as for adapt_mesh; `grid` is the image grid (its box is the
 // domain). initial: the triangulation to start from (the candidates of initial_mesh for this
-// h), or nullptr to build it.
+// h), or nullptr to build it. On an oblique grid (direction not the identity) the mesher runs
+// in the grid's own frame, where the box is axis-aligned and its faces exact planes, and the
+// mesh is mapped back to world mm (a rigid map: the same tets and angles); `initial` is then
+// not used, and adapt.tri stays in that frame.
 MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
                         const CannyResult& edges, const Points& corners, const MeshParams& params, int threads = 0);
 
