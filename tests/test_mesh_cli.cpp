@@ -111,3 +111,24 @@ TEST_CASE("vseg mesh: the image-stage options of vseg edges (--window, --sigma, 
   CHECK(last.at("boundary_distance_mm").as_number() < 0.5);
   CHECK(run_vseg("mesh " + vol + " --window 1:0 -o " + out).code == 2);  // hi <= lo
 }
+
+TEST_CASE("vseg mesh and vseg run: a volume the windows find no edge in is one line naming it, exit 2, nothing written") {
+  fs::create_directories(kDir);
+  const std::string flat = (kDir / "flat.nii.gz").string();
+  vseg::Grid g;
+  g.dims = {24, 24, 24};
+  vseg::write_volume(flat, vseg::Volume<float>(g, 100.0f));
+  const std::string out = (kDir / "flat.vtu").string();
+  fs::remove(out);
+  const auto m = run_vseg("mesh " + flat + " --quiet -o " + out);
+  CHECK(m.code == 2);
+  CHECK(std::count(m.out.begin(), m.out.end(), '\n') == 1);
+  CHECK(m.out.find(flat + ": no image edges found") != std::string::npos);
+  CHECK(!fs::exists(out));
+  const fs::path dir = kDir / "flat_run";
+  fs::remove_all(dir);
+  const auto r = run_vseg("run " + flat + " --quiet -o " + dir.string());
+  CHECK(r.code == 2);
+  CHECK(r.out.find(flat + ": no image edges found") != std::string::npos);
+  CHECK(!fs::exists(dir));  // no half-written output directory
+}

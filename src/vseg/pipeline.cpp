@@ -7,14 +7,16 @@ namespace vseg {
 
 Json run_pipeline(const std::string& input, const std::string& outdir, const PipelineParams& p) {
   clear_stage_log();
-  // A bad input leaves nothing behind: OUTDIR is created once the input has been read.
+  // A bad input leaves nothing behind: OUTDIR is created once the input has been read and
+  // its edges found.
   check_output_dir(outdir);
   const InputStage in = load_input(input, p);
+  const FilterStage filtered = filter_stage(in.image, p);
+  const FeatureStage features = feature_stage(filtered.filtered, p);
+  require_edges(features, input);  // a volume the windows find no edges in: nothing written
   const Outputs out(outdir, p.write_volumes);
   in.write(out);
-  const FilterStage filtered = filter_stage(in.image, p);
   filtered.write(out);
-  const FeatureStage features = feature_stage(filtered.filtered, p);
   features.write(out);
   const SizingStage sizing = sizing_stage(features.edges.edges, p);
   sizing.write(out);

@@ -258,6 +258,12 @@ void AdaptedMeshStage::write(const Outputs& out) const {
   write_tet_mesh(out.path("adapted_mesh.vtu"), mesh);
 }
 
+void require_edges(const FeatureStage& features, const std::string& input) {
+  if (features.edges.position.size() == 0)
+    throw Error(input + ": no image edges found with these tissue windows (check --tissue / --window against the "
+                        "volume's intensity range)");
+}
+
 // ---- baselines --------------------------------------------------------------------------
 
 BoneSurfaceStage bone_surface_stage(const Volume<float>& image, const PipelineParams& p) {

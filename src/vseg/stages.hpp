@@ -100,6 +100,9 @@ struct FeatureStage {
   void write(const Outputs& out) const;  // edges.nii.gz, edges.xyz, corners.xyz (intermediates)
 };
 FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& p);
+// Throws Error naming `input` when the tissue windows found no edge in it (the mesher has
+// nothing to adapt to; usually windows that do not suit the volume's intensities).
+void require_edges(const FeatureStage& features, const std::string& input);
 
 struct SizingStage {
   ControlSpace cs;

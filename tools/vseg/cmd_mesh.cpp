@@ -184,6 +184,7 @@ int run_mesh(cli::Args& a) {
   const InputStage input = load_input(in, pp);
   const FilterStage filtered = filter_stage(input.image, pp);
   const FeatureStage features = feature_stage(filtered.filtered, pp);
+  require_edges(features, in);
   const SizingStage sizing = sizing_stage(features.edges.edges, pp);
   MesherResult m = run_mesher(nullptr, input.image.grid(), sizing.cs.h, features.edges, features.corners.corners, mp,
                               threads);
