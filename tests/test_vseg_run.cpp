@@ -159,6 +159,19 @@ TEST_CASE("vseg run: --no-volumes writes the outputs a user needs and no interme
                                        "report.json"});
 }
 
+TEST_CASE("vseg run: --max-vertices grows the mesh to the count, judged on the mesh written") {
+  const fs::path d = kDir / "grown";
+  const auto r = run_vseg("run phantom:head --size 40 --no-volumes --max-vertices 2000 -o " + d.string() + " --quiet");
+  REQUIRE_MESSAGE(r.code == 0, r.out);
+  const Json rep = Json::parse(vseg::read_file_text((d / "report.json").string()));
+  CHECK(rep.at("parameters").at("max_vertices").as_number() == 2000);
+  CHECK(rep.at("adapted_mesh").at("mesh_parameters").at("max_vertices").as_number() == 2000);
+  const double n = rep.at("adapted_mesh").at("sliver_removal").at("vertices").as_number();
+  CHECK(n >= 1800);
+  CHECK(n <= 2200);
+  CHECK(run_vseg("run phantom:head --max-vertices -1 -o " + (kDir / "neg").string()).code == 2);
+}
+
 TEST_CASE("vseg run: bad input is one line, exit 2, and no output directory") {
   const fs::path d = kDir / "bad";
   const auto missing = run_vseg("run " + (kDir / "missing.nii").string() + " -o " + d.string());

@@ -25,6 +25,7 @@ Json PipelineParams::to_json() const {
   j.set("K", K);
   j.set("T_avg_mm", T_avg);
   j.set("L_min_mm", L_min);
+  j.set("max_vertices", (unsigned long long)max_vertices);
   j.set("diffusion_iterations", diffusion_iterations);
   j.set("diffusion_kappa", diffusion_kappa);
   if (windows.empty()) {
@@ -230,6 +231,7 @@ AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const Sizin
   m.params.K = p.K;
   m.params.T_avg = p.T_avg;
   m.params.L_min = p.L_min;
+  m.params.max_vertices = p.max_vertices;
   MesherResult r = run_mesher(&initial.tri, sizing.cs.h.grid(), sizing.cs.h, features.edges, features.corners.corners,
                               m.params);
   m.adapt = std::move(r.adapt);

@@ -52,6 +52,7 @@ struct PipelineParams {
   double K = 0.8;
   double T_avg = 50;              // mm
   double L_min = 1.5;             // mm
+  std::uint64_t max_vertices = 0;  // the mesher grows the mesh to this count; 0: the sizing field decides
   // baselines
   double bone_iso = 300;          // HU
   std::size_t bone_faces = 50000;

@@ -20,6 +20,9 @@ int run_run(cli::Args& a) {
   p.K = a.take_double("--K");
   p.T_avg = a.take_double("--T_avg");
   p.L_min = a.take_double("--L_min");
+  const long long max_vertices = a.take_int("--max-vertices");
+  if (max_vertices < 0) throw Error("--max-vertices: must be >= 0, got " + std::to_string(max_vertices));
+  p.max_vertices = std::uint64_t(max_vertices);
   p.windows = cli::take_edge_options(a);  // --tissue / --window / --sigma / --low / --high
   p.bone_iso = a.take_double("--bone-iso");
   p.fcm_classes = int(a.take_int("--classes"));
@@ -73,6 +76,8 @@ std::vector<cli::Option> run_options() {
       cli::option("--K", "FACTOR", cli::num(kPipeline.K), "gradation of the sizing field, eq. 4.5"),
       cli::option("--T_avg", "MM", cli::num(kPipeline.T_avg), "desired mean edge length, eq. 5.1"),
       cli::option("--L_min", "MM", cli::num(kPipeline.L_min), "minimal edge length, eq. 5.1"),
+      cli::option("--max-vertices", "N", cli::num(kPipeline.max_vertices),
+                  "grow the mesh to N vertices (+-10 %, §5.2's predefined limit); 0: the sizing field decides"),
       cli::option("--bone-iso", "HU", cli::num(kPipeline.bone_iso), "iso-value of the marching-cubes bone baseline"),
       cli::option("--classes", "K", cli::num(kPipeline.fcm_classes), "classes of the voxel FCM baseline, §6.3"),
       cli::flag("--no-volumes", "do not write the intermediate volumes (filtered, edges, sizing)"),
