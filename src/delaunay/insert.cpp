@@ -12,16 +12,11 @@
 #include "delaunay/predicates.hpp"
 #include "delaunay/triangulation.hpp"
 #include "delaunay/tick.hpp"
+#include "delaunay/walk.hpp"
 
 namespace vseg {
 
 namespace {
-inline std::uint32_t xorshift(std::uint32_t& s) {
-  s ^= s << 13;
-  s ^= s >> 17;
-  s ^= s << 5;
-  return s;
-}
 // kOutEdge[f][j]: the two corners x, y other than f and j in the order that makes
 // (x, y, f, j) an even permutation of (0, 1, 2, 3). Then (x, y, f) is face j seen from
 // outside the tet (counter-clockwise), so the two positively oriented tets sharing a face
@@ -99,26 +94,7 @@ TetId Triangulation::locate_point(Inserter& w, const double* p, TetId t) {
   std::uint64_t steps = 0;
   for (;;) {
     ++steps;
-    const VertexId* tv = &tet_v[4 * std::size_t(t)];
-    const double* q[4] = {point(tv[0]), point(tv[1]), point(tv[2]), point(tv[3])};
-    // The faces to try: all four at the start, then the three but the entry face (p is
-    // strictly on our side of it), from a random one of them on.
-    const std::uint32_t count = entry == 4 ? 4 : 3, base = entry == 4 ? 0 : entry + 1;
-    const std::uint32_t first = std::uint32_t((std::uint64_t(xorshift(w.rng)) * count) >> 32);
-    FaceRef next = ~FaceRef(0);
-    for (std::uint32_t k = 0; k < count; ++k) {
-      std::uint32_t j = first + k;
-      j -= j >= count ? count : 0;
-      const std::uint32_t f = (base + j) & 3u;
-      const double* save = q[f];
-      q[f] = p;
-      const double o = orient3d(q[0], q[1], q[2], q[3]);
-      q[f] = save;
-      if (o < 0) {
-        next = tet_adj[4 * std::size_t(t) + f];
-        break;
-      }
-    }
+    const FaceRef next = detail::walk_step(*this, t, entry, p, w.rng);
     if (next == ~FaceRef(0)) break;
     t = next >> 2;
     entry = next & 3u;

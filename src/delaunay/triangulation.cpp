@@ -13,6 +13,7 @@
 #include "core/report.hpp"
 #include "delaunay/predicates.hpp"
 #include "delaunay/spatial_sort.hpp"
+#include "delaunay/walk.hpp"
 
 namespace vseg {
 
@@ -474,25 +475,7 @@ bool Triangulation::preview_insertion(const double* p, CavityPreview& out, TetId
   // preview's own (the same answer whatever the seed: the tet whose closure holds p).
   std::uint32_t rng = 0x9e3779b9u, entry = 4;
   for (;;) {
-    const VertexId* tv = &tet_v[4 * std::size_t(t)];
-    const double* q[4] = {point(tv[0]), point(tv[1]), point(tv[2]), point(tv[3])};
-    const std::uint32_t count = entry == 4 ? 4 : 3, base = entry == 4 ? 0 : entry + 1;
-    rng ^= rng << 13, rng ^= rng >> 17, rng ^= rng << 5;
-    const std::uint32_t first = std::uint32_t((std::uint64_t(rng) * count) >> 32);
-    FaceRef next = ~FaceRef(0);
-    for (std::uint32_t k = 0; k < count; ++k) {
-      std::uint32_t j = first + k;
-      j -= j >= count ? count : 0;
-      const std::uint32_t f = (base + j) & 3u;
-      const double* save = q[f];
-      q[f] = p;
-      const double o = orient3d(q[0], q[1], q[2], q[3]);
-      q[f] = save;
-      if (o < 0) {
-        next = tet_adj[4 * std::size_t(t) + f];
-        break;
-      }
-    }
+    const FaceRef next = detail::walk_step(*this, t, entry, p, rng);
     if (next == ~FaceRef(0)) break;
     t = next >> 2;
     entry = next & 3u;
