@@ -292,11 +292,8 @@ void append_box_points(const Volume<float>& h, double L_min, CandidatePoints& c)
   // level keeps every h(p) >= s), and when no point kept so far lies strictly within
   // max(L_min, h(p) / 2). Levels stop above 2 L_min: finer sizes occur only near the image
   // edges, which the edge points already sample.
-  const Vec3 extent = h.index_to_world({double(n[0] - 1), double(n[1] - 1), double(n[2] - 1)}) -
-                      h.index_to_world({0, 0, 0});
   const double mm[3] = {double(n[0] - 1) * h.grid().spacing.x, double(n[1] - 1) * h.grid().spacing.y,
                         double(n[2] - 1) * h.grid().spacing.z};
-  (void)extent;
   const double s_max = std::max({mm[0], mm[1], mm[2]});
   const double s_min = 2 * std::max(L_min, 1e-3);
   for (double s = s_max; s >= s_min; s *= 0.5) {

@@ -9,6 +9,7 @@
 #include "core/report.hpp"
 #include "delaunay/predicates.hpp"
 #include "mesh/mutable_tets.hpp"
+#include "mesh/tet_adjacency.hpp"
 
 namespace vseg {
 
@@ -21,13 +22,12 @@ double tet_key(const double* a, const double* b, const double* c, const double* 
   const Vec3 p[4] = {{a[0], a[1], a[2]}, {b[0], b[1], b[2]}, {c[0], c[1], c[2]}, {d[0], d[1], d[2]}};
   const double volume6 = dot(cross(p[1] - p[0], p[2] - p[0]), p[3] - p[0]);
   if (!(volume6 > 0)) return -2;
-  // Outward face normals (face k opposite corner k; the orders of mesh/tet_adjacency.hpp).
-  static constexpr int face[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+  // Outward face normals (face k opposite corner k, in the orders of kTetFace).
   Vec3 n[4];
   double inv[4];
   for (int k = 0; k < 4; ++k) {
-    const Vec3 o = p[face[k][0]];
-    n[k] = cross(p[face[k][1]] - o, p[face[k][2]] - o);
+    const Vec3 o = p[kTetFace[k][0]];
+    n[k] = cross(p[kTetFace[k][1]] - o, p[kTetFace[k][2]] - o);
     inv[k] = 1 / std::sqrt(norm2(n[k]));
   }
   // The dihedral angle at the edge shared by faces i and j is pi minus the angle between
@@ -52,6 +52,7 @@ double tet_min_dihedral_deg(const double* a, const double* b, const double* c, c
 namespace {
 
 using Tet = MutableTets::Tet;
+constexpr int edge[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};  // the six edges of a tet
 constexpr double kNoTet = std::numeric_limits<double>::infinity();  // min over nothing
 constexpr double kImprovement = 1e-12;                               // in keys: a strict gain
 
@@ -190,7 +191,6 @@ class Improver {
     int kind = 0;  // 1 edge removal, 2 flip 2-3
     std::vector<Tet> best_new;
     std::vector<std::uint32_t> best_old;
-    static constexpr int edge[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
     for (const auto& e : edge) {
       const std::uint32_t a = tt[std::size_t(e[0])], b = tt[std::size_t(e[1])];
       bool closed = false;
@@ -210,9 +210,8 @@ class Improver {
     for (int k = 0; k < 4; ++k) {
       const std::uint32_t u = m_.neighbor(t, k);
       if (u == MutableTets::kNone) continue;
-      static constexpr int face[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
-      const std::uint32_t f0 = tt[std::size_t(face[k][0])], f1 = tt[std::size_t(face[k][1])],
-                          f2 = tt[std::size_t(face[k][2])];
+      const std::uint32_t f0 = tt[std::size_t(kTetFace[k][0])], f1 = tt[std::size_t(kTetFace[k][1])],
+                          f2 = tt[std::size_t(kTetFace[k][2])];
       const std::uint32_t apex_t = tt[std::size_t(k)];
       std::uint32_t apex_u = MutableTets::kNone;
       for (std::uint32_t v : m_.tet(u))
@@ -387,7 +386,6 @@ class Improver {
   // planes), a side when both keep the same one.
   bool insert_on_longest_edge(std::uint32_t t, ImprovePass& stats) {
     const Tet tt = m_.tet(t);
-    static constexpr int edge[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
     std::uint32_t a = 0, b = 0;
     double longest = -1;
     for (const auto& e : edge) {
