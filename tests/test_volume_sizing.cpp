@@ -275,3 +275,50 @@ TEST_CASE("sizing_field_eq45: slab-parallel queue gives identical output on 1 an
     CHECK(out_of_bound == 0);
   }
 }
+
+TEST_CASE("sizing_field_eq45 seeded by the nearest edge voxel: the brute-force minimum within the bound, 1 and 2 threads identical") {
+  // The seeded form queues only voxels next to a source of larger lfs at first (sizing.cpp);
+  // random sparse edges with random lfs make most of the field come from a non-nearest source.
+  for (std::int64_t nz : {29, 2}) {
+    const unsigned seed = 23;
+    CAPTURE(seed);
+    CAPTURE(nz);
+    Grid g;
+    g.dims = {27, 21, nz};
+    g.spacing = {0.5, 0.5, 1.25};
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<std::uint32_t> pick(0, std::uint32_t(g.num_voxels() - 1));
+    std::uniform_real_distribution<float> ul(0.5f, 9.f);
+    Volume<std::uint8_t> mask(g, 0);
+    for (int e = 0; e < 60; ++e) mask.data[pick(rng)] = 1;
+    std::vector<std::uint32_t> ev;
+    std::vector<float> lfs;
+    for (std::size_t n = 0; n < mask.data.size(); ++n)
+      if (mask.data[n]) {
+        ev.push_back(std::uint32_t(n));
+        lfs.push_back(ul(rng));
+      }
+    std::vector<std::uint32_t> nearest;
+    edt(mask, &nearest);
+    for (double K : {0.3, 0.8}) {
+      CAPTURE(K);
+      SizingStats s1, s2;
+      omp_set_num_threads(1);
+      const Volume<float> a = sizing_field_eq45(g, ev, lfs, K, &s1, &nearest);
+      omp_set_num_threads(2);
+      const Volume<float> b = sizing_field_eq45(g, ev, lfs, K, &s2, &nearest);
+      CHECK(a.data == b.data);
+      CHECK(s1.pushes == s2.pushes);
+      std::vector<double> dstar;
+      const std::vector<double> ref = sizing_brute(g, ev, lfs, K, &dstar);
+      std::size_t exact = 0, out_of_bound = 0;
+      for (std::size_t n = 0; n < ref.size(); ++n) {
+        const double tol = 1e-5 * (1 + ref[n]);
+        exact += std::abs(a.data[n] - ref[n]) <= tol;
+        out_of_bound += !(a.data[n] >= ref[n] - tol && a.data[n] <= ref[n] + (s1.rho - 1) * K * dstar[n] + tol);
+      }
+      CHECK(out_of_bound == 0);
+      CHECK(double(exact) >= 0.99 * double(ref.size()));
+    }
+  }
+}

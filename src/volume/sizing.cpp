@@ -74,6 +74,7 @@ struct Propagator {
   double sx, sy, sz, K;
   const EdgePoint* ep;
   Cell* C;
+  bool seeded_nearest = false;  // every voxel holds its nearest edge voxel (initial queue filter)
   std::uint64_t pushes = 0;
 
   // Offers the source e of voxel q (at i, j, k) to neighbour p (at pi, pj, pk); queues p
@@ -141,9 +142,15 @@ struct Propagator {
       for (std::int64_t z = slabs[std::size_t(s)].z0; z < slabs[std::size_t(s)].z1; ++z) slab_of_z[std::size_t(z)] = std::uint8_t(s);
     }
     // Initial queue: only voxels with a 26-neighbour of another source (a voxel inside its
-    // source's region has nothing to offer). This saves few queue insertions on a real edge
-    // mask, since most voxels border another source's region (figures:
-    // paper/measurements_from_code_comments.md).
+    // source's region has nothing to offer). This alone saves few queue insertions on a real
+    // edge mask, since most voxels border another source's region (figures:
+    // paper/measurements_from_code_comments.md). When every voxel was seeded with its
+    // nearest edge voxel (exact EDT), a neighbour P of Q is also passed over when its source's
+    // lfs is <= that of Q's source S_Q: P's seed S_P is nearest to P, so
+    //   K |S_Q - P| + lfs(S_Q) >= K |S_P - P| + lfs(S_P) = seeded h(P) >= h(P) now,
+    // and Q's offer would be refused (it must win by tol, far above the float rounding of the
+    // seed). Then only voxels next to a source of larger lfs are queued; the others are
+    // queued later if and when they improve, as before.
 #pragma omp parallel for schedule(dynamic, 1)
     for (std::int64_t s = 0; s < NS; ++s) {
       Slab& S = slabs[std::size_t(s)];
@@ -159,7 +166,8 @@ struct Propagator {
                 for (std::int64_t di = -1; di <= 1; ++di) {
                   const std::int64_t a = i + di, b = j + dj, c = k + dk;
                   if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
-                  if (C[std::size_t(a + nx * (b + ny * c))].src != e) {
+                  const std::uint32_t o = C[std::size_t(a + nx * (b + ny * c))].src;
+                  if (o != e && (!seeded_nearest || o == NONE || ep[o].lfs > ep[e].lfs)) {
                     f = true;
                     break;
                   }
@@ -313,7 +321,7 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
           C[n] = {float(K * std::sqrt(dx * dx + dy * dy + dz * dz) + ep[e].lfs), e};
         }
   }
-  Propagator P{nx, ny, nz, g.spacing.x, g.spacing.y, g.spacing.z, K, ep.data(), C.data()};
+  Propagator P{nx, ny, nz, g.spacing.x, g.spacing.y, g.spacing.z, K, ep.data(), C.data(), nearest_edge != nullptr};
   const double hmin = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
   // Improvements below tol = 1e-3 * (smallest spacing) are not propagated: near-ties between
   // many edge points (a flat edge sheet with equal lfs) otherwise re-queue voxels for gains
