@@ -1,13 +1,14 @@
 // bench_mesher_labels: the labelled mode of the mesher (mesh_labels, src/mesh/labelled.hpp)
 // against CGAL's Mesh_3 on the same label image, side by side in one run (issue 13).
 //
-//   build/bin/bench_mesher_labels [--quick] [--runs N] [--max-vertices N]
+//   build/bin/bench_mesher_labels [--quick] [--runs N] [--max-vertices N] [--no-mesh3]
 //
 //   --quick           a small image (100 x 110 x 40 voxels of 2 x 2 x 5 mm), same criteria:
 //                     a smoke test, the goals are only meaningful at the full size
 //   --runs N          timed runs of each mesher (median; default 1, the full size is slow)
 //   --max-vertices N  vseg's vertex target; default: Mesh_3's vertex count (without
 //                     Mesh_3: 52000, its count in the issue, at the full size; 0 with --quick)
+//   --no-mesh3        skip Mesh_3 (profiling vseg's side; give --max-vertices, e.g. 69500)
 //
 // The label image. The head phantom (volume/phantom_head.hpp) on a 400 x 440 x 160 grid of
 // 0.5 x 0.5 x 1.25 mm (a 200 x 220 x 200 mm field of view; the adult head fits at scale 1;
@@ -56,8 +57,9 @@
 // with pass / MISS; nothing here is tuned to pass.
 //
 // Output: the inputs and per-run times (wall, the goal's measure, and the process's CPU
-// seconds, the steadier figure on a shared machine), a side-by-side table, the goals, then
-// CSV rows (bench_common.hpp) of the timed phases.
+// seconds, the steadier figure on a shared machine), vseg's stages (core/report.hpp's stage
+// log, summed by name over the last run) and growth trials, a side-by-side table, the goals,
+// then CSV rows (bench_common.hpp) of the timed phases.
 #include <omp.h>
 
 #include <algorithm>
@@ -296,10 +298,15 @@ int main(int argc, char** argv) {
     bool quick = false;
     int runs = 1;
     long long max_vertices_arg = -1;
+    bool no_mesh3 = false;
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       if (a == "--quick") {
         quick = true;
+        continue;
+      }
+      if (a == "--no-mesh3") {
+        no_mesh3 = true;
         continue;
       }
       if (i + 1 >= argc) throw Error(a + " needs a value (or is unknown)");
@@ -362,7 +369,9 @@ int main(int argc, char** argv) {
     double mesh3_seconds = 0, mesh3_cpu = 0;
     std::size_t mesh3_vertices = 0;
 #ifdef VSEG_HAVE_CGAL
-    {
+    if (no_mesh3) {
+      std::printf("  Mesh_3: skipped (--no-mesh3)\n");
+    } else {
       Mesh3Result r = run_mesh3(labels, crit, runs);
       have_mesh3 = true;
       mesh3_seconds = r.median;
@@ -375,6 +384,7 @@ int main(int argc, char** argv) {
       mesh3 = std::move(r.mesh);
     }
 #else
+    (void)no_mesh3;
     std::printf("  Mesh_3: skipped (libcgal-dev not found)\n");
 #endif
     std::fflush(stdout);
@@ -392,6 +402,7 @@ int main(int argc, char** argv) {
     LabelledMesh lm;
     for (int run = 0; run < runs; ++run) {
       lm = LabelledMesh{};
+      clear_stage_log();
       const double s = bench::now_seconds(), c = cpu_seconds();
       lm = mesh_labels(labels, mp, threads);
       vseg_runs.push_back(bench::now_seconds() - s);
@@ -404,6 +415,23 @@ int main(int argc, char** argv) {
     const double vseg_seconds = bench::median_of(vseg_runs), vseg_cpu_seconds = bench::median_of(vseg_cpu);
     std::printf("  vseg: median %.3f s over %d run(s); %zu tets labelled by their nearest voxel\n", vseg_seconds, runs,
                 lm.tets_from_nearest);
+    {
+      // Stages nest (the adaptation holds its trials' candidate points and initial Delaunay),
+      // so the rows do not add up to the total; summed by name, in first-finishing order.
+      std::vector<std::pair<std::string, std::pair<double, int>>> stages;
+      for (const StageTime& st : stage_log()) {
+        auto it = std::find_if(stages.begin(), stages.end(), [&](const auto& x) { return x.first == st.name; });
+        if (it == stages.end()) stages.push_back({st.name, {st.seconds, 1}});
+        else it->second.first += st.seconds, ++it->second.second;
+      }
+      std::printf("  vseg stages of the last run (s, summed by name; nested stages included in their parent):\n");
+      for (const auto& x : stages) std::printf("    %-28s %8.3f  x%d\n", x.first.c_str(), x.second.first, x.second.second);
+      std::printf("  vseg growth trials (mesher round %d):", lm.mesher_rounds);
+      for (const GrowthTrial& t : lm.adapt.growth.trials)
+        std::printf(" [scale %.4f: %zu -> %zu vertices, %zu it, %.2f s, %s]", t.scale, t.initial_vertices, t.vertices,
+                    t.iterations, t.seconds, t.stop.c_str());
+      std::printf("\n");
+    }
 
     // ---- the same measures for both ----
     const Evaluation ev = evaluate(lm.mesh, labels);
