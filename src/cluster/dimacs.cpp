@@ -75,6 +75,12 @@ DimacsGraph parse_dimacs_max(std::string_view text, const std::string& name) {
       m_declared = to_u64(t[3], "arc count");
       if (n < 2 || n >= (std::uint64_t(1) << 32) - 3) throw Error(where() + ": node count " + std::to_string(n) + " out of range");
       g.num_nodes = std::uint32_t(n);
+      // Every arc line takes at least 8 bytes ("a 1 2 0\n", the last one 7): a count the
+      // rest of the text cannot hold is refused before room is reserved for it.
+      const std::size_t rest = r.pos < text.size() ? text.size() - r.pos : 0;
+      if (m_declared > (rest + 1) / 8)
+        throw Error(where() + ": arc count " + std::to_string(m_declared) + " is more than the " +
+                    std::to_string(rest) + " bytes after the problem line can hold");
       g.tail.reserve(m_declared);
       g.head.reserve(m_declared);
       g.cap.reserve(m_declared);

@@ -277,6 +277,10 @@ AnyVolume read_nifti(const std::string& path, NiftiInfo* info) {
 
   double vox = rd.get<float>(kVoxOffset);
   if (!std::isfinite(vox) || vox < 0 || std::floor(vox) != vox) fail(path, "invalid vox_offset " + std::to_string(vox));
+  // Compared as a double first: a float offset of 1e20 does not fit a size_t.
+  if (vox > double(bytes.size()))
+    fail(path, "truncated file (voxel data starts at byte " + format_double_exact(vox) + ", file has " +
+                   std::to_string(bytes.size()) + ")");
   std::size_t offset = std::max<std::size_t>(std::size_t(vox), kFirstExt);
 
   // Header extensions: the exact-geometry one, when present and consistent with the sform.

@@ -1,8 +1,11 @@
 #include "io/nrrd.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
+#include <type_traits>
 
 #include "core/error.hpp"
 #include "core/file_util.hpp"
@@ -84,10 +87,21 @@ std::vector<double> parse_numbers(const std::string& s, const std::string& path,
   return out;
 }
 
+// Stores d as an S; false when S cannot hold it (the conversion would be undefined
+// behaviour): an integer type takes the integral part when it lies within the type's range,
+// a float the finite values up to its largest, infinities and NaN.
 template <class S>
-void store_as(double d, std::uint8_t* dst) {
+bool store_as(double d, std::uint8_t* dst) {
+  if constexpr (std::is_integral_v<S>) {
+    const double t = std::trunc(d);
+    if (!(t >= double(std::numeric_limits<S>::min()) && t < std::ldexp(1.0, std::numeric_limits<S>::digits)))
+      return false;
+  } else if (std::isfinite(d) && std::abs(d) > double(std::numeric_limits<S>::max())) {
+    return false;
+  }
   S v = S(d);
   std::memcpy(dst, &v, sizeof(S));
+  return true;
 }
 
 // Parses whitespace-separated ASCII samples into native-order bytes of type t.
@@ -102,20 +116,24 @@ std::vector<std::uint8_t> ascii_to_bytes(const std::uint8_t* data, std::size_t n
     double d = std::strtod(p, &end);
     if (end == p)
       fail(what, "truncated file (ASCII data has " + std::to_string(i) + " of " + std::to_string(count) + " values)");
+    const std::string value(p, std::min<std::size_t>(std::size_t(end - p), 40));
     p = end;
     std::uint8_t* dst = out.data() + i * raw_type_size(t);
+    bool ok = false;
     switch (t) {
-      case RawType::u8: store_as<std::uint8_t>(d, dst); break;
-      case RawType::i8: store_as<std::int8_t>(d, dst); break;
-      case RawType::u16: store_as<std::uint16_t>(d, dst); break;
-      case RawType::i16: store_as<std::int16_t>(d, dst); break;
-      case RawType::u32: store_as<std::uint32_t>(d, dst); break;
-      case RawType::i32: store_as<std::int32_t>(d, dst); break;
-      case RawType::u64: store_as<std::uint64_t>(d, dst); break;
-      case RawType::i64: store_as<std::int64_t>(d, dst); break;
-      case RawType::f32: store_as<float>(d, dst); break;
-      case RawType::f64: store_as<double>(d, dst); break;
+      case RawType::u8: ok = store_as<std::uint8_t>(d, dst); break;
+      case RawType::i8: ok = store_as<std::int8_t>(d, dst); break;
+      case RawType::u16: ok = store_as<std::uint16_t>(d, dst); break;
+      case RawType::i16: ok = store_as<std::int16_t>(d, dst); break;
+      case RawType::u32: ok = store_as<std::uint32_t>(d, dst); break;
+      case RawType::i32: ok = store_as<std::int32_t>(d, dst); break;
+      case RawType::u64: ok = store_as<std::uint64_t>(d, dst); break;
+      case RawType::i64: ok = store_as<std::int64_t>(d, dst); break;
+      case RawType::f32: ok = store_as<float>(d, dst); break;
+      case RawType::f64: ok = store_as<double>(d, dst); break;
     }
+    if (!ok)
+      fail(what, "ASCII value " + std::to_string(i + 1) + " ('" + value + "') does not fit type " + raw_type_name(t));
   }
   return out;
 }
