@@ -29,6 +29,17 @@ endif()
 if(VSEG_PREDICATE_COUNTERS)
   add_compile_definitions(VSEG_PREDICATE_COUNTERS=1)
 endif()
+# libFuzzer harnesses (tests/fuzz): every target is compiled with coverage instrumentation
+# and ASan + UBSan, so the readers the harnesses call are instrumented too; UBSan findings
+# abort, so that libFuzzer records them as crashes. clang only.
+option(VSEG_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; see tests/fuzz/README.md)" OFF)
+if(VSEG_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "VSEG_FUZZ needs clang (CC=clang CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # ---- dependencies ---------------------------------------------------------
 find_package(OpenMP REQUIRED COMPONENTS CXX)
@@ -131,4 +142,9 @@ if(VSEG_BUILD_TESTS)
     add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
     set_tests_properties(${name} PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=2;OMP_WAIT_POLICY=passive")
   endforeach()
+endif()
+
+# ---- fuzz harnesses: tests/fuzz/fuzz_*.cpp, only with -DVSEG_FUZZ=ON ----------
+if(VSEG_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -16,6 +16,10 @@ namespace vseg {
 
 struct PlistValue {
   enum class Kind { string, integer, real, boolean, date, data, array, dict };
+  // Declared (not implicit) so that clang accepts the recursive std::pair below: with an
+  // implicit one, std::pair<std::string, PlistValue> asks whether PlistValue is implicitly
+  // default-constructible while PlistValue is still incomplete (libstdc++ 12).
+  PlistValue() = default;
   Kind kind = Kind::string;
   std::string text;                                     // string, date, data
   std::int64_t integer = 0;
