@@ -142,6 +142,27 @@ TEST_CASE("candidates: random clouds with a varying sizing volume equal the brut
   }
 }
 
+TEST_CASE("candidates: one CandidateIndex thins by several fields, each as the brute-force twin") {
+  const std::uint32_t seed = 31;
+  CAPTURE(seed);
+  const Volume<float> h = sizing_volume(seed, 0.2, 2.0);
+  const Points corners = random_cloud(h, 200, seed + 100);
+  const Points edges = random_cloud(h, 5000, seed + 200);
+  const CandidateIndex index(corners, edges);
+  // The growth's use: the same points, the field scaled (a coarser field thins more).
+  std::size_t previous = 0;
+  for (double s : {2.0, 1.0, 0.5}) {
+    CAPTURE(s);
+    Volume<float> hs = h;
+    for (float& v : hs.data) v = float(double(v) * s);
+    const CandidatePoints fast = index.thin(hs, 0.3);
+    CHECK(same(fast, brute_candidates(hs, corners, edges, 0.3)));
+    CHECK(fast.points.size() > previous);
+    previous = fast.points.size();
+  }
+  CHECK(index.thin(h, 0.3).points.size() == candidate_points(h, corners, edges, 0.3).points.size());
+}
+
 TEST_CASE("candidates: dense surface samples in scan order equal the brute-force twin") {
   for (std::uint32_t seed : {5u, 6u, 7u}) {
     CAPTURE(seed);

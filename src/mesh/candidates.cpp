@@ -128,16 +128,27 @@ class KeptIndex {
 
 CandidatePoints candidate_points(const Volume<float>& h, const Points& corners,
                                  const Points& edge_points, double L_min) {
+  return CandidateIndex(corners, edge_points).thin(h, L_min);
+}
+
+CandidateIndex::CandidateIndex(const Points& corners, const Points& edge_points) : nc_(corners.size()) {
+  const std::size_t n = nc_ + edge_points.size();
+  if (n == 0) return;
+  x_.resize(n), y_.resize(n), z_.resize(n);
+  std::copy(corners.x.begin(), corners.x.end(), x_.begin());
+  std::copy(corners.y.begin(), corners.y.end(), y_.begin());
+  std::copy(corners.z.begin(), corners.z.end(), z_.begin());
+  std::copy(edge_points.x.begin(), edge_points.x.end(), x_.begin() + std::ptrdiff_t(nc_));
+  std::copy(edge_points.y.begin(), edge_points.y.end(), y_.begin() + std::ptrdiff_t(nc_));
+  std::copy(edge_points.z.begin(), edge_points.z.end(), z_.begin() + std::ptrdiff_t(nc_));
+  tree_ = KdTree(x_.data(), y_.data(), z_.data(), n, KdTreeOptions{LEAF_SIZE});
+}
+
+CandidatePoints CandidateIndex::thin(const Volume<float>& h, double L_min) const {
   CandidatePoints c;
-  const std::size_t nc = corners.size(), n = nc + edge_points.size();
+  const std::size_t nc = nc_, n = x_.size();
   if (n > 0) {
-    std::vector<double> x(n), y(n), z(n);
-    std::copy(corners.x.begin(), corners.x.end(), x.begin());
-    std::copy(corners.y.begin(), corners.y.end(), y.begin());
-    std::copy(corners.z.begin(), corners.z.end(), z.begin());
-    std::copy(edge_points.x.begin(), edge_points.x.end(), x.begin() + std::ptrdiff_t(nc));
-    std::copy(edge_points.y.begin(), edge_points.y.end(), y.begin() + std::ptrdiff_t(nc));
-    std::copy(edge_points.z.begin(), edge_points.z.end(), z.begin() + std::ptrdiff_t(nc));
+    const std::vector<double>&x = x_, &y = y_, &z = z_;
     // The squared radii first, in parallel (a map, so the same for any thread count): the
     // sizing loads are independent there, while in the greedy loop each one stalls it.
     std::vector<double> radius2(n);
@@ -147,9 +158,8 @@ CandidatePoints candidate_points(const Volume<float>& h, const Points& corners,
       double r = i < nc ? L_min : edge_radius(h, {x[i], y[i], z[i]}, L_min);
       radius2[i] = i < nc ? r2_corner : r * r;
     }
-    KdTree tree(x.data(), y.data(), z.data(), n, KdTreeOptions{LEAF_SIZE});
-    KeptIndex kept(tree);
-    const std::vector<std::uint32_t>& slot = tree.id_slots();
+    KeptIndex kept(tree_);
+    const std::vector<std::uint32_t>& slot = tree_.id_slots();
     std::uint32_t witness = NO_POINT;  // the kept slot that rejected (or was) the last candidate
     for (std::size_t i = 0; i < n; ++i) {
       double q[3] = {x[i], y[i], z[i]};

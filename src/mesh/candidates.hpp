@@ -18,7 +18,10 @@
 #pragma once
 #include <cstddef>
 
+#include <vector>
+
 #include "core/mesh.hpp"
+#include "spatial/kdtree.hpp"
 #include "volume/volume.hpp"
 
 namespace vseg {
@@ -35,6 +38,21 @@ struct CandidatePoints {
 // first (consecutive edge points are neighbours). O((C + E) log(C + E)) in practice.
 CandidatePoints candidate_points(const Volume<float>& h, const Points& corners,
                                  const Points& edge_points, double L_min);
+
+// The same rule with the KdTree over the corners and edge points built once, for callers
+// that thin the same points by several fields (the growth to a vertex count, adapt.hpp,
+// scales h per probe and trial): thin(h, L_min) == candidate_points(h, corners,
+// edge_points, L_min), and the tree build is most of candidate_points' time.
+class CandidateIndex {
+ public:
+  CandidateIndex(const Points& corners, const Points& edge_points);
+  CandidatePoints thin(const Volume<float>& h, double L_min) const;
+
+ private:
+  std::size_t nc_ = 0;  // the first nc_ points are the corners
+  std::vector<double> x_, y_, z_;
+  KdTree tree_;
+};
 
 // The pipeline's original filter, kept as the slow twin of candidate_points (tests, bench):
 // kept points in a hash grid of cell max(L_min, 1e-3) mm, each query scanning the
