@@ -278,7 +278,17 @@ TEST_CASE("growth: max_vertices above the sizing field's count is reached within
   CHECK(n <= 1.1 * double(p.max_vertices));
   CHECK(one.growth.scale < 1);  // a finer field
   REQUIRE(!one.growth.trials.empty());
-  CHECK(one.growth.trials.front().scale == 1);
+  // The first trial runs at a probed scale (the probes start at s = 1), from that probe's
+  // candidates: its initial mesh is the one initial_mesh gives for the scaled field.
+  REQUIRE(!one.growth.probes.empty());
+  CHECK(one.growth.probes.front().scale == 1);
+  const double s0 = one.growth.trials.front().scale;
+  const auto probe = std::find_if(one.growth.probes.begin(), one.growth.probes.end(),
+                                  [&](const GrowthProbe& x) { return x.scale == s0; });
+  REQUIRE(probe != one.growth.probes.end());
+  CHECK(one.growth.trials.front().initial_vertices ==
+        initial_mesh(scaled_sizing(s.cs.h, s0, p.L_min), s.edges, s.corners.corners, p.L_min, 2).tri.num_inserted());
+  CHECK(one.report().at("growth").at("probes").size() == one.growth.probes.size());
   CHECK(one.growth.trials.back().vertices == one.tri.num_inserted());
   CHECK(one.tri.xyz == two.tri.xyz);
   CHECK(one.tri.tet_v == two.tri.tet_v);

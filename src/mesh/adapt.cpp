@@ -161,6 +161,74 @@ class DensityIntegral {
   std::vector<double> count_, inv3_;
 };
 
+// The next scale of a search for `target` counts by the model count ~ c I(s)^b (header): c
+// from (s, n); b = 1, or the secant slope in log-log through (s, n) and prev = (scale,
+// count) when prev.first > 0. Clamped to [s_lo, s_hi]; 0 when the model has no answer (no
+// finite field or no count).
+double model_scale(const DensityIntegral& I, double target, double s, double n, std::pair<double, double> prev,
+                   double s_lo, double s_hi) {
+  const double Is = I.empty() ? 0 : I(s);
+  if (!(Is > 0) || !(n > 0)) return 0;
+  double b = 1;
+  if (prev.first > 0 && prev.first != s) {
+    const double I0 = I(prev.first), n0 = prev.second;
+    if (I0 > 0 && n0 > 0 && I0 != Is) b = std::clamp(std::log(n / n0) / std::log(Is / I0), 0.25, 4.0);
+  }
+  const double want = Is * std::pow(target / n, 1 / b);  // c I(s)^b = target
+  if (I(s_lo) <= want) return s_lo;                      // beyond the finest field: the finest
+  if (I(s_hi) >= want) return s_hi;
+  return I.solve(want, s_lo, s_hi);
+}
+
+// The loop multiplies its initial vertex count by a factor r of about 1.1-1.6 with the
+// default parameters: on bench_mesher_labels' image (28M voxels, three labels) 1.28 at 8k
+// initial vertices, 1.49 at 37k, 1.56 at 44k; on the 40^3 CT head phantom about 1.1-1.15.
+// Before the first trial r is only assumed to lie in [kGrowthLow, kGrowthHigh]. The upper
+// end is 1.5, not 1.6: aiming a little high costs nothing (the count is judged within
+// +-10%, and the sliver removal after the loop removes a few percent), while a mesh below
+// N loses fidelity (bench_mesher_labels with 1.6: 64.1k vertices for N = 69.5k, F 0.9974
+// instead of 0.9977).
+constexpr double kGrowthLow = 1.1, kGrowthHigh = 1.5;
+
+// The scale whose initial candidates number `aim` (header): probes of the candidates alone,
+// from (s, count) known or, when count < 0, probed first; each count steers the next probe
+// by model_scale (its c I(s)^b applied to candidate counts), until one is within 3% of aim
+// (or kProbes probes, or the same scale again, or counts that do not fall as s grows). Returns the scale of the probe nearest the
+// aim, with its candidates in `kept` (empty when that is the given point, not a probe).
+double probe_scale(const DensityIntegral& I, const Volume<float>& h, const CandidateIndex& index, double L_min,
+                   double aim, double s, double count, double s_lo, double s_hi, std::vector<GrowthProbe>& probes,
+                   CandidatePoints& kept) {
+  constexpr int kProbes = 4;
+  double best_s = s, best_miss = std::numeric_limits<double>::infinity();
+  std::pair<double, double> prev = {0, 0};
+  kept = CandidatePoints{};
+  StageTimer t("growth probes");
+  for (int k = 0; k <= kProbes; ++k) {
+    double n = count;
+    if (k > 0 || count < 0) {
+      CandidatePoints c = s == 1 ? index.thin(h, L_min) : index.thin(scaled_sizing(h, s, L_min), L_min);
+      n = double(c.points.size());
+      probes.push_back({s, c.points.size()});
+      const double miss = std::fabs(std::log(std::max(n, 1.0) / aim));
+      if (miss < best_miss) best_miss = miss, best_s = s, kept = std::move(c);
+      // The counts must fall as s grows for the model to steer; they need not (the box
+      // lattice changes level with s, and at small sizes its points are most of the
+      // candidates): the search ends at the first pair that says otherwise.
+      if (prev.first > 0 && (s - prev.first) * (n - prev.second) > 0) break;
+    } else {
+      best_miss = std::fabs(std::log(std::max(n, 1.0) / aim));
+    }
+    if (best_miss < std::log(1.03) || k == kProbes) break;
+    const double next = model_scale(I, aim, s, n, prev, s_lo, s_hi);
+    if (!(next > 0) || next == s) break;
+    prev = {s, n};
+    s = next;
+  }
+  return best_s;
+}
+
+InitialMesh triangulate_candidates(CandidatePoints cand, int threads);
+
 AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
                  const MeshParams& p, int threads) {
   const std::size_t target = std::size_t(p.max_vertices);
@@ -175,12 +243,30 @@ AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResu
   const double s_sat = I.empty() ? 1 : std::min(1.0, p.L_min / I.h_max());
   const double s_max = I.empty() ? 1 : std::max(1.0, diagonal / I.h_min());
 
+  // One KdTree over the corners and edge points for every probe and trial (candidates.hpp).
+  const CandidateIndex index(corners, edges.position);
+  std::vector<GrowthProbe> probes;
+  CandidatePoints probed;  // the candidates of the probe at probed_scale
+  double probed_scale = 1;
+  // The first trial: s = 1 (the field as it is) when its candidates times some r of
+  // [kGrowthLow, kGrowthHigh] give N, else the scale whose candidates times the nearer end
+  // of that range do.
+  probed = index.thin(h, p.L_min);
+  probes.push_back({1, probed.points.size()});
+  const double c1 = double(probed.points.size());
+  double s = 1;
+  if (c1 > 0) {
+    const double aim = double(target) / std::clamp(double(target) / c1, kGrowthLow, kGrowthHigh);
+    CandidatePoints c;
+    s = probe_scale(I, h, index, p.L_min, aim, 1, c1, s_sat, s_max, probes, c);
+    if (s != 1) probed = std::move(c), probed_scale = s;
+  }
+
   AdaptResult best;
   bool have_best = false;
   double best_miss = std::numeric_limits<double>::infinity();
   std::vector<GrowthTrial> trials;
   double small = 0, large = std::numeric_limits<double>::infinity();  // bracket: too many at small, too few at large
-  double s = 1;
   std::pair<double, double> last_uncapped = {0, 0};  // (scale, vertices)
   std::string stop = "growth_trials";
   for (int k = 0; k < kTrials; ++k) {
@@ -189,11 +275,20 @@ AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResu
     if (s == 1 && initial) {
       r = run_loop(std::move(*initial), h, edges, corners, p, cap, threads);
       initial = nullptr;
-    } else if (s == 1) {
-      r = run_loop(initial_mesh(h, edges, corners, p.L_min, threads).tri, h, edges, corners, p, cap, threads);
     } else {
-      const Volume<float> hs = scaled_sizing(h, s, p.L_min);
-      r = run_loop(initial_mesh(hs, edges, corners, p.L_min, threads).tri, hs, edges, corners, p, cap, threads);
+      // initial_mesh for the scaled field, with the shared index; the first trial's
+      // candidates are its probe's.
+      const Volume<float> hs = s == 1 ? Volume<float>() : scaled_sizing(h, s, p.L_min);
+      const Volume<float>& hv = s == 1 ? h : hs;
+      CandidatePoints cand;
+      if (s == probed_scale && probed.points.size() > 0) {
+        cand = std::move(probed);
+        probed = CandidatePoints{};
+      } else {
+        StageTimer t("candidate points");
+        cand = index.thin(hv, p.L_min);
+      }
+      r = run_loop(triangulate_candidates(std::move(cand), threads).tri, hv, edges, corners, p, cap, threads);
     }
     GrowthTrial t;
     t.scale = s;
@@ -232,20 +327,10 @@ AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResu
     // through this trial and the previous uncapped one (the vertices near the edges, where
     // h is at L_min, do not scale). A capped trial's c is a lower bound: the bracket then
     // carries the search.
-    double next = s;
-    const double Is = I.empty() ? 0 : I(s);
-    if (Is > 0 && n > 0) {
-      double b = 1;
-      if (!capped && last_uncapped.first > 0 && last_uncapped.first != s) {
-        const double I0 = I(last_uncapped.first), n0 = last_uncapped.second;
-        if (I0 > 0 && n0 > 0 && I0 != Is) b = std::clamp(std::log(n / n0) / std::log(Is / I0), 0.25, 4.0);
-      }
-      if (!capped) last_uncapped = {s, n};
-      const double want = Is * std::pow(double(target) / n, 1 / b);  // c I(s)^b = N
-      if (I(s_sat) <= want) next = s_sat;             // beyond what L_min allows: try the finest field
-      else if (I(s_max) >= want) next = s_max;
-      else next = I.solve(want, s_sat, s_max);
-    }
+    double next = model_scale(I, double(target), s, n, capped ? std::pair<double, double>{0, 0} : last_uncapped,
+                              s_sat, s_max);
+    if (!capped && next > 0) last_uncapped = {s, n};
+    if (!(next > 0)) next = s;
     const double lo_s = small > 0 ? small : s_sat, hi_s = std::isfinite(large) ? large : s_max;
     if (!(next >= lo_s && next <= hi_s) || next == small || next == large) {
       if (small > 0 && std::isfinite(large)) next = std::sqrt(small * large);
@@ -254,6 +339,7 @@ AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResu
     s = next;
   }
   best.growth.target = target;
+  best.growth.probes = std::move(probes);
   best.growth.trials = std::move(trials);
   best.stop = stop;
   return best;
@@ -312,10 +398,20 @@ Json GrowthTrial::to_json() const {
   return j;
 }
 
+Json GrowthProbe::to_json() const {
+  Json j = Json::object();
+  j.set("scale", scale);
+  j.set("candidates", (unsigned long long)candidates);
+  return j;
+}
+
 Json Growth::to_json() const {
   Json j = Json::object();
   j.set("target", (unsigned long long)target);
   j.set("scale", scale);
+  Json pr = Json::array();
+  for (const GrowthProbe& x : probes) pr.push_back(x.to_json());
+  j.set("probes", pr);
   Json t = Json::array();
   for (const GrowthTrial& x : trials) t.push_back(x.to_json());
   j.set("trials", t);
@@ -354,12 +450,18 @@ Json AdaptResult::report() const {
 
 InitialMesh initial_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners, double L_min,
                          int threads) {
-  InitialMesh m;
   CandidatePoints cand;
   {
     StageTimer t("candidate points");
     cand = candidate_points(h, corners, edges.position, L_min);
   }
+  return triangulate_candidates(std::move(cand), threads);
+}
+
+namespace {
+
+InitialMesh triangulate_candidates(CandidatePoints cand, int threads) {
+  InitialMesh m;
   m.from_corners = cand.from_corners;
   m.from_edges = cand.from_edges;
   m.from_box = cand.from_box;
@@ -368,6 +470,8 @@ InitialMesh initial_mesh(const Volume<float>& h, const CannyResult& edges, const
   m.tri.insert_points(cand.points);
   return m;
 }
+
+}  // namespace
 
 AdaptResult adapt_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners,
                        const MeshParams& p, int threads) {

@@ -34,13 +34,22 @@
 // is scaled, h_s = max(s h, L_min) (eq. 5.1 with T_avg scaled by s; L_min stays the bound
 // of eq. 5.1 and of the filter), and the whole adaptation - initial candidates and
 // triangulation from h_s, then the loop - is run for trial scales s until the final vertex
-// count is within N +- 10%. The first trial is s = 1. The next scale comes from the model
-// #V(s) ~ c I(s)^b, I(s) = integral over the box of h_s^-3 (the vertex density of a mesh of
-// edge length h_s goes as h_s^-3): c from the last trial, b = 1 after one trial and then
-// the secant slope of log #V against log I through the last two, s solved from
-// c I(s)^b = N, kept inside the bracket of the scales tried (else the geometric mean of
-// the bracket). Each trial stops at 2N vertices (a cost bound; such a trial only tells
-// "too many"). Stops:
+// count is within N +- 10%. The scales are chosen on the initial candidates alone
+// (mesh/candidates.hpp, one KdTree for all: no triangulation, no loop, a fraction of a
+// trial's time), "probes": the loop multiplies its initial count by some r, assumed in
+// 1.1-1.5 with the defaults (measured: 1.28-1.56 on bench_mesher_labels' image, about 1.15
+// on the 40^3 CT head phantom; adapt.cpp). The first trial is s = 1 when the unscaled candidates times an r in that
+// range give N, else the scale whose candidates times the nearer end of the range do. The
+// probe search steers by the model #V(s) ~ c I(s)^b, I(s) = integral over the box of h_s^-3
+// (the vertex density of a mesh of edge length h_s goes as h_s^-3), applied to candidate
+// counts: c from the last probe, b = 1 and then the secant slope of log count against log I
+// through the last two, s solved from c I(s)^b = aim; it stops within 3% of the aim, after
+// 4 probes, or when two probes' counts do not fall as s grows (the box lattice's levels
+// make them jump; the nearest probe is taken). The next scales come from the same model on
+// the trials' final counts: c from the last trial, b = 1 after one trial and then the
+// secant slope through the last two uncapped ones, s solved from c I(s)^b = N, kept inside
+// the bracket of the scales tried (else the geometric mean of the bracket). Each trial stops at 2N vertices (a cost bound; such a trial only tells "too
+// many"). Stops:
 //   "max_vertices"   N +- 10% reached (the result is that trial's mesh);
 //   "l_min_bound"    even s_sat (h_s = L_min everywhere: the finest field L_min allows)
 //                    gives fewer than 0.9 N; the result is the s_sat mesh, with its count;
@@ -92,9 +101,17 @@ struct GrowthTrial {
   Json to_json() const;
 };
 
+// One probe of the first trial's scale: the initial candidates alone at that scale.
+struct GrowthProbe {
+  double scale = 1;
+  std::size_t candidates = 0;
+  Json to_json() const;
+};
+
 struct Growth {
   std::uint64_t target = 0;  // MeshParams::max_vertices; 0: no growth
   double scale = 1;          // of the kept trial
+  std::vector<GrowthProbe> probes;  // how the first trial's scale was chosen (header)
   std::vector<GrowthTrial> trials;
   Json to_json() const;
 };

@@ -426,7 +426,9 @@ int main(int argc, char** argv) {
       }
       std::printf("  vseg stages of the last run (s, summed by name; nested stages included in their parent):\n");
       for (const auto& x : stages) std::printf("    %-28s %8.3f  x%d\n", x.first.c_str(), x.second.first, x.second.second);
-      std::printf("  vseg growth trials (mesher round %d):", lm.mesher_rounds);
+      std::printf("  vseg growth probes (scale: initial candidates):");
+      for (const GrowthProbe& pr : lm.adapt.growth.probes) std::printf(" [%.4f: %zu]", pr.scale, pr.candidates);
+      std::printf("\n  vseg growth trials (mesher round %d):", lm.mesher_rounds);
       for (const GrowthTrial& t : lm.adapt.growth.trials)
         std::printf(" [scale %.4f: %zu -> %zu vertices, %zu it, %.2f s, %s]", t.scale, t.initial_vertices, t.vertices,
                     t.iterations, t.seconds, t.stop.c_str());
