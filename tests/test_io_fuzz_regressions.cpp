@@ -227,3 +227,38 @@ TEST_CASE("nrrd: an ASCII sample the voxel type cannot hold is refused") {
   const std::string f = scratch_file("f.nrrd", head + "type: float\n\ninf -3.4e38 nan\n");
   CHECK(error_of([&] { read_nrrd(f); }) == "<no error>");
 }
+
+// fuzz_inrimage, crash-d4ce30f1: VDIM=5555...1 (a 54-digit number) was converted to long long
+// unchecked (UBSan); PIXSIZE likewise. Both now go through the integer check of XDIM.
+TEST_CASE("inrimage: VDIM and PIXSIZE beyond int64 are refused before any conversion") {
+  auto inr = [](const std::string& fields) {
+    std::string h = "#INRIMAGE-4#{\nXDIM=2\nYDIM=1\nZDIM=1\n" + fields + "CPU=decm\n";
+    h.resize(252, '\n');
+    return h + "##}\n" + std::string(16, '\0');
+  };
+  const std::string a = scratch_file("a.inr", inr("VDIM=" + std::string(54, '5') + "\nTYPE=unsigned fixed\nPIXSIZE=8 bits\n"));
+  CHECK(error_of([&] { read_inrimage(a); }) == a + ": VDIM must be an integer");
+  const std::string b = scratch_file("b.inr", inr("VDIM=1\nTYPE=unsigned fixed\nPIXSIZE=1e300 bits\n"));
+  CHECK(error_of([&] { read_inrimage(b); }) == b + ": PIXSIZE must be an integer");
+  const std::string c = scratch_file("c.inr", inr("VDIM=1\nTYPE=unsigned fixed\nPIXSIZE=8 bits\n"));
+  CHECK(error_of([&] { read_inrimage(c); }) == "<no error>");
+}
+
+// fuzz_metaimage, crash-6f036456: CompressedDataSize = 6344...4 (42 digits) was converted to
+// long long unchecked (UBSan). The rest was found by reading the code next to the findings:
+// the same conversions of HeaderSize and NRRD's byte / line skip, and an ASCII NRRD that
+// allocated what its 'sizes' claimed before reading a value.
+TEST_CASE("metaimage and nrrd: size fields out of the int64 range, and ASCII data shorter than its sizes") {
+  const std::string mha = "ObjectType = Image\nNDims = 3\nDimSize = 2 1 1\nElementType = MET_UCHAR\n";
+  const std::string a = scratch_file("a.mha", mha + "HeaderSize = 1e300\nElementDataFile = LOCAL\n\1\2");
+  CHECK(error_of([&] { read_metaimage(a); }) == a + ": invalid HeaderSize '1e300'");
+  const std::string b = scratch_file("b.mha", mha + "CompressedData = True\nCompressedDataSize = nan\nElementDataFile = LOCAL\n");
+  CHECK(error_of([&] { read_metaimage(b); }) == b + ": invalid CompressedDataSize 'nan'");
+  const std::string nrrd = "NRRD0004\ntype: uchar\ndimension: 3\n";
+  const std::string c = scratch_file("c.nrrd", nrrd + "sizes: 2 1 1\nencoding: raw\nbyte skip: inf\n\n\1\2");
+  CHECK(error_of([&] { read_nrrd(c); }) == c + ": invalid byte skip 'inf'");
+  const std::string d = scratch_file("d.nrrd", nrrd + "sizes: 2 1 1\nencoding: raw\nline skip: 1e19\n\n\1\2");
+  CHECK(error_of([&] { read_nrrd(d); }) == d + ": invalid line skip '1e19'");
+  const std::string e = scratch_file("e.nrrd", nrrd + "sizes: 1000 1000 1000\nencoding: ascii\n\n1 2 3\n");
+  CHECK(error_of([&] { read_nrrd(e); }) == e + ": truncated file (6 bytes of ASCII data cannot hold 1000000000 values)");
+}

@@ -45,6 +45,13 @@ AnyVolume read_inrimage(const std::string& path) {
   std::string type, cpu = "decm";
   Grid g;
   bool have_dir = false;
+  // XDIM, VDIM, PIXSIZE, ...: integers; a value beyond int64 is refused before the
+  // conversion, which would be undefined behaviour.
+  auto integer_field = [&](const std::string& val, const std::string& key) {
+    double d = parse_number(val, path, key);
+    if (std::floor(d) != d || !(std::abs(d) < 9.2e18)) fail(path, key + " must be an integer");
+    return std::int64_t(d);
+  };
   std::size_t pos = 0;
   while (pos < header.size()) {
     std::size_t eol = header.find('\n', pos);
@@ -68,15 +75,13 @@ AnyVolume read_inrimage(const std::string& path) {
     if (eq == std::string::npos) continue;
     std::string key = line.substr(0, eq), val = line.substr(eq + 1);
     if (key == "XDIM" || key == "YDIM" || key == "ZDIM") {
-      double d = parse_number(val, path, key);
-      if (std::floor(d) != d || !(std::abs(d) < 9.2e18)) fail(path, key + " must be an integer");
-      dims[key[0] - 'X'] = std::int64_t(d);
+      dims[key[0] - 'X'] = integer_field(val, key);
     } else if (key == "VDIM") {
-      vdim = (long long)parse_number(val, path, key);
+      vdim = integer_field(val, key);
     } else if (key == "TYPE") {
       type = val;
     } else if (key == "PIXSIZE") {
-      pixsize = (long long)parse_number(val, path, key);  // "16 bits"
+      pixsize = integer_field(val, key);  // "16 bits"
     } else if (key == "CPU") {
       cpu = val;
     } else if (key == "VX" || key == "VY" || key == "VZ") {

@@ -128,11 +128,12 @@ AnyVolume read_metaimage(const std::string& path) {
       compressed = parse_bool(val, path, "CompressedData");
     } else if (key == "compresseddatasize") {
       auto v = parse_doubles(val, path, "CompressedDataSize");
-      if (v.size() != 1 || v[0] < 0) fail(path, "invalid CompressedDataSize '" + val + "'");
+      // NaN, infinities and values beyond int64 too: the conversion below must be defined.
+      if (v.size() != 1 || !(v[0] >= 0 && v[0] < 9.2e18)) fail(path, "invalid CompressedDataSize '" + val + "'");
       compressed_size = (long long)v[0];
     } else if (key == "headersize") {
       auto v = parse_doubles(val, path, "HeaderSize");
-      if (v.size() != 1 || v[0] < -1) fail(path, "invalid HeaderSize '" + val + "'");
+      if (v.size() != 1 || !(v[0] >= -1 && v[0] < 9.2e18)) fail(path, "invalid HeaderSize '" + val + "'");
       header_size = (long long)v[0];
     } else if (key == "elementdatafile") {
       data_file = val;

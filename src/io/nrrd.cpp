@@ -107,6 +107,11 @@ bool store_as(double d, std::uint8_t* dst) {
 // Parses whitespace-separated ASCII samples into native-order bytes of type t.
 std::vector<std::uint8_t> ascii_to_bytes(const std::uint8_t* data, std::size_t n, std::size_t count, RawType t,
                                          const std::string& what) {
+  // count values take at least 2 * count - 1 bytes (a digit each, a separator between):
+  // a header claiming more than the text can hold is refused before the output is allocated.
+  if (count > (n + 1) / 2)
+    fail(what, "truncated file (" + std::to_string(n) + " bytes of ASCII data cannot hold " + std::to_string(count) +
+                   " values)");
   std::vector<std::uint8_t> out(count * raw_type_size(t));
   std::string text(reinterpret_cast<const char*>(data), n);
   const char* p = text.c_str();
@@ -207,11 +212,12 @@ AnyVolume read_nrrd(const std::string& path) {
       spacings = parse_numbers(val, path, "spacings");
     } else if (field == "byte skip") {
       auto v = parse_numbers(val, path, "byte skip");
-      if (v.size() != 1 || v[0] < -1) fail(path, "invalid byte skip '" + val + "'");
+      // NaN, infinities and values beyond int64 too: the conversion below must be defined.
+      if (v.size() != 1 || !(v[0] >= -1 && v[0] < 9.2e18)) fail(path, "invalid byte skip '" + val + "'");
       byte_skip = (long long)v[0];
     } else if (field == "line skip") {
       auto v = parse_numbers(val, path, "line skip");
-      if (v.size() != 1 || v[0] < 0) fail(path, "invalid line skip '" + val + "'");
+      if (v.size() != 1 || !(v[0] >= 0 && v[0] < 9.2e18)) fail(path, "invalid line skip '" + val + "'");
       line_skip = (long long)v[0];
     } else if (field == "data file" || field == "datafile") {
       data_file = val;
