@@ -440,6 +440,66 @@ TEST_CASE("canny_3d: box phantom, precision and recall >= 0.95 within one voxel,
   check_canny_on(box, v, r, 0.95, 0.2);
 }
 
+TEST_CASE("unit_gradient_divergence: equals its slow twin (differences of unit gradients) and -2/r on a blurred ball") {
+  // The twin: div u by central differences of the unit gradients at the six neighbours (a
+  // different stencil from the Hessian's); both approximate -2/r on the level surfaces of a
+  // blurred ball (the level surface through a voxel at distance r is a sphere of radius r).
+  testing::Ball ball{{15.3, 14.8, 15.6}, 9.0};
+  const Volume<float> v = testing::rasterize(ball, 31, 31, 31, {1, 1, 1}, 0.f, 100.f, 6, 0.f, 1);
+  const Volume<float> S = gaussian_filter(v, {1.5, 1.5, 1.5});
+  const auto unit = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return normalized(gradient_at(S, i, j, k)); };
+  std::size_t n = 0;
+  double worst_twin = 0, worst_exact = 0;
+  for (std::int64_t k = 2; k + 2 < 31; ++k)
+    for (std::int64_t j = 2; j + 2 < 31; ++j)
+      for (std::int64_t i = 2; i + 2 < 31; ++i) {
+        const Vec3 c{double(i), double(j), double(k)};
+        if (std::abs(ball.sdf(c)) > 1.0) continue;  // near the boundary, where |grad S| is large
+        const double fast = unit_gradient_divergence(S, i, j, k);
+        const double twin = 0.5 * ((unit(i + 1, j, k).x - unit(i - 1, j, k).x) + (unit(i, j + 1, k).y - unit(i, j - 1, k).y) +
+                                   (unit(i, j, k + 1).z - unit(i, j, k - 1).z));
+        const double exact = -2.0 / norm(c - ball.c);
+        worst_twin = std::max(worst_twin, std::abs(fast - twin) / std::abs(exact));
+        worst_exact = std::max(worst_exact, std::abs(fast - exact) / std::abs(exact));
+        ++n;
+      }
+  CAPTURE(n);
+  CAPTURE(worst_twin);
+  CAPTURE(worst_exact);
+  REQUIRE(n > 500);
+  CHECK(worst_twin < 0.15);
+  CHECK(worst_exact < 0.15);
+  CHECK(unit_gradient_divergence(S, 0, 5, 5) == 0);  // border
+  const Volume<float> flat(v.grid(), 3.f);
+  CHECK(unit_gradient_divergence(flat, 5, 5, 5) == 0);  // no gradient
+}
+
+TEST_CASE("canny_3d: the curvature correction removes the sigma^2 H bias of a small ball's edge points") {
+  // A noise-free ball of radius 8 voxels smoothed with sigma 1.5: the maxima of |grad S| lie
+  // ~sigma^2 / r = 0.28 mm inside it; corrected, the mean signed distance is near 0.
+  testing::Ball ball{{15.2, 15.7, 14.9}, 8.0};
+  const Volume<float> v = testing::rasterize(ball, 31, 31, 31, {1, 1, 1}, 0.f, 100.f, 6, 0.f, 1);
+  CannyParams p{1.5, 4, 10};
+  p.curvature_correction = false;
+  const CannyResult raw = canny_3d(v, p);
+  p.curvature_correction = true;
+  const CannyResult fixed = canny_3d(v, p);
+  REQUIRE(raw.voxel == fixed.voxel);  // the same edge voxels; only positions move
+  REQUIRE(raw.voxel.size() > 300);
+  double before = 0, after = 0;
+  for (std::size_t e = 0; e < raw.voxel.size(); ++e) {
+    before += ball.sdf(raw.position[e]);
+    after += ball.sdf(fixed.position[e]);
+  }
+  before /= double(raw.voxel.size());
+  after /= double(raw.voxel.size());
+  CAPTURE(before);
+  CAPTURE(after);
+  CHECK(before < -0.15);
+  CHECK(std::abs(after) < 0.05);
+  CHECK(raw.normal.size() == fixed.normal.size());
+}
+
 TEST_CASE("canny_3d: 1 thread and 2 threads give identical output; bad thresholds throw") {
   testing::Ball ball{{12, 12, 12}, 7.5};
   Volume<float> v = testing::rasterize(ball, 25, 25, 25, {1, 1, 1}, 0.f, 100.f, 4, 3.f, 2);

@@ -54,6 +54,33 @@ inline NmsSample nms_sample(const Volume<float>& S, const Volume<float>& M, std:
 
 }  // namespace
 
+double unit_gradient_divergence(const Volume<float>& S, std::int64_t i, std::int64_t j, std::int64_t k) {
+  const std::int64_t nx = S.nx(), ny = S.ny(), nz = S.nz();
+  if (i < 1 || j < 1 || k < 1 || i + 1 >= nx || j + 1 >= ny || k + 1 >= nz) return 0;
+  const Vec3 g = gradient_at(S, i, j, k);
+  const double gn = norm(g);
+  if (!(gn > 0)) return 0;
+  const Vec3 u = g / gn;
+  const std::int64_t st[3] = {1, nx, nx * ny};
+  const double sp[3] = {S.spacing.x, S.spacing.y, S.spacing.z};
+  const float* c = S.data.data() + S.index(i, j, k);
+  double H[3][3];
+  for (int a = 0; a < 3; ++a) {
+    H[a][a] = (double(c[st[a]]) - 2.0 * double(c[0]) + double(c[-st[a]])) / (sp[a] * sp[a]);
+    for (int b = a + 1; b < 3; ++b) {
+      const double d = double(c[st[a] + st[b]]) - double(c[st[a] - st[b]]) - double(c[-st[a] + st[b]]) +
+                       double(c[-st[a] - st[b]]);
+      H[a][b] = H[b][a] = d / (4 * sp[a] * sp[b]);
+    }
+  }
+  double trace = 0, uhu = 0;
+  for (int a = 0; a < 3; ++a) {
+    trace += H[a][a];
+    for (int b = 0; b < 3; ++b) uhu += u[a] * H[a][b] * u[b];
+  }
+  return (trace - uhu) / gn;
+}
+
 CannyResult canny_3d(const Volume<float>& in, const CannyParams& p) {
   if (!(p.sigma_mm >= 0) || !(p.low >= 0) || !(p.high >= p.low) || !std::isfinite(p.high))
     throw Error("canny_3d: need sigma >= 0 and 0 <= low <= high, got sigma " + std::to_string(p.sigma_mm) +
@@ -144,6 +171,12 @@ CannyResult canny_3d(const Volume<float>& in, const CannyParams& p) {
       const double d2 = mm - 2 * m0 + mp;
       if (!(d2 < 0)) break;
       t = std::clamp(t + 0.5 * (mm - mp) / d2, -0.5, 0.5);
+    }
+    // Stage 6: the curvature correction (header): c = (sigma^2 / 2) div u along u, in units
+    // of h like t, at most half a voxel.
+    if (p.curvature_correction && p.sigma_mm > 0) {
+      const double div = unit_gradient_divergence(S, i, j, k);
+      t += std::clamp(0.5 * p.sigma_mm * p.sigma_mm * div / h, -0.5, 0.5);
     }
     // Kept inside the image box (the domain the mesher tessellates): at a border voxel the
     // parabola's vertex may fall beyond the last voxel centre.
