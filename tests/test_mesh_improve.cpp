@@ -295,16 +295,16 @@ TEST_CASE("MoveConstraints: box faces, edges and corners, surface slab and move 
   CHECK(c.project(2, x));
   CHECK(x == Vec3{0, 2, 1});
   // the surface vertex (offset -0.1 at the start, within a quarter voxel): may take offsets
-  // between its own and +0.05 (a twentieth of a voxel), not farther off the plane
+  // between its own and +0.02 (a fiftieth of a voxel), not farther off the plane
   x = {5.2, 5, 4};
   CHECK(c.project(3, x));
   CHECK(x.z == doctest::Approx(5.1 - 0.1));
   x = {5.3, 5.2, 5.2};
   CHECK(c.project(3, x));
-  CHECK(x.z == doctest::Approx(5.1 + 0.05));
-  x = {5.3, 5.2, 5.12};
+  CHECK(x.z == doctest::Approx(5.1 + 0.02));
+  x = {5.3, 5.2, 5.11};
   CHECK(c.project(3, x));
-  CHECK(x == Vec3{5.3, 5.2, 5.12});
+  CHECK(x == Vec3{5.3, 5.2, 5.11});
   x = {9, 5, 5};  // beyond the move radius (one voxel)
   CHECK(c.project(3, x));
   CHECK(norm(x - Vec3{5, 5, 5}) == doctest::Approx(1.0));
@@ -445,4 +445,89 @@ TEST_CASE("improve_mesh: a flip that would join vertices on the two sides of an 
   for (auto& b : c.box) b = MoveConstraints::kFixed;  // topology only
   improve_mesh(m, c, ip);
   CHECK(m.num_tets() == 2);
+}
+
+namespace {
+
+// Four tets around the edge from a = (0, 0, -1) to b = (0, 0, 1), which pierces the surface
+// z = 0 (edge points on a fine grid, normal +z) inside a square ring of four vertices on it;
+// `lift` raises the ring's first vertex off the surface. Positively oriented.
+TetMesh pierced_ring(double lift) {
+  TetMesh m;
+  m.points.push_back({0, 0, -1});
+  m.points.push_back({0, 0, 1});
+  m.points.push_back({1, 0, lift});
+  m.points.push_back({0, 1, 0});
+  m.points.push_back({-1, 0, 0});
+  m.points.push_back({0, -1, 0});
+  for (std::uint32_t i = 0; i < 4; ++i) {
+    std::array<std::uint32_t, 4> t{0, 1, 2 + i, 2 + (i + 1) % 4};
+    double p[4][3];
+    for (int k = 0; k < 4; ++k) p[k][0] = m.points.x[t[k]], p[k][1] = m.points.y[t[k]], p[k][2] = m.points.z[t[k]];
+    if (orient3d(p[0], p[1], p[2], p[3]) < 0) std::swap(t[2], t[3]);
+    m.tet.insert(m.tet.end(), t.begin(), t.end());
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("improve_mesh: the conformity step removes an edge that pierces the surface inside a ring of surface vertices") {
+  Grid g;  // a box far around the points: no vertex on it
+  g.dims = {21, 21, 21};
+  g.origin = {-10, -10, -10};
+  Points ep, en;
+  for (int i = -12; i <= 12; ++i)
+    for (int j = -12; j <= 12; ++j) ep.push_back({0.125 * i, 0.125 * j, 0}), en.push_back({0, 0, 1});
+  const auto straddling = [](const TetMesh& m) {
+    std::size_t n = 0;
+    for (std::size_t t = 0; t < m.num_tets(); ++t) {
+      double lo = 1e9, hi = -1e9;
+      for (int k = 0; k < 4; ++k) {
+        const double z = m.points.z[m.tet[4 * t + std::size_t(k)]];
+        lo = std::min(lo, z), hi = std::max(hi, z);
+      }
+      n += lo < -0.25 && hi > 0.25;
+    }
+    return n;
+  };
+  ImproveParams ip;
+  {
+    TetMesh m = pierced_ring(0);
+    REQUIRE(straddling(m) == 4);
+    MoveConstraints c = move_constraints(m, g, ep, en);
+    REQUIRE(c.side[0] == -1);
+    REQUIRE(c.side[1] == 1);
+    for (std::uint32_t v = 2; v < 6; ++v) REQUIRE(c.surface[v] == 1);
+    const ImproveResult r = improve_mesh(m, c, ip);
+    CHECK(r.crossings.before == 1);
+    CHECK(r.crossings.removed + r.crossings.split == 1);
+    CHECK(r.crossings.after == 0);
+    CHECK(straddling(m) == 0);
+    CHECK(r.report().at("crossing_edges").at("removed").as_number() == double(r.crossings.removed));
+    // the tets still fill the octahedron: volume 4/3
+    double volume = 0;
+    for (std::size_t t = 0; t < m.num_tets(); ++t) {
+      const auto P = [&](int k) { return m.points[m.tet[4 * t + std::size_t(k)]]; };
+      volume += tet_signed_volume(P(0), P(1), P(2), P(3));
+    }
+    CHECK(volume == doctest::Approx(4.0 / 3.0));
+  }
+  {
+    // One ring vertex 0.6 above the surface (a side vertex): the edge is left alone.
+    TetMesh m = pierced_ring(0.6);
+    MoveConstraints c = move_constraints(m, g, ep, en);
+    REQUIRE(c.side[2] == 1);
+    const ImproveResult r = improve_mesh(m, c, ip);
+    CHECK(r.crossings.before == 2);  // ab, and the edge from a to the lifted vertex (on the hull)
+    CHECK(r.crossings.skipped == 1);
+    CHECK(r.crossings.removed + r.crossings.split == 0);
+  }
+  {
+    ip.conform = false;
+    TetMesh m = pierced_ring(0);
+    const ImproveResult r = improve_mesh(m, move_constraints(m, g, ep, en), ip);
+    CHECK(r.crossings.before == 0);  // not looked at
+    CHECK(straddling(m) == 4);
+  }
 }

@@ -123,7 +123,8 @@ namespace {
 class Improver {
  public:
   Improver(MutableTets& m, const MoveConstraints& c, const ImproveParams& p)
-      : m_(m), c_(c), p_(p), target_(key_of_deg(p.target_deg)), inputs_(m.num_vertices()) {
+      : m_(m), c_(c), p_(p), target_(key_of_deg(p.target_deg)), floor_(key_of_deg(p.conform_floor_deg)),
+        inputs_(m.num_vertices()) {
     q_.resize(m_.num_slots());
     tried_.assign(m_.num_slots(), 0);
     for (std::uint32_t t = 0; t < m_.num_slots(); ++t) q_[t] = m_.alive(t) ? key(m_.tet(t)) : kNoTet;
@@ -249,6 +250,133 @@ class Improver {
     replace(best_old, best_new);
     (kind == 1 ? stats.edge_removals : kind == 2 ? stats.flips23 : stats.contractions) += 1;
     return true;
+  }
+
+  // The conformity step (header). Crossing edges: opposite sides, and each endpoint's tangent
+  // plane puts the other endpoint on its far side.
+  bool crossing_edge(std::uint32_t a, std::uint32_t b) const {
+    if (c_.side[a] * c_.side[b] >= 0) return false;
+    const Vec3 pa = position(a), pb = position(b);
+    return dot(pb - c_.surface_point[a], c_.surface_normal[a]) * c_.side[a] < 0 &&
+           dot(pa - c_.surface_point[b], c_.surface_normal[b]) * c_.side[b] < 0;
+  }
+  std::vector<std::array<std::uint32_t, 2>> crossing_edges() const {
+    std::vector<std::array<std::uint32_t, 2>> out;
+    for (std::uint32_t t = 0; t < m_.num_slots(); ++t) {
+      if (!m_.alive(t) || !crosses(m_.tet(t))) continue;
+      const Tet& tt = m_.tet(t);
+      for (const auto& e : edge) {
+        std::uint32_t a = tt[std::size_t(e[0])], b = tt[std::size_t(e[1])];
+        if (a > b) std::swap(a, b);
+        if (crossing_edge(a, b)) out.push_back({a, b});
+      }
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  }
+  CrossingEdges conform() {
+    CrossingEdges r;
+    const std::vector<std::array<std::uint32_t, 2>> edges = crossing_edges();
+    r.before = edges.size();
+    for (const auto& e : edges) {
+      const std::uint32_t a = e[0], b = e[1];
+      bool closed = false;
+      if (!m_.edge_ring(a, b, ring_, ring_tets_, closed) || !closed) continue;  // gone, or on the hull
+      // Only an edge through a ring of surface vertices: its removal makes surface faces of
+      // the ring's triangles. (Rings with off-surface vertices, between close or multiple
+      // surfaces, were measured to cost more tet quality than they gain: bench_mesher.)
+      bool ring_on_surface = true;
+      for (std::uint32_t v : ring_) ring_on_surface = ring_on_surface && c_.surface[v];
+      if (!ring_on_surface) {
+        ++r.skipped;
+        continue;
+      }
+      double old_min = kNoTet;
+      for (std::uint32_t t : ring_tets_) old_min = std::min(old_min, q_[t]);
+      // The region's worst may fall to the floor (the passes then work on it), never lower.
+      const double bar = std::min({floor_, old_min, target_});
+      if (int(ring_.size()) <= std::min(p_.max_ring, kMaxRing)) {
+        const double new_min = remove_edge_plan(a, b, bar, plan_);
+        bool ok = new_min >= bar && !adds_crossings(ring_tets_, plan_);
+        for (const Tet& n : plan_) ok = ok && positive(n);
+        if (ok) {
+          replace(ring_tets_, plan_);
+          ++r.removed;
+          continue;
+        }
+      }
+      r.split += split_crossing(a, b, bar);
+    }
+    r.after = crossing_edges().size();
+    return r;
+  }
+  // Splits crossing edge ab (its ring in ring_, ring_tets_) at its crossing with the tangent
+  // plane of the endpoint whose surface point is nearer to that crossing; the new vertex is a
+  // surface vertex of that plane. Kept when the worst tet around it, after smoothing, is at
+  // least `bar`.
+  bool split_crossing(std::uint32_t a, std::uint32_t b, double bar) {
+    const Vec3 pa = position(a), pb = position(b);
+    Vec3 x{};
+    std::uint32_t ref = a;
+    double nearest = kNoTet;
+    for (std::uint32_t v : {a, b}) {
+      const double da = dot(pa - c_.surface_point[v], c_.surface_normal[v]);
+      const double db = dot(pb - c_.surface_point[v], c_.surface_normal[v]);
+      if (!(da * db < 0)) continue;
+      const Vec3 y = pa + (pb - pa) * (da / (da - db));
+      const double d = norm(y - c_.surface_point[v]);
+      if (d < nearest) nearest = d, x = y, ref = v;
+    }
+    if (!(nearest < kNoTet)) return false;
+    const std::vector<std::uint32_t> ring = ring_, old_slots = ring_tets_;
+    std::vector<Tet> old_tets;
+    for (std::uint32_t t : old_slots) old_tets.push_back(m_.tet(t));
+    const double off = dot(x - c_.surface_point[ref], c_.surface_normal[ref]);
+    push_constraint(x, 1, 0, c_.surface_point[ref], c_.surface_normal[ref], off, off);
+    const std::uint32_t mid = std::uint32_t(m_.num_vertices());
+    m_.add_vertex(x);
+    const double new_min = split_and_smooth(a, b, mid, ring, old_slots, old_tets);
+    if (new_min == -kNoTet) return false;
+    if (!(new_min >= bar)) return undo_insert(mid, m_.tets_of(mid), old_tets, true);
+    return true;
+  }
+  // The split of edge ab (ring `ring`, its tets old_slots holding old_tets) at the vertex mid
+  // just added: every tet around the edge in two, then mid smoothed. Returns the worst key
+  // of mid's tets, or -inf (nothing changed, mid retired) when a new tet is not positive.
+  double split_and_smooth(std::uint32_t a, std::uint32_t b, std::uint32_t mid, const std::vector<std::uint32_t>& ring,
+                          const std::vector<std::uint32_t>& old_slots, const std::vector<Tet>& old_tets) {
+    changed_.push_back(clock_);
+    smoothed_at_.push_back(0);
+    std::vector<Tet> split;
+    for (std::size_t i = 0; i < ring.size(); ++i) {
+      const std::uint32_t c = ring[i], d = ring[(i + 1) % ring.size()];
+      split.push_back({a, mid, c, d});  // (a, b, c, d) positive, mid on the segment ab
+      split.push_back({mid, b, c, d});
+    }
+    for (const Tet& n : split)
+      if (!positive(n)) return undo_insert(mid, {}, old_tets, false), -kNoTet;
+    replace(old_slots, split);
+    smooth(mid);
+    double new_min = kNoTet;
+    for (std::uint32_t t : m_.tets_of(mid)) new_min = std::min(new_min, q_[t]);
+    return new_min;
+  }
+  void push_constraint(Vec3 x, std::uint8_t surface, std::int8_t side, Vec3 sp, Vec3 sn, double lo, double hi) {
+    c_.box.push_back(MoveConstraints::kFree);
+    c_.box_planes.push_back(0);
+    c_.axis.push_back({});
+    c_.origin.push_back(x);
+    c_.surface.push_back(surface);
+    c_.side.push_back(side);
+    c_.surface_point.push_back(sp);
+    c_.surface_normal.push_back(sn);
+    c_.lo.push_back(lo);
+    c_.hi.push_back(hi);
+  }
+  Vec3 position(std::uint32_t v) const {
+    const double* p = m_.point(v);
+    return {p[0], p[1], p[2]};
   }
 
   // Moves vertex v to raise the worst of its tets (line searches along the common ascent
@@ -381,9 +509,8 @@ class Improver {
 
   // Vertex insertion, the last resort for tet t: a new vertex m at the midpoint of t's longest
   // (interior) edge ab splits every tet around the edge in two, then moves to raise the worst
-  // of its tets (smooth); kept when the worst tet of the region got better, else undone. m
-  // inherits what a and b share: a surface when both are on one (the mean of their tangent
-  // planes), a side when both keep the same one.
+  // of its tets (smooth); kept when the worst tet of the region got better, else undone. m's
+  // constraints come from a's and b's (append_constraint), or the edge is not split.
   bool insert_on_longest_edge(std::uint32_t t, ImprovePass& stats) {
     const Tet tt = m_.tet(t);
     std::uint32_t a = 0, b = 0;
@@ -406,22 +533,10 @@ class Improver {
     const double* pa = m_.point(a);
     const double* pb = m_.point(b);
     const Vec3 x{0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1]), 0.5 * (pa[2] + pb[2])};
+    if (!append_constraint(a, b, x)) return false;
     m_.add_vertex(x);
-    append_constraint(a, b, x);
-    changed_.push_back(clock_);
-    smoothed_at_.push_back(0);
-    std::vector<Tet> split;
-    for (std::size_t i = 0; i < ring.size(); ++i) {
-      const std::uint32_t c = ring[i], d = ring[(i + 1) % ring.size()];
-      split.push_back({a, mid, c, d});  // (a, b, c, d) positive, mid on the segment ab
-      split.push_back({mid, b, c, d});
-    }
-    for (const Tet& n : split)
-      if (!positive(n)) return undo_insert(mid, {}, old_tets, false);
-    replace(old_slots, split);
-    smooth(mid);
-    double new_min = kNoTet;
-    for (std::uint32_t r : m_.tets_of(mid)) new_min = std::min(new_min, q_[r]);
+    const double new_min = split_and_smooth(a, b, mid, ring, old_slots, old_tets);
+    if (new_min == -kNoTet) return false;
     if (!(new_min > old_min + kImprovement)) return undo_insert(mid, m_.tets_of(mid), old_tets, true);
     ++stats.insertions;
     return true;
@@ -433,15 +548,32 @@ class Improver {
     c_.box[mid] = MoveConstraints::kFixed;  // never moved again
     return false;
   }
-  void append_constraint(std::uint32_t a, std::uint32_t b, Vec3 x) {
-    c_.box.push_back(MoveConstraints::kFree);
-    c_.box_planes.push_back(0);
-    c_.axis.push_back({});
-    c_.origin.push_back(x);
+  // The constraints of a vertex inserted at x, the midpoint of edge ab (appended to c_), or
+  // false (nothing appended) when the midpoint cannot be given a place that keeps the
+  // surfaces: an unconstrained midpoint near a surface could be smoothed across it, and its
+  // tets would then straddle the surface the classifier extracts. It is
+  //   a surface vertex   when a and b lie on one surface (normals within ~25 deg): the mean
+  //                      of their tangent planes, its band no wider than theirs;
+  //   a side vertex      when a or b keeps a side (the other on that side, on the surface or
+  //                      free), or when one of them is a surface vertex and x lies clearly
+  //                      off its tangent plane (a quarter of the move radius, a quarter
+  //                      voxel): x keeps that side of that plane;
+  //   free               when neither a nor b is near a surface;
+  //   refused            otherwise (a chord between two surface vertices of different
+  //                      normals, or a midpoint too close to one plane to know its side).
+  bool append_constraint(std::uint32_t a, std::uint32_t b, Vec3 x) {
     std::uint8_t surface = 0;
     std::int8_t side = 0;
     Vec3 sp{}, sn{};
     double lo = 0, hi = 0;
+    const double margin = 0.25 * c_.move_radius_mm;  // how near a side vertex may come to its plane
+    const auto keep_side = [&](std::uint32_t ref, std::int8_t s) {
+      side = s;
+      sp = c_.surface_point[ref], sn = c_.surface_normal[ref];
+      const double off = dot(x - sp, sn);
+      lo = s > 0 ? std::min(off, margin) : -std::numeric_limits<double>::infinity();
+      hi = s > 0 ? std::numeric_limits<double>::infinity() : std::max(off, -margin);
+    };
     if (c_.surface[a] && c_.surface[b] && dot(c_.surface_normal[a], c_.surface_normal[b]) > 0.9) {
       surface = 1;
       sp = 0.5 * (c_.surface_point[a] + c_.surface_point[b]);
@@ -449,19 +581,19 @@ class Improver {
       const double off = dot(x - sp, sn);
       lo = std::min(off, std::max(c_.lo[a], c_.lo[b]));
       hi = std::max(off, std::min(c_.hi[a], c_.hi[b]));
-    } else if (c_.side[a] != 0 && c_.side[a] == c_.side[b]) {
-      side = c_.side[a];
-      sp = c_.surface_point[a], sn = c_.surface_normal[a];
-      const double off = dot(x - sp, sn);
-      lo = side > 0 ? std::min(off, c_.lo[a]) : -std::numeric_limits<double>::infinity();
-      hi = side > 0 ? std::numeric_limits<double>::infinity() : std::max(off, c_.hi[a]);
+    } else if (c_.side[a] != 0 || c_.side[b] != 0) {
+      const std::uint32_t ref = c_.side[a] != 0 ? a : b;
+      keep_side(ref, c_.side[ref]);
+      if (dot(x - sp, sn) * side <= 0) return false;  // the midpoint is not on ref's side
+    } else if (c_.surface[a] || c_.surface[b]) {
+      if (c_.surface[a] && c_.surface[b]) return false;  // a chord across a crease
+      const std::uint32_t ref = c_.surface[a] ? a : b;
+      const double off = dot(x - c_.surface_point[ref], c_.surface_normal[ref]);
+      if (std::fabs(off) < margin) return false;
+      keep_side(ref, off > 0 ? 1 : -1);
     }
-    c_.surface.push_back(surface);
-    c_.side.push_back(side);
-    c_.surface_point.push_back(sp);
-    c_.surface_normal.push_back(sn);
-    c_.lo.push_back(lo);
-    c_.hi.push_back(hi);
+    push_constraint(x, surface, side, sp, sn, lo, hi);
+    return true;
   }
 
   // The contraction of edge (keep, gone) into keep: the tets of `gone` (to `old`, their worst
@@ -572,7 +704,7 @@ class Improver {
   MutableTets& m_;
   MoveConstraints c_;  // a copy: inserted vertices get constraints too
   const ImproveParams& p_;
-  const double target_;
+  const double target_, floor_;
   std::vector<double> q_;               // per slot; +inf for free slots
   std::vector<std::uint64_t> tried_;    // per slot: clock of the last failed attempt
   std::vector<std::uint64_t> changed_;  // per vertex
@@ -592,6 +724,13 @@ Json ImproveResult::report() const {
   j.set("initial_min_dihedral_deg", initial_min_dihedral_deg);
   j.set("initial_tets_below_30_deg", (unsigned long long)initial_below_30);
   j.set("initial_tets", (unsigned long long)initial_tets);
+  Json cr = Json::object();
+  cr.set("before", (unsigned long long)crossings.before);
+  cr.set("removed", (unsigned long long)crossings.removed);
+  cr.set("split", (unsigned long long)crossings.split);
+  cr.set("after", (unsigned long long)crossings.after);
+  cr.set("skipped_last_round", (unsigned long long)crossings.skipped);
+  j.set("crossing_edges", cr);
   j.set("vertices", (unsigned long long)kept_vertices.size());
   j.set("tets", (unsigned long long)(passes.empty() ? initial_tets : passes.back().tets));
   Json ps = Json::array();
@@ -620,6 +759,13 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
   Improver im(m, constraints, params);
   ImproveResult r;
   im.summary(r.initial_min_dihedral_deg, r.initial_below_30, r.initial_tets);
+  for (int round = 0; round < 4 && params.conform; ++round) {
+    const CrossingEdges c = im.conform();
+    if (round == 0) r.crossings.before = c.before;
+    r.crossings.removed += c.removed, r.crossings.split += c.split, r.crossings.after = c.after;
+    r.crossings.skipped = c.skipped;
+    if (c.removed + c.split == 0 || c.after == 0) break;
+  }
   double last_min = r.initial_min_dihedral_deg;
   std::size_t last_below = r.initial_below_30;
   for (int pass = 0; pass < params.max_passes; ++pass) {

@@ -37,6 +37,16 @@
 //                    (mesh/move_constraints.hpp: box vertices stay on the box, surface
 //                    vertices on their edge surface).
 //
+// Conformity, before the passes: the adaptation can leave a mesh edge that pierces an image
+// edge surface between the surface's vertices (both endpoints off it, on its two sides, its
+// ring of tets around it on the surface); the tets around it straddle the surface, and the
+// faces the classifier extracts then run through off-surface vertices (on the solids of
+// bench_mesher: Hausdorff distances of several mm). Each such edge (endpoints of opposite
+// MoveConstraints::side whose tangent planes both separate them, every ring vertex a
+// surface vertex) is removed - the ring retriangulated, so that its triangles become
+// surface faces - or else split at its crossing with the nearer tangent plane by a new
+// surface vertex (smoothed on that plane). Either is kept when the region's worst tet stays
+// at least min(conform_floor_deg, its worst before, target_deg); up to four rounds.
 // Passes of (topological operations on every tet below target_deg, worst first; smoothing of
 // every vertex of such a tet) repeat until a pass no longer improves the worst tet or the
 // number of tets below target_deg. Sequential, so the result depends only on the input.
@@ -59,11 +69,13 @@ namespace vseg {
 
 struct ImproveParams {
   double target_deg = 32;  // tets whose min dihedral is below this are worked on (a margin over 30)
-  int max_passes = 10;
+  int max_passes = 20;
   int max_ring = 9;         // largest edge ring removed
   int smooth_steps = 6;     // line searches per vertex and pass
   double contract_ratio = 0.5;  // contract only edges at most this fraction of the tet's longest
   double max_insert_fraction = 0.1;  // insert at most this fraction of the input's vertices
+  bool conform = true;               // the conformity step (header)
+  double conform_floor_deg = 15;     // how low the conformity step may take a region's worst tet
 };
 
 struct ImprovePass {
@@ -74,9 +86,17 @@ struct ImprovePass {
   double seconds = 0;
 };
 
+// The conformity step before the passes (header): edges with endpoints on the two sides of a
+// surface, before and after, and how they went.
+struct CrossingEdges {
+  std::size_t before = 0, removed = 0, split = 0, after = 0;
+  std::size_t skipped = 0;  // (last round) left alone: a ring vertex off the surface
+};
+
 struct ImproveResult {
   double initial_min_dihedral_deg = 0;
   std::size_t initial_below_30 = 0, initial_tets = 0;
+  CrossingEdges crossings;
   std::vector<ImprovePass> passes;
   std::vector<std::uint32_t> kept_vertices;  // for each point of the improved mesh, its input
                                              // point (0xffffffff: inserted by the removal)

@@ -90,9 +90,9 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
   const double voxel = std::min({grid.spacing.x, grid.spacing.y, grid.spacing.z});
   const double radius = params.surface_radius_mm > 0 ? params.surface_radius_mm : voxel;
   const double slack = params.surface_slack_mm > 0 ? params.surface_slack_mm : 0.25 * voxel;
-  const double band = params.surface_band_mm >= 0 ? params.surface_band_mm : 0.05 * voxel;
+  const double band = params.surface_band_mm >= 0 ? params.surface_band_mm : 0.02 * voxel;
   c.move_radius_mm = params.move_radius_mm > 0 ? params.move_radius_mm : voxel;
-  const double side_radius = params.side_radius_mm > 0 ? params.side_radius_mm : 3 * voxel;
+  const double side_radius = params.side_radius_mm > 0 ? params.side_radius_mm : std::numeric_limits<double>::infinity();
   // World directions of the index axes (columns of the index-to-world matrix, normalised).
   Vec3 axis_dir[3];
   for (int a = 0; a < 3; ++a) axis_dir[a] = normalized(grid.direction.col(a));

@@ -6,20 +6,25 @@
 //   surface vertices  a vertex on an image edge surface (within `surface_radius_mm` of an
 //                     edge point and within +-`surface_slack_mm` of the tangent plane there,
 //                     the quarter of a voxel) slides along it: its offset from that
-//                     plane stays within +-`surface_band_mm` (a twentieth of a voxel), or
+//                     plane stays within +-`surface_band_mm` (a fiftieth of a voxel), or
 //                     between that and its starting offset, so it never moves farther off the
 //                     plane than it was; and it moves at most `move_radius_mm` from where it
 //                     started (so that the plane stays a good model of the surface). The band
 //                     is narrow because the surface the classifier extracts runs through these
 //                     vertices: on the solids of bench_mesher a band of a quarter voxel
-//                     doubled the mean distance to the true surface.
-//   near vertices     a vertex off the surface but near it (within `side_radius_mm` of an
-//                     edge point) keeps its side of the tangent plane at its nearest edge
-//                     point, at least `surface_slack_mm` off it: side[v] = +-1. A tet with
+//                     doubled the mean distance to the true surface, and a twentieth gave a
+//                     ~10% larger one than no band at all (sphere, ~6k faces); a fiftieth
+//                     is the compromise with the tet quality (2026-12-24).
+//   side vertices     every other vertex (within `side_radius_mm` of an edge point; by
+//                     default at any distance) keeps its side of the tangent plane at its
+//                     nearest edge point, at least `surface_slack_mm` off it: side[v] = +-1.
+//                     (A radius of three voxels left the vertices of coarse meshes free, and
+//                     flips then joined vertices 4 mm inside a sphere to vertices 4 mm
+//                     outside it, edges through the surface.) A tet with
 //                     corners on both sides crosses the surface; the improvement never adds
 //                     such tets (their faces would put off-surface vertices on the surface
 //                     the classifier extracts).
-//   other vertices    free.
+//   other vertices    (no edge point within side_radius_mm, or none at all) free.
 // A vertex can be both (a surface touching the box): both hold.
 #pragma once
 #include <cstdint>
@@ -34,9 +39,9 @@ namespace vseg {
 struct MoveConstraintParams {
   double surface_radius_mm = 0;  // <= 0: one voxel (the smallest spacing)
   double surface_slack_mm = 0;   // <= 0: a quarter voxel (who is a surface vertex)
-  double surface_band_mm = -1;   // < 0: a twentieth of a voxel (how far off the plane it may move)
+  double surface_band_mm = -1;   // < 0: a fiftieth of a voxel (how far off the plane it may move)
   double move_radius_mm = 0;     // <= 0: one voxel
-  double side_radius_mm = 0;     // <= 0: three voxels
+  double side_radius_mm = 0;     // <= 0: unbounded (every vertex with an edge point keeps a side)
 };
 
 struct MoveConstraints {
