@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <random>
 
 #include "core/error.hpp"
 #include "core/report.hpp"
@@ -34,6 +35,75 @@ TEST_CASE("label_interfaces: two labels split by a plane give the voxel faces be
   }
   for (std::size_t n = 1; n < e.voxel.size(); ++n) CHECK(e.voxel[n - 1] < e.voxel[n]);
   CHECK_THROWS_AS(label_interfaces(Volume<std::int32_t>(g, 3)), Error);
+}
+
+namespace {
+
+// Slow twin of label_interfaces: one plain scan in index order, each interface voxel
+// appended as it is met (its position the mean of the faces it shares with other labels,
+// its normal the normalised sum of the directions to them, towards the larger label).
+CannyResult interfaces_brute(const Volume<std::int32_t>& l) {
+  CannyResult r;
+  r.edges = Volume<std::uint8_t>(l.grid(), 0);
+  for (std::int64_t k = 0; k < l.nz(); ++k)
+    for (std::int64_t j = 0; j < l.ny(); ++j)
+      for (std::int64_t i = 0; i < l.nx(); ++i) {
+        Vec3 sum{0, 0, 0}, dir{0, 0, 0}, first{0, 0, 0};
+        int faces = 0;
+        for (int a = 0; a < 3; ++a)
+          for (int s : {-1, 1}) {
+            std::int64_t q[3] = {i, j, k};
+            q[a] += s;
+            if (q[a] < 0 || q[a] >= l.grid().dims[std::size_t(a)]) continue;
+            const std::int32_t m = l(q[0], q[1], q[2]);
+            if (m == l(i, j, k)) continue;
+            Vec3 d{0, 0, 0};
+            d[a] = s;
+            sum = sum + Vec3{double(i), double(j), double(k)} + 0.5 * d;
+            const Vec3 t = m > l(i, j, k) ? d : -1.0 * d;
+            if (faces++ == 0) first = t;
+            dir = dir + t;
+          }
+        if (faces == 0) continue;
+        if (norm2(dir) == 0) dir = first;
+        const Vec3 w = l.grid().direction * dir;
+        r.edges(i, j, k) = 1;
+        r.voxel.push_back(std::uint32_t(l.grid().index(i, j, k)));
+        r.position.push_back(l.grid().index_to_world((1.0 / faces) * sum));
+        r.normal.push_back((1.0 / norm(w)) * w);
+        r.magnitude.push_back(1.0f);
+      }
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("label_interfaces: random labels with one-voxel layers equal the plain scan, bit for bit") {
+  const unsigned seed = 3;
+  CAPTURE(seed);
+  Grid g;
+  g.dims = {13, 9, 11};
+  g.spacing = {0.5, 0.5, 1.25};
+  g.origin = {-2, 1, 0.5};
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> label(0, 3), coin(0, 7);
+  Volume<std::int32_t> l(g, 0);
+  // Blocks of one label with a few single voxels of another (one-voxel layers included).
+  for (std::int64_t k = 0; k < g.nz(); ++k)
+    for (std::int64_t j = 0; j < g.ny(); ++j)
+      for (std::int64_t i = 0; i < g.nx(); ++i) l(i, j, k) = coin(rng) == 0 ? label(rng) : int(i / 4 + k / 5) % 3;
+  const CannyResult ref = interfaces_brute(l);
+  REQUIRE(ref.voxel.size() > 100);
+  const CannyResult e = label_interfaces(l);
+  CHECK(e.edges.data == ref.edges.data);
+  CHECK(e.voxel == ref.voxel);
+  CHECK(e.position.x == ref.position.x);
+  CHECK(e.position.y == ref.position.y);
+  CHECK(e.position.z == ref.position.z);
+  CHECK(e.normal.x == ref.normal.x);
+  CHECK(e.normal.y == ref.normal.y);
+  CHECK(e.normal.z == ref.normal.z);
+  CHECK(e.magnitude == ref.magnitude);
 }
 
 TEST_CASE("mesh_labels: a sphere's labels come back from the mesh with F >= 0.95, surfaces closed") {
