@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -321,4 +322,22 @@ TEST_CASE("sizing_field_eq45 seeded by the nearest edge voxel: the brute-force m
       CHECK(double(exact) >= 0.99 * double(ref.size()));
     }
   }
+}
+
+TEST_CASE("sizing: the propagation's radix sort of voxel indices equals std::sort") {
+  std::mt19937 rng(41);
+  std::vector<std::uint32_t> tmp;
+  // Short lists (std::sort inside), long ones with duplicates, every pass count.
+  for (std::size_t n : {0, 1, 100, 4095, 4096, 5000, 70000})
+    for (int bits : {5, 11, 12, 22, 25, 32}) {
+      CAPTURE(n);
+      CAPTURE(bits);
+      std::uniform_int_distribution<std::uint64_t> pick(0, (std::uint64_t(1) << bits) - 1);
+      std::vector<std::uint32_t> v(n);
+      for (std::uint32_t& x : v) x = std::uint32_t(pick(rng));
+      std::vector<std::uint32_t> ref = v;
+      std::sort(ref.begin(), ref.end());
+      detail::sort_voxel_indices(v, tmp, bits);
+      CHECK(v == ref);
+    }
 }

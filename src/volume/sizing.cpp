@@ -14,6 +14,35 @@
 
 namespace vseg {
 
+namespace detail {
+
+// Sorts voxel indices below 2^bits ascending: std::sort for short lists, else an LSD radix
+// sort in passes of at most 11 bits (a 2048-entry count table stays in L1) through `tmp`.
+// Integers, so the order is the one std::sort gives; the radix passes cost O(n) where the
+// buckets of a large volume hold 10^5-10^6 entries.
+void sort_voxel_indices(std::vector<std::uint32_t>& v, std::vector<std::uint32_t>& tmp, int bits) {
+  const std::size_t n = v.size();
+  if (n < 4096) {
+    std::sort(v.begin(), v.end());
+    return;
+  }
+  const int passes = std::max(1, (bits + 10) / 11);
+  const int width = (bits + passes - 1) / passes;
+  const std::uint32_t mask = (std::uint32_t(1) << width) - 1;
+  std::vector<std::uint32_t> count(std::size_t(mask) + 2);
+  tmp.resize(n);
+  for (int pass = 0; pass < passes; ++pass) {
+    const int shift = pass * width;
+    std::fill(count.begin(), count.end(), 0);
+    for (std::uint32_t x : v) ++count[((x >> shift) & mask) + 1];
+    for (std::size_t d = 1; d < count.size(); ++d) count[d] += count[d - 1];
+    for (std::uint32_t x : v) tmp[count[(x >> shift) & mask]++] = x;
+    v.swap(tmp);
+  }
+}
+
+}  // namespace detail
+
 namespace {
 
 constexpr std::uint32_t NONE = std::numeric_limits<std::uint32_t>::max();
@@ -107,7 +136,7 @@ struct Propagator {
   struct Slab {
     std::int64_t z0 = 0, z1 = 0;
     std::vector<std::vector<std::uint32_t>> buckets;
-    std::vector<std::uint32_t> cur;
+    std::vector<std::uint32_t> cur, scratch;
     std::vector<std::pair<std::uint32_t, std::uint32_t>> outbox;  // (voxel, bucket)
     std::uint64_t pushes = 0;
     void add(std::size_t bucket, std::uint32_t p) {
@@ -133,6 +162,8 @@ struct Propagator {
     auto bucket_of = [&](float h) { return std::size_t(double(h) / w); };
     const std::uint32_t unx = std::uint32_t(nx), uny = std::uint32_t(ny);
     const std::int64_t nv = nx * ny * nz, slice = nx * ny;
+    int index_bits = 1;
+    while (index_bits < 32 && (std::int64_t(1) << index_bits) < nv) ++index_bits;
     const std::int64_t NS = std::max<std::int64_t>(1, std::min<std::int64_t>(16, nz / 2));
     std::vector<Slab> slabs(static_cast<std::size_t>(NS));
     std::vector<std::uint8_t> slab_of_z(static_cast<std::size_t>(nz));
@@ -216,7 +247,7 @@ struct Propagator {
         // A bucket is processed in index order: neighbouring pops then touch neighbouring
         // cells, most of them still in cache, which makes the propagation faster than in pop
         // order (figures: paper/measurements_from_code_comments.md).
-        std::sort(S.cur.begin(), S.cur.end());
+        detail::sort_voxel_indices(S.cur, S.scratch, index_bits);
         const std::size_t ncur = S.cur.size();
         for (std::size_t t = 0; t < ncur; ++t) {
           if (t + PREFETCH < ncur) prefetch_around(S.cur[t + PREFETCH]);

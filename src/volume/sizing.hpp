@@ -41,6 +41,12 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
                                 const std::vector<float>& lfs, double K, SizingStats* stats = nullptr,
                                 const std::vector<std::uint32_t>* nearest_edge = nullptr);
 
+namespace detail {
+// The bucket sort of the propagation, exposed for its test: v ascending (indices < 2^bits),
+// tmp scratch; the same order as std::sort.
+void sort_voxel_indices(std::vector<std::uint32_t>& v, std::vector<std::uint32_t>& tmp, int bits);
+}  // namespace detail
+
 // Eq. 5.1 normalisation to mean T_avg (skipped when T_avg <= 0), then clamp to >= L_min.
 // Returns the mean before normalisation.
 double normalize_sizing(Volume<float>& h, double T_avg, double L_min);
