@@ -262,3 +262,15 @@ TEST_CASE("metaimage and nrrd: size fields out of the int64 range, and ASCII dat
   const std::string e = scratch_file("e.nrrd", nrrd + "sizes: 1000 1000 1000\nencoding: ascii\n\n1 2 3\n");
   CHECK(error_of([&] { read_nrrd(e); }) == e + ": truncated file (6 bytes of ASCII data cannot hold 1000000000 values)");
 }
+
+// fuzz_ply, crash-553f510d: an ASCII list length of 3.3e76 was converted to size_t unchecked
+// (UBSan). Lengths are now bounded by the largest count type, uint32, first.
+TEST_CASE("ply: an ASCII list length beyond uint32 is refused before the conversion") {
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
+                           "property double z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                           "0 0 0\n1 0 0\n0 1 0\n";
+  const std::string a = scratch_file("a.ply", head + "3" + std::string(76, '3') + " 0 1 2\n");
+  CHECK(error_of([&] { read_tri_mesh(a); }) == a + ": face 1: invalid list length");
+  const std::string b = scratch_file("b.ply", head + "3 0 1 2\n");
+  CHECK(error_of([&] { read_tri_mesh(b); }) == "<no error>");
+}

@@ -234,7 +234,9 @@ TriMesh read_ply(const std::string& path) {
           continue;
         }
         double cnt = body.value(pr.count_type, ename, r);
-        if (!(cnt >= 0) || cnt != std::floor(cnt))
+        // An ASCII count may be any number: bounded (by the largest uint32 count type) before
+        // the conversion to size_t, which would be undefined behaviour beyond 2^64.
+        if (!(cnt >= 0 && cnt <= 4294967295.0) || cnt != std::floor(cnt))
           fail(path, std::string(ename) + " " + std::to_string(r + 1) + ": invalid list length");
         std::size_t n = std::size_t(cnt);
         if (n > 64) body.require(n, type_size(pr.type), 2, "list values in " + std::string(ename) + " " + std::to_string(r + 1));
