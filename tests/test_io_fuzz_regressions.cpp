@@ -274,3 +274,14 @@ TEST_CASE("ply: an ASCII list length beyond uint32 is refused before the convers
   const std::string b = scratch_file("b.ply", head + "3 0 1 2\n");
   CHECK(error_of([&] { read_tri_mesh(b); }) == "<no error>");
 }
+
+// Found while checking the DIMACS finding above: 30 bytes declaring 4e8 nodes made
+// `vseg maxflow` allocate 14 GB (69 s) for per-node arrays. More nodes than the arcs can
+// touch are accepted only up to 2^20.
+TEST_CASE("dimacs: a node count far beyond what the arcs touch is refused before loading") {
+  CHECK(error_of([&] { cluster::parse_dimacs_max("p max 400000000 0\nn 1 s\nn 2 t\n", "big.max"); }) ==
+        "big.max: 400000000 nodes declared, but the 0 arcs touch at most 2 (more than 1048576 nodes need arcs "
+        "that touch them)");
+  // Isolated nodes in a small graph are still fine.
+  CHECK(cluster::parse_dimacs_max("p max 1000 1\nn 1 s\nn 2 t\na 1 2 3\n", "ok.max").num_nodes == 1000);
+}

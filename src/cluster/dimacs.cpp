@@ -121,6 +121,14 @@ DimacsGraph parse_dimacs_max(std::string_view text, const std::string& name) {
   if (g.tail.size() != m_declared)
     throw Error(name + ": problem line declares " + std::to_string(m_declared) + " arcs, file has " +
                 std::to_string(g.tail.size()));
+  // Loading allocates per declared node (node_of, the graph's nodes): 30 bytes claiming 4e8
+  // nodes took 14 GB. Nodes no arc touches carry no flow, so a count beyond what the arcs can
+  // touch (2 M + 2) is accepted only while it stays small.
+  constexpr std::uint64_t kMaxIsolatedNodes = std::uint64_t(1) << 20;
+  if (g.num_nodes > 2 * std::uint64_t(m_declared) + 2 && g.num_nodes > kMaxIsolatedNodes)
+    throw Error(name + ": " + std::to_string(g.num_nodes) + " nodes declared, but the " + std::to_string(m_declared) +
+                " arcs touch at most " + std::to_string(2 * m_declared + 2) + " (more than " +
+                std::to_string(kMaxIsolatedNodes) + " nodes need arcs that touch them)");
   return g;
 }
 
