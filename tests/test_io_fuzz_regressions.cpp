@@ -285,3 +285,15 @@ TEST_CASE("dimacs: a node count far beyond what the arcs touch is refused before
   // Isolated nodes in a small graph are still fine.
   CHECK(cluster::parse_dimacs_max("p max 1000 1\nn 1 s\nn 2 t\na 1 2 3\n", "ok.max").num_nodes == 1000);
 }
+
+// fuzz_ply, timeout-669d7d94: an element with no properties and a count of 5.1e16 passed the
+// size check (its records take no bytes) and the reader looped over it for minutes.
+TEST_CASE("ply: a huge count of an element without properties is skipped, not looped over") {
+  const std::string text = "ply\nformat ascii 1.0\nelement junk 51111111111111111\nelement vertex 3\n"
+                           "property double x\nproperty double y\nproperty double z\nelement face 1\n"
+                           "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  const std::string a = scratch_file("junk.ply", text);
+  TriMesh m;
+  CHECK(error_of([&] { m = read_tri_mesh(a); }) == "<no error>");
+  CHECK(m.num_faces() == 1);
+}

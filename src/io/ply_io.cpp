@@ -213,6 +213,10 @@ TriMesh read_ply(const std::string& path) {
       if (ilab >= 0) m.face_label.reserve(e.count);
       have_face = true;
     }
+    // Records of an element without properties take no bytes, so no size check bounds their
+    // count: 'element x 51111111111111111' looped for minutes over nothing. There is nothing
+    // to read in them.
+    if (e.props.empty()) continue;
     const char* ename = is_vertex ? "vertex" : is_face ? "face" : "element";
     std::vector<double> list;
     for (std::uint64_t r = 0; r < e.count; ++r) {
