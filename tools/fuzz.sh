@@ -3,6 +3,7 @@
 # each for SECONDS (default 60), one fuzzer process at a time under nice -n 19.
 #
 #   tools/fuzz.sh [SECONDS] [HARNESS...]     e.g. tools/fuzz.sh 300 nifti nrrd
+#   tools/fuzz.sh 0 [HARNESS...]             no fuzzing: only merge and trim the corpora
 #   tools/fuzz.sh --table                    per-harness totals of every run logged so far
 #
 # Corpora: each harness starts from tests/fuzz/corpus/<reader>/ (committed: the seeds of
@@ -11,12 +12,12 @@
 # run both are minimised with -merge=1; see the end of the loop for what gets committed.
 # A crash, leak, timeout or out-of-memory input is kept in $BUILD/fuzz/artifacts/<reader>/
 # and the script goes on with the next harness; its exit code is 1 when anything was found.
-# Every run appends one line to tests/fuzz/runs.tsv (date, harness, seconds, executions,
-# coverage edges, features, corpus files, findings); `--table` sums them.
+# Every run appends one line to tests/fuzz/runs.tsv (date, harness, seconds fuzzed,
+# executions, coverage edges, features, corpus files, findings); `--table` sums them.
 #
 # Environment: VSEG_FUZZ_BUILD (default <repo>/build-fuzz), FUZZ_RSS_MB (default 1024),
 # FUZZ_TIMEOUT (seconds per input, default 10), FUZZ_CORPUS_KB and FUZZ_CORPUS_FILES (the
-# committed corpus per reader, default 16 KB and 100 files).
+# committed corpus per reader, default 8 KB and 50 files).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -72,23 +73,27 @@ for h in "${harnesses[@]}"; do
   dict=()
   [[ -f "$fuzzdir/dict/$h.dict" ]] && dict=(-dict="$fuzzdir/dict/$h.dict")
   before="$(ls -A "$art" | wc -l)"
-  echo "== fuzz_$h: ${seconds} s"
-  # -jobs=1 -workers=1: one fuzzing process, its output in fuzz-0.log of the working folder.
-  (cd "$logs" && rm -f fuzz-0.log &&
-    nice -n 19 "$bin" "$work" "$corpus" "${dict[@]}" -max_total_time="$seconds" -jobs=1 -workers=1 \
-      -rss_limit_mb="${FUZZ_RSS_MB:-1024}" -timeout="${FUZZ_TIMEOUT:-10}" -print_final_stats=1 \
-      -artifact_prefix="$art/" >/dev/null 2>&1) || true
-  log="$logs/fuzz-0.log"
-  cp "$log" "$logs/$(date -u +%Y%m%dT%H%M%S).log"
-  execs="$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)"
-  cov="$(grep -o 'cov: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*')"
-  ft="$(grep -o 'ft: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*')"
-  after="$(ls -A "$art" | wc -l)"
-  new=$((after - before))
+  if ((seconds > 0)); then
+    echo "== fuzz_$h: ${seconds} s"
+    # -jobs=1 -workers=1: one fuzzing process, its output in fuzz-0.log of the working folder.
+    t0="$(date +%s)"
+    (cd "$logs" && rm -f fuzz-0.log &&
+      nice -n 19 "$bin" "$work" "$corpus" "${dict[@]}" -max_total_time="$seconds" -jobs=1 -workers=1 \
+        -rss_limit_mb="${FUZZ_RSS_MB:-1024}" -timeout="${FUZZ_TIMEOUT:-10}" -print_final_stats=1 \
+        -artifact_prefix="$art/" >/dev/null 2>&1) || true
+    elapsed=$(($(date +%s) - t0))  # shorter than asked when the fuzzer stopped at a finding
+    log="$logs/fuzz-0.log"
+    cp "$log" "$logs/$(date -u +%Y%m%dT%H%M%S).log"
+    execs="$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)"
+    cov="$(grep -o 'cov: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*')"
+    ft="$(grep -o 'ft: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*')"
+    after="$(ls -A "$art" | wc -l)"
+    new=$((after - before))
+  fi
   # Minimise: the smallest subset of (committed + found) with the same coverage goes to the
   # working folder (kept, uncommitted, for the next run); the committed folder gets the
-  # seeds plus the smallest of those entries, up to FUZZ_CORPUS_KB (default 16) and
-  # FUZZ_CORPUS_FILES (default 100) per reader.
+  # seeds plus the smallest of those entries, up to FUZZ_CORPUS_KB (default 8) and
+  # FUZZ_CORPUS_FILES (default 50) per reader.
   merged="$build/fuzz/merge/$h"
   rm -rf "$merged" && mkdir -p "$merged"
   if (cd "$logs" && nice -n 19 "$bin" -merge=1 "$merged" "$corpus" "$work" -rss_limit_mb="${FUZZ_RSS_MB:-1024}" \
@@ -98,18 +103,22 @@ for h in "${harnesses[@]}"; do
     cp "$seeds/$h"/* "$corpus"/
     # merge names entries by the SHA-1 of their bytes: drop the seeds' own copies.
     for s in "$seeds/$h"/*; do rm -f "$work/$(sha1sum "$s" | cut -d' ' -f1)"; done
-    budget=$((${FUZZ_CORPUS_KB:-16} * 1024))
+    budget=$((${FUZZ_CORPUS_KB:-8} * 1024))
     used="$(cat "$corpus"/* | wc -c)"
     count="$(ls -A "$corpus" | wc -l)"
     while read -r size f; do
-      ((used + size <= budget && count < ${FUZZ_CORPUS_FILES:-100})) || break
+      ((used + size <= budget && count < ${FUZZ_CORPUS_FILES:-50})) || break
       count=$((count + 1))
       cp "$work/$f" "$corpus/"
       used=$((used + size))
     done < <(cd "$work" && find . -maxdepth 1 -type f -printf '%s %f\n' | sort -n)
   fi
   files="$(ls -A "$corpus" | wc -l)"
-  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(date -u +%FT%TZ)" "$h" "$seconds" "${execs:-0}" "${cov:-0}" "${ft:-0}" \
+  if ((seconds == 0)); then
+    echo "== fuzz_$h: committed corpus $files files ($(cat "$corpus"/* | wc -c) bytes), working corpus $(ls -A "$work" | wc -l) files"
+    continue
+  fi
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(date -u +%FT%TZ)" "$h" "$elapsed" "${execs:-0}" "${cov:-0}" "${ft:-0}" \
     "$files" "$new" >>"$runs"
   echo "   executions ${execs:-?}, cov ${cov:-?}, ft ${ft:-?}, committed corpus $files files ($(cat "$corpus"/* | wc -c) bytes; working corpus $(ls -A "$work" | wc -l) files), findings $new"
   if [[ $new -gt 0 ]]; then

@@ -109,10 +109,8 @@ TetMesh two_tets() {
 }
 TriMesh tet_surface() {
   TriMesh m;
-  m.points.push_back({0, 0, 0});
-  m.points.push_back({1, 0, 0});
-  m.points.push_back({0, 1, 0});
-  m.points.push_back({0, 0, 1});
+  const Points p = two_tets().points;
+  for (std::size_t i = 0; i < 4; ++i) m.points.push_back({p.x[i], p.y[i], p.z[i]});  // the first tet's corners
   m.tri = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
   m.face_label = {1, 1, 2, 2};
   return m;
