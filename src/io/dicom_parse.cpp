@@ -134,7 +134,11 @@ class Parser {
     return skip_sequence(e.value, inner_explicit, depth + 1);
   }
 
+  // An element of undefined length (0xFFFFFFFF) has no text: its length is a marker, not a
+  // byte count (fuzz_dicom crash-9194da68: a file-meta element of undefined length was read
+  // 4 GB past the buffer).
   std::string_view text(const Element& e) const {
+    if (e.undefined()) return {};
     std::string_view s(reinterpret_cast<const char*>(d_ + e.value), e.length);
     while (!s.empty() && (s.back() == ' ' || s.back() == '\0')) s.remove_suffix(1);
     while (!s.empty() && s.front() == ' ') s.remove_prefix(1);
