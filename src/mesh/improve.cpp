@@ -275,9 +275,10 @@ class Improver {
     out.erase(std::unique(out.begin(), out.end()), out.end());
     return out;
   }
-  CrossingEdges conform() {
+  // One round over `edges` (crossing_edges(), or the previous round's output), which it
+  // replaces by the crossing edges left after the round.
+  CrossingEdges conform(std::vector<std::array<std::uint32_t, 2>>& edges) {
     CrossingEdges r;
-    const std::vector<std::array<std::uint32_t, 2>> edges = crossing_edges();
     r.before = edges.size();
     for (const auto& e : edges) {
       const std::uint32_t a = e[0], b = e[1];
@@ -308,7 +309,8 @@ class Improver {
       }
       r.split += split_crossing(a, b, bar);
     }
-    r.after = crossing_edges().size();
+    edges = crossing_edges();
+    r.after = edges.size();
     return r;
   }
   // Splits crossing edge ab (its ring in ring_, ring_tets_) at its crossing with the tangent
@@ -759,8 +761,10 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
   Improver im(m, constraints, params);
   ImproveResult r;
   im.summary(r.initial_min_dihedral_deg, r.initial_below_30, r.initial_tets);
+  std::vector<std::array<std::uint32_t, 2>> crossing;
+  if (params.conform) crossing = im.crossing_edges();
   for (int round = 0; round < 4 && params.conform; ++round) {
-    const CrossingEdges c = im.conform();
+    const CrossingEdges c = im.conform(crossing);
     if (round == 0) r.crossings.before = c.before;
     r.crossings.removed += c.removed, r.crossings.split += c.split, r.crossings.after = c.after;
     r.crossings.skipped = c.skipped;
