@@ -24,6 +24,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "error_of.hpp"
 #include "cli_runner.hpp"
 #include "core/error.hpp"
 #include "core/report.hpp"
@@ -222,14 +223,7 @@ struct QuietScope {
   ~QuietScope() { set_quiet(was); }
 };
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
+using testing::error_of;
 
 // ------------------------------------------------------------------------------------------
 // The tar writer of tests/tar_writer.hpp.

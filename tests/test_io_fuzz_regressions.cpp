@@ -15,6 +15,7 @@
 #include <string_view>
 #include <vector>
 
+#include "error_of.hpp"
 #include "cluster/dimacs.hpp"
 #include "core/error.hpp"
 #include "core/file_util.hpp"
@@ -38,15 +39,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The message of the vseg::Error f throws ("<no error>" when it returns).
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
+using testing::error_of;
 
 bool starts_with(const std::string& s, std::string_view prefix) { return s.rfind(prefix, 0) == 0; }
 
