@@ -407,6 +407,25 @@ TEST_CASE("improve_mesh: an edge surface is kept: surface vertices stay in its b
   }
 }
 
+namespace {
+
+// A 21^3 grid of 1 mm around the origin: a box far around the small test meshes, no vertex
+// on it.
+Grid far_box() {
+  Grid g;
+  g.dims = {21, 21, 21};
+  g.origin = {-10, -10, -10};
+  return g;
+}
+
+// Edge points on the plane z = 0 (normal +z), every 1/8 mm for x, y = lo/8 .. hi/8.
+void plane_edge_points(int lo, int hi, Points& ep, Points& en) {
+  for (int i = lo; i <= hi; ++i)
+    for (int j = lo; j <= hi; ++j) ep.push_back({0.125 * i, 0.125 * j, 0}), en.push_back({0, 0, 1});
+}
+
+}  // namespace
+
 TEST_CASE("improve_mesh: a flip that would join vertices on the two sides of an edge surface is refused") {
   // The bipyramid of the flip test with the triangle on the surface z = 0 and the apexes 0.3
   // above and below it (near vertices, on opposite sides): the 2-3 flip is better for the
@@ -423,12 +442,9 @@ TEST_CASE("improve_mesh: a flip that would join vertices on the two sides of an 
     REQUIRE(orient3d(p[0], p[1], p[2], p[3]) > 0);
     m.tet.insert(m.tet.end(), t.begin(), t.end());
   }
-  Grid g;  // a box far around the points: no vertex on it
-  g.dims = {21, 21, 21};
-  g.origin = {-10, -10, -10};
+  const Grid g = far_box();
   Points ep, en;
-  for (int i = -4; i <= 8; ++i)
-    for (int j = -4; j <= 8; ++j) ep.push_back({0.125 * i, 0.125 * j, 0}), en.push_back({0, 0, 1});
+  plane_edge_points(-4, 8, ep, en);
   ImproveParams ip;
   ip.target_deg = 90;
   {
@@ -473,12 +489,9 @@ TetMesh pierced_ring(double lift) {
 }  // namespace
 
 TEST_CASE("improve_mesh: the conformity step removes an edge that pierces the surface inside a ring of surface vertices") {
-  Grid g;  // a box far around the points: no vertex on it
-  g.dims = {21, 21, 21};
-  g.origin = {-10, -10, -10};
+  const Grid g = far_box();
   Points ep, en;
-  for (int i = -12; i <= 12; ++i)
-    for (int j = -12; j <= 12; ++j) ep.push_back({0.125 * i, 0.125 * j, 0}), en.push_back({0, 0, 1});
+  plane_edge_points(-12, 12, ep, en);
   const auto straddling = [](const TetMesh& m) {
     std::size_t n = 0;
     for (std::size_t t = 0; t < m.num_tets(); ++t) {
