@@ -357,7 +357,10 @@ class Improver {
       split.push_back({mid, b, c, d});
     }
     for (const Tet& n : split)
-      if (!positive(n)) return undo_insert(mid, {}, old_tets, false), -kNoTet;
+      if (!positive(n)) {
+        undo_insert(mid, {}, old_tets, false);
+        return -kNoTet;
+      }
     replace(old_slots, split);
     smooth(mid);
     double new_min = kNoTet;
