@@ -11,6 +11,15 @@
 
 namespace vseg {
 
+namespace {
+// Eq. 4.5 of the labelled mode from a coarse propagation with cells of about 2 mm
+// (sizing_field_eq45_coarse). On bench_mesher_labels' image (400 x 440 x 160 voxels of
+// 0.5 x 0.5 x 1.25 mm, cells 4 x 4 x 2 voxels) against the exact minimum on 1500 random
+// voxels: mean error 0.028 mm (full resolution: 0.0002 mm), max 0.35 mm, for a mean field
+// of 22 mm; eq. 4.5 took 1.3-1.5 s instead of 10-11 s (load average 4-5).
+constexpr double kLabelledSizingCellMm = 2.0;
+}  // namespace
+
 CannyResult label_interfaces(const Volume<std::int32_t>& labels) {
   const Grid& g = labels.grid();
   CannyResult r;
@@ -70,6 +79,7 @@ LabelledMesh mesh_labels(const Volume<std::int32_t>& labels, const MeshParams& p
     sp.K = p.K;
     sp.T_avg = p.T_avg;
     sp.L_min = p.L_min;
+    sp.coarse_cell_mm = kLabelledSizingCellMm;
     cs = control_space(edges.edges, sp);
   }
   MesherResult r = run_mesher(nullptr, labels.grid(), cs.h, edges, Points{}, p, threads);

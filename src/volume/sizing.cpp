@@ -2,6 +2,8 @@
 // and the control-space pipeline; see sizing.hpp for the math and the error bound.
 #include "volume/sizing.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -104,6 +106,7 @@ struct Propagator {
   const EdgePoint* ep;
   Cell* C;
   bool seeded_nearest = false;  // every voxel holds its nearest edge voxel (initial queue filter)
+  int threads = 0;              // of the slab phases; 0: every OpenMP thread
   std::uint64_t pushes = 0;
 
   // Offers the source e of voxel q (at i, j, k) to neighbour p (at pi, pj, pk); queues p
@@ -160,6 +163,7 @@ struct Propagator {
   void run(double w, double tol) {
     // The bucket of a stored (float) value, so that the stale-entry test below agrees.
     auto bucket_of = [&](float h) { return std::size_t(double(h) / w); };
+    const int nt = threads > 0 ? threads : omp_get_max_threads();
     const std::uint32_t unx = std::uint32_t(nx), uny = std::uint32_t(ny);
     const std::int64_t nv = nx * ny * nz, slice = nx * ny;
     int index_bits = 1;
@@ -182,7 +186,7 @@ struct Propagator {
     // and Q's offer would be refused (it must win by tol, far above the float rounding of the
     // seed). Then only voxels next to a source of larger lfs are queued; the others are
     // queued later if and when they improve, as before.
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
     for (std::int64_t s = 0; s < NS; ++s) {
       Slab& S = slabs[std::size_t(s)];
       for (std::int64_t k = S.z0; k < S.z1; ++k)
@@ -287,7 +291,7 @@ struct Propagator {
         for (const Slab& S : slabs) any = any || S.has(b);
         if (!any) break;
         for (int parity = 0; parity < 2; ++parity) {
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
           for (std::int64_t s = parity; s < NS; s += 2) drain(slabs[std::size_t(s)], b, s);
           deliver();
         }
@@ -373,6 +377,143 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
   return h;
 }
 
+CoarseSizingGrid coarse_sizing_grid(const Grid& g, double cell_mm) {
+  CoarseSizingGrid c;
+  const double s[3] = {g.spacing.x, g.spacing.y, g.spacing.z};
+  double d2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    const std::int64_t n = std::int64_t(g.dims[std::size_t(a)]);
+    const double r = cell_mm > 0 ? std::floor(cell_mm / s[a] + 0.5) : 1.0;
+    c.factor[a] = int(std::clamp(r, 1.0, double(std::max<std::int64_t>(1, n - 1))));
+    c.nodes[a] = n <= 1 ? 1 : (n - 1 + c.factor[a] - 1) / c.factor[a] + 1;
+    d2 += (c.factor[a] * s[a]) * (c.factor[a] * s[a]);
+  }
+  c.diagonal = std::sqrt(d2);
+  return c;
+}
+
+Volume<float> sizing_field_eq45_coarse(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
+                                       const std::vector<float>& lfs, double K, double cell_mm, SizingStats* stats,
+                                       const std::vector<std::uint32_t>* nearest_edge) {
+  if (edge_voxels.size() != lfs.size())
+    throw Error("sizing_field: " + std::to_string(edge_voxels.size()) + " edge voxels but " +
+                std::to_string(lfs.size()) + " lfs values");
+  if (!(K >= 0) || !std::isfinite(K)) throw Error("sizing_field: K must be finite and >= 0, got " + std::to_string(K));
+  if (g.num_voxels() >= (std::size_t(1) << 32))
+    throw Error("sizing_field: volume exceeds 32-bit indices");
+  const std::size_t nv = g.num_voxels(), ne = edge_voxels.size();
+  if (nearest_edge && nearest_edge->size() != nv)
+    throw Error("sizing_field: nearest-edge map has " + std::to_string(nearest_edge->size()) + " voxels, expected " +
+                std::to_string(nv));
+  const std::int64_t nx = g.nx(), ny = g.ny(), nz = g.nz();
+  const CoarseSizingGrid cg = coarse_sizing_grid(g, cell_mm);
+  const std::int64_t fx = cg.factor[0], fy = cg.factor[1], fz = cg.factor[2];
+  const std::int64_t cx = cg.nodes[0], cy = cg.nodes[1], cz = cg.nodes[2];
+  const double sx = g.spacing.x, sy = g.spacing.y, sz = g.spacing.z;
+  // The edge number of every voxel (NONE off the edges; duplicates: the smaller lfs).
+  VoxelVector<std::uint32_t> edge_of(nv);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t n = 0; n < std::int64_t(nv); ++n) edge_of[std::size_t(n)] = NONE;
+  std::vector<EdgePoint> ep(ne);
+  for (std::size_t e = 0; e < ne; ++e) {
+    const std::int64_t n = edge_voxels[e];
+    if (std::size_t(n) >= nv) throw Error("sizing_field: edge voxel index " + std::to_string(n) + " outside the volume");
+    ep[e] = {double(n % nx) * sx, double((n / nx) % ny) * sy, double(n / (nx * ny)) * sz, double(lfs[e])};
+    std::uint32_t& o = edge_of[std::size_t(n)];
+    if (o == NONE || lfs[e] < lfs[o]) o = std::uint32_t(e);
+  }
+  // Coarse nodes: voxel (fx I, fy J, fz K) of the fine grid (the last node may lie one
+  // cell beyond the grid), same frame.
+  const std::size_t ncn = std::size_t(cx * cy * cz);
+  std::vector<Cell> C(ncn, Cell{std::numeric_limits<float>::infinity(), NONE});
+  auto value = [&](std::uint32_t e, double x, double y, double z) {
+    const double dx = ep[e].x - x, dy = ep[e].y - y, dz = ep[e].z - z;
+    return K * std::sqrt(dx * dx + dy * dy + dz * dz) + ep[e].lfs;
+  };
+  auto offer_node = [&](std::int64_t I, std::int64_t J, std::int64_t L, std::uint32_t e) {
+    Cell& c = C[std::size_t(I + cx * (J + cy * L))];
+    const double v = value(e, double(I * fx) * sx, double(J * fy) * sy, double(L * fz) * sz);
+    if (v < double(c.h)) c = {float(v), e};
+  };
+  // Every edge point is offered to the 8 corners of its coarse cell (in edge order, so the
+  // result does not depend on threads) ...
+  for (std::size_t e = 0; e < ne; ++e) {
+    if (edge_of[edge_voxels[e]] != e) continue;
+    const std::int64_t n = edge_voxels[e];
+    const std::int64_t i = n % nx, j = (n / nx) % ny, k = n / (nx * ny);
+    const std::int64_t I = i / fx, J = j / fy, L = k / fz;
+    for (std::int64_t c = 0; c <= 1; ++c)
+      for (std::int64_t b = 0; b <= 1; ++b)
+        for (std::int64_t a = 0; a <= 1; ++a)
+          offer_node(std::min(I + a, cx - 1), std::min(J + b, cy - 1), std::min(L + c, cz - 1), std::uint32_t(e));
+  }
+  // ... and every node inside the grid its voxel's nearest edge voxel.
+  if (nearest_edge) {
+#pragma omp parallel for schedule(static)
+    for (std::int64_t L = 0; L < cz; ++L)
+      for (std::int64_t J = 0; J < cy; ++J)
+        for (std::int64_t I = 0; I < cx; ++I) {
+          if (I * fx >= nx || J * fy >= ny || L * fz >= nz) continue;
+          const std::uint32_t f = (*nearest_edge)[std::size_t(I * fx + nx * (J * fy + ny * L * fz))];
+          if (f == NONE || f >= nv || edge_of[f] == NONE) continue;
+          offer_node(I, J, L, edge_of[f]);
+        }
+  }
+  Propagator P{cx, cy, cz, double(fx) * sx, double(fy) * sy, double(fz) * sz, K, ep.data(), C.data(), false};
+  // A coarse grid of a few million nodes or less runs on one thread: its queue drains bucket
+  // by bucket in rounds of two parallel phases, thousands of them, each a barrier; on the
+  // 2-core machine under load the barriers cost more than the work (bench_mesher_labels'
+  // image at 2 mm cells, 0.9M nodes: 0.46 s on 1 thread, 1.5-1.8 s on 2; load average 4).
+  // The result does not depend on it.
+  P.threads = ncn < (std::size_t(1) << 22) ? 1 : 0;
+  const double hmin = std::min({double(fx) * sx, double(fy) * sy, double(fz) * sz});
+  if (ne > 0) P.run(std::max(K, 0.05) * hmin, 1e-3 * hmin);
+
+  // Fine pass: every voxel takes the best of the sources of its cell's 8 corners, of its
+  // nearest edge voxel and of itself when it is an edge voxel, evaluated exactly.
+  Volume<float> h(g, uninitialized);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::int64_t k = 0; k < nz; ++k) {
+    const std::int64_t L = k / fz;
+    for (std::int64_t j = 0; j < ny; ++j) {
+      const std::int64_t J = j / fy;
+      for (std::int64_t I = 0; I * fx < nx; ++I) {
+        std::uint32_t cand[8];
+        int nc = 0;
+        for (std::int64_t c = 0; c <= 1; ++c)
+          for (std::int64_t b = 0; b <= 1; ++b)
+            for (std::int64_t a = 0; a <= 1; ++a) {
+              const std::uint32_t e =
+                  C[std::size_t(std::min(I + a, cx - 1) + cx * (std::min(J + b, cy - 1) + cy * std::min(L + c, cz - 1)))].src;
+              if (e == NONE) continue;
+              bool dup = false;
+              for (int t = 0; t < nc; ++t) dup = dup || cand[t] == e;
+              if (!dup) cand[nc++] = e;
+            }
+        const std::int64_t i1 = std::min(nx, (I + 1) * fx);
+        for (std::int64_t i = I * fx; i < i1; ++i) {
+          const std::size_t n = std::size_t(i + nx * (j + ny * k));
+          const double x = double(i) * sx, y = double(j) * sy, z = double(k) * sz;
+          double best = std::numeric_limits<double>::infinity();
+          for (int t = 0; t < nc; ++t) best = std::min(best, value(cand[t], x, y, z));
+          if (nearest_edge) {
+            const std::uint32_t f = (*nearest_edge)[n];
+            if (f != NONE && f < nv && edge_of[f] != NONE) best = std::min(best, value(edge_of[f], x, y, z));
+          }
+          if (edge_of[n] != NONE) best = std::min(best, double(lfs[edge_of[n]]));
+          h.data[n] = float(best);
+        }
+      }
+    }
+  }
+  if (stats) {
+    stats->pushes = P.pushes;
+    stats->rho = chamfer26_ratio({double(fx) * sx, double(fy) * sy, double(fz) * sz});
+    stats->coarse_diagonal = cg.diagonal;
+  }
+  return h;
+}
+
 double normalize_sizing(Volume<float>& h, double T_avg, double L_min) {
   double sum = 0;
   for (float v : h.data) sum += double(v);
@@ -408,7 +549,10 @@ ControlSpace control_space(const Volume<std::uint8_t>& edges, const SizingParams
   }
   {
     StageTimer t("sizing eq. 4.5");
-    cs.h_raw = sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest);
+    cs.h_raw = p.coarse_cell_mm > 0
+                   ? sizing_field_eq45_coarse(edges.grid(), cs.edge_voxels, cs.lfs, p.K, p.coarse_cell_mm, &cs.stats,
+                                              &nearest)
+                   : sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest);
   }
   cs.h = cs.h_raw;
   cs.stats.mean_raw = normalize_sizing(cs.h, p.T_avg, p.L_min);

@@ -30,6 +30,7 @@ struct SizingStats {
   std::uint64_t pushes = 0;  // queue insertions of the propagation (a cost measure)
   double rho = 1;        // worst-case ratio L26 / d for this spacing (error bound above)
   double mean_raw = 0;   // (1/N) sum h, before normalisation (mm)
+  double coarse_diagonal = 0;  // c of sizing_field_eq45_coarse (mm); 0: full resolution
 };
 
 // Eq. 4.5 on the grid of `g`: edge_voxels #E linear indices, lfs #E values (mm), K >= 0.
@@ -40,6 +41,46 @@ struct SizingStats {
 Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
                                 const std::vector<float>& lfs, double K, SizingStats* stats = nullptr,
                                 const std::vector<std::uint32_t>* nearest_edge = nullptr);
+
+// Eq. 4.5 from a coarse propagation (sizing_field_eq45_coarse). The coarse nodes are the
+// voxels whose index is a multiple of f = (fx, fy, fz) on every axis, f_a = round(cell_mm /
+// spacing_a) clamped to [1, n_a - 1], plus one node beyond the last voxel where n_a - 1 is
+// not a multiple of f_a (so that the coarse cells cover the grid); c is the cell diagonal.
+//   1. Seeds: every edge point S is offered to the 8 corners v of its coarse cell
+//      (K |S - v| + lfs(S)), every node inside the grid its voxel's nearest edge voxel.
+//   2. The propagation above on the coarse grid: every node v keeps a source src(v) and
+//      H_c(v) = K |src(v) - v| + lfs(src(v)).
+//   3. Every voxel P takes the smallest K |S - P| + lfs(S) over the candidates S: the
+//      sources of the 8 corners of its coarse cell, its nearest edge voxel, and P itself
+//      when it is an edge voxel (h(P) <= lfs(P) there).
+// Error bound. Every value is a true candidate, so H(P) >= h(P) (exact minimum, float
+// rounding aside). For the upper end let v be P's nearest cell corner (|v - P| <= c/2), S*
+// the exact minimiser of v, u the corner of S*'s cell nearest to S* (|S* - u| <= c/2), rho_c
+// the 26-path ratio of the coarse spacing. The seed and the coarse fixed point give
+//   H_c(v) <= lfs(S*) + K |S* - u| + K rho_c |u - v| + t
+//          <= h(v) + (rho_c - 1) K |S* - v| + (1 + rho_c) K c/2 + t,
+// with h(v) <= h(P) + K c/2 (h is K-Lipschitz) and K |S* - v| = h(v) - lfs(S*) <= h(P) +
+// K c/2 - lfs_min; P's candidate src(v) costs at most H_c(v) + K |v - P|, so
+//   0 <= H(P) - h(P) <= (rho_c - 1)(h(P) - lfs_min) + (1 + rho_c) K c + t,
+// t <= 1e-3 rho_c (|S* - v| + c/2): the improvements below 1e-3 s_min (coarse) that are not
+// propagated, one per 26-step. The first term is the full-resolution bound's (a fraction of
+// the distance to the edges); the second is the price of the coarse grid, a worst case: the
+// candidates are the exact minimiser almost everywhere (tests: against the brute-force
+// minimum and sizing_field_eq45). The nearest edge voxel among the candidates keeps
+// h(P) <= K D(P) + lfs(F(P)) and, on the edges, h(S) <= lfs(S) exactly. Cost: the
+// propagation on N / (fx fy fz) nodes plus about ten candidate evaluations per voxel.
+// Deterministic and independent of the number of threads (stats->rho is rho_c).
+// cell_mm <= 0 or below every spacing: f = 1, the propagation at full resolution.
+struct CoarseSizingGrid {
+  int factor[3] = {1, 1, 1};
+  std::int64_t nodes[3] = {1, 1, 1};
+  double diagonal = 0;  // c, mm
+};
+CoarseSizingGrid coarse_sizing_grid(const Grid& g, double cell_mm);
+Volume<float> sizing_field_eq45_coarse(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
+                                       const std::vector<float>& lfs, double K, double cell_mm,
+                                       SizingStats* stats = nullptr,
+                                       const std::vector<std::uint32_t>* nearest_edge = nullptr);
 
 namespace detail {
 // The bucket sort of the propagation, exposed for its test: v ascending (indices < 2^bits),
@@ -55,6 +96,9 @@ struct SizingParams {
   double K = 0.8;        // gradation of the field
   double T_avg = 50;     // mm, desired average edge length (<= 0: keep the relative field)
   double L_min = 1.5;    // mm, minimal edge length
+  // > 0: eq. 4.5 by sizing_field_eq45_coarse with coarse cells of about this size (mm);
+  // 0: sizing_field_eq45 at full resolution.
+  double coarse_cell_mm = 0;
   MedialAxisParams medial;
 };
 
