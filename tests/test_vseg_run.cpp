@@ -51,7 +51,8 @@ TEST_CASE("vseg run: report.json has every stage, its parameters and its times")
   CHECK(p.at("K").as_number() == 0.8);
   CHECK(p.at("T_avg_mm").as_number() == 50);
   CHECK(p.at("L_min_mm").as_number() == 1.5);
-  CHECK(p.at("fcm_classes").as_number() == 4);
+  CHECK(p.at("segmentation").at("classification").at("classes").as_number() == 5);
+  CHECK(p.at("segmentation").at("classification").at("method").as_string() == "maxflow");
   const Json& v = r.at("volume");
   CHECK(v.at("dims")[0].as_number() == 64);
   CHECK(v.at("dims")[2].as_number() == 64);
@@ -129,14 +130,62 @@ TEST_CASE("vseg run: every output file reads back and agrees with the report") {
   const auto labels = convert_volume<std::int32_t>(read_volume((d / "fcm_labels.nii.gz").string()));
   const auto [l0, l1] = std::minmax_element(labels.data.begin(), labels.data.end());
   CHECK(*l0 == 1);
-  CHECK(*l1 == 4);
+  CHECK(*l1 == 5);
+}
+
+TEST_CASE("vseg run: the mesh segmentation writes labels, tissues, surfaces and scores that agree") {
+  const Json& r = phantom_run();
+  const fs::path d = kDir / "full";
+  const Json& s = r.at("segmentation");
+  const std::size_t regions = count(s.at("merging"), "regions");
+  CHECK(regions >= 3);
+  // labels.nii.gz: 1..R on the input grid, every voxel covered; tissues.nii.gz: 0..2.
+  const auto labels = convert_volume<std::int32_t>(read_volume((d / "labels.nii.gz").string()));
+  const auto input = grid_of(read_volume((d / "input.nii.gz").string()));
+  CHECK(labels.grid().same_geometry(input));
+  const auto [l0, l1] = std::minmax_element(labels.data.begin(), labels.data.end());
+  CHECK(*l0 >= 1);
+  CHECK(std::size_t(*l1) <= regions);
+  const auto tissues = convert_volume<std::int32_t>(read_volume((d / "tissues.nii.gz").string()));
+  const auto [t0, t1] = std::minmax_element(tissues.data.begin(), tissues.data.end());
+  CHECK(*t0 == 0);
+  CHECK(*t1 == 2);
+  // The region of a voxel decides its tissue: one tissue per label.
+  std::vector<int> tissue_of(regions + 1, -1);
+  bool consistent = true;
+  for (std::size_t i = 0; i < labels.data.size(); ++i) {
+    int& t = tissue_of[std::size_t(labels.data[i])];
+    if (t < 0) t = tissues.data[i];
+    consistent = consistent && t == tissues.data[i];
+  }
+  CHECK(consistent);
+  // Scores against the phantom's truth: floors for the small 64^3 phantom (2.9 mm voxels).
+  double soft = 0, bone = 0;
+  for (const Json& row : s.at("tissue_scores").items()) {
+    if (row.at("tissue").as_string() == "soft") soft = row.at("f_measure").as_number();
+    if (row.at("tissue").as_string() == "bone") bone = row.at("f_measure").as_number();
+  }
+  CHECK(soft > 0.85);
+  CHECK(bone > 0.5);
+  // Surfaces: closed 2-manifolds, the report's face counts.
+  for (const Json& sf : s.at("surfaces").items()) {
+    const std::string name = sf.at("tissue").as_string();
+    CAPTURE(name);
+    CHECK(sf.at("closed_manifold").as_bool());
+    const TriMesh m = read_tri_mesh((d / (name + ".stl")).string());
+    CHECK(m.num_faces() == count(sf, "faces"));
+  }
+  const TetMesh mesh = read_tet_mesh((d / "mesh.msh").string());
+  CHECK(mesh.num_tets() == count(r.at("adapted_mesh").at("sliver_removal"), "tets"));
+  REQUIRE(mesh.region.size() == mesh.num_tets());
+  CHECK(std::size_t(*std::max_element(mesh.region.begin(), mesh.region.end())) <= regions);
 }
 
 TEST_CASE("vseg run: the voxel FCM baseline separates air, bone and brain (F-measure floors)") {
   const Json& f = phantom_run().at("baseline_voxel_fcm");
   const Json& centres = f.at("centres");
-  REQUIRE(centres.items().size() == 4);
-  for (std::size_t c = 1; c < 4; ++c) CHECK(centres[c].as_number() > centres[c - 1].as_number());
+  REQUIRE(centres.items().size() == 5);
+  for (std::size_t c = 1; c < 5; ++c) CHECK(centres[c].as_number() > centres[c - 1].as_number());
   double air = 0, cortical = 0, white = 0;
   for (const Json& row : f.at("scores_vs_truth").items()) {
     const std::string name = row.contains("name") ? row.at("name").as_string() : "";
@@ -156,7 +205,8 @@ TEST_CASE("vseg run: --no-volumes writes the outputs a user needs and no interme
   std::set<std::string> files;
   for (const auto& e : fs::directory_iterator(d)) files.insert(e.path().filename().string());
   CHECK(files == std::set<std::string>{"adapted_mesh.vtu", "bone_mc.stl", "fcm_labels.nii.gz", "initial_mesh.vtu",
-                                       "report.json"});
+                                       "report.json", "mesh.vtu", "mesh.msh", "labels.nii.gz", "tissues.nii.gz",
+                                       "soft.stl", "bone.stl"});
 }
 
 TEST_CASE("vseg run: --max-vertices grows the mesh to the count, judged on the mesh written") {

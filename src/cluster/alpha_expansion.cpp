@@ -107,4 +107,81 @@ AlphaExpansionResult alpha_expansion(std::uint32_t n, int L, const double* D, co
   return r;
 }
 
+double labelling_energy(const PairedGraph& g, int L, const double* D, const double* V, const std::uint32_t* f) {
+  double e = 0;
+  for (std::uint32_t p = 0; p < g.n; ++p) e += D[std::size_t(p) * L + f[p]];
+  for (std::size_t k = 0; k < g.num_edges(); ++k) e += g.w[k] * vcost(V, L, f[g.edge_u(k)], f[g.edge_v(k)]);
+  return e;
+}
+
+AlphaExpansionResult alpha_expansion(const PairedGraph& graph, int L, const double* D, const double* V,
+                                     std::vector<std::uint32_t> init, const AlphaExpansionOptions& opt) {
+  if (L < 1) throw Error("alpha_expansion: need at least one label");
+  validate_metric(L, V);
+  const std::uint32_t n = graph.n;
+  if (graph.head.size() != 2 * graph.num_edges())
+    throw Error("alpha_expansion: the graph has " + std::to_string(graph.head.size()) + " arcs for " +
+                std::to_string(graph.num_edges()) + " edge weights");
+  if (init.empty()) init.assign(n, 0);
+  if (init.size() != n) throw Error("alpha_expansion: initial labelling has " + std::to_string(init.size()) +
+                                    " entries for " + std::to_string(n) + " nodes");
+  for (std::uint32_t p = 0; p < n; ++p)
+    if (init[p] >= std::uint32_t(L)) throw Error("alpha_expansion: initial label of node " + std::to_string(p) + " out of range");
+  for (std::size_t k = 0; k < graph.num_edges(); ++k)
+    if (!(graph.w[k] >= 0)) throw Error("alpha_expansion: edge " + std::to_string(k) + " has a bad weight");
+
+  MaxFlow<double> g;
+  g.assign_graph(graph.first, graph.out, graph.head);  // checks the topology
+  AlphaExpansionResult r;
+  r.labels = std::move(init);
+  r.energy = labelling_energy(graph, L, D, V, r.labels.data());
+  std::vector<double> unary(n);
+  std::vector<std::uint32_t> cand(n);
+  bool fresh = true;
+  for (int cycle = 0; cycle < opt.max_cycles; ++cycle) {
+    bool improved = false;
+    ++r.cycles;
+    for (int al = 0; al < L; ++al) {
+      const std::uint32_t alpha = std::uint32_t(al);
+      if (!fresh) g.reset_capacities();
+      fresh = false;
+      for (std::uint32_t p = 0; p < n; ++p)
+        unary[p] = D[std::size_t(p) * L + alpha] - D[std::size_t(p) * L + r.labels[p]];
+      for (std::size_t k = 0; k < graph.num_edges(); ++k) {
+        const std::uint32_t p = graph.edge_u(k), q = graph.edge_v(k);
+        const std::uint32_t fp = r.labels[p], fq = r.labels[q];
+        if (fp == alpha && fq == alpha) continue;
+        const double w = graph.w[k];
+        const double A = w * vcost(V, L, fp, fq), B = w * vcost(V, L, fp, alpha), C = w * vcost(V, L, alpha, fq);
+        unary[p] += C - A;
+        unary[q] -= C;
+        const double lam = B + C - A;  // >= 0 by the triangle inequality
+        if (lam > 0) g.set_edge_capacity(std::uint32_t(k), lam, 0.0);
+      }
+      for (std::uint32_t p = 0; p < n; ++p) {
+        if (unary[p] > 0)
+          g.add_tweights(p, unary[p], 0.0);
+        else if (unary[p] < 0)
+          g.add_tweights(p, 0.0, -unary[p]);
+      }
+      g.solve();
+      bool any = false;
+      for (std::uint32_t p = 0; p < n; ++p) {
+        cand[p] = g.source_side(p) ? r.labels[p] : alpha;
+        any |= cand[p] != r.labels[p];
+      }
+      if (!any) continue;
+      const double e = labelling_energy(graph, L, D, V, cand.data());
+      if (e < r.energy - opt.rel_tol * std::abs(r.energy)) {
+        r.labels.swap(cand);
+        r.energy = e;
+        ++r.moves;
+        improved = true;
+      }
+    }
+    if (!improved) break;
+  }
+  return r;
+}
+
 }  // namespace vseg::cluster

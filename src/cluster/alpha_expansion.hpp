@@ -40,6 +40,14 @@ AlphaExpansionResult alpha_expansion(std::uint32_t n, int L, const double* D, co
                                      const double* V, std::vector<std::uint32_t> init,
                                      const AlphaExpansionOptions& opt = {});
 
+// The same over a graph in the max-flow layout: the max-flow graph is built once
+// (MaxFlow::assign_graph) and only its capacities change from move to move. Each move is
+// the optimal expansion as above (the two versions may pick different cuts of equal cost).
+AlphaExpansionResult alpha_expansion(const PairedGraph& g, int L, const double* D, const double* V,
+                                     std::vector<std::uint32_t> init, const AlphaExpansionOptions& opt = {});
+
+double labelling_energy(const PairedGraph& g, int L, const double* D, const double* V, const std::uint32_t* labels);
+
 double labelling_energy(std::uint32_t n, int L, const double* D, const EdgeList& edges, const double* V,
                         const std::uint32_t* labels);
 

@@ -92,6 +92,74 @@ void MaxFlow<T, L>::add_arc_capacity(std::uint32_t a, T delta) {
 }
 
 template <class T, NodeLayout L>
+void MaxFlow<T, L>::assign_graph(const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& out,
+                                 const std::vector<std::uint32_t>& head) {
+  if (first.empty()) throw Error("MaxFlow::assign_graph: first needs #N + 1 entries");
+  const std::size_t n = first.size() - 1, m = head.size();
+  if (n >= std::size_t(ORPHAN)) throw Error("MaxFlow::assign_graph: too many nodes");
+  if (m % 2 != 0 || m >= std::size_t(1) << 31) throw Error("MaxFlow::assign_graph: bad number of arcs");
+  if (out.size() != m || first[0] != 0 || first[n] != m)
+    throw Error("MaxFlow::assign_graph: first / out do not cover the arcs");
+  for (std::size_t a = 0; a < m; ++a)
+    if (head[a] >= n) throw Error("MaxFlow::assign_graph: arc " + std::to_string(a) + " has a head out of range");
+  // out must list every arc once, under its tail.
+  std::vector<std::uint8_t> seen(m, 0);
+  for (std::size_t u = 0; u < n; ++u) {
+    if (first[u] > first[u + 1]) throw Error("MaxFlow::assign_graph: first is not ascending");
+    for (std::uint32_t k = first[u]; k < first[u + 1]; ++k) {
+      const std::uint32_t a = out[k];
+      if (a >= m || seen[a] || head[a ^ 1] != u)
+        throw Error("MaxFlow::assign_graph: out[" + std::to_string(k) + "] is not an arc of node " + std::to_string(u));
+      seen[a] = 1;
+    }
+  }
+  n_ = std::uint32_t(n);
+  nodes_ = Nodes{};
+  nodes_.resize(n_);
+  for (std::size_t u = 0; u <= n; ++u) nodes_.first(std::uint32_t(u)) = first[u];
+  arcs_.resize(m);
+  for (std::size_t a = 0; a < m; ++a) arcs_[a] = Arc{head[a], T(0)};
+  out_ = out;
+  orphans_.clear();
+  changed_.clear();
+  q_head_ = q_tail_ = NONE;
+  time_ = 0;
+  csr_valid_ = true;
+  solved_ = false;
+  flow_ = 0;
+  stats_ = Stats{};
+}
+
+template <class T, NodeLayout L>
+void MaxFlow<T, L>::set_edge_capacity(std::uint32_t e, T cap, T rev_cap) {
+  if (std::size_t(2) * e + 1 >= arcs_.size()) throw Error("MaxFlow::set_edge_capacity: edge out of range");
+  if (solved_) throw Error("MaxFlow::set_edge_capacity: the graph was solved (reset_capacities first)");
+  if (!(cap >= T(0)) || !(rev_cap >= T(0))) throw Error("MaxFlow::set_edge_capacity: negative or NaN capacity");
+  arcs_[2 * std::size_t(e)].rcap = cap;
+  arcs_[2 * std::size_t(e) + 1].rcap = rev_cap;
+}
+
+template <class T, NodeLayout L>
+void MaxFlow<T, L>::reset_capacities() {
+  for (Arc& a : arcs_) a.rcap = T(0);
+  for (std::uint32_t u = 0; u < n_; ++u) {
+    nodes_.tr(u) = T(0);
+    nodes_.parent(u) = NONE;
+    nodes_.next(u) = NONE;
+    nodes_.ts(u) = 0;
+    nodes_.dist(u) = 0;
+    nodes_.sink(u) = 0;
+    nodes_.marked(u) = 0;
+  }
+  orphans_.clear();
+  changed_.clear();
+  q_head_ = q_tail_ = NONE;
+  time_ = 0;
+  solved_ = false;
+  flow_ = 0;
+}
+
+template <class T, NodeLayout L>
 void MaxFlow<T, L>::mark(std::uint32_t u) {
   if (!nodes_.marked(u)) {
     nodes_.marked(u) = 1;

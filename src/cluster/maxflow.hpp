@@ -79,6 +79,23 @@ class MaxFlow {
   // and both endpoints are marked for solve(true).
   void add_arc_capacity(std::uint32_t a, T delta);
 
+  // The whole topology in one step, for callers that know it (the tet face graph,
+  // classify/tet_graph.hpp; no edge list, no sort): head[a] is the head of arc a, arcs paired
+  // as add_edge makes them (the reverse of arc a is a ^ 1, so head.size() is even); first
+  // (#N + 1 entries, first[0] = 0, first[#N] = #arcs) and out (#arcs) are the CSR of out-arc
+  // ids by tail (tail(a) = head[a ^ 1]), every arc once. Replaces the graph and all state:
+  // #N = first.size() - 1 nodes, every capacity and terminal weight 0, flow 0. Throws Error on
+  // inconsistent sizes, a head out of range or an out-list that is not a permutation grouped
+  // by tail.
+  void assign_graph(const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& out,
+                    const std::vector<std::uint32_t>& head);
+  // Capacities of edge e (arcs 2e: cap, 2e + 1: rev_cap), both >= 0, on a graph not yet
+  // solved since the last reset (or construction).
+  void set_edge_capacity(std::uint32_t e, T cap, T rev_cap);
+  // Every residual and terminal weight back to 0, flow 0, no trees; topology kept. The graph
+  // is then as after assign_graph, ready for new capacities (an α-expansion move).
+  void reset_capacities();
+
   // Computes the maximum flow from the current residual graph. reuse_trees = true keeps
   // the search trees of the previous solve and repairs only the marked nodes; otherwise
   // both trees are rebuilt from the terminal residuals. Returns the total flow value.

@@ -24,6 +24,8 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   initial.write(out);
   const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p);
   adapted.write(out);
+  const SegmentationStage segmentation = segmentation_stage(adapted, filtered.filtered, in.truth, p);
+  segmentation.write(out);
   const BoneSurfaceStage bone = bone_surface_stage(in.image, p);
   bone.write(out);
   const VoxelFcmStage fcm = voxel_fcm_stage(filtered.filtered, in.truth, p);
@@ -37,6 +39,7 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   report.set("image_stages", image_stages_report(features, sizing));
   report.set(InitialMeshStage::key, initial.report());
   report.set(AdaptedMeshStage::key, adapted.report());
+  report.set(SegmentationStage::key, segmentation.report());
   report.set(BoneSurfaceStage::key, bone.report());
   report.set(VoxelFcmStage::key, fcm.report());
   report.set("stage_seconds", stage_seconds());

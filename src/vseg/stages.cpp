@@ -47,7 +47,7 @@ Json PipelineParams::to_json() const {
   j.set("susan_t", susan_t);
   j.set("bone_iso_hu", bone_iso);
   j.set("bone_faces", (unsigned long long)bone_faces);
-  j.set("fcm_classes", fcm_classes);
+  j.set("segmentation", segment.to_json());
   j.set("seed", (unsigned long long)seed);
   return j;
 }
@@ -266,6 +266,74 @@ void require_edges(const FeatureStage& features, const std::string& input) {
                         "volume's intensity range)");
 }
 
+// ---- mesh segmentation --------------------------------------------------------------------
+
+Volume<std::int32_t> head_truth_tissues(const Volume<std::int32_t>& truth) {
+  Volume<std::int32_t> t(truth.grid());
+  for (std::size_t i = 0; i < t.data.size(); ++i) {
+    const HeadLabel l = HeadLabel(truth.data[i]);
+    t.data[i] = l == HeadLabel::air || l == HeadLabel::sinus                   ? kTissueAir
+                : l == HeadLabel::cortical || l == HeadLabel::diploe           ? kTissueBone
+                                                                               : kTissueSoft;
+  }
+  return t;
+}
+
+Json tissue_scores(const Volume<std::int32_t>& tissues, const Volume<std::int32_t>& truth_tissues) {
+  Json rows = Json::array();
+  for (const LabelScore& s : label_scores(tissues, truth_tissues)) {
+    if (s.label < kTissueAir || s.label > kTissueBone) continue;
+    Json row = Json::object();
+    row.set("tissue", ct_tissue_name(s.label));
+    row.set("precision", s.precision);
+    row.set("recall", s.recall);
+    row.set("f_measure", s.f_measure);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volume<float>& image,
+                                     const Volume<std::int32_t>& truth, const PipelineParams& p) {
+  StageTimer timer("mesh segmentation");
+  SegmentationStage s;
+  s.params = p.segment;
+  s.params.classify.seed = p.seed;
+  s.seg = segment_mesh(adapted.mesh, image, s.params);
+  s.mesh.points = adapted.mesh.points;
+  s.mesh.tet = adapted.mesh.tet;
+  const std::size_t T = s.mesh.num_tets();
+  s.mesh.region.resize(T);
+  ScalarField label{"label", std::vector<double>(T)}, tissue{"tissue", std::vector<double>(T)};
+  for (std::size_t t = 0; t < T; ++t) {
+    s.mesh.region[t] = s.seg.regions.region[t] + 1;
+    label.values[t] = double(s.mesh.region[t]);
+    tissue.values[t] = double(s.seg.tet_tissue[t]);
+  }
+  s.mesh.cell_scalars = {std::move(label), std::move(tissue)};
+  if (!truth.data.empty() && s.params.ct) s.scores = tissue_scores(s.seg.tissues, head_truth_tissues(truth));
+  return s;
+}
+
+Json SegmentationStage::report() const {
+  Json j = seg.report();
+  j.set("parameters", params.to_json());
+  if (!scores.items().empty()) j.set("tissue_scores", scores);
+  return j;
+}
+
+void SegmentationStage::write(const Outputs& out) const {
+  StageTimer t("write segmentation");
+  write_tet_mesh(out.path("mesh.vtu"), mesh);
+  write_tet_mesh(out.path("mesh.msh"), mesh);
+  if (seg.regions.num_regions() < 65536)
+    write_volume(out.path("labels.nii.gz"), convert_volume<std::uint16_t>(seg.labels));
+  else
+    write_volume(out.path("labels.nii.gz"), seg.labels);
+  write_volume(out.path("tissues.nii.gz"), convert_volume<std::uint8_t>(seg.tissues));
+  for (const TissueSurface& ts : seg.surfaces) write_tri_mesh(out.path(ts.name + ".stl"), ts.surface);
+}
+
 // ---- baselines --------------------------------------------------------------------------
 
 BoneSurfaceStage bone_surface_stage(const Volume<float>& image, const PipelineParams& p) {
@@ -297,8 +365,18 @@ VoxelFcmStage voxel_fcm_stage(const Volume<float>& filtered, const Volume<std::i
   VoxelFcmStage f;
   cluster::FcmOptions fo;
   fo.seed = p.seed;
-  f.fcm = voxel_fcm(filtered, p.fcm_classes, fo);
+  f.fcm = voxel_fcm(filtered, p.segment.classify.classes, fo);
   if (truth.data.empty()) return f;
+  {
+    // Classes named as the mesh segmentation names its regions: by the centre's HU.
+    Volume<std::int32_t> t(filtered.grid());
+    const SegmentParams& sp = p.segment;
+    for (std::size_t i = 0; i < t.data.size(); ++i) {
+      const double c = f.fcm.centers[std::size_t(f.fcm.labels.data[i] - 1)];  // labels are 1..K
+      t.data[i] = c < sp.air_below_hu ? kTissueAir : c <= sp.bone_above_hu ? kTissueSoft : kTissueBone;
+    }
+    f.tissue_scores = tissue_scores(t, head_truth_tissues(truth));
+  }
   const Volume<std::int32_t> matched = match_labels(f.fcm.labels, truth);
   for (const LabelScore& s : label_scores(matched, truth)) {
     Json row = Json::object();
@@ -320,6 +398,7 @@ Json VoxelFcmStage::report() const {
   for (double c : fcm.centers) centres.push_back(c);
   j.set("centres", centres);
   if (!scores.items().empty()) j.set("scores_vs_truth", scores);
+  if (!tissue_scores.items().empty()) j.set("tissue_scores", tissue_scores);
   return j;
 }
 

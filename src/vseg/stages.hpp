@@ -10,7 +10,7 @@
 //   sizing_stage          control space: edge distance, medial axis, lfs, h (eq. 4.5, 5.1)
 //   initial_mesh_stage    candidate points and their Delaunay triangulation (§5.2, Fig. 5.2a)
 //   adapted_mesh_stage    the mesher's adaptation loop (§5.2) and sliver removal (issue 13)
-//   [planned] tet classification (§5.3, issue 14)
+//   segmentation_stage    tet features, FCM | GMM+EM | max-flow, merging, tissues, surfaces (§5.3)
 //   bone_surface_stage    baseline: marching cubes + Taubin + QEM (§6.1)
 //   voxel_fcm_stage       baseline: voxel FCM, scored against the truth when there is one
 //
@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "classify/segment_mesh.hpp"
 #include "core/mesh.hpp"
 #include "delaunay/quality.hpp"
 #include "mesh/adapt.hpp"
@@ -53,10 +54,11 @@ struct PipelineParams {
   double T_avg = 50;              // mm
   double L_min = 1.5;             // mm
   std::uint64_t max_vertices = 0;  // the mesher grows the mesh to this count; 0: the sizing field decides
+  // mesh segmentation (§5.3); classes also sets the voxel FCM baseline's
+  SegmentParams segment;
   // baselines
   double bone_iso = 300;          // HU
   std::size_t bone_faces = 50000;
-  int fcm_classes = 4;
   bool write_volumes = true;      // intermediate volumes (filtered, edges, sizing)
 
   Json to_json() const;
@@ -138,6 +140,24 @@ struct AdaptedMeshStage {
 AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const SizingStage& sizing,
                                     const FeatureStage& features, const PipelineParams& p);
 
+struct SegmentationStage {
+  static constexpr const char* key = "segmentation";
+  SegmentParams params;
+  MeshSegmentation seg;
+  TetMesh mesh;       // the adapted mesh with cell arrays label (1..R) and tissue; region = label
+  Json scores = Json::array();  // per tissue (CT input with a truth): precision, recall, F
+  Json report() const;
+  void write(const Outputs& out) const;  // mesh.vtu, mesh.msh, labels.nii.gz, tissues.nii.gz, <tissue>.stl
+};
+// The adapted mesh classified over `image` (the filtered volume the edges came from).
+SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volume<float>& image,
+                                     const Volume<std::int32_t>& truth, const PipelineParams& p);
+
+// The head phantom's labels as CT tissues (0 air and sinus air, 1 soft tissue, fat, CSF and
+// brain, 2 cortical and cancellous bone), and P / R / F per tissue of `tissues` against them.
+Volume<std::int32_t> head_truth_tissues(const Volume<std::int32_t>& truth);
+Json tissue_scores(const Volume<std::int32_t>& tissues, const Volume<std::int32_t>& truth_tissues);
+
 struct BoneSurfaceStage {
   static constexpr const char* key = "baseline_bone_surface";
   double iso_hu = 0;
@@ -151,6 +171,7 @@ struct VoxelFcmStage {
   static constexpr const char* key = "baseline_voxel_fcm";
   VoxelFcmResult fcm;
   Json scores = Json::array();  // per truth label, when there is a truth
+  Json tissue_scores = Json::array();  // per CT tissue (classes named by their centre's HU), with a truth
   Json report() const;
   void write(const Outputs& out) const;  // fcm_labels.nii.gz
 };

@@ -25,7 +25,26 @@ int run_run(cli::Args& a) {
   p.max_vertices = std::uint64_t(max_vertices);
   p.windows = cli::take_edge_options(a);  // --tissue / --window / --sigma / --low / --high
   p.bone_iso = a.take_double("--bone-iso");
-  p.fcm_classes = int(a.take_int("--classes"));
+  SegmentParams& sp = p.segment;
+  sp.classify.method = parse_tet_method(a.take_string("--method"));
+  sp.classify.classes = int(a.take_int("--classes"));
+  if (sp.classify.classes < 1 || sp.classify.classes > 64)
+    throw Error("--classes: must be in 1..64, got " + std::to_string(sp.classify.classes));
+  sp.classify.lambda = a.take_double("--lambda");
+  if (!(sp.classify.lambda >= 0)) throw Error("--lambda: must be >= 0");
+  sp.classify.similarity = parse_tet_similarity(a.take_string("--similarity"));
+  sp.classify.rho = a.take_double("--cut-rho");
+  sp.classify.use_std = a.take_flag("--std-feature");
+  sp.merge.rho = a.take_double("--rho");
+  if (!(sp.merge.rho > 0)) throw Error("--rho: must be > 0");
+  const long long regions = a.take_int("--regions");
+  if (regions < 0) throw Error("--regions: must be >= 0");
+  sp.merge.regions = std::size_t(regions);
+  sp.merge.stop_ratio = a.take_double("--stop-ratio");
+  sp.ct = !a.take_flag("--not-ct");
+  sp.air_below_hu = a.take_double("--air-below");
+  sp.bone_above_hu = a.take_double("--bone-above");
+  sp.min_part_volume_mm3 = a.take_double("--min-part-volume");
   p.write_volumes = !a.take_flag("--no-volumes");
   a.finish();
   Json r = run_pipeline(in, out, p);
@@ -47,16 +66,28 @@ int run_run(cli::Args& a) {
               am.at("vertices").as_number(), am.at("tets").as_number(), double(am.at("iterations").size()),
               sr.at("vertices").as_number(), sr.at("tets").as_number(), am.at("min_dihedral_deg").as_number(),
               100 * am.at("fraction_below_30_deg").as_number());
+  const Json& sg = r.at("segmentation");
+  std::printf("  segmentation  %s, %g classes, %g regions (%s)", sg.at("parameters").at("classification").at("method").as_string().c_str(),
+              sg.at("parameters").at("classification").at("classes").as_number(),
+              sg.at("merging").at("regions").as_number(), sg.at("merging").at("stop").as_string().c_str());
+  if (const Json* ts = sg.find("tissue_scores")) {
+    std::printf("; F vs truth:");
+    for (const Json& row : ts->items())
+      std::printf(" %s %.3f", row.at("tissue").as_string().c_str(), row.at("f_measure").as_number());
+  }
+  std::printf("\n");
+  for (const Json& sf : sg.at("surfaces").items())
+    std::printf("  %-13s %g faces, %g component(s), %s\n", (sf.at("tissue").as_string() + ".stl").c_str(),
+                sf.at("faces").as_number(), sf.at("components").as_number(),
+                sf.at("closed_manifold").as_bool() ? "closed 2-manifold" : "NOT closed");
   const Json& b = r.at("baseline_bone_surface");
   std::printf("  bone MC       %g faces, %s, %g component(s)\n", b.at("faces").as_number(),
               b.at("closed_manifold").as_bool() ? "closed 2-manifold" : "NOT closed", b.at("components").as_number());
   const Json& f = r.at("baseline_voxel_fcm");
-  if (const Json* s = f.find("scores_vs_truth")) {
-    std::printf("  voxel FCM     F-measure vs truth:");
+  if (const Json* s = f.find("tissue_scores")) {
+    std::printf("  voxel FCM     F vs truth:");
     for (const Json& row : s->items())
-      if (row.at("f_measure").as_number() > 0)
-        std::printf(" %s %.3f", row.contains("name") ? row.at("name").as_string().c_str() : "?",
-                    row.at("f_measure").as_number());
+      std::printf(" %s %.3f", row.at("tissue").as_string().c_str(), row.at("f_measure").as_number());
     std::printf("\n");
   }
   double total = 0;
@@ -79,7 +110,27 @@ std::vector<cli::Option> run_options() {
       cli::option("--max-vertices", "N", cli::num(kPipeline.max_vertices),
                   "grow the mesh to N vertices (+-10 %, §5.2's predefined limit); 0: the sizing field decides"),
       cli::option("--bone-iso", "HU", cli::num(kPipeline.bone_iso), "iso-value of the marching-cubes bone baseline"),
-      cli::option("--classes", "K", cli::num(kPipeline.fcm_classes), "classes of the voxel FCM baseline, §6.3"),
+      cli::option("--method", "NAME", tet_method_name(kPipeline.segment.classify.method),
+                  "tet classification, §5.3: maxflow (α-expansion on the tet graph), gmm or fcm"),
+      cli::option("--classes", "K", cli::num(kPipeline.segment.classify.classes),
+                  "classes of the tet classification (and of the voxel FCM baseline)"),
+      cli::option("--lambda", "W", cli::num(kPipeline.segment.classify.lambda),
+                  "maxflow: smoothness per voxel face between similar tets"),
+      cli::option("--similarity", "NAME", tet_similarity_name(kPipeline.segment.classify.similarity),
+                  "maxflow: similarity of adjacent tets, s_mu (eq. 5.3), manhattan or cosine"),
+      cli::option("--cut-rho", "I", cli::num(kPipeline.segment.classify.rho),
+                  "maxflow: similarity scale in intensity units; 0: the voxels' noise level"),
+      cli::flag("--std-feature", "classify on (mean, standard deviation) of the tets instead of the mean"),
+      cli::option("--rho", "I", cli::num(kPipeline.segment.merge.rho), "merging: rho of S_mu, eq. 5.3"),
+      cli::option("--regions", "R", cli::num(kPipeline.segment.merge.regions),
+                  "merging: stop at R regions; 0: the similarity-ratio criterion"),
+      cli::option("--stop-ratio", "X", cli::num(kPipeline.segment.merge.stop_ratio),
+                  "merging: stop when C(t-1) / C(t) exceeds X (eq. 5.2)"),
+      cli::flag("--not-ct", "intensities are not Hounsfield units: keep regions, name no tissues"),
+      cli::option("--air-below", "HU", cli::num(kPipeline.segment.air_below_hu), "CT: regions darker are air"),
+      cli::option("--bone-above", "HU", cli::num(kPipeline.segment.bone_above_hu), "CT: regions brighter are bone"),
+      cli::option("--min-part-volume", "MM3", cli::num(kPipeline.segment.min_part_volume_mm3),
+                  "surfaces: parts enclosing less are removed"),
       cli::flag("--no-volumes", "do not write the intermediate volumes (filtered, edges, sizing)"),
   };
   for (cli::Option& e : cli::edge_options()) o.push_back(e);

@@ -1,0 +1,303 @@
+// Agglomerative merging (eq. 5.2, 5.3); see merge.hpp.
+#include "classify/merge.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <queue>
+
+#include "core/error.hpp"
+
+namespace vseg {
+
+Moments pool(const Moments& a, const Moments& b) {
+  Moments r;
+  r.n = a.n + b.n;
+  if (r.n <= 0) return r;
+  const double d = b.mean - a.mean;
+  r.mean = a.mean + d * (b.n / r.n);
+  r.m2 = a.m2 + b.m2 + d * d * (a.n * b.n / r.n);
+  return r;
+}
+
+double merge_criterion(const Moments& a, const Moments& b, double rho) {
+  const double d = a.mean - b.mean;
+  const double s_mu = std::exp(-d * d / (2 * rho * rho));
+  return (a.n + b.n) / (a.n * b.n) * s_mu;
+}
+
+double s_sigma(const Moments& a, const Moments& b) {
+  const double vi = a.variance(), vj = b.variance(), vij = pool(a, b).variance();
+  if (vij <= 0) return 1;  // both constant and equal
+  return vi * vj / (vij * vij);
+}
+
+Json MergeParams::to_json() const {
+  Json j = Json::object();
+  j.set("rho", rho);
+  j.set("min_s_mu", min_s_mu);
+  j.set("min_s_sigma", min_s_sigma);
+  j.set("stop_ratio", stop_ratio);
+  j.set("regions", (unsigned long long)regions);
+  j.set("min_region_voxels", (unsigned long long)min_region_voxels);
+  return j;
+}
+
+Json MergeResult::report() const {
+  Json j = Json::object();
+  j.set("initial_regions", (unsigned long long)initial_regions);
+  j.set("unclassified_regions", (unsigned long long)unclassified);
+  j.set("merges_unclassified", (unsigned long long)merges_unclassified);
+  j.set("merges_classified", (unsigned long long)merges_classified);
+  j.set("regions", (unsigned long long)num_regions());
+  j.set("stop", stop);
+  Json rs = Json::array();
+  for (std::size_t r = 0; r < num_regions(); ++r) {
+    Json o = Json::object();
+    o.set("mean", mean[r]);
+    o.set("std", std::sqrt(variance[r]));
+    o.set("voxels", voxels[r]);
+    o.set("class", majority_class[r]);
+    rs.push_back(o);
+  }
+  j.set("region_stats", rs);
+  Json c = Json::array();
+  for (double v : merge_c) c.push_back(v);
+  j.set("merge_c", c);
+  j.set("seconds", seconds);
+  return j;
+}
+
+namespace {
+
+struct UnionFind {
+  std::vector<std::uint32_t> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x) {
+      parent[x] = parent[parent[x]];
+      x = parent[x];
+    }
+    return x;
+  }
+};
+
+struct Entry {
+  double c;
+  std::uint32_t a, b;        // a: the region that joins (step 1) / the smaller id (step 2)
+  std::uint32_t sa, sb;      // stamps when queued
+  bool operator<(const Entry& o) const {  // max-heap on c; ties: smaller ids first
+    if (c != o.c) return c < o.c;
+    if (a != o.a) return a > o.a;
+    return b > o.b;
+  }
+};
+
+}  // namespace
+
+MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, const std::vector<std::int32_t>& cls,
+                          const MergeParams& p) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t T = f.num_tets();
+  if (cls.size() != T || g.n != T) throw Error("merge: classes, features and graph disagree on the number of tets");
+  for (std::int32_t c : cls)
+    if (c < 0) throw Error("merge: negative class");
+  if (!(p.rho > 0)) throw Error("merge: rho must be > 0");
+  // Components of same-class, non-small tets.
+  UnionFind comp(T);
+  for (std::size_t e = 0; e < g.num_edges(); ++e) {
+    const std::uint32_t a = g.edge_u(e), b = g.edge_v(e);
+    if (f.small[a] || f.small[b] || cls[a] != cls[b]) continue;
+    const std::uint32_t ra = comp.find(a), rb = comp.find(b);
+    if (ra != rb) comp.parent[std::max(ra, rb)] = std::min(ra, rb);
+  }
+  std::vector<std::uint32_t> rid(T);
+  std::vector<std::uint32_t> root_id(T, ~0u);
+  std::uint32_t R = 0;
+  for (std::size_t t = 0; t < T; ++t) {
+    const std::uint32_t r = comp.find(std::uint32_t(t));
+    if (root_id[r] == ~0u) root_id[r] = R++;
+    rid[t] = root_id[r];
+  }
+  std::vector<Moments> mom(R);
+  std::vector<std::uint8_t> classified(R, 1);
+  for (std::size_t t = 0; t < T; ++t) {
+    Moments m;
+    m.n = f.count[t] > 0 ? double(f.count[t]) : std::max(f.volume_voxels[t], 1e-9);
+    m.mean = f.mean[t];
+    m.m2 = f.count[t] > 0 ? f.variance[t] * double(f.count[t]) : 0;
+    mom[rid[t]] = pool(mom[rid[t]], m);
+    if (f.small[t]) classified[rid[t]] = 0;
+  }
+  MergeResult res;
+  res.initial_regions = R;
+  for (std::uint32_t r = 0; r < R; ++r) {
+    if (mom[r].n < double(p.min_region_voxels)) classified[r] = 0;
+    res.unclassified += !classified[r];
+  }
+  // Region adjacency lists (deduplicated).
+  std::vector<std::vector<std::uint32_t>> nbr(R);
+  for (std::size_t e = 0; e < g.num_edges(); ++e) {
+    const std::uint32_t a = rid[g.edge_u(e)], b = rid[g.edge_v(e)];
+    if (a == b) continue;
+    nbr[a].push_back(b);
+    nbr[b].push_back(a);
+  }
+  for (auto& v : nbr) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+  }
+  UnionFind uf(R);
+  std::vector<std::uint32_t> stamp(R, 0);
+  std::size_t alive = R;
+  // Merges region b into region a (a survives): statistics, adjacency, stamps.
+  auto join = [&](std::uint32_t a, std::uint32_t b) {
+    mom[a] = pool(mom[a], mom[b]);
+    uf.parent[b] = a;
+    ++stamp[a];
+    std::vector<std::uint32_t>& na = nbr[a];
+    na.insert(na.end(), nbr[b].begin(), nbr[b].end());
+    std::vector<std::uint32_t>().swap(nbr[b]);
+    for (std::uint32_t& x : na) x = uf.find(x);
+    std::sort(na.begin(), na.end());
+    na.erase(std::unique(na.begin(), na.end()), na.end());
+    na.erase(std::remove(na.begin(), na.end(), a), na.end());
+    --alive;
+  };
+
+  // Step 1: unclassified regions join classified neighbours.
+  std::priority_queue<Entry> q;
+  for (std::uint32_t u = 0; u < R; ++u) {
+    if (classified[u]) continue;
+    for (std::uint32_t v : nbr[u])
+      if (classified[v]) q.push({merge_criterion(mom[u], mom[v], p.rho), u, v, stamp[u], stamp[v]});
+  }
+  std::vector<std::size_t> clean_size(R);
+  for (std::uint32_t r = 0; r < R; ++r) clean_size[r] = nbr[r].size();
+  std::vector<std::uint32_t> waiting;  // unclassified neighbours of a region that just joined
+  while (!q.empty()) {
+    const Entry e = q.top();
+    q.pop();
+    const std::uint32_t u = uf.find(e.a), v = uf.find(e.b);
+    if (u == v || classified[u] || !classified[v]) continue;  // u joined some segment already
+    if (u != e.a || v != e.b || stamp[u] != e.sa || stamp[v] != e.sb) {
+      q.push({merge_criterion(mom[u], mom[v], p.rho), u, v, stamp[u], stamp[v]});
+      continue;
+    }
+    waiting.clear();
+    for (std::uint32_t x : nbr[u])
+      if (!classified[x]) waiting.push_back(x);
+    // u joins v (v survives, stays classified).
+    mom[v] = pool(mom[v], mom[u]);
+    uf.parent[u] = v;
+    ++stamp[v];
+    std::vector<std::uint32_t>& nv = nbr[v];
+    nv.insert(nv.end(), nbr[u].begin(), nbr[u].end());
+    std::vector<std::uint32_t>().swap(nbr[u]);
+    // Adjacency of v cleaned lazily: only when it has doubled (amortised O(1) per entry).
+    if (nv.size() > 2 * clean_size[v] + 64) {
+      for (std::uint32_t& x : nv) x = uf.find(x);
+      std::sort(nv.begin(), nv.end());
+      nv.erase(std::unique(nv.begin(), nv.end()), nv.end());
+      nv.erase(std::remove(nv.begin(), nv.end(), v), nv.end());
+      clean_size[v] = nv.size();
+    }
+    --alive;
+    ++res.merges_unclassified;
+    for (std::uint32_t x : waiting) {
+      const std::uint32_t rx = uf.find(x);
+      if (!classified[rx]) q.push({merge_criterion(mom[rx], mom[v], p.rho), rx, v, stamp[rx], stamp[v]});
+    }
+  }
+  for (std::uint32_t r = 0; r < R; ++r)
+    if (uf.find(r) == r && !classified[r]) classified[r] = 1;  // no segment reachable
+  for (std::uint32_t r = 0; r < R; ++r) {
+    if (uf.find(r) != r) continue;
+    std::vector<std::uint32_t>& v = nbr[r];
+    for (std::uint32_t& x : v) x = uf.find(x);
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+    v.erase(std::remove(v.begin(), v.end(), r), v.end());
+  }
+
+  // Step 2: classified regions merge.
+  auto eligible = [&](std::uint32_t a, std::uint32_t b) {
+    const double d = mom[a].mean - mom[b].mean;
+    return std::exp(-d * d / (2 * p.rho * p.rho)) >= p.min_s_mu && s_sigma(mom[a], mom[b]) >= p.min_s_sigma;
+  };
+  auto push_pair = [&](std::priority_queue<Entry>& qq, std::uint32_t a, std::uint32_t b) {
+    if (a > b) std::swap(a, b);
+    if (eligible(a, b)) qq.push({merge_criterion(mom[a], mom[b], p.rho), a, b, stamp[a], stamp[b]});
+  };
+  std::priority_queue<Entry> q2;
+  for (std::uint32_t r = 0; r < R; ++r)
+    if (uf.find(r) == r)
+      for (std::uint32_t x : nbr[r])
+        if (r < x) push_pair(q2, r, x);
+  res.stop = "gates";
+  double last_c = -1;
+  while (true) {
+    if (alive <= 1) {
+      res.stop = "single region";
+      break;
+    }
+    if (p.regions > 0 && alive <= p.regions) {
+      res.stop = "count";
+      break;
+    }
+    if (q2.empty()) break;
+    const Entry e = q2.top();
+    q2.pop();
+    const std::uint32_t a = e.a, b = e.b;
+    if (uf.find(a) != a || uf.find(b) != b || stamp[a] != e.sa || stamp[b] != e.sb) continue;  // re-queued on change
+    if (p.regions == 0 && last_c > 0 && last_c / e.c > p.stop_ratio) {
+      res.stop = "ratio";
+      break;
+    }
+    const std::uint32_t keep = mom[a].n >= mom[b].n ? a : b, gone = keep == a ? b : a;
+    join(keep, gone);
+    ++res.merges_classified;
+    res.merge_c.push_back(e.c);
+    last_c = e.c;
+    for (std::uint32_t x : nbr[keep]) push_pair(q2, keep, x);
+  }
+
+  // Output: regions by increasing mean.
+  std::vector<std::uint32_t> roots;
+  for (std::uint32_t r = 0; r < R; ++r)
+    if (uf.find(r) == r) roots.push_back(r);
+  std::vector<std::uint32_t> first_tet(R, ~0u);
+  for (std::size_t t = 0; t < T; ++t) {
+    const std::uint32_t r = uf.find(rid[t]);
+    if (first_tet[r] == ~0u) first_tet[r] = std::uint32_t(t);
+  }
+  std::sort(roots.begin(), roots.end(), [&](std::uint32_t a, std::uint32_t b) {
+    if (mom[a].mean != mom[b].mean) return mom[a].mean < mom[b].mean;
+    if (mom[a].n != mom[b].n) return mom[a].n < mom[b].n;
+    return first_tet[a] < first_tet[b];
+  });
+  std::vector<std::int32_t> out_id(R, -1);
+  for (std::size_t k = 0; k < roots.size(); ++k) out_id[roots[k]] = std::int32_t(k);
+  res.region.resize(T);
+  int num_classes = 0;
+  for (std::int32_t c : cls) num_classes = std::max(num_classes, c + 1);
+  std::vector<double> class_voxels(roots.size() * std::size_t(num_classes), 0);
+  for (std::size_t t = 0; t < T; ++t) {
+    const std::int32_t o = out_id[uf.find(rid[t])];
+    res.region[t] = o;
+    class_voxels[std::size_t(o) * std::size_t(num_classes) + std::size_t(cls[t])] += std::max(double(f.count[t]), f.volume_voxels[t]);
+  }
+  for (std::size_t k = 0; k < roots.size(); ++k) {
+    const Moments& m = mom[roots[k]];
+    res.mean.push_back(m.mean);
+    res.variance.push_back(m.variance());
+    res.voxels.push_back(m.n);
+    const double* cv = &class_voxels[k * std::size_t(num_classes)];
+    res.majority_class.push_back(std::int32_t(std::max_element(cv, cv + num_classes) - cv));
+  }
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+}  // namespace vseg

@@ -1,0 +1,145 @@
+// The mesh segmentation stage; see segment_mesh.hpp.
+#include "classify/segment_mesh.hpp"
+
+#include <chrono>
+#include <string>
+
+#include "core/error.hpp"
+#include "mesh/region_surface.hpp"
+#include "mesh/tet_adjacency.hpp"
+#include "surface/mesh_topology.hpp"
+#include "surface/surface_filters.hpp"
+
+namespace vseg {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+}  // namespace
+
+const char* ct_tissue_name(int tissue) {
+  switch (tissue) {
+    case kTissueAir: return "air";
+    case kTissueSoft: return "soft";
+    case kTissueBone: return "bone";
+  }
+  return "?";
+}
+
+Json SegmentParams::to_json() const {
+  Json j = Json::object();
+  j.set("classification", classify.to_json());
+  j.set("merging", merge.to_json());
+  j.set("small_voxels", (unsigned long long)small_voxels);
+  j.set("ct", ct);
+  if (ct) {
+    j.set("air_below_hu", air_below_hu);
+    j.set("bone_above_hu", bone_above_hu);
+  }
+  j.set("min_part_volume_mm3", min_part_volume_mm3);
+  j.set("spike_angle_deg", spike_angle_deg);
+  return j;
+}
+
+Json MeshSegmentation::report() const {
+  Json j = Json::object();
+  Json fe = Json::object();
+  fe.set("tets", (unsigned long long)features.num_tets());
+  fe.set("small_tets", (unsigned long long)features.num_small);
+  fe.set("tets_without_voxel", (unsigned long long)features.num_empty);
+  j.set("features", fe);
+  j.set("classification", classes.report());
+  j.set("merging", regions.report());
+  Json rt = Json::array();
+  for (std::int32_t t : region_tissue) rt.push_back(t);
+  j.set("region_tissue", rt);
+  Json s = Json::array();
+  for (const TissueSurface& ts : surfaces) {
+    Json o = Json::object();
+    o.set("tissue", ts.name);
+    o.set("faces", (unsigned long long)ts.surface.num_faces());
+    o.set("vertices", (unsigned long long)ts.surface.num_points());
+    o.set("components_before_filter", (unsigned long long)ts.components_before);
+    o.set("components", (unsigned long long)ts.components);
+    o.set("faces_removed", (unsigned long long)ts.removed_faces);
+    o.set("spikes_flattened", (unsigned long long)ts.spikes);
+    o.set("closed_manifold", ts.closed_manifold);
+    s.push_back(o);
+  }
+  j.set("surfaces", s);
+  Json sec = Json::object();
+  sec.set("rasterise", seconds_rasterise);
+  sec.set("features", seconds_features);
+  sec.set("graph", seconds_graph);
+  sec.set("classification", classes.seconds_fit + classes.seconds_graph + classes.seconds_cut);
+  sec.set("merging", regions.seconds);
+  sec.set("surfaces", seconds_surfaces);
+  j.set("seconds", sec);
+  return j;
+}
+
+MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, const SegmentParams& p) {
+  MeshSegmentation s;
+  auto t0 = Clock::now();
+  const TetVoxels tv = rasterize(mesh, image.grid());
+  s.seconds_rasterise = since(t0);
+  t0 = Clock::now();
+  s.features = tet_features(tv, image, mesh, p.small_voxels);
+  s.seconds_features = since(t0);
+  t0 = Clock::now();
+  const TetAdjacency adj = tet_adjacency(mesh);
+  const TetGraph graph = tet_face_graph(mesh, adj);
+  s.seconds_graph = since(t0);
+  s.classes = classify_tets(s.features, &graph, p.classify);
+  s.regions = merge_regions(s.features, graph.graph, s.classes.cls, p.merge);
+  const std::size_t R = s.regions.num_regions();
+  s.region_tissue.resize(R);
+  for (std::size_t r = 0; r < R; ++r) {
+    if (p.ct) {
+      const double m = s.regions.mean[r];
+      s.region_tissue[r] = m < p.air_below_hu ? kTissueAir : m <= p.bone_above_hu ? kTissueSoft : kTissueBone;
+    } else {
+      s.region_tissue[r] = std::int32_t(r + 1);
+    }
+  }
+  const std::size_t T = mesh.num_tets();
+  s.tet_tissue.resize(T);
+  std::vector<std::int32_t> label1(T);
+  for (std::size_t t = 0; t < T; ++t) {
+    label1[t] = s.regions.region[t] + 1;
+    s.tet_tissue[t] = s.region_tissue[std::size_t(s.regions.region[t])];
+  }
+  s.labels = labels_to_volume(label1, tv, image.grid(), 0);
+  s.tissues = labels_to_volume(s.tet_tissue, tv, image.grid(), 0);
+
+  t0 = Clock::now();
+  std::vector<std::int32_t> wanted;
+  if (p.ct) {
+    wanted = {kTissueSoft, kTissueBone};
+  } else {
+    for (std::size_t r = 0; r < R; ++r) wanted.push_back(std::int32_t(r + 1));
+  }
+  RegionSurfaceOptions ro;
+  ro.labels = wanted;
+  std::vector<RegionSurface> rs = region_surfaces(mesh, adj, s.tet_tissue, ro);
+  for (RegionSurface& r : rs) {
+    TissueSurface ts;
+    ts.tissue = r.label;
+    ts.name = p.ct ? ct_tissue_name(r.label) : "region_" + std::to_string(r.label);
+    ts.surface = std::move(r.mesh);
+    ts.surface.face_label.clear();
+    const PartsRemoved pr = remove_small_parts(ts.surface, p.min_part_volume_mm3);
+    ts.components_before = pr.components_before;
+    ts.components = pr.components_after;
+    ts.removed_faces = pr.faces_removed;
+    ts.spikes = remove_spikes(ts.surface, p.spike_angle_deg);
+    ts.closed_manifold = analyze_topology(ts.surface).closed_manifold();
+    s.surfaces.push_back(std::move(ts));
+  }
+  s.seconds_surfaces = since(t0);
+  return s;
+}
+
+}  // namespace vseg

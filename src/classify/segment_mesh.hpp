@@ -1,0 +1,69 @@
+// The mesh segmentation stage [thesis §5.3]: from an adapted mesh and its image to
+// classified tets, regions, tissues, a label volume and tissue surfaces.
+//
+//   rasterise (mesh/rasterize.hpp) -> per-tet features (classify/tet_features.hpp)
+//   -> tet face graph (classify/tet_graph.hpp) -> FCM | GMM+EM | max-flow
+//   (classify/tet_classify.hpp) -> agglomerative merging (classify/merge.hpp)
+//   -> tissues by the regions' mean -> label volumes on the image grid (the rasterisation
+//   read backwards) -> one closed surface per tissue (mesh/region_surface.hpp), filtered
+//   (surface/surface_filters.hpp: small parts, spikes).
+//
+// Tissues. For CT (intensities in Hounsfield units, which are physical), each region is
+// named by its mean: below air_below_hu background/air (0), up to bone_above_hu soft tissue
+// (1), above it bone (2). For other modalities (ct = false) the tissues are the regions
+// themselves (1..R), with 0 unused.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "classify/merge.hpp"
+#include "classify/tet_classify.hpp"
+#include "classify/tet_features.hpp"
+#include "core/mesh.hpp"
+#include "io/json.hpp"
+#include "mesh/rasterize.hpp"
+#include "volume/volume.hpp"
+
+namespace vseg {
+
+struct SegmentParams {
+  TetClassifyParams classify;
+  MergeParams merge;
+  std::uint32_t small_voxels = 1;  // tets with fewer voxel centres are small (unclassified)
+  bool ct = true;
+  double air_below_hu = -400;
+  double bone_above_hu = 300;
+  double min_part_volume_mm3 = 100;  // surface parts enclosing less are removed (0: keep all)
+  double spike_angle_deg = 100;      // surface vertices with a smaller cone angle are flattened (0: off)
+  Json to_json() const;
+};
+
+inline constexpr int kTissueAir = 0, kTissueSoft = 1, kTissueBone = 2;
+const char* ct_tissue_name(int tissue);  // "air", "soft", "bone"
+
+struct TissueSurface {
+  int tissue = 0;
+  std::string name;          // "soft", "bone" or "region_<k>"
+  TriMesh surface;           // closed, oriented, world mm
+  std::size_t components_before = 0, components = 0, removed_faces = 0, spikes = 0;
+  bool closed_manifold = false;
+};
+
+struct MeshSegmentation {
+  TetFeatures features;
+  TetClassification classes;
+  MergeResult regions;
+  std::vector<std::int32_t> region_tissue;  // R
+  std::vector<std::int32_t> tet_tissue;     // #T
+  Volume<std::int32_t> labels;              // 1..R on the image grid (0 where no tet: none for a covering mesh)
+  Volume<std::int32_t> tissues;             // 0..2 (CT) or the labels
+  std::vector<TissueSurface> surfaces;      // CT: soft, bone; else one per region
+  double seconds_rasterise = 0, seconds_features = 0, seconds_graph = 0, seconds_surfaces = 0;
+  Json report() const;
+};
+
+// image: the volume the features are taken from, on the grid the mesh covers.
+MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, const SegmentParams& params);
+
+}  // namespace vseg

@@ -1,0 +1,436 @@
+// Tests of the mesh segmentation (src/classify, thesis §5.3): per-tet features against a
+// brute-force voxel scan, the tet face graph against a slow builder, α-expansion over the
+// max-flow layout against the edge-list version and exhaustive search, the merging order of
+// eq. 5.2 on a hand-built region graph, the surface filters, and segment_mesh on a
+// two-material block (tissues, label volume geometry on an oblique anisotropic grid, closed
+// oriented surfaces).
+#include <doctest/doctest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+#include <set>
+#include <vector>
+
+#include "classify/merge.hpp"
+#include "classify/segment_mesh.hpp"
+#include "classify/tet_classify.hpp"
+#include "classify/tet_features.hpp"
+#include "classify/tet_graph.hpp"
+#include "cluster/alpha_expansion.hpp"
+#include "core/error.hpp"
+#include "delaunay/triangulation.hpp"
+#include "mesh/rasterize.hpp"
+#include "mesh/tet_adjacency.hpp"
+#include "surface/mesh_topology.hpp"
+#include "surface/surface_filters.hpp"
+
+using namespace vseg;
+
+namespace {
+
+// Delaunay mesh of the box corners and random points, in world mm of grid g.
+TetMesh random_box_mesh(const Grid& g, std::size_t n_inside, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  Points p;
+  const double hx = double(g.dims[0] - 1), hy = double(g.dims[1] - 1), hz = double(g.dims[2] - 1);
+  for (int c = 0; c < 8; ++c) p.push_back(g.index_to_world({c & 1 ? hx : 0, c & 2 ? hy : 0, c & 4 ? hz : 0}));
+  for (std::size_t n = 0; n < n_inside; ++n) p.push_back(g.index_to_world({u(rng) * hx, u(rng) * hy, u(rng) * hz}));
+  return Triangulation(p).to_tet_mesh();
+}
+
+Volume<float> random_image(const Grid& g, std::uint64_t seed) {
+  Volume<float> v(g);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> n(100, 30);
+  for (float& x : v.data) x = n(rng);
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("tet features: count, mean, variance, min, max equal a brute-force scan of every voxel") {
+  Grid g;
+  g.dims = {9, 8, 7};
+  g.spacing = {1.0, 0.7, 1.3};
+  g.origin = {-3, 2, 5};
+  const TetMesh mesh = random_box_mesh(g, 40, 7);
+  const Volume<float> img = random_image(g, 3);
+  const TetVoxels tv = rasterize(mesh, g);
+  const TetFeatures f = tet_features(tv, img, mesh, 3);
+  // Twin: every voxel centre against every tet with the rasteriser's rule, two-pass moments.
+  const std::vector<double> ijk = index_coordinates(mesh.points, g);
+  std::vector<std::vector<double>> vals(mesh.num_tets());
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i)
+        for (std::size_t t = 0; t < mesh.num_tets(); ++t) {
+          const std::uint32_t* c = &mesh.tet[4 * t];
+          if (voxel_in_tet(&ijk[3 * c[0]], &ijk[3 * c[1]], &ijk[3 * c[2]], &ijk[3 * c[3]], i, j, k, g.dims))
+            vals[t].push_back(double(img.data[g.index(i, j, k)]));
+        }
+  std::size_t total = 0, small = 0;
+  for (std::size_t t = 0; t < mesh.num_tets(); ++t) {
+    CAPTURE(t);
+    const std::vector<double>& v = vals[t];
+    REQUIRE(f.count[t] == v.size());
+    total += v.size();
+    small += v.size() < 3;
+    CHECK(bool(f.small[t]) == (v.size() < 3));
+    if (v.empty()) {
+      const std::uint32_t* c = &mesh.tet[4 * t];
+      const Vec3 centroid = (mesh.points[c[0]] + mesh.points[c[1]] + mesh.points[c[2]] + mesh.points[c[3]]) * 0.25;
+      CHECK(f.mean[t] == doctest::Approx(sample_trilinear(img, centroid)).epsilon(1e-12));
+      CHECK(f.variance[t] == 0);
+      continue;
+    }
+    double mu = 0;
+    for (double x : v) mu += x;
+    mu /= double(v.size());
+    double var = 0;
+    for (double x : v) var += (x - mu) * (x - mu);
+    var /= double(v.size());
+    CHECK(f.mean[t] == doctest::Approx(mu).epsilon(1e-12));
+    CHECK(f.variance[t] == doctest::Approx(var).epsilon(1e-9).scale(1e-9));
+    CHECK(f.min[t] == *std::min_element(v.begin(), v.end()));
+    CHECK(f.max[t] == *std::max_element(v.begin(), v.end()));
+  }
+  CHECK(total == g.num_voxels());
+  CHECK(f.num_small == small);
+  CHECK_THROWS_AS(tet_features(tv, img, mesh, 0), Error);
+}
+
+TEST_CASE("tet features: the trilinear sample is exact at voxel centres and linear in between") {
+  Grid g;
+  g.dims = {4, 3, 2};
+  g.spacing = {2, 1, 0.5};
+  Volume<float> v(g);
+  for (std::int64_t k = 0; k < 2; ++k)
+    for (std::int64_t j = 0; j < 3; ++j)
+      for (std::int64_t i = 0; i < 4; ++i) v.data[g.index(i, j, k)] = float(3 * i - 2 * j + 5 * k);
+  CHECK(sample_trilinear(v, g.index_to_world({2, 1, 1})) == doctest::Approx(6 - 2 + 5));
+  CHECK(sample_trilinear(v, g.index_to_world({1.5, 0.25, 0.5})) == doctest::Approx(4.5 - 0.5 + 2.5));
+  CHECK(sample_trilinear(v, g.index_to_world({-4, 0, 0})) == doctest::Approx(0));  // clamped
+}
+
+TEST_CASE("tet graph: the max-flow layout lists every interior face once, both arcs, areas and faces") {
+  Grid g;
+  g.dims = {6, 6, 6};
+  const TetMesh mesh = random_box_mesh(g, 80, 11);
+  const TetAdjacency adj = tet_adjacency(mesh);
+  const TetGraph tg = tet_face_graph(mesh, adj);
+  const cluster::PairedGraph& pg = tg.graph;
+  CHECK(pg.num_edges() == adj.interior_faces);
+  // Slow twin: every (t, i) with neighbour t' > t, in order.
+  std::size_t e = 0;
+  for (std::size_t t = 0; t < mesh.num_tets(); ++t)
+    for (int i = 0; i < 4; ++i) {
+      const std::int32_t o = adj(t, i);
+      if (o <= std::int32_t(t)) continue;
+      REQUIRE(e < pg.num_edges());
+      CHECK(pg.edge_u(e) == t);
+      CHECK(pg.edge_v(e) == std::uint32_t(o));
+      CHECK(tg.face[e] == 4 * t + std::size_t(i));
+      const std::uint32_t* c = &mesh.tet[4 * t];
+      const Vec3 a = mesh.points[c[kTetFace[i][0]]], b = mesh.points[c[kTetFace[i][1]]],
+                 d = mesh.points[c[kTetFace[i][2]]];
+      CHECK(tg.area[e] == doctest::Approx(0.5 * norm(cross(b - a, d - a))));
+      ++e;
+    }
+  CHECK(e == pg.num_edges());
+  // out: node t's arcs in face order, each leaving t, heads its neighbours.
+  for (std::size_t t = 0; t < mesh.num_tets(); ++t) {
+    std::vector<std::uint32_t> heads;
+    for (std::uint32_t k = pg.first[t]; k < pg.first[t + 1]; ++k) {
+      const std::uint32_t a = pg.out[k];
+      CHECK(pg.head[a ^ 1] == t);
+      heads.push_back(pg.head[a]);
+    }
+    std::vector<std::uint32_t> want;
+    for (int i = 0; i < 4; ++i)
+      if (adj(t, i) >= 0) want.push_back(std::uint32_t(adj(t, i)));
+    CHECK(heads == want);
+  }
+  // The same arrays for 1 and 2 threads.
+  omp_set_num_threads(1);
+  const TetGraph one = tet_face_graph(mesh, adj);
+  omp_set_num_threads(2);
+  CHECK(one.graph.out == pg.out);
+  CHECK(one.graph.head == pg.head);
+}
+
+TEST_CASE("alpha expansion over the max-flow layout: each move optimal, energy never above the edge-list version's") {
+  // A 3 x 4 grid graph, 3 labels, Potts: small enough for exhaustive search (3^12).
+  const std::uint32_t n = 12;
+  const int L = 3;
+  cluster::PairedGraph g;
+  g.n = n;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  for (std::uint32_t y = 0; y < 3; ++y)
+    for (std::uint32_t x = 0; x < 4; ++x) {
+      const std::uint32_t p = y * 4 + x;
+      if (x + 1 < 4) edges.emplace_back(p, p + 1);
+      if (y + 1 < 3) edges.emplace_back(p, p + 4);
+    }
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<std::vector<std::uint32_t>> out(n);
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    g.head.push_back(edges[e].second);
+    g.head.push_back(edges[e].first);
+    g.w.push_back(0.2 + u(rng));
+    out[edges[e].first].push_back(std::uint32_t(2 * e));
+    out[edges[e].second].push_back(std::uint32_t(2 * e + 1));
+  }
+  g.first.push_back(0);
+  for (std::uint32_t p = 0; p < n; ++p) {
+    g.out.insert(g.out.end(), out[p].begin(), out[p].end());
+    g.first.push_back(std::uint32_t(g.out.size()));
+  }
+  cluster::EdgeList el;
+  for (std::size_t e = 0; e < edges.size(); ++e) el.push(edges[e].first, edges[e].second, g.w[e]);
+  std::vector<double> D(n * L);
+  for (double& d : D) d = 3 * u(rng);
+  const cluster::AlphaExpansionResult a = cluster::alpha_expansion(g, L, D.data(), nullptr, {});
+  const cluster::AlphaExpansionResult b = cluster::alpha_expansion(n, L, D.data(), el, nullptr, {});
+  CHECK(a.energy == doctest::Approx(cluster::labelling_energy(g, L, D.data(), nullptr, a.labels.data())));
+  CHECK(a.energy == doctest::Approx(b.energy));
+  // Exhaustive optimum; α-expansion is within 2x for Potts and here (a tiny grid) exact.
+  double best = 1e300;
+  std::vector<std::uint32_t> f(n);
+  for (std::uint32_t code = 0; code < 531441; ++code) {
+    std::uint32_t c = code;
+    for (std::uint32_t p = 0; p < n; ++p) f[p] = c % 3, c /= 3;
+    best = std::min(best, cluster::labelling_energy(g, L, D.data(), nullptr, f.data()));
+  }
+  CHECK(a.energy <= 2 * best + 1e-9);
+  CHECK(a.energy >= best - 1e-9);
+}
+
+TEST_CASE("maxflow: assign_graph + set_edge_capacity + reset_capacities give the flows of add_edge") {
+  // Two solves on one topology with different capacities, against fresh add_edge graphs.
+  std::vector<std::uint32_t> first{0, 2, 4, 6, 8}, out{0, 2, 1, 4, 3, 6, 5, 7}, head{1, 0, 2, 0, 2, 1, 3, 2};
+  // edges: 0: 0-1, 1: 0-2, 2: 1-2, 3: 2-3 (arcs 2e: u -> v)
+  head = {1, 0, 2, 0, 2, 1, 3, 2};
+  out = {0, 2, 1, 4, 3, 5, 6, 7};
+  first = {0, 2, 4, 7, 8};
+  cluster::MaxFlow<double> g;
+  g.assign_graph(first, out, head);
+  for (int round = 0; round < 2; ++round) {
+    const double c[4] = {round ? 1.0 : 3.0, 2.0, round ? 4.0 : 1.0, 2.5};
+    if (round) g.reset_capacities();
+    cluster::MaxFlow<double> ref(4);
+    const std::uint32_t eu[4] = {0, 0, 1, 2}, ev[4] = {1, 2, 2, 3};
+    for (std::uint32_t e = 0; e < 4; ++e) {
+      g.set_edge_capacity(e, c[e], c[e]);
+      ref.add_edge(eu[e], ev[e], c[e], c[e]);
+    }
+    g.add_tweights(0, 5, 0);
+    ref.add_tweights(0, 5, 0);
+    g.add_tweights(3, 0, 5);
+    ref.add_tweights(3, 0, 5);
+    CHECK(g.solve() == doctest::Approx(ref.solve()));
+    for (std::uint32_t p = 0; p < 4; ++p) CHECK(g.source_side(p) == ref.source_side(p));
+    CHECK(g.check_trees());
+  }
+  CHECK_THROWS_AS(g.set_edge_capacity(0, 1, 1), Error);  // solved: reset first
+  std::vector<std::uint32_t> bad_out = out;
+  std::swap(bad_out[0], bad_out[2]);  // arc 1 listed under node 0: its tail is node 1
+  CHECK_THROWS_AS(g.assign_graph(first, bad_out, head), Error);
+}
+
+TEST_CASE("merge: eq. 5.2 merges the pair of largest C first, pools moments exactly, stops by count and ratio") {
+  // Moments pooling against a direct computation.
+  const std::vector<double> a{1, 2, 4}, b{10, 11};
+  Moments ma{3, 7.0 / 3, 0}, mb{2, 10.5, 0};
+  for (double x : a) ma.m2 += (x - ma.mean) * (x - ma.mean);
+  for (double x : b) mb.m2 += (x - mb.mean) * (x - mb.mean);
+  const Moments mab = pool(ma, mb);
+  double mean = 0;
+  for (double x : a) mean += x;
+  for (double x : b) mean += x;
+  mean /= 5;
+  double m2 = 0;
+  for (double x : a) m2 += (x - mean) * (x - mean);
+  for (double x : b) m2 += (x - mean) * (x - mean);
+  CHECK(mab.n == 5);
+  CHECK(mab.mean == doctest::Approx(mean));
+  CHECK(mab.m2 == doctest::Approx(m2));
+  CHECK(merge_criterion(ma, mb, 5) == doctest::Approx(5.0 / 6 * std::exp(-(10.5 - 7.0 / 3) * (10.5 - 7.0 / 3) / 50)));
+
+  // A chain of 5 "tets" (one region each, classes all different): 0 - 1 - 2 - 3 - 4.
+  TetFeatures f;
+  const double means[5] = {0, 10, 100, 104, 300};
+  const std::uint32_t counts[5] = {50, 50, 40, 60, 50};
+  for (int t = 0; t < 5; ++t) {
+    f.count.push_back(counts[t]);
+    f.mean.push_back(means[t]);
+    f.variance.push_back(16);
+    f.min.push_back(means[t] - 4);
+    f.max.push_back(means[t] + 4);
+    f.volume_voxels.push_back(counts[t]);
+    f.small.push_back(0);
+  }
+  cluster::PairedGraph g;
+  g.n = 5;
+  for (std::uint32_t e = 0; e < 4; ++e) {
+    g.head.push_back(e + 1);
+    g.head.push_back(e);
+    g.w.push_back(1);
+  }
+  g.first = {0, 1, 3, 5, 7, 8};
+  g.out = {0, 1, 2, 3, 4, 5, 6, 7};
+  const std::vector<std::int32_t> cls{0, 1, 2, 3, 4};
+  MergeParams p;
+  p.rho = 50;
+  p.min_s_mu = 0;
+  p.min_s_sigma = 0;
+  p.min_region_voxels = 1;
+  p.regions = 3;
+  const MergeResult r3 = merge_regions(f, g, cls, p);
+  // C(2,3) = (100/2400) e^{-16/5000} ~ 0.0415 > C(0,1) = (100/2500) e^{-100/5000} ~ 0.0392: {2,3} first, then {0,1}.
+  REQUIRE(r3.num_regions() == 3);
+  CHECK(r3.merge_c.size() == 2);
+  CHECK(r3.merge_c[0] > r3.merge_c[1]);
+  CHECK(r3.region[2] == r3.region[3]);
+  CHECK(r3.region[0] == r3.region[1]);
+  CHECK(r3.region[0] != r3.region[2]);
+  CHECK(r3.region == std::vector<std::int32_t>{0, 0, 1, 1, 2});  // numbered by increasing mean
+  CHECK(r3.mean[1] == doctest::Approx((40 * 100 + 60 * 104) / 100.0));
+  CHECK(r3.stop == "count");
+  p.regions = 4;
+  const MergeResult r4 = merge_regions(f, g, cls, p);
+  CHECK(r4.num_regions() == 4);
+  CHECK(r4.region[2] == r4.region[3]);
+  // Ratio: after {2,3} and {0,1} the next pair, {01, 23} (means 5 and 102.4), has C lower by
+  // more than 2.5x (e^{-1.9}): the criterion stops there.
+  p.regions = 0;
+  p.stop_ratio = 2.5;
+  const MergeResult rr = merge_regions(f, g, cls, p);
+  CHECK(rr.num_regions() == 3);
+  CHECK(rr.stop == "ratio");
+  // Gates: with S_sigma >= 0.8 none of these pairs of different means may merge.
+  p.min_s_sigma = 0.8;
+  const MergeResult rg = merge_regions(f, g, cls, p);
+  CHECK(rg.num_regions() == 5);
+  CHECK(rg.stop == "gates");
+}
+
+TEST_CASE("merge: small tets join the adjacent segment of largest C, through chains of small tets") {
+  // 0 (big, class 0, mean 0) - 1 (small, 90) - 2 (small, 95) - 3 (big, class 1, mean 100).
+  TetFeatures f;
+  const double means[4] = {0, 90, 95, 100};
+  const std::uint32_t counts[4] = {100, 0, 1, 100};
+  for (int t = 0; t < 4; ++t) {
+    f.count.push_back(counts[t]);
+    f.mean.push_back(means[t]);
+    f.variance.push_back(t == 0 || t == 3 ? 25 : 0);
+    f.min.push_back(means[t]);
+    f.max.push_back(means[t]);
+    f.volume_voxels.push_back(counts[t] ? counts[t] : 0.5);
+    f.small.push_back(counts[t] < 2);
+  }
+  cluster::PairedGraph g;
+  g.n = 4;
+  for (std::uint32_t e = 0; e < 3; ++e) {
+    g.head.push_back(e + 1);
+    g.head.push_back(e);
+    g.w.push_back(1);
+  }
+  g.first = {0, 1, 3, 5, 6};
+  g.out = {0, 1, 2, 3, 4, 5};
+  MergeParams p;
+  p.rho = 50;
+  const MergeResult r = merge_regions(f, g, {0, 0, 1, 1}, p);
+  CHECK(r.unclassified == 2);
+  CHECK(r.merges_unclassified == 2);
+  CHECK(r.num_regions() == 2);
+  // Tet 2 joins 3 (mean 95 vs 100); then tet 1, now between 0 and {2,3} (mean ~99.95), joins {2,3}.
+  CHECK(r.region == std::vector<std::int32_t>{0, 1, 1, 1});
+}
+
+TEST_CASE("surface filters: small shells go, spikes are flattened, the rest stays closed and oriented") {
+  // Two closed tets (an octahedron-free check): a big one and a tiny one far away.
+  TriMesh m;
+  auto add_tet = [&](Vec3 o, double s) {
+    const std::uint32_t b = std::uint32_t(m.num_points());
+    m.points.push_back(o);
+    m.points.push_back(o + Vec3{s, 0, 0});
+    m.points.push_back(o + Vec3{0, s, 0});
+    m.points.push_back(o + Vec3{0, 0, s});
+    const std::uint32_t f[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+    for (const auto& t : f) m.tri.insert(m.tri.end(), {b + t[0], b + t[1], b + t[2]});
+  };
+  add_tet({0, 0, 0}, 10);   // volume 1000/6
+  add_tet({50, 0, 0}, 1);   // volume 1/6
+  REQUIRE(analyze_topology(m).closed_manifold());
+  const PartsRemoved pr = remove_small_parts(m, 1.0);
+  CHECK(pr.components_before == 2);
+  CHECK(pr.components_after == 1);
+  CHECK(pr.faces_removed == 4);
+  CHECK(m.num_points() == 4);
+  CHECK(analyze_topology(m).closed_manifold());
+  CHECK(signed_volume(m) == doctest::Approx(1000.0 / 6));
+  // Cone angles of the unit-corner tet: the right corner has 3 x 90 deg.
+  const std::vector<double> ang = cone_angles(m);
+  for (std::size_t v = 0; v < m.num_points(); ++v)
+    if (norm(m.points[v]) == 0) CHECK(ang[v] == doctest::Approx(1.5 * M_PI));  // three right angles
+  // A spike: a pyramid tip far above a square base (closed: base as two triangles).
+  TriMesh s;
+  for (Vec3 p : {Vec3{0, 0, 0}, Vec3{1, 0, 0}, Vec3{1, 1, 0}, Vec3{0, 1, 0}, Vec3{0.5, 0.5, 20}}) s.points.push_back(p);
+  s.tri = {0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4, 0, 2, 1, 0, 3, 2};
+  REQUIRE(analyze_topology(s).closed_manifold());
+  CHECK(cone_angles(s)[4] < 15 * M_PI / 180);
+  CHECK(remove_spikes(s, 100, 1) >= 1);
+  CHECK(s.points[4].z < 20);
+  CHECK(analyze_topology(s).closed_manifold());
+}
+
+TEST_CASE("segment_mesh: a two-material block on an oblique anisotropic grid gives two tissues, closed surfaces") {
+  Grid g;
+  g.dims = {20, 18, 16};
+  g.spacing = {1.0, 0.8, 1.5};
+  g.origin = {10, -5, 3};
+  const double c = std::cos(0.3), s = std::sin(0.3);
+  g.direction.m = {c, -s, 0, s, c, 0, 0, 0, 1};
+  // Bone (1000 HU) in the middle third along x, soft tissue (40 HU) elsewhere, noise 20 HU.
+  Volume<float> img(g);
+  std::mt19937_64 rng(2);
+  std::normal_distribution<float> noise(0, 20);
+  for (std::int64_t k = 0; k < g.dims[2]; ++k)
+    for (std::int64_t j = 0; j < g.dims[1]; ++j)
+      for (std::int64_t i = 0; i < g.dims[0]; ++i)
+        img.data[g.index(i, j, k)] = (i >= 7 && i <= 12 ? 1000.f : 40.f) + noise(rng);
+  // Mesh: lattice points in index space at the bone's planes x = 6.5 and 12.5 and a grid.
+  Points p;
+  for (double x : {0.0, 3.0, 6.5, 9.5, 12.5, 16.0, 19.0})
+    for (double y : {0.0, 4.25, 8.5, 12.75, 17.0})
+      for (double z : {0.0, 5.0, 10.0, 15.0}) p.push_back(g.index_to_world({x, y, z}));
+  const TetMesh mesh = Triangulation(p).to_tet_mesh();
+  SegmentParams sp;
+  sp.classify.classes = 2;
+  sp.min_part_volume_mm3 = 1;
+  for (TetMethod m : {TetMethod::fcm, TetMethod::gmm, TetMethod::maxflow}) {
+    CAPTURE(tet_method_name(m));
+    sp.classify.method = m;
+    const MeshSegmentation r = segment_mesh(mesh, img, sp);
+    CHECK(r.labels.grid().same_geometry(g));
+    CHECK(r.tissues.grid().same_geometry(g));
+    std::size_t wrong = 0;
+    for (std::int64_t k = 0; k < g.dims[2]; ++k)
+      for (std::int64_t j = 0; j < g.dims[1]; ++j)
+        for (std::int64_t i = 0; i < g.dims[0]; ++i)
+          wrong += r.tissues.data[g.index(i, j, k)] != (i >= 7 && i <= 12 ? kTissueBone : kTissueSoft);
+    CHECK(wrong == 0);
+    REQUIRE(r.surfaces.size() == 2);
+    for (const TissueSurface& t : r.surfaces) {
+      CHECK(t.closed_manifold);
+      CHECK(signed_volume(t.surface) > 0);
+    }
+    // The bone slab: 6 voxels of 1 mm along x -> between the planes 6.5 and 12.5 (6 mm) x 13.6 x 22.5 mm.
+    CHECK(signed_volume(r.surfaces[1].surface) == doctest::Approx(6.0 * 17 * 0.8 * 15 * 1.5).epsilon(1e-9));
+  }
+}

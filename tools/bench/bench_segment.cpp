@@ -1,0 +1,161 @@
+// bench_segment: the mesh segmentation (§5.3, issue 14) on variants of the CT head phantom,
+// every method on the same adapted mesh, against the voxel FCM baseline, scored per CT tissue
+// (F-measure, eq. 6.1) against the phantom's truth.
+//
+//   bench_segment [--quick] [--variants a,b,...] [--classes K] [--lambda W] [--cut-rho I]
+//                 [--std-feature]
+// Variants: default (176^3, noise 20 HU), noise10, noise40, thin (skull 1.0 voxel at the
+// temporal squamae instead of 1.5), aniso (0.5 x 0.5 x 2 mm voxels); --quick: default only.
+// Each variant is meshed once by the pipeline's stages with their default parameters; the
+// three classifications then run on that mesh with the given classification parameters.
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bench_common.hpp"
+#include "core/report.hpp"
+#include "mesh/rasterize.hpp"
+#include "volume/phantom_head.hpp"
+#include "vseg/stages.hpp"
+
+using namespace vseg;
+
+namespace {
+
+struct Variant {
+  std::string name;
+  HeadPhantomParams phantom;
+};
+
+std::vector<Variant> all_variants() {
+  std::vector<Variant> v;
+  HeadPhantomParams base;
+  v.push_back({"default", base});
+  HeadPhantomParams n10 = base;
+  n10.noise_sigma_hu = 10;
+  v.push_back({"noise10", n10});
+  HeadPhantomParams n40 = base;
+  n40.noise_sigma_hu = 40;
+  v.push_back({"noise40", n40});
+  HeadPhantomParams thin = base;
+  thin.min_skull_thickness_vox = 1.0;
+  v.push_back({"thin", thin});
+  HeadPhantomParams an = base;
+  an.spacing = {0.5, 0.5, 2.0};
+  an.dims = {0, 0, 0};
+  v.push_back({"aniso", an});
+  return v;
+}
+
+double f_of(const Json& rows, const char* tissue) {
+  for (const Json& r : rows.items())
+    if (r.at("tissue").as_string() == tissue) return r.at("f_measure").as_number();
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool quick = false, oracle_only = false;
+  auto numbers = [](const std::string& list) {
+    std::vector<double> v;
+    std::stringstream ss(list);
+    std::string x;
+    while (std::getline(ss, x, ',')) v.push_back(std::atof(x.c_str()));
+    return v;
+  };
+  std::vector<double> classes{double(PipelineParams{}.segment.classify.classes)};
+  std::vector<double> lambdas{PipelineParams{}.segment.classify.lambda};
+  std::string variants;
+  PipelineParams p;
+  p.write_volumes = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "bench_segment: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--quick") quick = true;
+    else if (a == "--variants") variants = next();
+    else if (a == "--classes") classes = numbers(next());
+    else if (a == "--lambda") lambdas = numbers(next());
+    else if (a == "--cut-rho") p.segment.classify.rho = std::atof(next().c_str());
+    else if (a == "--L_min") p.L_min = std::atof(next().c_str());
+    else if (a == "--K") p.K = std::atof(next().c_str());
+    else if (a == "--max-vertices") p.max_vertices = std::uint64_t(std::atoll(next().c_str()));
+    else if (a == "--oracle-only") oracle_only = true;
+    else if (a == "--std-feature") p.segment.classify.use_std = true;
+    else {
+      std::fprintf(stderr, "bench_segment: unknown argument %s\n", a.c_str());
+      return 2;
+    }
+  }
+  set_quiet(true);
+  std::vector<Variant> vs = all_variants();
+  if (quick) vs.resize(1);
+  if (!variants.empty()) {
+    std::vector<Variant> keep;
+    std::stringstream ss(variants);
+    std::string name;
+    while (std::getline(ss, name, ','))
+      for (const Variant& v : all_variants())
+        if (v.name == name) keep.push_back(v);
+    vs = keep;
+  }
+  std::printf("bench_segment: mesh segmentation on head phantom variants (cut rho %g%s)\n", p.segment.classify.rho,
+              p.segment.classify.use_std ? ", (mean, std) features" : "");
+  std::printf("%-8s %3s %6s %-9s %7s %7s %7s %8s %6s %8s\n", "variant", "K", "lambda", "method", "F air", "F soft",
+              "F bone", "regions", "tets", "seconds");
+  for (const Variant& v : vs) {
+    const double t0 = bench::now_seconds();
+    HeadPhantom h = make_head_phantom(v.phantom);
+    const Volume<std::int32_t> truth = convert_volume<std::int32_t>(h.labels);
+    const FilterStage filtered = filter_stage(h.hu, p);
+    const FeatureStage features = feature_stage(filtered.filtered, p);
+    const SizingStage sizing = sizing_stage(features.edges.edges, p);
+    const InitialMeshStage initial = initial_mesh_stage(sizing, features, p);
+    const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p);
+    const double mesh_s = bench::now_seconds() - t0;
+    {
+      // The mesh's own limit: every tet given the tissue most of its voxels have in the truth.
+      const Volume<std::int32_t> tt = head_truth_tissues(truth);
+      const TetVoxels tv = rasterize(adapted.mesh, tt.grid());
+      const TetLabels ml = majority_labels(tv, tt, adapted.mesh);
+      const Json sc = tissue_scores(labels_to_volume(ml.label, tv, tt.grid(), 0), tt);
+      std::printf("%-8s %3s %6s %-9s %7.4f %7.4f %7.4f %8s %6zu %8s   (each tet its majority truth tissue)\n",
+                  v.name.c_str(), "-", "-", "oracle", f_of(sc, "air"), f_of(sc, "soft"), f_of(sc, "bone"), "-",
+                  adapted.mesh.num_tets(), "-");
+    }
+    std::printf("%-8s mesh: %zu vertices, %zu tets, L_min %g mm, K %g, max_vertices %llu\n", v.name.c_str(),
+                adapted.mesh.num_points(), adapted.mesh.num_tets(), p.L_min, p.K, (unsigned long long)p.max_vertices);
+    if (oracle_only) continue;
+    for (double K : classes) {
+      p.segment.classify.classes = int(K);
+      const VoxelFcmStage fcm = voxel_fcm_stage(filtered.filtered, truth, p);
+      for (TetMethod m : {TetMethod::fcm, TetMethod::gmm, TetMethod::maxflow})
+        for (double lambda : m == TetMethod::maxflow ? lambdas : std::vector<double>{0.0}) {
+          PipelineParams q = p;
+          q.segment.classify.method = m;
+          q.segment.classify.lambda = lambda;
+          const double s0 = bench::now_seconds();
+          const SegmentationStage seg = segmentation_stage(adapted, filtered.filtered, truth, q);
+          const double s = bench::now_seconds() - s0;
+          std::printf("%-8s %3d %6.2f %-9s %7.4f %7.4f %7.4f %8zu %6zu %8.2f\n", v.name.c_str(), int(K), lambda,
+                      tet_method_name(m), f_of(seg.scores, "air"), f_of(seg.scores, "soft"), f_of(seg.scores, "bone"),
+                      seg.seg.regions.num_regions(), adapted.mesh.num_tets(), s);
+          std::fflush(stdout);
+        }
+      std::printf("%-8s %3d %6s %-9s %7.4f %7.4f %7.4f %8s %6s %8s   (mesh built in %.1f s)\n", v.name.c_str(), int(K),
+                  "-", "voxel-fcm", f_of(fcm.tissue_scores, "air"), f_of(fcm.tissue_scores, "soft"),
+                  f_of(fcm.tissue_scores, "bone"), "-", "-", "-", mesh_s);
+    }
+    std::fflush(stdout);
+  }
+  return 0;
+}
