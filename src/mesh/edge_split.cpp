@@ -99,9 +99,22 @@ ImageEdges::ImageEdges(const CannyResult& edges) : edges_(&edges) {
     throw Error("edge split: CannyResult edge mask does not match its grid");
   if (!std::is_sorted(edges.voxel.begin(), edges.voxel.end()))
     throw Error("edge split: CannyResult voxel list is not sorted");
+  size_ = edges.edges.data.size();
+  if (n >= (std::size_t(1) << 32)) return;  // ranks in 32 bits; the search serves beyond
+  if (std::adjacent_find(edges.voxel.begin(), edges.voxel.end()) != edges.voxel.end()) return;  // repeated voxels
+  const std::size_t words = (size_ + 63) / 64;
+  bits_.assign(words, 0);
+  rank_.assign(words, 0);
+  std::size_t e = 0;
+  for (std::size_t w = 0; w < words; ++w) {
+    rank_[w] = std::uint32_t(e);
+    const std::size_t end = std::min(size_, 64 * (w + 1));
+    for (; e < n && edges.voxel[e] < end; ++e) bits_[w] |= std::uint64_t(1) << (edges.voxel[e] & 63);
+  }
+  // Voxels of the list outside the mask are never found (edge_of_voxel checks n < size_).
 }
 
-std::int64_t ImageEdges::edge_of_voxel(std::size_t n) const {
+std::int64_t ImageEdges::edge_of_voxel_search(std::size_t n) const {
   if (n >= edges_->edges.data.size() || edges_->edges.data[n] == 0) return -1;
   const auto& v = edges_->voxel;
   const auto it = std::lower_bound(v.begin(), v.end(), std::uint32_t(n));

@@ -114,13 +114,28 @@ class ImageEdges {
  public:
   explicit ImageEdges(const CannyResult& edges);
   const Grid& grid() const { return edges_->edges; }
-  // Index into the CannyResult's per-edge arrays of voxel n, or -1 if n is not an edge voxel.
-  std::int64_t edge_of_voxel(std::size_t n) const;
+  // Index into the CannyResult's per-edge arrays of voxel n, or -1 if n is not an edge voxel
+  // (not in the voxel list, or in it but not marked in the mask). O(1): a bit per voxel for
+  // "in the list" and the list position of every 64-voxel word's first voxel, plus the
+  // popcount of the word's lower bits (a list with repeated voxels falls back to
+  // edge_of_voxel_search).
+  std::int64_t edge_of_voxel(std::size_t n) const {
+    if (n >= size_) return -1;
+    if (bits_.empty()) return edge_of_voxel_search(n);
+    const std::uint64_t w = bits_[n >> 6], bit = std::uint64_t(1) << (n & 63);
+    if (!(w & bit) || edges_->edges.data[n] == 0) return -1;
+    return std::int64_t(rank_[n >> 6]) + std::int64_t(__builtin_popcountll(w & (bit - 1)));
+  }
+  // The same by binary search in the voxel list (the slow twin, and the fallback).
+  std::int64_t edge_of_voxel_search(std::size_t n) const;
   Vec3 position(std::size_t e) const { return edges_->position[e]; }
   Vec3 normal(std::size_t e) const { return edges_->normal[e]; }
 
  private:
   const CannyResult* edges_;
+  std::size_t size_ = 0;              // voxels of the mask
+  std::vector<std::uint64_t> bits_;   // bit n: voxel n is in the voxel list (empty: fallback)
+  std::vector<std::uint32_t> rank_;   // list entries below the word's first voxel
 };
 
 struct CrossingParams {
