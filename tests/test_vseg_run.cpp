@@ -51,7 +51,7 @@ TEST_CASE("vseg run: report.json has every stage, its parameters and its times")
   CHECK(p.at("K").as_number() == 0.8);
   CHECK(p.at("T_avg_mm").as_number() == 50);
   CHECK(p.at("L_min_mm").as_number() == 1.5);
-  CHECK(p.at("segmentation").at("classification").at("classes").as_number() == 5);
+  CHECK(p.at("segmentation").at("classification").at("classes").as_number() == 6);
   CHECK(p.at("segmentation").at("classification").at("method").as_string() == "maxflow");
   const Json& v = r.at("volume");
   CHECK(v.at("dims")[0].as_number() == 64);
@@ -130,7 +130,7 @@ TEST_CASE("vseg run: every output file reads back and agrees with the report") {
   const auto labels = convert_volume<std::int32_t>(read_volume((d / "fcm_labels.nii.gz").string()));
   const auto [l0, l1] = std::minmax_element(labels.data.begin(), labels.data.end());
   CHECK(*l0 == 1);
-  CHECK(*l1 == 5);
+  CHECK(*l1 == 6);
 }
 
 TEST_CASE("vseg run: the mesh segmentation writes labels, tissues, surfaces and scores that agree") {
@@ -184,8 +184,8 @@ TEST_CASE("vseg run: the mesh segmentation writes labels, tissues, surfaces and 
 TEST_CASE("vseg run: the voxel FCM baseline separates air, bone and brain (F-measure floors)") {
   const Json& f = phantom_run().at("baseline_voxel_fcm");
   const Json& centres = f.at("centres");
-  REQUIRE(centres.items().size() == 5);
-  for (std::size_t c = 1; c < 5; ++c) CHECK(centres[c].as_number() > centres[c - 1].as_number());
+  REQUIRE(centres.items().size() == 6);
+  for (std::size_t c = 1; c < 6; ++c) CHECK(centres[c].as_number() > centres[c - 1].as_number());
   double air = 0, cortical = 0, white = 0;
   for (const Json& row : f.at("scores_vs_truth").items()) {
     const std::string name = row.contains("name") ? row.at("name").as_string() : "";

@@ -71,6 +71,8 @@ Json TetClassifyParams::to_json() const {
   j.set("lambda", lambda);
   j.set("similarity", tet_similarity_name(similarity));
   j.set("rho", rho);
+  j.set("fit_min_voxels", (unsigned long long)fit_min_voxels);
+  j.set("max_fit_std", max_fit_std);
   j.set("seed", (unsigned long long)seed);
   return j;
 }
@@ -86,6 +88,16 @@ Json TetClassification::report() const {
   for (unsigned long long v : counts) c.push_back(v);
   j.set("tets_per_class", c);
   j.set("iterations", iterations);
+  j.set("fit_tets", (unsigned long long)fit_tets);
+  j.set("noise_level", noise_level);
+  if (!class_sigma.empty()) {
+    Json cs = Json::array(), cw = Json::array();
+    for (double v : class_sigma) cs.push_back(v);
+    for (double v : class_weight) cw.push_back(v);
+    j.set("class_sigmas", cs);
+    j.set("class_weights", cw);
+    j.set("pooled_sigma", pooled_sigma);
+  }
   if (!initial.empty()) {
     std::size_t changed = 0;
     for (std::size_t t = 0; t < cls.size(); ++t) changed += cls[t] != initial[t];
@@ -130,14 +142,51 @@ TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, con
     throw Error("tet classification: " + std::to_string(with_voxels) + " tets hold voxels, fewer than the " +
                 std::to_string(K) + " classes");
   const int d = p.use_std ? 2 : 1;
+  // The fit sees the tets of at least fit_min_voxels voxels (all tets with voxels when fewer
+  // than K of them, or less than a tenth of the voxels, pass).
+  TetClassification r;
+  r.noise_level = tet_noise_level(f);
+  // Pure tets only: a tet straddling two tissues has a mean between theirs and a standard
+  // deviation of a good part of their difference; the gate is max_fit_std of the range of
+  // the tet means (1st to 99th count-weighted percentile).
+  double range = 0;
+  {
+    std::vector<std::pair<double, double>> mv;
+    double tot = 0;
+    for (std::size_t t = 0; t < T; ++t)
+      if (f.count[t] > 0) mv.emplace_back(f.mean[t], double(f.count[t])), tot += f.count[t];
+    std::sort(mv.begin(), mv.end());
+    double acc = 0, q01 = mv.front().first, q99 = mv.back().first;
+    bool got01 = false;
+    for (const auto& [m, c] : mv) {
+      acc += c;
+      if (!got01 && acc >= 0.01 * tot) q01 = m, got01 = true;
+      if (acc >= 0.99 * tot) {
+        q99 = m;
+        break;
+      }
+    }
+    range = q99 - q01;
+  }
+  const double max_std = p.max_fit_std * range;
+  auto pure = [&](std::size_t t, std::uint32_t min_count) {
+    return f.count[t] >= min_count && std::sqrt(f.variance[t]) <= max_std;
+  };
+  std::size_t pass = 0;
+  double pass_voxels = 0, all_voxels = 0;
+  for (std::size_t t = 0; t < T; ++t) {
+    all_voxels += f.count[t];
+    if (pure(t, p.fit_min_voxels)) ++pass, pass_voxels += f.count[t];
+  }
+  const bool gate = pass >= std::size_t(K) && pass_voxels >= 0.1 * all_voxels;
   std::vector<double> x(T * std::size_t(d)), w(T);
   for (std::size_t t = 0; t < T; ++t) {
     x[t * std::size_t(d)] = f.mean[t];
     if (d == 2) x[t * 2 + 1] = std::sqrt(f.variance[t]);
-    w[t] = double(f.count[t]);
+    w[t] = (gate ? pure(t, p.fit_min_voxels) : f.count[t] > 0) ? double(f.count[t]) : 0.0;
+    r.fit_tets += w[t] > 0;
   }
   const cluster::SampleView s{x.data(), w.data(), T, d};
-  TetClassification r;
   r.cls.resize(T);
   auto t0 = std::chrono::steady_clock::now();
   if (p.method == TetMethod::fcm) {
@@ -165,16 +214,64 @@ TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, con
   std::vector<double> centre(static_cast<std::size_t>(K));
   for (int k = 0; k < K; ++k) centre[std::size_t(k)] = gr.model.means[std::size_t(k) * std::size_t(d)];
   const std::vector<std::int32_t> rank = rank_by_mean(centre);
-  r.class_mean.resize(std::size_t(K));
-  for (int k = 0; k < K; ++k) r.class_mean[std::size_t(rank[std::size_t(k)])] = centre[std::size_t(k)];
   r.iterations = gr.iterations;
   std::vector<double> lj(T * std::size_t(K));
   cluster::gmm_log_joint(s, gr.model, lj.data());
+  // Voxel-level class model from the responsibilities of the fitted tets: weight W_l, mean
+  // mu_l and variance sigma_l^2 of the voxels (within-tet variance plus the spread of the
+  // means), in sorted class order.
+  std::vector<double> W(static_cast<std::size_t>(K), 0), S1(static_cast<std::size_t>(K), 0),
+      S2(static_cast<std::size_t>(K), 0);
   for (std::size_t t = 0; t < T; ++t) {
+    if (w[t] <= 0) continue;
+    const double* l = &lj[t * std::size_t(K)];
+    const double mx = *std::max_element(l, l + K);
+    double z = 0;
+    for (int k = 0; k < K; ++k) z += std::exp(l[k] - mx);
+    for (int k = 0; k < K; ++k) {
+      const double rw = std::exp(l[k] - mx) / z * w[t];
+      const std::size_t c = std::size_t(rank[std::size_t(k)]);
+      W[c] += rw;
+      S1[c] += rw * f.mean[t];
+      S2[c] += rw * (f.variance[t] + f.mean[t] * f.mean[t]);
+    }
+  }
+  double Wsum = 0;
+  for (double v : W) Wsum += v;
+  r.class_mean.assign(std::size_t(K), 0);
+  r.class_sigma.assign(std::size_t(K), 0);
+  r.class_weight.assign(std::size_t(K), 0);
+  const double var_floor = std::max(1e-12, std::pow(1e-3 * (hi - lo), 2));
+  for (std::size_t c = 0; c < std::size_t(K); ++c) {
+    const double m = W[c] > 0 ? S1[c] / W[c] : centre[std::size_t(std::find(rank.begin(), rank.end(), std::int32_t(c)) - rank.begin())];
+    const double v = W[c] > 0 ? std::max(var_floor, S2[c] / W[c] - m * m) : var_floor;
+    r.class_mean[c] = m;
+    r.class_sigma[c] = std::sqrt(v);
+    r.class_weight[c] = std::max(W[c] / Wsum, 1e-12);
+  }
+  // D_t(l) = n_t [ (mu_t - mu_l)^2 / (2 sigma^2) - log pi_l ]: the likelihood of the tet's mean
+  // under class l with one pooled voxel variance sigma^2 (the classes' weighted mean), n_t the
+  // voxel count (the volume in voxels for a tet without voxel centre). Equal variances because
+  // the mean of a tet straddling two tissues is the mixture of theirs: the rule then puts the
+  // boundary between two classes at the midpoint of their means, where each tissue fills half
+  // of the tet, instead of deep inside the class of smaller variance.
+  double pooled = 0;
+  for (std::size_t c = 0; c < std::size_t(K); ++c) pooled += r.class_weight[c] * r.class_sigma[c] * r.class_sigma[c];
+  const double inv2s2 = 1.0 / (2 * std::max(pooled, var_floor));
+  r.pooled_sigma = std::sqrt(std::max(pooled, var_floor));
+  std::vector<double> D(T * std::size_t(K));
+#pragma omp parallel for schedule(static)
+  for (std::size_t t = 0; t < T; ++t) {
+    const double n = f.count[t] > 0 ? double(f.count[t]) : f.volume_voxels[t];
     int best = 0;
-    for (int k = 1; k < K; ++k)
-      if (lj[t * std::size_t(K) + std::size_t(k)] > lj[t * std::size_t(K) + std::size_t(best)]) best = k;
-    r.cls[t] = rank[std::size_t(best)];
+    double best_cost = 1e300;
+    for (int c = 0; c < K; ++c) {
+      const double dm = f.mean[t] - r.class_mean[std::size_t(c)];
+      const double cost = dm * dm * inv2s2 - std::log(r.class_weight[std::size_t(c)]);
+      D[t * std::size_t(K) + std::size_t(c)] = n * cost;
+      if (cost < best_cost) best_cost = cost, best = c;
+    }
+    r.cls[t] = best;
   }
   r.seconds_fit = seconds_since(t0);
   if (p.method == TetMethod::gmm) return r;
@@ -182,12 +279,7 @@ TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, con
   // Max-flow: data and smoothness on the tet graph, labels in sorted order.
   if (!graph || graph->graph.n != T) throw Error("tet classification: max-flow needs the tet graph of the mesh");
   t0 = std::chrono::steady_clock::now();
-  std::vector<double> D(T * std::size_t(K));
-#pragma omp parallel for schedule(static)
-  for (std::size_t t = 0; t < T; ++t)
-    for (int k = 0; k < K; ++k)
-      D[t * std::size_t(K) + std::size_t(rank[std::size_t(k)])] = -f.volume_voxels[t] * lj[t * std::size_t(K) + std::size_t(k)];
-  r.rho = p.rho > 0 ? p.rho : tet_noise_level(f);
+  r.rho = p.rho > 0 ? p.rho : r.pooled_sigma;
   if (!(r.rho > 0)) r.rho = 1;  // a noiseless image: any positive scale
   cluster::PairedGraph g = graph->graph;  // topology copied, weights set here
   const double a_vox = std::cbrt(f.voxel_volume_mm3) * std::cbrt(f.voxel_volume_mm3);

@@ -88,6 +88,7 @@ int main(int argc, char** argv) {
     else if (a == "--cut-rho") p.segment.classify.rho = std::atof(next().c_str());
     else if (a == "--L_min") p.L_min = std::atof(next().c_str());
     else if (a == "--K") p.K = std::atof(next().c_str());
+    else if (a == "--T_avg") p.T_avg = std::atof(next().c_str());
     else if (a == "--max-vertices") p.max_vertices = std::uint64_t(std::atoll(next().c_str()));
     else if (a == "--oracle-only") oracle_only = true;
     else if (a == "--std-feature") p.segment.classify.use_std = true;
@@ -128,12 +129,31 @@ int main(int argc, char** argv) {
       const TetVoxels tv = rasterize(adapted.mesh, tt.grid());
       const TetLabels ml = majority_labels(tv, tt, adapted.mesh);
       const Json sc = tissue_scores(labels_to_volume(ml.label, tv, tt.grid(), 0), tt);
+      if (oracle_only) {
+        // Where the mesh loses bone: minority voxels of mixed tets, by tet size.
+        const double bins[] = {8, 32, 128, 512, 1e18};
+        double lost[5] = {0, 0, 0, 0, 0}, tets[5] = {0, 0, 0, 0, 0}, bone_total = 0;
+        for (std::size_t t = 0; t < tv.num_tets(); ++t) {
+          std::size_t nb = 0, n = tv.count(t);
+          for (std::uint64_t a = tv.begin[t]; a < tv.begin[t + 1]; ++a) nb += tt.data[tv.voxel[a]] == 2;
+          bone_total += double(nb);
+          const std::size_t minority = std::min(nb, n - nb);
+          if (minority == 0) continue;
+          int b = 0;
+          while (double(n) > bins[b]) ++b;
+          lost[b] += double(minority);
+          tets[b] += 1;
+        }
+        std::printf("  bone voxels %g; minority voxels of mixed tets by tet voxel count:", bone_total);
+        for (int b = 0; b < 5; ++b) std::printf(" <=%g: %g vox in %g tets;", bins[b], lost[b], tets[b]);
+        std::printf("\n");
+      }
       std::printf("%-8s %3s %6s %-9s %7.4f %7.4f %7.4f %8s %6zu %8s   (each tet its majority truth tissue)\n",
                   v.name.c_str(), "-", "-", "oracle", f_of(sc, "air"), f_of(sc, "soft"), f_of(sc, "bone"), "-",
                   adapted.mesh.num_tets(), "-");
     }
-    std::printf("%-8s mesh: %zu vertices, %zu tets, L_min %g mm, K %g, max_vertices %llu\n", v.name.c_str(),
-                adapted.mesh.num_points(), adapted.mesh.num_tets(), p.L_min, p.K, (unsigned long long)p.max_vertices);
+    std::printf("%-8s mesh: %zu vertices, %zu tets, L_min %g mm, K %g, T_avg %g mm, max_vertices %llu\n", v.name.c_str(),
+                adapted.mesh.num_points(), adapted.mesh.num_tets(), p.L_min, p.K, p.T_avg, (unsigned long long)p.max_vertices);
     if (oracle_only) continue;
     for (double K : classes) {
       p.segment.classify.classes = int(K);
@@ -149,6 +169,17 @@ int main(int argc, char** argv) {
           std::printf("%-8s %3d %6.2f %-9s %7.4f %7.4f %7.4f %8zu %6zu %8.2f\n", v.name.c_str(), int(K), lambda,
                       tet_method_name(m), f_of(seg.scores, "air"), f_of(seg.scores, "soft"), f_of(seg.scores, "bone"),
                       seg.seg.regions.num_regions(), adapted.mesh.num_tets(), s);
+          if (std::getenv("VSEG_BENCH_VERBOSE")) {
+            const TetClassification& c = seg.seg.classes;
+            for (std::size_t k = 0; k < c.class_mean.size(); ++k)
+              std::printf("    class %zu: mean %.1f sigma %.1f weight %.4f\n", k, c.class_mean[k],
+                          k < c.class_sigma.size() ? c.class_sigma[k] : 0.0, k < c.class_weight.size() ? c.class_weight[k] : 0.0);
+            const MergeResult& m = seg.seg.regions;
+            for (std::size_t r = 0; r < m.num_regions(); ++r)
+              if (m.voxels[r] > 2000)
+                std::printf("    region %zu: mean %.1f std %.1f voxels %.0f class %d tissue %d\n", r, m.mean[r],
+                            std::sqrt(m.variance[r]), m.voxels[r], m.majority_class[r], seg.seg.region_tissue[r]);
+          }
           std::fflush(stdout);
         }
       std::printf("%-8s %3d %6s %-9s %7.4f %7.4f %7.4f %8s %6s %8s   (mesh built in %.1f s)\n", v.name.c_str(), int(K),
