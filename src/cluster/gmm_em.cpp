@@ -463,6 +463,22 @@ Gmm gmm_init_kmeans(const SampleView& s, int k, const GmmOptions& opt) {
   return m;
 }
 
+namespace {
+
+// A fit whose parameters or likelihood left the double range is an error, never a result.
+void require_finite_fit(const GmmResult& r) {
+  auto finite = [](const std::vector<double>& v) {
+    return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+  };
+  if (!finite(r.model.weights) || !finite(r.model.means) || !finite(r.model.covs) || !std::isfinite(r.avg_loglik) ||
+      !std::isfinite(r.bic))
+    throw Error("gmm: the fit left the double range (non-finite " +
+                std::string(!finite(r.model.covs) || !finite(r.model.means) ? "parameters" : "log-likelihood") +
+                "); rescale the samples");
+}
+
+}  // namespace
+
 GmmResult gmm_fit_from(const SampleView& s, const Gmm& init, const GmmOptions& opt) {
   validate_samples(s, "gmm");
   validate_gmm(init, "gmm");
@@ -487,6 +503,7 @@ GmmResult gmm_fit_from(const SampleView& s, const Gmm& init, const GmmOptions& o
   }
   r.avg_loglik = gmm_avg_loglik(s, r.model);
   r.bic = gmm_bic(r.avg_loglik, W, r.model.k, r.model.d);
+  require_finite_fit(r);
   return r;
 }
 

@@ -41,7 +41,8 @@ struct SplitMix64 {
 };
 
 // Throws vseg::Error naming `what` when the view is malformed (null data, d < 1, negative
-// or non-finite weights, non-finite features, zero total weight).
+// or non-finite weights, non-finite features, zero or overflowing total weight, features so
+// large that W d (2 max|x|)^2 overflows: the weighted squared distances every method sums).
 void validate_samples(const SampleView& s, const char* what);
 
 }  // namespace vseg::cluster

@@ -1,6 +1,10 @@
 #include "core/file_util.hpp"
 
+#include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <atomic>
 
 #include <cctype>
 #include <cerrno>
@@ -11,6 +15,14 @@
 namespace vseg {
 
 std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
+  // A FIFO would block the open until a writer comes, /dev/zero never ends: only regular
+  // files are read (stat first, so that neither is opened).
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    fail(path, S_ISDIR(st.st_mode)    ? "is a directory, not a file"
+               : S_ISFIFO(st.st_mode) ? "is a FIFO, not a regular file"
+               : S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) ? "is a device, not a regular file"
+                                                              : "is not a regular file");
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) fail(path, std::string("cannot open for reading (") + std::strerror(errno) + ")");
   std::vector<std::uint8_t> out;
@@ -28,15 +40,63 @@ std::string read_file_text(const std::string& path) {
   return std::string(b.begin(), b.end());
 }
 
+namespace {
+
+// The temporaries of the live AtomicFiles, for the SIGINT / SIGTERM / SIGHUP handler: it
+// unlinks them (async-signal-safe: lock-free atomics and unlink only), then lets the
+// signal end the process as it would have. Installed with the first AtomicFile, for the
+// signals whose disposition is still the default (a program or `nohup` that chose its own
+// keeps it).
+constexpr int kLiveSlots = 256;
+std::atomic<const char*> g_live[kLiveSlots];
+
+extern "C" void remove_temporaries_and_die(int sig) {
+  for (auto& slot : g_live)
+    if (const char* p = slot.load()) ::unlink(p);
+  ::raise(sig);  // SA_RESETHAND restored the default action: delivered when the handler returns
+}
+
+int register_temporary(const char* path) {
+  static const bool installed = [] {
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+      struct sigaction old {};
+      if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler != SIG_DFL) continue;
+      struct sigaction sa {};
+      sa.sa_handler = remove_temporaries_and_die;
+      sigemptyset(&sa.sa_mask);
+      sa.sa_flags = SA_RESETHAND;
+      ::sigaction(sig, &sa, nullptr);
+    }
+    return true;
+  }();
+  (void)installed;
+  for (int i = 0; i < kLiveSlots; ++i) {
+    const char* expected = nullptr;
+    if (g_live[i].compare_exchange_strong(expected, path)) return i;
+  }
+  return -1;  // more than kLiveSlots files open at once: this one is not cleaned on a signal
+}
+
+void unregister_temporary(int slot) {
+  if (slot >= 0) g_live[slot].store(nullptr);
+}
+
+}  // namespace
+
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
   tmp_ = path_ + ".tmp." + std::to_string(::getpid());
+  slot_ = register_temporary(tmp_.c_str());
   f_ = std::fopen(tmp_.c_str(), "wb");
-  if (!f_) fail(path_, std::string("cannot open for writing (") + std::strerror(errno) + ")");
+  if (!f_) {
+    unregister_temporary(slot_);
+    fail(path_, std::string("cannot open for writing (") + std::strerror(errno) + ")");
+  }
 }
 
 AtomicFile::~AtomicFile() {
   if (f_) std::fclose(f_);
   if (!committed_) std::remove(tmp_.c_str());
+  unregister_temporary(slot_);
 }
 
 void AtomicFile::write(const void* data, std::size_t n) {
@@ -53,6 +113,8 @@ void AtomicFile::commit() {
   if (std::rename(tmp_.c_str(), path_.c_str()) != 0)
     fail(path_, std::string("cannot rename temporary file (") + std::strerror(errno) + ")");
   committed_ = true;
+  unregister_temporary(slot_);
+  slot_ = -1;
 }
 
 void write_file_atomic(const std::string& path, std::string_view bytes) {

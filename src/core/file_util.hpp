@@ -12,10 +12,15 @@
 
 namespace vseg {
 
-// Reads the whole file; throws Error("<path>: cannot open ...") when it cannot.
+// Reads the whole file; throws Error("<path>: cannot open ...") when it cannot, and refuses
+// anything but a regular file (a FIFO, /dev/zero, a directory) without opening it.
 std::vector<std::uint8_t> read_file_bytes(const std::string& path);
 std::string read_file_text(const std::string& path);
 
+// Writes `path` through a temporary `path.tmp.<pid>` renamed onto it by commit(): the path
+// holds the old file or the complete new one, never a part. The temporary is removed when
+// the object dies uncommitted, and by SIGINT / SIGTERM / SIGHUP (the default action then
+// follows: the process ends as the signal would have ended it).
 class AtomicFile {
  public:
   explicit AtomicFile(std::string path);
@@ -33,6 +38,7 @@ class AtomicFile {
   std::string path_, tmp_;
   std::FILE* f_ = nullptr;
   bool committed_ = false;
+  int slot_ = -1;  // in the table of temporaries a SIGINT / SIGTERM / SIGHUP removes
 };
 
 // Writes bytes to path atomically.

@@ -9,16 +9,43 @@ namespace vseg {
 namespace {
 
 // window_bits: 15 + 16 = gzip, 15 = zlib; + 32 = auto-detect on inflate.
+// limit > 0: at most `limit` bytes of output; a stream that inflates beyond them stops there
+// with an error (stop_at_limit false) or is cut there (true: the caller wants a prefix).
 std::vector<std::uint8_t> inflate_all(const std::uint8_t* data, std::size_t n, int window_bits,
-                                      const std::string& what, std::size_t expected) {
-  std::vector<std::uint8_t> out(expected ? expected : std::max<std::size_t>(n * 4, 1024));
+                                      const std::string& what, std::size_t expected, std::size_t limit = 0,
+                                      bool stop_at_limit = false) {
+  std::size_t first = expected ? expected : std::max<std::size_t>(n * 4, 1024);
+  if (limit) first = std::min(first, limit);
+  std::vector<std::uint8_t> out(first);
   z_stream s{};
   if (inflateInit2(&s, window_bits) != Z_OK) fail(what, "zlib initialisation failed");
   s.next_in = const_cast<Bytef*>(data);
   std::size_t in_left = n, produced = 0;
   int rc = Z_OK;
   for (;;) {
-    if (produced == out.size()) out.resize(out.size() * 2);
+    if (produced == out.size()) {
+      if (limit && produced >= limit) {
+        // Room for one more byte tells whether the stream goes on.
+        std::uint8_t probe;
+        s.next_out = &probe;
+        s.avail_out = 1;
+        s.avail_in = uInt(std::min<std::size_t>(in_left, 1u << 30));
+        const uInt before = s.avail_in;
+        int r2 = inflate(&s, Z_NO_FLUSH);
+        in_left -= before - s.avail_in;
+        const bool more = s.avail_out == 0 ||
+                          (r2 == Z_STREAM_END && in_left > 0 && (window_bits & 16) && s.next_in[0] == 0x1f);
+        const char* msg = s.msg;
+        inflateEnd(&s);
+        if (!stop_at_limit && r2 != Z_OK && r2 != Z_STREAM_END && r2 != Z_BUF_ERROR)
+          fail(what, std::string("corrupt compressed data (") + (msg ? msg : "zlib error") + ")");
+        if (more && !stop_at_limit)
+          fail(what, "compressed data inflate beyond the " + std::to_string(limit) + " bytes the header declares");
+        out.resize(produced);
+        return out;
+      }
+      out.resize(limit ? std::min(out.size() * 2, limit) : out.size() * 2);
+    }
     uInt in_chunk = uInt(std::min<std::size_t>(in_left, 1u << 30));
     uInt out_chunk = uInt(std::min<std::size_t>(out.size() - produced, 1u << 30));
     s.avail_in = in_chunk;
@@ -70,8 +97,13 @@ std::vector<std::uint8_t> deflate_all(const std::uint8_t* data, std::size_t n, i
 
 bool is_gzip(const std::uint8_t* data, std::size_t n) { return n >= 2 && data[0] == 0x1f && data[1] == 0x8b; }
 
-std::vector<std::uint8_t> gunzip(const std::uint8_t* data, std::size_t n, const std::string& what) {
-  return inflate_all(data, n, 15 + 16, what, 0);
+std::vector<std::uint8_t> gunzip(const std::uint8_t* data, std::size_t n, const std::string& what,
+                                 std::size_t max_out) {
+  return inflate_all(data, n, 15 + 16, what, 0, max_out);
+}
+std::vector<std::uint8_t> gunzip_prefix(const std::uint8_t* data, std::size_t n, const std::string& what,
+                                        std::size_t max_out) {
+  return inflate_all(data, n, 15 + 16, what, 0, max_out, true);
 }
 std::vector<std::uint8_t> gzip(const std::uint8_t* data, std::size_t n, int level) {
   if (n > (std::size_t(1) << 31)) throw Error("gzip: buffer larger than 2 GiB not supported");
@@ -83,7 +115,7 @@ std::vector<std::uint8_t> zlib_compress(const std::uint8_t* data, std::size_t n,
 }
 std::vector<std::uint8_t> zlib_decompress(const std::uint8_t* data, std::size_t n, const std::string& what,
                                           std::size_t expected_size) {
-  return inflate_all(data, n, 15, what, expected_size);
+  return inflate_all(data, n, 15, what, expected_size, expected_size);
 }
 
 std::vector<std::uint8_t> read_maybe_gzipped(const std::string& path) {

@@ -8,11 +8,19 @@ namespace vseg {
 
 bool is_gzip(const std::uint8_t* data, std::size_t n);  // starts with 1f 8b
 // Decompresses a gzip stream (also concatenated members); `what` names the source in errors.
-std::vector<std::uint8_t> gunzip(const std::uint8_t* data, std::size_t n, const std::string& what);
+// max_out > 0: a stream that inflates beyond max_out bytes is an error, raised once max_out
+// bytes are out (a gzip bomb stops there instead of filling memory).
+std::vector<std::uint8_t> gunzip(const std::uint8_t* data, std::size_t n, const std::string& what,
+                                 std::size_t max_out = 0);
+// The first max_out (> 0) bytes of the inflated stream, or all of it when shorter; the rest
+// is not inflated (to read a header before deciding how much data it declares).
+std::vector<std::uint8_t> gunzip_prefix(const std::uint8_t* data, std::size_t n, const std::string& what,
+                                        std::size_t max_out);
 std::vector<std::uint8_t> gzip(const std::uint8_t* data, std::size_t n, int level = 6);
 // zlib-format (deflate with zlib header), as VTK and MetaImage use.
 std::vector<std::uint8_t> zlib_compress(const std::uint8_t* data, std::size_t n, int level = 6);
-// expected_size: the decompressed size when known (0 = unknown, grow as needed).
+// expected_size: the decompressed size when known (0 = unknown, grow as needed); a stream
+// that inflates beyond it is an error, raised once expected_size bytes are out.
 std::vector<std::uint8_t> zlib_decompress(const std::uint8_t* data, std::size_t n, const std::string& what,
                                           std::size_t expected_size = 0);
 

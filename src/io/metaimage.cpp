@@ -184,7 +184,9 @@ AnyVolume read_metaimage(const std::string& path) {
     bytes.clear();
     data_what = sibling_path(path, data_file);
     try {
-      payload = read_file_bytes(data_what);
+      // Uncompressed after a known header: only the declared bytes are read.
+      if (!compressed && header_size >= 0) payload = read_file_range(data_what, std::size_t(header_size), need), header_size = 0;
+      else payload = read_file_bytes(data_what);
     } catch (const Error& e) {
       fail(path, std::string("ElementDataFile: ") + e.what());
     }

@@ -1,5 +1,6 @@
 #include "io/nifti.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -177,10 +178,33 @@ bool parse_geometry_extension(const std::string& text, Grid& g) {
   return true;
 }
 
+// The file's bytes, gunzipped when they start with the gzip magic. A .nii.gz is inflated
+// only as far as its header declares (vox_offset + voxels * bitpix / 8): a stream that goes
+// on (a gzip bomb, trailing data) is not inflated further, and a header that claims more
+// than deflate's 1032:1 ratio can hold is refused before anything is allocated.
+std::vector<std::uint8_t> read_nifti_bytes(const std::string& path) {
+  std::vector<std::uint8_t> raw = read_file_bytes(path);
+  if (!is_gzip(raw.data(), raw.size())) return raw;
+  std::vector<std::uint8_t> head = gunzip_prefix(raw.data(), raw.size(), path, kFirstExt);
+  if (head.size() < kHeaderSize) return head;  // read_nifti reports the truncation
+  Reader rd{head.data(), false};
+  if (rd.get<std::int32_t>(kSizeofHdr) != 348) rd.swap = true;
+  if (rd.get<std::int32_t>(kSizeofHdr) != 348) return head;  // not NIfTI-1: read_nifti says so
+  const int nd = rd.get<std::int16_t>(kDim);
+  double need = 1;
+  for (int a = 1; a <= std::clamp(nd, 1, 7); ++a) need *= std::max<double>(1, rd.get<std::int16_t>(kDim + 2 * std::size_t(a)));
+  need = need * std::max(1, int(rd.get<std::int16_t>(kBitpix))) / 8 + std::max(0.0, double(rd.get<float>(kVoxOffset)));
+  if (!std::isfinite(need)) return head;
+  if (need > 1032.0 * double(raw.size()) + 1024)
+    fail(path, "truncated file (" + std::to_string(raw.size()) + " compressed bytes cannot hold the " +
+                   format_double_exact(std::ceil(need)) + " bytes the header declares)");
+  return gunzip_prefix(raw.data(), raw.size(), path, std::size_t(std::ceil(need)));
+}
+
 }  // namespace
 
 AnyVolume read_nifti(const std::string& path, NiftiInfo* info) {
-  std::vector<std::uint8_t> bytes = read_maybe_gzipped(path);
+  std::vector<std::uint8_t> bytes = read_nifti_bytes(path);
   if (bytes.size() < kHeaderSize)
     fail(path, "truncated file (" + std::to_string(bytes.size()) + " bytes, a NIfTI-1 header needs 348)");
   Reader rd{bytes.data(), false};

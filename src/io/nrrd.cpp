@@ -276,7 +276,13 @@ AnyVolume read_nrrd(const std::string& path) {
     bytes.clear();
     data_what = sibling_path(path, data_file);
     try {
-      payload = read_file_bytes(data_what);
+      // Raw data after a known byte skip: only the declared bytes are read.
+      if (encoding == "raw" && line_skip == 0 && byte_skip >= 0) {
+        payload = read_file_range(data_what, std::size_t(byte_skip), g.num_voxels() * raw_type_size(type));
+        byte_skip = 0;
+      } else {
+        payload = read_file_bytes(data_what);
+      }
     } catch (const Error& e) {
       fail(path, std::string("data file: ") + e.what());
     }
@@ -298,7 +304,15 @@ AnyVolume read_nrrd(const std::string& path) {
   const std::size_t need = g.num_voxels() * raw_type_size(type);
   if (encoding == "gzip" || encoding == "gz") {
     if (!is_gzip(payload.data(), payload.size())) fail(data_what, "gzip encoding declared but the data is not gzip");
-    payload = gunzip(payload.data(), payload.size(), data_what);
+    // Inflated only as far as the header declares (byte skip + voxels), so that a stream
+    // that goes on (a gzip bomb) stops there; deflate holds at most 1032:1.
+    if (double(need) > 1032.0 * double(payload.size()) + 1024)
+      fail(data_what, "truncated file (" + std::to_string(payload.size()) + " gzip bytes cannot hold " +
+                          std::to_string(need) + " bytes of voxel data)");
+    if (byte_skip >= 0)
+      payload = gunzip_prefix(payload.data(), payload.size(), data_what, need + std::size_t(byte_skip));
+    else
+      payload = gunzip(payload.data(), payload.size(), data_what);
   } else if (encoding == "ascii" || encoding == "text" || encoding == "txt") {
     std::size_t skip = byte_skip > 0 ? std::size_t(byte_skip) : 0;
     if (skip > payload.size()) fail(data_what, "truncated file (shorter than 'byte skip')");

@@ -1,5 +1,8 @@
 #include "io/raw_json.hpp"
 
+#include <sys/stat.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -229,6 +232,26 @@ std::string sibling_path(const std::string& base, const std::string& rel) {
 }
 
 std::vector<std::uint8_t> read_file_range(const std::string& path, std::size_t offset, std::size_t n) {
+  if (n != std::size_t(-1)) {
+    // Only the declared bytes are read: a regular file's size is checked first, anything
+    // else (a FIFO, /dev/zero) is refused without being opened.
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) (void)read_file_bytes(path);  // its error
+    const std::size_t size = std::size_t(st.st_size);
+    if (offset > size)
+      fail(path, "truncated file (data expected at byte " + std::to_string(offset) + ", file has " +
+                     std::to_string(size) + " bytes)");
+    if (n > size - offset)
+      fail(path, "truncated file (expected " + std::to_string(n) + " bytes of voxel data, found " +
+                     std::to_string(size - offset) + ")");
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) fail(path, std::string("cannot open for reading (") + std::strerror(errno) + ")");
+    std::vector<std::uint8_t> out(n);
+    const bool ok = ::fseeko(f, off_t(offset), SEEK_SET) == 0 && std::fread(out.data(), 1, n, f) == n;
+    std::fclose(f);
+    if (!ok) fail(path, "read error");
+    return out;
+  }
   std::vector<std::uint8_t> all = read_file_bytes(path);
   if (offset > all.size())
     fail(path, "truncated file (data expected at byte " + std::to_string(offset) + ", file has " +
@@ -315,7 +338,9 @@ AnyVolume read_raw_json(const std::string& path) {
       fail(json_path, "\"header_bytes\" must be a non-negative integer");
     skip = std::size_t(hb->as_number());
   }
-  auto bytes = read_file_range(data_path, skip, std::size_t(-1));
+  std::size_t need = 0;
+  if (__builtin_mul_overflow(g.num_voxels(), raw_type_size(t), &need)) fail(data_path, "voxel data size overflows");
+  auto bytes = read_file_range(data_path, skip, need);
   return decode_voxels(g, t, big, bytes.data(), bytes.size(), data_path);
 }
 

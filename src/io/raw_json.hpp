@@ -65,7 +65,8 @@ void write_raw_json(const std::string& path, const AnyVolume& v, bool big_endian
 std::string replace_extension(const std::string& path, const std::string& new_ext);
 std::string sibling_path(const std::string& base, const std::string& rel);
 // Reads bytes [offset, offset + n) of a file; n == SIZE_MAX means to the end. Throws
-// Error("<path>: truncated ...") when the file is shorter than offset (+ n).
+// Error("<path>: truncated ...") when the file is shorter than offset (+ n). Only those n
+// bytes are read (the size is checked first); a FIFO or a device is refused, unopened.
 std::vector<std::uint8_t> read_file_range(const std::string& path, std::size_t offset, std::size_t n);
 
 }  // namespace vseg

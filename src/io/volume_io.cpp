@@ -3,6 +3,10 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
 #include <new>
 
 #include "core/error.hpp"
@@ -55,9 +59,33 @@ AnyVolume read_by_extension(const std::string& path) {
 
 AnyVolume read_volume(const std::string& path) {
   try {
-    return read_by_extension(path);
+    AnyVolume v = read_by_extension(path);
+    check_grid_range(grid_of(v), path);
+    return v;
   } catch (const std::bad_alloc&) {
     fail(path, "out of memory while reading the volume");
+  }
+}
+
+void check_grid_range(const Grid& g, const std::string& what) {
+  // The voxel box, index -0.5 .. dims - 0.5 on each axis, in world mm.
+  double peak = 0;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 ijk{c & 1 ? double(g.dims[0]) - 0.5 : -0.5, c & 2 ? double(g.dims[1]) - 0.5 : -0.5,
+                   c & 4 ? double(g.dims[2]) - 0.5 : -0.5};
+    const Vec3 p = g.index_to_world(ijk);
+    for (double x : {p.x, p.y, p.z}) peak = std::isfinite(x) ? std::max(peak, std::abs(x)) : HUGE_VAL;
+  }
+  // Squared distances between two points of the box: 3 (2 peak)^2 must be finite.
+  const double bound = std::sqrt(std::numeric_limits<double>::max() / 12);
+  if (!(peak <= bound)) {
+    char b[256];
+    std::snprintf(b, sizeof b,
+                  "the grid reaches world coordinate %.6g mm (spacing %.6g x %.6g x %.6g mm, %lld x %lld x %lld voxels, "
+                  "origin %.6g %.6g %.6g): beyond %.3g mm squared distances overflow",
+                  peak, g.spacing.x, g.spacing.y, g.spacing.z, (long long)g.dims[0], (long long)g.dims[1],
+                  (long long)g.dims[2], g.origin.x, g.origin.y, g.origin.z, bound);
+    fail(what, b);
   }
 }
 

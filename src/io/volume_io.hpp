@@ -23,6 +23,11 @@ void write_volume(const std::string& path, const Volume<T>& volume) {
   write_volume(path, AnyVolume(volume));
 }
 
+// Throws vseg::Error naming `what` when the world box of the grid reaches coordinates whose
+// squared distances overflow double (|x| > sqrt(DBL_MAX / 12), about 3.9e153 mm): a spacing
+// or origin of 1e308 is refused instead of turning into inf later. read_volume applies it.
+void check_grid_range(const Grid& g, const std::string& what);
+
 // True when the path names a format read_volume / write_volume understands.
 bool is_volume_path(const std::string& path);
 

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "cli.hpp"
+#include "finite_values.hpp"
 #include "core/report.hpp"
 #include "image_stage_options.hpp"
 #include "io/mesh_io.hpp"
@@ -24,12 +25,13 @@ int run_corners(cli::Args& a) {
   p.min_compactness = a.take_double("--compactness");
   const bool verbose = a.take_flag("--verbose");
   a.finish();
-  Volume<float> v = cli::read_float_volume(in);
+  Volume<float> v = cli::read_stage_volume(in);
   SusanResult r;
   {
     StageTimer t("corners");
     r = susan_3d(v, p);
   }
+  cli::require_finite_points(r.corners, in, "corner detection");
   write_points_xyz(out, r.corners);
   if (!is_quiet()) std::fprintf(stderr, "corners: %zu corners (mask %u voxels)\n", r.corners.size(), r.mask_size);
   if (verbose)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "finite_values.hpp"
 #include "cluster/grid_segmentation.hpp"
 #include "core/error.hpp"
 #include "core/report.hpp"
@@ -34,7 +35,7 @@ int run_cut(cli::Args& a) {
   Volume<float> v;
   {
     StageTimer t("read");
-    v = convert_volume<float>(read_volume(in));
+    v = cli::read_stage_volume(in);
   }
   cluster::GridSegmentation seg;
   {

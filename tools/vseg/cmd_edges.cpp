@@ -6,6 +6,7 @@
 #include <string>
 
 #include "cli.hpp"
+#include "finite_values.hpp"
 #include "core/report.hpp"
 #include "image_stage_options.hpp"
 #include "io/mesh_io.hpp"
@@ -21,19 +22,21 @@ int run_edges(cli::Args& a) {
   const int diffuse = int(a.take_int("--diffuse"));
   std::vector<TissueWindow> w = cli::take_edge_options(a);
   a.finish();
-  Volume<float> v = cli::read_float_volume(in);
+  Volume<float> v = cli::read_stage_volume(in);
   if (diffuse > 0) {
     StageTimer t("diffusion");
     DiffusionParams p;
     p.iterations = diffuse;
     p.kappa = kEdgesKappa;
     v = anisotropic_diffusion(v, p);
+    cli::require_finite_result(v, in, "diffusion");
   }
   CannyResult r;
   {
     StageTimer t("edges");
     r = tissue_edges(v, w);
   }
+  cli::require_finite_points(r.position, in, "edge detection");
   write_volume(out, r.edges);
   write_points_xyz(cli::beside(out, ".xyz"), r.position);
   if (!is_quiet()) std::fprintf(stderr, "edges: %zu edge voxels\n", r.voxel.size());

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "finite_values.hpp"
 #include "core/error.hpp"
 #include "core/report.hpp"
 #include "io/volume_io.hpp"
@@ -28,7 +29,7 @@ int run_fcm(cli::Args& a) {
   Volume<float> vol;
   {
     StageTimer t("read");
-    vol = convert_volume<float>(read_volume(in));
+    vol = cli::read_stage_volume(in);
   }
   VoxelFcmResult r;
   {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cli.hpp"
+#include "finite_values.hpp"
 #include "core/report.hpp"
 #include "image_stage_options.hpp"
 #include "volume/diffusion.hpp"
@@ -34,12 +35,13 @@ int run_filter(cli::Args& a) {
     p.time_step = a.take_double("--dt");
     p.iterations = int(a.take_int("--iterations"));
     a.finish();
-    Volume<float> v = cli::read_float_volume(in);
+    Volume<float> v = cli::read_stage_volume(in);
     Volume<float> r;
     {
       StageTimer t("diffusion");
       r = anisotropic_diffusion(v, p);
     }
+    cli::require_finite_result(r, in, "diffusion");
     write_volume(out, r);
   } else if (mode == "gauss") {
     const std::string s = a.take_string("--sigma");
@@ -47,12 +49,13 @@ int run_filter(cli::Args& a) {
     std::vector<double> sv = cli::parse_numbers(s, "--sigma");
     if (sv.size() == 1) sv = {sv[0], sv[0], sv[0]};
     if (sv.size() != 3) throw Error("--sigma expects one value or three (mm)");
-    Volume<float> v = cli::read_float_volume(in);
+    Volume<float> v = cli::read_stage_volume(in);
     Volume<float> r;
     {
       StageTimer t("gaussian");
       r = gaussian_filter(v, {sv[0], sv[1], sv[2]});
     }
+    cli::require_finite_result(r, in, "Gaussian smoothing");
     write_volume(out, r);
   } else {
     throw Error("mode must be diffuse or gauss, got '" + mode + "'");

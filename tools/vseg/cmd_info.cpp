@@ -29,6 +29,7 @@
 #include "cli_mesh.hpp"
 #include "core/error.hpp"
 #include "io/volume_io.hpp"
+#include "surface/mesh_topology.hpp"
 
 namespace vseg {
 namespace {
@@ -61,20 +62,26 @@ void print_values(const Volume<T>& v) {
   const std::size_t n = vals.size();
   auto [mn_it, mx_it] = std::minmax_element(vals.begin(), vals.end());
   const double mn = double(*mn_it), mx = double(*mx_it);
+  // The sums run on values scaled by a power of two, 2^-e with max |value| < 2^e: exact for
+  // ordinary volumes (the same figures as unscaled sums), and finite for values near the
+  // double range, where x - mean or sum x would overflow.
+  int e = 0;
+  std::frexp(std::max(std::abs(mn), std::abs(mx)), &e);
+  auto sc = [e](double x) { return std::ldexp(x, -e); };
   double sum = 0, sum2 = 0;
-  for (T x : vals) sum += double(x);
-  const double mean = sum / double(n);
-  for (T x : vals) sum2 += (double(x) - mean) * (double(x) - mean);
-  const double sd = std::sqrt(sum2 / double(n));
+  for (T x : vals) sum += sc(double(x));
+  const double mean_s = sum / double(n), mean = std::ldexp(mean_s, e);
+  for (T x : vals) sum2 += (sc(double(x)) - mean_s) * (sc(double(x)) - mean_s);
+  const double sd = std::ldexp(std::sqrt(sum2 / double(n)), e);
   std::printf("range:       %s .. %s\n", fmt_value<T>(mn).c_str(), fmt_value<T>(mx).c_str());
   std::printf("mean:        %.6g   std: %.6g\n", mean, sd);
 
   // Histogram before the percentiles (nth_element reorders vals).
   const int bins = 10;
   std::vector<std::size_t> count(bins, 0);
-  const double width = (mx - mn) / bins;
+  const double width_s = (sc(mx) - sc(mn)) / bins;
   for (T x : vals) {
-    int b = width > 0 ? int((double(x) - mn) / width) : 0;
+    int b = width_s > 0 ? int((sc(double(x)) - sc(mn)) / width_s) : 0;
     count[std::size_t(std::clamp(b, 0, bins - 1))]++;
   }
   std::vector<double> pct;
@@ -88,11 +95,25 @@ void print_values(const Volume<T>& v) {
   std::printf("histogram:   %d bins over [min, max]\n", bins);
   const std::size_t peak = *std::max_element(count.begin(), count.end());
   for (int b = 0; b < bins; ++b) {
-    double lo = mn + width * b, hi = b == bins - 1 ? mx : mn + width * (b + 1);
+    double lo = std::ldexp(sc(mn) + width_s * b, e), hi = b == bins - 1 ? mx : std::ldexp(sc(mn) + width_s * (b + 1), e);
     int bar = peak ? int(std::lround(40.0 * double(count[std::size_t(b)]) / double(peak))) : 0;
     std::printf("  [%10.5g, %10.5g%c %10zu  %s\n", lo, hi, b == bins - 1 ? ']' : ')', count[std::size_t(b)],
                 std::string(std::size_t(bar), '#').c_str());
   }
+}
+
+// Coordinates near the double range (the readers accept any finite value) make the area
+// and the enclosed volume overflow: that is an error, not an "inf" figure.
+void require_finite_measures(const std::string& path, const TriMesh& m) {
+  const double area = surface_area(m), vol = signed_volume(m);
+  if (std::isfinite(area) && std::isfinite(vol)) return;
+  double peak = 0;
+  for (std::size_t v = 0; v < m.num_points(); ++v)
+    peak = std::max({peak, std::abs(m.points.x[v]), std::abs(m.points.y[v]), std::abs(m.points.z[v])});
+  char b[160];
+  std::snprintf(b, sizeof b, "coordinates up to %.6g make the %s overflow double", peak,
+                std::isfinite(area) ? "enclosed volume" : "surface area");
+  fail(path, b);
 }
 
 int run_info(cli::Args& a) {
@@ -100,7 +121,9 @@ int run_info(cli::Args& a) {
   a.finish();
   if (!is_volume_path(path)) {
     if (cli::is_mesh_path(path)) {
-      cli::print_mesh_info(path, cli::read_any_mesh(path));
+      const cli::AnyMesh m = cli::read_any_mesh(path);
+      if (!m.has_tets) require_finite_measures(path, m.tris);
+      cli::print_mesh_info(path, m);
       return 0;
     }
     fail(path, "neither a volume nor a mesh file (unknown extension; see vseg convert --help for the formats)");

@@ -108,11 +108,20 @@ Grid mesh_grid(const TriMesh& mesh, const std::string& what, bool have_size, std
   if (have_size) {
     g.dims = dims;
   } else {
-    for (int a = 0; a < 3; ++a) g.dims[a] = std::max<std::int64_t>(1, std::int64_t(std::ceil(ext[a] / (fill * g.spacing[a]))));
+    for (int a = 0; a < 3; ++a) {
+      const double n = std::ceil(ext[a] / (fill * g.spacing[a]));
+      if (!(n < 1e9)) {  // converted to int64 only when it fits; validate_grid judges the total
+        char b[160];
+        std::snprintf(b, sizeof b, ": a spacing of %.6g mm needs %.6g voxels along axis %d", g.spacing[a], n, a);
+        throw Error(what + b);
+      }
+      g.dims[a] = std::max<std::int64_t>(1, std::int64_t(n));
+    }
   }
   Vec3 c = 0.5 * (lo + hi);
   for (int a = 0; a < 3; ++a) g.origin[a] = c[a] - 0.5 * double(g.dims[a] - 1) * g.spacing[a];
   validate_grid(g, what + ": voxel grid");
+  check_grid_range(g, what + ": voxel grid");
   return g;
 }
 
@@ -161,6 +170,13 @@ int run_phantom(cli::Args& args) {
   const bool have_size = bool(size_s), have_spacing = bool(spacing_s);
   const std::array<std::int64_t, 3> dims = have_size ? parse_size(*size_s) : std::array<std::int64_t, 3>{128, 128, 128};
   const Vec3 spacing = have_spacing ? parse_spacing(*spacing_s) : Vec3{1, 1, 1};
+  if (have_spacing) {  // the box from 0 to dims * spacing (or one voxel when the dims are fitted)
+    Grid box;
+    if (have_size) box.dims = dims;
+    else box.dims = {1, 1, 1};
+    box.spacing = spacing;
+    check_grid_range(box, "--spacing " + *spacing_s);
+  }
 
   if (is_head) {
     HeadPhantomParams p;

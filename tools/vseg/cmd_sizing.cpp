@@ -7,6 +7,7 @@
 #include <string>
 
 #include "cli.hpp"
+#include "finite_values.hpp"
 #include "core/report.hpp"
 #include "image_stage_options.hpp"
 #include "volume/sizing.hpp"
@@ -27,7 +28,7 @@ int run_sizing(cli::Args& a) {
   const std::string dist_out = a.take_or("--distance", "");
   std::vector<TissueWindow> w = cli::take_edge_options(a);
   a.finish();
-  Volume<float> v = cli::read_float_volume(in);
+  Volume<float> v = cli::read_stage_volume(in);
   Volume<std::uint8_t> edges;
   if (is_mask) {
     static_cast<Grid&>(edges) = v.grid();
@@ -42,6 +43,7 @@ int run_sizing(cli::Args& a) {
     StageTimer t("sizing");
     cs = control_space(edges, p);
   }
+  cli::require_finite_result(cs.h, in, "the sizing field");
   write_volume(out, cs.h);
   if (!medial_out.empty()) write_volume(medial_out, cs.medial);
   if (!raw_out.empty()) write_volume(raw_out, cs.h_raw);

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "finite_values.hpp"
 #include "image_stage_options.hpp"
 #include "io/mesh_io.hpp"
 #include "io/png.hpp"
@@ -49,7 +50,7 @@ int run_slice(cli::Args& a) {
   a.finish();
   const int ax = axis == "x" ? 0 : axis == "y" ? 1 : axis == "z" ? 2 : -1;
   if (ax < 0) throw Error("--axis must be x, y or z, got '" + axis + "'");
-  const Volume<float> v = cli::read_float_volume(in);
+  const Volume<float> v = cli::read_stage_volume(in);
   const std::int64_t n_ax = v.dims[std::size_t(ax)];
   const std::int64_t K = index_arg < 0 ? n_ax / 2 : index_arg;
   if (K >= n_ax) throw Error("--index " + std::to_string(K) + " outside 0.." + std::to_string(n_ax - 1));

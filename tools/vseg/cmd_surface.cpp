@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli.hpp"
+#include "finite_values.hpp"
 #include "cli_mesh.hpp"
 #include "core/error.hpp"
 #include "core/report.hpp"
@@ -69,7 +70,7 @@ int run_surface(cli::Args& a) {
   Volume<float> vol;
   {
     StageTimer t("read");
-    vol = convert_volume<float>(read_volume(in));
+    vol = cli::read_stage_volume(in);
   }
   TriMesh m;
   {
@@ -78,6 +79,7 @@ int run_surface(cli::Args& a) {
   }
   smooth(m, how, iters, lambda, mu);
   decimate(m, faces);
+  cli::require_finite_points(m.points, in, "the surface");
   write_tri_mesh(out, m);
   report(m, out);
   return 0;
@@ -92,6 +94,7 @@ int run_decimate(cli::Args& a) {
   if (!is_tri_mesh_path(out)) fail(out, "unsupported surface output format");
   TriMesh m = read_tri_mesh(in);
   decimate(m, faces);
+  cli::require_finite_points(m.points, in, "the surface");
   write_tri_mesh(out, m);
   report(m, out);
   return 0;

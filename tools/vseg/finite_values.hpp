@@ -1,0 +1,77 @@
+// Finite inputs and results of the image stages (issue 16: no silent non-finite results).
+//
+// The image stages (filter, edges, corners, sizing, slice, surface, fcm, cut) compute in
+// float32. read_stage_volume refuses a volume with NaN or infinite voxels, or with values
+// beyond the float32 range, with one line naming the file and the first such voxel, instead
+// of converting them to inf. require_finite_result refuses a result that left the float range
+// anyway (differences or squares of values near 3.4e38 overflow): the command exits 2 and
+// writes nothing rather than a volume of inf and NaN.
+#pragma once
+#include <cfloat>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <type_traits>
+#include <variant>
+
+#include "core/error.hpp"
+#include "core/mesh.hpp"
+#include "io/volume_io.hpp"
+
+namespace vseg::cli {
+
+inline std::string voxel_at(const Grid& g, std::size_t idx) {
+  const std::size_t nx = std::size_t(g.dims[0]), ny = std::size_t(g.dims[1]);
+  return "(" + std::to_string(idx % nx) + ", " + std::to_string(idx / nx % ny) + ", " + std::to_string(idx / (nx * ny)) + ")";
+}
+
+// Throws naming `path` when a voxel of a floating-point volume is NaN, infinite, or beyond
+// the float32 range (integer volumes always fit).
+inline void require_float_range(const AnyVolume& any, const std::string& path) {
+  std::visit(
+      [&](const auto& v) {
+        using T = typename std::decay_t<decltype(v)>::value_type;
+        if constexpr (std::is_floating_point_v<T>) {
+          std::size_t bad = 0, first = 0;
+          for (std::size_t i = 0; i < v.data.size(); ++i)
+            if (!(std::abs(double(v.data[i])) <= double(FLT_MAX)))
+              if (bad++ == 0) first = i;
+          if (bad == 0) return;
+          char b[96];
+          std::snprintf(b, sizeof b, "%.6g", double(v.data[first]));
+          const bool nonfinite = !std::isfinite(double(v.data[first]));
+          fail(path, std::to_string(bad) + " voxel(s) " + (nonfinite ? "are NaN or infinite" : "exceed the float32 range") +
+                         ", the first " + b + " at " + voxel_at(v, first) +
+                         ": this stage computes in float32 and needs finite values within +-3.4e38");
+        }
+      },
+      any);
+}
+
+// read_volume + require_float_range + conversion to float.
+inline Volume<float> read_stage_volume(const std::string& path) {
+  AnyVolume any = read_volume(path);
+  require_float_range(any, path);
+  return convert_volume<float>(any);
+}
+
+// Throws naming the input when the stage's result holds NaN or infinite voxels.
+inline void require_finite_result(const Volume<float>& r, const std::string& in, const char* stage) {
+  std::size_t bad = 0, first = 0;
+  for (std::size_t i = 0; i < r.data.size(); ++i)
+    if (!std::isfinite(r.data[i]))
+      if (bad++ == 0) first = i;
+  if (bad == 0) return;
+  fail(in, std::string(stage) + " overflowed: " + std::to_string(bad) + " voxel(s) of the result are " +
+               "NaN or infinite, the first at " + voxel_at(r, first) + " (the input's values are too large; rescale them)");
+}
+
+// Throws naming the input when a point the stage found has a NaN or infinite coordinate.
+inline void require_finite_points(const Points& p, const std::string& in, const char* stage) {
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]))
+      fail(in, std::string(stage) + " overflowed: point " + std::to_string(i + 1) + " of " +
+                   std::to_string(p.size()) + " is not finite (the input's values are too large; rescale them)");
+}
+
+}  // namespace vseg::cli
