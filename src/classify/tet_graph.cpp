@@ -7,7 +7,7 @@
 
 namespace vseg {
 
-TetGraph tet_face_graph(const TetMesh& mesh, const TetAdjacency& adj) {
+TetGraph tet_face_graph(const TetMesh& mesh, const TetAdjacency& adj, bool with_areas, bool with_faces) {
   const std::size_t T = mesh.num_tets();
   if (adj.num_tets() != T)
     throw Error("tet graph: the adjacency has " + std::to_string(adj.num_tets()) + " tets, the mesh " + std::to_string(T));
@@ -36,17 +36,17 @@ TetGraph tet_face_graph(const TetMesh& mesh, const TetAdjacency& adj) {
   TetGraph g;
   cluster::PairedGraph& pg = g.graph;
   pg.n = std::uint32_t(T);
-  pg.first.assign(abase.begin(), abase.end());
+  pg.first = std::move(abase);
   pg.out.resize(2 * E);
   pg.head.resize(2 * E);
-  pg.w.resize(E);
-  g.face.resize(E);
-  g.area.resize(E);
+  if (with_areas) pg.w.resize(E), g.area.resize(E);
+  if (with_faces) g.face.resize(E);
+  const std::vector<std::uint32_t>& abase_ = pg.first;
   bool asymmetric = false;
   // Pass 2.
 #pragma omp parallel for schedule(static) reduction(|| : asymmetric)
   for (std::size_t t = 0; t < T; ++t) {
-    std::uint32_t e = ebase[t], pos = abase[t];
+    std::uint32_t e = ebase[t], pos = abase_[t];
     for (int i = 0; i < 4; ++i) {
       const std::int32_t o = nb[4 * t + std::size_t(i)];
       if (o < 0) continue;
@@ -54,11 +54,13 @@ TetGraph tet_face_graph(const TetMesh& mesh, const TetAdjacency& adj) {
         pg.head[2 * std::size_t(e)] = std::uint32_t(o);
         pg.head[2 * std::size_t(e) + 1] = std::uint32_t(t);
         pg.out[pos++] = 2 * e;
-        g.face[e] = std::uint32_t(4 * t + std::size_t(i));
-        const std::uint32_t* c = &mesh.tet[4 * t];
-        const Vec3 a = mesh.points[c[kTetFace[i][0]]], b = mesh.points[c[kTetFace[i][1]]],
-                   d = mesh.points[c[kTetFace[i][2]]];
-        g.area[e] = pg.w[e] = 0.5 * norm(cross(b - a, d - a));
+        if (with_faces) g.face[e] = std::uint32_t(4 * t + std::size_t(i));
+        if (with_areas) {
+          const std::uint32_t* c = &mesh.tet[4 * t];
+          const Vec3 a = mesh.points[c[kTetFace[i][0]]], b = mesh.points[c[kTetFace[i][1]]],
+                     d = mesh.points[c[kTetFace[i][2]]];
+          g.area[e] = pg.w[e] = 0.5 * norm(cross(b - a, d - a));
+        }
         ++e;
       } else {
         // The edge of the smaller neighbour o that is this face: rank of t among o's larger neighbours.

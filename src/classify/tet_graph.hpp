@@ -32,6 +32,9 @@ struct TetGraph {
 };
 
 // Throws Error when the adjacency does not belong to the mesh (size) or is not symmetric.
-TetGraph tet_face_graph(const TetMesh& mesh, const TetAdjacency& adjacency);
+// with_areas = false leaves area and graph.w empty (a caller with weights of its own),
+// with_faces = false leaves face empty.
+TetGraph tet_face_graph(const TetMesh& mesh, const TetAdjacency& adjacency, bool with_areas = true,
+                        bool with_faces = true);
 
 }  // namespace vseg

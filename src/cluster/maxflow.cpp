@@ -92,7 +92,7 @@ void MaxFlow<T, L>::add_arc_capacity(std::uint32_t a, T delta) {
 }
 
 template <class T, NodeLayout L>
-void MaxFlow<T, L>::assign_graph(const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& out,
+void MaxFlow<T, L>::assign_graph(const std::vector<std::uint32_t>& first, std::vector<std::uint32_t> out,
                                  const std::vector<std::uint32_t>& head) {
   if (first.empty()) throw Error("MaxFlow::assign_graph: first needs #N + 1 entries");
   const std::size_t n = first.size() - 1, m = head.size();
@@ -100,26 +100,34 @@ void MaxFlow<T, L>::assign_graph(const std::vector<std::uint32_t>& first, const 
   if (m % 2 != 0 || m >= std::size_t(1) << 31) throw Error("MaxFlow::assign_graph: bad number of arcs");
   if (out.size() != m || first[0] != 0 || first[n] != m)
     throw Error("MaxFlow::assign_graph: first / out do not cover the arcs");
-  for (std::size_t a = 0; a < m; ++a)
-    if (head[a] >= n) throw Error("MaxFlow::assign_graph: arc " + std::to_string(a) + " has a head out of range");
-  // out must list every arc once, under its tail.
-  std::vector<std::uint8_t> seen(m, 0);
-  for (std::size_t u = 0; u < n; ++u) {
+  // Every out entry an arc of its node (head[a ^ 1] == u), and no arc twice: with #arcs
+  // entries in all, each arc then appears exactly once. One bit per arc.
+  std::vector<std::uint64_t> seen((m + 63) / 64, 0);
+  bool ok = true;
+  for (std::size_t u = 0; u < n && ok; ++u) {
     if (first[u] > first[u + 1]) throw Error("MaxFlow::assign_graph: first is not ascending");
     for (std::uint32_t k = first[u]; k < first[u + 1]; ++k) {
       const std::uint32_t a = out[k];
-      if (a >= m || seen[a] || head[a ^ 1] != u)
-        throw Error("MaxFlow::assign_graph: out[" + std::to_string(k) + "] is not an arc of node " + std::to_string(u));
-      seen[a] = 1;
+      const std::uint64_t bit = std::uint64_t(1) << (a & 63);
+      if (a >= m || head[a ^ 1] != u || (seen[a >> 6] & bit)) {
+        ok = false;
+        break;
+      }
+      seen[a >> 6] |= bit;
     }
   }
+  if (!ok) throw Error("MaxFlow::assign_graph: out is not every arc once, under its tail");
   n_ = std::uint32_t(n);
   nodes_ = Nodes{};
   nodes_.resize(n_);
   for (std::size_t u = 0; u <= n; ++u) nodes_.first(std::uint32_t(u)) = first[u];
-  arcs_.resize(m);
-  for (std::size_t a = 0; a < m; ++a) arcs_[a] = Arc{head[a], T(0)};
-  out_ = out;
+  arcs_.clear();
+  arcs_.reserve(m);
+  for (std::size_t a = 0; a < m; ++a) {
+    if (head[a] >= n) throw Error("MaxFlow::assign_graph: arc " + std::to_string(a) + " has a head out of range");
+    arcs_.push_back(Arc{head[a], T(0)});
+  }
+  out_ = std::move(out);
   orphans_.clear();
   changed_.clear();
   q_head_ = q_tail_ = NONE;

@@ -87,7 +87,8 @@ class MaxFlow {
   // #N = first.size() - 1 nodes, every capacity and terminal weight 0, flow 0. Throws Error on
   // inconsistent sizes, a head out of range or an out-list that is not a permutation grouped
   // by tail.
-  void assign_graph(const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& out,
+  // `out` is taken over (pass it with std::move to avoid a copy).
+  void assign_graph(const std::vector<std::uint32_t>& first, std::vector<std::uint32_t> out,
                     const std::vector<std::uint32_t>& head);
   // Capacities of edge e (arcs 2e: cap, 2e + 1: rev_cap), both >= 0, on a graph not yet
   // solved since the last reset (or construction).

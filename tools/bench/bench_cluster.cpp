@@ -2,7 +2,7 @@
 //
 //   bench_cluster [--runs 5] [--grid 100] [--tets both|delaunay|kuhn] [--dt-points 155000]
 //                 [--cubes 55] [--gmm-n 1000000] [--gmm-iter 50] [--sklearn-runs 5]
-//                 [--skip-maxflow] [--skip-gmm] [--csv FILE]
+//                 [--skip-maxflow] [--skip-gmm] [--no-tet-graph] [--only-tet-graph] [--csv FILE]
 //
 // Max-flow inputs (double capacities, identical for every solver):
 //   grid  : N^3 6-connected segmentation grid of a noisy two-region image (a ball of
@@ -18,6 +18,7 @@
 // boykov_kolmogorov_max_flow on a compressed_sparse_row_graph (VSEG_HAVE_BOOST_GRAPH;
 // needs explicit s/t vertices and reverse edges). Phases: build (from the edge lists to a
 // solvable graph) and flow; memory = resident-set growth while the graph is alive.
+// Tet graph: the Delaunay mesh's max-flow problem built from the mesh (bench_tet_graph).
 // GMM: n two-feature samples from 3 overlapping Gaussians, 3 components, full covariance,
 // fixed iterations, same initial weights/means/covariances for us and scikit-learn
 // (/usr/bin/python3, GaussianMixture(tol=0), data through a temporary file); time per
@@ -44,6 +45,7 @@
 #include <string>
 #include <vector>
 
+#include "classify/tet_graph.hpp"
 #include "cluster/gmm_em.hpp"
 #include "cluster/graph_builders.hpp"
 #include "cluster/maxflow.hpp"
@@ -51,6 +53,7 @@
 #include "core/error.hpp"
 #include "core/report.hpp"
 #include "delaunay/triangulation.hpp"
+#include "mesh/tet_adjacency.hpp"
 
 #ifdef VSEG_HAVE_BK_REFERENCE
 #include <maxflow/graph.h>
@@ -184,13 +187,16 @@ BinaryCut kuhn_problem(int C) {
 }
 
 // Delaunay triangulation (delaunay module) of np uniform random points in [0, C]^3.
-BinaryCut delaunay_problem(std::size_t np, double C) {
+TetMesh delaunay_mesh(std::size_t np, double C) {
   SplitMix64 rng(kSeed + 3);
   Points pts;
   pts.reserve(np);
   for (std::size_t i = 0; i < np; ++i) pts.push_back({C * rng.uniform(), C * rng.uniform(), C * rng.uniform()});
   Triangulation dt(pts);
-  TetMesh m = dt.to_tet_mesh();
+  return dt.to_tet_mesh();
+}
+BinaryCut delaunay_problem(std::size_t np, double C) {
+  TetMesh m = delaunay_mesh(np, C);
   std::vector<double> xyz(3 * m.num_points());
   for (std::size_t v = 0; v < m.num_points(); ++v) {
     Vec3 p = m.points[v];
@@ -368,6 +374,103 @@ void bench_maxflow(const std::string& name, const BinaryCut& b, int runs, Csv& c
   std::fflush(stdout);
 }
 
+// ---------------------------------------------------------------- tet graph from a mesh
+
+// The max-flow problem of the mesh segmentation built from the mesh itself (issue 14): both
+// solvers start from the mesh and its face adjacency (computed once, not timed) and build the
+// graph of the interior faces with the same capacities (features and terms as tet_cut):
+// ours through classify/tet_graph.hpp's direct construction of the max-flow layout
+// (tet_face_graph, MaxFlow::assign_graph, set_edge_capacity), Kolmogorov's by add_edge per
+// face. Timed: build (graph with capacities, ready to solve) and flow.
+void bench_tet_graph(const TetMesh& mesh, int runs, Csv& csv) {
+  const TetAdjacency adj = tet_adjacency(mesh);
+  const std::uint32_t nt = std::uint32_t(mesh.num_tets());
+  SplitMix64 rng(kSeed + 1);
+  std::vector<double> f(nt), cs(nt), ct(nt);
+  double C = 0;
+  for (std::size_t v = 0; v < mesh.num_points(); ++v) C = std::max(C, mesh.points[v].x);
+  const double c = C / 2.0, sd = 0.35;
+  for (std::uint32_t t = 0; t < nt; ++t) {
+    Vec3 g{0, 0, 0};
+    for (int i = 0; i < 4; ++i) g = g + mesh.points[mesh.tet[4 * t + std::size_t(i)]] * 0.25;
+    const double r = norm(g - Vec3{c, c, c});
+    const bool obj = r < 0.3 * C || g.z < 0.15 * C;
+    f[t] = (obj ? 1.0 : 0.0) + sd * gauss(rng);
+    const double d0 = (f[t] - 1) * (f[t] - 1) / (2 * sd * sd), d1 = f[t] * f[t] / (2 * sd * sd), m = std::min(d0, d1);
+    cs[t] = d1 - m;
+    ct[t] = d0 - m;
+  }
+  auto weight = [&](std::uint32_t a, std::uint32_t b) {
+    const double d = f[a] - f[b];
+    return 1.5 * std::exp(-d * d / (2 * 0.5 * 0.5));
+  };
+  std::vector<double> ob, of, rb, rf;
+  double oflow = 0, rflow = 0;
+  std::size_t edges = 0;
+  for (int it = -1; it < runs; ++it) {
+    {
+      const double t0 = wall_seconds();
+      TetGraph tg = tet_face_graph(mesh, adj, false, false);
+      MaxFlow<double> g;
+      g.assign_graph(tg.graph.first, std::move(tg.graph.out), tg.graph.head);
+      const std::size_t E = tg.graph.head.size() / 2;
+      for (std::size_t e = 0; e < E; ++e) {
+        const double w = weight(tg.graph.edge_u(e), tg.graph.edge_v(e));
+        g.set_edge_capacity(std::uint32_t(e), w, w);
+      }
+      for (std::uint32_t t = 0; t < nt; ++t)
+        if (cs[t] != 0 || ct[t] != 0) g.add_tweights(t, cs[t], ct[t]);
+      const double t1 = wall_seconds();
+      oflow = g.solve();
+      const double t2 = wall_seconds();
+      edges = E;
+      if (it >= 0) ob.push_back(t1 - t0), of.push_back(t2 - t1);
+    }
+#ifdef VSEG_HAVE_BK_REFERENCE
+    {
+      using G = maxflow::Graph<double, double, double>;
+      const double t0 = wall_seconds();
+      auto g = std::make_unique<G>(int(nt), int(adj.interior_faces));
+      g->add_node(int(nt));
+      for (std::uint32_t t = 0; t < nt; ++t) {
+        for (int i = 0; i < 4; ++i) {
+          const std::int32_t o = adj.neighbor[4 * std::size_t(t) + std::size_t(i)];
+          if (o > std::int32_t(t)) {
+            const double w = weight(t, std::uint32_t(o));
+            g->add_edge(int(t), o, w, w);
+          }
+        }
+        if (cs[t] != 0 || ct[t] != 0) g->add_tweights(int(t), cs[t], ct[t]);
+      }
+      const double t1 = wall_seconds();
+      rflow = g->maxflow();
+      const double t2 = wall_seconds();
+      if (it >= 0) rb.push_back(t1 - t0), rf.push_back(t2 - t1);
+    }
+#endif
+  }
+  const double b = median(ob), fl = median(of);
+  std::printf("\ntet graph from the mesh: %u tets, %zu interior faces, %d runs (median; adjacency shared, not timed)\n",
+              nt, edges, runs);
+  std::printf("  %-16s %9s %9s %9s %14s\n", "solver", "build s", "flow s", "total s", "build s / M tets");
+  std::printf("  %-16s %9.3f %9.3f %9.3f %14.3f\n", "ours", b, fl, b + fl, b / (nt / 1e6));
+  csv.add("tet-graph-" + std::to_string(nt) + "/ours", nt, "build", b, 0);
+  csv.add("tet-graph-" + std::to_string(nt) + "/ours", nt, "flow", fl, 0);
+  if (!rb.empty()) {
+    const double b2 = median(rb), f2 = median(rf);
+    std::printf("  %-16s %9.3f %9.3f %9.3f %14.3f\n", "kolmogorov 3.0", b2, f2, b2 + f2, b2 / (nt / 1e6));
+    std::printf("  goal (issue 14): ours build + flow <= 1.0x Kolmogorov's: %.2fx %s; build <= 0.1 s per M tets: %.3f %s\n",
+                (b + fl) / (b2 + f2), (b + fl) <= (b2 + f2) ? "pass" : "MISS", b / (nt / 1e6),
+                b / (nt / 1e6) <= 0.1 ? "pass" : "MISS");
+    if (std::abs(oflow - rflow) > 1e-9 * std::abs(rflow)) std::printf("  WARNING: flow values differ (%.12g vs %.12g)\n", oflow, rflow);
+    csv.add("tet-graph-" + std::to_string(nt) + "/kolmogorov 3.0", nt, "build", b2, 0);
+    csv.add("tet-graph-" + std::to_string(nt) + "/kolmogorov 3.0", nt, "flow", f2, 0);
+  } else {
+    std::printf("  kolmogorov 3.0: not found at configure time (libmaxflow-dev), skipped\n");
+  }
+  std::fflush(stdout);
+}
+
 // ---------------------------------------------------------------- GMM
 
 const char* kSklearnScript = R"PY(
@@ -486,7 +589,7 @@ int main(int argc, char** argv) {
   try {
     int runs = 5, N = 100, C = 55, iters = 50, sk_runs = 5;
     std::size_t gn = 1000000;
-    bool skip_mf = false, skip_gmm = false;
+    bool skip_mf = false, skip_gmm = false, tet_graph = true, only_tet_graph = false;
     std::string tets = "both";
     std::size_t dt_points = 155000;
     std::string csv_path;
@@ -506,6 +609,8 @@ int main(int argc, char** argv) {
       else if (a == "--tets") tets = val();
       else if (a == "--dt-points") dt_points = std::stoull(val());
       else if (a == "--skip-gmm") skip_gmm = true;
+      else if (a == "--no-tet-graph") tet_graph = false;
+      else if (a == "--only-tet-graph") skip_gmm = true, only_tet_graph = true;
       else if (a == "--csv") csv_path = val();
       else throw Error("bench_cluster: unknown option " + a);
     }
@@ -524,7 +629,8 @@ int main(int argc, char** argv) {
     csv.threads = omp_get_max_threads();
     std::printf("bench_cluster  sha %s  %s  %s  %s  threads %d  load %s\n", csv.sha.c_str(), csv.date.c_str(),
                 csv.cpu.c_str(), csv.compiler.c_str(), csv.threads, shell("cut -d' ' -f1-3 /proc/loadavg").c_str());
-    if (!skip_mf) {
+    if (only_tet_graph) bench_tet_graph(delaunay_mesh(dt_points, 55.0), runs, csv);
+    if (!skip_mf && !only_tet_graph) {
       BinaryCut g = grid_problem(N);
       bench_maxflow("grid" + std::to_string(N) + "^3", g, runs, csv);
       g = BinaryCut{};
@@ -533,6 +639,7 @@ int main(int argc, char** argv) {
         BinaryCut t = delaunay_problem(dt_points, 55.0);
         bench_maxflow("delaunay-tets-" + std::to_string(t.n), t, runs, csv);
       }
+      if (tet_graph) bench_tet_graph(delaunay_mesh(dt_points, 55.0), runs, csv);
       if (tets != "delaunay") {
         BinaryCut t = kuhn_problem(C);
         bench_maxflow("kuhn-tets-" + std::to_string(t.n), t, runs, csv);
