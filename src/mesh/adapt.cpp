@@ -48,26 +48,24 @@ std::size_t insert_filtered(Triangulation& tri, const Points& candidates, const 
   return tri.num_inserted() - before;
 }
 
-// Mean distance from the vertices nearest to some edge point to their nearest edge point.
-double boundary_distance(const Triangulation& tri, const KdTree& edge_tree, const Points& edge_points,
-                         int threads) {
-  if (edge_tree.empty()) return 0;
-  std::vector<VertexId> ids;
-  const Points v = inserted_points(tri, ids);
-  const KdTree vertices(v);
-  std::vector<Neighbor> near(edge_points.size());
-  vertices.nearest_batch(edge_points.x.data(), edge_points.y.data(), edge_points.z.data(), edge_points.size(),
-                         near.data(), nullptr, threads);
-  std::vector<std::uint8_t> boundary(v.size(), 0);
-  for (const Neighbor& n : near) boundary[n.id] = 1;
+// Mean distance from the vertices nearest to some edge point to their nearest edge point;
+// en: the edge points' nearest vertices, current.
+double boundary_distance(const Triangulation& tri, const KdTree& edge_tree, const EdgeNearest& en, int threads) {
+  if (edge_tree.empty() || !en.valid) return 0;
+  std::vector<std::uint8_t> boundary(tri.num_vertices(), 0);
+  for (const Neighbor& n : en.near) boundary[n.id] = 1;
+  // Their nearest edge points in one parallel batch, summed in vertex order.
+  Points b;
+  for (VertexId v = 0; v < tri.num_vertices(); ++v)
+    if (boundary[v]) {
+      const double* p = tri.point(v);
+      b.push_back({p[0], p[1], p[2]});
+    }
+  std::vector<Neighbor> to_edge(b.size());
+  edge_tree.nearest_batch(b.x.data(), b.y.data(), b.z.data(), b.size(), to_edge.data(), nullptr, threads);
   double sum = 0;
-  std::size_t count = 0;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (!boundary[i]) continue;
-    sum += std::sqrt(edge_tree.nearest(v[i]).d2);
-    ++count;
-  }
-  return count ? sum / double(count) : 0;
+  for (const Neighbor& n : to_edge) sum += std::sqrt(n.d2);
+  return b.size() ? sum / double(b.size()) : 0;
 }
 
 // Targets outside the image box are pulled back onto it (in index space, so oblique grids
@@ -93,6 +91,22 @@ double min_dihedral_deg(const double* a, const double* b, const double* c, const
   auto v = [](const double* q) { return Vec3{q[0], q[1], q[2]}; };
   const std::array<double, 6> d = tet_dihedral_angles(v(a), v(b), v(c), v(p));
   return *std::min_element(d.begin(), d.end());
+}
+
+// The smallest min dihedral angle over the finite tets of tri (degrees; 0 without tets):
+// tet_mesh_quality(tri.to_tet_mesh())'s minimum, the same angles (same corner order),
+// without the copy and the other measures.
+double min_dihedral_of(const Triangulation& tri, int threads) {
+  const std::int64_t slots = std::int64_t(tri.num_slots());
+  double best = std::numeric_limits<double>::infinity();
+  const int nt = threads > 0 ? threads : omp_get_max_threads();
+#pragma omp parallel for schedule(static) reduction(min : best) num_threads(nt)
+  for (std::int64_t t = 0; t < slots; ++t) {
+    if (!tri.is_live(TetId(t)) || tri.is_ghost(TetId(t))) continue;
+    const VertexId* v = &tri.tet_v[4 * std::size_t(t)];
+    best = std::min(best, min_dihedral_deg(tri.point(v[0]), tri.point(v[1]), tri.point(v[2]), tri.point(v[3])));
+  }
+  return std::isfinite(best) ? best : 0;
 }
 
 // The loop of the header for one sizing field, from `initial`; it stops at `cap` vertices
@@ -507,6 +521,7 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
   AttractionParams ap;
   ap.corner_weight = p.corner_weight;
 
+  EdgeNearest nearest;
   r.stop = "iterations";
   Progress bar("adaptation", std::uint64_t(p.iterations));
   for (int iteration = 0; iteration < p.iterations; ++iteration) {
@@ -519,25 +534,31 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
     it.split_inserted = insert_filtered(r.tri, split.points, sampler, p, limit - std::min(limit, r.tri.num_inserted()),
                                         threads, it.split_rejected_alpha_min);
     // 2. variational step (eq. 4.4 and the boundary attraction); hull vertices stay
-    const VariationalTargets targets = variational_targets(r.tri, sampler, edges.position, corners, ap, threads);
+    update_edge_nearest(r.tri, edges.position, nearest, threads);
+    const VariationalTargets targets = variational_targets(r.tri, sampler, edges.position, corners, ap, threads,
+                                                           nearest.valid ? &nearest.near : nullptr);
     std::vector<VertexId> ids;
     std::vector<double> to;
     moved_vertices(r.tri, targets, ids, to);
     clamp_to_box(h.grid(), to);
     it.moved = ids.size();
     if (!ids.empty()) r.tri.relocate(ids, to);
+    nearest.valid = false;  // the vertices moved
     // 3. boundary refinement (§5.2)
     const RefinementCandidates refine =
-        boundary_refinement_points(r.tri, edges.position, edges.edges, std::numeric_limits<double>::infinity(), threads);
+        boundary_refinement_points(r.tri, edges.position, edges.edges, std::numeric_limits<double>::infinity(), threads,
+                                   &nearest.near);
+    nearest.next = VertexId(r.tri.num_vertices());
+    nearest.valid = r.tri.num_inserted() > 0 && nearest.near.size() == edges.position.size();
     it.refine_candidates = refine.points.size();
     it.refine_inserted = insert_filtered(r.tri, refine.points, sampler, p, limit - std::min(limit, r.tri.num_inserted()),
                                          threads, it.refine_rejected_alpha_min);
 
     it.vertices = r.tri.num_inserted();
     it.tets = r.tri.num_tets();
-    it.boundary_distance_mm = boundary_distance(r.tri, edge_tree, edges.position, threads);
-    const TetMeshQuality q = tet_mesh_quality(r.tri.to_tet_mesh());
-    it.min_dihedral_deg = q.min_dihedral.empty() ? 0 : *std::min_element(q.min_dihedral.begin(), q.min_dihedral.end());
+    update_edge_nearest(r.tri, edges.position, nearest, threads);
+    it.boundary_distance_mm = boundary_distance(r.tri, edge_tree, nearest, threads);
+    it.min_dihedral_deg = min_dihedral_of(r.tri, threads);
     it.seconds = wall_seconds() - t0;
     r.iterations.push_back(it);
     bar.advance();

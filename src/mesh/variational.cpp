@@ -88,7 +88,7 @@ Vec3 Attraction::target(std::size_t j, Vec3 fallback) const {
 }
 
 Attraction attraction_sums(const KdTree& vertices, const Points& edge_points, const Points& corners,
-                           const AttractionParams& params, int threads) {
+                           const AttractionParams& params, int threads, const std::vector<Neighbor>* edge_nearest) {
   if (!(params.corner_weight >= 0)) throw Error("variational: corner_weight must be >= 0");
   const std::size_t n = vertices.size();
   Attraction acc;
@@ -96,11 +96,16 @@ Attraction attraction_sums(const KdTree& vertices, const Points& edge_points, co
   acc.sum_wx.assign(3 * n, 0);
   acc.count.assign(n, 0);
   if (n == 0) return acc;
-  std::vector<Neighbor> nearest;
-  auto accumulate = [&](const Points& pts, double weight) {
-    nearest.resize(pts.size());
-    vertices.nearest_batch(pts.x.data(), pts.y.data(), pts.z.data(), pts.size(), nearest.data(), nullptr,
-                           thread_count(threads));
+  if (edge_nearest && edge_nearest->size() != edge_points.size())
+    throw Error("variational: the edge points' nearest vertices do not match the edge points");
+  std::vector<Neighbor> own;
+  auto accumulate = [&](const Points& pts, double weight, const std::vector<Neighbor>* given) {
+    if (!given) {
+      own.resize(pts.size());
+      vertices.nearest_batch(pts.x.data(), pts.y.data(), pts.z.data(), pts.size(), own.data(), nullptr,
+                             thread_count(threads));
+    }
+    const std::vector<Neighbor>& nearest = given ? *given : own;
     for (std::size_t i = 0; i < pts.size(); ++i) {
       const std::size_t j = nearest[i].id;
       const double wd = weight * std::sqrt(nearest[i].d2);
@@ -111,13 +116,36 @@ Attraction attraction_sums(const KdTree& vertices, const Points& edge_points, co
       ++acc.count[j];
     }
   };
-  accumulate(edge_points, 1.0);
-  accumulate(corners, params.corner_weight);
+  accumulate(edge_points, 1.0, edge_nearest);
+  accumulate(corners, params.corner_weight, nullptr);
   return acc;
 }
 
+namespace {
+// attraction_sums without corners, the edge points' nearest vertices given (ids = indices
+// of the n vertices): the same sums in the same order.
+Attraction attraction_sums_given(std::size_t n, const Points& edge_points, const std::vector<Neighbor>& nearest) {
+  Attraction acc;
+  acc.sum_w.assign(n, 0);
+  acc.sum_wx.assign(3 * n, 0);
+  acc.count.assign(n, 0);
+  if (n == 0) return acc;
+  for (std::size_t i = 0; i < edge_points.size(); ++i) {
+    const std::size_t j = nearest[i].id;
+    const double wd = 1.0 * std::sqrt(nearest[i].d2);
+    acc.sum_w[j] += wd;
+    acc.sum_wx[3 * j] += wd * edge_points.x[i];
+    acc.sum_wx[3 * j + 1] += wd * edge_points.y[i];
+    acc.sum_wx[3 * j + 2] += wd * edge_points.z[i];
+    ++acc.count[j];
+  }
+  return acc;
+}
+}  // namespace
+
 VariationalTargets variational_targets(const Triangulation& tri, const SizingSampler& h, const Points& edge_points,
-                                       const Points& corners, const AttractionParams& params, int threads) {
+                                       const Points& corners, const AttractionParams& params, int threads,
+                                       const std::vector<Neighbor>* edge_nearest) {
   VariationalTargets out;
   out.xyz = odt_targets(tri, h, threads);
   const std::size_t nv = tri.num_vertices();
@@ -127,8 +155,26 @@ VariationalTargets variational_targets(const Triangulation& tri, const SizingSam
     if (tri.is_inserted(VertexId(v))) out.role[v] = hull[v] ? VertexRole::hull : VertexRole::interior;
   std::vector<VertexId> ids;
   const Points pts = inserted_points(tri, ids);
-  const KdTree tree(pts);
-  const Attraction acc = attraction_sums(tree, edge_points, corners, params, threads);
+  // With the edge points' nearest vertices given (VertexIds), the tree serves the corners
+  // only: it is built over the vertices when there are corners (ids = indices into pts).
+  std::vector<Neighbor> given;
+  if (edge_nearest) {
+    if (edge_nearest->size() != edge_points.size())
+      throw Error("variational: the edge points' nearest vertices do not match the edge points");
+    std::vector<std::uint32_t> index_of(tri.num_vertices(), ~std::uint32_t(0));
+    for (std::size_t j = 0; j < ids.size(); ++j) index_of[ids[j]] = std::uint32_t(j);
+    given.resize(edge_nearest->size());
+    for (std::size_t i = 0; i < given.size(); ++i) {
+      const Neighbor& nb = (*edge_nearest)[i];
+      if (nb.id >= tri.num_vertices() || index_of[nb.id] == ~std::uint32_t(0))
+        throw Error("variational: an edge point's nearest vertex is not inserted");
+      given[i] = {PointId(index_of[nb.id]), nb.d2};
+    }
+  }
+  const KdTree tree = edge_nearest && corners.size() == 0 ? KdTree() : KdTree(pts);
+  const Attraction acc = edge_nearest && corners.size() == 0
+                             ? attraction_sums_given(pts.size(), edge_points, given)
+                             : attraction_sums(tree, edge_points, corners, params, threads, edge_nearest ? &given : nullptr);
   for (std::size_t j = 0; j < ids.size(); ++j) {
     const VertexId v = ids[j];
     if (hull[v] || acc.count[j] == 0) continue;
@@ -157,12 +203,21 @@ void moved_vertices(const Triangulation& tri, const VariationalTargets& targets,
 
 RefinementCandidates boundary_refinement_points(const KdTree& vertices, const Points& edge_points,
                                                 const Volume<std::uint8_t>& edge_mask, double d_max, int threads) {
-  RefinementCandidates out;
   const std::size_t n = vertices.size(), m = edge_points.size();
-  if (n == 0 || m == 0) return out;
+  if (n == 0 || m == 0) return {};
   std::vector<Neighbor> nearest(m);
   vertices.nearest_batch(edge_points.x.data(), edge_points.y.data(), edge_points.z.data(), m, nearest.data(),
                          nullptr, thread_count(threads));
+  return boundary_refinement_points(vertices, edge_points, nearest, edge_mask, d_max);
+}
+
+RefinementCandidates boundary_refinement_points(const KdTree& vertices, const Points& edge_points,
+                                                const std::vector<Neighbor>& nearest,
+                                                const Volume<std::uint8_t>& edge_mask, double d_max) {
+  RefinementCandidates out;
+  const std::size_t n = vertices.size(), m = edge_points.size();
+  if (n == 0 || m == 0) return out;
+  if (nearest.size() != m) throw Error("variational: the edge points' nearest vertices do not match the edge points");
   // Accumulators: squared distance (d_max^2 initially) and the edge point holding it.
   const double d2_max = d_max * d_max;
   std::vector<double> best_d2(n, d2_max);
@@ -191,13 +246,68 @@ RefinementCandidates boundary_refinement_points(const KdTree& vertices, const Po
 }
 
 RefinementCandidates boundary_refinement_points(const Triangulation& tri, const Points& edge_points,
-                                                const Volume<std::uint8_t>& edge_mask, double d_max, int threads) {
+                                                const Volume<std::uint8_t>& edge_mask, double d_max, int threads,
+                                                std::vector<Neighbor>* nearest_out) {
   std::vector<VertexId> ids;
   const Points pts = inserted_points(tri, ids);
   const KdTree tree(pts);
-  RefinementCandidates out = boundary_refinement_points(tree, edge_points, edge_mask, d_max, threads);
+  std::vector<Neighbor> nearest(edge_points.size());
+  if (tree.size() > 0)
+    tree.nearest_batch(edge_points.x.data(), edge_points.y.data(), edge_points.z.data(), edge_points.size(),
+                       nearest.data(), nullptr, thread_count(threads));
+  RefinementCandidates out = boundary_refinement_points(tree, edge_points, nearest, edge_mask, d_max);
   for (std::uint32_t& v : out.vertex) v = ids[v];
+  if (nearest_out) {
+    if (tree.size() == 0) nearest.clear();
+    for (Neighbor& nb : nearest) nb.id = PointId(ids[nb.id]);
+    *nearest_out = std::move(nearest);
+  }
   return out;
+}
+
+
+namespace {
+void query_all(const Triangulation& tri, const Points& edge_points, int threads, EdgeNearest& en) {
+  std::vector<VertexId> ids;
+  const Points v = inserted_points(tri, ids);
+  const KdTree vertices(v);
+  en.near.assign(edge_points.size(), Neighbor{});
+  if (!vertices.empty())
+    vertices.nearest_batch(edge_points.x.data(), edge_points.y.data(), edge_points.z.data(), edge_points.size(),
+                           en.near.data(), nullptr, threads);
+  if (!vertices.empty())
+    for (Neighbor& n : en.near) n.id = PointId(ids[n.id]);
+  en.next = VertexId(tri.num_vertices());
+  en.valid = !vertices.empty();
+}
+
+}  // namespace
+
+// en for the current vertices of tri: a query over the vertices added since en.next, or over
+// all when en is not valid or the added ones are more than a quarter of all.
+void update_edge_nearest(const Triangulation& tri, const Points& edge_points, EdgeNearest& en, int threads) {
+  if (edge_points.size() == 0) return;
+  std::vector<VertexId> ids;
+  Points added;
+  if (en.valid)
+    for (VertexId v = en.next; v < tri.num_vertices(); ++v)
+      if (tri.is_inserted(v)) {
+        const double* p = tri.point(v);
+        added.push_back({p[0], p[1], p[2]});
+        ids.push_back(v);
+      }
+  if (!en.valid || 4 * added.size() > tri.num_inserted()) {
+    query_all(tri, edge_points, thread_count(threads), en);
+    return;
+  }
+  en.next = VertexId(tri.num_vertices());
+  if (added.size() == 0) return;
+  const KdTree tree(added);
+  std::vector<Neighbor> near(edge_points.size());
+  tree.nearest_batch(edge_points.x.data(), edge_points.y.data(), edge_points.z.data(), edge_points.size(), near.data(),
+                     nullptr, thread_count(threads));
+  for (std::size_t i = 0; i < near.size(); ++i)
+    if (near[i].d2 < en.near[i].d2) en.near[i] = {PointId(ids[near[i].id]), near[i].d2};
 }
 
 }  // namespace vseg

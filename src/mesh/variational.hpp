@@ -89,8 +89,11 @@ struct Attraction {
 };
 
 // The attraction over the vertex set of `vertices` (tree ids = vertex indices).
+// edge_nearest (optional): the nearest vertex of every edge point (ids = vertex indices,
+// d2), as vertices.nearest_batch gives it; the query is then not repeated.
 Attraction attraction_sums(const KdTree& vertices, const Points& edge_points, const Points& corners,
-                           const AttractionParams& params = {}, int threads = 0);
+                           const AttractionParams& params = {}, int threads = 0,
+                           const std::vector<Neighbor>* edge_nearest = nullptr);
 
 enum class VertexRole : std::uint8_t {
   absent,    // not inserted (a duplicate): fixed
@@ -107,9 +110,12 @@ struct VariationalTargets {
 // The variational step's targets for every vertex of tri. edge_points: the edge voxels'
 // sub-voxel positions (CannyResult::position); corners: SusanResult::corners (may be
 // empty).
+// edge_nearest (optional): the nearest inserted vertex of every edge point (ids = VertexIds,
+// d2 = sq_dist, the KdTree's tie rule: smallest id at equal d2), known to the caller; the
+// result is the same as without it.
 VariationalTargets variational_targets(const Triangulation& tri, const SizingSampler& h, const Points& edge_points,
                                        const Points& corners, const AttractionParams& params = {},
-                                       int threads = 0);
+                                       int threads = 0, const std::vector<Neighbor>* edge_nearest = nullptr);
 
 // The vertices whose target differs from their position and those targets, in id order,
 // ready for Triangulation::relocate(ids, new_xyz).
@@ -128,10 +134,32 @@ RefinementCandidates boundary_refinement_points(const KdTree& vertices, const Po
                                                 const Volume<std::uint8_t>& edge_mask,
                                                 double d_max = std::numeric_limits<double>::infinity(),
                                                 int threads = 0);
-// Same over the inserted vertices of tri; `vertex` holds vertex ids.
+// Same over the inserted vertices of tri; `vertex` holds vertex ids. nearest_out (optional):
+// the nearest inserted vertex of every edge point (ids = VertexIds, d2), the query made here.
 RefinementCandidates boundary_refinement_points(const Triangulation& tri, const Points& edge_points,
                                                 const Volume<std::uint8_t>& edge_mask,
                                                 double d_max = std::numeric_limits<double>::infinity(),
-                                                int threads = 0);
+                                                int threads = 0, std::vector<Neighbor>* nearest_out = nullptr);
+// The first overload with the query given (ids = tree ids); boundary_refinement_points(
+// vertices, ...) is this with vertices.nearest_batch of the edge points.
+RefinementCandidates boundary_refinement_points(const KdTree& vertices, const Points& edge_points,
+                                                const std::vector<Neighbor>& nearest,
+                                                const Volume<std::uint8_t>& edge_mask, double d_max);
+
+// The nearest inserted vertex of every edge point (ids = VertexIds, d2; the KdTree's tie
+// rule, smallest id at equal d2), kept up to date across insertions: the adaptation loop
+// (adapt.cpp) asks for it three times an iteration (attraction, refinement, boundary
+// distance), and between two of them vertices are only added. Vertices inserted after `next`
+// are then queried alone (a KdTree over them) and merged, (d2, id) lexicographic: their ids
+// are larger than every older one, so an older vertex keeps a tie, as in a query over all.
+// The caller sets valid = false when vertices move (relocate).
+struct EdgeNearest {
+  std::vector<Neighbor> near;
+  VertexId next = 0;   // vertices with smaller ids are accounted for
+  bool valid = false;  // false after vertices moved
+};
+// en for the current inserted vertices of tri (above). OpenMP; the same answer for any
+// thread count, and the same as a query over all inserted vertices.
+void update_edge_nearest(const Triangulation& tri, const Points& edge_points, EdgeNearest& en, int threads = 0);
 
 }  // namespace vseg
