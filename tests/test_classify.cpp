@@ -8,6 +8,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <map>
 #include <random>
@@ -22,6 +23,8 @@
 #include "cluster/alpha_expansion.hpp"
 #include "core/error.hpp"
 #include "delaunay/triangulation.hpp"
+#include "io/mesh_io.hpp"
+#include "mesh/region_surface.hpp"
 #include "mesh/rasterize.hpp"
 #include "mesh/tet_adjacency.hpp"
 #include "surface/mesh_topology.hpp"
@@ -433,4 +436,37 @@ TEST_CASE("segment_mesh: a two-material block on an oblique anisotropic grid giv
     // The bone slab: 6 voxels of 1 mm along x -> between the planes 6.5 and 12.5 (6 mm) x 13.6 x 22.5 mm.
     CHECK(signed_volume(r.surfaces[1].surface) == doctest::Approx(6.0 * 17 * 0.8 * 15 * 1.5).epsilon(1e-9));
   }
+}
+
+TEST_CASE("surface filters: the copies of a pinched vertex come apart, so STL keeps the surface a 2-manifold") {
+  // Two tets of one region sharing only vertex 3 (a bowtie): one surface vertex per umbrella.
+  TetMesh m;
+  for (Vec3 p : {Vec3{0, 0, 0}, Vec3{1, 0, 0}, Vec3{0, 1, 0}, Vec3{0.3, 0.3, 1}, Vec3{1, 0, 2}, Vec3{0, 1, 2},
+                 Vec3{0, 0, 2}})
+    m.points.push_back(p);
+  m.tet = {0, 1, 2, 3, 3, 4, 5, 6};
+  // orientation: make both positive
+  for (std::size_t t = 0; t < 2; ++t) {
+    std::uint32_t* c = &m.tet[4 * t];
+    const Vec3 a = m.points[c[0]], b = m.points[c[1]], d = m.points[c[2]], e = m.points[c[3]];
+    if (dot(cross(b - a, d - a), e - a) < 0) std::swap(c[0], c[1]);
+  }
+  const std::vector<std::int32_t> labels{1, 1};
+  RegionSurfaceOptions ro;
+  ro.labels = {1};
+  std::vector<RegionSurface> rs = region_surfaces(m, tet_adjacency(m), labels, ro);
+  REQUIRE(rs.size() == 1);
+  TriMesh s = rs[0].mesh;
+  REQUIRE(s.num_points() == 8);  // vertex 3 twice
+  REQUIRE(analyze_topology(s).closed_manifold());
+  CHECK(separate_copies(s, rs[0].mesh_vertex, 1e-3) == 2);
+  const std::string path = (std::filesystem::temp_directory_path() / "vseg_test_pinch.stl").string();
+  write_tri_mesh(path, s);
+  const TriMesh back = read_tri_mesh(path);
+  CHECK(back.num_points() == 8);  // not welded
+  CHECK(analyze_topology(back).closed_manifold());
+  // Without the separation the reader welds the copies into a pinch.
+  write_tri_mesh(path, rs[0].mesh);
+  CHECK_FALSE(analyze_topology(read_tri_mesh(path)).closed_manifold());
+  std::filesystem::remove(path);
 }

@@ -39,6 +39,7 @@ Json SegmentParams::to_json() const {
     j.set("bone_above_hu", bone_above_hu);
   }
   j.set("min_part_volume_mm3", min_part_volume_mm3);
+  j.set("min_part_fraction", min_part_fraction);
   j.set("spike_angle_deg", spike_angle_deg);
   return j;
 }
@@ -65,6 +66,10 @@ Json MeshSegmentation::report() const {
     o.set("components", (unsigned long long)ts.components);
     o.set("faces_removed", (unsigned long long)ts.removed_faces);
     o.set("spikes_flattened", (unsigned long long)ts.spikes);
+    o.set("pinched_copies_separated", (unsigned long long)ts.separated_copies);
+    Json pv = Json::array();
+    for (std::size_t k = 0; k < ts.part_volumes.size() && k < 10; ++k) pv.push_back(ts.part_volumes[k]);
+    o.set("largest_part_volumes_mm3", pv);
     o.set("closed_manifold", ts.closed_manifold);
     s.push_back(o);
   }
@@ -130,10 +135,12 @@ MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, c
     ts.name = p.ct ? ct_tissue_name(r.label) : "region_" + std::to_string(r.label);
     ts.surface = std::move(r.mesh);
     ts.surface.face_label.clear();
-    const PartsRemoved pr = remove_small_parts(ts.surface, p.min_part_volume_mm3);
+    ts.separated_copies = separate_copies(ts.surface, r.mesh_vertex, 1e-3);
+    const PartsRemoved pr = remove_small_parts(ts.surface, p.min_part_volume_mm3, p.min_part_fraction);
     ts.components_before = pr.components_before;
     ts.components = pr.components_after;
     ts.removed_faces = pr.faces_removed;
+    ts.part_volumes = pr.volumes;
     ts.spikes = remove_spikes(ts.surface, p.spike_angle_deg);
     ts.closed_manifold = analyze_topology(ts.surface).closed_manifold();
     s.surfaces.push_back(std::move(ts));

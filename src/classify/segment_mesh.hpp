@@ -5,8 +5,8 @@
 //   -> tet face graph (classify/tet_graph.hpp) -> FCM | GMM+EM | max-flow
 //   (classify/tet_classify.hpp) -> agglomerative merging (classify/merge.hpp)
 //   -> tissues by the regions' mean -> label volumes on the image grid (the rasterisation
-//   read backwards) -> one closed surface per tissue (mesh/region_surface.hpp), filtered
-//   (surface/surface_filters.hpp: small parts, spikes).
+//   read backwards) -> one closed surface per tissue (mesh/region_surface.hpp), its pinched
+//   vertex copies pulled apart, filtered (surface/surface_filters.hpp: small parts, spikes).
 //
 // Tissues. For CT (intensities in Hounsfield units, which are physical), each region is
 // named by its mean: below air_below_hu background/air (0), up to bone_above_hu soft tissue
@@ -35,6 +35,7 @@ struct SegmentParams {
   double air_below_hu = -400;
   double bone_above_hu = 300;
   double min_part_volume_mm3 = 100;  // surface parts enclosing less are removed (0: keep all)
+  double min_part_fraction = 0.01;   // ... and parts enclosing less than this fraction of the largest
   double spike_angle_deg = 100;      // surface vertices with a smaller cone angle are flattened (0: off)
   Json to_json() const;
 };
@@ -46,7 +47,8 @@ struct TissueSurface {
   int tissue = 0;
   std::string name;          // "soft", "bone" or "region_<k>"
   TriMesh surface;           // closed, oriented, world mm
-  std::size_t components_before = 0, components = 0, removed_faces = 0, spikes = 0;
+  std::size_t components_before = 0, components = 0, removed_faces = 0, spikes = 0, separated_copies = 0;
+  std::vector<double> part_volumes;  // mm^3, the parts kept, largest first
   bool closed_manifold = false;
 };
 

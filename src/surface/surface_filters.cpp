@@ -2,6 +2,7 @@
 #include "surface/surface_filters.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <numeric>
 #include <vector>
@@ -22,7 +23,7 @@ std::uint32_t find_root(std::vector<std::uint32_t>& p, std::uint32_t x) {
 
 }  // namespace
 
-PartsRemoved remove_small_parts(TriMesh& mesh, double min_volume) {
+PartsRemoved remove_small_parts(TriMesh& mesh, double min_volume_abs, double min_fraction) {
   PartsRemoved r;
   const std::size_t V = mesh.num_points(), F = mesh.num_faces();
   std::vector<std::uint32_t> parent(V);
@@ -41,7 +42,13 @@ PartsRemoved remove_small_parts(TriMesh& mesh, double min_volume) {
     vol[root] += dot(a, cross(b, c)) / 6.0;
     has_face[root] = 1;
   }
-  for (std::size_t v = 0; v < V; ++v) r.components_before += has_face[v] && find_root(parent, std::uint32_t(v)) == v;
+  double largest = 0;
+  for (std::size_t v = 0; v < V; ++v)
+    if (has_face[v] && find_root(parent, std::uint32_t(v)) == v) {
+      ++r.components_before;
+      largest = std::max(largest, std::abs(vol[v]));
+    }
+  const double min_volume = std::max(min_volume_abs, min_fraction * largest);
   std::vector<std::uint32_t> tri;
   std::vector<std::int32_t> label;
   tri.reserve(mesh.tri.size());
@@ -66,11 +73,50 @@ PartsRemoved remove_small_parts(TriMesh& mesh, double min_volume) {
   }
   std::vector<std::uint8_t> kept(V, 0);
   for (std::size_t v = 0; v < V; ++v) kept[v] = has_face[v] && std::abs(vol[v]) >= min_volume;
-  for (std::size_t v = 0; v < V; ++v) r.components_after += kept[v] && find_root(parent, std::uint32_t(v)) == v;
+  for (std::size_t v = 0; v < V; ++v)
+    if (kept[v] && find_root(parent, std::uint32_t(v)) == v) {
+      ++r.components_after;
+      r.volumes.push_back(std::abs(vol[v]));
+    }
+  std::sort(r.volumes.begin(), r.volumes.end(), std::greater<>());
   mesh.points = std::move(pts);
   mesh.tri = std::move(tri);
   mesh.face_label = std::move(label);
   return r;
+}
+
+std::size_t separate_copies(TriMesh& mesh, const std::vector<std::uint32_t>& origin, double fraction) {
+  const std::size_t V = mesh.num_points();
+  if (origin.size() != V) return 0;
+  std::vector<std::uint32_t> uses;
+  {
+    std::uint32_t mx = 0;
+    for (std::uint32_t o : origin) mx = std::max(mx, o);
+    uses.assign(std::size_t(mx) + 1, 0);
+  }
+  for (std::uint32_t o : origin) ++uses[o];
+  const VertexAdjacency adj = vertex_adjacency(mesh);
+  std::vector<std::pair<std::uint32_t, Vec3>> moves;
+  for (std::uint32_t v = 0; v < V; ++v) {
+    if (uses[origin[v]] < 2) continue;
+    const std::uint32_t b = adj.offset[v], e = adj.offset[v + 1];
+    if (b == e) continue;
+    Vec3 c{0, 0, 0};
+    double len = 0;
+    const Vec3 p = mesh.points[v];
+    for (std::uint32_t k = b; k < e; ++k) {
+      const Vec3 q = mesh.points[adj.adj[k]];
+      c = c + q;
+      len += norm(q - p);
+    }
+    c = c / double(e - b);
+    len /= double(e - b);
+    const Vec3 d = c - p;
+    const double nd = norm(d);
+    if (nd > 0) moves.emplace_back(v, p + d * (std::min(fraction * len, 0.5 * nd) / nd));
+  }
+  for (const auto& [v, q] : moves) mesh.points.set(v, q);
+  return moves.size();
 }
 
 std::vector<double> cone_angles(const TriMesh& mesh) {

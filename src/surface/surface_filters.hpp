@@ -15,8 +15,16 @@
 // neighbours (the vertices sharing an edge with it), which flattens it; connectivity is
 // kept, so the surface stays closed and oriented. Spikes are found on the surface as it is
 // and moved together (Jacobi), for up to `passes` passes, until none is left.
+//
+// Pinched copies. A region surface is made a 2-manifold by giving a pinched vertex one copy
+// per umbrella (mesh/region_surface.hpp); the copies share coordinates, so a format without
+// connectivity (STL) welds them back into a pinch. separate_copies moves each copy of a vertex
+// a fraction of its mean edge length towards the centroid of its own neighbours, inside its
+// own umbrella, so the shells come apart in space as they are in connectivity.
 #pragma once
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "core/mesh.hpp"
 
@@ -24,8 +32,15 @@ namespace vseg {
 
 struct PartsRemoved {
   std::size_t components_before = 0, components_after = 0, faces_removed = 0;
+  std::vector<double> volumes;  // |V_c| of the components kept, largest first
 };
-PartsRemoved remove_small_parts(TriMesh& mesh, double min_volume);
+// Removes the components enclosing less than max(min_volume, min_fraction x the largest
+// component's volume).
+PartsRemoved remove_small_parts(TriMesh& mesh, double min_volume, double min_fraction = 0);
+
+// origin[v]: an id per surface vertex; vertices sharing an id are copies of one point. Returns
+// the number of vertices moved (fraction of the mean length of their edges, e.g. 1e-3).
+std::size_t separate_copies(TriMesh& mesh, const std::vector<std::uint32_t>& origin, double fraction);
 
 // Number of vertex moves over all passes.
 std::size_t remove_spikes(TriMesh& mesh, double max_angle_deg, int passes = 3);

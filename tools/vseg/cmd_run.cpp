@@ -45,6 +45,8 @@ int run_run(cli::Args& a) {
   sp.air_below_hu = a.take_double("--air-below");
   sp.bone_above_hu = a.take_double("--bone-above");
   sp.min_part_volume_mm3 = a.take_double("--min-part-volume");
+  sp.min_part_fraction = a.take_double("--min-part-fraction");
+  if (!(sp.min_part_fraction >= 0 && sp.min_part_fraction <= 1)) throw Error("--min-part-fraction: must be in 0..1");
   p.write_volumes = !a.take_flag("--no-volumes");
   a.finish();
   Json r = run_pipeline(in, out, p);
@@ -131,6 +133,8 @@ std::vector<cli::Option> run_options() {
       cli::option("--bone-above", "HU", cli::num(kPipeline.segment.bone_above_hu), "CT: regions brighter are bone"),
       cli::option("--min-part-volume", "MM3", cli::num(kPipeline.segment.min_part_volume_mm3),
                   "surfaces: parts enclosing less are removed"),
+      cli::option("--min-part-fraction", "X", cli::num(kPipeline.segment.min_part_fraction),
+                  "surfaces: parts enclosing less than X times the largest part are removed (1: the largest only)"),
       cli::flag("--no-volumes", "do not write the intermediate volumes (filtered, edges, sizing)"),
   };
   for (cli::Option& e : cli::edge_options()) o.push_back(e);
