@@ -456,6 +456,7 @@ TriMesh read_msh_tri(const std::string& path) {
 
 TetMesh read_msh_tet(const std::string& path) {
   MshFile m = parse_msh(path);
+  if (m.tets.tag.empty() && !m.tris.tag.empty()) return {};  // a surface: read_tri_mesh reads it
   if (m.tets.tag.empty()) fail(path, "no tetrahedra in the file (element types 4 or 11)");
   TetMesh t;
   t.points = points_of(m);

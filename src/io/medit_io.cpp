@@ -174,6 +174,7 @@ TriMesh read_medit_tri(const std::string& path) {
 
 TetMesh read_medit_tet(const std::string& path) {
   MeditFile m = parse_medit(path);
+  if (m.tet.empty() && !m.tri.empty()) return {};  // a surface: read_tri_mesh reads it
   if (m.tet.empty())
     fail(path, m.has_hex ? "unsupported variant: hexahedra only (no Tetrahedra)" : "no Tetrahedra in the file");
   TetMesh t;

@@ -23,6 +23,8 @@ struct MeshWriteOptions {
 TriMesh read_tri_mesh(const std::string& path);
 void write_tri_mesh(const std::string& path, const TriMesh& mesh, const MeshWriteOptions& options = {});
 
+// A MEDIT or Gmsh file with triangles but no tetrahedra (a surface, as vseg convert writes
+// one) gives an empty TetMesh (no points, no tets): read_tri_mesh reads it. Neither is an error.
 TetMesh read_tet_mesh(const std::string& path);
 // ".node" or ".ele" writes both OUT.node and OUT.ele.
 void write_tet_mesh(const std::string& path, const TetMesh& mesh, const MeshWriteOptions& options = {});
