@@ -220,7 +220,7 @@ double probe_scale(const DensityIntegral& I, const Volume<float>& h, const Candi
   for (int k = 0; k <= kProbes; ++k) {
     double n = count;
     if (k > 0 || count < 0) {
-      CandidatePoints c = s == 1 ? index.thin(h, L_min) : index.thin(scaled_sizing(h, s, L_min), L_min);
+      CandidatePoints c = s == 1 ? index.thin(h, L_min) : index.thin(h, s, L_min);
       n = double(c.points.size());
       probes.push_back({s, c.points.size()});
       const double miss = std::fabs(std::log(std::max(n, 1.0) / aim));
@@ -362,11 +362,13 @@ AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResu
 }  // namespace
 
 Volume<float> scaled_sizing(const Volume<float>& h, double s, double L_min) {
-  Volume<float> out = h;
+  Volume<float> out(h.grid(), uninitialized);
   const float floor = float(L_min);
-  for (float& v : out.data) {
-    const float x = float(double(v) * s);
-    v = x < floor ? floor : x;  // NaN stays NaN
+  const std::int64_t n = std::int64_t(h.data.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const float x = float(double(h.data[std::size_t(i)]) * s);
+    out.data[std::size_t(i)] = x < floor ? floor : x;  // NaN stays NaN
   }
   return out;
 }

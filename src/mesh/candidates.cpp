@@ -26,17 +26,35 @@
 namespace vseg {
 namespace {
 
+// The field the rule reads: the volume h, or its growth scaling h_s = max(s h, L_min)
+// voxel by voxel (adapt.hpp's scaled_sizing, the same float arithmetic) without building it.
+struct SizingView {
+  const Volume<float>& h;
+  double s = 1;
+  float floor = 0;
+  bool scaled = false;
+  SizingView(const Volume<float>& v) : h(v) {}  // NOLINT: a plain volume reads as itself
+  SizingView(const Volume<float>& v, double scale, double L_min) : h(v), s(scale), floor(float(L_min)), scaled(true) {}
+  double at(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    const float v = h(i, j, k);
+    if (!scaled) return double(v);
+    const float x = float(double(v) * s);
+    return double(x < floor ? floor : x);  // NaN stays NaN
+  }
+};
+
 // h at the voxel nearest p (llround: halves away from zero), clamped to the grid.
-double sizing_at(const Volume<float>& h, Vec3 p) {
+double sizing_at(const SizingView& hv, Vec3 p) {
+  const Volume<float>& h = hv.h;
   Vec3 q = h.world_to_index(p);
   std::int64_t i = std::clamp<std::int64_t>(std::llround(q.x), 0, h.nx() - 1);
   std::int64_t j = std::clamp<std::int64_t>(std::llround(q.y), 0, h.ny() - 1);
   std::int64_t k = std::clamp<std::int64_t>(std::llround(q.z), 0, h.nz() - 1);
-  return double(h(i, j, k));
+  return hv.at(i, j, k);
 }
 
 // r(p) of an edge point; std::max returns L_min for a NaN h.
-double edge_radius(const Volume<float>& h, Vec3 p, double L_min) {
+double edge_radius(const SizingView& h, Vec3 p, double L_min) {
   return std::max(L_min, sizing_at(h, p));
 }
 
@@ -144,7 +162,20 @@ CandidateIndex::CandidateIndex(const Points& corners, const Points& edge_points)
   tree_ = KdTree(x_.data(), y_.data(), z_.data(), n, KdTreeOptions{LEAF_SIZE});
 }
 
+namespace {
+void append_box_points_impl(const SizingView& hv, double L_min, CandidatePoints& c);
+}  // namespace
+
 CandidatePoints CandidateIndex::thin(const Volume<float>& h, double L_min) const {
+  return thin_impl(h, 1, false, L_min);
+}
+
+CandidatePoints CandidateIndex::thin(const Volume<float>& hv, double s, double L_min) const {
+  return thin_impl(hv, s, true, L_min);
+}
+
+CandidatePoints CandidateIndex::thin_impl(const Volume<float>& field, double s, bool scaled, double L_min) const {
+  const SizingView h = scaled ? SizingView(field, s, L_min) : SizingView(field);
   CandidatePoints c;
   const std::size_t nc = nc_, n = x_.size();
   if (n > 0) {
@@ -179,7 +210,7 @@ CandidatePoints CandidateIndex::thin(const Volume<float>& h, double L_min) const
       ++(i < nc ? c.from_corners : c.from_edges);
     }
   }
-  append_box_points(h, L_min, c);
+  append_box_points_impl(h, L_min, c);
   return c;
 }
 
@@ -217,6 +248,13 @@ CandidatePoints candidate_points_grid(const Volume<float>& h, const Points& corn
 }
 
 void append_box_points(const Volume<float>& h, double L_min, CandidatePoints& c) {
+  append_box_points_impl(h, L_min, c);
+}
+
+namespace {
+
+void append_box_points_impl(const SizingView& hv, double L_min, CandidatePoints& c) {
+  const Volume<float>& h = hv.h;
   const std::size_t before = c.points.size();
   const std::int64_t n[3] = {h.nx(), h.ny(), h.nz()};
   for (int k = 0; k < 8; ++k)
@@ -254,7 +292,7 @@ void append_box_points(const Volume<float>& h, double L_min, CandidatePoints& c)
     const double sp[3] = {h.grid().spacing.x, h.grid().spacing.y, h.grid().spacing.z};
     for (std::size_t i = 0; i < existing; ++i) {
       const Vec3 p = c.points[i];
-      const double hp = sizing_at(h, p);
+      const double hp = sizing_at(hv, p);
       const double reach = std::max(L_min, std::isfinite(hp) ? hp : L_min);
       const Vec3 q = h.world_to_index(p);
       // the faces p is near: per axis -1 none, else the index coordinate of the face
@@ -287,7 +325,7 @@ void append_box_points(const Volume<float>& h, double L_min, CandidatePoints& c)
           }
       for (int f = 0; f < m; ++f) {
         const Vec3 w = h.index_to_world(feet[f]);
-        const double hw = sizing_at(h, w);
+        const double hw = sizing_at(hv, w);
         const double r = std::max(L_min, 0.5 * (std::isfinite(hw) ? hw : L_min));
         const double l = std::max(L_min, 1e-3);
         if (kept.nearest(w).d2 < l * l || near_added(w, r)) continue;
@@ -322,7 +360,7 @@ void append_box_points(const Volume<float>& h, double L_min, CandidatePoints& c)
           }
           if (corner) continue;  // the 8 corners are in already
           const Vec3 p = h.index_to_world(q);
-          const double hp = sizing_at(h, p);
+          const double hp = sizing_at(hv, p);
           if (!(hp >= s) || (s < s_max && !(hp < 2 * s))) continue;  // not this level (NaN: none)
           const double r = std::max(L_min, 0.5 * hp);
           if (!kept.empty() && kept.nearest(p).d2 < r * r) continue;
@@ -331,5 +369,7 @@ void append_box_points(const Volume<float>& h, double L_min, CandidatePoints& c)
   }
   c.from_box = c.points.size() - before;
 }
+
+}  // namespace
 
 }  // namespace vseg

@@ -47,8 +47,12 @@ class CandidateIndex {
  public:
   CandidateIndex(const Points& corners, const Points& edge_points);
   CandidatePoints thin(const Volume<float>& h, double L_min) const;
+  // thin(scaled_sizing(h, s, L_min), L_min) (adapt.hpp), the scaled field read voxel by
+  // voxel without building it: the growth's probes.
+  CandidatePoints thin(const Volume<float>& h, double s, double L_min) const;
 
  private:
+  CandidatePoints thin_impl(const Volume<float>& h, double s, bool scaled, double L_min) const;
   std::size_t nc_ = 0;  // the first nc_ points are the corners
   std::vector<double> x_, y_, z_;
   KdTree tree_;
