@@ -97,18 +97,23 @@ struct Entry {
 }  // namespace
 
 MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, const std::vector<std::int32_t>& cls,
-                          const MergeParams& p) {
+                          const MergeParams& p, const std::vector<std::uint8_t>* mixed) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t T = f.num_tets();
   if (cls.size() != T || g.n != T) throw Error("merge: classes, features and graph disagree on the number of tets");
   for (std::int32_t c : cls)
     if (c < 0) throw Error("merge: negative class");
   if (!(p.rho > 0)) throw Error("merge: rho must be > 0");
+  if (mixed && mixed->size() != T) throw Error("merge: the mixed flags disagree on the number of tets");
+  // Unclassified tets: small, or (when given) mixed.
+  std::vector<std::uint8_t> single(f.small.begin(), f.small.end());
+  if (mixed)
+    for (std::size_t t = 0; t < T; ++t) single[t] |= (*mixed)[t];
   // Components of same-class, non-small tets.
   UnionFind comp(T);
   for (std::size_t e = 0; e < g.num_edges(); ++e) {
     const std::uint32_t a = g.edge_u(e), b = g.edge_v(e);
-    if (f.small[a] || f.small[b] || cls[a] != cls[b]) continue;
+    if (single[a] || single[b] || cls[a] != cls[b]) continue;
     const std::uint32_t ra = comp.find(a), rb = comp.find(b);
     if (ra != rb) comp.parent[std::max(ra, rb)] = std::min(ra, rb);
   }
@@ -128,7 +133,7 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
     m.mean = f.mean[t];
     m.m2 = f.count[t] > 0 ? f.variance[t] * double(f.count[t]) : 0;
     mom[rid[t]] = pool(mom[rid[t]], m);
-    if (f.small[t]) classified[rid[t]] = 0;
+    if (single[t]) classified[rid[t]] = 0;
   }
   MergeResult res;
   res.initial_regions = R;

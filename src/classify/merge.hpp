@@ -3,8 +3,12 @@
 // Regions. The classified tets (classify/tet_classify.hpp) are grouped into regions: the
 // connected components (across shared faces) of tets of one class. A region is
 // unclassified when it is a single small tet (classify/tet_features.hpp: fewer voxel centres
-// than the feature threshold) or holds fewer than min_region_voxels voxels; small tets never
-// join a component, they stay single. Each region keeps its voxel count N, mean mu and
+// than the feature threshold), a single mixed tet (one that straddles a tissue boundary, by
+// the spread of its voxels: classify/tet_classify.hpp), or holds fewer than
+// min_region_voxels voxels; small and mixed tets never join a component, they stay single.
+// A mixed tet's mean lies between those of the tissues it holds, in proportion: it joins the
+// adjacent segment of closest mean (largest S_mu), which is the tissue filling most of it
+// when the two neighbours are the two tissues. Each region keeps its voxel count N, mean mu and
 // variance s^2 (population variance of its voxels, pooled exactly from the tets' counts,
 // means and variances by Chan's formula; a tet with no voxel centre weighs its volume in
 // voxels so that it still has a weight).
@@ -74,9 +78,11 @@ struct MergeResult {
 };
 
 // cls: #T class ids >= 0 (tet_classify); graph: the tet face graph (its edges are the
-// adjacency). Throws Error on size mismatches or a negative class.
+// adjacency); mixed (optional, #T): tets that straddle a boundary (TetClassification::mixed),
+// unclassified like the small ones. Throws Error on size mismatches or a negative class.
 MergeResult merge_regions(const TetFeatures& features, const cluster::PairedGraph& graph,
-                          const std::vector<std::int32_t>& cls, const MergeParams& params);
+                          const std::vector<std::int32_t>& cls, const MergeParams& params,
+                          const std::vector<std::uint8_t>* mixed = nullptr);
 
 // The statistics of a union (Chan et al.): for tests and callers that pool regions.
 struct Moments {

@@ -33,6 +33,7 @@ Json SegmentParams::to_json() const {
   j.set("classification", classify.to_json());
   j.set("merging", merge.to_json());
   j.set("small_voxels", (unsigned long long)small_voxels);
+  j.set("mixed_unclassified", mixed_unclassified);
   j.set("ct", ct);
   if (ct) {
     j.set("air_below_hu", air_below_hu);
@@ -98,7 +99,7 @@ MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, c
   const TetGraph graph = tet_face_graph(mesh, adj);
   s.seconds_graph = since(t0);
   s.classes = classify_tets(s.features, &graph, p.classify);
-  s.regions = merge_regions(s.features, graph.graph, s.classes.cls, p.merge);
+  s.regions = merge_regions(s.features, graph.graph, s.classes.cls, p.merge, p.mixed_unclassified ? &s.classes.mixed : nullptr);
   const std::size_t R = s.regions.num_regions();
   s.region_tissue.resize(R);
   for (std::size_t r = 0; r < R; ++r) {

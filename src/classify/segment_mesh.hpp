@@ -31,6 +31,7 @@ struct SegmentParams {
   TetClassifyParams classify;
   MergeParams merge;
   std::uint32_t small_voxels = 1;  // tets with fewer voxel centres are small (unclassified)
+  bool mixed_unclassified = true;  // tets straddling a boundary are assigned by the merging too
   bool ct = true;
   double air_below_hu = -400;
   double bone_above_hu = 300;

@@ -172,6 +172,8 @@ TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, con
   auto pure = [&](std::size_t t, std::uint32_t min_count) {
     return f.count[t] >= min_count && std::sqrt(f.variance[t]) <= max_std;
   };
+  r.mixed.resize(T);
+  for (std::size_t t = 0; t < T; ++t) r.mixed[t] = std::sqrt(f.variance[t]) > max_std;
   std::size_t pass = 0;
   double pass_voxels = 0, all_voxels = 0;
   for (std::size_t t = 0; t < T; ++t) {

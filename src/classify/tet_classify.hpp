@@ -68,6 +68,7 @@ struct TetClassifyParams {
 
 struct TetClassification {
   std::vector<std::int32_t> cls;     // #T: 0..K-1 by increasing class mean
+  std::vector<std::uint8_t> mixed;   // #T: 1 where the tet's spread fails the purity gate (straddles a boundary)
   std::vector<double> class_mean;    // K: of the first feature (GMM, max-flow: of the voxels)
   std::vector<double> class_sigma, class_weight;  // GMM, max-flow: the voxel-level class model
   std::vector<std::int32_t> initial; // max-flow: the GMM labels it started from (empty otherwise)

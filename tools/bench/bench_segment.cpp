@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
     else if (a == "--T_avg") p.T_avg = std::atof(next().c_str());
     else if (a == "--max-vertices") p.max_vertices = std::uint64_t(std::atoll(next().c_str()));
     else if (a == "--oracle-only") oracle_only = true;
+    else if (a == "--no-mixed") p.segment.mixed_unclassified = false;
     else if (a == "--std-feature") p.segment.classify.use_std = true;
     else {
       std::fprintf(stderr, "bench_segment: unknown argument %s\n", a.c_str());
