@@ -238,3 +238,30 @@ TEST_CASE("vseg run: bad input is one line, exit 2, and no output directory") {
   CHECK(no_out.code == 2);
   CHECK(std::count(no_out.out.begin(), no_out.out.end(), '\n') == 1);
 }
+
+TEST_CASE("vseg run: --truth scores a file input against a label volume; a truth of another grid is refused") {
+  phantom_run();  // writes full/input.nii.gz and full/truth_labels.nii.gz
+  const fs::path full = kDir / "full", d = kDir / "truth";
+  const auto r = run_vseg("run " + (full / "input.nii.gz").string() + " --truth " + (full / "truth_labels.nii.gz").string() +
+                          " --no-volumes -o " + d.string() + " --quiet");
+  REQUIRE_MESSAGE(r.code == 0, r.out);
+  const Json rep = read_report(d);
+  double air = 0;
+  std::size_t rows = 0;
+  for (const Json& row : rep.at("segmentation").at("truth_scores").items()) {
+    ++rows;
+    if (row.at("label").as_number() == 0) air = row.at("f_measure").as_number();
+  }
+  CHECK(rows >= 3);   // the phantom's labels present
+  CHECK(air > 0.95);  // our air matched to its label 0
+  CHECK(rep.at("baseline_voxel_fcm").at("scores_vs_truth").size() >= 3);
+  // A truth of another size: one line naming it, exit 2, nothing written.
+  const fs::path small = kDir / "small_truth.nii.gz";
+  REQUIRE(run_vseg("phantom sphere --size 16 -o " + small.string()).code == 0);
+  const fs::path d2 = kDir / "truth_bad";
+  const auto bad = run_vseg("run " + (full / "input.nii.gz").string() + " --truth " + small.string() + " -o " + d2.string());
+  CHECK(bad.code == 2);
+  CHECK(bad.out.find("small_truth.nii.gz") != std::string::npos);
+  CHECK(std::count(bad.out.begin(), bad.out.end(), '\n') == 1);
+  CHECK_FALSE(fs::exists(d2));
+}

@@ -189,16 +189,40 @@ TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, con
     r.fit_tets += w[t] > 0;
   }
   const cluster::SampleView s{x.data(), w.data(), T, d};
+  // The fitted tets alone, packed: the fits iterate over these only.
+  std::vector<double> xf, wf;
+  xf.reserve(r.fit_tets * std::size_t(d));
+  wf.reserve(r.fit_tets);
+  for (std::size_t t = 0; t < T; ++t)
+    if (w[t] > 0) {
+      xf.insert(xf.end(), x.begin() + std::ptrdiff_t(t * std::size_t(d)), x.begin() + std::ptrdiff_t((t + 1) * std::size_t(d)));
+      wf.push_back(w[t]);
+    }
+  const cluster::SampleView sf{xf.data(), wf.data(), wf.size(), d};
   r.cls.resize(T);
   auto t0 = std::chrono::steady_clock::now();
   if (p.method == TetMethod::fcm) {
     cluster::FcmOptions fo;
     fo.seed = p.seed;
-    const cluster::FcmResult fr = cluster::fcm(s, K, fo);
+    const cluster::FcmResult fr = cluster::fcm(sf, K, fo);
     std::vector<double> centre(static_cast<std::size_t>(K));
     for (int k = 0; k < K; ++k) centre[std::size_t(k)] = fr.centers[std::size_t(k) * std::size_t(d)];
     const std::vector<std::int32_t> rank = rank_by_mean(centre);
-    for (std::size_t t = 0; t < T; ++t) r.cls[t] = rank[fr.labels[t]];
+    // The largest membership is the nearest centre (u_ik falls with |x_i - c_k|); ties: lowest k.
+#pragma omp parallel for schedule(static)
+    for (std::size_t t = 0; t < T; ++t) {
+      int best = 0;
+      double bd = 1e300;
+      for (int k = 0; k < K; ++k) {
+        double d2 = 0;
+        for (int c = 0; c < d; ++c) {
+          const double u = x[t * std::size_t(d) + std::size_t(c)] - fr.centers[std::size_t(k) * std::size_t(d) + std::size_t(c)];
+          d2 += u * u;
+        }
+        if (d2 < bd) bd = d2, best = k;
+      }
+      r.cls[t] = rank[std::size_t(best)];
+    }
     r.class_mean.resize(std::size_t(K));
     for (int k = 0; k < K; ++k) r.class_mean[std::size_t(rank[std::size_t(k)])] = centre[std::size_t(k)];
     r.iterations = fr.iterations;
@@ -212,7 +236,7 @@ TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, con
   double lo = 1e300, hi = -1e300;
   for (std::size_t t = 0; t < T; ++t) lo = std::min(lo, f.mean[t]), hi = std::max(hi, f.mean[t]);
   go.reg_covar = std::max(go.reg_covar, std::pow(1e-3 * (hi - lo), 2));
-  const cluster::GmmResult gr = cluster::gmm_fit(s, K, go);
+  const cluster::GmmResult gr = cluster::gmm_fit(sf, K, go);
   std::vector<double> centre(static_cast<std::size_t>(K));
   for (int k = 0; k < K; ++k) centre[std::size_t(k)] = gr.model.means[std::size_t(k) * std::size_t(d)];
   const std::vector<std::int32_t> rank = rank_by_mean(centre);

@@ -24,11 +24,11 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   initial.write(out);
   const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p);
   adapted.write(out);
-  const SegmentationStage segmentation = segmentation_stage(adapted, filtered.filtered, in.truth, p);
+  const SegmentationStage segmentation = segmentation_stage(adapted, filtered.filtered, in, p);
   segmentation.write(out);
   const BoneSurfaceStage bone = bone_surface_stage(in.image, p);
   bone.write(out);
-  const VoxelFcmStage fcm = voxel_fcm_stage(filtered.filtered, in.truth, p);
+  const VoxelFcmStage fcm = voxel_fcm_stage(filtered.filtered, in, p);
   fcm.write(out);
 
   // The report, in one place: what each stage says of itself, then the stage times.

@@ -25,6 +25,7 @@ Json PipelineParams::to_json() const {
   j.set("K", K);
   j.set("T_avg_mm", T_avg);
   j.set("L_min_mm", L_min);
+  if (!truth.empty()) j.set("truth", truth);
   j.set("max_vertices", (unsigned long long)max_vertices);
   j.set("diffusion_iterations", diffusion_iterations);
   j.set("diffusion_kappa", diffusion_kappa);
@@ -84,6 +85,7 @@ InputStage load_input(const std::string& input, const PipelineParams& p) {
     HeadPhantom h = make_head_phantom(hp);
     in.image = std::move(h.hu);
     in.truth = convert_volume<std::int32_t>(h.labels);
+    in.truth_is_head = true;
     in.description = "built-in CT head phantom";
     return in;
   }
@@ -91,6 +93,12 @@ InputStage load_input(const std::string& input, const PipelineParams& p) {
     throw Error(input + ": unknown phantom (the pipeline runs on phantom:head or a volume file)");
   in.image = convert_volume<float>(read_volume(input));
   in.description = input;
+  if (!p.truth.empty()) {
+    in.truth = convert_volume<std::int32_t>(read_volume(p.truth));
+    if (in.truth.grid().dims != in.image.grid().dims)
+      throw Error(p.truth + ": the truth's grid (" + std::to_string(in.truth.nx()) + " x " + std::to_string(in.truth.ny()) +
+                  " x " + std::to_string(in.truth.nz()) + ") differs from the input's");
+  }
   return in;
 }
 
@@ -107,7 +115,7 @@ void InputStage::write(const Outputs& out) const {
   if (!out.intermediates()) return;
   StageTimer t("write input");
   write_volume(out.path("input.nii.gz"), image);
-  if (!truth.data.empty()) write_volume(out.path("truth_labels.nii.gz"), convert_volume<std::uint8_t>(truth));
+  if (truth_is_head) write_volume(out.path("truth_labels.nii.gz"), convert_volume<std::uint8_t>(truth));
 }
 
 // ---- image stages -----------------------------------------------------------------------
@@ -293,8 +301,23 @@ Json tissue_scores(const Volume<std::int32_t>& tissues, const Volume<std::int32_
   return rows;
 }
 
+Json truth_scores(const Volume<std::int32_t>& ours, const Volume<std::int32_t>& truth) {
+  Json rows = Json::array();
+  for (const LabelScore& s : label_scores(match_labels(ours, truth), truth)) {
+    if (s.in_b == 0) continue;  // a label only ours has (matched to no truth label)
+    Json row = Json::object();
+    row.set("label", s.label);
+    row.set("precision", s.precision);
+    row.set("recall", s.recall);
+    row.set("f_measure", s.f_measure);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
 SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volume<float>& image,
-                                     const Volume<std::int32_t>& truth, const PipelineParams& p) {
+                                     const InputStage& input, const PipelineParams& p) {
+  const Volume<std::int32_t>& truth = input.truth;
   StageTimer timer("mesh segmentation");
   SegmentationStage s;
   s.params = p.segment;
@@ -311,7 +334,12 @@ SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volu
     tissue.values[t] = double(s.seg.tet_tissue[t]);
   }
   s.mesh.cell_scalars = {std::move(label), std::move(tissue)};
-  if (!truth.data.empty() && s.params.ct) s.scores = tissue_scores(s.seg.tissues, head_truth_tissues(truth));
+  if (!truth.data.empty()) {
+    if (input.truth_is_head && s.params.ct)
+      s.scores = tissue_scores(s.seg.tissues, head_truth_tissues(truth));
+    else if (!input.truth_is_head)
+      s.truth_scores = truth_scores(s.params.ct ? s.seg.tissues : s.seg.labels, truth);
+  }
   return s;
 }
 
@@ -319,6 +347,7 @@ Json SegmentationStage::report() const {
   Json j = seg.report();
   j.set("parameters", params.to_json());
   if (!scores.items().empty()) j.set("tissue_scores", scores);
+  if (!truth_scores.items().empty()) j.set("truth_scores", truth_scores);
   return j;
 }
 
@@ -360,13 +389,18 @@ Json BoneSurfaceStage::report() const {
 
 void BoneSurfaceStage::write(const Outputs& out) const { write_tri_mesh(out.path("bone_mc.stl"), surface); }
 
-VoxelFcmStage voxel_fcm_stage(const Volume<float>& filtered, const Volume<std::int32_t>& truth, const PipelineParams& p) {
+VoxelFcmStage voxel_fcm_stage(const Volume<float>& filtered, const InputStage& input, const PipelineParams& p) {
   StageTimer t("baseline voxel fcm");
   VoxelFcmStage f;
   cluster::FcmOptions fo;
   fo.seed = p.seed;
   f.fcm = voxel_fcm(filtered, p.segment.classify.classes, fo);
+  const Volume<std::int32_t>& truth = input.truth;
   if (truth.data.empty()) return f;
+  if (!input.truth_is_head) {
+    f.scores = truth_scores(f.fcm.labels, truth);
+    return f;
+  }
   {
     // Classes named as the mesh segmentation names its regions: by the centre's HU.
     Volume<std::int32_t> t(filtered.grid());

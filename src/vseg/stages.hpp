@@ -40,6 +40,7 @@ struct PipelineParams {
   // input
   int phantom_size = 0;           // 0: the phantom's default grid
   double phantom_noise = 20;      // HU
+  std::string truth;              // a label volume on the input's grid to score against (non-phantom input)
   std::uint64_t seed = 1;
   // preprocessing
   int diffusion_iterations = 5;
@@ -82,7 +83,8 @@ class Outputs {
 struct InputStage {
   static constexpr const char* key = "volume";
   Volume<float> image;
-  Volume<std::int32_t> truth;  // empty unless the input is a phantom
+  Volume<std::int32_t> truth;  // the phantom's labels (HeadLabel) or PipelineParams::truth; else empty
+  bool truth_is_head = false;   // truth holds HeadLabel values (scored per CT tissue)
   std::string description;
   Json report() const;
   void write(const Outputs& out) const;  // input.nii.gz, truth_labels.nii.gz (intermediates)
@@ -145,18 +147,22 @@ struct SegmentationStage {
   SegmentParams params;
   MeshSegmentation seg;
   TetMesh mesh;       // the adapted mesh with cell arrays label (1..R) and tissue; region = label
-  Json scores = Json::array();  // per tissue (CT input with a truth): precision, recall, F
+  Json scores = Json::array();  // per tissue (the phantom's truth): precision, recall, F
+  Json truth_scores = Json::array();  // per label of a user's truth (--truth)
   Json report() const;
   void write(const Outputs& out) const;  // mesh.vtu, mesh.msh, labels.nii.gz, tissues.nii.gz, <tissue>.stl
 };
 // The adapted mesh classified over `image` (the filtered volume the edges came from).
 SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volume<float>& image,
-                                     const Volume<std::int32_t>& truth, const PipelineParams& p);
+                                     const InputStage& input, const PipelineParams& p);
 
 // The head phantom's labels as CT tissues (0 air and sinus air, 1 soft tissue, fat, CSF and
 // brain, 2 cortical and cancellous bone), and P / R / F per tissue of `tissues` against them.
 Volume<std::int32_t> head_truth_tissues(const Volume<std::int32_t>& truth);
 Json tissue_scores(const Volume<std::int32_t>& tissues, const Volume<std::int32_t>& truth_tissues);
+// A user's truth (any label numbers): our labels matched to the truth labels they overlap
+// most (match_labels), then P / R / F per truth label.
+Json truth_scores(const Volume<std::int32_t>& ours, const Volume<std::int32_t>& truth);
 
 struct BoneSurfaceStage {
   static constexpr const char* key = "baseline_bone_surface";
@@ -177,7 +183,7 @@ struct VoxelFcmStage {
 };
 // Each FCM class is named by the truth label it overlaps most; the F-measure is then per
 // truth label (labels FCM never reaches score 0).
-VoxelFcmStage voxel_fcm_stage(const Volume<float>& filtered, const Volume<std::int32_t>& truth, const PipelineParams& p);
+VoxelFcmStage voxel_fcm_stage(const Volume<float>& filtered, const InputStage& input, const PipelineParams& p);
 
 // report.json's "image_stages": what the feature and sizing stages report, in one object.
 Json image_stages_report(const FeatureStage& features, const SizingStage& sizing);

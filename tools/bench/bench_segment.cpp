@@ -117,7 +117,10 @@ int main(int argc, char** argv) {
   for (const Variant& v : vs) {
     const double t0 = bench::now_seconds();
     HeadPhantom h = make_head_phantom(v.phantom);
-    const Volume<std::int32_t> truth = convert_volume<std::int32_t>(h.labels);
+    InputStage in;
+    in.truth = convert_volume<std::int32_t>(h.labels);
+    in.truth_is_head = true;
+    const Volume<std::int32_t>& truth = in.truth;
     const FilterStage filtered = filter_stage(h.hu, p);
     const FeatureStage features = feature_stage(filtered.filtered, p);
     const SizingStage sizing = sizing_stage(features.edges.edges, p);
@@ -158,14 +161,14 @@ int main(int argc, char** argv) {
     if (oracle_only) continue;
     for (double K : classes) {
       p.segment.classify.classes = int(K);
-      const VoxelFcmStage fcm = voxel_fcm_stage(filtered.filtered, truth, p);
+      const VoxelFcmStage fcm = voxel_fcm_stage(filtered.filtered, in, p);
       for (TetMethod m : {TetMethod::fcm, TetMethod::gmm, TetMethod::maxflow})
         for (double lambda : m == TetMethod::maxflow ? lambdas : std::vector<double>{0.0}) {
           PipelineParams q = p;
           q.segment.classify.method = m;
           q.segment.classify.lambda = lambda;
           const double s0 = bench::now_seconds();
-          const SegmentationStage seg = segmentation_stage(adapted, filtered.filtered, truth, q);
+          const SegmentationStage seg = segmentation_stage(adapted, filtered.filtered, in, q);
           const double s = bench::now_seconds() - s0;
           std::printf("%-8s %3d %6.2f %-9s %7.4f %7.4f %7.4f %8zu %6zu %8.2f\n", v.name.c_str(), int(K), lambda,
                       tet_method_name(m), f_of(seg.scores, "air"), f_of(seg.scores, "soft"), f_of(seg.scores, "bone"),

@@ -16,6 +16,7 @@ int run_run(cli::Args& a) {
   PipelineParams p;
   p.phantom_size = int(a.take_int("--size"));
   p.phantom_noise = a.take_double("--noise");
+  p.truth = a.take_or("--truth", "");
   p.seed = std::uint64_t(a.take_int("--seed"));
   p.K = a.take_double("--K");
   p.T_avg = a.take_double("--T_avg");
@@ -77,6 +78,11 @@ int run_run(cli::Args& a) {
     for (const Json& row : ts->items())
       std::printf(" %s %.3f", row.at("tissue").as_string().c_str(), row.at("f_measure").as_number());
   }
+  if (const Json* ts = sg.find("truth_scores")) {
+    std::printf("; F vs --truth:");
+    for (const Json& row : ts->items())
+      std::printf(" %g: %.3f", row.at("label").as_number(), row.at("f_measure").as_number());
+  }
   std::printf("\n");
   for (const Json& sf : sg.at("surfaces").items())
     std::printf("  %-13s %g faces, %g component(s), %s\n", (sf.at("tissue").as_string() + ".stl").c_str(),
@@ -105,6 +111,8 @@ std::vector<cli::Option> run_options() {
       cli::required("-o, --output", "DIR", "output directory (created if needed)"),
       cli::option("--size", "N", cli::num(kPipeline.phantom_size), "phantom input: N^3 voxels (0 = the phantom's default grid)"),
       cli::option("--noise", "HU", cli::num(kPipeline.phantom_noise), "phantom input: Gaussian noise sigma"),
+      cli::described("--truth", "LABELS", "none",
+                     "a label volume on the input's grid: precision, recall, F per label in report.json"),
       cli::option("--seed", "S", cli::num(kPipeline.seed), "phantom noise and clustering seed"),
       cli::option("--K", "FACTOR", cli::num(kPipeline.K), "gradation of the sizing field, eq. 4.5"),
       cli::option("--T_avg", "MM", cli::num(kPipeline.T_avg), "desired mean edge length, eq. 5.1"),
