@@ -442,6 +442,38 @@ TEST_CASE("render: the same bytes for 1 and 2 threads") {
   CHECK(v1.depth == v2.depth);
 }
 
+TEST_CASE("render_panels: one camera for all panels; a panel of a mesh beside itself is its own picture") {
+  const TriMesh small = icosphere(3, 4), big = icosphere(3, 8, {30, 0, 0});
+  RenderOptions o;
+  o.width = 120;
+  o.height = 100;
+  o.view = view_preset("anterior");
+  const RenderItem a{&small, {0.8, 0.8, 0.8}, {}, {}}, b{&big, {0.8, 0.8, 0.8}, {}, {}};
+  const RgbImage same = render_panels({a, a}, o), alone = render_meshes({a}, o);
+  REQUIRE(same.width == 240);
+  REQUIRE(same.height == 100);
+  for (int y = 0; y < 100; ++y)
+    for (int x = 0; x < 120; ++x) {
+      CHECK(same.at(x, y) == alone.at(x, y));
+      CHECK(same.at(x + 120, y) == alone.at(x, y));
+    }
+  // Radii 4 and 8 at one scale: four times the pixels.
+  o.supersample = 1;
+  const RgbImage two = render_panels({a, b}, o, {"r 4", "r 8"});
+  RgbImage left, right;
+  left.width = right.width = 120;
+  left.height = right.height = 100;
+  for (int y = 0; y < 100; ++y)
+    for (int x = 0; x < 120; ++x) {
+      const auto l = two.at(x, y), r = two.at(x + 120, y);
+      left.rgb.insert(left.rgb.end(), l.begin(), l.end());
+      right.rgb.insert(right.rgb.end(), r.begin(), r.end());
+    }
+  const double nl = double(count_not(left, {255, 255, 255})), nr = double(count_not(right, {255, 255, 255}));
+  CHECK(nr / nl == doctest::Approx(4.0).epsilon(0.08));  // titles included
+  CHECK(error_of([&] { render_panels({a}, o, {"one", "two"}); }).find("titles") != std::string::npos);
+}
+
 TEST_CASE("render: clear errors for an empty mesh, a zero-size image, scalars of the wrong count, an unknown view") {
   const TriMesh empty, sphere = icosphere(1, 1);
   RenderOptions o;
@@ -502,10 +534,19 @@ TEST_CASE("vseg render: writes a PNG that decodes to the library's picture; bad 
     CHECK(r.code == 0);
     CHECK(decode_rgb_png(read_file_bytes(out)).width == 120);
   }
+  {  // side by side: one panel of --size per mesh
+    const auto r = run_vseg("render " + shell_quote(s) + " " + shell_quote(q) + " -o " + shell_quote(out) +
+                            " --size 50x40 --side-by-side --title sphere --title square");
+    CAPTURE(r.out);
+    CHECK(r.code == 0);
+    const RgbImage png = decode_rgb_png(read_file_bytes(out));
+    CHECK(png.width == 100);
+    CHECK(png.height == 40);
+  }
   const std::string bad_out = (dir / "bad.png").string();
   write_file_atomic((dir / "three.txt").string(), "1 2 3\n");
   for (const std::string& args : std::vector<std::string>{"--size 0x10", "--size 64", "--view sideways", "--color purplish", "--color 2,0,0", "--supersample 9", "--range 3:1",
-        "--crease 200", "--scalars " + shell_quote((dir / "three.txt").string()), "--frobnicate"}) {
+        "--crease 200", "--title x", "--side-by-side --title a --title b", "--scalars " + shell_quote((dir / "three.txt").string()), "--frobnicate"}) {
     CAPTURE(args);
     const auto r = run_vseg("render " + shell_quote(s) + " -o " + shell_quote(bad_out) + " " + args);
     CHECK(r.code == 2);

@@ -30,6 +30,13 @@ std::array<std::uint8_t, 3> encode(Vec3 lin) {
   return {to_byte(linear_to_srgb(lin.x)), to_byte(linear_to_srgb(lin.y)), to_byte(linear_to_srgb(lin.z))};
 }
 
+// Text and frame colour on a background: near-black on light ones, near-white on dark ones.
+std::array<std::uint8_t, 3> ink_for(const Rgb& background) {
+  const Vec3 b = to_linear(background);
+  const double luminance = 0.2126 * b.x + 0.7152 * b.y + 0.0722 * b.z;
+  return luminance > 0.18 ? std::array<std::uint8_t, 3>{20, 20, 20} : std::array<std::uint8_t, 3>{235, 235, 235};
+}
+
 // The published viridis map sampled at t = 0, 1/9, ..., 1 (sRGB, 8 bit).
 constexpr std::uint8_t kViridis[10][3] = {{0x44, 0x01, 0x54}, {0x48, 0x28, 0x78}, {0x3E, 0x4A, 0x89},
                                           {0x31, 0x68, 0x8E}, {0x26, 0x82, 0x8E}, {0x1F, 0x9E, 0x89},
@@ -405,7 +412,10 @@ void draw_text(RgbImage& image, const std::string& text, int x, int y, int scale
 
 // ---- the whole picture ------------------------------------------------------------------------
 
-RgbImage render_meshes(const std::vector<RenderItem>& items, const RenderOptions& o) {
+namespace {
+
+// The picture of `items`, with the camera fitted to `fit` (the items' meshes, or more).
+RgbImage render_fitted(const std::vector<RenderItem>& items, const RenderOptions& o, const std::vector<const TriMesh*>& fit) {
   if (o.width <= 0 || o.height <= 0 || o.width > 16384 || o.height > 16384)
     throw Error("render: image size must be 1..16384 pixels a side, got " + std::to_string(o.width) + "x" +
                 std::to_string(o.height));
@@ -449,7 +459,8 @@ RgbImage render_meshes(const std::vector<RenderItem>& items, const RenderOptions
   const int strip = bar ? pad + bar_h + tick_len + gap + text_h + pad : 0;
   if (bar && strip >= H / 2) throw Error("render: image too small for a colour bar (use no bar or a larger size)");
 
-  const Camera cam = fit_camera(meshes, o.view, W, H, o.margin, 0, strip);
+  check_faces(fit);
+  const Camera cam = fit_camera(fit, o.view, W, H, o.margin, 0, strip);
   const Camera scam = cam.scaled(s);
   const int SW = W * s, SH = H * s;
   const Visibility vis = fill_visibility(meshes, scam, SW, SH, o.threads);
@@ -537,10 +548,7 @@ RgbImage render_meshes(const std::vector<RenderItem>& items, const RenderOptions
     }
 
   if (bar) {
-    const double lum = 0.2126 * srgb_to_linear(o.background[0]) + 0.7152 * srgb_to_linear(o.background[1]) +
-                       0.0722 * srgb_to_linear(o.background[2]);
-    const std::array<std::uint8_t, 3> ink = lum > 0.18 ? std::array<std::uint8_t, 3>{20, 20, 20}
-                                                       : std::array<std::uint8_t, 3>{235, 235, 235};
+    const std::array<std::uint8_t, 3> ink = ink_for(o.background);
     const int label_w = o.bar_label.empty() ? 0 : text_width(o.bar_label, fs) + 8 * fs;
     const int x0 = std::max(W / 10, 2 * fs), x1 = std::max(x0 + 2, W - std::max(W / 10, 2 * fs) - label_w);
     const int y0 = H - strip + pad, y1 = y0 + bar_h;
@@ -568,6 +576,52 @@ RgbImage render_meshes(const std::vector<RenderItem>& items, const RenderOptions
     if (!o.bar_label.empty()) draw_text(img, o.bar_label, x1 + 6 * fs, y0 + (bar_h - text_h) / 2, fs, ink);
   }
   return img;
+}
+
+}  // namespace
+
+RgbImage render_meshes(const std::vector<RenderItem>& items, const RenderOptions& o) {
+  std::vector<const TriMesh*> fit;
+  for (const RenderItem& it : items) fit.push_back(it.mesh);
+  return render_fitted(items, o, fit);
+}
+
+RgbImage render_panels(const std::vector<RenderItem>& items, const RenderOptions& o, const std::vector<std::string>& titles) {
+  if (items.empty()) throw Error("render: no mesh to draw");
+  if (o.width <= 0 || o.height <= 0) throw Error("render: image size must be positive");
+  if (titles.size() > items.size()) throw Error("render: more titles than panels");
+  std::vector<const TriMesh*> fit;
+  for (const RenderItem& it : items) {
+    if (!it.mesh) throw Error("render: an item has no mesh");
+    fit.push_back(it.mesh);
+  }
+  // One scalar range for all panels, so that equal colours mean equal values.
+  RenderOptions po = o;
+  double lo = INFINITY, hi = -INFINITY;
+  for (const RenderItem& it : items)
+    for (const auto* sc : {&it.vertex_scalars, &it.face_scalars})
+      for (double v : *sc)
+        if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  if (std::isnan(po.scalar_lo) && std::isfinite(lo)) po.scalar_lo = lo;
+  if (std::isnan(po.scalar_hi) && std::isfinite(hi)) po.scalar_hi = hi;
+  RgbImage out;
+  out.width = o.width * int(items.size());
+  out.height = o.height;
+  if (out.width > 16384) throw Error("render: the panels are wider than 16384 pixels");
+  out.rgb.assign(std::size_t(out.width) * std::size_t(out.height) * 3, 0);
+  const std::array<std::uint8_t, 3> ink = ink_for(o.background);
+  for (std::size_t k = 0; k < items.size(); ++k) {
+    RgbImage panel = render_fitted({items[k]}, po, fit);
+    if (k < titles.size()) {
+      const int fs = std::max(1, std::min(o.width, o.height) / 300);
+      draw_text(panel, titles[k], 6 * fs, 6 * fs, fs, ink);
+    }
+    for (int y = 0; y < o.height; ++y)
+      std::copy(panel.rgb.begin() + std::ptrdiff_t(3 * std::size_t(y) * std::size_t(o.width)),
+                panel.rgb.begin() + std::ptrdiff_t(3 * std::size_t(y + 1) * std::size_t(o.width)),
+                out.rgb.begin() + std::ptrdiff_t(3 * (std::size_t(y) * std::size_t(out.width) + k * std::size_t(o.width))));
+  }
+  return out;
 }
 
 RgbImage render_mesh(const TriMesh& mesh, const RenderOptions& options, Rgb color) {

@@ -166,6 +166,11 @@ struct RenderOptions {
 // or a face index beyond a mesh's points.
 RgbImage render_meshes(const std::vector<RenderItem>& items, const RenderOptions& options);
 RgbImage render_mesh(const TriMesh& mesh, const RenderOptions& options, Rgb color = RenderItem{}.color);
+// Side by side: one panel of options.width x options.height per item, left to right, all
+// with the same camera (fitted to every item's mesh, so sizes compare) and one scalar range;
+// titles[k] (optional) in the top-left corner of panel k.
+RgbImage render_panels(const std::vector<RenderItem>& items, const RenderOptions& options,
+                       const std::vector<std::string>& titles = {});
 
 // The colour map at t in [0, 1] (clamped; NaN gives NaN components).
 Rgb colormap_viridis(double t);

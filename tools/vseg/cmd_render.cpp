@@ -1,11 +1,13 @@
 // vseg render MESH... -o OUT.png [--view NAME|X,Y,Z] [--size WxH] [--color R,G,B|NAME ...]
 //             [--scalars FILE ...] [--range LO:HI] [--bar-label TEXT] [--no-bar] [--wireframe]
 //             [--flat] [--crease DEG] [--background R,G,B|NAME] [--supersample N] [--threads N]
+//             [--side-by-side [--title TEXT ...]]
 // A PNG picture of triangle surfaces (surface/render.hpp): orthographic, z-buffered, shaded
 // with a headlight; back faces in a red tint. The k-th --color and the k-th --scalars go with
 // the k-th mesh (default colours: bone, soft tissue, then blue, green, ...). A scalars file
 // holds one number per vertex (interpolated) or per face (flat), separated by white space;
-// with scalars a colour bar with ticks is drawn below the picture.
+// with scalars a colour bar with ticks is drawn below the picture. --side-by-side draws each
+// mesh in its own panel of --size, left to right, all at one scale and one scalar range.
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -92,6 +94,9 @@ int run_render(cli::Args& a) {
   const Rgb background = parse_color(a.take_string("--background"), "--background");
   const long long supersample = a.take_int("--supersample");
   const long long threads = a.take_int("--threads", 0);
+  const bool side_by_side = a.take_flag("--side-by-side");
+  std::vector<std::string> titles;
+  while (auto t = a.take("--title")) titles.push_back(*t);
   a.finish();
 
   if (paths.empty()) throw Error("no mesh given (vseg render MESH... -o OUT.png)");
@@ -101,6 +106,9 @@ int run_render(cli::Args& a) {
     throw Error("--size: expected WxH with whole numbers 1..16384, got '" + size_text + "'");
   if (colors.size() > paths.size()) throw Error("--color given " + std::to_string(colors.size()) + " times for " + std::to_string(paths.size()) + " mesh(es)");
   if (scalars.size() > paths.size()) throw Error("--scalars given " + std::to_string(scalars.size()) + " times for " + std::to_string(paths.size()) + " mesh(es)");
+  if (!titles.empty() && !side_by_side) throw Error("--title needs --side-by-side");
+  if (titles.size() > paths.size()) throw Error("--title given " + std::to_string(titles.size()) + " times for " + std::to_string(paths.size()) + " mesh(es)");
+  if (side_by_side && size[0] * double(paths.size()) > 16384) throw Error("--side-by-side: the panels are wider than 16384 pixels");
   if (supersample < 1 || supersample > 4) throw Error("--supersample must be 1..4");
   if (threads < 0) throw Error("--threads must be >= 0");
   if (!(crease >= 0 && crease <= 180)) throw Error("--crease must be in [0, 180] degrees");
@@ -146,7 +154,7 @@ int run_render(cli::Args& a) {
                              std::to_string(meshes[k].num_faces()) + " faces");
     }
   }
-  const RgbImage img = render_meshes(items, o);
+  const RgbImage img = side_by_side ? render_panels(items, o, titles) : render_meshes(items, o);
   write_png(out, img.width, img.height, 3, img.rgb);
   return 0;
 }
@@ -177,6 +185,8 @@ cli::Registrar reg{{
             cli::option("--background", "R,G,B|NAME", "white", "background colour"),
             cli::option("--supersample", "N", cli::num(RenderOptions{}.supersample), "N x N samples per pixel (1..4)"),
             cli::described("--threads", "N", "all threads", "rendering threads; the picture is the same for every N"),
+            cli::flag("--side-by-side", "one panel of --size per mesh, left to right, at one scale"),
+            cli::described("--title", "TEXT", "none", "with --side-by-side: the k-th panel's title (top left)").repeated(),
         },
     .run = run_render,
 }};
