@@ -264,6 +264,33 @@ TEST_CASE("render: a sphere of radius r covers pi (k r)^2 pixels, k the camera's
   }
 }
 
+TEST_CASE("view presets: anterior shows the patient's left on the right and superior up (LPS)") {
+  // Marker points: patient's left (+x), posterior (+y), superior (+z) of the origin.
+  TriMesh m;
+  for (const Vec3& p : {Vec3{0, 0, 0}, Vec3{1, 0, 0}, Vec3{0, 1, 0}, Vec3{0, 0, 1}}) m.points.push_back(p);
+  m.tri = {0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 2};
+  struct Case {
+    std::string view;
+    Vec3 to_right, to_top, away;  // world directions that go right, up and away from the eye
+  };
+  for (const Case& c : {Case{"anterior", {1, 0, 0}, {0, 0, 1}, {0, 1, 0}}, Case{"posterior", {-1, 0, 0}, {0, 0, 1}, {0, -1, 0}},
+                        Case{"left", {0, 1, 0}, {0, 0, 1}, {-1, 0, 0}}, Case{"right", {0, -1, 0}, {0, 0, 1}, {1, 0, 0}},
+                        Case{"superior", {-1, 0, 0}, {0, -1, 0}, {0, 0, -1}}, Case{"inferior", {1, 0, 0}, {0, -1, 0}, {0, 0, 1}}}) {
+    CAPTURE(c.view);
+    const Camera cam = fit_camera({&m}, view_preset(c.view), 100, 100, 0.1);
+    const Vec3 o = cam.project({0, 0, 0}), r = cam.project(c.to_right), t = cam.project(c.to_top), a = cam.project(c.away);
+    CHECK(r.x - o.x == doctest::Approx(cam.scale));
+    CHECK(std::abs(r.y - o.y) < 1e-9);
+    CHECK(o.y - t.y == doctest::Approx(cam.scale));  // rows grow downwards
+    CHECK(a.z - o.z == doctest::Approx(1.0));         // farther from the eye
+  }
+  // iso: from anterior (-y), the patient's left (+x) and above (+z).
+  const View iso = view_preset("iso");
+  CHECK(iso.dir.x < 0);
+  CHECK(iso.dir.y > 0);
+  CHECK(iso.dir.z < 0);
+}
+
 TEST_CASE("render: a nearer surface occludes a farther one, whatever the mesh order") {
   // Seen from anterior (looking along +y): the square at y = -5 is nearer than the one at y = 5.
   const TriMesh near_sq = square_y(-5, -2, 2, -2, 2), far_sq = square_y(5, -4, 4, -4, 4);

@@ -37,6 +37,9 @@ std::array<std::uint8_t, 3> ink_for(const Rgb& background) {
   return luminance > 0.18 ? std::array<std::uint8_t, 3>{20, 20, 20} : std::array<std::uint8_t, 3>{235, 235, 235};
 }
 
+// Font scale of the colour bar and titles: 7-pixel glyphs up to 499 pixels, then larger.
+int font_scale(int width, int height) { return std::max(1, std::min(width, height) / 250); }
+
 // The published viridis map sampled at t = 0, 1/9, ..., 1 (sRGB, 8 bit).
 constexpr std::uint8_t kViridis[10][3] = {{0x44, 0x01, 0x54}, {0x48, 0x28, 0x78}, {0x3E, 0x4A, 0x89},
                                           {0x31, 0x68, 0x8E}, {0x26, 0x82, 0x8E}, {0x1F, 0x9E, 0x89},
@@ -64,7 +67,7 @@ constexpr std::uint8_t kGlyphs[][7] = {
     {0x00, 0x00, 0x0E, 0x01, 0x0F, 0x11, 0x0F}, {0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x1E},  // a b
     {0x00, 0x00, 0x0E, 0x10, 0x10, 0x11, 0x0E}, {0x01, 0x01, 0x0D, 0x13, 0x11, 0x11, 0x0F},  // c d
     {0x00, 0x00, 0x0E, 0x11, 0x1F, 0x10, 0x0E}, {0x06, 0x09, 0x08, 0x1C, 0x08, 0x08, 0x08},  // e f
-    {0x00, 0x0F, 0x11, 0x11, 0x0F, 0x01, 0x0E}, {0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x11},  // g h
+    {0x00, 0x00, 0x0F, 0x11, 0x0F, 0x01, 0x0E}, {0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x11},  // g h
     {0x04, 0x00, 0x0C, 0x04, 0x04, 0x04, 0x0E}, {0x02, 0x00, 0x06, 0x02, 0x02, 0x12, 0x0C},  // i j
     {0x10, 0x10, 0x12, 0x14, 0x18, 0x14, 0x12}, {0x0C, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E},  // k l
     {0x00, 0x00, 0x1A, 0x15, 0x15, 0x11, 0x11}, {0x00, 0x00, 0x16, 0x19, 0x11, 0x11, 0x11},  // m n
@@ -454,7 +457,7 @@ RgbImage render_fitted(const std::vector<RenderItem>& items, const RenderOptions
 
   // Layout of the colour bar strip (final pixels): pad, bar, tick, gap, labels, pad.
   const bool bar = any_scalars && o.color_bar;
-  const int fs = std::max(1, std::min(W, H) / 300);  // font scale
+  const int fs = font_scale(W, H);
   const int pad = 5 * fs, bar_h = 10 * fs, tick_len = 3 * fs, gap = 2 * fs, text_h = 7 * fs;
   const int strip = bar ? pad + bar_h + tick_len + gap + text_h + pad : 0;
   if (bar && strip >= H / 2) throw Error("render: image too small for a colour bar (use no bar or a larger size)");
@@ -613,8 +616,8 @@ RgbImage render_panels(const std::vector<RenderItem>& items, const RenderOptions
   for (std::size_t k = 0; k < items.size(); ++k) {
     RgbImage panel = render_fitted({items[k]}, po, fit);
     if (k < titles.size()) {
-      const int fs = std::max(1, std::min(o.width, o.height) / 300);
-      draw_text(panel, titles[k], 6 * fs, 6 * fs, fs, ink);
+      const int fs = font_scale(o.width, o.height);
+      draw_text(panel, titles[k], 4 * fs, 4 * fs, fs, ink);
     }
     for (int y = 0; y < o.height; ++y)
       std::copy(panel.rgb.begin() + std::ptrdiff_t(3 * std::size_t(y) * std::size_t(o.width)),
