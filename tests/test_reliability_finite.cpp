@@ -158,6 +158,20 @@ TEST_CASE("vseg info on a mesh whose area or volume overflows: exit 2, not an in
   CHECK(r.code == 0);
   CHECK_MESSAGE(!has_nonfinite_word(r.out), r.out);
   CHECK(r.out.find("volume:      1.66667e+149 mm^3") != std::string::npos);
+
+  // vseg eval surface looped forever on such a mesh, vseg decimate: refused the same way.
+  for (const std::string& c : {"eval surface " + shell_quote(tmp("e100.off")) + " " + shell_quote(tmp("ok.off")) + " --samples 100",
+                               "eval surface " + shell_quote(tmp("ok.off")) + " " + shell_quote(tmp("big.off")) + " --samples 100",
+                               "decimate " + shell_quote(tmp("big.off")) + " --faces 2 -o " + shell_quote(tmp("d.off"))}) {
+    CAPTURE(c);
+    r = run_vseg(c + " -q");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("make the surface area overflow") != std::string::npos);
+  }
+  CHECK(!fs::exists(tmp("d.off")));
+  r = run_vseg("eval surface " + shell_quote(tmp("ok.off")) + " " + shell_quote(tmp("ok.off")) + " --samples 100 -q");
+  CHECK(r.code == 0);
+  CHECK_MESSAGE(!has_nonfinite_word(r.out), r.out);
 }
 
 TEST_CASE("image stages: voxels beyond float32 or NaN are refused by name; an overflowing result is not written") {

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "finite_values.hpp"
 #include "core/error.hpp"
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
@@ -107,6 +108,7 @@ int run_eval_sdf(cli::Args& a, const std::string& first_mesh) {
   for (const std::string& mesh_path : meshes) {
     TriMesh m = read_tri_mesh(mesh_path);
     if (m.num_faces() == 0) fail(mesh_path, "mesh has no faces");
+    cli::require_finite_measures(mesh_path, m);
     DistanceStats fwd = sdf_distance(
         m, [&](Vec3 p) { return signed_distance(solid, p); }, std::size_t(samples), std::uint64_t(seed));
     std::printf("mesh  = %s (%zu faces)\n", mesh_path.c_str(), m.num_faces());
@@ -133,6 +135,8 @@ int run_eval(cli::Args& a) {
     a.finish();
     if (samples <= 0) throw Error("--samples must be positive");
     TriMesh ma = read_tri_mesh(pa), mb = read_tri_mesh(pb);
+    cli::require_finite_measures(pa, ma);
+    cli::require_finite_measures(pb, mb);
     MetroResult r = metro_distance(ma, mb, std::size_t(samples), std::uint64_t(seed));
     std::printf("A = %s (%zu faces)\nB = %s (%zu faces)\n", pa.c_str(), ma.num_faces(), pb.c_str(), mb.num_faces());
     std::printf("%-8s %10s %12s %12s %12s %12s\n", "", "samples", "mean", "rms", "max", "area");

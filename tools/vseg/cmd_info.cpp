@@ -27,9 +27,9 @@
 
 #include "cli.hpp"
 #include "cli_mesh.hpp"
+#include "finite_values.hpp"
 #include "core/error.hpp"
 #include "io/volume_io.hpp"
-#include "surface/mesh_topology.hpp"
 
 namespace vseg {
 namespace {
@@ -102,27 +102,13 @@ void print_values(const Volume<T>& v) {
   }
 }
 
-// Coordinates near the double range (the readers accept any finite value) make the area
-// and the enclosed volume overflow: that is an error, not an "inf" figure.
-void require_finite_measures(const std::string& path, const TriMesh& m) {
-  const double area = surface_area(m), vol = signed_volume(m);
-  if (std::isfinite(area) && std::isfinite(vol)) return;
-  double peak = 0;
-  for (std::size_t v = 0; v < m.num_points(); ++v)
-    peak = std::max({peak, std::abs(m.points.x[v]), std::abs(m.points.y[v]), std::abs(m.points.z[v])});
-  char b[160];
-  std::snprintf(b, sizeof b, "coordinates up to %.6g make the %s overflow double", peak,
-                std::isfinite(area) ? "enclosed volume" : "surface area");
-  fail(path, b);
-}
-
 int run_info(cli::Args& a) {
   std::string path = a.positional("FILE");
   a.finish();
   if (!is_volume_path(path)) {
     if (cli::is_mesh_path(path)) {
       const cli::AnyMesh m = cli::read_any_mesh(path);
-      if (!m.has_tets) require_finite_measures(path, m.tris);
+      if (!m.has_tets) cli::require_finite_measures(path, m.tris);
       cli::print_mesh_info(path, m);
       return 0;
     }

@@ -93,6 +93,7 @@ int run_decimate(cli::Args& a) {
   if (faces <= 0) throw Error("--faces must be > 0");
   if (!is_tri_mesh_path(out)) fail(out, "unsupported surface output format");
   TriMesh m = read_tri_mesh(in);
+  cli::require_finite_measures(in, m);
   decimate(m, faces);
   cli::require_finite_points(m.points, in, "the surface");
   write_tri_mesh(out, m);

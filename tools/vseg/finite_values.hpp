@@ -7,6 +7,7 @@
 // anyway (differences or squares of values near 3.4e38 overflow): the command exits 2 and
 // writes nothing rather than a volume of inf and NaN.
 #pragma once
+#include <algorithm>
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include "core/error.hpp"
 #include "core/mesh.hpp"
 #include "io/volume_io.hpp"
+#include "surface/mesh_topology.hpp"
 
 namespace vseg::cli {
 
@@ -72,6 +74,22 @@ inline void require_finite_points(const Points& p, const std::string& in, const 
     if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]))
       fail(in, std::string(stage) + " overflowed: point " + std::to_string(i + 1) + " of " +
                    std::to_string(p.size()) + " is not finite (the input's values are too large; rescale them)");
+}
+
+// Coordinates near the double range (the mesh readers accept any finite value) make a
+// triangle's area (|cross|, from squared cross products: coordinates^4) or the enclosed
+// volume overflow; the surface measures, sampling and distances then turn into inf or NaN
+// (vseg eval used to loop forever). Throws naming `path` when either is not finite.
+inline void require_finite_measures(const std::string& path, const TriMesh& m) {
+  const double area = surface_area(m), vol = signed_volume(m);
+  if (std::isfinite(area) && std::isfinite(vol)) return;
+  double peak = 0;
+  for (std::size_t v = 0; v < m.num_points(); ++v)
+    peak = std::max({peak, std::abs(m.points.x[v]), std::abs(m.points.y[v]), std::abs(m.points.z[v])});
+  char b[160];
+  std::snprintf(b, sizeof b, "coordinates up to %.6g make the %s overflow double", peak,
+                std::isfinite(area) ? "enclosed volume" : "surface area");
+  fail(path, b);
 }
 
 }  // namespace vseg::cli
