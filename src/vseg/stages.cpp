@@ -27,6 +27,7 @@ Json PipelineParams::to_json() const {
   j.set("L_min_mm", L_min);
   if (!truth.empty()) j.set("truth", truth);
   j.set("max_vertices", (unsigned long long)max_vertices);
+  j.set("sizing_coarse_mm", sizing_coarse_mm);
   j.set("diffusion_iterations", diffusion_iterations);
   j.set("diffusion_kappa", diffusion_kappa);
   if (windows.empty()) {
@@ -171,6 +172,7 @@ SizingStage sizing_stage(const Volume<std::uint8_t>& edges, const PipelineParams
   sp.K = p.K;
   sp.T_avg = p.T_avg;
   sp.L_min = p.L_min;
+  sp.coarse_cell_mm = p.sizing_coarse_mm;
   return {control_space(edges, sp)};
 }
 

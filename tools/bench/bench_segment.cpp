@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
     else if (a == "--T_avg") p.T_avg = std::atof(next().c_str());
     else if (a == "--max-vertices") p.max_vertices = std::uint64_t(std::atoll(next().c_str()));
     else if (a == "--oracle-only") oracle_only = true;
+    else if (a == "--coarse") p.sizing_coarse_mm = std::atof(next().c_str());
     else if (a == "--no-mixed") p.segment.mixed_unclassified = false;
     else if (a == "--std-feature") p.segment.classify.use_std = true;
     else {
@@ -127,6 +128,10 @@ int main(int argc, char** argv) {
     const InitialMeshStage initial = initial_mesh_stage(sizing, features, p);
     const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p);
     const double mesh_s = bench::now_seconds() - t0;
+    std::printf("%-8s stages (s):", v.name.c_str());
+    for (const auto& [name, sec] : stage_seconds().members()) std::printf(" %s %.2f;", name.c_str(), sec.as_number());
+    std::printf("\n");
+    clear_stage_log();
     {
       // The mesh's own limit: every tet given the tissue most of its voxels have in the truth.
       const Volume<std::int32_t> tt = head_truth_tissues(truth);
