@@ -217,6 +217,26 @@ TEST_CASE("image stages: voxels beyond float32 or NaN are refused by name; an ov
   }
 }
 
+TEST_CASE("vseg maxflow: a flow beyond the double range is refused; int64 sums that could overflow run in double") {
+  Scratch tmp;
+  write_text(tmp("one.max"), "p max 2 1\nn 1 s\nn 2 t\na 1 2 1e308\n");
+  auto r = run_vseg("maxflow " + shell_quote(tmp("one.max")));
+  CHECK(r.code == 0);
+  CHECK(r.out.find("flow:              1e+308") != std::string::npos);
+  write_text(tmp("two.max"), "p max 3 3\nn 1 s\nn 3 t\na 1 2 1e308\na 2 3 1e308\na 1 3 1e308\n");
+  r = run_vseg("maxflow " + shell_quote(tmp("two.max")));
+  CHECK(r.code == 2);
+  CHECK(r.out.find("add up to more than the double range") != std::string::npos);
+  CHECK(r.out.find("inf") == std::string::npos);
+  // 1100 arcs s -> t of 2^52 each: integral, but their sum passes 2^62 (int64 would overflow).
+  std::string g = "p max 2 1100\nn 1 s\nn 2 t\n";
+  for (int e = 0; e < 1100; ++e) g += "a 1 2 4503599627370496\n";
+  write_text(tmp("wide.max"), g);
+  r = run_vseg("maxflow " + shell_quote(tmp("wide.max")));
+  CHECK(r.code == 0);
+  CHECK_MESSAGE(r.out.find("flow:              4.9539595901075456e+18") != std::string::npos, r.out);
+}
+
 TEST_CASE("vseg phantom with a spacing of 1e308: exit 2") {
   Scratch tmp;
   auto r = run_vseg("phantom sphere --size 8 --spacing 1e308 -o " + shell_quote(tmp("p.mha")) + " -q");

@@ -5,13 +5,17 @@
 //   source-side nodes: 3        (including s; the minimal min-cut side)
 //   nodes: 6  arcs: 8
 //   time: read 0.001 s, build 0.000 s, flow 0.000 s
-// Integral capacities are solved with 64-bit integers, others in double.
+// Integral capacities are solved with 64-bit integers (when their total fits 2^62), others
+// in double; capacities leaving s (or entering t) beyond the double range are refused.
+#include <algorithm>
 #include <cinttypes>
+#include <cmath>
 #include <cstdio>
 
 #include "cli.hpp"
 #include "cluster/dimacs.hpp"
 #include "cluster/maxflow.hpp"
+#include "core/error.hpp"
 #include "core/report.hpp"
 
 namespace vseg {
@@ -44,7 +48,23 @@ int run_maxflow(cli::Args& a) {
   double t0 = wall_seconds();
   cluster::DimacsGraph d = cluster::read_dimacs_max(path);
   double t_read = wall_seconds() - t0;
-  if (d.integral)
+  // The flow is at most the capacity leaving s (and the capacity entering t); every sum the
+  // solver forms stays below the total capacity. Integral graphs whose total fits 2^62 are
+  // solved in int64 (beyond, int64 sums could overflow: solved in double instead); a flow
+  // bound beyond the double range is an error, not an "inf" flow.
+  double total = 0, out_s = 0, in_t = 0;
+  for (std::size_t e = 0; e < d.cap.size(); ++e) {
+    total += d.cap[e];
+    if (d.tail[e] == d.source && d.head[e] != d.source) out_s += d.cap[e];
+    if (d.head[e] == d.sink && d.tail[e] != d.sink) in_t += d.cap[e];
+  }
+  if (!std::isfinite(std::min(out_s, in_t))) {
+    char b[160];
+    std::snprintf(b, sizeof b, "the capacities %s add up to more than the double range: the flow would overflow",
+                  std::isfinite(out_s) ? "entering the sink" : "leaving the source");
+    fail(path, b);
+  }
+  if (d.integral && total < 0x1p62)
     solve_and_print<std::int64_t>(d, t_read);
   else
     solve_and_print<double>(d, t_read);
