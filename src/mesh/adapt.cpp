@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "core/report.hpp"
 #include "delaunay/quality.hpp"
@@ -112,7 +113,7 @@ double min_dihedral_of(const Triangulation& tri, int threads) {
 // The loop of the header for one sizing field, from `initial`; it stops at `cap` vertices
 // (stop "trial_cap").
 AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
-                     const MeshParams& p, std::size_t cap, int threads);
+                     const MeshParams& p, std::size_t cap, int threads, const KdTree* edge_tree = nullptr);
 
 // ---- growth ---------------------------------------------------------------------------
 
@@ -259,6 +260,11 @@ AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResu
 
   // One KdTree over the corners and edge points for every probe and trial (candidates.hpp).
   const CandidateIndex index(corners, edges.position);
+  // The loop's tree over the edge points (its distances only: boundary_distance), built
+  // once for every trial; without corners the index's tree holds exactly the edge points.
+  std::optional<KdTree> own_edge_tree;
+  if (corners.size() > 0) own_edge_tree.emplace(edges.position);
+  const KdTree& edge_tree = corners.size() > 0 ? *own_edge_tree : index.tree();
   std::vector<GrowthProbe> probes;
   CandidatePoints probed;  // the candidates of the probe at probed_scale
   double probed_scale = 1;
@@ -287,7 +293,7 @@ AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResu
     const double t0 = wall_seconds();
     AdaptResult r;
     if (s == 1 && initial) {
-      r = run_loop(std::move(*initial), h, edges, corners, p, cap, threads);
+      r = run_loop(std::move(*initial), h, edges, corners, p, cap, threads, &edge_tree);
       initial = nullptr;
     } else {
       // initial_mesh for the scaled field, with the shared index; the first trial's
@@ -302,7 +308,8 @@ AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResu
         StageTimer t("candidate points");
         cand = index.thin(hv, p.L_min);
       }
-      r = run_loop(triangulate_candidates(std::move(cand), threads).tri, hv, edges, corners, p, cap, threads);
+      r = run_loop(triangulate_candidates(std::move(cand), threads).tri, hv, edges, corners, p, cap, threads,
+                   &edge_tree);
     }
     GrowthTrial t;
     t.scale = s;
@@ -507,14 +514,16 @@ AdaptResult adapt_mesh(Triangulation initial, const Volume<float>& h, const Cann
 namespace {
 
 AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
-                     const MeshParams& p, std::size_t limit, int threads) {
+                     const MeshParams& p, std::size_t limit, int threads, const KdTree* shared_edge_tree) {
   AdaptResult r;
   r.tri = std::move(initial);
   r.tri.set_threads(threads, true);
   r.initial_vertices = r.tri.num_inserted();
   const SizingSampler sampler(h, std::min(p.L_min, 1e-3));
   const ImageEdges image_edges(edges);
-  const KdTree edge_tree(edges.position);
+  std::optional<KdTree> own_edge_tree;
+  if (!shared_edge_tree) own_edge_tree.emplace(edges.position);
+  const KdTree& edge_tree = shared_edge_tree ? *shared_edge_tree : *own_edge_tree;
   EdgeSplitParams sp;
   sp.split.T = p.T;
   sp.split.min_tail = p.min_metric_spacing;

@@ -50,6 +50,8 @@ class CandidateIndex {
   // thin(scaled_sizing(h, s, L_min), L_min) (adapt.hpp), the scaled field read voxel by
   // voxel without building it: the growth's probes.
   CandidatePoints thin(const Volume<float>& h, double s, double L_min) const;
+  // The tree over the corners, then the edge points (ids in that order).
+  const KdTree& tree() const { return tree_; }
 
  private:
   CandidatePoints thin_impl(const Volume<float>& h, double s, bool scaled, double L_min) const;
