@@ -470,3 +470,87 @@ TEST_CASE("surface filters: the copies of a pinched vertex come apart, so STL ke
   CHECK_FALSE(analyze_topology(read_tri_mesh(path)).closed_manifold());
   std::filesystem::remove(path);
 }
+
+TEST_CASE("tet texture: 1-ring, GLCM and LBP features equal a brute-force scan of the voxel grid") {
+  Grid g;
+  g.dims = {10, 9, 8};
+  g.spacing = {1.0, 1.2, 0.8};
+  const TetMesh mesh = random_box_mesh(g, 30, 5);
+  const Volume<float> img = random_image(g, 9);
+  const TetVoxels tv = rasterize(mesh, g);
+  const TetFeatures f = tet_features(tv, img, mesh);
+  const TetAdjacency adj = tet_adjacency(mesh);
+  TextureOptions o;
+  o.ring = o.glcm = o.lbp = true;
+  o.levels = 8;
+  o.lo = 40;
+  o.hi = 160;
+  const TetTexture tx = tet_texture(f, tv, img, adj.neighbor.data(), o);
+  REQUIRE(tx.d == 11);
+  const Volume<std::int32_t> owner = tet_of_voxel(tv, g);
+  auto level = [&](float v) { return std::size_t(std::clamp((double(v) - 40) / 120 * 8, 0.0, 7.0)); };
+  for (std::size_t t = 0; t < mesh.num_tets(); ++t) {
+    CAPTURE(t);
+    const double* x = &tx.x[t * 11];
+    // 1-ring: the voxels of t and its face neighbours.
+    std::vector<double> ring;
+    std::set<std::int32_t> members{std::int32_t(t)};
+    for (int i = 0; i < 4; ++i)
+      if (adj(t, i) >= 0) members.insert(adj(t, i));
+    std::vector<double> glcm(64, 0);
+    double pairs = 0, hist[7] = {0, 0, 0, 0, 0, 0, 0}, n = 0;
+    for (std::int64_t k = 0; k < g.dims[2]; ++k)
+      for (std::int64_t j = 0; j < g.dims[1]; ++j)
+        for (std::int64_t i = 0; i < g.dims[0]; ++i) {
+          const std::size_t v = g.index(i, j, k);
+          if (members.count(owner.data[v])) ring.push_back(img.data[v]);
+          if (owner.data[v] != std::int32_t(t)) continue;
+          ++n;
+          const std::int64_t nb[3][3] = {{i + 1, j, k}, {i, j + 1, k}, {i, j, k + 1}};
+          for (const auto& q : nb) {
+            if (q[0] >= g.dims[0] || q[1] >= g.dims[1] || q[2] >= g.dims[2]) continue;
+            const std::size_t w = g.index(q[0], q[1], q[2]);
+            if (owner.data[w] != std::int32_t(t)) continue;
+            glcm[level(img.data[v]) * 8 + level(img.data[w])] += 1;
+            glcm[level(img.data[w]) * 8 + level(img.data[v])] += 1;
+            pairs += 2;
+          }
+          int bits = 0;
+          const std::int64_t six[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
+          for (const auto& q : six) {
+            const std::int64_t a = std::clamp<std::int64_t>(q[0], 0, g.dims[0] - 1),
+                               b = std::clamp<std::int64_t>(q[1], 0, g.dims[1] - 1),
+                               c = std::clamp<std::int64_t>(q[2], 0, g.dims[2] - 1);
+            bits += img.data[g.index(a, b, c)] >= img.data[v];
+          }
+          hist[bits] += 1;
+        }
+    double rm = f.mean[t], rv = 0;  // no voxel in the ring: the tet's own (sampled) mean
+    if (!ring.empty()) {
+      rm = 0;
+      for (double v : ring) rm += v;
+      rm /= double(ring.size());
+      for (double v : ring) rv += (v - rm) * (v - rm);
+      rv /= double(ring.size());
+    }
+    CHECK(x[0] == doctest::Approx(rm).epsilon(1e-9));
+    CHECK(x[1] == doctest::Approx(std::sqrt(rv)).epsilon(1e-9));
+    double contrast = 0, homogeneity = pairs > 0 ? 0 : 1;
+    for (std::size_t a = 0; a < 8; ++a)
+      for (std::size_t b = 0; b < 8; ++b)
+        if (pairs > 0) {
+          const double p = glcm[a * 8 + b] / pairs, d = double(a) - double(b);
+          contrast += p * d * d;
+          homogeneity += p / (1 + std::abs(d));
+        }
+    CHECK(x[2] == doctest::Approx(contrast));
+    CHECK(x[3] == doctest::Approx(homogeneity));
+    for (int q = 0; q <= 6; ++q) CHECK(x[4 + q] == doctest::Approx(n > 0 ? hist[q] / n : (q == 6 ? 1.0 : 0.0)));
+  }
+  // The classification takes them as extra columns.
+  TetClassifyParams cp;
+  cp.classes = 2;
+  cp.method = TetMethod::gmm;
+  const TetClassification c = classify_tets(f, nullptr, cp, &tx);
+  CHECK(c.cls.size() == mesh.num_tets());
+}

@@ -34,6 +34,11 @@ Json SegmentParams::to_json() const {
   j.set("merging", merge.to_json());
   j.set("small_voxels", (unsigned long long)small_voxels);
   j.set("mixed_unclassified", mixed_unclassified);
+  Json tx = Json::array();
+  if (texture.ring) tx.push_back("ring");
+  if (texture.glcm) tx.push_back("glcm");
+  if (texture.lbp) tx.push_back("lbp");
+  j.set("extra_features", tx);
   j.set("ct", ct);
   if (ct) {
     j.set("air_below_hu", air_below_hu);
@@ -98,7 +103,12 @@ MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, c
   const TetAdjacency adj = tet_adjacency(mesh);
   const TetGraph graph = tet_face_graph(mesh, adj);
   s.seconds_graph = since(t0);
-  s.classes = classify_tets(s.features, &graph, p.classify);
+  if (p.texture.ring || p.texture.glcm || p.texture.lbp) {
+    t0 = Clock::now();
+    s.texture = tet_texture(s.features, tv, image, adj.neighbor.data(), p.texture);
+    s.seconds_features += since(t0);
+  }
+  s.classes = classify_tets(s.features, &graph, p.classify, s.texture.d > 0 ? &s.texture : nullptr);
   s.regions = merge_regions(s.features, graph.graph, s.classes.cls, p.merge, p.mixed_unclassified ? &s.classes.mixed : nullptr);
   const std::size_t R = s.regions.num_regions();
   s.region_tissue.resize(R);

@@ -32,6 +32,7 @@ struct SegmentParams {
   MergeParams merge;
   std::uint32_t small_voxels = 1;  // tets with fewer voxel centres are small (unclassified)
   bool mixed_unclassified = true;  // tets straddling a boundary are assigned by the merging too
+  TextureOptions texture;          // optional features of the fit (1-ring, GLCM, LBP)
   bool ct = true;
   double air_below_hu = -400;
   double bone_above_hu = 300;
@@ -55,6 +56,7 @@ struct TissueSurface {
 
 struct MeshSegmentation {
   TetFeatures features;
+  TetTexture texture;
   TetClassification classes;
   MergeResult regions;
   std::vector<std::int32_t> region_tissue;  // R

@@ -132,7 +132,8 @@ double tet_noise_level(const TetFeatures& f) {
   return std::sqrt(v.back().first);
 }
 
-TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, const TetClassifyParams& p) {
+TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, const TetClassifyParams& p,
+                                const TetTexture* extra) {
   const std::size_t T = f.num_tets();
   const int K = p.classes;
   if (K < 1) throw Error("tet classification: classes must be >= 1");
@@ -141,7 +142,10 @@ TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, con
   if (with_voxels < std::size_t(K))
     throw Error("tet classification: " + std::to_string(with_voxels) + " tets hold voxels, fewer than the " +
                 std::to_string(K) + " classes");
-  const int d = p.use_std ? 2 : 1;
+  if (extra && extra->d > 0 && extra->x.size() != T * std::size_t(extra->d))
+    throw Error("tet classification: the extra features are not #T rows");
+  const int d0 = p.use_std ? 2 : 1;
+  const int d = d0 + (extra ? extra->d : 0);
   // The fit sees the tets of at least fit_min_voxels voxels (all tets with voxels when fewer
   // than K of them, or less than a tenth of the voxels, pass).
   TetClassification r;
@@ -182,9 +186,31 @@ TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, con
   }
   const bool gate = pass >= std::size_t(K) && pass_voxels >= 0.1 * all_voxels;
   std::vector<double> x(T * std::size_t(d)), w(T);
+  // Scale of the extra columns: the count-weighted standard deviation of the means over theirs.
+  std::vector<double> scale(extra ? std::size_t(extra->d) : 0, 0.0);
+  if (extra && extra->d > 0) {
+    auto wstd = [&](auto value) {
+      double n = 0, m = 0, m2 = 0;
+      for (std::size_t t = 0; t < T; ++t) {
+        if (f.count[t] == 0) continue;
+        const double wt = f.count[t], v = value(t), dlt = v - m;
+        n += wt;
+        m += dlt * wt / n;
+        m2 += wt * dlt * (v - m);
+      }
+      return n > 0 ? std::sqrt(std::max(0.0, m2 / n)) : 0.0;
+    };
+    const double s0 = wstd([&](std::size_t t) { return f.mean[t]; });
+    for (int c = 0; c < extra->d; ++c) {
+      const double sc = wstd([&](std::size_t t) { return extra->x[t * std::size_t(extra->d) + std::size_t(c)]; });
+      scale[std::size_t(c)] = sc > 0 ? s0 / sc : 0.0;
+    }
+  }
   for (std::size_t t = 0; t < T; ++t) {
     x[t * std::size_t(d)] = f.mean[t];
-    if (d == 2) x[t * 2 + 1] = std::sqrt(f.variance[t]);
+    if (d0 == 2) x[t * std::size_t(d) + 1] = std::sqrt(f.variance[t]);
+    for (std::size_t c = 0; c < scale.size(); ++c)
+      x[t * std::size_t(d) + std::size_t(d0) + c] = scale[c] * extra->x[t * std::size_t(extra->d) + c];
     w[t] = (gate ? pure(t, p.fit_min_voxels) : f.count[t] > 0) ? double(f.count[t]) : 0.0;
     r.fit_tets += w[t] > 0;
   }

@@ -83,9 +83,14 @@ struct TetClassification {
   Json report() const;
 };
 
-// graph: the tet face graph (needed by max-flow only; may be null for fcm and gmm). Throws
-// Error when classes < 1 or there are fewer tets with voxels than classes.
-TetClassification classify_tets(const TetFeatures& features, const TetGraph* graph, const TetClassifyParams& params);
+// graph: the tet face graph (needed by max-flow only; may be null for fcm and gmm). extra
+// (optional): more features per tet (tet_texture), appended to the feature vector of the fit,
+// each column scaled to the count-weighted standard deviation of the tet means (FCM's
+// distances then weigh every feature alike; the GMM is invariant to the scaling); the class
+// means, the data term and the similarity stay on the intensity. Throws Error when
+// classes < 1, there are fewer tets with voxels than classes, or extra has another #T.
+TetClassification classify_tets(const TetFeatures& features, const TetGraph* graph, const TetClassifyParams& params,
+                                const TetTexture* extra = nullptr);
 
 // The noise level of the voxels: the square root of the count-weighted median variance of the
 // tets of at least 8 voxels (0 if there is none). Reported, not used by the classification.

@@ -98,3 +98,125 @@ TetFeatures tet_features(const TetVoxels& tv, const Volume<float>& image, const 
 }
 
 }  // namespace vseg
+
+namespace vseg {
+
+TetTexture tet_texture(const TetFeatures& f, const TetVoxels& tv, const Volume<float>& image,
+                       const std::int32_t* adj, const TextureOptions& o) {
+  const Grid& g = image.grid();
+  const std::size_t T = f.num_tets();
+  if (tv.num_tets() != T || tv.dims != g.dims) throw Error("tet texture: features, voxels and image disagree");
+  if (o.ring && !adj) throw Error("tet texture: ring features need the face adjacency");
+  if (o.glcm && (o.levels < 2 || o.levels > 256)) throw Error("tet texture: levels must be in 2..256");
+  TetTexture r;
+  if (o.ring) r.names.insert(r.names.end(), {"ring_mean", "ring_std"});
+  if (o.glcm) r.names.insert(r.names.end(), {"glcm_contrast", "glcm_homogeneity"});
+  if (o.lbp)
+    for (int b = 0; b <= 6; ++b) r.names.push_back("lbp_" + std::to_string(b));
+  r.d = int(r.names.size());
+  r.x.assign(T * std::size_t(r.d), 0);
+  if (r.d == 0) return r;
+  double lo = o.lo, hi = o.hi;
+  if (o.glcm && !(lo < hi)) {
+    std::vector<float> v(image.data.begin(), image.data.end());
+    const std::size_t a = v.size() / 100, b = v.size() - 1 - v.size() / 100;
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(a), v.end());
+    lo = v[a];
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(b), v.end());
+    hi = v[b];
+    if (!(lo < hi)) hi = lo + 1;
+  }
+  const float* img = image.data.data();
+  const std::int64_t nx = g.nx(), ny = g.ny(), nz = g.nz();
+  const std::size_t L = std::size_t(o.levels);
+  auto level = [&](float v) {
+    const double q = (double(v) - lo) / (hi - lo) * double(L);
+    return std::size_t(std::clamp(q, 0.0, double(L) - 1.0));
+  };
+#pragma omp parallel
+  {
+    std::vector<double> glcm(o.glcm ? L * L : 0);
+#pragma omp for schedule(dynamic, 256)
+    for (std::size_t t = 0; t < T; ++t) {
+      double* out = &r.x[t * std::size_t(r.d)];
+      int col = 0;
+      if (o.ring) {
+        double n = f.count[t], mean = f.mean[t], m2 = f.variance[t] * f.count[t];
+        for (int i = 0; i < 4; ++i) {
+          const std::int32_t u = adj[4 * t + std::size_t(i)];
+          if (u < 0 || f.count[std::size_t(u)] == 0) continue;
+          const double nb = f.count[std::size_t(u)], d = f.mean[std::size_t(u)] - mean, tot = n + nb;
+          m2 += f.variance[std::size_t(u)] * nb + d * d * n * nb / tot;
+          mean += d * nb / tot;
+          n = tot;
+        }
+        out[col++] = mean;
+        out[col++] = n > 0 ? std::sqrt(std::max(0.0, m2 / n)) : 0;
+      }
+      const std::uint64_t b = tv.begin[t], e = tv.begin[t + 1];
+      if (o.glcm) {
+        std::fill(glcm.begin(), glcm.end(), 0.0);
+        double pairs = 0;
+        // The tet's voxels are ascending linear indices: v + 1, v + nx, v + nx ny are found by
+        // binary search in its own list.
+        const std::uint32_t* vb = tv.voxel.data() + b;
+        const std::uint32_t* ve = tv.voxel.data() + e;
+        for (const std::uint32_t* p = vb; p != ve; ++p) {
+          const std::uint32_t v = *p;
+          const std::int64_t i = std::int64_t(v % std::uint64_t(nx));
+          const std::int64_t j = std::int64_t((v / std::uint64_t(nx)) % std::uint64_t(ny));
+          const std::int64_t k = std::int64_t(v / std::uint64_t(nx * ny));
+          const std::size_t lv = level(img[v]);
+          const std::int64_t steps[3] = {i + 1 < nx ? 1 : 0, j + 1 < ny ? nx : 0, k + 1 < nz ? nx * ny : 0};
+          for (std::int64_t s : steps) {
+            if (s == 0) continue;
+            const std::uint32_t w = std::uint32_t(std::int64_t(v) + s);
+            if (!std::binary_search(p + 1, ve, w)) continue;
+            const std::size_t lw = level(img[w]);
+            glcm[lv * L + lw] += 1;
+            glcm[lw * L + lv] += 1;
+            pairs += 2;
+          }
+        }
+        double contrast = 0, homogeneity = 0;
+        if (pairs > 0) {
+          for (std::size_t a = 0; a < L; ++a)
+            for (std::size_t c = 0; c < L; ++c) {
+              const double p = glcm[a * L + c] / pairs;
+              if (p == 0) continue;
+              const double dd = double(a) - double(c);
+              contrast += p * dd * dd;
+              homogeneity += p / (1 + std::abs(dd));
+            }
+        } else {
+          homogeneity = 1;
+        }
+        out[col++] = contrast;
+        out[col++] = homogeneity;
+      }
+      if (o.lbp) {
+        double hist[7] = {0, 0, 0, 0, 0, 0, 0};
+        for (std::uint64_t a = b; a < e; ++a) {
+          const std::uint32_t v = tv.voxel[a];
+          const std::int64_t i = std::int64_t(v % std::uint64_t(nx));
+          const std::int64_t j = std::int64_t((v / std::uint64_t(nx)) % std::uint64_t(ny));
+          const std::int64_t k = std::int64_t(v / std::uint64_t(nx * ny));
+          const float c = img[v];
+          int bits = 0;
+          const std::int64_t nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
+          for (const auto& q : nb) {
+            const std::int64_t qi = std::clamp<std::int64_t>(q[0], 0, nx - 1), qj = std::clamp<std::int64_t>(q[1], 0, ny - 1),
+                               qk = std::clamp<std::int64_t>(q[2], 0, nz - 1);
+            bits += img[g.index(qi, qj, qk)] >= c;
+          }
+          hist[bits] += 1;
+        }
+        const double n = double(e - b);
+        for (int q = 0; q <= 6; ++q) out[col++] = n > 0 ? hist[q] / n : (q == 6 ? 1.0 : 0.0);
+      }
+    }
+  }
+  return r;
+}
+
+}  // namespace vseg

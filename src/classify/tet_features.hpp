@@ -28,6 +28,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "core/mesh.hpp"
@@ -56,5 +57,41 @@ TetFeatures tet_features(const TetVoxels& tv, const Volume<float>& image, const 
 // Trilinear interpolation of `image` at world point p in index space, clamped to the grid
 // (outside: the nearest border value extended), exact at voxel centres.
 double sample_trilinear(const Volume<float>& image, Vec3 p);
+
+}  // namespace vseg
+
+namespace vseg {
+
+// Optional features (§5.3: "Others may cover image texture/shape properties and spatial
+// configuration of adjacent tetrahedra"), per tet, all dimensionless or in intensity units:
+//
+//   ring (the tet's 1-ring over shared faces, Fig. 5.5c):  the count-weighted mean and
+//        standard deviation of the voxels of the tet and its face neighbours, pooled exactly
+//        from their counts, means and variances;
+//   glcm (gray-level co-occurrence, Haralick): intensities quantised to `levels` levels over
+//        [lo, hi] (clamped); over the voxel pairs (v, v + e_a), a = x, y, z, whose both voxels
+//        lie in the tet, counted in both orders, p(i, j) the normalised counts:
+//          contrast    = sum p(i, j) (i - j)^2
+//          homogeneity = sum p(i, j) / (1 + |i - j|)
+//        (a tet without such a pair: contrast 0, homogeneity 1, as a constant patch);
+//   lbp (3-D local binary pattern, rotation invariant): for each voxel of the tet the number
+//        of its six face neighbours in the image (clamped at the border) whose value is >= its
+//        own, 0..6; the histogram of that number over the tet's voxels, normalised (7 bins;
+//        a tet without voxels gets the histogram of a constant patch, all in bin 6).
+struct TextureOptions {
+  bool ring = false, glcm = false, lbp = false;
+  int levels = 16;
+  double lo = 0, hi = 0;  // quantisation range; lo >= hi: the 1st and 99th percentile of the voxels
+};
+
+struct TetTexture {
+  int d = 0;                        // features per tet
+  std::vector<std::string> names;   // d
+  std::vector<double> x;            // #T * d, row-major
+};
+
+// adjacency: 4 #T neighbours (TetAdjacency::neighbor layout, -1 on the hull), needed for ring.
+TetTexture tet_texture(const TetFeatures& f, const TetVoxels& tv, const Volume<float>& image,
+                       const std::int32_t* adjacency, const TextureOptions& options);
 
 }  // namespace vseg

@@ -38,6 +38,8 @@ int run_run(cli::Args& a) {
   sp.classify.similarity = parse_tet_similarity(a.take_string("--similarity"));
   sp.classify.rho = a.take_double("--cut-rho");
   sp.classify.use_std = a.take_flag("--std-feature");
+  sp.texture.ring = a.take_flag("--ring-features");
+  sp.texture.glcm = sp.texture.lbp = a.take_flag("--texture-features");
   sp.merge.rho = a.take_double("--rho");
   if (!(sp.merge.rho > 0)) throw Error("--rho: must be > 0");
   const long long regions = a.take_int("--regions");
@@ -135,6 +137,8 @@ std::vector<cli::Option> run_options() {
       cli::option("--cut-rho", "I", cli::num(kPipeline.segment.classify.rho),
                   "maxflow: similarity scale in intensity units; 0: the voxels' noise level"),
       cli::flag("--std-feature", "classify on (mean, standard deviation) of the tets instead of the mean"),
+      cli::flag("--ring-features", "add the mean and standard deviation of each tet's face 1-ring to its features"),
+      cli::flag("--texture-features", "add GLCM contrast and homogeneity and a 3-D LBP histogram to the features"),
       cli::option("--rho", "I", cli::num(kPipeline.segment.merge.rho), "merging: rho of S_mu, eq. 5.3"),
       cli::option("--regions", "R", cli::num(kPipeline.segment.merge.regions),
                   "merging: stop at R regions; 0: the similarity-ratio criterion"),
