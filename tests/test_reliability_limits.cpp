@@ -154,6 +154,19 @@ TEST_CASE("gzip bombs: inflating stops at the declared size") {
   nii.insert(nii.end(), zeros.begin(), zeros.end());
   write_bytes(tmp("bomb.nii.gz"), gzip(nii.data(), nii.size(), 9));
   CHECK(std::get<Volume<std::uint8_t>>(read_volume(tmp("bomb.nii.gz"))).data == small_volume().data);
+  // The same for .inr.gz.
+  write_volume(tmp("v.inr"), small_volume());
+  std::vector<std::uint8_t> inr = read_file_bytes(tmp("v.inr"));
+  inr.insert(inr.end(), zeros.begin(), zeros.end());
+  write_bytes(tmp("bomb.inr.gz"), gzip(inr.data(), inr.size(), 9));
+  CHECK(std::get<Volume<std::uint8_t>>(read_volume(tmp("bomb.inr.gz"))).data == small_volume().data);
+  // A header declaring more than 1032:1 of its compressed size: refused before inflating.
+  inr.resize(256);
+  const std::string h(inr.begin(), inr.end());
+  std::string big = h;
+  big.replace(big.find("XDIM=4"), 6, "XDIM=400000");
+  write_bytes(tmp("claim.inr.gz"), gzip(reinterpret_cast<const std::uint8_t*>(big.data()), big.size(), 9));
+  CHECK(contains(error_of([&] { read_volume(tmp("claim.inr.gz")); }), "compressed bytes cannot hold the"));
   // MetaImage with zlib data: the stream inflates beyond DimSize.
   {
     std::string h = "ObjectType = Image\nNDims = 3\nDimSize = 4 3 2\nElementType = MET_UCHAR\nCompressedData = True\n"

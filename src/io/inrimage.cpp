@@ -28,7 +28,13 @@ double parse_number(const std::string& val, const std::string& path, const std::
 }  // namespace
 
 AnyVolume read_inrimage(const std::string& path) {
-  std::vector<std::uint8_t> bytes = read_maybe_gzipped(path);
+  // .inr.gz: the header (within the first MiB) is inflated first, the voxels afterwards and
+  // only as far as the header declares (a gzip bomb stops there).
+  std::vector<std::uint8_t> bytes = read_file_bytes(path), gz;
+  if (is_gzip(bytes.data(), bytes.size())) {
+    gz = std::move(bytes);
+    bytes = gunzip_prefix(gz.data(), gz.size(), path, std::size_t(1) << 20);
+  }
   const std::size_t m = sizeof(kMagic) - 1;
   if (bytes.size() < m || std::memcmp(bytes.data(), kMagic, m) != 0)
     fail(path, "not an INRIMAGE-4 file (wrong magic, expected \"#INRIMAGE-4#{\")");
@@ -118,6 +124,13 @@ AnyVolume read_inrimage(const std::string& path) {
   else fail(path, "unknown INRIMAGE CPU '" + cpu + "'");
   for (int a = 0; a < 3; ++a) g.dims[std::size_t(a)] = dims[a];
   validate_grid(g, path);
+  if (!gz.empty()) {
+    const double need = double(end) + double(g.num_voxels()) * double(raw_type_size(t));
+    if (need > 1032.0 * double(gz.size()) + 1024)
+      fail(path, "truncated file (" + std::to_string(gz.size()) + " compressed bytes cannot hold the " +
+                     format_double_exact(need) + " bytes the header declares)");
+    bytes = gunzip_prefix(gz.data(), gz.size(), path, std::size_t(need));
+  }
   return decode_voxels(g, t, big, bytes.data() + end, bytes.size() - end, path);
 }
 
