@@ -83,6 +83,15 @@ struct UnionFind {
   }
 };
 
+// A region's neighbour list after merges: ids mapped to their regions, sorted, unique, without
+// the region itself.
+void clean_neighbours(std::vector<std::uint32_t>& v, std::uint32_t self, UnionFind& uf) {
+  for (std::uint32_t& x : v) x = uf.find(x);
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+  v.erase(std::remove(v.begin(), v.end(), self), v.end());
+}
+
 struct Entry {
   double c;
   std::uint32_t a, b;        // a: the region that joins (step 1) / the smaller id (step 2)
@@ -164,10 +173,7 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
     std::vector<std::uint32_t>& na = nbr[a];
     na.insert(na.end(), nbr[b].begin(), nbr[b].end());
     std::vector<std::uint32_t>().swap(nbr[b]);
-    for (std::uint32_t& x : na) x = uf.find(x);
-    std::sort(na.begin(), na.end());
-    na.erase(std::unique(na.begin(), na.end()), na.end());
-    na.erase(std::remove(na.begin(), na.end(), a), na.end());
+    clean_neighbours(na, a, uf);
     --alive;
   };
 
@@ -202,10 +208,7 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
     std::vector<std::uint32_t>().swap(nbr[u]);
     // Adjacency of v cleaned lazily: only when it has doubled (amortised O(1) per entry).
     if (nv.size() > 2 * clean_size[v] + 64) {
-      for (std::uint32_t& x : nv) x = uf.find(x);
-      std::sort(nv.begin(), nv.end());
-      nv.erase(std::unique(nv.begin(), nv.end()), nv.end());
-      nv.erase(std::remove(nv.begin(), nv.end(), v), nv.end());
+      clean_neighbours(nv, v, uf);
       clean_size[v] = nv.size();
     }
     --alive;
@@ -218,12 +221,7 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
   for (std::uint32_t r = 0; r < R; ++r)
     if (uf.find(r) == r && !classified[r]) classified[r] = 1;  // no segment reachable
   for (std::uint32_t r = 0; r < R; ++r) {
-    if (uf.find(r) != r) continue;
-    std::vector<std::uint32_t>& v = nbr[r];
-    for (std::uint32_t& x : v) x = uf.find(x);
-    std::sort(v.begin(), v.end());
-    v.erase(std::unique(v.begin(), v.end()), v.end());
-    v.erase(std::remove(v.begin(), v.end(), r), v.end());
+    if (uf.find(r) == r) clean_neighbours(nbr[r], r, uf);
   }
 
   // Step 2: classified regions merge.
