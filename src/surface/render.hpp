@@ -26,9 +26,9 @@
 //        l_a = E_bc(q) / A,  l_b = E_ca(q) / A,  l_c = E_ab(q) / A,   A = E_ab(c),
 //    and the depth is interpolated linearly, z(q) = l_a z_a + l_b z_b + l_c z_c (exact under
 //    orthographic projection). Depth test: a sample keeps the triangle of smallest z; on a
-//    tie the triangle met first (mesh order, then face order) stays. Each sample visits only
-//    the triangles whose bounding box covers it: the sample grid is cut into bands of rows,
-//    each triangle is listed in the bands it overlaps (in order), and the bands run in
+//    tie the triangle met first (mesh order, then face order) stays. The sample grid is cut
+//    into bands of 16 rows; each triangle is listed, in order, in the bands its bounding box
+//    overlaps and tests only the sample centres of its bounding box there. The bands run in
 //    parallel, so every sample sees its triangles in the same order for any thread count.
 //
 // 3. Shading (per sample, of the visible triangle). The normal n is the face normal or the
