@@ -129,7 +129,8 @@ int main(int argc, char** argv) {
     const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p);
     const double mesh_s = bench::now_seconds() - t0;
     std::printf("%-8s stages (s):", v.name.c_str());
-    for (const auto& [name, sec] : stage_seconds().members()) std::printf(" %s %.2f;", name.c_str(), sec.as_number());
+    const Json stages = stage_seconds();  // kept alive: members() refers into it
+    for (const auto& [name, sec] : stages.members()) std::printf(" %s %.2f;", name.c_str(), sec.as_number());
     std::printf("\n");
     clear_stage_log();
     {
