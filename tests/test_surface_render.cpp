@@ -19,43 +19,13 @@
 #include "error_of.hpp"
 #include "io/gzip.hpp"
 #include "io/mesh_io.hpp"
+#include "surface/icosphere.hpp"
 #include "surface/render.hpp"
 
 using namespace vseg;
 using vseg::testing::error_of;
 
 namespace {
-
-// Icosahedron subdivided `levels` times, on the sphere of radius r about c; faces
-// counter-clockwise seen from outside.
-TriMesh icosphere(int levels, double r, Vec3 c = {0, 0, 0}) {
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  std::vector<Vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                         {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::uint32_t> f = {0, 11, 5, 0, 5,  1,  0, 1, 7, 0, 7,  10, 0, 10, 11, 1, 5, 9, 5, 11,
-                                  4, 11, 10, 2, 10, 7, 6, 7, 1, 8, 3,  9,  4, 3,  4,  2, 3, 2, 6, 3,
-                                  6, 8,  3,  8, 9,  4, 9, 5, 2, 4, 11, 6,  2, 10, 8,  6, 7, 9, 8, 1};
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> mid;
-    auto midpoint = [&](std::uint32_t a, std::uint32_t b) {
-      const auto key = std::minmax(a, b);
-      if (auto it = mid.find(key); it != mid.end()) return it->second;
-      v.push_back(0.5 * (v[a] + v[b]));
-      return mid[key] = std::uint32_t(v.size() - 1);
-    };
-    std::vector<std::uint32_t> g;
-    for (std::size_t k = 0; k < f.size(); k += 3) {
-      const std::uint32_t a = f[k], b = f[k + 1], cc = f[k + 2];
-      const std::uint32_t ab = midpoint(a, b), bc = midpoint(b, cc), ca = midpoint(cc, a);
-      g.insert(g.end(), {a, ab, ca, b, bc, ab, cc, ca, bc, ab, bc, ca});
-    }
-    f = std::move(g);
-  }
-  TriMesh m;
-  for (const Vec3& p : v) m.points.push_back(c + r * normalized(p));
-  m.tri = f;
-  return m;
-}
 
 // An axis-aligned square in the plane y = y0 (x in [x0, x1], z in [z0, z1]), facing -y.
 TriMesh square_y(double y0, double x0, double x1, double z0, double z1) {
@@ -329,6 +299,33 @@ TEST_CASE("render: back faces show in the back tint, front faces in the mesh col
   CHECK(int(back[0]) > int(back[2]) + 60);             // red tint
   // Facing the headlight the front is lit by ambient + diffuse = 1: the colour itself.
   CHECK(std::abs(int(front[1]) - int(std::lround(255 * grey[1]))) <= 3);
+}
+
+TEST_CASE("icosphere: 20 * 4^levels faces on the sphere, closed, outward") {
+  for (int levels : {0, 1, 3}) {
+    CAPTURE(levels);
+    const Vec3 c{1, -2, 3};
+    const TriMesh m = icosphere(levels, 2.5, c);
+    CHECK(m.num_faces() == std::size_t(20) << (2 * levels));
+    CHECK(m.num_points() == 10 * (std::size_t(1) << (2 * levels)) + 2);
+    for (std::size_t v = 0; v < m.num_points(); ++v) CHECK(norm(m.points[v] - c) == doctest::Approx(2.5));
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;  // each edge once in each direction
+    double volume6 = 0;
+    for (std::size_t f = 0; f < m.num_faces(); ++f) {
+      const Vec3 p0 = m.points[m.tri[3 * f]] - c, p1 = m.points[m.tri[3 * f + 1]] - c, p2 = m.points[m.tri[3 * f + 2]] - c;
+      CHECK(dot(cross(p1 - p0, p2 - p0), p0 + p1 + p2) > 0);  // outward
+      volume6 += dot(p0, cross(p1, p2));
+      for (int j = 0; j < 3; ++j) ++directed[{m.tri[3 * f + std::size_t(j)], m.tri[3 * f + std::size_t((j + 1) % 3)]}];
+    }
+    for (const auto& [e, n] : directed) {
+      CHECK(n == 1);
+      CHECK(directed.count({e.second, e.first}) == 1);
+    }
+    CHECK(volume6 / 6 < 4.0 / 3 * M_PI * 2.5 * 2.5 * 2.5);  // inscribed
+    CHECK(volume6 / 6 > 0.6 * 4.0 / 3 * M_PI * 2.5 * 2.5 * 2.5);
+  }
+  CHECK(error_of([] { icosphere(11, 1); }) != "<no error>");
+  CHECK(error_of([] { icosphere(2, 0); }) != "<no error>");
 }
 
 TEST_CASE("corner_normals: face normals at a cube's creases, the radial direction on a smooth sphere") {

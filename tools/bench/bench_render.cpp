@@ -9,10 +9,10 @@
 
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <string>
 
 #include "bench_common.hpp"
+#include "surface/icosphere.hpp"
 #include "surface/render.hpp"
 
 using namespace vseg;
@@ -21,35 +21,12 @@ using namespace vseg::bench;
 namespace {
 
 TriMesh bumpy_icosphere(int levels) {
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  std::vector<Vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                         {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::uint32_t> f = {0, 11, 5, 0, 5,  1,  0, 1, 7, 0, 7,  10, 0, 10, 11, 1, 5, 9, 5, 11,
-                                  4, 11, 10, 2, 10, 7, 6, 7, 1, 8, 3,  9,  4, 3,  4,  2, 3, 2, 6, 3,
-                                  6, 8,  3,  8, 9,  4, 9, 5, 2, 4, 11, 6,  2, 10, 8,  6, 7, 9, 8, 1};
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> mid;
-    auto midpoint = [&](std::uint32_t a, std::uint32_t b) {
-      const auto key = std::minmax(a, b);
-      if (auto it = mid.find(key); it != mid.end()) return it->second;
-      v.push_back(0.5 * (v[a] + v[b]));
-      return mid[key] = std::uint32_t(v.size() - 1);
-    };
-    std::vector<std::uint32_t> g;
-    for (std::size_t k = 0; k < f.size(); k += 3) {
-      const std::uint32_t a = f[k], b = f[k + 1], c = f[k + 2];
-      const std::uint32_t ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
-      g.insert(g.end(), {a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca});
-    }
-    f = std::move(g);
-  }
-  TriMesh m;
-  for (const Vec3& p : v) {
-    const Vec3 u = normalized(p);
+  TriMesh m = icosphere(levels, 1);
+  for (std::size_t v = 0; v < m.num_points(); ++v) {
+    const Vec3 u = m.points[v];
     const double bump = 1 + 0.03 * std::sin(17 * u.x) * std::sin(13 * u.y) * std::sin(11 * u.z);
-    m.points.push_back(50 * bump * u);  // radius 50 mm
+    m.points.set(v, 50 * bump * u);  // radius 50 mm
   }
-  m.tri = std::move(f);
   return m;
 }
 
