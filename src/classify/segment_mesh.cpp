@@ -152,7 +152,7 @@ MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, c
     ts.components = pr.components_after;
     ts.removed_faces = pr.faces_removed;
     ts.part_volumes = pr.volumes;
-    ts.spikes = remove_spikes(ts.surface, p.spike_angle_deg);
+    ts.spikes = remove_spikes(ts.surface, p.spike_angle_deg, 5);
     ts.closed_manifold = analyze_topology(ts.surface).closed_manifold();
     s.surfaces.push_back(std::move(ts));
   }

@@ -38,7 +38,8 @@ struct SegmentParams {
   double bone_above_hu = 300;
   double min_part_volume_mm3 = 100;  // surface parts enclosing less are removed (0: keep all)
   double min_part_fraction = 0.01;   // ... and parts enclosing less than this fraction of the largest
-  double spike_angle_deg = 100;      // surface vertices with a smaller cone angle are flattened (0: off)
+  double spike_angle_deg = 180;      // surface vertices with a smaller cone angle are flattened (0: off);
+                                     // 180 deg: the tip of one tet standing out of a plane
   Json to_json() const;
 };
 

@@ -38,6 +38,7 @@ int run_run(cli::Args& a) {
   sp.classify.similarity = parse_tet_similarity(a.take_string("--similarity"));
   sp.classify.rho = a.take_double("--cut-rho");
   sp.classify.use_std = a.take_flag("--std-feature");
+  sp.mixed_unclassified = !a.take_flag("--classify-mixed");
   sp.texture.ring = a.take_flag("--ring-features");
   sp.texture.glcm = sp.texture.lbp = a.take_flag("--texture-features");
   sp.merge.rho = a.take_double("--rho");
@@ -51,6 +52,8 @@ int run_run(cli::Args& a) {
   sp.bone_above_hu = a.take_double("--bone-above");
   sp.min_part_volume_mm3 = a.take_double("--min-part-volume");
   sp.min_part_fraction = a.take_double("--min-part-fraction");
+  sp.spike_angle_deg = a.take_double("--spike-angle");
+  if (!(sp.spike_angle_deg >= 0 && sp.spike_angle_deg < 360)) throw Error("--spike-angle: must be in [0, 360)");
   if (!(sp.min_part_fraction >= 0 && sp.min_part_fraction <= 1)) throw Error("--min-part-fraction: must be in 0..1");
   p.write_volumes = !a.take_flag("--no-volumes");
   a.finish();
@@ -137,6 +140,7 @@ std::vector<cli::Option> run_options() {
       cli::option("--cut-rho", "I", cli::num(kPipeline.segment.classify.rho),
                   "maxflow: similarity scale in intensity units; 0: the voxels' noise level"),
       cli::flag("--std-feature", "classify on (mean, standard deviation) of the tets instead of the mean"),
+      cli::flag("--classify-mixed", "tets straddling a boundary keep their class (default: the merging assigns them)"),
       cli::flag("--ring-features", "add the mean and standard deviation of each tet's face 1-ring to its features"),
       cli::flag("--texture-features", "add GLCM contrast and homogeneity and a 3-D LBP histogram to the features"),
       cli::option("--rho", "I", cli::num(kPipeline.segment.merge.rho), "merging: rho of S_mu, eq. 5.3"),
@@ -149,6 +153,8 @@ std::vector<cli::Option> run_options() {
       cli::option("--bone-above", "HU", cli::num(kPipeline.segment.bone_above_hu), "CT: regions brighter are bone"),
       cli::option("--min-part-volume", "MM3", cli::num(kPipeline.segment.min_part_volume_mm3),
                   "surfaces: parts enclosing less are removed"),
+      cli::option("--spike-angle", "DEG", cli::num(kPipeline.segment.spike_angle_deg),
+                  "surfaces: vertices whose faces' angles sum to less are flattened (Fig. 5.6); 0: off"),
       cli::option("--min-part-fraction", "X", cli::num(kPipeline.segment.min_part_fraction),
                   "surfaces: parts enclosing less than X times the largest part are removed (1: the largest only)"),
       cli::flag("--no-volumes", "do not write the intermediate volumes (filtered, edges, sizing)"),
