@@ -55,7 +55,7 @@ struct PipelineParams {
   double T_avg = 50;              // mm
   double L_min = 1.5;             // mm
   std::uint64_t max_vertices = 0;  // the mesher grows the mesh to this count; 0: the sizing field decides
-  double sizing_coarse_mm = 2;     // > 0: eq. 4.5 on coarse cells of this size (SizingParams::coarse_cell_mm); 0: full resolution
+  double sizing_coarse_mm = 0;     // > 0: eq. 4.5 on coarse cells of this size (SizingParams::coarse_cell_mm); 0: every voxel
   // mesh segmentation (§5.3); classes also sets the voxel FCM baseline's
   SegmentParams segment;
   // baselines
