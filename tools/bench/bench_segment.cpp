@@ -91,7 +91,11 @@ int main(int argc, char** argv) {
     else if (a == "--T_avg") p.T_avg = std::atof(next().c_str());
     else if (a == "--max-vertices") p.max_vertices = std::uint64_t(std::atoll(next().c_str()));
     else if (a == "--oracle-only") oracle_only = true;
-    else if (a == "--coarse") p.sizing_coarse_mm = std::atof(next().c_str());
+    else if (a == "--bone-gamma") {
+      p.windows = tissue_presets("bone,soft");
+      for (TissueWindow& w : p.windows)
+        if (w.name == "bone") w.window.gamma = std::atof(next().c_str());
+    } else if (a == "--coarse") p.sizing_coarse_mm = std::atof(next().c_str());
     else if (a == "--no-mixed") p.segment.mixed_unclassified = false;
     else if (a == "--std-feature") p.segment.classify.use_std = true;
     else {
