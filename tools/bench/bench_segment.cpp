@@ -17,7 +17,10 @@
 
 #include "bench_common.hpp"
 #include "core/report.hpp"
+#include "io/mesh_io.hpp"
 #include "mesh/rasterize.hpp"
+#include "mesh/region_surface.hpp"
+#include "mesh/tet_adjacency.hpp"
 #include "volume/phantom_head.hpp"
 #include "vseg/stages.hpp"
 
@@ -60,6 +63,7 @@ double f_of(const Json& rows, const char* tissue) {
 
 int main(int argc, char** argv) {
   bool quick = false, oracle_only = false;
+  std::string oracle_stl;
   auto numbers = [](const std::string& list) {
     std::vector<double> v;
     std::stringstream ss(list);
@@ -91,6 +95,7 @@ int main(int argc, char** argv) {
     else if (a == "--T_avg") p.T_avg = std::atof(next().c_str());
     else if (a == "--max-vertices") p.max_vertices = std::uint64_t(std::atoll(next().c_str()));
     else if (a == "--oracle-only") oracle_only = true;
+    else if (a == "--oracle-stl") oracle_stl = next();
     else if (a == "--bone-gamma") {
       p.windows = tissue_presets("bone,soft");
       for (TissueWindow& w : p.windows)
@@ -143,6 +148,13 @@ int main(int argc, char** argv) {
       const TetVoxels tv = rasterize(adapted.mesh, tt.grid());
       const TetLabels ml = majority_labels(tv, tt, adapted.mesh);
       const Json sc = tissue_scores(labels_to_volume(ml.label, tv, tt.grid(), 0), tt);
+      if (!oracle_stl.empty()) {
+        // The bone surface of the oracle labelling: what the mesh can show at best.
+        RegionSurfaceOptions ro;
+        ro.labels = {kTissueBone};
+        std::vector<RegionSurface> rs = region_surfaces(adapted.mesh, tet_adjacency(adapted.mesh), ml.label, ro);
+        write_tri_mesh(oracle_stl, rs[0].mesh);
+      }
       if (oracle_only) {
         // Where the mesh loses bone: minority voxels of mixed tets, by tet size.
         const double bins[] = {8, 32, 128, 512, 1e18};
