@@ -8,6 +8,8 @@
 // temporal squamae instead of 1.5), aniso (0.5 x 0.5 x 2 mm voxels); --quick: default only.
 // Each variant is meshed once by the pipeline's stages with their default parameters; the
 // three classifications then run on that mesh with the given classification parameters.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -21,6 +23,7 @@
 #include "mesh/rasterize.hpp"
 #include "mesh/region_surface.hpp"
 #include "mesh/tet_adjacency.hpp"
+#include "spatial/kdtree.hpp"
 #include "volume/phantom_head.hpp"
 #include "vseg/stages.hpp"
 
@@ -154,6 +157,18 @@ int main(int argc, char** argv) {
         ro.labels = {kTissueBone};
         std::vector<RegionSurface> rs = region_surfaces(adapted.mesh, tet_adjacency(adapted.mesh), ml.label, ro);
         write_tri_mesh(oracle_stl, rs[0].mesh);
+        // How far its vertices are from the image edges (Canny's sub-voxel points): a surface
+        // through edge points has them all at ~0.
+        const KdTree edges(features.edges.position);
+        std::vector<double> d;
+        for (std::size_t v = 0; v < rs[0].mesh.num_points(); ++v) d.push_back(std::sqrt(edges.nearest(rs[0].mesh.points[v]).d2));
+        std::sort(d.begin(), d.end());
+        const double vox = h.hu.spacing.x;
+        std::size_t within = 0;
+        for (double x : d) within += x <= 0.25 * vox;
+        std::printf("  oracle bone surface: %zu vertices; distance to the nearest edge point: median %.2f mm, 90th %.2f mm, "
+                    "max %.2f mm; within a quarter voxel: %.1f%%\n",
+                    d.size(), d[d.size() / 2], d[d.size() * 9 / 10], d.back(), 100.0 * double(within) / double(d.size()));
       }
       if (oracle_only) {
         // Where the mesh loses bone: minority voxels of mixed tets, by tet size.
