@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <limits>
 #include <set>
 #include <string>
 #include <variant>
@@ -264,4 +265,26 @@ TEST_CASE("vseg run: --truth scores a file input against a label volume; a truth
   CHECK(bad.out.find("small_truth.nii.gz") != std::string::npos);
   CHECK(std::count(bad.out.begin(), bad.out.end(), '\n') == 1);
   CHECK_FALSE(fs::exists(d2));
+}
+
+TEST_CASE("vseg run and vseg mesh: a NaN voxel is refused by name, before any output") {
+  Grid g;
+  g.dims = {12, 10, 8};
+  Volume<float> v(g);
+  for (std::size_t i = 0; i < v.data.size(); ++i) v.data[i] = float(i % 7) * 100.f;
+  v.data[g.index(3, 4, 5)] = std::numeric_limits<float>::quiet_NaN();
+  fs::create_directories(kDir);
+  const fs::path in = kDir / "nan_voxel.nii";
+  write_volume(in.string(), v);
+  for (const std::string cmd : {"run " + in.string() + " -o " + (kDir / "nan_run").string(),
+                                "mesh " + in.string() + " -o " + (kDir / "nan_mesh.vtu").string()}) {
+    CAPTURE(cmd);
+    const auto r = run_vseg(cmd);
+    CHECK(r.code == 2);
+    CHECK(r.out.find("nan_voxel.nii") != std::string::npos);
+    CHECK(r.out.find("(3, 4, 5)") != std::string::npos);
+    CHECK(std::count(r.out.begin(), r.out.end(), '\n') == 1);
+  }
+  CHECK_FALSE(fs::exists(kDir / "nan_run"));
+  CHECK_FALSE(fs::exists(kDir / "nan_mesh.vtu"));
 }

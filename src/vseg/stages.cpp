@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <type_traits>
+#include <variant>
 
 #include "core/error.hpp"
 #include "core/report.hpp"
@@ -92,7 +94,29 @@ InputStage load_input(const std::string& input, const PipelineParams& p) {
   }
   if (input.rfind("phantom:", 0) == 0)
     throw Error(input + ": unknown phantom (the pipeline runs on phantom:head or a volume file)");
-  in.image = convert_volume<float>(read_volume(input));
+  {
+    const AnyVolume any = read_volume(input);
+    // Every stage computes in float32: a NaN, infinite or out-of-range voxel is refused here,
+    // by name, instead of surfacing as a clustering error far downstream.
+    std::visit(
+        [&](const auto& v) {
+          using T = typename std::decay_t<decltype(v)>::value_type;
+          if constexpr (std::is_floating_point_v<T>) {
+            std::size_t bad = 0, first = 0;
+            for (std::size_t i = 0; i < v.data.size(); ++i)
+              if (!(std::abs(double(v.data[i])) <= 3.4028234663852886e38))
+                if (bad++ == 0) first = i;
+            if (bad > 0) {
+              const std::size_t nx = std::size_t(v.nx()), ny = std::size_t(v.ny());
+              throw Error(input + ": " + std::to_string(bad) + " voxel(s) are NaN, infinite or beyond the float32 range, the first at (" +
+                          std::to_string(first % nx) + ", " + std::to_string(first / nx % ny) + ", " +
+                          std::to_string(first / (nx * ny)) + ")");
+            }
+          }
+        },
+        any);
+    in.image = convert_volume<float>(any);
+  }
   in.description = input;
   if (!p.truth.empty()) {
     in.truth = convert_volume<std::int32_t>(read_volume(p.truth));
