@@ -176,6 +176,13 @@ TEST_CASE("vseg run: the mesh segmentation writes labels, tissues, surfaces and 
     const TriMesh m = read_tri_mesh((d / (name + ".stl")).string());
     CHECK(m.num_faces() == count(sf, "faces"));
   }
+  // Histograms: every voxel once by its tet's mean, every tet once by its voxel count.
+  const Json& hist = s.at("histograms");
+  double voxels = 0, tets = 0;
+  for (const Json& v : hist.at("tet_mean").at("voxels").items()) voxels += v.as_number();
+  for (const Json& v : hist.at("tets_by_voxel_count_log2").items()) tets += v.as_number();
+  CHECK(voxels == 64.0 * 64 * 64);
+  CHECK(tets == double(count(r.at("adapted_mesh").at("sliver_removal"), "tets")));
   const TetMesh mesh = read_tet_mesh((d / "mesh.msh").string());
   CHECK(mesh.num_tets() == count(r.at("adapted_mesh").at("sliver_removal"), "tets"));
   REQUIRE(mesh.region.size() == mesh.num_tets());

@@ -1,6 +1,7 @@
 // The mesh segmentation stage; see segment_mesh.hpp.
 #include "classify/segment_mesh.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <string>
 
@@ -57,6 +58,35 @@ Json MeshSegmentation::report() const {
   fe.set("small_tets", (unsigned long long)features.num_small);
   fe.set("tets_without_voxel", (unsigned long long)features.num_empty);
   j.set("features", fe);
+  // Histograms: voxels by tet mean (64 equal bins over the means' range), tets by voxel count
+  // (bin k: counts in [2^k - 1, 2^(k+1) - 1), so bin 0 holds the tets without a voxel).
+  {
+    Json h = Json::object();
+    double lo = 1e300, hi = -1e300;
+    for (double m : features.mean) lo = std::min(lo, m), hi = std::max(hi, m);
+    const int nb = 64;
+    std::vector<double> by_mean(nb, 0);
+    std::vector<unsigned long long> by_count(33, 0);
+    for (std::size_t t = 0; t < features.num_tets(); ++t) {
+      const int b = hi > lo ? std::min(nb - 1, int((features.mean[t] - lo) / (hi - lo) * nb)) : 0;
+      by_mean[std::size_t(b)] += features.count[t];
+      int k = 0;
+      while (k < 32 && (std::uint64_t(features.count[t]) + 1) >> (k + 1)) ++k;
+      ++by_count[std::size_t(k)];
+    }
+    while (!by_count.empty() && by_count.back() == 0) by_count.pop_back();
+    Json m = Json::object();
+    m.set("lo", lo);
+    m.set("hi", hi);
+    Json mb = Json::array();
+    for (double v : by_mean) mb.push_back(v);
+    m.set("voxels", mb);
+    h.set("tet_mean", m);
+    Json cb = Json::array();
+    for (unsigned long long v : by_count) cb.push_back(v);
+    h.set("tets_by_voxel_count_log2", cb);
+    j.set("histograms", h);
+  }
   j.set("classification", classes.report());
   j.set("merging", regions.report());
   Json rt = Json::array();
