@@ -149,3 +149,9 @@ endif()
 if(VSEG_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+
+# ---- course labs: labs/NN-name/, only with -DVSEG_LABS=ON (labs/README.md, labs/run) ----
+option(VSEG_LABS "Build the course labs under labs/ (student skeletons and reference solutions)" OFF)
+if(VSEG_LABS)
+  add_subdirectory(labs)
+endif()
