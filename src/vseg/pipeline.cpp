@@ -1,35 +1,79 @@
 #include "vseg/pipeline.hpp"
 
+#include <sys/resource.h>
+
 #include "core/file_util.hpp"
 #include "core/report.hpp"
 
 namespace vseg {
+
+namespace {
+
+// The pipeline's top-level steps: wall seconds of each (the stage log of report.json nests
+// stages and may repeat a name, these do neither) and the process's peak resident set after
+// it (MiB), so that the step that raised the peak shows.
+class StepLog {
+ public:
+  StepLog() : last_(wall_seconds()) {}
+  void mark(const std::string& step) {
+    const double now = wall_seconds();
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    Json row = Json::object();
+    row.set("step", step);
+    row.set("seconds", now - last_);
+    row.set("peak_rss_mib", double(u.ru_maxrss) / 1024.0);
+    rows_.push_back(row);
+    last_ = now;
+  }
+  const Json& rows() const { return rows_; }
+
+ private:
+  double last_;
+  Json rows_ = Json::array();
+};
+
+}  // namespace
 
 Json run_pipeline(const std::string& input, const std::string& outdir, const PipelineParams& p) {
   clear_stage_log();
   // A bad input leaves nothing behind: OUTDIR is created once the input has been read and
   // its edges found.
   check_output_dir(outdir);
+  StepLog steps;
   const InputStage in = load_input(input, p);
+  steps.mark("input");
   const FilterStage filtered = filter_stage(in.image, p);
+  steps.mark("diffusion");
   const FeatureStage features = feature_stage(filtered.filtered, p);
+  steps.mark("edges and corners");
   require_edges(features, input);  // a volume the windows find no edges in: nothing written
   const Outputs out(outdir, p.write_volumes);
   in.write(out);
   filtered.write(out);
   features.write(out);
+  steps.mark("write image stages");
   const SizingStage sizing = sizing_stage(features.edges.edges, p);
+  steps.mark("sizing field");
   sizing.write(out);
+  steps.mark("write sizing");
   const InitialMeshStage initial = initial_mesh_stage(sizing, features, p);
   initial.write(out);
+  steps.mark("initial mesh");
   const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p);
   adapted.write(out);
+  steps.mark("adapted mesh");
   const SegmentationStage segmentation = segmentation_stage(adapted, filtered.filtered, in, p);
+  steps.mark("mesh segmentation");
   segmentation.write(out);
+  steps.mark("write segmentation");
   const BoneSurfaceStage bone = bone_surface_stage(in.image, p);
   bone.write(out);
+  steps.mark("baseline bone surface");
   const VoxelFcmStage fcm = voxel_fcm_stage(filtered.filtered, in, p);
+  steps.mark("baseline voxel fcm");
   fcm.write(out);
+  steps.mark("write voxel fcm");
 
   // The report, in one place: what each stage says of itself, then the stage times.
   Json report = Json::object();
@@ -43,6 +87,7 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   report.set(BoneSurfaceStage::key, bone.report());
   report.set(VoxelFcmStage::key, fcm.report());
   report.set("stage_seconds", stage_seconds());
+  report.set("pipeline_steps", steps.rows());
   write_file_atomic(out.path("report.json"), report.dump(2) + "\n");
   return report;
 }

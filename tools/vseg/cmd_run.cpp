@@ -106,7 +106,7 @@ int run_run(cli::Args& a) {
     std::printf("\n");
   }
   double total = 0;
-  for (const auto& [name, sec] : r.at("stage_seconds").members()) total += sec.as_number();
+  for (const Json& step : r.at("pipeline_steps").items()) total += step.at("seconds").as_number();
   std::printf("  outputs in %s/ (report.json); stages took %.2f s in all\n", out.c_str(), total);
   return 0;
 }
