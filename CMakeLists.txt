@@ -72,9 +72,10 @@ vseg_module(io       DEPS vseg_core vseg_volume ZLIB::ZLIB)
 vseg_module(mesh     DEPS vseg_core vseg_volume vseg_spatial vseg_delaunay vseg_io)
 vseg_module(classify DEPS vseg_core vseg_volume vseg_surface vseg_cluster vseg_io vseg_mesh)
 vseg_module(vseg     DEPS vseg_core vseg_volume vseg_delaunay vseg_surface vseg_cluster vseg_io vseg_mesh vseg_classify)
+vseg_module(report   DEPS vseg_core vseg_surface)
 
 add_library(vseg_all INTERFACE)
-target_link_libraries(vseg_all INTERFACE vseg_vseg vseg_mesh)
+target_link_libraries(vseg_all INTERFACE vseg_vseg vseg_mesh vseg_report)
 
 # ---- the CLI: every tools/vseg/*.cpp registers its own subcommands ----------
 file(GLOB vseg_cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/vseg/*.cpp)
@@ -82,6 +83,15 @@ add_executable(vseg ${vseg_cli_srcs})
 target_link_libraries(vseg PRIVATE vseg_all)
 target_compile_definitions(vseg PRIVATE VSEG_VERSION="${PROJECT_VERSION}")
 set_target_properties(vseg PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# ---- the experiment driver of tools/run_experiment (issue 15): tools/experiment/*.cpp ----
+file(GLOB experiment_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/experiment/*.cpp)
+if(experiment_srcs)
+  add_executable(vseg_experiment ${experiment_srcs})
+  target_link_libraries(vseg_experiment PRIVATE vseg_all)
+  target_compile_definitions(vseg_experiment PRIVATE VSEG_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  set_target_properties(vseg_experiment PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endif()
 
 # ---- benchmarks: tools/bench/bench_*.cpp, each its own program ---------------
 if(VSEG_BUILD_BENCH)
