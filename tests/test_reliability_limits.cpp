@@ -12,11 +12,14 @@
 #include <string>
 #include <vector>
 
+#include "cli_runner.hpp"
 #include "core/file_util.hpp"
+#include "core/memory.hpp"
 #include "error_of.hpp"
 #include "io/gzip.hpp"
 #include "io/raw_json.hpp"
 #include "io/volume_io.hpp"
+#include "volume/volume.hpp"
 
 using namespace vseg;
 using vseg::testing::error_of;
@@ -187,4 +190,49 @@ TEST_CASE("gzip bombs: inflating stops at the declared size") {
     write_bytes(tmp("bomb.nrrd"), f);
     CHECK(std::get<Volume<std::uint8_t>>(read_volume(tmp("bomb.nrrd"))).data == small_volume().data);
   }
+}
+
+// ---- the memory ceiling (core/memory.hpp, --max-memory) ------------------------------------
+
+TEST_CASE("memory ceiling: sizes parse, a request beyond the ceiling is an Error with the figures, nothing leaks") {
+  CHECK(parse_memory_size("4G") == 4ull << 30);
+  CHECK(parse_memory_size("512m") == 512ull << 20);
+  CHECK(parse_memory_size("1.5GiB") == 3ull << 29);
+  CHECK(parse_memory_size("2000000000") == 2000000000ull);
+  CHECK(parse_memory_size("64KB") == 64ull << 10);
+  for (const char* bad : {"", "G", "4X", "-1G", "0", "1e3", "4 G", "nan"})
+    CHECK_MESSAGE(error_of([&] { parse_memory_size(bad); }).find("is not a memory size") != std::string::npos, bad);
+  CHECK(format_bytes(1536ull << 20) == "1.5 GiB");
+  CHECK(format_bytes(100) == "100 bytes");
+
+  const std::uint64_t saved = memory_ceiling();
+  CHECK(saved > 0);  // 80% of physical memory by default
+  const std::uint64_t before = memory_in_use();
+  set_memory_ceiling(64ull << 20);
+  {
+    Volume<float> fits(128, 128, 128);  // 8 MiB: counted
+    CHECK(memory_in_use() == before + (8ull << 20));
+    const std::string e = error_of([] { Volume<float> big(256, 256, 512); });  // 128 MiB
+    CHECK(e.find("128.0 MiB") != std::string::npos);
+    CHECK(e.find("ceiling of 64.0 MiB") != std::string::npos);
+    CHECK(memory_in_use() == before + (8ull << 20));  // the refused request is not counted
+  }
+  CHECK(memory_in_use() == before);  // released with the volume
+  set_memory_ceiling(saved);
+}
+
+TEST_CASE("--max-memory: a command whose arrays exceed it exits 2 with the figures and writes nothing") {
+  Scratch tmp;
+  const std::string out = tmp("sphere.nii.gz");
+  auto r = vseg::testing::run_vseg("phantom sphere --size 256 --max-memory 32M -q -o " + vseg::testing::shell_quote(out));
+  CHECK(r.code == 2);
+  CHECK(r.out.find("out of memory") != std::string::npos);
+  CHECK(r.out.find("ceiling of 32.0 MiB") != std::string::npos);
+  CHECK(!fs::exists(out));
+  r = vseg::testing::run_vseg("phantom sphere --size 16 --max-memory 12Q -q -o " + vseg::testing::shell_quote(out));
+  CHECK(r.code == 2);
+  CHECK(r.out.find("--max-memory: '12Q' is not a memory size") != std::string::npos);
+  r = vseg::testing::run_vseg("phantom sphere --size 16 --max-memory 64M -q -o " + vseg::testing::shell_quote(out));
+  CHECK(r.code == 0);
+  CHECK(fs::exists(out));
 }

@@ -3,6 +3,8 @@
 #include <cstdint>
 #include <cstdlib>
 
+#include "core/memory.hpp"
+
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
@@ -19,8 +21,8 @@ constexpr std::size_t HUGE_MIN = std::size_t(4) << 20;  // smaller blocks: plain
 // keeps a freed block from staying resident in the heap (malloc's adaptive mmap threshold
 // would serve blocks below 32 MiB from the heap after the first free), so peak RSS is what
 // the arrays alive at the time use.
-void* allocate_pages(std::size_t bytes) {
-  if (bytes < HUGE_MIN) return ::operator new(bytes);
+namespace {
+void* map_pages(std::size_t bytes) {
   const std::size_t rounded = (bytes + HUGE_PAGE - 1) / HUGE_PAGE * HUGE_PAGE;
 #if defined(__linux__) && defined(MAP_ANONYMOUS)
   void* raw = mmap(nullptr, rounded + HUGE_PAGE, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
@@ -41,12 +43,27 @@ void* allocate_pages(std::size_t bytes) {
   return p;
 #endif
 }
+}  // namespace
+
+// Blocks from HUGE_MIN up are counted against the memory ceiling (core/memory.hpp): a
+// request beyond it throws Error with the figures before anything is mapped.
+void* allocate_pages(std::size_t bytes) {
+  if (bytes < HUGE_MIN) return ::operator new(bytes);
+  reserve_memory(bytes);
+  try {
+    return map_pages(bytes);
+  } catch (...) {
+    release_memory(bytes);
+    throw;
+  }
+}
 
 void deallocate_pages(void* p, std::size_t bytes) noexcept {
   if (bytes < HUGE_MIN) {
     ::operator delete(p);
     return;
   }
+  release_memory(bytes);
 #if defined(__linux__) && defined(MAP_ANONYMOUS)
   munmap(p, (bytes + HUGE_PAGE - 1) / HUGE_PAGE * HUGE_PAGE);
 #else

@@ -57,6 +57,8 @@ std::string num(double v) {
 const std::vector<Option>& global_options() {
   static const std::vector<Option> g = {
       flag("-q, --quiet", "no progress bars or stage times on stderr"),
+      described("--max-memory", "SIZE", "80% of RAM",
+                "a request for memory beyond SIZE (4G, 512M, bytes) ends the command with exit 2 and the figures"),
       {"-h, --help", "", "", "print this help and exit", Option::Kind::flag},
   };
   return g;

@@ -7,9 +7,11 @@
 #include <cstring>
 #include <exception>
 #include <new>
+#include <optional>
 
 #include "cli.hpp"
 #include "core/error.hpp"
+#include "core/memory.hpp"
 #include "core/report.hpp"
 
 #ifndef VSEG_VERSION
@@ -60,9 +62,11 @@ int main(int argc, char** argv) {
   try {
     cli::Args args(*cmd, rest);
     set_quiet(args.take_flag("--quiet"));
+    if (const std::optional<std::string> m = args.take("--max-memory")) set_memory_ceiling(parse_memory_size(*m));
     return cmd->run(args);
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "vseg %s: out of memory\n", cmd->name.c_str());
+    std::fprintf(stderr, "vseg %s: out of memory (%s in use in big arrays; ceiling %s, --max-memory)\n",
+                 cmd->name.c_str(), format_bytes(memory_in_use()).c_str(), format_bytes(memory_ceiling()).c_str());
   } catch (const cli::TableError& e) {
     std::fprintf(stderr, "vseg %s: internal error: %s\n", cmd->name.c_str(), e.what());
     return 3;
