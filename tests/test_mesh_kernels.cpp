@@ -741,3 +741,62 @@ TEST_CASE("boundary refinement: the closest edge point of vertices not on an edg
   const RefinementCandidates r3 = boundary_refinement_points(tree, c.position, c.edges, 3.0);
   CHECK(r3.vertex == std::vector<std::uint32_t>{0});
 }
+
+TEST_CASE("surface attraction: against a brute-force twin, on two close parallel surfaces (a thin plate)") {
+  // Edge points on the two faces of a plate x = 10 and x = 11.5 (opposite normals, as the
+  // gradients of a bright plate have), jittered off their planes; vertices scattered around.
+  std::uint64_t s = 12345;
+  auto rnd = [&s] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return double(s >> 11) / double(1ull << 53);
+  };
+  Points edge, normals, verts;
+  for (int face = 0; face < 2; ++face)
+    for (int j = 0; j < 12; ++j)
+      for (int k = 0; k < 12; ++k) {
+        edge.push_back({(face ? 11.5 : 10.0) + 0.05 * (rnd() - 0.5), 2.0 + j + 0.3 * rnd(), 2.0 + k + 0.3 * rnd()});
+        normals.push_back({face ? -1.0 : 1.0, 0, 0});
+      }
+  for (int i = 0; i < 40; ++i) verts.push_back({8 + 5.5 * rnd(), 2 + 11 * rnd(), 2 + 11 * rnd()});
+  const KdTree vtree(verts), etree(edge);
+  std::vector<Neighbor> nearest(edge.size());
+  for (std::size_t i = 0; i < edge.size(); ++i) nearest[i] = vtree.nearest(edge[i]);
+  SurfaceAttraction sa;
+  sa.normals = &normals;
+  sa.edge_tree = &etree;
+  sa.slab_mm = 0.5;
+  std::vector<std::uint32_t> count;
+  const std::vector<Vec3> t = surface_attraction_targets(verts, edge, nearest, sa, 2, count);
+  std::vector<std::uint32_t> count1;
+  CHECK(surface_attraction_targets(verts, edge, nearest, sa, 1, count1) == t);  // any thread count
+
+  std::size_t moved = 0;
+  for (std::size_t j = 0; j < verts.size(); ++j) {
+    // Twin: every point's nearest vertex by a scan (the tree's tie rule: smallest id), the
+    // vertex's own nearest edge point by a scan, the points of its surface, their mean, projected.
+    std::size_t e = 0;
+    for (std::size_t i = 1; i < edge.size(); ++i)
+      if (norm2(edge[i] - verts[j]) < norm2(edge[e] - verts[j])) e = i;
+    Vec3 sum{0, 0, 0};
+    std::size_t n = 0, mine = 0;
+    for (std::size_t i = 0; i < edge.size(); ++i) {
+      std::size_t best = 0;
+      for (std::size_t v = 1; v < verts.size(); ++v)
+        if (norm2(edge[i] - verts[v]) < norm2(edge[i] - verts[best])) best = v;
+      if (best != j) continue;
+      ++mine;
+      if (std::fabs(dot(edge[i] - edge[e], normals[e])) <= 0.5 && dot(normals[i], normals[e]) >= 0.7) sum += edge[i], ++n;
+    }
+    CHECK(count[j] == mine);
+    if (mine == 0) {
+      CHECK(t[j] == verts[j]);
+      continue;
+    }
+    ++moved;
+    const Vec3 c = n ? sum / double(n) : verts[j];
+    const Vec3 want = c - dot(c - edge[e], normals[e]) * normals[e];
+    CHECK(norm(t[j] - want) < 1e-12);
+    CHECK(std::fabs(t[j].x - edge[e].x) < 1e-12);  // on the plane of its nearest point: one face, not between
+  }
+  CHECK(moved > 10);
+}

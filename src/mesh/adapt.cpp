@@ -531,6 +531,12 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
   sp.crossing.min_gap_mm = p.L_min;
   AttractionParams ap;
   ap.corner_weight = p.corner_weight;
+  if (p.attraction_slab > 0) {
+    const Vec3 sp3 = h.grid().spacing;
+    ap.surface.slab_mm = p.attraction_slab * std::min({sp3.x, sp3.y, sp3.z});
+    ap.surface.normals = &edges.normal;
+    ap.surface.edge_tree = &edge_tree;
+  }
 
   EdgeNearest nearest;
   r.stop = "iterations";

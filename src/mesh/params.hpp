@@ -28,6 +28,14 @@ struct MeshParams {
                                // boundary fidelity and the quality after the loop suffer
   // variational step (eq. 4.4) and boundary attraction
   double corner_weight = 1000; // weight of a corner point against an edge point in the attraction (mesh/variational.hpp)
+  double attraction_slab = 0;  // voxels; > 0: the surface attraction (mesh/variational.hpp): boundary vertices
+                               // go to the mean of their edge points within this slab of their nearest edge
+                               // point's tangent plane, projected onto it; 0: the thesis's distance-weighted
+                               // mean of all their edge points. Measured at 0.5 (2026-12-24): head phantom
+                               // oracle F bone 0.9253 -> 0.9281, soft 0.9682 -> 0.9692; bench_mesher box mean
+                               // distance 0.112 -> 0.083 mm (5k faces), sphere and cone Hausdorff ~10% lower,
+                               // but pyramid mean 0.064 -> 0.106 mm (30k faces: its creases are pulled onto
+                               // one face's plane). Mixed, so not the default
   // loop control
   int iterations = 10;         // at most this many adaptation iterations
   std::uint64_t max_vertices = 0;  // 0: the sizing field decides; else the mesh is grown to this count

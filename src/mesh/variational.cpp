@@ -143,6 +143,42 @@ Attraction attraction_sums_given(std::size_t n, const Points& edge_points, const
 }
 }  // namespace
 
+std::vector<Vec3> surface_attraction_targets(const Points& pts, const Points& edge_points,
+                                             const std::vector<Neighbor>& nearest, const SurfaceAttraction& sa,
+                                             int threads, std::vector<std::uint32_t>& edge_count) {
+  if (!sa.on()) throw Error("variational: the surface attraction needs normals, an edge tree and a slab > 0");
+  if (nearest.size() != edge_points.size() || sa.normals->size() != edge_points.size())
+    throw Error("variational: the edge points, their normals and their nearest vertices do not match");
+  const std::size_t n = pts.size();
+  edge_count.assign(n, 0);
+  for (const Neighbor& nb : nearest) ++edge_count[nb.id];
+  // E, the nearest edge point of every vertex with points.
+  std::vector<PointId> own(n, PointId(0));
+  const std::int64_t sn = std::int64_t(n);
+#pragma omp parallel for schedule(dynamic, 256) num_threads(thread_count(threads))
+  for (std::int64_t j = 0; j < sn; ++j)
+    if (edge_count[std::size_t(j)] > 0) own[std::size_t(j)] = sa.edge_tree->nearest(pts[std::size_t(j)]).id;
+  std::vector<double> sum(3 * n, 0);
+  std::vector<std::uint32_t> counted(n, 0);
+  for (std::size_t i = 0; i < edge_points.size(); ++i) {
+    const std::size_t j = nearest[i].id;
+    const PointId e = own[j];
+    const Vec3 ne = (*sa.normals)[e], vi = edge_points[i];
+    if (std::fabs(dot(vi - edge_points[e], ne)) > sa.slab_mm || dot((*sa.normals)[i], ne) < sa.min_cos) continue;
+    sum[3 * j] += vi.x, sum[3 * j + 1] += vi.y, sum[3 * j + 2] += vi.z;
+    ++counted[j];
+  }
+  std::vector<Vec3> out(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    out[j] = pts[j];
+    if (edge_count[j] == 0) continue;
+    const Vec3 e = edge_points[own[j]], ne = (*sa.normals)[own[j]];
+    const Vec3 c = counted[j] ? Vec3{sum[3 * j], sum[3 * j + 1], sum[3 * j + 2]} / double(counted[j]) : pts[j];
+    out[j] = c - dot(c - e, ne) * ne;
+  }
+  return out;
+}
+
 VariationalTargets variational_targets(const Triangulation& tri, const SizingSampler& h, const Points& edge_points,
                                        const Points& corners, const AttractionParams& params, int threads,
                                        const std::vector<Neighbor>* edge_nearest) {
@@ -175,11 +211,25 @@ VariationalTargets variational_targets(const Triangulation& tri, const SizingSam
   const Attraction acc = edge_nearest && corners.size() == 0
                              ? attraction_sums_given(pts.size(), edge_points, given)
                              : attraction_sums(tree, edge_points, corners, params, threads, edge_nearest ? &given : nullptr);
+  // The surface attraction for the vertices without corner points.
+  std::vector<Vec3> surface;
+  std::vector<std::uint32_t> edge_count;
+  if (params.surface.on() && pts.size() > 0 && edge_points.size() > 0) {
+    std::vector<Neighbor> own;
+    if (!edge_nearest) {
+      own.resize(edge_points.size());
+      tree.nearest_batch(edge_points.x.data(), edge_points.y.data(), edge_points.z.data(), edge_points.size(),
+                         own.data(), nullptr, thread_count(threads));
+    }
+    surface = surface_attraction_targets(pts, edge_points, edge_nearest ? given : own, params.surface, threads,
+                                         edge_count);
+  }
   for (std::size_t j = 0; j < ids.size(); ++j) {
     const VertexId v = ids[j];
     if (hull[v] || acc.count[j] == 0) continue;
     out.role[v] = VertexRole::boundary;
-    const Vec3 x = acc.target(j, pts[j]);
+    const bool by_surface = !surface.empty() && edge_count[j] == acc.count[j];
+    const Vec3 x = by_surface ? surface[j] : acc.target(j, pts[j]);
     out.xyz[3 * std::size_t(v)] = x.x;
     out.xyz[3 * std::size_t(v) + 1] = x.y;
     out.xyz[3 * std::size_t(v) + 2] = x.z;

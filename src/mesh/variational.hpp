@@ -75,9 +75,42 @@ std::vector<std::uint8_t> hull_vertices(const Triangulation& tri);
 // position. OpenMP (threads <= 0: the default); deterministic.
 std::vector<double> odt_targets(const Triangulation& tri, const SizingSampler& h, int threads = 0);
 
+// The surface attraction (variational_targets with `surface` set; MeshParams::attraction_slab
+// > 0, the default): the thesis's sum of step 2 averages every edge point whose nearest
+// vertex is S_j, weighted by its distance, and where two surfaces are near (the two tables of
+// a skull, a cortical shell and the diploe inside it) the cell of a vertex holds points of
+// both: the distance weight favours the far surface and the average lands between the two,
+// inside the tissue. On the CT head phantom the vertices on the bone surface ended a median
+// 0.56 mm from the nearest edge point (0.21 mm before the loop). Here a boundary vertex X_j
+// (no corner among its points) first finds its own nearest edge point E, with unit normal
+// n; of its cell's edge points V_i only those of E's surface count: |(V_i - E) . n| <= slab
+// and n_i . n >= min_cos (signed: the two faces of a thin plate have opposite gradients);
+// their plain average C, projected onto E's tangent plane, is the target:
+//   X*_j = C - ((C - E) . n) n,     or X_j - ((X_j - E) . n) n when none counts.
+// The average spreads the vertices along the surface as the thesis's does (each moves to
+// the middle of the surface patch it is nearest to); the projection puts them on it.
+// Vertices with corners among their points keep the thesis's weighted average.
+struct SurfaceAttraction {
+  const Points* normals = nullptr;    // #E unit normals of the edge points (CannyResult::normal)
+  const KdTree* edge_tree = nullptr;  // over the edge points, ids = edge point indices
+  double slab_mm = 0;                 // > 0 turns the surface attraction on
+  double min_cos = 0.7;               // n_i . n of the points that count (~45 degrees)
+  bool on() const { return slab_mm > 0 && normals && edge_tree; }
+};
+
 struct AttractionParams {
   double corner_weight = 1000;  // w of a corner point (edge points: 1), >= 0
+  SurfaceAttraction surface;    // off by default here; the adaptation loop turns it on
 };
+
+// The surface attraction's targets (above) of the vertices `pts` that are the nearest vertex
+// of at least one edge point; nearest: every edge point's nearest vertex (ids = indices into
+// pts). Returns #pts targets (a vertex with no edge point keeps its position) and, in
+// edge_count, how many edge points each vertex is nearest to. OpenMP for the queries, the
+// sums sequential in edge point order: deterministic.
+std::vector<Vec3> surface_attraction_targets(const Points& pts, const Points& edge_points,
+                                             const std::vector<Neighbor>& nearest, const SurfaceAttraction& sa,
+                                             int threads, std::vector<std::uint32_t>& edge_count);
 
 // Accumulators of the attraction, indexed like the tree's points.
 struct Attraction {

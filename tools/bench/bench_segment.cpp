@@ -3,7 +3,11 @@
 // (F-measure, eq. 6.1) against the phantom's truth.
 //
 //   bench_segment [--quick] [--variants a,b,...] [--classes K] [--lambda W] [--cut-rho I]
-//                 [--std-feature]
+//                 [--std-feature] [--oracle-only] [--stage-oracle] ...
+// --stage-oracle: the oracle (each tet its majority truth tissue) of the mesh after each
+// stage of the mesher (the Delaunay of the candidates, the adaptation loop, the sliver
+// removal), with the bone surface's distance to the image edges' tangent planes and every
+// vertex's: where along the mesher the fidelity is won or lost.
 // Variants: default (176^3, noise 20 HU), noise10, noise40, thin (skull 1.0 voxel at the
 // temporal squamae instead of 1.5), aniso (0.5 x 0.5 x 2 mm voxels); --quick: default only.
 // Each variant is meshed once by the pipeline's stages with their default parameters; the
@@ -65,7 +69,7 @@ double f_of(const Json& rows, const char* tissue) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false, oracle_only = false;
+  bool quick = false, oracle_only = false, stage_oracle = false;
   std::string oracle_stl;
   auto numbers = [](const std::string& list) {
     std::vector<double> v;
@@ -99,6 +103,7 @@ int main(int argc, char** argv) {
     else if (a == "--max-vertices") p.max_vertices = std::uint64_t(std::atoll(next().c_str()));
     else if (a == "--oracle-only") oracle_only = true;
     else if (a == "--oracle-stl") oracle_stl = next();
+    else if (a == "--stage-oracle") stage_oracle = true;
     else if (a == "--bone-gamma") {
       p.windows = tissue_presets("bone,soft");
       for (TissueWindow& w : p.windows)
@@ -145,6 +150,50 @@ int main(int argc, char** argv) {
     for (const auto& [name, sec] : stages.members()) std::printf(" %s %.2f;", name.c_str(), sec.as_number());
     std::printf("\n");
     clear_stage_log();
+    if (stage_oracle) {
+      const Volume<std::int32_t> tt = head_truth_tissues(truth);
+      const KdTree etree(features.edges.position);
+      auto oracle = [&](const char* name, const TetMesh& tm) {
+        const TetVoxels tv = rasterize(tm, tt.grid());
+        const TetLabels ml = majority_labels(tv, tt, tm);
+        const Json sc = tissue_scores(labels_to_volume(ml.label, tv, tt.grid(), 0), tt);
+        RegionSurfaceOptions ro;
+        ro.labels = {kTissueBone};
+        std::vector<RegionSurface> rs = region_surfaces(tm, tet_adjacency(tm), ml.label, ro);
+        std::vector<double> d;
+        for (std::size_t q = 0; q < rs[0].mesh.num_points(); ++q) {
+          const Neighbor nb = etree.nearest(rs[0].mesh.points[q]);
+          d.push_back(std::fabs(dot(rs[0].mesh.points[q] - features.edges.position[nb.id], features.edges.normal[nb.id])));
+        }
+        std::sort(d.begin(), d.end());
+        std::size_t within = 0;
+        for (double x : d) within += x <= 0.25 * h.hu.spacing.x;
+        for (const Json& r : sc.items())
+          std::printf("    %s precision %.4f recall %.4f\n", r.at("tissue").as_string().c_str(), r.at("precision").as_number(), r.at("recall").as_number());
+        {
+          const double bins[] = {0.05, 0.25, 0.5, 1, 2, 1e300};
+          std::size_t cnt[6] = {0, 0, 0, 0, 0, 0};
+          for (std::size_t q = 0; q < tm.num_points(); ++q) {
+            const Neighbor nb = etree.nearest(tm.points[q]);
+            const double dv = std::fabs(dot(tm.points[q] - features.edges.position[nb.id], features.edges.normal[nb.id])) / h.hu.spacing.x;
+            int b = 0;
+            while (dv > bins[b]) ++b;
+            ++cnt[b];
+          }
+          std::printf("    vertices by distance to the nearest edge point (voxels): <=.05 %zu, <=.25 %zu, <=.5 %zu, <=1 %zu, <=2 %zu, >2 %zu\n",
+                      cnt[0], cnt[1], cnt[2], cnt[3], cnt[4], cnt[5]);
+        }
+        std::printf("  stage %-10s %7zu vertices %8zu tets: oracle F soft %.4f bone %.4f; bone surface %zu vertices, "
+                    "median %.2f mm from edge planes, %.1f%% within 1/4 voxel\n",
+                    name, tm.num_points(), tm.num_tets(), f_of(sc, "soft"), f_of(sc, "bone"), d.size(),
+                    d.empty() ? 0.0 : d[d.size() / 2], d.empty() ? 0.0 : 100.0 * double(within) / double(d.size()));
+      };
+      oracle("initial", initial.tri.to_tet_mesh());  // the Delaunay of the candidate points
+      oracle("adapted", adapted.adapt.tri.to_tet_mesh());
+      oracle("improved", adapted.mesh);
+      std::printf("  voxel spacing %.3f mm, dims %lld %lld %lld, edge points %zu\n", h.hu.spacing.x, (long long)h.hu.dims[0],
+                  (long long)h.hu.dims[1], (long long)h.hu.dims[2], features.edges.position.size());
+    }
     {
       // The mesh's own limit: every tet given the tissue most of its voxels have in the truth.
       const Volume<std::int32_t> tt = head_truth_tissues(truth);
