@@ -144,7 +144,7 @@ Section run_ct_part(Context& c) {
   }
   d.figure_row({"fig6_8_f_soft.svg", "fig6_8_f_bone.svg"},
                "Fig. 6.8: F per tissue of the three tet classifications and the voxel FCM baseline, per phantom variant "
-               "(y axis cut below; the band is Tab. 6.1's inter-expert range).", 560);
+               "(y axis cut below; the band is Tab. 6.1's inter-expert range).", 530);
   d.table(t, "F per tissue, variant and method: ", "ct_phantom_f.csv");
 
   // real CT against an HU threshold

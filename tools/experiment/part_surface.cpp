@@ -1,8 +1,9 @@
 // Parts 6.1 (surface accuracy) and 6.2 (mesh quality) of the experiment, from the same runs.
 //
-// Inputs: the six solids of volume/phantom_solids.hpp and the Stanford bunny voxelised
-// (`vseg phantom NAME|mesh:data/bunny00.off --size N`, partial volume, intensity = inside
-// fraction 0..1), N = 128 (--quick: 64).
+// Inputs: the six solids of volume/phantom_solids.hpp (--quick: box, cone, sphere) and the
+// Stanford bunny, scaled so that its voxel is 1 mm too, voxelised (`vseg phantom
+// NAME|mesh:bunny_mm.off --size N`, partial volume, intensity = inside fraction 0..1),
+// N = 128 (--quick: 64).
 // VSeg: `vseg run IN --not-ct --window 0:1 --classes 2 --max-vertices V`, the whole method
 // (image stages, mesher, classification, merging, surface filters); its surface is that of
 // the brightest region. V is chosen per face budget from the runs before it: faces ~ V^beta,
@@ -32,6 +33,8 @@
 #include "experiment.hpp"
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
+#include "mesh/region_surface.hpp"
+#include "mesh/tet_adjacency.hpp"
 #include "surface/decimate.hpp"
 #include "surface/marching_cubes.hpp"
 #include "surface/smoothing.hpp"
@@ -42,7 +45,11 @@ namespace vseg::experiment {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const char* kMethods[3] = {"VSeg", "MC+Taubin", "MC+HC"};
+// 0: the whole method; 1, 2: the baselines; 3: VSeg's mesh with each tet labelled by the exact
+// inside test at its centroid (the solid's SDF, the bunny's voxelised labels): the mesher apart
+// from the classification, as bench_mesher measures it.
+constexpr int kM = 4;
+const char* kMethods[kM] = {"VSeg", "MC+Taubin", "MC+HC", "VSeg mesh, exact labels"};
 
 struct Err {
   std::size_t faces = 0;
@@ -85,13 +92,13 @@ struct Input {
 struct Row {  // one budget of one input
   std::string input;
   std::size_t budget = 0, max_vertices = 0, regions = 0;
-  Err err[3];
+  Err err[kM];
   double vseg_wall = 0;
-  std::vector<double> angles[3];  // triangle angles (deg), mid budget only
+  std::vector<double> angles[kM];  // triangle angles (deg), mid budget only
   // quality of VSeg's tet mesh
   std::size_t tets = 0;
   double min_dihedral = kNaN, frac30 = kNaN;
-  TriMesh surf[3];  // kept for the renders of the chosen budgets only
+  TriMesh surf[kM];  // kept for the renders of the chosen budgets only
 };
 
 // Boundary faces of the tets whose centroid has x >= cut_x, each oriented away from its
@@ -161,22 +168,37 @@ Section run_surface_part(Context& c) {
   const std::size_t hist_a = c.quick ? 2000 : 5000, hist_b = c.quick ? 10000 : 20000;  // Fig. 6.1 budgets
   const std::size_t mid = c.quick ? 5000 : 10000;                                       // Figs. 6.3-6.5
   std::vector<Input> inputs;
-  for (SolidKind k : {SolidKind::box, SolidKind::cylinder, SolidKind::cone, SolidKind::hemisphere, SolidKind::pyramid,
-                      SolidKind::sphere})
-    inputs.push_back({solid_name(k), true, k, solid_name(k)});
-  const std::string bunny = c.source + "/data/bunny00.off";
-  if (file_exists(bunny))
-    inputs.push_back({"bunny", false, SolidKind::box, "mesh:" + bunny});
-  else
-    c.notes.push_back("6.1: the bunny was skipped: " + bunny + " is missing (tools/get_sample_data fetches it)");
-
+  const std::vector<SolidKind> kinds =
+      c.quick ? std::vector<SolidKind>{SolidKind::box, SolidKind::cone, SolidKind::sphere}
+              : std::vector<SolidKind>{SolidKind::box, SolidKind::cylinder, SolidKind::cone, SolidKind::hemisphere,
+                                       SolidKind::pyramid, SolidKind::sphere};
+  for (SolidKind k : kinds) inputs.push_back({solid_name(k), true, k, solid_name(k)});
   const std::string work = c.path("work/surface");
   make_dirs(work);
+  // The bunny scaled to millimetres so that its longest side is 0.8 N mm: voxelised into N
+  // voxels along that side (vseg phantom mesh: fills 80% of the grid), the voxel is 1 mm and
+  // the image stages' defaults (in mm) mean the same as on the solids.
+  const std::string bunny_src = c.source + "/data/bunny00.off";
+  const std::string bunny = work + "/bunny_mm.off";
+  if (file_exists(bunny_src)) {
+    TriMesh b = read_tri_mesh(bunny_src);
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (std::size_t v = 0; v < b.num_points(); ++v)
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], b.points[v][a]), hi[a] = std::max(hi[a], b.points[v][a]);
+    const double ext = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+    const double s = 0.8 * double(N) / ext;
+    const Vec3 centre = 0.5 * (lo + hi);
+    for (std::size_t v = 0; v < b.num_points(); ++v) b.points.set(v, s * (b.points[v] - centre));
+    write_tri_mesh(bunny, b);
+    inputs.push_back({"bunny", false, SolidKind::box, "mesh:" + bunny});
+  } else {
+    c.notes.push_back("6.1: the bunny was skipped: " + bunny_src + " is missing (tools/get_sample_data fetches it)");
+  }
+  if (c.quick) c.notes.push_back("6.1 --quick: three of the six solids (box, cone, sphere) and the bunny");
   std::vector<Row> rows;
   // pooled quality at the mid budget: (distance of the tet centroid to the surface in voxels, min dihedral)
   std::vector<std::pair<double, double>> near;
   std::map<std::string, std::vector<double>> mid_dihedrals;
-  std::vector<double> mid_min_dihedral_all;
   TriMesh cut;
   std::vector<double> cut_scalars;
   std::string cut_name;
@@ -193,13 +215,24 @@ Section run_surface_part(Context& c) {
     TriMesh source;
     std::unique_ptr<TriangleBvh> bvh;
     std::function<double(Vec3)> dist;
+    std::function<bool(Vec3)> inside;
+    Volume<std::int32_t> inside_labels;
     if (in.solid) {
       solid = default_solid(in.kind, g);
       dist = [&solid](Vec3 p) { return std::fabs(signed_distance(solid, p)); };
+      inside = [&solid](Vec3 p) { return signed_distance(solid, p) < 0; };
     } else {
       source = read_tri_mesh(bunny);
       bvh = std::make_unique<TriangleBvh>(source);
       dist = [&bvh](Vec3 p) { return std::sqrt(bvh->distance2(p)); };
+      inside_labels = convert_volume<std::int32_t>(read_volume(work + "/" + in.name + "_labels.nii.gz"));
+      inside = [&inside_labels, &g](Vec3 p) {  // the voxelised mask at the nearest voxel centre
+        const Vec3 ijk = g.world_to_index(p);
+        const std::int64_t i = std::clamp<std::int64_t>(std::llround(ijk.x), 0, g.nx() - 1);
+        const std::int64_t j = std::clamp<std::int64_t>(std::llround(ijk.y), 0, g.ny() - 1);
+        const std::int64_t k = std::clamp<std::int64_t>(std::llround(ijk.z), 0, g.nz() - 1);
+        return inside_labels.data[g.index(i, j, k)] != 0;
+      };
     }
     TriMesh mc = marching_cubes_closed(image, 0.5f);
     TriMesh taubin = mc, hc = mc;
@@ -239,36 +272,52 @@ Section run_surface_part(Context& c) {
       dp.target_faces = F > 0 ? F : b;
       decimate_qem(t, dp);
       decimate_qem(h, dp);
-      const TriMesh* ms[3] = {&ours, &t, &h};
-      for (int k = 0; k < 3; ++k) {
-        r.err[k] = measure(*ms[k], dist, voxel, samples, c.seed + 17, c.threads);
-        if (b == mid) r.angles[k] = tri_mesh_angles(*ms[k]);
-      }
-      if (b == mid || b == hist_a || b == hist_b) {
-        r.surf[0] = ours, r.surf[1] = t, r.surf[2] = h;
-      } else {
-        for (int k = 0; k < 3; ++k) r.err[k].samples.clear(), r.err[k].vertex.clear();
-      }
-      // quality of the tet mesh
+      // VSeg's final tet mesh: its quality, and its surface under the exact labels
       const TetMesh tm = read_tet_mesh(dir + "/mesh.msh");
       const TetMeshQuality q = tet_mesh_quality(tm);
       r.tets = tm.num_tets();
-      double mn = 180;
-      std::size_t good = 0;
-      for (double a : q.min_dihedral) mn = std::min(mn, a), good += a >= 30.0;
-      r.min_dihedral = mn, r.frac30 = r.tets ? double(good) / double(r.tets) : kNaN;
-      if (b == mid) {
-        std::vector<double> dd(r.tets);
+      std::vector<std::int32_t> exact(r.tets);
+      std::vector<double> centroid_d(r.tets);
+      {
         const std::int64_t T = std::int64_t(r.tets);
 #pragma omp parallel for schedule(static) num_threads(c.threads)
         for (std::int64_t ti = 0; ti < T; ++ti) {
           const std::uint32_t* v = &tm.tet[4 * std::size_t(ti)];
           const Vec3 gc = 0.25 * (tm.points[v[0]] + tm.points[v[1]] + tm.points[v[2]] + tm.points[v[3]]);
-          dd[std::size_t(ti)] = dist(gc) / voxel;
+          centroid_d[std::size_t(ti)] = dist(gc) / voxel;
+          exact[std::size_t(ti)] = inside(gc) ? 1 : 0;
         }
-        for (std::size_t ti = 0; ti < r.tets; ++ti) near.push_back({dd[ti], q.min_dihedral[ti]});
+      }
+      TriMesh oracle;
+      {
+        RegionSurfaceOptions ro;
+        ro.labels = {1};
+        const std::vector<RegionSurface> rs = region_surfaces(tm, tet_adjacency(tm), exact, ro);
+        if (!rs.empty()) {
+          const TriMesh& sm = rs[0].mesh;
+          oracle.points = sm.points;
+          for (std::size_t f = 0; f < sm.num_faces(); ++f)
+            if (sm.face_label.empty() || sm.face_label[f] != kHullLabel)
+              for (int k = 0; k < 3; ++k) oracle.tri.push_back(sm.tri[3 * f + std::size_t(k)]);
+        }
+      }
+      const TriMesh* ms[kM] = {&ours, &t, &h, &oracle};
+      for (int k = 0; k < kM; ++k) {
+        r.err[k] = measure(*ms[k], dist, voxel, samples, c.seed + 17, c.threads);
+        if (b == mid) r.angles[k] = tri_mesh_angles(*ms[k]);
+      }
+      if (b == mid || b == hist_a || b == hist_b) {
+        for (int k = 0; k < kM; ++k) r.surf[k] = *ms[k];
+      } else {
+        for (int k = 0; k < kM; ++k) r.err[k].samples.clear(), r.err[k].vertex.clear();
+      }
+      double mn = 180;
+      std::size_t good = 0;
+      for (double a : q.min_dihedral) mn = std::min(mn, a), good += a >= 30.0;
+      r.min_dihedral = mn, r.frac30 = r.tets ? double(good) / double(r.tets) : kNaN;
+      if (b == mid) {
+        for (std::size_t ti = 0; ti < r.tets; ++ti) near.push_back({centroid_d[ti], q.min_dihedral[ti]});
         mid_dihedrals[in.name] = q.min_dihedral;
-        mid_min_dihedral_all.insert(mid_min_dihedral_all.end(), q.min_dihedral.begin(), q.min_dihedral.end());
         if (!in.solid || (cut_name.empty() && in.name == "box")) {
           double lo = 1e300, hi = -1e300;
           for (std::size_t v = 0; v < tm.num_points(); ++v) lo = std::min(lo, tm.points[v].x), hi = std::max(hi, tm.points[v].x);
@@ -285,7 +334,7 @@ Section run_surface_part(Context& c) {
                      "VSeg max_vertices", "VSeg regions", "VSeg run s"},
                     {}};
   for (const Row& r : rows)
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < kM; ++k)
       acc.rows.push_back({r.input, std::to_string(r.budget), kMethods[k], std::to_string(r.err[k].faces), num(r.err[k].mean, 4),
                           num(r.err[k].rms, 4), num(r.err[k].max, 3), pct(r.err[k].angle30),
                           k == 0 ? std::to_string(r.max_vertices) : "", k == 0 ? std::to_string(r.regions) : "",
@@ -294,10 +343,12 @@ Section run_surface_part(Context& c) {
 
   // ---- Fig. 6.1: error histograms of the bunny at two budgets ---------------------------------
   d.heading(2, "6.1 Surface accuracy");
-  d.paragraph("Six solids and the Stanford bunny rasterised at " + std::to_string(N) + "^3 with partial volume (`vseg phantom`). "
+  d.paragraph(std::to_string(kinds.size()) + " solids and the Stanford bunny (scaled to a 1 mm voxel) rasterised at " + std::to_string(N) + "^3 with partial volume (`vseg phantom`). "
               "**VSeg** is the whole method (`vseg run --not-ct --window 0:1 --classes 2 --max-vertices V`), its surface that of "
               "the brightest region; **MC+Taubin** and **MC+HC** are marching cubes at 0.5, smoothed, then QEM-decimated to VSeg's "
-              "face count of the same budget, so every comparison is at equal face count. Errors are Metro's direction "
+              "face count of the same budget, so every comparison is at equal face count. **VSeg mesh, exact labels** is "
+              "VSeg's final tet mesh with every tet labelled by the exact inside test at its centroid: the mesher apart from "
+              "the classification (its face count is its own). Errors are Metro's direction "
               "(surface -> original): the exact distance to the solid, or to the bunny's source mesh, at " +
               std::to_string(samples) + " area-uniform samples per surface (and at the vertices for the maximum), in voxels.");
   const Row* ha = nullptr;
@@ -311,14 +362,15 @@ Section run_surface_part(Context& c) {
   for (const Row* r : {ha, hb}) {
     if (!r) continue;
     std::vector<double> all;
-    for (int k = 0; k < 3; ++k) all.insert(all.end(), r->err[k].samples.begin(), r->err[k].samples.end());
+    for (int k = 0; k < kM; ++k) all.insert(all.end(), r->err[k].samples.begin(), r->err[k].samples.end());
     const double hi = std::max(1e-6, percentile(all, 0.995));
     report::Plot p;
     p.title = "bunny, ~" + std::to_string(r->budget) + " faces (VSeg " + std::to_string(r->err[0].faces) + ")";
     p.x.label = "distance to the original surface (voxels)";
-    p.y.label = "fraction of samples";
+    p.y.label = "fraction of samples (log)";
+    p.y.log = true, p.y.lo = 1e-4, p.y.hi = 1;  // log: the baselines' one tall bin and VSeg's long tail both show
     p.x.lo = 0, p.x.hi = hi;
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < kM; ++k)
       p.histograms.push_back({kMethods[k], 0, hi, histogram_fractions(r->err[k].samples, 0, hi, 40), ""});
     const std::string name = "fig6_1_bunny_hist_" + std::to_string(r->budget);
     write_svg(c, name, report::plot_svg(p));
@@ -334,7 +386,7 @@ Section run_surface_part(Context& c) {
     p.x.label = "faces";
     p.x.log = true;
     p.y.label = use_max ? "maximum error (voxels)" : "mean error (voxels)";
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < kM; ++k) {
       report::Series s;
       s.label = kMethods[k];
       for (std::size_t b : budgets) {
@@ -358,26 +410,26 @@ Section run_surface_part(Context& c) {
     for (int use_max = 0; use_max < 2; ++use_max) {
       if (which == 1 && std::find_if(inputs.begin(), inputs.end(), [](const Input& i) { return !i.solid; }) == inputs.end()) continue;
       report::Plot p = method_series(which == 0 ? solids : std::vector<std::string>{"bunny"}, use_max != 0);
-      p.title = std::string(which == 0 ? "six solids (average)" : "bunny") + (use_max ? ": maximum error" : ": mean error");
+      p.title = std::string(which == 0 ? "solids (average)" : "bunny") + (use_max ? ": maximum error" : ": mean error");
       p.width = 520, p.height = 360;
       const std::string name = std::string("fig6_2_") + (which == 0 ? "solids" : "bunny") + (use_max ? "_max" : "_mean");
       write_svg(c, name, report::plot_svg(p));
       fig62.push_back(name + ".svg");
     }
-  d.figure_row(fig62, "Fig. 6.2: mean and maximum surface error against face count, per method (solids: the average of the "
-                      "six at each budget; x is the average face count).", 420);
+  d.figure_row(fig62, "Fig. 6.2: mean and maximum surface error against face count, per method (solids: the average over "
+                      "the solids at each budget; x is the average face count).", 420);
 
   // per-input summary table: mean error of each method per budget
   report::Table summ{{"input"}, {}};
-  for (std::size_t b : budgets) summ.header.push_back("~" + std::to_string(b) + " faces: VSeg / Taubin / HC mean (vox)");
+  for (std::size_t b : budgets) summ.header.push_back("~" + std::to_string(b) + " faces: VSeg / exact labels / Taubin / HC");
   for (const Input& in : inputs) {
     std::vector<std::string> cells{in.name};
     for (std::size_t b : budgets) {
       std::string cell = "-";
       for (const Row& r : rows)
         if (r.input == in.name && r.budget == b)
-          cell = num(r.err[0].mean, 3) + " / " + num(r.err[1].mean, 3) + " / " + num(r.err[2].mean, 3) + " (" +
-                 std::to_string(r.err[0].faces) + " f)";
+          cell = num(r.err[0].mean, 3) + " / " + num(r.err[3].mean, 3) + " / " + num(r.err[1].mean, 3) + " / " +
+                 num(r.err[2].mean, 3) + " (" + std::to_string(r.err[0].faces) + " f)";
       cells.push_back(cell);
     }
     summ.rows.push_back(cells);
@@ -390,17 +442,19 @@ Section run_surface_part(Context& c) {
     for (const Row& r : rows) {
       if (r.input != input || r.budget != mid || r.surf[0].num_faces() == 0) continue;
       std::vector<double> all;
-      for (int k = 0; k < 3; ++k) all.insert(all.end(), r.err[k].vertex.begin(), r.err[k].vertex.end());
-      std::vector<RenderItem> items(3);
-      for (int k = 0; k < 3; ++k) items[std::size_t(k)].mesh = &r.surf[k], items[std::size_t(k)].vertex_scalars = r.err[k].vertex;
+      const int order[kM] = {0, 3, 1, 2};
+      for (int k = 0; k < kM; ++k) all.insert(all.end(), r.err[k].vertex.begin(), r.err[k].vertex.end());
+      std::vector<RenderItem> items(kM);
+      for (int i = 0; i < kM; ++i)
+        items[std::size_t(i)].mesh = &r.surf[order[i]], items[std::size_t(i)].vertex_scalars = r.err[order[i]].vertex;
       RenderOptions o;
-      o.width = 420, o.height = 420;
+      o.width = 340, o.height = 340;
       o.view = view_preset(input == "bunny" ? "anterior" : "iso");
       o.scalar_lo = 0, o.scalar_hi = std::max(1e-6, percentile(all, 0.99));
       o.bar_label = "voxels";
       o.threads = c.threads;
       const RgbImage img = render_panels(items, o,
-                                         {"VSeg " + std::to_string(r.err[0].faces) + " faces", "MC+Taubin", "MC+HC"});
+                                         {"VSeg " + std::to_string(r.err[0].faces) + " faces", "VSeg mesh exact labels", "MC+Taubin", "MC+HC"});
       write_png_image(c.path(name + ".png"), img);
       return name + ".png";
     }
@@ -462,7 +516,7 @@ Section run_surface_part(Context& c) {
     p.x.label = "angle (deg)";
     p.y.label = "fraction of angles";
     p.x.lo = 0, p.x.hi = 180;
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < kM; ++k) {
       std::vector<double> a;
       for (const Row& r : rows) a.insert(a.end(), r.angles[k].begin(), r.angles[k].end());
       if (!a.empty()) p.histograms.push_back({kMethods[k], 0, 180, histogram_fractions(a, 0, 180, 60), ""});
@@ -512,19 +566,22 @@ Section run_surface_part(Context& c) {
 
   // ---- claims ----------------------------------------------------------------------------------
   {
-    int below_n = 0, below_win = 0, above_n = 0, above_lose = 0;
+    int below_n = 0, below_win = 0, above_n = 0, above_lose = 0, oracle_win = 0, oracle_n = 0;
     for (const Row& r : rows) {
       if (r.err[0].faces == 0) continue;
       const double best = std::min(r.err[1].mean, r.err[2].mean);
       if (r.err[0].faces < 20000) ++below_n, below_win += r.err[0].mean < best;
       if (r.err[0].faces >= 35000) ++above_n, above_lose += r.err[0].mean > best;
+      if (r.err[3].faces > 0) ++oracle_n, oracle_win += r.err[3].mean < best;
     }
     Claim cl;
     cl.claim = "VSeg's mean surface error beats the smoothing baselines below 20k faces and loses above 35k (Fig. 6.2)";
     cl.thesis = "beats MC+Taubin and MC+HC up to 20k faces; above 35k worse than MC+HC";
     cl.ours = "below 20k faces VSeg's mean error is lower than the better baseline's in " + std::to_string(below_win) + " of " +
               std::to_string(below_n) + " runs; at 35k faces and more it is higher in " +
-              (above_n ? std::to_string(above_lose) + " of " + std::to_string(above_n) : std::string("- (not measured)")) + " runs";
+              (above_n ? std::to_string(above_lose) + " of " + std::to_string(above_n) : std::string("- (not measured)")) +
+              " runs. VSeg's mesh with exact labels (the mesher alone) beats the better baseline in " + std::to_string(oracle_win) +
+              " of " + std::to_string(oracle_n) + " runs";
     const bool wins_below = below_n > 0 && 2 * below_win > below_n;
     if (below_n == 0)
       cl.verdict = "not measured";
@@ -574,10 +631,10 @@ Section run_surface_part(Context& c) {
     c.claims.push_back(cl);
   }
   {
-    double a[3] = {0, 0, 0};
-    std::size_t n[3] = {0, 0, 0};
+    double a[kM] = {0, 0, 0, 0};
+    std::size_t n[kM] = {0, 0, 0, 0};
     for (const Row& r : rows)
-      for (int k = 0; k < 3; ++k)
+      for (int k = 0; k < kM; ++k)
         if (r.budget == mid && r.err[k].faces) a[k] += r.err[k].angle30 * double(r.err[k].faces), n[k] += r.err[k].faces;
     Claim cl;
     cl.claim = "VSeg's surfaces have well-shaped triangles, MC+HC's do not (Fig. 6.5)";
