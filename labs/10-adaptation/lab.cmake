@@ -1,0 +1,1 @@
+set(lab_libs vseg_mesh)
