@@ -1,6 +1,6 @@
 // Lab 10, performance part: three adaptation rounds in a 64^3 mm box with a graded control
 // space, your kernels beside the engine's (one thread each), and the slice z = 32 mm after
-// every round written as lab10_round<R>.svg in the current directory (each tet's cut coloured
+// every round written as lab10_round<R>.svg in the current directory (labs/run: build-labs/labs/) (each tet's cut coloured
 // by the mean control length of the polygon's sides: blue short, white 1, red long).
 // --quick: two rounds.
 #include <algorithm>
