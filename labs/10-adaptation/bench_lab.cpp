@@ -1,7 +1,8 @@
 // Lab 10, performance part: three adaptation rounds in a 64^3 mm box with a graded control
 // space, your kernels beside the engine's (one thread each), and the slice z = 32 mm after
-// every round written as lab10_round<R>.svg in the current directory (labs/run: build-labs/labs/) (each tet's cut coloured
-// by the mean control length of the polygon's sides: blue short, white 1, red long).
+// every round written as lab10_round<R>.svg in the current directory (labs/run:
+// build-labs/labs/), each tet's cut coloured by the mean control length of the tet's six edges
+// (blue short, white 1, red long).
 // --quick: two rounds.
 #include <algorithm>
 #include <cmath>
@@ -39,12 +40,18 @@ int main(int argc, char** argv) {
               "odt yours", "odt engine");
   for (int r = 0; r <= rounds; ++r) {
     // the picture of the current mesh
-    const auto polys = lab10::slice_polygons(tri, 32.0);
-    std::vector<double> value;
-    for (const auto& poly : polys) {
+    std::vector<vseg::TetId> cut;
+    const auto polys = lab10::slice_polygons(tri, 32.0, &cut);
+    std::vector<double> value;  // the mean control length of the tet's six edges
+    for (const vseg::TetId t : cut) {
       double s = 0;
-      for (std::size_t i = 0; i < poly.size(); ++i) s += lab10::control_length(h, poly[i], poly[(i + 1) % poly.size()]);
-      value.push_back(s / double(poly.size()));
+      for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b) {
+          const double* p = tri.point(tri.tet_v[4 * std::size_t(t) + std::size_t(a)]);
+          const double* q = tri.point(tri.tet_v[4 * std::size_t(t) + std::size_t(b)]);
+          s += lab10::control_length(h, {p[0], p[1], p[2]}, {q[0], q[1], q[2]});
+        }
+      value.push_back(s / 6);
     }
     const std::string path = "lab10_round" + std::to_string(r) + ".svg";
     lab10::write_slice_svg(path, polys, value, 0.1);

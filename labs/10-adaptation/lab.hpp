@@ -46,8 +46,10 @@ struct RoundParams {
 std::size_t adaptation_round(vseg::Triangulation& tri, const vseg::SizingSampler& h, const RoundParams& p = {});
 
 // Step 5: the cut of the finite tets by the plane z = z0: one convex polygon (3 or 4 points,
-// counter-clockwise seen from +z) per tet that the plane crosses with non-zero area.
-std::vector<std::vector<vseg::Vec3>> slice_polygons(const vseg::Triangulation& tri, double z0);
+// counter-clockwise seen from +z) per tet that the plane crosses with non-zero area; with
+// `tets`, also the tet slot of each polygon.
+std::vector<std::vector<vseg::Vec3>> slice_polygons(const vseg::Triangulation& tri, double z0,
+                                                    std::vector<vseg::TetId>* tets = nullptr);
 // ... written as an SVG picture (x right, y down), one <polygon> element per polygon, filled
 // by the colour of `value[i]` on a blue (0) - white (1) - red (2) scale. Throws on I/O errors.
 void write_slice_svg(const std::string& path, const std::vector<std::vector<vseg::Vec3>>& polygons,

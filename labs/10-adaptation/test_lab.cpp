@@ -221,7 +221,10 @@ TEST_CASE("step5: the slice z = z0: convex polygons on the plane covering the bo
     }
     CHECK(area == doctest::Approx(L * L).epsilon(1e-9));
   }
-  const auto polys = lab10::slice_polygons(tri, 0.5 * L + 0.123);
+  std::vector<vseg::TetId> cut;
+  const auto polys = lab10::slice_polygons(tri, 0.5 * L + 0.123, &cut);
+  REQUIRE(cut.size() == polys.size());
+  for (vseg::TetId t : cut) REQUIRE((tri.is_live(t) && !tri.is_ghost(t)));
   const std::string path = "lab10_test_slice.svg";
   lab10::write_slice_svg(path, polys, std::vector<double>(polys.size(), 1.0));
   std::ifstream f(path);

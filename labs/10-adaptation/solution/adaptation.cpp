@@ -134,9 +134,11 @@ std::size_t adaptation_round(vseg::Triangulation& tri, const vseg::SizingSampler
   return add.size();
 }
 
-std::vector<std::vector<vseg::Vec3>> slice_polygons(const vseg::Triangulation& tri, double z0) {
+std::vector<std::vector<vseg::Vec3>> slice_polygons(const vseg::Triangulation& tri, double z0,
+                                                    std::vector<vseg::TetId>* tets) {
   static constexpr int kEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
   std::vector<std::vector<vseg::Vec3>> out;
+  if (tets) tets->clear();
   for (std::size_t t = 0; t < tri.num_slots(); ++t) {
     if (!tri.is_live(vseg::TetId(t)) || tri.is_ghost(vseg::TetId(t))) continue;
     vseg::Vec3 p[4];
@@ -164,7 +166,10 @@ std::vector<std::vector<vseg::Vec3>> slice_polygons(const vseg::Triangulation& t
       const vseg::Vec3& v = poly[(i + 1) % poly.size()];
       area += u.x * v.y - v.x * u.y;
     }
-    if (area > 0) out.push_back(std::move(poly));
+    if (area > 0) {
+      out.push_back(std::move(poly));
+      if (tets) tets->push_back(vseg::TetId(t));
+    }
   }
   return out;
 }

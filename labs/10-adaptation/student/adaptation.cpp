@@ -43,8 +43,9 @@ std::size_t adaptation_round(vseg::Triangulation& tri, const vseg::SizingSampler
 
 // Per finite tet: the points where its 6 edges cross z = z0 (end points exactly on the plane
 // count once), sorted by angle around their centroid.
-std::vector<std::vector<vseg::Vec3>> slice_polygons(const vseg::Triangulation& tri, double z0) {
-  (void)tri, (void)z0;
+std::vector<std::vector<vseg::Vec3>> slice_polygons(const vseg::Triangulation& tri, double z0,
+                                                    std::vector<vseg::TetId>* tets) {
+  (void)tri, (void)z0, (void)tets;
   throw lab::NotImplemented("slice_polygons");
 }
 
