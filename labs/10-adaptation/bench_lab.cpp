@@ -47,9 +47,9 @@ int main(int argc, char** argv) {
       double s = 0;
       for (int a = 0; a < 4; ++a)
         for (int b = a + 1; b < 4; ++b) {
-          const double* p = tri.point(tri.tet_v[4 * std::size_t(t) + std::size_t(a)]);
+          const double* u = tri.point(tri.tet_v[4 * std::size_t(t) + std::size_t(a)]);
           const double* q = tri.point(tri.tet_v[4 * std::size_t(t) + std::size_t(b)]);
-          s += lab10::control_length(h, {p[0], p[1], p[2]}, {q[0], q[1], q[2]});
+          s += lab10::control_length(h, {u[0], u[1], u[2]}, {q[0], q[1], q[2]});
         }
       value.push_back(s / 6);
     }
