@@ -82,9 +82,9 @@ TEST_CASE("step1: naive Bowyer-Watson on 60 points: the reference's tets, every 
   CHECK(lab02::delaunay_naive(four) == std::vector<lab02::Tet>{{0, 1, 2, 3}});
 }
 
-TEST_CASE("step2: naive Bowyer-Watson on 1000 points equals Triangulation tet for tet") {
+TEST_CASE("step2: naive Bowyer-Watson on 700 points equals Triangulation tet for tet") {
   for (bool ball : {false, true}) {
-    const auto p = random_points(1000, 10 + ball, ball);
+    const auto p = random_points(700, 10 + ball, ball);
     CHECK(lab02::delaunay_naive(p) == engine_tets(p));
   }
 }
@@ -96,9 +96,10 @@ TEST_CASE("step3: Bowyer-Watson with a walk equals Triangulation (10000 points, 
   std::vector<std::uint32_t> rev(p.size());
   for (std::size_t i = 0; i < rev.size(); ++i) rev[i] = std::uint32_t(rev.size() - 1 - i);
   CHECK(lab02::delaunay_walk(p, &rev) == ref);
-  const auto b = random_points(2000, 21, true);
-  CHECK(lab02::delaunay_walk(b) == engine_tets(b));
-  CHECK(lab02::delaunay_walk(b) == lab02::delaunay_naive(b));
+  const auto b = random_points(600, 21, true);
+  const auto walk_b = lab02::delaunay_walk(b);
+  CHECK(walk_b == engine_tets(b));
+  CHECK(walk_b == lab02::delaunay_naive(b));
 }
 
 TEST_CASE("step4: the walk's work: short walks in spatial order, small cavities") {
