@@ -449,7 +449,8 @@ Section run_surface_part(Context& c) {
         items[std::size_t(i)].mesh = &r.surf[order[i]], items[std::size_t(i)].vertex_scalars = r.err[order[i]].vertex;
       RenderOptions o;
       o.width = 340, o.height = 340;
-      o.view = view_preset(input == "bunny" ? "anterior" : "iso");
+      o.view = view_preset("iso");
+      if (input == "bunny") o.view.dir = {0, 0, -1}, o.view.up = {0, 1, 0};  // its side, ears up (the model's y is up)
       o.scalar_lo = 0, o.scalar_hi = std::max(1e-6, percentile(all, 0.99));
       o.bar_label = "voxels";
       o.threads = c.threads;
@@ -467,7 +468,7 @@ Section run_surface_part(Context& c) {
   }
   for (const std::string& f : fig63)
     d.figure(f, "Fig. 6.3: " + f.substr(13, f.size() - 17) + " at ~" + std::to_string(mid) +
-                    " faces, each vertex coloured by its distance to the original surface (one scale for the three; "
+                    " faces, each vertex coloured by its distance to the original surface (one scale for the four; "
                     "the top 1% saturate).");
 
   // ---- 6.2: quality -------------------------------------------------------------------------
@@ -596,9 +597,11 @@ Section run_surface_part(Context& c) {
   {
     int n = 0, worse = 0;
     std::vector<double> ratio;
+    std::string sharp;
     for (const Row& r : rows) {
       if (r.err[0].faces == 0) continue;
       if (r.input != "box" && r.input != "pyramid" && r.input != "cone") continue;
+      if (sharp.find(r.input) == std::string::npos) sharp += (sharp.empty() ? "" : ", ") + r.input;
       const double best = std::min(r.err[1].max, r.err[2].max);
       ++n, worse += r.err[0].max > best;
       ratio.push_back(r.err[0].max / best);
@@ -606,7 +609,7 @@ Section run_surface_part(Context& c) {
     Claim cl;
     cl.claim = "VSeg's maximum error is worse than the baselines', at sharp edges (Fig. 6.3)";
     cl.thesis = "larger maximum error along sharp edges (isotropic tets, L_min)";
-    cl.ours = "box, pyramid, cone: VSeg's maximum error above the better baseline's in " + std::to_string(worse) + " of " +
+    cl.ours = sharp + ": VSeg's maximum error above the better baseline's in " + std::to_string(worse) + " of " +
               std::to_string(n) + " runs (median ratio " + num(median(ratio), 2) + ")";
     cl.verdict = n == 0 ? "not measured" : 2 * worse > n ? "reproduced" : "not reproduced (VSeg's maximum is not worse)";
     c.claims.push_back(cl);
