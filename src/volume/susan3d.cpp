@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <string>
+#include <utility>
 
 #include "volume/gradient.hpp"
 
@@ -118,63 +120,229 @@ std::array<double, 3> sym3_eigenvalues(double a00, double a11, double a22, doubl
 
 }  // namespace
 
-SusanResult susan_3d(const Volume<float>& in, const SusanParams& p) {
-  if (!(p.radius_mm > 0) || !(p.t > 0) || !(p.g_fraction > 0 && p.g_fraction <= 1) || !(p.nms_radius_mm >= 0))
+namespace {
+
+void check_params(const SusanParams& p) {
+  if (!(p.radius_mm > 0) || !(p.t > 0) || !(p.g_fraction > 0 && p.g_fraction <= 1) || !(p.nms_radius_mm >= 0) ||
+      !(p.mask_spacing_mm >= 0 && p.mask_spacing_mm <= p.radius_mm))
     throw Error("susan_3d: need radius > 0, t > 0, 0 < g_fraction <= 1, got r " + std::to_string(p.radius_mm) +
-                ", t " + std::to_string(p.t) + ", g " + std::to_string(p.g_fraction));
+                ", t " + std::to_string(p.t) + ", g " + std::to_string(p.g_fraction) + " (and 0 <= mask spacing <= r)");
+}
+
+// The mask: offsets with |v|_mm <= r in order of increasing distance (ties: lexicographic
+// in (c, b, a)), their linear offsets, the half-widths R, g and the table's scale.
+struct SusanMask {
+  int R[3];
+  std::vector<std::array<int, 3>> off;
+  std::vector<std::int64_t> lin;
+  std::vector<double> mm;  // 3 per offset: the offset in mm (a * sx, b * sy, c * sz)
+  float g = 0, scale = 0;
+};
+
+SusanMask make_mask(const Volume<float>& in, const SusanParams& p) {
+  SusanMask mk;
+  int S[3];
+  for (int a = 0; a < 3; ++a) {
+    mk.R[a] = int(std::floor(p.radius_mm / in.spacing[a] + 1e-9));
+    S[a] = std::max(1, int(std::floor(p.mask_spacing_mm / in.spacing[a] + 1e-9)));
+  }
+  std::vector<std::pair<double, std::array<int, 3>>> o;
+  for (int c = -mk.R[2]; c <= mk.R[2]; ++c)
+    for (int b = -mk.R[1]; b <= mk.R[1]; ++b)
+      for (int a = -mk.R[0]; a <= mk.R[0]; ++a) {
+        if (a % S[0] != 0 || b % S[1] != 0 || c % S[2] != 0) continue;
+        const double d2 = std::pow(a * in.spacing.x, 2) + std::pow(b * in.spacing.y, 2) + std::pow(c * in.spacing.z, 2);
+        if (d2 <= p.radius_mm * p.radius_mm * (1 + 1e-12)) o.push_back({d2, {a, b, c}});
+      }
+  std::stable_sort(o.begin(), o.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  for (const auto& e : o) mk.off.push_back(e.second);
+  mk.lin.resize(mk.off.size());
+  mk.mm.resize(3 * mk.off.size());
+  for (std::size_t m = 0; m < mk.off.size(); ++m) {
+    mk.lin[m] = mk.off[m][0] + in.nx() * (mk.off[m][1] + in.ny() * std::int64_t(mk.off[m][2]));
+    mk.mm[3 * m] = mk.off[m][0] * in.spacing.x;
+    mk.mm[3 * m + 1] = mk.off[m][1] * in.spacing.y;
+    mk.mm[3 * m + 2] = mk.off[m][2] * in.spacing.z;
+  }
+  mk.g = float(p.g_fraction * double(mk.off.size()));
+  mk.scale = float(LUT_N / LUT_UMAX / p.t);
+  return mk;
+}
+
+const SimilarityTable& similarity_table() {
+  static const SimilarityTable table;
+  return table;
+}
+
+// n(p0) of voxel (i, j, k), summed in mask order; stops once n >= stop (pass +inf for the
+// whole sum).
+float usan_area(const Volume<float>& in, const SusanMask& mk, std::int64_t i, std::int64_t j, std::int64_t k,
+                float stop) {
+  const std::int64_t nx = in.nx(), ny = in.ny(), nz = in.nz();
+  const SimilarityTable& table = similarity_table();
+  const float* d = in.data.data();
+  const std::size_t n0 = std::size_t(i + nx * (j + ny * k));
+  const float I0 = d[n0];
+  const std::size_t M = mk.off.size();
+  constexpr std::size_t kChunk = 32;  // terms between two checks of the early stop
+  float n = 0;
+  if (i >= mk.R[0] && i + mk.R[0] < nx && j >= mk.R[1] && j + mk.R[1] < ny && k >= mk.R[2] && k + mk.R[2] < nz) {
+    const float* c = d + n0;
+    for (std::size_t m = 0; m < M;) {
+      const std::size_t end = std::min(M, m + kChunk);
+      for (; m < end; ++m) n += table(std::abs(c[mk.lin[m]] - I0) * mk.scale);
+      if (n >= stop) break;
+    }
+  } else {
+    for (std::size_t m = 0; m < M;) {
+      const std::size_t end = std::min(M, m + kChunk);
+      for (; m < end; ++m) {
+        const auto& o = mk.off[m];
+        const std::int64_t ii = std::clamp<std::int64_t>(i + o[0], 0, nx - 1);
+        const std::int64_t jj = std::clamp<std::int64_t>(j + o[1], 0, ny - 1);
+        const std::int64_t kk = std::clamp<std::int64_t>(k + o[2], 0, nz - 1);
+        n += table(std::abs(d[ii + nx * (jj + ny * kk)] - I0) * mk.scale);
+      }
+      if (n >= stop) break;
+    }
+  }
+  return n;
+}
+
+// The USAN shape test of voxel n0 (header): lambda_min / lambda_max of the c-weighted
+// covariance of the mask offsets (mm) >= min_compactness.
+bool usan_compact(const Volume<float>& in, const SusanMask& mk, std::uint32_t n0, double min_compactness) {
+  const std::int64_t nx = in.nx(), ny = in.ny(), nz = in.nz();
+  const SimilarityTable& table = similarity_table();
+  const float* d = in.data.data();
+  const float scale = mk.scale;
+  const std::int64_t i = n0 % nx, j = (n0 / nx) % ny, k = n0 / (nx * ny);
+  const float I0 = d[n0];
+  const bool inner = i >= mk.R[0] && i + mk.R[0] < nx && j >= mk.R[1] && j + mk.R[1] < ny && k >= mk.R[2] && k + mk.R[2] < nz;
+  double m0 = 0, m1[3] = {0, 0, 0}, m2[6] = {0, 0, 0, 0, 0, 0};
+  for (std::size_t m = 0; m < mk.off.size(); ++m) {
+    std::size_t at;
+    if (inner) {
+      at = std::size_t(std::int64_t(n0) + mk.lin[m]);
+    } else {
+      const auto& o = mk.off[m];
+      const std::int64_t ii = std::clamp<std::int64_t>(i + o[0], 0, nx - 1);
+      const std::int64_t jj = std::clamp<std::int64_t>(j + o[1], 0, ny - 1);
+      const std::int64_t kk = std::clamp<std::int64_t>(k + o[2], 0, nz - 1);
+      at = std::size_t(ii + nx * (jj + ny * kk));
+    }
+    const double w = table(std::abs(d[at] - I0) * scale);
+    if (w == 0) continue;
+    const double x = mk.mm[3 * m], y = mk.mm[3 * m + 1], z = mk.mm[3 * m + 2];
+    m0 += w;
+    m1[0] += w * x; m1[1] += w * y; m1[2] += w * z;
+    m2[0] += w * x * x; m2[1] += w * y * y; m2[2] += w * z * z;
+    m2[3] += w * x * y; m2[4] += w * x * z; m2[5] += w * y * z;
+  }
+  const double mx0 = m1[0] / m0, my0 = m1[1] / m0, mz0 = m1[2] / m0;
+  const std::array<double, 3> ev = sym3_eigenvalues(m2[0] / m0 - mx0 * mx0, m2[1] / m0 - my0 * my0,
+                                                    m2[2] / m0 - mz0 * mz0, m2[3] / m0 - mx0 * my0,
+                                                    m2[4] / m0 - mx0 * mz0, m2[5] / m0 - my0 * mz0);
+  return ev[0] >= min_compactness * ev[2];
+}
+
+}  // namespace
+
+Volume<std::uint8_t> susan_band(const Volume<std::uint8_t>& mask, double band_mm) {
+  if (!(band_mm >= 0)) throw Error("susan_band: band must be >= 0 mm, got " + std::to_string(band_mm));
+  const std::int64_t nx = mask.nx(), ny = mask.ny(), nz = mask.nz();
+  int R[3];
+  for (int a = 0; a < 3; ++a) R[a] = int(std::floor(band_mm / mask.spacing[a] + 1e-9));
+  Volume<std::uint8_t> cur(mask.grid(), uninitialized);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t n = 0; n < std::int64_t(mask.data.size()); ++n) cur.data[std::size_t(n)] = mask.data[std::size_t(n)] != 0;
+  // Separable box dilation: x, then y, then z (a max over the window, borders clipped).
+  const std::int64_t dims[3] = {nx, ny, nz}, stride[3] = {1, nx, nx * ny};
+  for (int a = 0; a < 3; ++a) {
+    if (R[a] == 0) continue;
+    Volume<std::uint8_t> next(mask.grid(), uninitialized);
+    const std::int64_t len = dims[a], st = stride[a];
+    const std::int64_t lines = std::int64_t(mask.data.size()) / len;
+#pragma omp parallel for schedule(static)
+    for (std::int64_t l = 0; l < lines; ++l) {
+      // Line l: the voxels whose coordinate along a varies, the others fixed.
+      std::int64_t base;
+      if (a == 0) base = l * nx;
+      else if (a == 1) base = (l % nx) + (l / nx) * nx * ny;
+      else base = l;
+      const std::uint8_t* src = cur.data.data() + base;
+      std::uint8_t* dst = next.data.data() + base;
+      // Distance to the last set voxel at or before each position, then after it.
+      std::int64_t last = -(std::int64_t(1) << 40);
+      for (std::int64_t q = 0; q < len; ++q) {
+        if (src[q * st]) last = q;
+        dst[q * st] = q - last <= R[a];
+      }
+      last = std::int64_t(1) << 40;
+      for (std::int64_t q = len - 1; q >= 0; --q) {
+        if (src[q * st]) last = q;
+        if (last - q <= R[a]) dst[q * st] = 1;
+      }
+    }
+    cur = std::move(next);
+  }
+  return cur;
+}
+
+Volume<float> susan_response_reference(const Volume<float>& in, const SusanParams& p) {
+  check_params(p);
+  const SusanMask mk = make_mask(in, p);
+  Volume<float> resp(in.grid(), 0.f);
+  for (std::int64_t k = 0; k < in.nz(); ++k)
+    for (std::int64_t j = 0; j < in.ny(); ++j)
+      for (std::int64_t i = 0; i < in.nx(); ++i) {
+        const float n = usan_area(in, mk, i, j, k, std::numeric_limits<float>::infinity());
+        if (n < mk.g) resp(i, j, k) = mk.g - n;
+      }
+  if (p.min_compactness > 0)
+    for (std::size_t n = 0; n < resp.data.size(); ++n)
+      if (resp.data[n] > 0 && !usan_compact(in, mk, std::uint32_t(n), p.min_compactness)) resp.data[n] = 0;
+  return resp;
+}
+
+SusanResult susan_3d(const Volume<float>& in, const SusanParams& p, const Volume<std::uint8_t>* where) {
+  check_params(p);
   if (in.num_voxels() >= (std::size_t(1) << 32)) throw Error("susan_3d: volume exceeds 32-bit indices");
+  if (where && where->grid().dims != in.grid().dims) throw Error("susan_3d: the mask's dimensions differ from the image's");
   const std::int64_t nx = in.nx(), ny = in.ny(), nz = in.nz();
   SusanResult res;
   res.response = Volume<float>(in.grid(), 0.f);
   if (in.data.empty()) return res;
 
-  // Mask offsets with |v|_mm <= r.
-  int R[3];
-  for (int a = 0; a < 3; ++a) R[a] = int(std::floor(p.radius_mm / in.spacing[a] + 1e-9));
-  std::vector<std::array<int, 3>> off;
-  for (int c = -R[2]; c <= R[2]; ++c)
-    for (int b = -R[1]; b <= R[1]; ++b)
-      for (int a = -R[0]; a <= R[0]; ++a) {
-        const double d2 = std::pow(a * in.spacing.x, 2) + std::pow(b * in.spacing.y, 2) + std::pow(c * in.spacing.z, 2);
-        if (d2 <= p.radius_mm * p.radius_mm * (1 + 1e-12)) off.push_back({a, b, c});
-      }
-  std::vector<std::int64_t> lin(off.size());
-  for (std::size_t m = 0; m < off.size(); ++m) lin[m] = off[m][0] + nx * (off[m][1] + ny * off[m][2]);
+  const SusanMask mk = make_mask(in, p);
+  const std::vector<std::array<int, 3>>& off = mk.off;
   res.mask_size = std::uint32_t(off.size());
-  const float g = float(p.g_fraction * double(off.size()));
+  const float g = mk.g;
   const double a_star = std::pow(-std::log(p.g_fraction), 1.0 / 6.0);
   const float skip_range = float(a_star * p.t) * (1 - 1e-5f);
 
+  // The min/max skip over every voxel; with a band the early stop does its work.
   std::vector<float> mn, mx;
-  box_min_max(in, R, mn, mx);
-  static const SimilarityTable table;
-  const float scale = float(LUT_N / LUT_UMAX / p.t);
-  const float* d = in.data.data();
+  if (!where) box_min_max(in, mk.R, mn, mx);
   float* resp = res.response.data.data();
+  const std::uint8_t* in_band = where ? where->data.data() : nullptr;
 
 #pragma omp parallel for schedule(dynamic, 8)
   for (std::int64_t q = 0; q < ny * nz; ++q) {
     const std::int64_t j = q % ny, k = q / ny;
-    const bool inner_jk = j >= R[1] && j + R[1] < ny && k >= R[2] && k + R[2] < nz;
     for (std::int64_t i = 0; i < nx; ++i) {
       const std::size_t n0 = std::size_t(i + nx * q);
-      if (!(mx[n0] - mn[n0] > skip_range)) continue;  // response exactly 0 (see header)
-      const float I0 = d[n0];
-      float n = 0;
-      if (inner_jk && i >= R[0] && i + R[0] < nx) {
-        const float* c = d + n0;
-        for (std::size_t m = 0; m < lin.size(); ++m) n += table(std::abs(c[lin[m]] - I0) * scale);
-      } else {
-        for (const auto& o : off) {
-          const std::int64_t ii = std::clamp<std::int64_t>(i + o[0], 0, nx - 1);
-          const std::int64_t jj = std::clamp<std::int64_t>(j + o[1], 0, ny - 1);
-          const std::int64_t kk = std::clamp<std::int64_t>(k + o[2], 0, nz - 1);
-          n += table(std::abs(d[ii + nx * (jj + ny * kk)] - I0) * scale);
-        }
+      if (in_band) {
+        if (!in_band[n0]) continue;
+      } else if (!(mx[n0] - mn[n0] > skip_range)) {
+        continue;  // response exactly 0 (see header)
       }
+      const float n = usan_area(in, mk, i, j, k, g);
       if (n < g) resp[n0] = g - n;
     }
   }
+  std::vector<float>().swap(mn);
+  std::vector<float>().swap(mx);
 
   // USAN shape test on the voxels with a response: the c-weighted covariance of the mask
   // offsets (mm) of a corner's USAN (about an octant) is nearly isotropic, that of an edge
@@ -186,29 +354,8 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p) {
       if (resp[n] > 0) pos.push_back(std::uint32_t(n));
     std::vector<std::uint8_t> drop(pos.size(), 0);
 #pragma omp parallel for schedule(dynamic, 16)
-    for (std::int64_t c = 0; c < std::int64_t(pos.size()); ++c) {
-      const std::uint32_t n0 = pos[std::size_t(c)];
-      const std::int64_t i = n0 % nx, j = (n0 / nx) % ny, k = n0 / (nx * ny);
-      const float I0 = d[n0];
-      double m0 = 0, m1[3] = {0, 0, 0}, m2[6] = {0, 0, 0, 0, 0, 0};
-      for (const auto& o : off) {
-        const std::int64_t ii = std::clamp<std::int64_t>(i + o[0], 0, nx - 1);
-        const std::int64_t jj = std::clamp<std::int64_t>(j + o[1], 0, ny - 1);
-        const std::int64_t kk = std::clamp<std::int64_t>(k + o[2], 0, nz - 1);
-        const double w = table(std::abs(d[ii + nx * (jj + ny * kk)] - I0) * scale);
-        if (w == 0) continue;
-        const double x = o[0] * in.spacing.x, y = o[1] * in.spacing.y, z = o[2] * in.spacing.z;
-        m0 += w;
-        m1[0] += w * x; m1[1] += w * y; m1[2] += w * z;
-        m2[0] += w * x * x; m2[1] += w * y * y; m2[2] += w * z * z;
-        m2[3] += w * x * y; m2[4] += w * x * z; m2[5] += w * y * z;
-      }
-      const double mx0 = m1[0] / m0, my0 = m1[1] / m0, mz0 = m1[2] / m0;
-      const std::array<double, 3> ev = sym3_eigenvalues(m2[0] / m0 - mx0 * mx0, m2[1] / m0 - my0 * my0,
-                                                        m2[2] / m0 - mz0 * mz0, m2[3] / m0 - mx0 * my0,
-                                                        m2[4] / m0 - mx0 * mz0, m2[5] / m0 - my0 * mz0);
-      if (!(ev[0] >= p.min_compactness * ev[2])) drop[std::size_t(c)] = 1;
-    }
+    for (std::int64_t c = 0; c < std::int64_t(pos.size()); ++c)
+      if (!usan_compact(in, mk, pos[std::size_t(c)], p.min_compactness)) drop[std::size_t(c)] = 1;
     for (std::size_t c = 0; c < pos.size(); ++c)
       if (drop[c]) resp[pos[c]] = 0;
   }

@@ -23,7 +23,26 @@
 // interpolation (beyond |u| = 2, c < 1e-27 is taken as 0; table error < 1e-6). A voxel whose
 // mask bounding box has max - min <= a* t with exp(-a*^6) = g_fraction has c >= g_fraction
 // everywhere in the mask, so n >= g and its response is exactly 0: such voxels (flat regions,
-// most of a CT) are skipped after separable min/max filters. OpenMP over rows; deterministic.
+// most of a CT) are skipped after separable min/max filters. The mask offsets are summed in
+// order of increasing distance (ties by offset), and the sum stops once n >= g: the terms
+// are >= 0 and float addition is monotone, so the full sum would be >= g too and the response
+// is exactly 0 (the nearest offsets are the most similar ones, so a voxel of a face or of a
+// flat region stops after about 0.6 N or 0.3 N terms). OpenMP over rows; deterministic.
+//
+// Mask lattice (issue 19; DEVIATION, off by default): with mask_spacing_mm > 0 the mask holds
+// only the offsets that are multiples of s_a = max(1, floor(mask_spacing_mm / spacing_a)) on
+// every axis, N counts those, and n and g are over them: the USAN volume integral sampled
+// on a lattice of about mask_spacing_mm instead of every voxel, so that a mask in mm costs
+// about the same per voxel at any resolution (the pipeline: 1 mm, i.e. every offset at
+// Cranium's 0.96 mm, every second one in x and y at 0.48 mm).
+//
+// Where (issue 19; DEVIATION from the detector over every voxel): corners lie where edges
+// meet, so the pipeline evaluates the response only within a band around its Canny edge
+// voxels (`where`, susan_band), and responses elsewhere are 0. The mask holds ~r^3 / (sx sy sz)
+// voxels, so at 0.5 mm spacing a full-volume pass costs ~8x per voxel what it does at 1 mm;
+// the band holds a few percent of a CT's voxels. Within the band the response is exactly the
+// full-volume one (tests: against susan_response_reference; and the corners of box phantoms
+// found from the band equal those found over every voxel).
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -40,6 +59,7 @@ struct SusanParams {
   double nms_radius_mm = 0;            // 0 = the mask radius
   double min_response_fraction = 0.1;  // drop corners weaker than this fraction of the strongest
   double min_compactness = 0.3;        // USAN shape test, lambda_min / lambda_max (0 = off)
+  double mask_spacing_mm = 0;          // > 0: mask offsets on a lattice of stride floor(this / spacing_a) (below)
 };
 
 struct SusanResult {
@@ -50,7 +70,17 @@ struct SusanResult {
   std::uint32_t mask_size = 0;         // N
 };
 
-// Throws Error for radius <= 0, t <= 0 or g_fraction outside (0, 1]. Borders replicated.
-SusanResult susan_3d(const Volume<float>& in, const SusanParams& params);
+// Throws Error for radius <= 0, t <= 0, g_fraction outside (0, 1] or mask_spacing_mm outside [0, r]. Borders replicated.
+// where (optional, the input's dims): evaluate the response only where where != 0.
+SusanResult susan_3d(const Volume<float>& in, const SusanParams& params, const Volume<std::uint8_t>* where = nullptr);
+
+// The voxels within band_mm of a nonzero voxel of `mask`, per axis (a box of half-widths
+// floor(band_mm / spacing_a) voxels): 1, else 0. band_mm = 0: the mask itself (0 / 1).
+Volume<std::uint8_t> susan_band(const Volume<std::uint8_t>& mask, double band_mm);
+
+// The slow twin of the response: every voxel, every mask offset in the same order, no
+// skipping and no early stop; g - n where n < g, else 0; then the USAN shape test (as
+// SusanResult::response).
+Volume<float> susan_response_reference(const Volume<float>& in, const SusanParams& params);
 
 }  // namespace vseg

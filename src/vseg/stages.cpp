@@ -49,6 +49,8 @@ Json PipelineParams::to_json() const {
   }
   j.set("susan_radius_mm", susan_radius_mm);
   j.set("susan_t", susan_t);
+  j.set("susan_band_mm", susan_band_mm);
+  j.set("susan_mask_spacing_mm", susan_mask_spacing_mm);
   j.set("bone_iso_hu", bone_iso);
   j.set("bone_faces", (unsigned long long)bone_faces);
   j.set("segmentation", segment.to_json());
@@ -170,7 +172,14 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
     SusanParams sp;
     sp.radius_mm = p.susan_radius_mm;
     sp.t = p.susan_t;
-    f.corners = susan_3d(filtered, sp);
+    sp.mask_spacing_mm = std::min(p.susan_mask_spacing_mm, p.susan_radius_mm);
+    if (p.susan_band_mm >= 0) {
+      const Volume<std::uint8_t> band = susan_band(f.edges.edges, p.susan_band_mm);
+      f.corners = susan_3d(filtered, sp, &band);
+    } else {
+      f.corners = susan_3d(filtered, sp);
+    }
+    f.corners.response = Volume<float>();  // not needed downstream: 4 bytes a voxel released
   }
   return f;
 }
@@ -429,13 +438,13 @@ VoxelFcmStage voxel_fcm_stage(const Volume<float>& filtered, const InputStage& i
   }
   {
     // Classes named as the mesh segmentation names its regions: by the centre's HU.
-    Volume<std::int32_t> t(filtered.grid());
+    Volume<std::int32_t> tissue(filtered.grid());
     const SegmentParams& sp = p.segment;
-    for (std::size_t i = 0; i < t.data.size(); ++i) {
+    for (std::size_t i = 0; i < tissue.data.size(); ++i) {
       const double c = f.fcm.centers[std::size_t(f.fcm.labels.data[i] - 1)];  // labels are 1..K
-      t.data[i] = c < sp.air_below_hu ? kTissueAir : c <= sp.bone_above_hu ? kTissueSoft : kTissueBone;
+      tissue.data[i] = c < sp.air_below_hu ? kTissueAir : c <= sp.bone_above_hu ? kTissueSoft : kTissueBone;
     }
-    f.tissue_scores = tissue_scores(t, head_truth_tissues(truth));
+    f.tissue_scores = tissue_scores(tissue, head_truth_tissues(truth));
   }
   const Volume<std::int32_t> matched = match_labels(f.fcm.labels, truth);
   for (const LabelScore& s : label_scores(matched, truth)) {

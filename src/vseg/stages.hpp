@@ -50,6 +50,8 @@ struct PipelineParams {
   std::vector<TissueWindow> windows;  // when not empty: these windows instead of `tissues`
   double susan_radius_mm = 4;
   double susan_t = 150;           // HU
+  double susan_band_mm = 1;       // SUSAN evaluated within this distance of the edge voxels (susan_band); < 0: every voxel
+  double susan_mask_spacing_mm = 1;  // SUSAN mask offsets on a lattice of about this (SusanParams::mask_spacing_mm)
   // control space (eq. 4.5, 5.1)
   double K = 0.8;
   double T_avg = 50;              // mm

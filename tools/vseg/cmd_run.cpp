@@ -28,6 +28,9 @@ int run_run(cli::Args& a) {
   p.max_vertices = std::uint64_t(max_vertices);
   p.windows = cli::take_edge_options(a);  // --tissue / --window / --sigma / --low / --high
   p.bone_iso = a.take_double("--bone-iso");
+  p.susan_band_mm = a.take_double("--susan-band");
+  p.susan_mask_spacing_mm = a.take_double("--susan-mask-spacing");
+  if (!(p.susan_mask_spacing_mm >= 0)) throw Error("--susan-mask-spacing: must be >= 0");
   SegmentParams& sp = p.segment;
   sp.classify.method = parse_tet_method(a.take_string("--method"));
   sp.classify.classes = int(a.take_int("--classes"));
@@ -128,6 +131,10 @@ std::vector<cli::Option> run_options() {
                   "eq. 4.5 on coarse cells of about MM (its error bound: src/volume/sizing.hpp); 0: every voxel"),
       cli::option("--max-vertices", "N", cli::num(kPipeline.max_vertices),
                   "grow the mesh to N vertices (+-10 %, §5.2's predefined limit); 0: the sizing field decides"),
+      cli::option("--susan-band", "MM", cli::num(kPipeline.susan_band_mm),
+                  "SUSAN corners evaluated within MM of the edge voxels (corners lie where edges meet); -1: every voxel"),
+      cli::option("--susan-mask-spacing", "MM", cli::num(kPipeline.susan_mask_spacing_mm),
+                  "SUSAN mask offsets on a lattice of about MM (0: every voxel of the mask)"),
       cli::option("--bone-iso", "HU", cli::num(kPipeline.bone_iso), "iso-value of the marching-cubes bone baseline"),
       cli::option("--method", "NAME", tet_method_name(kPipeline.segment.classify.method),
                   "tet classification, §5.3: maxflow (α-expansion on the tet graph), gmm or fcm"),

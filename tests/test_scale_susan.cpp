@@ -1,0 +1,128 @@
+// Tests of the fast 3-D SUSAN response (src/volume/susan3d: min/max skip, early stop, the
+// band around the edges) against its slow twin, susan_response_reference (every voxel, every
+// offset), and of the corners found from a band against those found over every voxel.
+#include <doctest/doctest.h>
+#include <omp.h>
+
+#include <cmath>
+#include <random>
+
+#include "phantom_raster.hpp"
+#include "volume/canny3d.hpp"
+#include "volume/susan3d.hpp"
+
+using namespace vseg;
+
+namespace {
+
+std::vector<float> as_vector(const Volume<float>& v) { return {v.data.begin(), v.data.end()}; }
+
+// The brute-force box dilation of susan_band.
+Volume<std::uint8_t> band_brute(const Volume<std::uint8_t>& m, double band_mm) {
+  int R[3];
+  for (int a = 0; a < 3; ++a) R[a] = int(std::floor(band_mm / m.spacing[a] + 1e-9));
+  Volume<std::uint8_t> out(m.grid(), 0);
+  for (std::int64_t k = 0; k < m.nz(); ++k)
+    for (std::int64_t j = 0; j < m.ny(); ++j)
+      for (std::int64_t i = 0; i < m.nx(); ++i) {
+        bool any = false;
+        for (std::int64_t c = std::max<std::int64_t>(0, k - R[2]); c <= std::min(m.nz() - 1, k + R[2]) && !any; ++c)
+          for (std::int64_t b = std::max<std::int64_t>(0, j - R[1]); b <= std::min(m.ny() - 1, j + R[1]) && !any; ++b)
+            for (std::int64_t a = std::max<std::int64_t>(0, i - R[0]); a <= std::min(m.nx() - 1, i + R[0]); ++a)
+              if (m(a, b, c)) {
+                any = true;
+                break;
+              }
+        out(i, j, k) = any;
+      }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("susan response: skipping and the early stop give the reference's values bit for bit") {
+  // A noisy box (corners, faces, flat regions) and a ball, isotropic and anisotropic.
+  for (const Vec3 sp : {Vec3{1, 1, 1}, Vec3{0.6, 0.6, 1.3}}) {
+    CAPTURE(sp.z);
+    testing::Box box{{5.3, 6.1, 5.7}, {14.2, 13.6, 15.8}};
+    Volume<float> v = testing::rasterize(box, 26, 26, 18, sp, 10.f, 110.f, 4, 6.f, 5);
+    testing::Ball ball{{8, 9, 10}, 3.2};
+    const Volume<float> b = testing::rasterize(ball, 26, 26, 18, sp, 0.f, -70.f, 4, 0.f, 1);
+    for (std::size_t n = 0; n < v.data.size(); ++n) v.data[n] += b.data[n];
+    for (double lattice : {0.0, 1.2}) {
+    CAPTURE(lattice);
+    SusanParams p;
+    p.radius_mm = 3;
+    p.t = 40;
+    p.mask_spacing_mm = lattice;
+    const Volume<float> ref = susan_response_reference(v, p);
+    const SusanResult fast = susan_3d(v, p);
+    CHECK(as_vector(fast.response) == as_vector(ref));
+    std::size_t positive = 0;
+    for (float x : ref.data) positive += x > 0;
+    CHECK(positive > 0);  // the comparison sees responses, not only zeros
+    // Within a band (here: a random mask) the response is the reference's, 0 outside.
+    Volume<std::uint8_t> where(v.grid(), 0);
+    std::mt19937 rng(2);
+    for (auto& x : where.data) x = rng() % 3 == 0;
+    const SusanResult banded = susan_3d(v, p, &where);
+    std::vector<float> expect = as_vector(ref);
+    for (std::size_t n = 0; n < expect.size(); ++n)
+      if (!where.data[n]) expect[n] = 0;
+    CHECK(as_vector(banded.response) == expect);
+    // The mask lattice: every offset at lattice 0; at 1.2 mm, strides floor(1.2 / s_a).
+    std::size_t expect_n = 0;
+    const int R[3] = {int(3 / sp.x + 1e-9), int(3 / sp.y + 1e-9), int(3 / sp.z + 1e-9)};
+    const int S[3] = {std::max(1, int(lattice / sp.x + 1e-9)), std::max(1, int(lattice / sp.y + 1e-9)),
+                      std::max(1, int(lattice / sp.z + 1e-9))};
+    for (int c = -R[2]; c <= R[2]; ++c)
+      for (int b = -R[1]; b <= R[1]; ++b)
+        for (int a = -R[0]; a <= R[0]; ++a)
+          expect_n += a % S[0] == 0 && b % S[1] == 0 && c % S[2] == 0 &&
+                      std::pow(a * sp.x, 2) + std::pow(b * sp.y, 2) + std::pow(c * sp.z, 2) <= 9 * (1 + 1e-12);
+    CHECK(fast.mask_size == expect_n);
+    }
+  }
+}
+
+TEST_CASE("susan_band: the box dilation equals the brute-force one; 1 and 2 threads agree") {
+  Volume<std::uint8_t> m(23, 17, 11, 0);
+  m.spacing = {0.5, 0.8, 1.5};
+  std::mt19937 rng(9);
+  for (auto& x : m.data) x = rng() % 97 == 0 ? std::uint8_t(1 + rng() % 200) : 0;
+  for (double band : {0.0, 0.4, 1.0, 2.3, 4.0}) {
+    CAPTURE(band);
+    omp_set_num_threads(1);
+    const Volume<std::uint8_t> one = susan_band(m, band);
+    omp_set_num_threads(2);
+    const Volume<std::uint8_t> two = susan_band(m, band);
+    const Volume<std::uint8_t> brute = band_brute(m, band);
+    CHECK(std::equal(one.data.begin(), one.data.end(), brute.data.begin()));
+    CHECK(std::equal(two.data.begin(), two.data.end(), brute.data.begin()));
+  }
+  CHECK_THROWS_AS(susan_band(m, -1), Error);
+}
+
+TEST_CASE("susan_3d: box phantoms, the corners found in a band around the Canny edges are those of every voxel") {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (unsigned trial = 0; trial < 3; ++trial) {
+    CAPTURE(trial);
+    testing::Box box{{7 + 3 * u(rng), 7 + 3 * u(rng), 7 + 3 * u(rng)}, {26 + 4 * u(rng), 26 + 4 * u(rng), 26 + 4 * u(rng)}};
+    const Volume<float> v = testing::rasterize(box, 38, 38, 38, {1, 1, 1}, 10.f, 110.f, 6, 2.f, 8 + trial);
+    const CannyResult edges = canny_3d(v, {1.0, 8, 20});
+    REQUIRE(edges.voxel.size() > 0);
+    const Volume<std::uint8_t> band = susan_band(edges.edges, 2.0);
+    SusanParams p;
+    const SusanResult all = susan_3d(v, p), near = susan_3d(v, p, &band);
+    CHECK(all.corners.size() == 8);
+    CHECK(near.voxel == all.voxel);
+    CHECK(near.corners.x == all.corners.x);
+    CHECK(near.corners.y == all.corners.y);
+    CHECK(near.corners.z == all.corners.z);
+    CHECK(near.strength == all.strength);
+  }
+  Volume<float> v(8, 8, 8, 1.f);
+  Volume<std::uint8_t> wrong(8, 8, 7, 1);
+  CHECK_THROWS_AS(susan_3d(v, {}, &wrong), Error);
+}
