@@ -36,7 +36,7 @@ std::size_t count(const Json& j, const char* key) { return std::size_t(j.at(key)
 const Json& phantom_run() {
   static const Json report = [] {
     fs::remove_all(kDir);
-    const auto r = run_vseg("run phantom:head --size 64 -o " + (kDir / "full").string() + " --quiet");
+    const auto r = run_vseg("run phantom:head --size 64 --write-intermediates -o " + (kDir / "full").string() + " --quiet");
     REQUIRE_MESSAGE(r.code == 0, r.out);
     return read_report(kDir / "full");
   }();
@@ -215,6 +215,34 @@ TEST_CASE("vseg run: --no-volumes writes the outputs a user needs and no interme
   CHECK(files == std::set<std::string>{"adapted_mesh.vtu", "bone_mc.stl", "fcm_labels.nii.gz", "initial_mesh.vtu",
                                        "report.json", "mesh.vtu", "mesh.msh", "labels.nii.gz", "tissues.nii.gz",
                                        "soft.stl", "bone.stl"});
+}
+
+TEST_CASE("vseg run: by default no intermediate volume; --compression none and best write the same voxels") {
+  const std::set<std::string> expect = {"adapted_mesh.vtu", "bone_mc.stl", "fcm_labels.nii.gz", "initial_mesh.vtu",
+                                        "report.json", "mesh.vtu", "mesh.msh", "labels.nii.gz", "tissues.nii.gz",
+                                        "soft.stl", "bone.stl"};
+  std::vector<std::uintmax_t> sizes;
+  std::vector<std::vector<std::uint8_t>> tissues;
+  for (const char* c : {"none", "best"}) {
+    CAPTURE(c);
+    const fs::path d = kDir / (std::string("compression_") + c);
+    const auto r = run_vseg("run phantom:head --size 40 --compression " + std::string(c) + " -o " + d.string() + " --quiet");
+    REQUIRE_MESSAGE(r.code == 0, r.out);
+    std::set<std::string> files;
+    for (const auto& e : fs::directory_iterator(d)) files.insert(e.path().filename().string());
+    CHECK(files == expect);
+    sizes.push_back(fs::file_size(d / "tissues.nii.gz"));
+    const auto t = convert_volume<std::uint8_t>(read_volume((d / "tissues.nii.gz").string()));
+    tissues.emplace_back(t.data.begin(), t.data.end());
+  }
+  CHECK(tissues[0] == tissues[1]);
+  CHECK(sizes[0] > 40 * 40 * 40);  // stored
+  CHECK(sizes[1] < sizes[0] / 4);  // deflated
+  const auto bad = run_vseg("run phantom:head --size 40 --compression fastest -o " + (kDir / "bad").string());
+  CHECK(bad.code == 2);
+  CHECK(bad.out.find("--compression") != std::string::npos);
+  CHECK_FALSE(fs::exists(kDir / "bad"));
+  CHECK(run_vseg("run phantom:head --no-volumes --write-intermediates -o " + (kDir / "bad").string()).code == 2);
 }
 
 TEST_CASE("vseg run: --max-vertices grows the mesh to the count, judged on the mesh written") {

@@ -1,6 +1,9 @@
 #include "io/gzip.hpp"
 
+#include <omp.h>
 #include <zlib.h>
+
+#include <algorithm>
 
 #include "core/error.hpp"
 #include "core/file_util.hpp"
@@ -108,6 +111,33 @@ std::vector<std::uint8_t> gunzip_prefix(const std::uint8_t* data, std::size_t n,
 std::vector<std::uint8_t> gzip(const std::uint8_t* data, std::size_t n, int level) {
   if (n > (std::size_t(1) << 31)) throw Error("gzip: buffer larger than 2 GiB not supported");
   return deflate_all(data, n, level, 15 + 16);
+}
+void gzip_members(const std::uint8_t* data, std::size_t n, int level,
+                  const std::function<void(const std::uint8_t*, std::size_t)>& sink, std::size_t member_bytes) {
+  if (level < 0 || level > 9) throw Error("gzip: level must be 0..9, got " + std::to_string(level));
+  if (member_bytes == 0 || member_bytes > (std::size_t(1) << 30)) throw Error("gzip: member size must be 1 B .. 1 GiB");
+  const std::size_t pieces = std::max<std::size_t>(1, (n + member_bytes - 1) / member_bytes);
+  const std::size_t batch = std::size_t(2 * std::max(1, omp_get_max_threads()));
+  std::vector<std::vector<std::uint8_t>> z(batch);
+  for (std::size_t first = 0; first < pieces; first += batch) {
+    const std::size_t count = std::min(batch, pieces - first);
+    bool failed = false;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (std::size_t q = 0; q < count; ++q) {
+      const std::size_t lo = (first + q) * member_bytes, len = std::min(member_bytes, n - std::min(n, lo));
+      try {
+        z[q] = deflate_all(data + std::min(n, lo), len, level, 15 + 16);
+      } catch (const Error&) {
+#pragma omp atomic write
+        failed = true;
+      }
+    }
+    if (failed) throw Error("zlib compression failed");
+    for (std::size_t q = 0; q < count; ++q) {
+      sink(z[q].data(), z[q].size());
+      std::vector<std::uint8_t>().swap(z[q]);
+    }
+  }
 }
 std::vector<std::uint8_t> zlib_compress(const std::uint8_t* data, std::size_t n, int level) {
   if (n > (std::size_t(1) << 31)) throw Error("zlib: buffer larger than 2 GiB not supported");

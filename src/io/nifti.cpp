@@ -351,13 +351,15 @@ AnyVolume read_nifti(const std::string& path, NiftiInfo* info) {
   return v;
 }
 
-void write_nifti(const std::string& path, const AnyVolume& v, const NiftiWriteOptions& opt) {
-  const Grid& g = grid_of(v);
+namespace {
+
+// The header, its extension included, of a volume of grid g and type t (vox_offset = its size).
+std::vector<std::uint8_t> nifti_header(const std::string& path, const Grid& g, DType type, const NiftiWriteOptions& opt) {
   validate_grid(g, path);
   for (int a = 0; a < 3; ++a)
     if (g.dims[std::size_t(a)] > 32767)
       fail(path, "dimension " + std::to_string(g.dims[std::size_t(a)]) + " exceeds the NIfTI-1 limit of 32767");
-  RawType rt = raw_type_of(dtype_of(v));
+  RawType rt = raw_type_of(type);
   const TypeCode* tc = nullptr;
   for (const auto& t : kTypes)
     if (t.type == rt) tc = &t;
@@ -420,20 +422,45 @@ void write_nifti(const std::string& path, const AnyVolume& v, const NiftiWriteOp
     std::memcpy(hdr.data() + kFirstExt + 8, ext.data(), ext.size());
   }
 
-  std::vector<std::uint8_t> data = encode_voxels(v, false);
+  return hdr;
+}
+
+}  // namespace
+
+template <class T>
+void write_nifti(const std::string& path, const Volume<T>& v, const NiftiWriteOptions& opt) {
+  if (opt.gzip_level < 0 || opt.gzip_level > 9) fail(path, "gzip level must be 0..9, got " + std::to_string(opt.gzip_level));
+  const std::vector<std::uint8_t> hdr = nifti_header(path, v.grid(), v.dtype(), opt);
+  // Little-endian voxels straight from memory on a little-endian host (no copy).
+  std::vector<std::uint8_t> swapped;
+  const std::uint8_t* data = reinterpret_cast<const std::uint8_t*>(v.data.data());
+  const std::size_t bytes = v.data.size() * sizeof(T);
+  if (host_is_big_endian() && sizeof(T) > 1) {
+    swapped = encode_voxels(AnyVolume(v), false);
+    data = swapped.data();
+  }
   AtomicFile f(path);
   if (ends_with_nocase(path, ".gz")) {
-    std::vector<std::uint8_t> all = std::move(hdr);
-    all.insert(all.end(), data.begin(), data.end());
-    data.clear();
-    data.shrink_to_fit();
-    auto z = gzip(all.data(), all.size());
-    f.write(z.data(), z.size());
+    // Members: the header, then the voxels in pieces deflated in parallel (gzip_members).
+    const auto sink = [&f](const std::uint8_t* z, std::size_t n) { f.write(z, n); };
+    gzip_members(hdr.data(), hdr.size(), opt.gzip_level, sink);
+    if (bytes > 0) gzip_members(data, bytes, opt.gzip_level, sink);
   } else {
     f.write(hdr.data(), hdr.size());
-    f.write(data.data(), data.size());
+    f.write(data, bytes);
   }
   f.commit();
+}
+
+template void write_nifti(const std::string&, const Volume<std::uint8_t>&, const NiftiWriteOptions&);
+template void write_nifti(const std::string&, const Volume<std::int16_t>&, const NiftiWriteOptions&);
+template void write_nifti(const std::string&, const Volume<std::uint16_t>&, const NiftiWriteOptions&);
+template void write_nifti(const std::string&, const Volume<std::int32_t>&, const NiftiWriteOptions&);
+template void write_nifti(const std::string&, const Volume<float>&, const NiftiWriteOptions&);
+template void write_nifti(const std::string&, const Volume<double>&, const NiftiWriteOptions&);
+
+void write_nifti(const std::string& path, const AnyVolume& v, const NiftiWriteOptions& opt) {
+  std::visit([&](const auto& vol) { write_nifti(path, vol, opt); }, v);
 }
 
 }  // namespace vseg

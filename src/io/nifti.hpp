@@ -59,8 +59,15 @@ AnyVolume read_nifti(const std::string& path, NiftiInfo* info = nullptr);
 
 struct NiftiWriteOptions {
   bool exact_geometry_extension = true;  // add the "vseg-geometry" extension (see above)
+  int gzip_level = 6;                    // .gz: zlib level 0 (stored) .. 9
 };
-// Writes .nii, or gzip'd when the path ends in .gz.
+// Writes .nii, or gzip'd when the path ends in .gz: the header one gzip member, the voxels
+// pieces of 4 MiB deflated in parallel, each its own member (io/gzip.hpp gzip_members; a
+// multi-member .nii.gz is a valid gzip file: zlib's gzread, hence ITK / 3D Slicer, and
+// Python's gzip, hence nibabel, read it whole). The voxels are written from the volume's
+// memory (no copy on a little-endian host).
 void write_nifti(const std::string& path, const AnyVolume& v, const NiftiWriteOptions& opt = {});
+template <class T>
+void write_nifti(const std::string& path, const Volume<T>& v, const NiftiWriteOptions& opt = {});
 
 }  // namespace vseg

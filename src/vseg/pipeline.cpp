@@ -48,7 +48,7 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   const FeatureStage features = feature_stage(filtered.filtered, p);
   steps.mark("edges and corners");
   require_edges(features, input);  // a volume the windows find no edges in: nothing written
-  const Outputs out(outdir, p.write_volumes);
+  const Outputs out(outdir, p.write_intermediates, p.gzip_level);
   in.write(out);
   filtered.write(out);
   features.write(out);

@@ -10,6 +10,7 @@
 #include "core/report.hpp"
 #include "delaunay/triangulation.hpp"
 #include "io/mesh_io.hpp"
+#include "io/nifti.hpp"
 #include "io/volume_io.hpp"
 #include "surface/decimate.hpp"
 #include "surface/marching_cubes.hpp"
@@ -53,6 +54,8 @@ Json PipelineParams::to_json() const {
   j.set("susan_mask_spacing_mm", susan_mask_spacing_mm);
   j.set("bone_iso_hu", bone_iso);
   j.set("bone_faces", (unsigned long long)bone_faces);
+  j.set("write_intermediates", write_intermediates);
+  j.set("gzip_level", gzip_level);
   j.set("segmentation", segment.to_json());
   j.set("seed", (unsigned long long)seed);
   return j;
@@ -63,13 +66,28 @@ void check_output_dir(const std::string& dir) {
   if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec)) fail(dir, "exists and is not a directory");
 }
 
-Outputs::Outputs(const std::string& dir, bool intermediates) : dir_(dir), intermediates_(intermediates) {
+Outputs::Outputs(const std::string& dir, bool intermediates, int gzip_level)
+    : dir_(dir), intermediates_(intermediates), gzip_level_(gzip_level) {
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
   if (ec) fail(dir_, "cannot create output directory (" + ec.message() + ")");
 }
 
 std::string Outputs::path(const std::string& name) const { return (std::filesystem::path(dir_) / name).string(); }
+
+template <class T>
+void Outputs::volume(const std::string& name, const Volume<T>& v) const {
+  NiftiWriteOptions o;
+  o.gzip_level = gzip_level_;
+  write_nifti(path(name), v, o);
+}
+
+int parse_compression(const std::string& name) {
+  if (name == "none") return 0;
+  if (name == "fast") return 1;
+  if (name == "best") return 9;
+  throw Error("--compression: expected fast, best or none, got '" + name + "'");
+}
 
 Json stage_seconds() {
   Json t = Json::object();
@@ -141,8 +159,8 @@ Json InputStage::report() const {
 void InputStage::write(const Outputs& out) const {
   if (!out.intermediates()) return;
   StageTimer t("write input");
-  write_volume(out.path("input.nii.gz"), image);
-  if (truth_is_head) write_volume(out.path("truth_labels.nii.gz"), convert_volume<std::uint8_t>(truth));
+  out.volume("input.nii.gz", image);
+  if (truth_is_head) out.volume("truth_labels.nii.gz", convert_volume<std::uint8_t>(truth));
 }
 
 // ---- image stages -----------------------------------------------------------------------
@@ -158,7 +176,7 @@ FilterStage filter_stage(const Volume<float>& image, const PipelineParams& p) {
 void FilterStage::write(const Outputs& out) const {
   if (!out.intermediates()) return;
   StageTimer t("write filtered");
-  write_volume(out.path("filtered.nii.gz"), filtered);
+  out.volume("filtered.nii.gz", filtered);
 }
 
 FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& p) {
@@ -194,7 +212,7 @@ Json FeatureStage::report() const {
 void FeatureStage::write(const Outputs& out) const {
   if (!out.intermediates()) return;
   StageTimer t("write edges and corners");
-  write_volume(out.path("edges.nii.gz"), edges.edges);
+  out.volume("edges.nii.gz", edges.edges);
   write_points_xyz(out.path("edges.xyz"), edges.position);
   write_points_xyz(out.path("corners.xyz"), corners.corners);
 }
@@ -222,7 +240,7 @@ Json SizingStage::report() const {
 void SizingStage::write(const Outputs& out) const {
   if (!out.intermediates()) return;
   StageTimer t("write sizing");
-  write_volume(out.path("sizing.nii.gz"), cs.h);
+  out.volume("sizing.nii.gz", cs.h);
 }
 
 Json image_stages_report(const FeatureStage& features, const SizingStage& sizing) {
@@ -391,10 +409,10 @@ void SegmentationStage::write(const Outputs& out) const {
   write_tet_mesh(out.path("mesh.vtu"), mesh);
   write_tet_mesh(out.path("mesh.msh"), mesh);
   if (seg.regions.num_regions() < 65536)
-    write_volume(out.path("labels.nii.gz"), convert_volume<std::uint16_t>(seg.labels));
+    out.volume("labels.nii.gz", convert_volume<std::uint16_t>(seg.labels));
   else
-    write_volume(out.path("labels.nii.gz"), seg.labels);
-  write_volume(out.path("tissues.nii.gz"), convert_volume<std::uint8_t>(seg.tissues));
+    out.volume("labels.nii.gz", seg.labels);
+  out.volume("tissues.nii.gz", convert_volume<std::uint8_t>(seg.tissues));
   for (const TissueSurface& ts : seg.surfaces) write_tri_mesh(out.path(ts.name + ".stl"), ts.surface);
 }
 
@@ -472,7 +490,8 @@ Json VoxelFcmStage::report() const {
 }
 
 void VoxelFcmStage::write(const Outputs& out) const {
-  write_volume(out.path("fcm_labels.nii.gz"), convert_volume<std::uint8_t>(fcm.labels));
+  StageTimer t("write voxel fcm");
+  out.volume("fcm_labels.nii.gz", convert_volume<std::uint8_t>(fcm.labels));
 }
 
 }  // namespace vseg

@@ -63,7 +63,9 @@ struct PipelineParams {
   // baselines
   double bone_iso = 300;          // HU
   std::size_t bone_faces = 50000;
-  bool write_volumes = true;      // intermediate volumes (filtered, edges, sizing)
+  // outputs
+  bool write_intermediates = false;  // also the intermediate volumes and points (input, filtered, edges, corners, sizing)
+  int gzip_level = 1;                // .nii.gz outputs: zlib level (0 stored, 1 fast, 9 best)
 
   Json to_json() const;
 };
@@ -71,17 +73,25 @@ struct PipelineParams {
 // Throws Error when `dir` exists and is not a directory (before any work is done).
 void check_output_dir(const std::string& dir);
 
-// Where a run writes: OUTDIR (created) and whether intermediate volumes are wanted.
+// Where a run writes: OUTDIR (created), whether intermediate volumes are wanted and how
+// volumes are compressed.
 class Outputs {
  public:
-  Outputs(const std::string& dir, bool intermediates);
+  Outputs(const std::string& dir, bool intermediates, int gzip_level = 1);
   std::string path(const std::string& name) const;
   bool intermediates() const { return intermediates_; }
+  // OUTDIR/name (a .nii.gz) at the run's compression level, written from the volume's memory.
+  template <class T>
+  void volume(const std::string& name, const Volume<T>& v) const;
 
  private:
   std::string dir_;
   bool intermediates_;
+  int gzip_level_;
 };
+
+// "none" (0), "fast" (1) or "best" (9): the zlib level of --compression; throws otherwise.
+int parse_compression(const std::string& name);
 
 struct InputStage {
   static constexpr const char* key = "volume";

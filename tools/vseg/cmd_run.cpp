@@ -58,7 +58,10 @@ int run_run(cli::Args& a) {
   sp.spike_angle_deg = a.take_double("--spike-angle");
   if (!(sp.spike_angle_deg >= 0 && sp.spike_angle_deg < 360)) throw Error("--spike-angle: must be in [0, 360)");
   if (!(sp.min_part_fraction >= 0 && sp.min_part_fraction <= 1)) throw Error("--min-part-fraction: must be in 0..1");
-  p.write_volumes = !a.take_flag("--no-volumes");
+  p.write_intermediates = a.take_flag("--write-intermediates");
+  if (a.take_flag("--no-volumes") && p.write_intermediates)
+    throw Error("--no-volumes and --write-intermediates contradict each other");
+  p.gzip_level = parse_compression(a.take_string("--compression"));
   a.finish();
   Json r = run_pipeline(in, out, p);
   const Json& v = r.at("volume");
@@ -164,7 +167,10 @@ std::vector<cli::Option> run_options() {
                   "surfaces: vertices whose faces' angles sum to less are flattened (Fig. 5.6); 0: off"),
       cli::option("--min-part-fraction", "X", cli::num(kPipeline.segment.min_part_fraction),
                   "surfaces: parts enclosing less than X times the largest part are removed (1: the largest only)"),
-      cli::flag("--no-volumes", "do not write the intermediate volumes (filtered, edges, sizing)"),
+      cli::flag("--write-intermediates",
+                "also write input, truth_labels, filtered, edges, sizing (.nii.gz), edges.xyz and corners.xyz"),
+      cli::flag("--no-volumes", "no intermediate volumes (the default; kept for scripts)"),
+      cli::option("--compression", "LEVEL", "fast", "the .nii.gz outputs: fast (zlib 1), best (zlib 9) or none (stored)"),
   };
   for (cli::Option& e : cli::edge_options()) o.push_back(e);
   return o;
