@@ -41,9 +41,9 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   // its edges found.
   check_output_dir(outdir);
   StepLog steps;
-  const InputStage in = load_input(input, p);
+  InputStage in = load_input(input, p);
   steps.mark("input");
-  const FilterStage filtered = filter_stage(in.image, p);
+  FilterStage filtered = filter_stage(in.image, p);
   steps.mark("diffusion");
   const FeatureStage features = feature_stage(filtered.filtered, p);
   steps.mark("edges and corners");
@@ -53,6 +53,17 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   filtered.write(out);
   features.write(out);
   steps.mark("write image stages");
+  // The baselines first, so that the volumes only they need are released before the mesher:
+  // the input after the bone surface, the voxel FCM's labels once written (issue 19, memory).
+  const BoneSurfaceStage bone = bone_surface_stage(in.image, p);
+  bone.write(out);
+  VoxelVector<float>().swap(in.image.data);  // the grid stays for the report
+  steps.mark("baseline bone surface");
+  VoxelFcmStage fcm = voxel_fcm_stage(filtered.filtered, in, p);
+  steps.mark("baseline voxel fcm");
+  fcm.write(out);
+  VoxelVector<std::int32_t>().swap(fcm.fcm.labels.data);
+  steps.mark("write voxel fcm");
   const SizingStage sizing = sizing_stage(features.edges.edges, p);
   steps.mark("sizing field");
   sizing.write(out);
@@ -67,13 +78,6 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   steps.mark("mesh segmentation");
   segmentation.write(out);
   steps.mark("write segmentation");
-  const BoneSurfaceStage bone = bone_surface_stage(in.image, p);
-  bone.write(out);
-  steps.mark("baseline bone surface");
-  const VoxelFcmStage fcm = voxel_fcm_stage(filtered.filtered, in, p);
-  steps.mark("baseline voxel fcm");
-  fcm.write(out);
-  steps.mark("write voxel fcm");
 
   // The report, in one place: what each stage says of itself, then the stage times.
   Json report = Json::object();

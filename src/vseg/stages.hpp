@@ -123,7 +123,7 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
 void require_edges(const FeatureStage& features, const std::string& input);
 
 struct SizingStage {
-  ControlSpace cs;
+  ControlSpace cs;  // h, edge_voxels, lfs and stats (edge_distance, medial, h_raw released)
   Json report() const;                   // merged into "image_stages"
   void write(const Outputs& out) const;  // sizing.nii.gz (intermediates)
 };
