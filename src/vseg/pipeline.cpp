@@ -14,22 +14,29 @@ namespace {
 // it (MiB), so that the step that raised the peak shows.
 class StepLog {
  public:
-  StepLog() : last_(wall_seconds()) {}
+  StepLog() : last_(wall_seconds()), last_cpu_(cpu_seconds()) {}
   void mark(const std::string& step) {
-    const double now = wall_seconds();
+    const double now = wall_seconds(), cpu = cpu_seconds();
     rusage u{};
     getrusage(RUSAGE_SELF, &u);
     Json row = Json::object();
     row.set("step", step);
     row.set("seconds", now - last_);
+    row.set("cpu_seconds", cpu - last_cpu_);  // user + system, all threads (a shared machine's load shows in wall time only)
     row.set("peak_rss_mib", double(u.ru_maxrss) / 1024.0);
     rows_.push_back(row);
     last_ = now;
+    last_cpu_ = cpu;
   }
   const Json& rows() const { return rows_; }
 
  private:
-  double last_;
+  static double cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  }
+  double last_, last_cpu_;
   Json rows_ = Json::array();
 };
 

@@ -7,6 +7,8 @@
 //                  [--work DIR (default a fresh directory under /tmp)] [--keep]
 //                  [--vseg PATH (default the vseg next to this program)] [-- VSEG-RUN-OPTIONS...]
 //
+// Wall times on a shared machine follow its load; the CPU seconds (user + system, all
+// threads) of each step are the steadier figure, and the load average is printed.
 // For each size the input is resampled over its image box (volume/resample.hpp; the input's
 // own size is used as read), written as an uncompressed NIfTI of the input's voxel type, and
 // `vseg run FILE -o DIR OPTIONS` runs as a child process (stdout and stderr to DIR.log). The
@@ -49,6 +51,7 @@ struct RunResult {
   int status = 0;
   std::vector<std::pair<std::string, double>> steps;       // pipeline_steps: name, seconds
   std::vector<std::pair<std::string, double>> step_peak;   // name, peak RSS MiB after it
+  std::vector<std::pair<std::string, double>> step_cpu;    // name, CPU seconds (user + sys)
   std::vector<std::pair<std::string, double>> stages;      // stage_seconds
 };
 
@@ -125,6 +128,7 @@ RunResult run_child(const std::string& vseg, const std::string& input, const std
   for (const Json& s : report.at("pipeline_steps").items()) {
     res.steps.emplace_back(s.at("step").as_string(), s.at("seconds").as_number());
     res.step_peak.emplace_back(s.at("step").as_string(), s.at("peak_rss_mib").as_number());
+    res.step_cpu.emplace_back(s.at("step").as_string(), s.find("cpu_seconds") ? s.at("cpu_seconds").as_number() : -1);
   }
   for (const auto& [k, v] : report.at("stage_seconds").members()) res.stages.emplace_back(k, v.as_number());
   return res;
@@ -203,11 +207,11 @@ int main(int argc, char** argv) {
     }
     std::printf("load after: %s\n\n", shell_line("cat /proc/loadavg").c_str());
 
-    // Steps: seconds and ns per voxel at each size.
+    // Steps: wall and CPU seconds, CPU ns per voxel and the peak RSS after the step, per size.
     std::printf("%-24s", "step");
-    for (const RunResult& r : runs) std::printf(" | %-30s", dims_name(r.dims).c_str());
+    for (const RunResult& r : runs) std::printf(" | %-37s", dims_name(r.dims).c_str());
     std::printf("\n%-24s", "");
-    for (std::size_t q = 0; q < runs.size(); ++q) std::printf(" | %8s %9s %10s", "s", "ns/voxel", "peak MiB");
+    for (std::size_t q = 0; q < runs.size(); ++q) std::printf(" | %7s %7s %10s %9s", "wall s", "CPU s", "CPU ns/vox", "peak MiB");
     std::printf("\n");
     std::vector<std::string> names;
     for (const RunResult& r : runs)
@@ -216,25 +220,23 @@ int main(int argc, char** argv) {
     for (const std::string& n : names) {
       std::printf("%-24s", n.c_str());
       for (const RunResult& r : runs) {
-        const double s = lookup(r.steps, n);
-        if (s < 0) std::printf(" | %30s", "-");
-        else std::printf(" | %8.2f %9.1f %10.0f", s, 1e9 * s / r.voxels, lookup(r.step_peak, n));
+        const double s = lookup(r.steps, n), c = lookup(r.step_cpu, n);
+        if (s < 0) std::printf(" | %37s", "-");
+        else std::printf(" | %7.2f %7.2f %10.1f %9.0f", s, c, 1e9 * c / r.voxels, lookup(r.step_peak, n));
       }
       std::printf("\n");
     }
     std::printf("%-24s", "image + outputs");
     for (const RunResult& r : runs) {
-      double s = 0;
+      double s = 0, c = 0;
       for (const auto& [n, x] : r.steps)
-        if (!is_method_step(n)) s += x;
-      std::printf(" | %8.2f %9.1f %10s", s, 1e9 * s / r.voxels, "");
+        if (!is_method_step(n)) s += x, c += lookup(r.step_cpu, n);
+      std::printf(" | %7.2f %7.2f %10.1f %9s", s, c, 1e9 * c / r.voxels, "");
     }
-    std::printf("\n%-24s", "whole run (wall)");
-    for (const RunResult& r : runs) std::printf(" | %8.2f %9.1f %10.0f", r.wall, 1e9 * r.wall / r.voxels, r.peak_mib);
-    std::printf("\n%-24s", "CPU (user + sys)");
-    for (const RunResult& r : runs) std::printf(" | %8.2f %9.1f %10s", r.cpu, 1e9 * r.cpu / r.voxels, "");
+    std::printf("\n%-24s", "whole run");
+    for (const RunResult& r : runs) std::printf(" | %7.2f %7.2f %10.1f %9.0f", r.wall, r.cpu, 1e9 * r.cpu / r.voxels, r.peak_mib);
     std::printf("\n%-24s", "peak bytes / voxel");
-    for (const RunResult& r : runs) std::printf(" | %30.1f", r.peak_mib * 1048576.0 / r.voxels);
+    for (const RunResult& r : runs) std::printf(" | %37.1f", r.peak_mib * 1048576.0 / r.voxels);
     std::printf("\n\nleaf stages (report.json stage_seconds; nested stages are inside their parents):\n");
     std::vector<std::string> st;
     for (const RunResult& r : runs)
