@@ -13,15 +13,7 @@
 
 namespace {
 
-struct Rng {
-  std::uint64_t s;
-  double uniform() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
-};
+using Rng = lab::Rng;
 
 template <class F>
 double ns_per_call(const std::vector<double>& pts, std::size_t calls, F f) {

@@ -8,28 +8,21 @@
 #include <vector>
 
 #include "delaunay/predicates.hpp"
+#include "common/lab.hpp"
 #include "lab.hpp"
 
 namespace {
 
 using P = std::array<double, 3>;
 
-struct Rng {  // SplitMix64: the same numbers on every machine
-  std::uint64_t s;
-  double uniform() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
-  P point() { return {uniform(), uniform(), uniform()}; }
-};
+using Rng = lab::Rng;
+P point(Rng& r) { return {r.uniform(), r.uniform(), r.uniform()}; }
 
 std::vector<std::array<P, 5>> random_cases(std::size_t n, std::uint64_t seed) {
   Rng r{seed};
   std::vector<std::array<P, 5>> out(n);
   for (auto& c : out)
-    for (auto& p : c) p = r.point();
+    for (auto& p : c) p = point(r);
   return out;
 }
 

@@ -12,26 +12,7 @@
 #include "lab.hpp"
 
 namespace {
-struct Rng {
-  std::uint64_t s;
-  double uniform() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
-};
-template <class F>
-double median3(F f) {
-  double t[3];
-  for (double& x : t) {
-    lab::Stopwatch w;
-    f();
-    x = w.seconds();
-  }
-  std::sort(t, t + 3);
-  return t[1];
-}
+using Rng = lab::Rng;
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -44,11 +25,11 @@ int main(int argc, char** argv) {
     std::vector<std::uint32_t> order(n);
     for (std::uint32_t i = 0; i < n; ++i) order[i] = i;
     vseg::brio_sort({p.x.data(), p.y.data(), p.z.data(), 1}, order);
-    const double naive = n <= 8000 ? median3([&] { lab02::delaunay_naive(p); }) : -1;
+    const double naive = n <= 8000 ? lab::median_of_3([&] { lab02::delaunay_naive(p); }) : -1;
     lab02::WalkStats ws, bs;
-    const double walk = n <= 100000 ? median3([&] { lab02::delaunay_walk(p, nullptr, &ws); }) : -1;
-    const double brio = median3([&] { lab02::delaunay_walk(p, &order, &bs); });
-    const double engine = median3([&] { vseg::Triangulation t(p); });
+    const double walk = n <= 100000 ? lab::median_of_3([&] { lab02::delaunay_walk(p, nullptr, &ws); }) : -1;
+    const double brio = lab::median_of_3([&] { lab02::delaunay_walk(p, &order, &bs); });
+    const double engine = lab::median_of_3([&] { vseg::Triangulation t(p); });
     std::printf("%8zu %10.3f %12.3f %12.3f %12.3f %5.1f / %4.1f\n", n, naive, walk, brio, engine,
                 double(ws.walk_steps) / double(n), double(bs.walk_steps) / double(n));
   }

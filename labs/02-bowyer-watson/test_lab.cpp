@@ -12,19 +12,12 @@
 #include "delaunay/predicates.hpp"
 #include "delaunay/spatial_sort.hpp"
 #include "delaunay/triangulation.hpp"
+#include "common/lab.hpp"
 #include "lab.hpp"
 
 namespace {
 
-struct Rng {
-  std::uint64_t s;
-  double uniform() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
-};
+using Rng = lab::Rng;
 
 vseg::Points random_points(std::size_t n, std::uint64_t seed, bool ball = false) {
   Rng r{seed};

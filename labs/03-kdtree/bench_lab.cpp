@@ -11,26 +11,7 @@
 #include "spatial/kdtree.hpp"
 
 namespace {
-struct Rng {
-  std::uint64_t s;
-  double uniform() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
-};
-template <class F>
-double median3(F f) {
-  double t[3];
-  for (double& x : t) {
-    lab::Stopwatch w;
-    f();
-    x = w.seconds();
-  }
-  std::sort(t, t + 3);
-  return t[1];
-}
+using Rng = lab::Rng;
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -41,13 +22,13 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < n; ++i) p.push_back({r.uniform(), r.uniform(), r.uniform()});
   for (std::size_t i = 0; i < n; ++i) q.push_back({r.uniform(), r.uniform(), r.uniform()});
   lab03::KdTree t;
-  const double build_lab = median3([&] { t = lab03::build_kdtree(p, 16); });
+  const double build_lab = lab::median_of_3([&] { t = lab03::build_kdtree(p, 16); });
   vseg::KdTree e;
-  const double build_engine = median3([&] { e = vseg::KdTree(p); });
+  const double build_engine = lab::median_of_3([&] { e = vseg::KdTree(p); });
   const auto order = lab03::morton_order(q);
   volatile std::uint64_t sink = 0;
   auto run = [&](bool sorted, bool engine) {
-    return median3([&] {
+    return lab::median_of_3([&] {
       std::uint64_t acc = 0;
       for (std::size_t k = 0; k < n; ++k) {
         const auto i = sorted ? order[k] : k;

@@ -25,16 +25,7 @@ int main(int argc, char** argv) {
         const double r = std::sqrt((i - c) * (i - c) + (j - c) * (j - c) + (k - c) * (k - c));
         f(i, j, k) = std::fabs(r - R) < 0.5;
       }
-  auto median3 = [](auto fn) {
-    double t[3];
-    for (double& x : t) {
-      lab::Stopwatch w;
-      fn();
-      x = w.seconds();
-    }
-    std::sort(t, t + 3);
-    return t[1] * 1e3;
-  };
+  auto median3 = [](auto fn) { return lab::median_of_3(fn) * 1e3; };
   std::vector<std::uint32_t> near;
   const double yours = median3([&] { lab04::edt_squared(f, &near); });
   const double engine = median3([&] { vseg::edt_squared(f, &near); });

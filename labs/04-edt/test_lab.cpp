@@ -7,6 +7,7 @@
 #include <limits>
 #include <vector>
 
+#include "common/lab.hpp"
 #include "lab.hpp"
 #include "volume/edt.hpp"
 
@@ -14,15 +15,7 @@ namespace {
 
 constexpr double INF = std::numeric_limits<double>::infinity();
 
-struct Rng {
-  std::uint64_t s;
-  double uniform() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
-};
+using Rng = lab::Rng;
 
 vseg::Volume<std::uint8_t> random_features(int nx, int ny, int nz, vseg::Vec3 spacing, double density, std::uint64_t seed) {
   vseg::Volume<std::uint8_t> v(nx, ny, nz, 0);

@@ -38,28 +38,17 @@ Input make(int n) {
   in.lfs = vseg::local_feature_size(vseg::medial_axis(D, nearest), in.edges);
   return in;
 }
-template <class F>
-double median3_ms(F f) {
-  double t[3];
-  for (double& x : t) {
-    lab::Stopwatch w;
-    f();
-    x = w.seconds();
-  }
-  std::sort(t, t + 3);
-  return t[1] * 1e3;
-}
 }  // namespace
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   const int n = quick ? 48 : 96, nb = quick ? 24 : 32;
   const Input big = make(n), small = make(nb);
-  const double prop = median3_ms([&] { lab05::sizing_propagate(big.g, big.edges, big.lfs, 0.8); });
-  const double engine = median3_ms([&] { vseg::sizing_field_eq45(big.g, big.edges, big.lfs, 0.8); });
-  const double engine_seeded = median3_ms([&] { vseg::sizing_field_eq45(big.g, big.edges, big.lfs, 0.8, nullptr, &big.nearest); });
-  const double brute = median3_ms([&] { lab05::sizing_brute(small.g, small.edges, small.lfs, 0.8); });
-  const double prop_small = median3_ms([&] { lab05::sizing_propagate(small.g, small.edges, small.lfs, 0.8); });
+  const double prop = 1e3 * lab::median_of_3([&] { lab05::sizing_propagate(big.g, big.edges, big.lfs, 0.8); });
+  const double engine = 1e3 * lab::median_of_3([&] { vseg::sizing_field_eq45(big.g, big.edges, big.lfs, 0.8); });
+  const double engine_seeded = 1e3 * lab::median_of_3([&] { vseg::sizing_field_eq45(big.g, big.edges, big.lfs, 0.8, nullptr, &big.nearest); });
+  const double brute = 1e3 * lab::median_of_3([&] { lab05::sizing_brute(small.g, small.edges, small.lfs, 0.8); });
+  const double prop_small = 1e3 * lab::median_of_3([&] { lab05::sizing_propagate(small.g, small.edges, small.lfs, 0.8); });
   std::printf("%d^3 voxels, %zu edge voxels: your propagation %.0f ms (%.0f ns/voxel), engine %.0f ms, engine seeded with the EDT's nearest-edge map %.0f ms\n", n,
               big.edges.size(), prop, prop * 1e6 / double(big.g.num_voxels()), engine, engine_seeded);
   std::printf("%d^3 voxels, %zu edge voxels: your brute force %.0f ms, your propagation %.1f ms\n", nb,

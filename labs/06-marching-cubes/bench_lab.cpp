@@ -20,16 +20,7 @@ int main(int argc, char** argv) {
         v(i, j, k) = float(std::sin(x) * std::cos(y) + std::sin(y) * std::cos(z) + std::sin(z) * std::cos(x));
       }
   const lab06::CaseTable table = lab06::build_case_table();
-  auto median3 = [](auto f) {
-    double t[3];
-    for (double& x : t) {
-      lab::Stopwatch w;
-      f();
-      x = w.seconds();
-    }
-    std::sort(t, t + 3);
-    return t[1] * 1e3;
-  };
+  auto median3 = [](auto fn) { return lab::median_of_3(fn) * 1e3; };
   std::size_t faces = 0, faces_engine = 0;
   const double yours = median3([&] { faces = lab06::marching_cubes_table(v, 0.3f, table).num_faces(); });
   const double engine = median3([&] { faces_engine = vseg::marching_cubes(v, 0.3f).num_faces(); });

@@ -9,20 +9,13 @@
 #include <map>
 #include <vector>
 
+#include "common/lab.hpp"
 #include "lab.hpp"
 #include "surface/marching_cubes.hpp"
 
 namespace {
 
-struct Rng {
-  std::uint64_t s;
-  double uniform() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
-};
+using Rng = lab::Rng;
 
 // v = R - |p - c| over an anisotropic grid (inside: v > 0), p in mm
 vseg::Volume<float> ball(int nx, int ny, int nz, vseg::Vec3 sp, vseg::Vec3 c, vseg::Vec3 radii) {

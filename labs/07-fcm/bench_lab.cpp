@@ -15,27 +15,16 @@ int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   const std::size_t n = quick ? 100000 : 1000000;
   std::vector<double> x(n);
-  std::uint64_t st = 5;
-  auto uni = [&] {
-    std::uint64_t z = (st += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  };
+  lab::Rng rng{5};
+  auto uni = [&] { return rng.uniform(); };
   const double mu[4] = {-1000, -50, 40, 700};
-  for (auto& v : x) v = mu[int(uni() * 4)] + 30 * std::sqrt(-2 * std::log(1 - uni())) * std::cos(6.2831853 * uni());
+  for (auto& v : x) {
+    const int c = int(uni() * 4);
+    v = mu[c] + 30 * rng.normal();
+  }
   const vseg::cluster::SampleView s{x.data(), nullptr, n, 1};
   const std::vector<double> c0{-500, 0, 100, 500};
-  auto median3 = [](auto f) {
-    double t[3];
-    for (double& v : t) {
-      lab::Stopwatch w;
-      f();
-      v = w.seconds();
-    }
-    std::sort(t, t + 3);
-    return t[1];
-  };
+  auto median3 = [](auto fn) { return lab::median_of_3(fn); };
   std::printf("%zu samples, d = 1, k = 4, 20 iterations\n", n);
   for (double m : {1.5, 2.0, 2.5}) {
     const double yours = median3([&] { lab07::fcm_run(s, c0, m, 0.0, 20); });

@@ -7,20 +7,12 @@
 #include <vector>
 
 #include "cluster/fcm.hpp"
+#include "common/lab.hpp"
 #include "lab.hpp"
 
 namespace {
 
-struct Rng {
-  std::uint64_t s;
-  double uniform() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
-  double normal() { return std::sqrt(-2 * std::log(1 - uniform())) * std::cos(6.283185307179586 * uniform()); }
-};
+using Rng = lab::Rng;
 
 struct Data {
   std::vector<double> x, w;

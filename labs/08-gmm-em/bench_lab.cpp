@@ -14,14 +14,9 @@
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   const std::size_t n = quick ? 20000 : 200000;
-  std::uint64_t st = 11;
-  auto uni = [&] {
-    std::uint64_t z = (st += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  };
-  auto normal = [&] { return std::sqrt(-2 * std::log(1 - uni())) * std::cos(6.2831853 * uni()); };
+  lab::Rng rng{11};
+  auto uni = [&] { return rng.uniform(); };
+  auto normal = [&] { return rng.normal(); };
   std::vector<double> x;
   for (std::size_t i = 0; i < n; ++i) {
     const int c = int(uni() * 4);
@@ -30,16 +25,7 @@ int main(int argc, char** argv) {
   }
   const lab08::SampleView s{x.data(), nullptr, n, 2};
   const lab08::Gmm init = vseg::cluster::gmm_init_kmeans(s, 4);
-  auto median3 = [](auto f) {
-    double t[3];
-    for (double& v : t) {
-      lab::Stopwatch w;
-      f();
-      v = w.seconds();
-    }
-    std::sort(t, t + 3);
-    return t[1];
-  };
+  auto median3 = [](auto fn) { return lab::median_of_3(fn); };
   const double yours = median3([&] { lab08::em_fit(s, init, 20, 0.0, 1e-6); });
   vseg::cluster::GmmOptions opt;
   opt.max_iter = 20;

@@ -13,19 +13,13 @@
 
 namespace {
 lab09::Graph image_graph(int w, int h) {
-  std::uint64_t st = 9;
-  auto uni = [&] {
-    std::uint64_t z = (st += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  };
+  lab::Rng rng{9};
   lab09::Graph g;
   g.n = std::uint32_t(w * h);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       const bool fg = std::sin(x * 0.05) * std::cos(y * 0.07) > 0.1;
-      const double v = (fg ? 1.0 : 0.0) + 0.6 * std::sqrt(-2 * std::log(1 - uni())) * std::cos(6.2831853 * uni());
+      const double v = (fg ? 1.0 : 0.0) + 0.6 * rng.normal();
       g.source_cap.push_back(std::lround(100 * v * v));
       g.sink_cap.push_back(std::lround(100 * (v - 1) * (v - 1)));
       const std::uint32_t u = std::uint32_t(y * w + x);
@@ -34,27 +28,16 @@ lab09::Graph image_graph(int w, int h) {
     }
   return g;
 }
-template <class F>
-double median3_ms(F f) {
-  double t[3];
-  for (double& v : t) {
-    lab::Stopwatch w;
-    f();
-    v = w.seconds();
-  }
-  std::sort(t, t + 3);
-  return t[1] * 1e3;
-}
 }  // namespace
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   const int n = quick ? 256 : 512;
   const lab09::Graph small = image_graph(128, 128), big = image_graph(n, n);
-  const double ek = median3_ms([&] { lab09::edmonds_karp(small); });
-  const double bk_small = median3_ms([&] { lab09::boykov_kolmogorov(small); });
-  const double bk = median3_ms([&] { lab09::boykov_kolmogorov(big); });
-  const double engine = median3_ms([&] {
+  const double ek = 1e3 * lab::median_of_3([&] { lab09::edmonds_karp(small); });
+  const double bk_small = 1e3 * lab::median_of_3([&] { lab09::boykov_kolmogorov(small); });
+  const double bk = 1e3 * lab::median_of_3([&] { lab09::boykov_kolmogorov(big); });
+  const double engine = 1e3 * lab::median_of_3([&] {
     vseg::cluster::MaxFlow<std::int64_t> mf(big.n);
     for (const auto& e : big.edges) mf.add_edge(e.u, e.v, e.cap, e.rev_cap);
     for (std::uint32_t u = 0; u < big.n; ++u) mf.add_tweights(u, big.source_cap[u], big.sink_cap[u]);

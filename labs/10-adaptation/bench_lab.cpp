@@ -26,13 +26,8 @@ int main(int argc, char** argv) {
   const vseg::SizingSampler h(hv);
   vseg::Points p;
   for (int c = 0; c < 8; ++c) p.push_back({64.0 * (c & 1), 64.0 * ((c >> 1) & 1), 64.0 * ((c >> 2) & 1)});
-  std::uint64_t st = 3;
-  auto uni = [&] {
-    std::uint64_t z = (st += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  };
+  lab::Rng rng{3};
+  auto uni = [&] { return rng.uniform(); };
   for (int i = 0; i < 200; ++i) p.push_back({1 + 62 * uni(), 1 + 62 * uni(), 1 + 62 * uni()});
   vseg::Triangulation tri(p);
   const int rounds = quick ? 2 : 3;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "delaunay/triangulation.hpp"
+#include "common/lab.hpp"
 #include "lab.hpp"
 #include "mesh/edge_split.hpp"
 #include "mesh/sizing_sampler.hpp"
@@ -19,15 +20,7 @@
 
 namespace {
 
-struct Rng {
-  std::uint64_t s;
-  double uniform() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-  }
-};
+using Rng = lab::Rng;
 
 constexpr double L = 39;  // the box [0, 39]^3 mm, voxel centres of a 40^3 grid
 
