@@ -543,10 +543,12 @@ ControlSpace control_space(const Volume<std::uint8_t>& edges, const SizingParams
     StageTimer t("medial axis");
     cs.medial = medial_axis(cs.edge_distance, nearest, p.medial);
   }
+  if (!p.keep_intermediates) cs.edge_distance = Volume<float>();
   {
     StageTimer t("lfs");
     cs.lfs = local_feature_size(cs.medial, cs.edge_voxels);
   }
+  if (!p.keep_intermediates) cs.medial = Volume<std::uint8_t>();
   {
     StageTimer t("sizing eq. 4.5");
     cs.h_raw = p.coarse_cell_mm > 0
@@ -554,7 +556,10 @@ ControlSpace control_space(const Volume<std::uint8_t>& edges, const SizingParams
                                               &nearest)
                    : sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest);
   }
-  cs.h = cs.h_raw;
+  if (p.keep_intermediates)
+    cs.h = cs.h_raw;
+  else
+    cs.h = std::move(cs.h_raw), cs.h_raw = Volume<float>();
   cs.stats.mean_raw = normalize_sizing(cs.h, p.T_avg, p.L_min);
   return cs;
 }

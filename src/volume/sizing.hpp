@@ -100,6 +100,11 @@ struct SizingParams {
   // 0: sizing_field_eq45 at full resolution.
   double coarse_cell_mm = 0;
   MedialAxisParams medial;
+  // false: control_space releases each intermediate volume once the next step no longer
+  // needs it (edge_distance after the medial axis, medial after lfs) and moves h_raw into h,
+  // so they come back empty (the pipeline's memory at clinical sizes: ~9 bytes a voxel less
+  // at the peak of eq. 4.5 and no copy of h).
+  bool keep_intermediates = true;
 };
 
 // The whole control-space stage, with its intermediate products (for figures and tests).

@@ -224,12 +224,8 @@ SizingStage sizing_stage(const Volume<std::uint8_t>& edges, const PipelineParams
   sp.T_avg = p.T_avg;
   sp.L_min = p.L_min;
   sp.coarse_cell_mm = p.sizing_coarse_mm;
-  SizingStage s{control_space(edges, sp)};
-  // Only h goes on (the mesher's control space): 9 bytes a voxel released.
-  s.cs.edge_distance = Volume<float>();
-  s.cs.medial = Volume<std::uint8_t>();
-  s.cs.h_raw = Volume<float>();
-  return s;
+  sp.keep_intermediates = false;  // only h goes on (the mesher's control space)
+  return {control_space(edges, sp)};
 }
 
 Json SizingStage::report() const {
