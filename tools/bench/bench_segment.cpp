@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
   std::vector<double> lambdas{PipelineParams{}.segment.classify.lambda};
   std::string variants;
   PipelineParams p;
-  p.write_volumes = false;
+  p.write_intermediates = false;  // the default: only the outputs a user needs
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
