@@ -103,7 +103,7 @@ TEST_CASE("cohort cases: a list file, relative to its folder; errors name the li
   CHECK(list.cases[0].voxels == 24);
   CHECK(list.cases[1].name == "broken");
   CHECK(!list.cases[1].voxels_from_header);  // no header: the size estimate, no exception
-  CHECK(list.cases[1].voxels == 2 * 16);
+  CHECK(list.cases[1].voxels == 16);  // a .gz file: its bytes
 
   write_text(d / "missing.txt", "a.nii.gz\nnope.nii\n");
   CHECK_THROWS_WITH(find_cohort_cases((d / "missing.txt").string()), doctest::Contains("line 2: no such file"));

@@ -137,8 +137,9 @@ std::uint64_t estimate_voxels(const std::string& path, bool* from_header) {
     }
   }
   const std::uint64_t bytes = bytes_on_disk(path);
-  const bool compressed = ends_with_nocase(path, ".gz") || ext == ".inv3";
-  return compressed ? bytes * 2 : bytes / 2;
+  // why: int16 CT is 2 bytes a voxel, and .inv3 and DICOM files hold about that (plus their
+  // headers); gzip'd CT shrinks to about half.
+  return ends_with_nocase(path, ".gz") ? bytes : bytes / 2;
 }
 
 int cohort_mem_mb(std::uint64_t voxels) {

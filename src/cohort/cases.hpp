@@ -39,11 +39,12 @@ std::string cohort_case_name(const std::string& path);  // "a/ct 01.nii.gz" -> "
 // "<stem>_labels<ext>" beside a volume file (any read extension), "" when there is none.
 std::string truth_beside(const std::string& path);
 // Voxel count: NIfTI dims from the (gzip'd) header; otherwise the bytes on disk (all files
-// of a DICOM directory) / 2, times 4 for compressed formats (.gz, .inv3). Never throws: a file
+// of a DICOM directory) / 2, or the bytes themselves for a .gz file. Never throws: a file
 // whose header cannot be read gets the estimate from its size (its job will fail and say why).
 std::uint64_t estimate_voxels(const std::string& path, bool* from_header = nullptr);
 // Memory a `vseg run` of that many voxels asks for: 256 MB + 100 bytes per voxel
-// (report.json's peak_rss_mib of the pipeline steps: 53-69 bytes per voxel at 256x256x108).
+// (above the peak_rss_mib of report.json's pipeline steps on the sample CT and DICOM series
+// and on the phantoms of tools/test_cohort.sh: the margin covers meshes denser than theirs).
 int cohort_mem_mb(std::uint64_t voxels);
 
 }  // namespace vseg
