@@ -203,19 +203,19 @@ TEST_CASE("vseg --help: commands grouped by pipeline stage, in the README's orde
     if (!l.empty() && l[0] != ' ' && l.back() == ':') headers.push_back(l);
   CHECK(headers == std::vector<std::string>{"whole pipeline:", "data:", "image stages:", "Delaunay:", "baselines:",
                                             "evaluation:"});
-  CHECK(help_commands() == std::vector<std::string>{"run", "mesh", "info", "convert", "phantom", "resample", "filter", "edges", "corners",
+  CHECK(help_commands() == std::vector<std::string>{"run", "mesh", "cohort", "cohort-status", "cohort-summary", "info", "convert", "phantom", "resample", "filter", "edges", "corners",
                                                     "distance", "sizing", "slice", "delaunay", "surface",
                                                     "decimate", "fcm", "gmm", "cut", "maxflow", "eval", "render"});
 }
 
 TEST_CASE("vseg CMD --help: every option on its own line with a description and a default, one convention") {
   // Options a command that writes a file must have, and names that are gone.
-  const std::set<std::string> writers = {"run",    "mesh", "convert", "phantom",  "resample", "filter", "edges", "corners", "distance",
+  const std::set<std::string> writers = {"run",    "mesh", "cohort", "cohort-summary", "convert", "phantom",  "resample", "filter", "edges", "corners", "distance",
                                          "sizing", "slice",   "delaunay", "surface", "decimate", "fcm", "cut", "render"};
   const std::set<std::string> gone = {"--k", "--kmax", "--max-iter", "--iters", "--m", "--t", "--g", "--decimate"};
   std::map<std::string, std::set<std::string>> all;
   const std::vector<std::string> names = help_commands();
-  REQUIRE(names.size() == 21);
+  REQUIRE(names.size() == 24);
   for (const std::string& name : names) {
     CAPTURE(name);
     const auto r = run_vseg(name + " --help");

@@ -151,7 +151,7 @@ const cli::Registrar reg_cohort{{
     .name = "cohort",
     .stage = cli::Stage::pipeline,
     .rank = 3,
-    .usage = "INPUTS -o OUTDIR [options] [-- vseg run options]",
+    .usage = "INPUTS",
     .summary = "a study of many scans as a Snakemake workflow (Snakefile, config.yaml), run here or on Slurm",
     .options =
         {
@@ -169,7 +169,8 @@ const cli::Registrar reg_cohort{{
     .details =
         {"INPUTS: a directory (every volume file and DICOM series folder in it is a case, a",
          "<stem>_labels.<ext> beside a case its truth) or a text file listing paths, one a line.",
-         "Options after -- go to every case's vseg run (checked against vseg run --help).",
+         "vseg cohort INPUTS -o DIR [options] -- [vseg run options]: the options after -- go to",
+         "every case's vseg run (checked against vseg run --help now, not in every job).",
          "Each case's job asks for mem_mb from its voxel count; config.yaml may be edited; a",
          "rerun redoes only what changed (a deleted case folder, changed run options)."},
 }};
@@ -178,7 +179,7 @@ const cli::Registrar reg_cohort_status{{
     .name = "cohort-status",
     .stage = cli::Stage::pipeline,
     .rank = 4,
-    .usage = "CASEDIR --exit-code N --input IN",
+    .usage = "CASEDIR",
     .summary = "a cohort case's status.json after its vseg run (done, or failed with its error line)",
     .options =
         {
@@ -193,7 +194,7 @@ const cli::Registrar reg_cohort_summary{{
     .name = "cohort-summary",
     .stage = cli::Stage::pipeline,
     .rank = 5,
-    .usage = "CASEDIR... -o OUTDIR",
+    .usage = "CASEDIR...",
     .summary = "summary.csv, summary.html and summary_timings.svg of a cohort's cases",
     .options = {cli::required("-o, --output", "DIR", "where the summary files go")},
     .run = run_cohort_summary,
