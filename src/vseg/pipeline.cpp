@@ -52,7 +52,7 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   steps.mark("input");
   FilterStage filtered = filter_stage(in.image, p);
   steps.mark("diffusion");
-  const FeatureStage features = feature_stage(filtered.filtered, p);
+  FeatureStage features = feature_stage(filtered.filtered, p);
   steps.mark("edges and corners");
   require_edges(features, input);  // a volume the windows find no edges in: nothing written
   const Outputs out(outdir, p.write_intermediates, p.gzip_level);
@@ -71,7 +71,7 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   fcm.write(out);
   VoxelVector<std::int32_t>().swap(fcm.fcm.labels.data);
   steps.mark("write voxel fcm");
-  const SizingStage sizing = sizing_stage(features.edges.edges, p);
+  SizingStage sizing = sizing_stage(features.edges.edges, p);
   steps.mark("sizing field");
   sizing.write(out);
   steps.mark("write sizing");
@@ -81,6 +81,11 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p);
   adapted.write(out);
   steps.mark("adapted mesh");
+  // The edges and the sizing field have done their work: reported now, released before the
+  // segmentation rasterises the mesh (~5 bytes a voxel and the edge points).
+  const Json image_report = image_stages_report(features, sizing);
+  features = FeatureStage();
+  sizing = SizingStage();
   const SegmentationStage segmentation = segmentation_stage(adapted, filtered.filtered, in, p);
   steps.mark("mesh segmentation");
   segmentation.write(out);
@@ -91,7 +96,7 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   report.set("input", input);
   report.set("parameters", p.to_json());
   report.set(InputStage::key, in.report());
-  report.set("image_stages", image_stages_report(features, sizing));
+  report.set("image_stages", image_report);
   report.set(InitialMeshStage::key, initial.report());
   report.set(AdaptedMeshStage::key, adapted.report());
   report.set(SegmentationStage::key, segmentation.report());
