@@ -20,6 +20,7 @@
 #include "io/volume_io.hpp"
 #include "volume/label_metrics.hpp"
 #include "volume/phantom_head.hpp"
+#include "vseg/stages.hpp"
 
 namespace vseg::experiment {
 namespace {
@@ -30,15 +31,6 @@ struct Variant {
   std::string name;
   double noise, skull_vox;
 };
-
-Volume<std::int32_t> head_tissues(const Volume<std::uint8_t>& labels) {
-  Volume<std::int32_t> t(labels.grid());
-  for (std::size_t i = 0; i < t.data.size(); ++i) {
-    const HeadLabel l = HeadLabel(labels.data[i]);
-    t.data[i] = l == HeadLabel::air || l == HeadLabel::sinus ? 0 : l == HeadLabel::cortical || l == HeadLabel::diploe ? 2 : 1;
-  }
-  return t;
-}
 
 struct Scores {
   double f[3] = {kNaN, kNaN, kNaN};  // air, soft, bone
@@ -101,7 +93,7 @@ Section run_ct_part(Context& c) {
     for (std::size_t i = 0; i < hu.data.size(); ++i)
       hu.data[i] = std::int16_t(std::lround(std::clamp(double(ph.hu.data[i]), -32768.0, 32767.0)));
     write_volume(vdir + "/ct.nii.gz", hu);
-    const Volume<std::int32_t> ref = head_tissues(ph.labels);
+    const Volume<std::int32_t> ref = head_truth_tissues(convert_volume<std::int32_t>(ph.labels));
     cats.push_back(v.name);
     for (int m = 0; m < 3; ++m) {
       const std::string dir = vdir + "/" + methods[m];

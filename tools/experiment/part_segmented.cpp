@@ -5,7 +5,7 @@
 // --L_min X` (the labelled mode: label interfaces as edges, tets labelled by majority),
 // its rasterised labels (<stem>_labels.nii.gz) scored against the input: F per label, and F
 // of soft tissue and bone with the labels grouped into tissues as the pipeline groups the
-// phantom's (air + sinus / cortical + diploe / the rest), the grouping of the thesis's
+// phantom's (head_truth_tissues: air + sinus / cortical + diploe / the rest), the grouping of the thesis's
 // inter-expert table (Tab. 6.1: soft and hard tissue, 0.92-0.96).
 // Fig. 6.7: the true surface of the small structures (CSF, sinus air) coloured by its distance to
 // the meshed label's surface, at the smallest and the largest L_min.
@@ -21,20 +21,12 @@
 #include "surface/surface_distance.hpp"
 #include "volume/label_metrics.hpp"
 #include "volume/phantom_head.hpp"
+#include "vseg/stages.hpp"
 
 namespace vseg::experiment {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-Volume<std::int32_t> tissues_of(const Volume<std::int32_t>& labels) {
-  Volume<std::int32_t> t(labels.grid());
-  for (std::size_t i = 0; i < t.data.size(); ++i) {
-    const HeadLabel l = HeadLabel(labels.data[i]);
-    t.data[i] = l == HeadLabel::air || l == HeadLabel::sinus ? 0 : l == HeadLabel::cortical || l == HeadLabel::diploe ? 2 : 1;
-  }
-  return t;
-}
 
 double f_of(const std::vector<LabelScore>& s, int label) {
   for (const LabelScore& x : s)
@@ -58,7 +50,7 @@ Section run_segmented_part(Context& c) {
   hp.noise_sigma_hu = 0, hp.blur_sigma_mm = 0;  // the labels are what is meshed
   const HeadPhantom ph = make_head_phantom(hp);
   const Volume<std::int32_t> truth = convert_volume<std::int32_t>(ph.labels);
-  const Volume<std::int32_t> truth_t = tissues_of(truth);
+  const Volume<std::int32_t> truth_t = head_truth_tissues(truth);
   const std::string work = c.path("work/segmented");
   make_dirs(work);
   const std::string labels_path = work + "/head_labels.nii.gz";
@@ -96,7 +88,7 @@ Section run_segmented_part(Context& c) {
     };
     const Volume<std::int32_t> ras = convert_volume<std::int32_t>(read_volume(dir + "/mesh_labels.nii.gz"));
     const std::vector<LabelScore> ls = label_scores(ras, truth);
-    const std::vector<LabelScore> ts = label_scores(tissues_of(ras), truth_t);
+    const std::vector<LabelScore> ts = label_scores(head_truth_tissues(ras), truth_t);
     double fsum = 0, wsum = 0, wtot = 0, worst = 1;
     int n = 0;
     std::string worst_name;
