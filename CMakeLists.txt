@@ -73,7 +73,7 @@ vseg_module(mesh     DEPS vseg_core vseg_volume vseg_spatial vseg_delaunay vseg_
 vseg_module(classify DEPS vseg_core vseg_volume vseg_surface vseg_cluster vseg_io vseg_mesh)
 vseg_module(vseg     DEPS vseg_core vseg_volume vseg_delaunay vseg_surface vseg_cluster vseg_io vseg_mesh vseg_classify)
 vseg_module(report   DEPS vseg_core vseg_surface)
-vseg_module(cohort   DEPS vseg_core vseg_volume vseg_io vseg_classify vseg_report)
+vseg_module(cohort   DEPS vseg_core vseg_volume vseg_io vseg_classify vseg_vseg vseg_report)
 
 add_library(vseg_all INTERFACE)
 target_link_libraries(vseg_all INTERFACE vseg_vseg vseg_mesh vseg_report vseg_cohort)

@@ -21,6 +21,7 @@
 #include "io/json.hpp"
 #include "io/volume_io.hpp"
 #include "skip.hpp"
+#include "volume/phantom_head.hpp"
 
 using namespace vseg;
 namespace fs = std::filesystem;
@@ -164,7 +165,7 @@ TEST_CASE("cohort status: tissue volumes, mesh counts, step times and tissue F-m
   write_text(d / "report.json",
              R"({"adapted_mesh": {"vertices": 10, "tets": 20, "sliver_removal": {"vertices": 8, "tets": 17}},
                  "pipeline_steps": [{"step": "input", "seconds": 0.5}, {"step": "adapted mesh", "seconds": 2.25}]})");
-  const Json s = cohort_case_status(d.string(), 0, "/in/x.nii.gz", (d / "truth.nii.gz").string());
+  const Json s = cohort_case_status(d.string(), 0, "/in/x.nii.gz", (d / "truth.nii.gz").string(), TruthLegend::overlap);
   CHECK(s.at("status").as_string() == "done");
   CHECK(s.at("error").as_string() == "");
   CHECK(s.at("case").as_string() == "status_done");
@@ -179,12 +180,52 @@ TEST_CASE("cohort status: tissue volumes, mesh counts, step times and tissue F-m
   CHECK(s.at("f_soft").as_number() == doctest::Approx(2.0 * 40 / (40 + 60)));
   CHECK(s.at("f_bone").as_number() == doctest::Approx(2.0 * 20 / (40 + 20)));
 
+  // Label 9 is not the head phantom's: under its legend the case fails, saying so, with none
+  // of the figures it did read.
+  const Json h = cohort_case_status(d.string(), 0, "/in/x.nii.gz", (d / "truth.nii.gz").string(), TruthLegend::head);
+  CAPTURE(h.dump(-1));
+  CHECK(h.at("status").as_string() == "failed");
+  CHECK(h.at("error").as_string().find("label 9 is not one of the head phantom's") != std::string::npos);
+  CHECK(!h.contains("soft_mm3"));
+
   // Without a truth no F-measure; without tissues.nii.gz the case has failed, saying why.
   CHECK(!cohort_case_status(d.string(), 0, "/in/x.nii.gz", "").contains("f_soft"));
   fs::remove(d / "tissues.nii.gz");
   const Json f = cohort_case_status(d.string(), 0, "/in/x.nii.gz", "");
   CHECK(f.at("status").as_string() == "failed");
   CHECK(f.at("error").as_string().find("tissues.nii.gz") != std::string::npos);
+}
+
+TEST_CASE("cohort status: the head legend groups as vseg run scores the phantom; overlap follows the segmentation") {
+  const fs::path d = fresh_dir("status_legend");
+  Grid g;
+  g.dims = {6, 5, 4};
+  Volume<std::uint8_t> tissues(g), truth(g);
+  // Ours: air for x < 3, soft beyond. Truth: air x < 2, fat at x = 2 (segmented as air), skin
+  // and brain (soft) beyond, one voxel of sinus (air) at the far corner, segmented as soft.
+  for (int k = 0; k < 4; ++k)
+    for (int j = 0; j < 5; ++j)
+      for (int i = 0; i < 6; ++i) {
+        tissues(i, j, k) = std::uint8_t(i < 3 ? kTissueAir : kTissueSoft);
+        truth(i, j, k) = std::uint8_t(i < 2 ? HeadLabel::air : i == 2 ? HeadLabel::fat : j < 2 ? HeadLabel::soft : HeadLabel::grey);
+      }
+  truth(5, 4, 3) = std::uint8_t(HeadLabel::sinus);
+  write_volume((d / "tissues.nii.gz").string(), tissues);
+  write_volume((d / "truth.nii.gz").string(), truth);
+  write_text(d / "report.json", R"({"adapted_mesh": {"vertices": 1, "tets": 1}, "pipeline_steps": []})");
+  const std::string t = (d / "truth.nii.gz").string();
+  const Json head = cohort_case_status(d.string(), 0, "x", t, TruthLegend::head);
+  const Json overlap = cohort_case_status(d.string(), 0, "x", t, TruthLegend::overlap);
+  REQUIRE(head.at("status").as_string() == "done");
+  REQUIRE(overlap.at("status").as_string() == "done");
+  // Head legend: truth soft = fat + skin + brain = x >= 2 minus the sinus voxel (79); ours 60,
+  // 59 of them in it. Overlap: fat goes to air, the sinus voxel to soft: truth soft = ours.
+  CHECK(head.at("f_soft").as_number() == doctest::Approx(2.0 * 59 / (60 + 79)));
+  CHECK(overlap.at("f_soft").as_number() == doctest::Approx(1.0));
+  CHECK(!head.contains("f_bone"));  // no bone in either: no F-measure
+  CHECK(head.at("truth_legend").as_string() == "head");
+  CHECK(parse_truth_legend("overlap") == TruthLegend::overlap);
+  CHECK_THROWS_WITH(parse_truth_legend("x"), doctest::Contains("head or overlap"));
 }
 
 TEST_CASE("cohort status: a failed run keeps its last error line; a killed one says by which signal") {
@@ -237,6 +278,7 @@ TEST_CASE("vseg cohort: writes the workflow; run options are checked against vse
   const std::string y = read_text(out / "config.yaml");
   CHECK(y.find("run_options: [\"--K\", \"0.5\", \"--size=48\"]") != std::string::npos);
   CHECK(y.find("threads: 1\n") != std::string::npos);
+  CHECK(y.find("truth_legend: \"head\"\n") != std::string::npos);
   CHECK(read_text(out / "Snakefile") == cohort_snakefile());
 
   const fs::path out2 = d / "study2";

@@ -14,6 +14,8 @@
 #include "report/document.hpp"
 #include "report/svg_plot.hpp"
 #include "volume/label_metrics.hpp"
+#include "volume/phantom_head.hpp"
+#include "vseg/stages.hpp"
 
 namespace vseg {
 namespace {
@@ -40,7 +42,7 @@ const Json* path_find(const Json& j, std::initializer_list<const char*> keys) {
 }
 
 // Fills the outputs of a finished run; throws Error for anything missing or unreadable.
-void read_outputs(const fs::path& dir, const std::string& truth, Json& s) {
+void read_outputs(const fs::path& dir, const std::string& truth, TruthLegend legend, Json& s) {
   const fs::path report = dir / "report.json";
   const Json r = Json::parse(read_file_text(report.string()), report.string());
   const Volume<std::int32_t> tissues = convert_volume<std::int32_t>(read_volume((dir / "tissues.nii.gz").string()));
@@ -69,14 +71,20 @@ void read_outputs(const fs::path& dir, const std::string& truth, Json& s) {
   if (!truth.empty()) {
     const Volume<std::int32_t> labels = convert_volume<std::int32_t>(read_volume(truth));
     if (labels.grid().dims != tissues.grid().dims) fail(truth, "the truth's grid differs from the case's tissues.nii.gz");
-    // Each truth label becomes the tissue it overlaps most, then tissue against tissue.
-    const Volume<std::int32_t> grouped = match_labels(labels, tissues);
+    if (legend == TruthLegend::head)
+      for (std::int32_t l : labels.data)
+        if (l < 0 || l >= kHeadLabelCount)
+          fail(truth, "label " + std::to_string(l) + " is not one of the head phantom's (0.." +
+                          std::to_string(kHeadLabelCount - 1) + "): a study of other labels needs --truth-legend overlap");
+    // The truth's labels grouped into tissues, then tissue against tissue (a tissue in
+    // neither has no F-measure).
+    const Volume<std::int32_t> grouped =
+        legend == TruthLegend::head ? head_truth_tissues(labels) : match_labels(labels, tissues);
+    s.set("truth_legend", truth_legend_name(legend));
     for (const LabelScore& ls : label_scores(tissues, grouped)) {
       if (ls.label == kTissueSoft) s.set("f_soft", ls.f_measure);
       if (ls.label == kTissueBone) s.set("f_bone", ls.f_measure);
     }
-    if (!s.contains("f_soft")) s.set("f_soft", 0.0);
-    if (!s.contains("f_bone")) s.set("f_bone", 0.0);
   }
 }
 
@@ -93,7 +101,16 @@ std::string number_cell(const Json& s, const char* key, const char* f) {
 
 }  // namespace
 
-Json cohort_case_status(const std::string& case_dir, int exit_code, const std::string& input, const std::string& truth) {
+TruthLegend parse_truth_legend(const std::string& name) {
+  if (name == "head") return TruthLegend::head;
+  if (name == "overlap") return TruthLegend::overlap;
+  throw Error("--truth-legend: expected head or overlap, got '" + name + "'");
+}
+
+const char* truth_legend_name(TruthLegend l) { return l == TruthLegend::head ? "head" : "overlap"; }
+
+Json cohort_case_status(const std::string& case_dir, int exit_code, const std::string& input, const std::string& truth,
+                        TruthLegend legend) {
   const fs::path dir(case_dir);
   Json s = Json::object();
   s.set("case", fs::path(case_dir).lexically_normal().filename().string());
@@ -107,7 +124,9 @@ Json cohort_case_status(const std::string& case_dir, int exit_code, const std::s
     if (error.empty()) error = "vseg run exited with status " + std::to_string(exit_code) + " and no message";
   } else {
     try {
-      read_outputs(dir, truth, s);
+      Json o = s;  // all of the figures or none
+      read_outputs(dir, truth, legend, o);
+      s = std::move(o);
     } catch (const std::exception& e) {
       error = std::string("vseg cohort-status: ") + e.what();
     }
@@ -201,7 +220,7 @@ CohortSummary cohort_summary(const std::vector<std::string>& case_dirs, const st
                 std::to_string(out.failed) + " failed" +
                 (out.missing ? ", " + std::to_string(out.missing) + " without a status" : "") +
                 ". Volumes in mm³ from each case's tissues.nii.gz; vertices and tets of the final mesh; "
-                "F-measures against the truth beside the case (its labels grouped into tissues by largest overlap); "
+                "F-measures against the truth beside the case (its labels grouped into tissues by the study's truth_legend); "
                 "wall seconds of the pipeline steps from report.json.");
   doc.figure(svg_name, "Wall seconds of each finished case: its three longest steps on average, and the rest.");
   doc.table(t, "", "summary.csv");

@@ -7,8 +7,7 @@
 // labelled soft / bone times the voxel volume), vertices and tets of the final mesh, the
 // run's pipeline steps with their wall seconds, seconds_total (their sum), and with a truth
 // f_soft / f_bone: the F-measure (Dice) of the tissue against the truth's labels grouped into
-// tissues, each truth label to the tissue it overlaps most (volume/label_metrics.hpp's
-// match_labels, from the truth's side).
+// tissues by the legend (TruthLegend).
 #pragma once
 #include <string>
 #include <vector>
@@ -17,11 +16,21 @@
 
 namespace vseg {
 
+enum class TruthLegend {
+  head,     // the head phantom's labels (HeadLabel), grouped as vseg run scores phantom:head
+            // (vseg/stages.hpp head_truth_tissues: air and sinus air, cortical and diploe bone)
+  overlap,  // any labels: each to the tissue it overlaps most (volume/label_metrics.hpp's
+            // match_labels from the truth's side); optimistic: a truth label the segmentation
+            // got wrong moves to the wrong tissue instead of counting against it
+};
+TruthLegend parse_truth_legend(const std::string& name);  // "head" | "overlap"
+const char* truth_legend_name(TruthLegend l);
+
 // The status of the run in case_dir (which holds report.json, tissues.nii.gz, stderr.txt):
 // exit_code is the shell's status of `vseg run` (> 128: killed by signal exit_code - 128).
 // Never throws for a bad case: a problem reading its outputs makes it "failed" with that error.
 Json cohort_case_status(const std::string& case_dir, int exit_code, const std::string& input,
-                        const std::string& truth);
+                        const std::string& truth, TruthLegend legend = TruthLegend::head);
 
 struct CohortSummary {
   std::string csv, html, svg;  // summary.csv, summary.html, summary_timings.svg

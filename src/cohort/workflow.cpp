@@ -15,7 +15,7 @@ std::string cohort_snakefile() {
 # its error line and does not stop the others). The last rule writes summary.csv,
 # summary.html and summary_timings.svg. Reruns follow Snakemake's triggers: nothing reruns
 # when nothing changed; deleting cases/<name>/ reruns that case; changing run_options or
-# threads reruns every case (they are params of the job).
+# threads or truth_legend reruns every case (they are params of the job).
 import re
 import shlex
 
@@ -62,6 +62,7 @@ rule case:
         truth=truth_option,
         options=" ".join(shlex.quote(str(o)) for o in config["run_options"]),
         threads=config["threads"],
+        legend=config.get("truth_legend", "head"),
     threads: config["threads"]
     resources:
         mem_mb=lambda wildcards: CASES[wildcards.name]["mem_mb"],
@@ -72,7 +73,7 @@ rule case:
         "d=cases/{wildcards.name}; mkdir -p $d; rm -f $d/report.json; rc=0; "
         "OMP_NUM_THREADS={params.threads} {params.vseg:q} run {params.volume} -o $d -q {params.truth} {params.options} "
         ">$d/stdout.txt 2>$d/stderr.txt || rc=$?; "
-        "{params.vseg:q} cohort-status $d --exit-code $rc --input {params.volume} {params.truth}"
+        "{params.vseg:q} cohort-status $d --exit-code $rc --input {params.volume} {params.truth} --truth-legend {params.legend}"
 
 
 rule summary:
@@ -114,6 +115,9 @@ std::string cohort_config_yaml(const CohortConfig& c) {
   y += "# asks for (256 MB + 100 bytes per voxel), runtime its wall time on Slurm (minutes).\n";
   y += "vseg: " + yaml_quote(c.vseg) + "\n";
   y += "threads: " + std::to_string(c.threads) + "\n";
+  y += "# head: truth labels are the head phantom's (vseg phantom head); overlap: any labels, each\n";
+  y += "# to the tissue it overlaps most (optimistic).\n";
+  y += "truth_legend: " + yaml_quote(c.truth_legend) + "\n";
   y += "run_options: [";
   for (std::size_t i = 0; i < c.run_options.size(); ++i) y += (i ? ", " : "") + yaml_quote(c.run_options[i]);
   y += "]\n";

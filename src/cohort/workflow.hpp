@@ -19,6 +19,7 @@ struct CohortConfig {
   std::string vseg;                      // absolute path of the vseg binary the jobs run
   std::vector<std::string> run_options;  // `vseg run` options, one argument per entry
   int threads = 2;                       // per case (Snakemake threads, OMP_NUM_THREADS)
+  std::string truth_legend = "head";     // how cohort-status groups truth labels (summary.hpp)
   int runtime_min = 60;                  // Slurm: wall time per case (sbatch -t)
   std::string partition;                 // Slurm: "" = the cluster's default partition
   std::string account;                   // Slurm: "" = Snakemake guesses (or none)

@@ -75,6 +75,7 @@ int run_cohort(cli::Args& a) {
   const std::string out = a.take_string("--output");
   CohortConfig c;
   c.threads = int(a.take_int("--threads"));
+  c.truth_legend = truth_legend_name(parse_truth_legend(a.take_string("--truth-legend")));
   c.runtime_min = int(a.take_int("--runtime"));
   c.partition = a.take_or("--partition", "");
   c.account = a.take_or("--account", "");
@@ -123,9 +124,10 @@ int run_cohort_status(cli::Args& a) {
   const long long code = a.take_int("--exit-code");
   const std::string input = a.take_string("--input");
   const std::string truth = a.take_or("--truth", "");
+  const TruthLegend legend = parse_truth_legend(a.take_string("--truth-legend"));
   a.finish();
   if (!fs::is_directory(dir)) fail(dir, "not a directory");
-  const Json s = cohort_case_status(dir, int(code), input, truth);
+  const Json s = cohort_case_status(dir, int(code), input, truth, legend);
   write_file_atomic((fs::path(dir) / "status.json").string(), s.dump(2) + "\n");
   return 0;
 }
@@ -157,6 +159,8 @@ const cli::Registrar reg_cohort{{
         {
             cli::required("-o, --output", "DIR", "the workflow's directory: Snakefile, config.yaml, cases/<name>/, summary.*"),
             cli::option("--threads", "N", "2", "threads of each case's vseg run (the job's declared threads)"),
+            cli::option("--truth-legend", "NAME", "head",
+                        "the truths' labels: head (vseg phantom head's) or overlap (any: each to the tissue it overlaps most)"),
             cli::flag("--run", "run snakemake --keep-going in OUTDIR once the workflow is written"),
             cli::option("--cores", "N", "2", "--run: snakemake --cores N (on Slurm: the cores of the local summary rule)"),
             cli::flag("--slurm", "--run: submit every case to Slurm (Snakemake's --slurm executor)"),
@@ -186,6 +190,7 @@ const cli::Registrar reg_cohort_status{{
             cli::required("--exit-code", "N", "the shell's exit status of the case's vseg run"),
             cli::required("--input", "IN", "the case's input (recorded)"),
             cli::described("--truth", "LABELS", "none", "the truth beside the case: F-measures of soft tissue and bone"),
+            cli::option("--truth-legend", "NAME", "head", "the truth's labels: head (the head phantom's) or overlap (any)"),
         },
     .run = run_cohort_status,
 }};
