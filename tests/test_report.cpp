@@ -164,3 +164,30 @@ TEST_CASE("document: markdown and html carry the same blocks; inline forms; csv 
   CHECK_THROWS_AS(d.heading(5, "x"), Error);
   CHECK(inline_html("unclosed `tick and [bracket") == "unclosed `tick and [bracket");
 }
+
+TEST_CASE("svg plot: a long legend label widens the legend column; long bar labels take two lines") {
+  Plot p;
+  p.width = 800, p.height = 300;
+  p.x.lo = 0, p.x.hi = 1;
+  p.y.lo = 0, p.y.hi = 1;
+  p.series.push_back({"short", {1}, {1}});
+  const auto narrow = circles(plot_svg(p));
+  REQUIRE(narrow.size() == 1);
+  CHECK(narrow[0].first == doctest::Approx(800 - 16 - 170));  // x = hi sits at the area's right edge
+  p.series[0].label = std::string(40, 'x');                  // 36 + 6.5 * 40 = 296 pixels
+  const auto wide = circles(plot_svg(p));
+  REQUIRE(wide.size() == 1);
+  CHECK(wide[0].first == doctest::Approx(800 - 16 - 296));
+  p.series[0].label = std::string(100, 'x');  // capped at 45% of the canvas
+  CHECK(circles(plot_svg(p))[0].first == doctest::Approx(800 - 16 - 360));
+
+  BarChart b;
+  b.width = 400, b.height = 300;
+  b.categories = {"thin skull (1.0 vox)", "thick skull (3.0 vox)", "a"};
+  b.series_labels = {"A"};
+  b.values = {{1, 1, 1}};
+  const std::string svg = bar_chart_svg(b);
+  CHECK(svg.find(">thin skull</text>") != std::string::npos);
+  CHECK(svg.find(">(1.0 vox)</text>") != std::string::npos);
+  CHECK(svg.find(">a</text>") != std::string::npos);
+}

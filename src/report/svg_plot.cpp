@@ -12,6 +12,14 @@ namespace vseg::report {
 namespace {
 
 constexpr double kLeft = 64, kRight = 16, kTop = 32, kBottom = 48, kLegendWidth = 170;
+constexpr double kCharWidth = 6.5;  // estimated width of an 11-pixel character, for layout
+
+// The legend column: 170 pixels, wider for long labels (at most 45% of the canvas).
+double legend_width(const std::vector<std::string>& labels, int width) {
+  std::size_t longest = 0;
+  for (const std::string& l : labels) longest = std::max(longest, l.size());
+  return std::max(kLegendWidth, std::min(0.45 * width, 36 + kCharWidth * double(longest)));
+}
 
 std::string fmt(double v) {
   char b[32];
@@ -91,11 +99,11 @@ struct Canvas {
   }
 };
 
-Canvas begin(int width, int height, bool legend, const std::string& title) {
+Canvas begin(int width, int height, double legend, const std::string& title) {
   if (width < 200 || height < 150) throw Error("plot: canvas smaller than 200 x 150 pixels");
   Canvas c;
   c.w = width, c.h = height;
-  c.x0 = kLeft, c.x1 = width - kRight - (legend ? kLegendWidth : 0);
+  c.x0 = kLeft, c.x1 = width - kRight - legend;
   c.y0 = kTop, c.y1 = height - kBottom;
   c.s = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + std::to_string(width) + "\" height=\"" +
         std::to_string(height) + "\" viewBox=\"0 0 " + std::to_string(width) + " " + std::to_string(height) +
@@ -103,7 +111,11 @@ Canvas begin(int width, int height, bool legend, const std::string& title) {
   c.rect(0, 0, width, height, "#ffffff");
   c.s += "<defs><clipPath id=\"area\"><rect x=\"" + fmt(c.x0) + "\" y=\"" + fmt(c.y0) + "\" width=\"" +
          fmt(c.x1 - c.x0) + "\" height=\"" + fmt(c.y1 - c.y0) + "\"/></clipPath></defs>\n";
-  if (!title.empty()) c.text(0.5 * (c.x0 + c.x1), 20, title, "middle", 14, " font-weight=\"bold\"");
+  // the title over the plot area, or over the canvas when it is wider than the plot area
+  const double tw = 8.0 * double(title.size());
+  if (!title.empty())
+    c.text(tw > c.x1 - c.x0 ? 0.5 * width : 0.5 * (c.x0 + c.x1), 20, title, "middle", tw > width ? 12 : 14,
+           " font-weight=\"bold\"");
   return c;
 }
 
@@ -227,7 +239,9 @@ std::string plot_svg(const Plot& plot_in) {
   for (const Band& b : p.bands)
     if (!b.label.empty()) legend.push_back({b.label, b.color, LegendEntry::box});
 
-  Canvas c = begin(p.width, p.height, !legend.empty(), p.title);
+  std::vector<std::string> labels;
+  for (const LegendEntry& e : legend) labels.push_back(e.label);
+  Canvas c = begin(p.width, p.height, legend.empty() ? 0.0 : legend_width(labels, p.width), p.title);
   const Scale sx{p.x.lo, p.x.hi, p.x.log, c.x0, c.x1};
   const Scale sy{p.y.lo, p.y.hi, p.y.log, c.y1, c.y0};
   draw_bands(c, p.bands, sy);
@@ -311,7 +325,9 @@ std::string bar_chart_svg(const BarChart& chart) {
   for (const Band& band : b.bands) ys.push_back(band.lo), ys.push_back(band.hi);
   if (b.y.log) throw Error("bar chart '" + b.title + "': log axis not supported");
   fix_range(b.y, ys, "bar chart '" + b.title + "' y");
-  Canvas c = begin(b.width, b.height, true, b.title);
+  std::vector<std::string> labels = b.series_labels;
+  for (const Band& band : b.bands) labels.push_back(band.label);
+  Canvas c = begin(b.width, b.height, legend_width(labels, b.width), b.title);
   const Scale sy{b.y.lo, b.y.hi, false, c.y1, c.y0};
   draw_bands(c, b.bands, sy);
   draw_y_axis(c, b.y, sy);
@@ -333,7 +349,20 @@ std::string bar_chart_svg(const BarChart& chart) {
     }
   c.s += "</g>\n";
   for (std::size_t k = 0; k < b.categories.size(); ++k)
-    c.text(c.x0 + (double(k) + 0.5) * cw, c.y1 + 18, b.categories[k], "middle", 11);
+  {
+    // a label wider than its category: two lines, split at the space nearest its middle
+    const std::string& t = b.categories[k];
+    const std::size_t sp = t.find(' ', t.size() / 2), sq = t.rfind(' ', t.size() / 2);
+    const std::size_t cut = sp == std::string::npos ? sq : sq == std::string::npos ? sp
+                            : sp - t.size() / 2 < t.size() / 2 - sq ? sp : sq;
+    const double x = c.x0 + (double(k) + 0.5) * cw;
+    if (kCharWidth * double(t.size()) > cw && cut != std::string::npos) {
+      c.text(x, c.y1 + 16, t.substr(0, cut), "middle", 11);
+      c.text(x, c.y1 + 29, t.substr(cut + 1), "middle", 11);
+    } else {
+      c.text(x, c.y1 + 18, t, "middle", 11);
+    }
+  }
   draw_frame(c);
   draw_legend(c, legend);
   c.s += "</svg>\n";

@@ -3,7 +3,9 @@
 // Plain text out, no dependencies beyond the renderer's tick rule (surface/render.hpp).
 //
 // Layout: a `width` x `height` canvas; the plot area is inset by fixed margins (left 64,
-// right 16 + the legend column when there is one, top 32, bottom 48 pixels). Data (x, y) maps
+// right 16 + the legend column when there is one, top 32, bottom 48 pixels). The legend
+// column is 170 pixels, or 36 + 6.5 per character of the longest label when that is wider
+// (at most 45% of the canvas); bar labels wider than their category take two lines. Data (x, y) maps
 // to the pixel
 //   px = left + (X(x) - X(lo_x)) / (X(hi_x) - X(lo_x)) * plot_width
 //   py = top + plot_height - (Y(y) - Y(lo_y)) / (Y(hi_y) - Y(lo_y)) * plot_height
