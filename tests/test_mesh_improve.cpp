@@ -312,6 +312,44 @@ TEST_CASE("MoveConstraints: box faces, edges and corners, surface slab and move 
   CHECK(d == Vec3{0, 1, 1});
 }
 
+TEST_CASE("MoveConstraints: a side vertex inside a thin plate may not cross or touch the plate's other face") {
+  // A plate between x = 4 (normal +x) and x = 5.5 (normal -x, the gradient towards the bright
+  // plate), sampled at every voxel; a vertex inside it, 0.5 mm from the first face: its
+  // nearest edge point is on that face and its side constraint alone sees only that plane.
+  TetMesh m;
+  m.points.push_back({4.5, 5, 5});
+  Grid g = box_grid(10);
+  Points ep, en;
+  for (int j = 1; j <= 9; ++j)
+    for (int k = 1; k <= 9; ++k) {
+      ep.push_back({4, double(j), double(k)}), en.push_back({1, 0, 0});
+      ep.push_back({5.5, double(j), double(k)}), en.push_back({-1, 0, 0});
+    }
+  const MoveConstraints c = move_constraints(m, g, ep, en);
+  REQUIRE(c.side[0] == 1);
+  REQUIRE(c.surface[0] == 0);
+  Vec3 x{4.7, 5.3, 5.2};  // deeper into the plate, along it: allowed
+  CHECK(c.project(0, x));
+  CHECK(x == Vec3{4.7, 5.3, 5.2});
+  CHECK_FALSE(c.crosses_other_surface(0, x));
+  x = {5.35, 5, 5};  // within a quarter voxel of the other face
+  CHECK(c.crosses_other_surface(0, x));
+  CHECK_FALSE(c.project(0, x));
+  x = {6.2, 5, 5};  // through the other face
+  CHECK(c.crosses_other_surface(0, x));
+  CHECK_FALSE(c.project(0, x));
+  // Without the edge tree (free_constraints, or remove_slivers' second stage) only the
+  // vertex's own plane counts: the move through the other face is allowed.
+  MoveConstraints loose = c;
+  loose.edge_tree.reset();
+  x = {6.2, 5, 5};
+  CHECK(loose.project(0, x));
+  CHECK(x == Vec3{6.2, 5, 5});
+  x = {3.9, 5, 5};  // through its own face: clamped back to a quarter voxel above it, both ways
+  CHECK(c.project(0, x));
+  CHECK(x.x == doctest::Approx(4.25));
+}
+
 TEST_CASE("improve_mesh: Delaunay meshes of random points stay tessellations of the box and get better") {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const double side = 10;

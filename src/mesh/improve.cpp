@@ -149,6 +149,7 @@ class Improver {
   }
   // Whether replacing the tets in slots `old` by `fresh` adds tets that cross a surface.
   bool adds_crossings(const std::vector<std::uint32_t>& old, const std::vector<Tet>& fresh) const {
+    if (!p_.keep_sides) return false;
     int balance = 0;
     for (std::uint32_t t : old) balance -= crosses(m_.tet(t));
     for (const Tet& t : fresh) balance += crosses(t);
@@ -753,6 +754,7 @@ Json ImproveResult::report() const {
     ps.push_back(o);
   }
   j.set("passes", ps);
+  j.set("released_passes", (unsigned long long)released_passes);
   return j;
 }
 
@@ -790,7 +792,10 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
     im.summary(s.min_dihedral_deg, s.below_30, s.tets);
     s.seconds = wall_seconds() - t0;
     r.passes.push_back(s);
-    const bool better = s.min_dihedral_deg > last_min || s.below_30 < last_below;
+    // Progress: the worst tet up by a hundredth of a degree, or 1% fewer tets below 30 deg
+    // (a pass that moves the worst tet by 1e-4 deg is no reason for another; on Cranium the
+    // first stage ran all 20 passes at 2.92 deg that way).
+    const bool better = s.min_dihedral_deg > last_min + 0.01 || double(s.below_30) < 0.99 * double(last_below);
     last_min = s.min_dihedral_deg, last_below = s.below_30;
     if (!better) break;
   }
@@ -803,7 +808,46 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
 
 ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult& edges, const ImproveParams& params) {
   const MoveConstraints c = move_constraints(mesh, grid, edges.position, edges.normal);
-  return improve_mesh(mesh, c, params);
+  ImproveResult r = improve_mesh(mesh, c, params);
+  const double worst = r.passes.empty() ? r.initial_min_dihedral_deg : r.passes.back().min_dihedral_deg;
+  if (!(params.release_below_deg > 0) || worst >= params.release_below_deg) return r;
+  // The second stage (header): the constraints of the improved mesh, without the crossing
+  // test, on the tets below release_below_deg only.
+  MoveConstraints free_side = move_constraints(mesh, grid, edges.position, edges.normal);
+  free_side.edge_tree.reset();
+  ImproveParams p2 = params;
+  p2.target_deg = params.release_below_deg;
+  p2.conform = false;
+  const ImproveResult r2 = improve_mesh(mesh, free_side, p2);
+  for (const ImprovePass& s : r2.passes) r.passes.push_back(s);
+  r.released_passes = r2.passes.size();
+  std::vector<std::uint32_t> kept(r2.kept_vertices.size());
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    const std::uint32_t k = r2.kept_vertices[i];
+    kept[i] = k == MutableTets::kNone ? MutableTets::kNone : r.kept_vertices[k];
+  }
+  r.kept_vertices = std::move(kept);
+  // The third stage (header): tets still below sides_below_deg may also get tets that cross a
+  // surface.
+  const double worst2 = r.passes.empty() ? worst : r.passes.back().min_dihedral_deg;
+  if (params.sides_below_deg > 0 && worst2 < params.sides_below_deg) {
+    MoveConstraints c3 = move_constraints(mesh, grid, edges.position, edges.normal);
+    c3.edge_tree.reset();
+    ImproveParams p3 = params;
+    p3.target_deg = params.sides_below_deg;
+    p3.conform = false;
+    p3.keep_sides = false;
+    const ImproveResult r3 = improve_mesh(mesh, c3, p3);
+    for (const ImprovePass& s3 : r3.passes) r.passes.push_back(s3);
+    r.released_passes += r3.passes.size();
+    std::vector<std::uint32_t> k3(r3.kept_vertices.size());
+    for (std::size_t i = 0; i < k3.size(); ++i) {
+      const std::uint32_t k = r3.kept_vertices[i];
+      k3[i] = k == MutableTets::kNone ? MutableTets::kNone : r.kept_vertices[k];
+    }
+    r.kept_vertices = std::move(k3);
+  }
+  return r;
 }
 
 }  // namespace vseg

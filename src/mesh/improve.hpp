@@ -76,6 +76,11 @@ struct ImproveParams {
   double max_insert_fraction = 0.1;  // insert at most this fraction of the input's vertices
   bool conform = true;               // the conformity step (header)
   double conform_floor_deg = 15;     // how low the conformity step may take a region's worst tet
+  bool keep_sides = true;            // topological operations add no tet crossing a surface
+  double release_below_deg = 32;     // remove_slivers: tets still below this get a second stage
+                                     // without the crossing test (0: none; header)
+  double sides_below_deg = 15;       // remove_slivers: tets still below this get a third stage
+                                     // that may add tets crossing a surface (0: none; header)
 };
 
 struct ImprovePass {
@@ -98,6 +103,7 @@ struct ImproveResult {
   std::size_t initial_below_30 = 0, initial_tets = 0;
   CrossingEdges crossings;
   std::vector<ImprovePass> passes;
+  std::size_t released_passes = 0;           // remove_slivers' second and third stages: their passes (the last ones)
   std::vector<std::uint32_t> kept_vertices;  // for each point of the improved mesh, its input
                                              // point (0xffffffff: inserted by the removal)
   Json report() const;
@@ -125,6 +131,22 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
 
 // The mesher's sliver removal: improve_mesh with the constraints of the image box (`grid`)
 // and of the image edges the mesh was adapted to (their sub-voxel positions and normals).
+// The crossing test of the side vertices (mesh/move_constraints.hpp) keeps tets from being
+// smoothed across a nearby surface, and with it some bad tets cannot be repaired: when the
+// worst tet is still below release_below_deg, a second stage runs improve_mesh on the tets
+// below that angle, with the constraints of the improved mesh minus the crossing test.
+// Measured on the head phantom / Cranium (2026-12-24, bench_mesher --no-solids; the head's
+// oracle F, each tet its majority truth tissue, by bench_segment --stage-oracle):
+//   no crossing test             min dihedral 25.6 / 13.0 deg, 99.73% / 96.30% >= 30 deg, F bone 0.9253
+//   crossing test alone                       23.0 /  6.7 deg, 99.43% / 95.14%,          F bone 0.9324
+//   crossing test, release at 20              23.0 /  6.7 deg, 99.43% / 95.12%,          F bone 0.9324
+//   crossing test, release at 32 (default)    26.8 / 10.0 deg, 99.93% / 97.99%,          F bone 0.9315
+// (soft F 0.9682 -> 0.9693). A third stage works on the tets still below sides_below_deg
+// with keep_sides off (flips and insertions may then add tets crossing a surface): Cranium
+// 10.0 -> 13.0 deg (97.99% >= 30 deg either way); the head phantom never gets there. Its worst
+// tets are then the box's (three corners on a box face, big tets of the air around the head),
+// which insertion cannot split (it splits interior edges only). On the clean solids of bench_mesher (box, pyramid, sphere) the
+// test rarely applies: mean distances within 1%, Hausdorff -10% to +15% by row.
 ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult& edges,
                              const ImproveParams& params = {});
 

@@ -58,7 +58,20 @@ bool MoveConstraints::project(std::uint32_t v, Vec3& x) const {
   }
   const double after = dot(x - surface_point[v], n);
   const double tol = 1e-9 * std::max(1.0, std::fabs(after));
-  return after >= lo[v] - tol && after <= hi[v] + tol && (!surface[v] || norm(x - o) <= move_radius_mm * (1 + 1e-9));
+  if (!(after >= lo[v] - tol && after <= hi[v] + tol && (!surface[v] || norm(x - o) <= move_radius_mm * (1 + 1e-9))))
+    return false;
+  return !side[v] || !crosses_other_surface(v, x);
+}
+
+bool MoveConstraints::crosses_other_surface(std::uint32_t v, Vec3 x) const {
+  if (!edge_tree || edge_tree->empty()) return false;
+  const PointId e = edge_tree->nearest(x).id;
+  const Vec3 pe = edge_tree->point(e);
+  if (pe == surface_point[v]) return false;  // its own plane: the slab above holds
+  const Vec3 ne = (*edge_normals)[e];
+  const double before = dot(origin[v] - pe, ne), now = dot(x - pe, ne);
+  if (std::fabs(before) < slack_mm) return false;  // started on that surface: not its side to keep
+  return (before > 0) != (now > 0) || std::fabs(now) < slack_mm;
 }
 
 bool MoveConstraints::can_replace(std::uint32_t gone, std::uint32_t keep, Vec3 x) const {
@@ -96,7 +109,14 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
   // World directions of the index axes (columns of the index-to-world matrix, normalised).
   Vec3 axis_dir[3];
   for (int a = 0; a < 3; ++a) axis_dir[a] = normalized(grid.direction.col(a));
-  const KdTree tree(edge_points);
+  c.slack_mm = slack;
+  c.edge_tree = std::make_shared<const KdTree>(edge_points);
+  {
+    Points unit;
+    for (std::size_t i = 0; i < edge_normals.size(); ++i) unit.push_back(normalized(edge_normals[i]));
+    c.edge_normals = std::make_shared<const Points>(std::move(unit));
+  }
+  const KdTree& tree = *c.edge_tree;
   for (std::size_t v = 0; v < nv; ++v) {
     const Vec3 p = mesh.points[v];
     c.origin[v] = p;

@@ -24,14 +24,24 @@
 //                     corners on both sides crosses the surface; the improvement never adds
 //                     such tets (their faces would put off-surface vertices on the surface
 //                     the classifier extracts).
+//                     The plane at one edge point does not see the other surfaces near a
+//                     vertex (inside a thin skull the nearest edge point may be the
+//                     diploe's, and the outer table is a millimetre away): a side vertex
+//                     also may not take a place x whose own nearest edge point E' (other than
+//                     its own) has x on the other side of E''s tangent plane than its start,
+//                     or within surface_slack_mm of it. On the CT head phantom the sliver
+//                     removal without this test lost 0.014 of the bone oracle F (tets moved
+//                     across the skull surfaces; smoothing off, it lost none).
 //   other vertices    (no edge point within side_radius_mm, or none at all) free.
 // A vertex can be both (a surface touching the box): both hold.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/mesh.hpp"
 #include "core/vec3.hpp"
+#include "spatial/kdtree.hpp"
 #include "volume/volume.hpp"
 
 namespace vseg {
@@ -57,12 +67,18 @@ struct MoveConstraints {
   std::vector<double> lo, hi;          // #V: allowed offset along surface_normal, mm (hi = +inf
                                        // or lo = -inf for near vertices)
   double move_radius_mm = 0;
+  double slack_mm = 0;                          // surface_slack_mm as resolved
+  std::shared_ptr<const KdTree> edge_tree;      // the edge points (null: no crossing test)
+  std::shared_ptr<const Points> edge_normals;   // their unit normals
 
   std::size_t size() const { return box.size(); }
   // The point nearest to x that vertex v may take: x projected onto its box face or edge (a
   // box corner: its origin), its surface offset clamped, its displacement capped. Returns
   // false when the projections cannot all be met (the caller then keeps the vertex).
   bool project(std::uint32_t v, Vec3& x) const;
+  // For a side vertex v at x: true when x's nearest edge point, other than v's own, has x on
+  // the other side of its tangent plane than v's start, or within slack_mm of it (header).
+  bool crosses_other_surface(std::uint32_t v, Vec3 x) const;
   // True when vertex `keep` at its place meets every constraint of vertex `gone`: on each box
   // plane `gone` lies on, and (for a surface vertex) within its surface slab. An edge
   // contraction that removes `gone` then loses no box corner, edge or face and no surface.
