@@ -33,8 +33,10 @@ cleanup() {
   for f in "${PIDS_FILES[@]}"; do
     if [ -s "$f" ]; then kill "$(cat "$f")" 2>/dev/null || true; fi
   done
-  sleep 1
-  for f in "${PIDS_FILES[@]}"; do
+  for f in "${PIDS_FILES[@]}"; do  # each gets 10 s to stop, then SIGKILL
+    for _ in $(seq 20); do
+      if [ -s "$f" ] && kill -0 "$(cat "$f")" 2>/dev/null; then sleep 0.5; else break; fi
+    done
     if [ -s "$f" ] && kill -0 "$(cat "$f")" 2>/dev/null; then kill -9 "$(cat "$f")" 2>/dev/null || true; fi
   done
   if [ "${KEEP:-0}" = 1 ]; then echo "test_cohort: kept $W"; else rm -rf "$W"; fi
