@@ -236,3 +236,20 @@ TEST_CASE("--max-memory: a command whose arrays exceed it exits 2 with the figur
   CHECK(r.code == 0);
   CHECK(fs::exists(out));
 }
+
+TEST_CASE(".inv3: a gzip'd archive inflating beyond a third of the memory left under the ceiling is refused") {
+  Scratch tmp;
+  const std::vector<std::uint8_t> zeros(std::size_t(48) << 20, 0);  // 48 MiB of zeros: ~48 KB compressed
+  const std::vector<std::uint8_t> bomb = gzip(zeros.data(), zeros.size(), 9);
+  CHECK(bomb.size() < (std::size_t(1) << 20));
+  write_bytes(tmp("bomb.inv3"), bomb);
+  const std::uint64_t saved = memory_ceiling();
+  set_memory_ceiling(std::uint64_t(60) << 20);  // a third of it: 20 MiB
+  const std::string e = error_of([&] { read_volume(tmp("bomb.inv3")); });
+  set_memory_ceiling(saved);
+  CHECK(e.find("bomb.inv3: the archive inflates beyond") != std::string::npos);
+  CHECK(e.find("(--max-memory)") != std::string::npos);
+  // Under the default ceiling the same file inflates and is then refused for what it is.
+  const std::string e2 = error_of([&] { read_volume(tmp("bomb.inv3")); });
+  CHECK(e2.find("not an InVesalius project") != std::string::npos);
+}

@@ -34,6 +34,7 @@
 
 #include "core/error.hpp"
 #include "core/file_util.hpp"
+#include "core/memory.hpp"
 #include "io/dicom.hpp"
 #include "io/gzip.hpp"
 #include "io/plist.hpp"
@@ -185,7 +186,19 @@ AnyVolume read_inv3(const std::string& path) {
   const std::uint8_t* tar = file.data();
   std::size_t tar_size = file.size();
   if (is_gzip(file.data(), file.size())) {
-    unzipped = gunzip(file.data(), file.size(), path);
+    // The archive declares no size before its members, so the inflated stream is bounded by
+    // the memory ceiling (core/memory.hpp): growing by doubling holds up to three times the
+    // output at once, so a third of what is left under it (a gzip bomb stops there).
+    const std::uint64_t cap = memory_ceiling(), used = memory_in_use();
+    const std::uint64_t room = cap == 0 ? 0 : (cap > used ? (cap - used) / 3 : 1);
+    if (room == 0) {
+      unzipped = gunzip(file.data(), file.size(), path);
+    } else {
+      unzipped = gunzip_prefix(file.data(), file.size(), path, std::size_t(room + 1));
+      if (unzipped.size() > room)
+        fail(path, "the archive inflates beyond " + format_bytes(room) + ", a third of the memory left under the ceiling of " +
+                       format_bytes(cap) + " (--max-memory)");
+    }
     std::vector<std::uint8_t>().swap(file);
     tar = unzipped.data();
     tar_size = unzipped.size();
