@@ -322,7 +322,41 @@ TEST_CASE("merge: eq. 5.2 merges the pair of largest C first, pools moments exac
   CHECK(rg.stop == "gates");
 }
 
-TEST_CASE("merge: small tets join the adjacent segment of largest C, through chains of small tets") {
+TEST_CASE("merge: a small tet joins the neighbour of closest mean, not the smallest one") {
+  // 0 (big, class 0, mean 0, 10000 voxels) - 1 (small, mean 0.3) - 2 (class 1, mean 1, 10 voxels):
+  // by eq. 5.2's C the tet would join region 2 (the size factor 1/N dominates, and with rho
+  // 500 on values of 0..1 S_mu is ~1 for both); by the closest mean it joins region 0.
+  TetFeatures f;
+  const double means[3] = {0, 0.3, 1};
+  const std::uint32_t counts[3] = {10000, 1, 10};
+  for (int t = 0; t < 3; ++t) {
+    f.count.push_back(counts[t]);
+    f.mean.push_back(means[t]);
+    f.variance.push_back(t == 1 ? 0 : 0.01);
+    f.min.push_back(means[t]);
+    f.max.push_back(means[t]);
+    f.volume_voxels.push_back(counts[t]);
+    f.small.push_back(counts[t] < 2);
+  }
+  cluster::PairedGraph g;
+  g.n = 3;
+  for (std::uint32_t e = 0; e < 2; ++e) {
+    g.head.push_back(e + 1);
+    g.head.push_back(e);
+    g.w.push_back(1);
+  }
+  g.first = {0, 1, 3, 4};
+  g.out = {0, 1, 2, 3};
+  MergeParams p;  // rho 500
+  p.min_s_sigma = 1.1;  // no classified merges: the two segments stay apart
+  const MergeResult r = merge_regions(f, g, {0, 0, 1}, p);
+  CHECK(r.unclassified == 1);
+  CHECK(r.merges_unclassified == 1);
+  REQUIRE(r.num_regions() == 2);
+  CHECK(r.region == std::vector<std::int32_t>{0, 0, 1});
+}
+
+TEST_CASE("merge: small tets join the adjacent segment of closest mean, through chains of small tets") {
   // 0 (big, class 0, mean 0) - 1 (small, 90) - 2 (small, 95) - 3 (big, class 1, mean 100).
   TetFeatures f;
   const double means[4] = {0, 90, 95, 100};

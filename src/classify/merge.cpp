@@ -177,12 +177,17 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
     --alive;
   };
 
-  // Step 1: unclassified regions join classified neighbours.
+  // Step 1: unclassified regions join classified neighbours, the closest mean first (the
+  // header). Not by C: its size factor (N_i + N_j) / (N_i N_j) sends a tet to its smallest
+  // neighbour, and with rho large against the intensity differences (the toolkit's 500 on an
+  // image of 0..1) S_mu is 1 for every pair and the size decides alone: on the clean box of
+  // bench_mesher every straddling tet joined the box, F 0.82 against 0.99 by the closest mean.
+  const auto closeness = [&](std::uint32_t a, std::uint32_t b) { return -std::fabs(mom[a].mean - mom[b].mean); };
   std::priority_queue<Entry> q;
   for (std::uint32_t u = 0; u < R; ++u) {
     if (classified[u]) continue;
     for (std::uint32_t v : nbr[u])
-      if (classified[v]) q.push({merge_criterion(mom[u], mom[v], p.rho), u, v, stamp[u], stamp[v]});
+      if (classified[v]) q.push({closeness(u, v), u, v, stamp[u], stamp[v]});
   }
   std::vector<std::size_t> clean_size(R);
   for (std::uint32_t r = 0; r < R; ++r) clean_size[r] = nbr[r].size();
@@ -193,7 +198,7 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
     const std::uint32_t u = uf.find(e.a), v = uf.find(e.b);
     if (u == v || classified[u] || !classified[v]) continue;  // u joined some segment already
     if (u != e.a || v != e.b || stamp[u] != e.sa || stamp[v] != e.sb) {
-      q.push({merge_criterion(mom[u], mom[v], p.rho), u, v, stamp[u], stamp[v]});
+      q.push({closeness(u, v), u, v, stamp[u], stamp[v]});
       continue;
     }
     waiting.clear();
@@ -215,7 +220,7 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
     ++res.merges_unclassified;
     for (std::uint32_t x : waiting) {
       const std::uint32_t rx = uf.find(x);
-      if (!classified[rx]) q.push({merge_criterion(mom[rx], mom[v], p.rho), rx, v, stamp[rx], stamp[v]});
+      if (!classified[rx]) q.push({closeness(rx, v), rx, v, stamp[rx], stamp[v]});
     }
   }
   for (std::uint32_t r = 0; r < R; ++r)

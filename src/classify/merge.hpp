@@ -26,8 +26,10 @@
 // variance.)
 //
 // The merging, always the pair of largest C first (a priority queue):
-//   1. every unclassified region joins the adjacent classified region of largest C ("to
-//      assign nonclassified, small tetrahedra into already known segments"); an unclassified
+//   1. every unclassified region joins the adjacent classified region of closest mean ("to
+//      assign nonclassified, small tetrahedra into already known segments"; the pair of
+//      smallest |mu_i - mu_j| first, ties by the smaller ids; not by C, whose size factor
+//      would send it to its smallest neighbour whatever the means); an unclassified
 //      region with only unclassified neighbours waits until one of them has joined a
 //      segment. Unclassified regions with no classified region reachable (a mesh of small
 //      tets only) become classified.
