@@ -104,7 +104,11 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   report.set(VoxelFcmStage::key, fcm.report());
   report.set("stage_seconds", stage_seconds());
   report.set("pipeline_steps", steps.rows());
-  write_file_atomic(out.path("report.json"), report.dump(2) + "\n");
+  const std::string report_path = out.path("report.json");
+  Json outputs = Json::array();
+  for (const std::string& name : out.written()) outputs.push_back(Json(name));
+  report.set("outputs", outputs);  // what this run wrote (a later run into OUTDIR removes them first)
+  write_file_atomic(report_path, report.dump(2) + "\n");
   return report;
 }
 

@@ -7,6 +7,7 @@
 #include <variant>
 
 #include "core/error.hpp"
+#include "core/file_util.hpp"
 #include "core/report.hpp"
 #include "delaunay/triangulation.hpp"
 #include "io/mesh_io.hpp"
@@ -66,14 +67,61 @@ void check_output_dir(const std::string& dir) {
   if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec)) fail(dir, "exists and is not a directory");
 }
 
+namespace {
+
+// The names an earlier run left in dir (see Outputs): its report's "outputs", or every name
+// the pipeline writes when the report is a vseg run's without that list; none otherwise.
+std::vector<std::string> earlier_outputs(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path report = dir / "report.json";
+  if (!fs::is_regular_file(report, ec)) return {};
+  Json j;
+  try {
+    const std::vector<std::uint8_t> b = read_file_bytes(report.string());
+    j = Json::parse(std::string(b.begin(), b.end()), report.string());
+  } catch (const Error&) {
+    return {};  // not a report of ours: nothing is known to be stale
+  }
+  std::vector<std::string> names;
+  if (!j.is_object()) return names;
+  if (const Json* outs = j.find("outputs"); outs && outs->is_array()) {
+    for (const Json& o : outs->items())
+      if (o.is_string()) names.push_back(o.as_string());
+  } else if (j.contains("stage_seconds")) {
+    names = {"input.nii.gz",     "truth_labels.nii.gz", "filtered.nii.gz", "edges.nii.gz",      "edges.xyz",
+             "corners.xyz",      "sizing.nii.gz",       "initial_mesh.vtu", "adapted_mesh.vtu", "mesh.vtu",
+             "mesh.msh",         "labels.nii.gz",       "tissues.nii.gz",  "soft.stl",          "bone.stl",
+             "bone_mc.stl",      "fcm_labels.nii.gz",   "report.json"};
+    for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+      const std::string n = e.path().filename().string();
+      if (n.rfind("region_", 0) == 0 && n.size() > 11 && n.compare(n.size() - 4, 4, ".stl") == 0) names.push_back(n);
+    }
+  }
+  // Plain names in dir only: a list naming "../x" or "a/b" removes nothing there.
+  std::vector<std::string> plain;
+  for (const std::string& n : names)
+    if (!n.empty() && n != "." && n != ".." && n.find('/') == std::string::npos) plain.push_back(n);
+  return plain;
+}
+
+}  // namespace
+
 Outputs::Outputs(const std::string& dir, bool intermediates, int gzip_level)
     : dir_(dir), intermediates_(intermediates), gzip_level_(gzip_level) {
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
   if (ec) fail(dir_, "cannot create output directory (" + ec.message() + ")");
+  for (const std::string& n : earlier_outputs(dir_)) {
+    const std::filesystem::path f = std::filesystem::path(dir_) / n;
+    if (std::filesystem::is_regular_file(std::filesystem::symlink_status(f, ec))) std::filesystem::remove(f, ec);
+  }
 }
 
-std::string Outputs::path(const std::string& name) const { return (std::filesystem::path(dir_) / name).string(); }
+std::string Outputs::path(const std::string& name) const {
+  if (std::find(written_.begin(), written_.end(), name) == written_.end()) written_.push_back(name);
+  return (std::filesystem::path(dir_) / name).string();
+}
 
 template <class T>
 void Outputs::volume(const std::string& name, const Volume<T>& v) const {

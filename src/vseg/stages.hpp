@@ -74,11 +74,15 @@ struct PipelineParams {
 void check_output_dir(const std::string& dir);
 
 // Where a run writes: OUTDIR (created), whether intermediate volumes are wanted and how
-// volumes are compressed.
+// volumes are compressed. The files of an earlier run in OUTDIR are removed first (issue 16:
+// never a mix of old and new outputs): those its report.json lists under "outputs", or, for
+// a report of a vseg run that has no such list, every name the pipeline writes. Other files
+// stay. path() records each name asked for: written(), the "outputs" of this run's report.
 class Outputs {
  public:
   Outputs(const std::string& dir, bool intermediates, int gzip_level = 1);
   std::string path(const std::string& name) const;
+  const std::vector<std::string>& written() const { return written_; }
   bool intermediates() const { return intermediates_; }
   // OUTDIR/name (a .nii.gz) at the run's compression level, written from the volume's memory.
   template <class T>
@@ -88,6 +92,7 @@ class Outputs {
   std::string dir_;
   bool intermediates_;
   int gzip_level_;
+  mutable std::vector<std::string> written_;
 };
 
 // "none" (0), "fast" (1) or "best" (9): the zlib level of --compression; throws otherwise.
