@@ -809,44 +809,30 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
 ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult& edges, const ImproveParams& params) {
   const MoveConstraints c = move_constraints(mesh, grid, edges.position, edges.normal);
   ImproveResult r = improve_mesh(mesh, c, params);
-  const double worst = r.passes.empty() ? r.initial_min_dihedral_deg : r.passes.back().min_dihedral_deg;
-  if (!(params.release_below_deg > 0) || worst >= params.release_below_deg) return r;
-  // The second stage (header): the constraints of the improved mesh, without the crossing
-  // test, on the tets below release_below_deg only.
-  MoveConstraints free_side = move_constraints(mesh, grid, edges.position, edges.normal);
-  free_side.edge_tree.reset();
-  ImproveParams p2 = params;
-  p2.target_deg = params.release_below_deg;
-  p2.conform = false;
-  const ImproveResult r2 = improve_mesh(mesh, free_side, p2);
-  for (const ImprovePass& s : r2.passes) r.passes.push_back(s);
-  r.released_passes = r2.passes.size();
-  std::vector<std::uint32_t> kept(r2.kept_vertices.size());
-  for (std::size_t i = 0; i < kept.size(); ++i) {
-    const std::uint32_t k = r2.kept_vertices[i];
-    kept[i] = k == MutableTets::kNone ? MutableTets::kNone : r.kept_vertices[k];
-  }
-  r.kept_vertices = std::move(kept);
-  // The third stage (header): tets still below sides_below_deg may also get tets that cross a
-  // surface.
-  const double worst2 = r.passes.empty() ? worst : r.passes.back().min_dihedral_deg;
-  if (params.sides_below_deg > 0 && worst2 < params.sides_below_deg) {
-    MoveConstraints c3 = move_constraints(mesh, grid, edges.position, edges.normal);
-    c3.edge_tree.reset();
-    ImproveParams p3 = params;
-    p3.target_deg = params.sides_below_deg;
-    p3.conform = false;
-    p3.keep_sides = false;
-    const ImproveResult r3 = improve_mesh(mesh, c3, p3);
-    for (const ImprovePass& s3 : r3.passes) r.passes.push_back(s3);
-    r.released_passes += r3.passes.size();
-    std::vector<std::uint32_t> k3(r3.kept_vertices.size());
-    for (std::size_t i = 0; i < k3.size(); ++i) {
-      const std::uint32_t k = r3.kept_vertices[i];
-      k3[i] = k == MutableTets::kNone ? MutableTets::kNone : r.kept_vertices[k];
+  const auto worst = [&] { return r.passes.empty() ? r.initial_min_dihedral_deg : r.passes.back().min_dihedral_deg; };
+  // A later stage (header): improve_mesh on the tets below `target`, with the constraints of
+  // the improved mesh minus the crossing test; its passes and vertex map composed into r's.
+  const auto later_stage = [&](double target, bool keep_sides) {
+    MoveConstraints cl = move_constraints(mesh, grid, edges.position, edges.normal);
+    cl.edge_tree.reset();
+    ImproveParams pl = params;
+    pl.target_deg = target;
+    pl.conform = false;
+    pl.keep_sides = keep_sides;
+    const ImproveResult rl = improve_mesh(mesh, cl, pl);
+    r.passes.insert(r.passes.end(), rl.passes.begin(), rl.passes.end());
+    r.released_passes += rl.passes.size();
+    std::vector<std::uint32_t> kept(rl.kept_vertices.size());
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      const std::uint32_t k = rl.kept_vertices[i];
+      kept[i] = k == MutableTets::kNone ? MutableTets::kNone : r.kept_vertices[k];
     }
-    r.kept_vertices = std::move(k3);
-  }
+    r.kept_vertices = std::move(kept);
+  };
+  // The second stage; the third, whose flips may add tets crossing a surface, only after it.
+  if (!(params.release_below_deg > 0) || worst() >= params.release_below_deg) return r;
+  later_stage(params.release_below_deg, params.keep_sides);
+  if (params.sides_below_deg > 0 && worst() < params.sides_below_deg) later_stage(params.sides_below_deg, false);
   return r;
 }
 
