@@ -208,22 +208,23 @@ VariationalTargets variational_targets(const Triangulation& tri, const SizingSam
     }
   }
   const KdTree tree = edge_nearest && corners.size() == 0 ? KdTree() : KdTree(pts);
+  // The surface attraction needs the edge points' nearest vertices too: queried once here
+  // when the caller did not give them, and handed to attraction_sums as given.
+  const bool surface_on = params.surface.on() && pts.size() > 0 && edge_points.size() > 0;
+  bool have_given = edge_nearest != nullptr;
+  if (surface_on && !have_given) {
+    given.resize(edge_points.size());
+    tree.nearest_batch(edge_points.x.data(), edge_points.y.data(), edge_points.z.data(), edge_points.size(),
+                       given.data(), nullptr, thread_count(threads));
+    have_given = true;
+  }
   const Attraction acc = edge_nearest && corners.size() == 0
                              ? attraction_sums_given(pts.size(), edge_points, given)
-                             : attraction_sums(tree, edge_points, corners, params, threads, edge_nearest ? &given : nullptr);
+                             : attraction_sums(tree, edge_points, corners, params, threads, have_given ? &given : nullptr);
   // The surface attraction for the vertices without corner points.
   std::vector<Vec3> surface;
   std::vector<std::uint32_t> edge_count;
-  if (params.surface.on() && pts.size() > 0 && edge_points.size() > 0) {
-    std::vector<Neighbor> own;
-    if (!edge_nearest) {
-      own.resize(edge_points.size());
-      tree.nearest_batch(edge_points.x.data(), edge_points.y.data(), edge_points.z.data(), edge_points.size(),
-                         own.data(), nullptr, thread_count(threads));
-    }
-    surface = surface_attraction_targets(pts, edge_points, edge_nearest ? given : own, params.surface, threads,
-                                         edge_count);
-  }
+  if (surface_on) surface = surface_attraction_targets(pts, edge_points, given, params.surface, threads, edge_count);
   for (std::size_t j = 0; j < ids.size(); ++j) {
     const VertexId v = ids[j];
     if (hull[v] || acc.count[j] == 0) continue;
