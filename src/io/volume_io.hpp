@@ -16,6 +16,12 @@
 namespace vseg {
 
 AnyVolume read_volume(const std::string& path);
+
+// "(i, j, k)" of the linear voxel index idx on g.
+std::string voxel_at(const Grid& g, std::size_t idx);
+// Throws naming `path` when a voxel of a floating-point volume is NaN, infinite, or beyond
+// the float32 range (integer volumes always fit): for the stages that compute in float32.
+void require_float_range(const AnyVolume& any, const std::string& path);
 void write_volume(const std::string& path, const AnyVolume& volume);
 
 template <class T>

@@ -166,23 +166,7 @@ InputStage load_input(const std::string& input, const PipelineParams& p) {
     const AnyVolume any = read_volume(input);
     // Every stage computes in float32: a NaN, infinite or out-of-range voxel is refused here,
     // by name, instead of surfacing as a clustering error far downstream.
-    std::visit(
-        [&](const auto& v) {
-          using T = typename std::decay_t<decltype(v)>::value_type;
-          if constexpr (std::is_floating_point_v<T>) {
-            std::size_t bad = 0, first = 0;
-            for (std::size_t i = 0; i < v.data.size(); ++i)
-              if (!(std::abs(double(v.data[i])) <= 3.4028234663852886e38))
-                if (bad++ == 0) first = i;
-            if (bad > 0) {
-              const std::size_t nx = std::size_t(v.nx()), ny = std::size_t(v.ny());
-              throw Error(input + ": " + std::to_string(bad) + " voxel(s) are NaN, infinite or beyond the float32 range, the first at (" +
-                          std::to_string(first % nx) + ", " + std::to_string(first / nx % ny) + ", " +
-                          std::to_string(first / (nx * ny)) + ")");
-            }
-          }
-        },
-        any);
+    require_float_range(any, input);
     in.image = convert_volume<float>(any);
   }
   in.description = input;

@@ -22,33 +22,7 @@
 
 namespace vseg::cli {
 
-inline std::string voxel_at(const Grid& g, std::size_t idx) {
-  const std::size_t nx = std::size_t(g.dims[0]), ny = std::size_t(g.dims[1]);
-  return "(" + std::to_string(idx % nx) + ", " + std::to_string(idx / nx % ny) + ", " + std::to_string(idx / (nx * ny)) + ")";
-}
-
-// Throws naming `path` when a voxel of a floating-point volume is NaN, infinite, or beyond
-// the float32 range (integer volumes always fit).
-inline void require_float_range(const AnyVolume& any, const std::string& path) {
-  std::visit(
-      [&](const auto& v) {
-        using T = typename std::decay_t<decltype(v)>::value_type;
-        if constexpr (std::is_floating_point_v<T>) {
-          std::size_t bad = 0, first = 0;
-          for (std::size_t i = 0; i < v.data.size(); ++i)
-            if (!(std::abs(double(v.data[i])) <= double(FLT_MAX)))
-              if (bad++ == 0) first = i;
-          if (bad == 0) return;
-          char b[96];
-          std::snprintf(b, sizeof b, "%.6g", double(v.data[first]));
-          const bool nonfinite = !std::isfinite(double(v.data[first]));
-          fail(path, std::to_string(bad) + " voxel(s) " + (nonfinite ? "are NaN or infinite" : "exceed the float32 range") +
-                         ", the first " + b + " at " + voxel_at(v, first) +
-                         ": this stage computes in float32 and needs finite values within +-3.4e38");
-        }
-      },
-      any);
-}
+// voxel_at and require_float_range: io/volume_io.hpp (the pipeline uses them too).
 
 // read_volume + require_float_range + conversion to float.
 inline Volume<float> read_stage_volume(const std::string& path) {
