@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer harnesses (tests/fuzz, -DVSEG_FUZZ=ON with clang) when needed and runs
-# each for SECONDS (default 60), one fuzzer process at a time under nice -n 19.
+# each for SECONDS (default 60), one fuzzer process at a time under nice -n 19. Two instances
+# with disjoint harness lists may run side by side (one per core).
 #
 #   tools/fuzz.sh [SECONDS] [HARNESS...]     e.g. tools/fuzz.sh 300 nifti nrrd
 #   tools/fuzz.sh 0 [HARNESS...]             no fuzzing: only merge and trim the corpora
@@ -54,9 +55,11 @@ if [[ ${#harnesses[@]} -eq 0 ]]; then
   done
 fi
 
-# The seeds (small valid files of every format), regenerated each time.
-seeds="$build/fuzz/seeds"
+# The seeds (small valid files of every format), regenerated each time, in a folder of this
+# process's own so that two instances (disjoint harness lists, one per core) can run at once.
+seeds="$build/fuzz/seeds.$$"
 rm -rf "$seeds"
+trap 'rm -rf "$seeds"' EXIT
 "$build/fuzz/make_fuzz_corpus" "$seeds"
 
 [[ -f "$runs" ]] || printf '#date\tharness\tseconds\texecutions\tcov\tft\tcorpus_files\tfindings\n' >"$runs"
