@@ -1,6 +1,7 @@
 // tools/run_experiment's program end to end on its smallest part: `segmented --quick` (the head
 // phantom's labels at 64^3 meshed at three L_min), into a temporary directory. Checks the
-// report, the CSV, the figure and the claims row, and that bad arguments fail with exit 2.
+// report, the CSV, the figure and the claims row, that one run at a time on two threads gives the
+// same numbers as two side by side on one each, and that bad arguments fail with exit 2.
 #include <doctest/doctest.h>
 
 #include <filesystem>
@@ -49,7 +50,7 @@ TEST_CASE("run_experiment: segmented --quick end to end writes the report, its C
   const fs::path dir = fs::temp_directory_path() / ("vseg_test_experiment_" + std::to_string(getpid()));
   fs::remove_all(dir);
   std::string out;
-  const int code = run("segmented --quick --threads 2 -o " + shell_quote(dir.string()) + " --vseg " + shell_quote(VSEG_CLI), &out);
+  const int code = run("segmented --quick --jobs 2 --threads 1 -o " + shell_quote(dir.string()) + " --vseg " + shell_quote(VSEG_CLI), &out);
   CAPTURE(out);
   REQUIRE(code == 0);
   const std::string md = read_text(dir / "report.md");
@@ -83,7 +84,27 @@ TEST_CASE("run_experiment: segmented --quick end to end writes the report, its C
   CHECK(rows == 3);
   const std::string claims = read_text(dir / "claims.csv");
   CHECK(claims.find("meshing segmented data reaches the inter-expert F") != std::string::npos);
+
+  // the same part with one run at a time on two threads: the same numbers (the run seconds,
+  // the last column of the F table, aside)
+  const fs::path dir1 = dir.string() + "_serial";
+  fs::remove_all(dir1);
+  std::string out1;
+  REQUIRE(run("segmented --quick --jobs 1 --threads 2 -o " + shell_quote(dir1.string()) + " --vseg " + shell_quote(VSEG_CLI),
+              &out1) == 0);
+  CHECK(read_text(dir1 / "segmented_per_label.csv") == read_text(dir / "segmented_per_label.csv"));
+  auto without_last_column = [](const std::string& text) {
+    std::stringstream in(text);
+    std::string row, kept;
+    while (std::getline(in, row)) kept += row.substr(0, row.rfind(',')) + "\n";
+    return kept;
+  };
+  const std::string f2 = without_last_column(read_text(dir / "segmented_f_vs_lmin.csv"));
+  CHECK(f2.size() > 100);
+  CHECK(without_last_column(read_text(dir1 / "segmented_f_vs_lmin.csv")) == f2);
+  CHECK(read_text(dir1 / "claims.csv") == claims);
   fs::remove_all(dir);
+  fs::remove_all(dir1);
 }
 
 TEST_CASE("run_experiment: an unknown part or a missing vseg is one error line and exit 2") {
@@ -94,4 +115,7 @@ TEST_CASE("run_experiment: an unknown part or a missing vseg is one error line a
   out.clear();
   CHECK(run("segmented --vseg /nonexistent/vseg", &out) == 2);
   CHECK(out.find("/nonexistent/vseg: not an executable vseg binary") != std::string::npos);
+  out.clear();
+  CHECK(run("segmented --jobs 0", &out) == 2);
+  CHECK(out.find("--jobs: must be in 1..64") != std::string::npos);
 }

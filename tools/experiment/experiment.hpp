@@ -6,6 +6,8 @@
 // (SVG plots of src/report, PNG renders of surface/render) and a section of the report.
 #pragma once
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -29,12 +31,16 @@ struct RunRecord {
   Json stage_seconds;  // object or null
 };
 
+class JobPool;
+
 struct Context {
   std::string vseg;          // the vseg binary
   std::string out;           // DIR
   std::string source;        // the source tree (data/, git)
   bool quick = false;
-  int threads = 2;
+  int threads = 1;           // OpenMP threads of every vseg run and of the in-process measures of a task
+  int jobs = 2;              // tasks (vseg runs with their measures) at a time
+  JobPool* pool = nullptr;   // shared by the parts; null: every task runs in the caller, one after the other
   std::uint64_t seed = 1;
   std::vector<Claim> claims;
   std::vector<RunRecord> runs;
@@ -42,14 +48,37 @@ struct Context {
 
   std::string path(const std::string& rel) const { return out + "/" + rel; }
   // Runs `vseg ARGS` with OMP_NUM_THREADS = threads, stdout and stderr to DIR/logs/<log>.log;
-  // throws Error naming the command and the log when it fails. Returns the wall seconds.
+  // throws Error naming the command and the log when it fails. Returns the wall seconds. Its
+  // record goes to `runs`, or, inside a task of map(), to that task's list (appended to `runs`
+  // in task order when the batch ends: the runtime table's order does not depend on timing).
   double vseg_run(const std::string& part, const std::string& log, const std::vector<std::string>& args,
                   const std::string& report_json = "");
+  // Runs the independent tasks of one part on the pool (at most `jobs` at a time, across all
+  // parts; the largest cost first, ties in task order), waits for all of them, then rethrows
+  // the exception of the first failing task by index. A task writes its results into its own
+  // slot: nothing a task computes depends on which tasks run beside it.
+  void map(const std::vector<std::function<void()>>& tasks, const std::vector<double>& cost);
+};
+
+// Workers shared by the parts' drivers (each part runs in a thread of its own and hands its
+// tasks to the pool, so that one part's long tail overlaps another's runs).
+class JobPool {
+ public:
+  explicit JobPool(int workers);
+  ~JobPool();
+  JobPool(const JobPool&) = delete;
+  JobPool& operator=(const JobPool&) = delete;
+  struct Impl;
+
+ private:
+  friend struct Context;
+  std::unique_ptr<Impl> impl_;
 };
 
 struct Section {
   report::Document doc;
 };
+
 
 Section run_surface_part(Context& c);
 Section run_segmented_part(Context& c);

@@ -1,22 +1,31 @@
 // vseg_experiment: the program behind tools/run_experiment (issue 15).
 //
 //   vseg_experiment [all|surface|quality|segmented|ct] [--quick] [-o DIR] [--vseg PATH]
-//                   [--threads N] [--seed S]
+//                   [--jobs J] [--threads N] [--seed S]
 //
 // Reruns chapter 6 of the thesis on this machine and writes DIR/report.md, DIR/report.html,
 // one CSV per table and the figures beside them (default DIR paper/results). `surface` and
 // `quality` are one part (6.2 measures the meshes of 6.1's runs). --quick: 64^3 volumes,
 // three face budgets, three L_min, one phantom variant. Every random choice is seeded
 // (--seed, default 1): a rerun gives the same numbers, timings aside.
+// The parts run side by side, each in a thread of its own that hands its independent cases
+// (an input's chain of budgets, an L_min, a phantom variant's run) to one pool of J workers
+// (--jobs, default 2): J vseg runs at a time, each on N OpenMP threads (--threads, default 1).
+// Most of a run is serial (the mesher's adaptation), so two one-thread runs side by side use
+// two cores where one two-thread run leaves one idle much of the time. Every vseg output and
+// every measure is the same for any J and N; tables are merged in the cases' order.
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <exception>
 #include <filesystem>
 #include <map>
 #include <set>
+#include <thread>
 
 #include "core/error.hpp"
 #include "experiment.hpp"
@@ -29,7 +38,7 @@ namespace {
 int usage(int code) {
   std::fprintf(code ? stderr : stdout,
                "usage: run_experiment [all|surface|quality|segmented|ct] [--quick] [-o DIR] [--vseg PATH]\n"
-               "                      [--threads N] [--seed S]\n"
+               "                      [--jobs J] [--threads N] [--seed S]\n"
                "  the thesis's chapter 6 rerun: DIR/report.md, report.html, CSVs and figures (default DIR paper/results)\n"
                "  all        every part (default)\n"
                "  surface    6.1 surface accuracy and 6.2 mesh quality (one set of runs; 'quality' is the same part)\n"
@@ -37,7 +46,8 @@ int usage(int code) {
                "  ct         6.3 CT segmentation (head phantom variants, Cranium against an HU threshold)\n"
                "  --quick    64^3 volumes, three budgets, three L_min, one noise level (a first look; <= 5 min)\n"
                "  --vseg P   the vseg binary (default: the one beside this program)\n"
-               "  --threads  OpenMP threads of every run (default 2)\n"
+               "  --jobs J   vseg runs at a time, across the parts (default 2)\n"
+               "  --threads  OpenMP threads of every run (default 1)\n"
                "  --seed S   seed of the phantoms' noise, the clustering and the surface samples (default 1)\n"
                "  --source D the source tree: data/ and the commit of the report (default: the tree it was built from)\n");
   return code;
@@ -78,6 +88,7 @@ int main(int argc, char** argv) {
       else if (a == "-o" || a == "--output") c.out = value();
       else if (a == "--vseg") c.vseg = value();
       else if (a == "--threads") c.threads = std::stoi(value());
+      else if (a == "--jobs") c.jobs = std::stoi(value());
       else if (a == "--seed") c.seed = std::stoull(value());
       else if (a == "--source") c.source = value();
       else if (a == "all" || a == "surface" || a == "quality" || a == "segmented" || a == "ct") part = a == "quality" ? "surface" : a;
@@ -87,6 +98,7 @@ int main(int argc, char** argv) {
       }
     }
     if (c.threads < 1 || c.threads > 256) throw Error("--threads: must be in 1..256");
+    if (c.jobs < 1 || c.jobs > 64) throw Error("--jobs: must be in 1..64");
     if (c.source.empty()) c.source = VSEG_SOURCE_DIR;
     if (c.out.empty()) c.out = c.source + "/paper/results";
     if (c.vseg.empty()) {
@@ -99,12 +111,47 @@ int main(int argc, char** argv) {
 
     const auto t0 = std::chrono::steady_clock::now();
     const std::string load0 = load_average();
-    std::vector<std::pair<std::string, Section>> sections;
-    if (part == "all" || part == "surface") sections.push_back({"surface", run_surface_part(c)});
-    if (part == "all" || part == "segmented") sections.push_back({"segmented", run_segmented_part(c)});
-    if (part == "all" || part == "ct") sections.push_back({"ct", run_ct_part(c)});
+    // every part in a thread of its own, its cases on the shared pool; each part has its own
+    // copy of the context (claims, runs, notes), merged below in the parts' order
+    using PartFn = Section (*)(Context&);
+    std::vector<std::pair<std::string, PartFn>> parts;
+    if (part == "all" || part == "surface") parts.push_back({"surface", &run_surface_part});
+    if (part == "all" || part == "segmented") parts.push_back({"segmented", &run_segmented_part});
+    if (part == "all" || part == "ct") parts.push_back({"ct", &run_ct_part});
+    std::vector<std::pair<std::string, Section>> sections(parts.size());
+    {
+      JobPool pool(c.jobs);
+      std::vector<Context> pc(parts.size(), c);
+      std::vector<std::exception_ptr> errors(parts.size());
+      std::vector<std::thread> drivers;
+      for (std::size_t i = 0; i < parts.size(); ++i) {
+        pc[i].pool = &pool;
+        drivers.emplace_back([&, i] {
+          try {
+            sections[i] = {parts[i].first, parts[i].second(pc[i])};
+          } catch (...) {
+            errors[i] = std::current_exception();
+          }
+        });
+      }
+      for (std::thread& t : drivers) t.join();
+      for (const std::exception_ptr& e : errors)
+        if (e) std::rethrow_exception(e);
+      for (const Context& p : pc) {
+        c.claims.insert(c.claims.end(), p.claims.begin(), p.claims.end());
+        c.runs.insert(c.runs.end(), p.runs.begin(), p.runs.end());
+        c.notes.insert(c.notes.end(), p.notes.begin(), p.notes.end());
+      }
+    }
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::string load1 = load_average();
+    // CPU of this program and of every vseg run it waited for
+    double cpu_total = 0;
+    for (int who : {RUSAGE_SELF, RUSAGE_CHILDREN}) {
+      struct rusage ru {};
+      if (getrusage(who, &ru) == 0)
+        cpu_total += double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+    }
 
     // ---- the report ---------------------------------------------------------------------------
     report::Document d;
@@ -115,13 +162,15 @@ int main(int argc, char** argv) {
                 (sha.empty() ? std::string("unknown") : sha) + "`" +
                 (dirty.empty() || dirty == "0" ? std::string("") : " (with " + dirty + " modified tracked file(s) in the tree)") +
                 ", " + now_utc() + ". Machine: " + cpu_model() + ", " + std::to_string(sysconf(_SC_NPROCESSORS_ONLN)) +
-                " cores; every run on " + std::to_string(c.threads) + " OpenMP thread(s); seed " + std::to_string(c.seed) +
+                " cores; " + std::to_string(c.jobs) + " vseg run(s) at a time, each on " + std::to_string(c.threads) +
+                " OpenMP thread(s); seed " + std::to_string(c.seed) +
                 "; load average " + load0 + " at the start, " + load1 + " at the end (the machine is shared: times are "
                 "noisy, CPU seconds are given beside wall seconds). Mode: " +
                 (c.quick ? "**--quick** (64^3 volumes, three face budgets, three L_min, one phantom variant): a first look, "
                            "not the full experiment"
                          : "full") +
-                ". The whole run took " + num(total / 60, 1) + " min.");
+                ". The whole run took " + num(total / 60, 1) + " min wall, " + num(cpu_total / 60, 1) +
+                " min CPU (this program and its vseg runs).");
     d.paragraph("Everything here is computed by the project's own code: the `vseg` binary for the method's runs, the "
                 "project's distance, quality and label tools for the measures, and its own SVG plot writer and software "
                 "renderer for the figures. Each figure's numbers are in the CSV beside it.");
@@ -131,12 +180,13 @@ int main(int argc, char** argv) {
     report::Table claims{{"claim", "thesis", "ours", "verdict"}, {}};
     for (const Claim& cl : c.claims) claims.rows.push_back({cl.claim, cl.thesis, cl.ours, "**" + cl.verdict + "**"});
     if (part == "all") {
-      double cr = -1;
+      double cr = -1, cr_cpu = -1;
       for (const RunRecord& r : c.runs)
-        if (r.name == "ct/run_cranium") cr = r.wall_s;
+        if (r.name == "ct/run_cranium") cr = r.wall_s, cr_cpu = r.cpu_s;
       claims.rows.push_back({"runtime of the whole method on a CT (§6.4)", "25-50 minutes per CT on a Core2Duo 2.54 GHz",
-                             cr >= 0 ? "Cranium (256 x 256 x 108): " + num(cr, 1) + " s wall on " + std::to_string(c.threads) +
-                                           " threads"
+                             cr >= 0 ? "Cranium (256 x 256 x 108): " + num(cr, 1) + " s wall, " + num(cr_cpu, 1) + " s CPU on " +
+                                           std::to_string(c.threads) + " thread(s), beside " + std::to_string(c.jobs - 1) +
+                                           " other run(s), on the shared machine"
                                      : "not measured",
                              cr >= 0 ? "**beaten**" : "**not measured**"});
     }
@@ -172,7 +222,8 @@ int main(int argc, char** argv) {
                 "Core2Duo 2.54 GHz (§6.4).");
     write_text(c.path("report.md"), d.markdown());
     write_text(c.path("report.html"), d.html("vseg: chapter 6 rerun"));
-    std::fprintf(stderr, "run_experiment: %s/report.md and report.html (%.1f min)\n", c.out.c_str(), total / 60);
+    std::fprintf(stderr, "run_experiment: %s/report.md and report.html (%.1f min wall, %.1f min CPU)\n", c.out.c_str(),
+                 total / 60, cpu_total / 60);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "run_experiment: %s\n", e.what());

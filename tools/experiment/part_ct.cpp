@@ -11,7 +11,9 @@
 // (< -400 air, <= 300 soft, > 300 bone on the raw CT): agreement with a threshold, not a
 // ground truth.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include "core/error.hpp"
@@ -79,6 +81,9 @@ Section run_ct_part(Context& c) {
   report::Table t{{"variant", "method", "F air", "F soft", "F bone", "vseg run s"}, {}};
   std::vector<std::vector<double>> soft(4), bone(4);  // [method][variant]
   std::vector<std::string> cats;
+  // The phantoms are made here, one after the other; the 3 runs of each variant and the
+  // Cranium's run are independent tasks on the job pool.
+  std::vector<Volume<std::int32_t>> refs;
   for (std::size_t vi = 0; vi < variants.size(); ++vi) {
     const Variant& v = variants[vi];
     HeadPhantomParams hp;
@@ -93,24 +98,65 @@ Section run_ct_part(Context& c) {
     for (std::size_t i = 0; i < hu.data.size(); ++i)
       hu.data[i] = std::int16_t(std::lround(std::clamp(double(ph.hu.data[i]), -32768.0, 32767.0)));
     write_volume(vdir + "/ct.nii.gz", hu);
-    const Volume<std::int32_t> ref = head_truth_tissues(convert_volume<std::int32_t>(ph.labels));
+    refs.push_back(head_truth_tissues(convert_volume<std::int32_t>(ph.labels)));
     cats.push_back(v.name);
+  }
+  struct RunResult {
+    Scores s, fcm;  // fcm: the voxel FCM baseline (of the FCM run)
+    double wall = 0;
+  };
+  std::vector<RunResult> results(3 * variants.size());
+  std::vector<std::function<void()>> tasks;
+  std::vector<double> cost;
+  for (std::size_t vi = 0; vi < variants.size(); ++vi)
     for (int m = 0; m < 3; ++m) {
-      const std::string dir = vdir + "/" + methods[m];
-      const double wall = c.vseg_run("ct", "ct/run_v" + std::to_string(vi) + "_" + methods[m],
-                                     {"run", vdir + "/ct.nii.gz", "-o", dir, "--method", methods[m], "--no-volumes", "--seed",
-                                      std::to_string(c.seed), "-q"},
-                                     dir + "/report.json");
-      const Scores s = score(convert_volume<std::int32_t>(read_volume(dir + "/tissues.nii.gz")), ref);
-      t.rows.push_back({v.name, method_names[m], num(s.f[0], 4), num(s.f[1], 4), num(s.f[2], 4), num(wall, 1)});
-      soft[std::size_t(m)].push_back(s.f[1]), bone[std::size_t(m)].push_back(s.f[2]);
+      tasks.push_back([&, vi, m] {
+        const std::string vdir = work + "/v" + std::to_string(vi);
+        const std::string dir = vdir + "/" + methods[m];
+        RunResult& r = results[3 * vi + std::size_t(m)];
+        r.wall = c.vseg_run("ct", "ct/run_v" + std::to_string(vi) + "_" + methods[m],
+                            {"run", vdir + "/ct.nii.gz", "-o", dir, "--method", methods[m], "--no-volumes", "--seed",
+                             std::to_string(c.seed), "-q"},
+                            dir + "/report.json");
+        r.s = score(convert_volume<std::int32_t>(read_volume(dir + "/tissues.nii.gz")), refs[vi]);
+        if (m == 0) r.fcm = score(fcm_tissues(dir), refs[vi]);
+      });
+      cost.push_back(c.quick ? 3.0 : 15.0);  // rough CPU seconds
+    }
+  // real CT against an HU threshold
+  const std::string cranium = c.source + "/data/Cranium.inv3";
+  const std::string cranium_dir = work + "/cranium";
+  const bool have_cranium = file_exists(cranium);
+  Scores cr_ours, cr_fcm;
+  double cr_wall = 0;
+  std::array<std::int64_t, 3> cr_dims{0, 0, 0};
+  if (have_cranium) {
+    tasks.push_back([&] {
+      cr_wall = c.vseg_run("ct", "ct/run_cranium",
+                           {"run", cranium, "-o", cranium_dir, "--no-volumes", "--seed", std::to_string(c.seed), "-q"},
+                           cranium_dir + "/report.json");
+      const Volume<float> raw = convert_volume<float>(read_volume(cranium));
+      Volume<std::int32_t> ref(raw.grid());
+      for (std::size_t i = 0; i < ref.data.size(); ++i)
+        ref.data[i] = raw.data[i] < -400 ? 0 : raw.data[i] <= 300 ? 1 : 2;
+      cr_ours = score(convert_volume<std::int32_t>(read_volume(cranium_dir + "/tissues.nii.gz")), ref);
+      cr_fcm = score(fcm_tissues(cranium_dir), ref);
+      cr_dims = {raw.nx(), raw.ny(), raw.nz()};
+    });
+    cost.push_back(20.0);
+  }
+  c.map(tasks, cost);
+  for (std::size_t vi = 0; vi < variants.size(); ++vi)
+    for (int m = 0; m < 3; ++m) {
+      const RunResult& r = results[3 * vi + std::size_t(m)];
+      const std::string& vn = variants[vi].name;
+      t.rows.push_back({vn, method_names[m], num(r.s.f[0], 4), num(r.s.f[1], 4), num(r.s.f[2], 4), num(r.wall, 1)});
+      soft[std::size_t(m)].push_back(r.s.f[1]), bone[std::size_t(m)].push_back(r.s.f[2]);
       if (m == 0) {
-        const Scores f = score(fcm_tissues(dir), ref);
-        t.rows.push_back({v.name, method_names[3], num(f.f[0], 4), num(f.f[1], 4), num(f.f[2], 4), "-"});
-        soft[3].push_back(f.f[1]), bone[3].push_back(f.f[2]);
+        t.rows.push_back({vn, method_names[3], num(r.fcm.f[0], 4), num(r.fcm.f[1], 4), num(r.fcm.f[2], 4), "-"});
+        soft[3].push_back(r.fcm.f[1]), bone[3].push_back(r.fcm.f[2]);
       }
     }
-  }
   write_table(c, "ct_phantom_f", t);
 
   d.heading(2, "6.3 Segmentation of CT data");
@@ -139,26 +185,15 @@ Section run_ct_part(Context& c) {
                "(y axis cut below; the band is Tab. 6.1's inter-expert range).", 530);
   d.table(t, "F per tissue, variant and method: ", "ct_phantom_f.csv");
 
-  // real CT against an HU threshold
-  const std::string cranium = c.source + "/data/Cranium.inv3";
-  Scores cr_ours, cr_fcm;
-  if (file_exists(cranium)) {
-    const std::string dir = work + "/cranium";
-    const double wall = c.vseg_run("ct", "ct/run_cranium",
-                                   {"run", cranium, "-o", dir, "--no-volumes", "--seed", std::to_string(c.seed), "-q"},
-                                   dir + "/report.json");
-    const Volume<float> raw = convert_volume<float>(read_volume(cranium));
-    Volume<std::int32_t> ref(raw.grid());
-    for (std::size_t i = 0; i < ref.data.size(); ++i)
-      ref.data[i] = raw.data[i] < -400 ? 0 : raw.data[i] <= 300 ? 1 : 2;
-    cr_ours = score(convert_volume<std::int32_t>(read_volume(dir + "/tissues.nii.gz")), ref);
-    cr_fcm = score(fcm_tissues(dir), ref);
+  if (have_cranium) {
+    const std::string& dir = cranium_dir;
+    const double wall = cr_wall;
     report::Table ct{{"Cranium.inv3", "F air", "F soft", "F bone", "vseg run s"},
                      {{"max-flow (tets) vs HU threshold", num(cr_ours.f[0], 4), num(cr_ours.f[1], 4), num(cr_ours.f[2], 4), num(wall, 1)},
                       {"voxel FCM vs HU threshold", num(cr_fcm.f[0], 4), num(cr_fcm.f[1], 4), num(cr_fcm.f[2], 4), "-"}}};
     write_table(c, "ct_cranium_vs_threshold", ct);
-    d.paragraph("**Real CT** (`data/Cranium.inv3`, " + std::to_string(raw.nx()) + " x " + std::to_string(raw.ny()) + " x " +
-                std::to_string(raw.nz()) +
+    d.paragraph("**Real CT** (`data/Cranium.inv3`, " + std::to_string(cr_dims[0]) + " x " + std::to_string(cr_dims[1]) + " x " +
+                std::to_string(cr_dims[2]) +
                 "): there is no ground truth. The reference below is a plain HU threshold of the raw CT (< -400 air, "
                 "<= 300 soft, > 300 bone): the F-measures are **agreement with a threshold, not accuracy**.");
     d.table(ct, "", "ct_cranium_vs_threshold.csv");

@@ -11,6 +11,7 @@
 // the meshed label's surface, at the smallest and the largest L_min.
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include "core/error.hpp"
@@ -67,49 +68,73 @@ Section run_segmented_part(Context& c) {
   report::Series s_soft{"soft tissue", {}, {}}, s_bone{"bone", {}, {}}, s_mean{"mean of the 8 labels", {}, {}},
       s_worst{"worst label", {}, {}};
   s_worst.dashed = true;
-  std::vector<Volume<std::int32_t>> kept_labels;  // smallest and largest L_min
-  std::vector<std::string> kept_dirs;
+  std::vector<std::string> kept_dirs;  // smallest and largest L_min
   double f_soft_15 = kNaN, f_bone_15 = kNaN, l_15 = kNaN;
-  for (double L : lmins) {
+  // one task per L_min (independent runs), merged in L_min order
+  struct LResult {
+    std::vector<std::vector<std::string>> per_label;
+    std::vector<std::string> summary;
+    double fs = kNaN, fb = kNaN, fm = kNaN, worst = 1;
+  };
+  std::vector<LResult> results(lmins.size());
+  auto dir_of = [&](double L) {
     char tag[32];
     std::snprintf(tag, sizeof tag, "L%g", L);
-    const std::string dir = work + "/" + tag;
-    make_dirs(dir);
-    const double wall = c.vseg_run("segmented", std::string("segmented/mesh_") + tag,
-                                   {"mesh", labels_path, "--labels", "--L_min", num(L, 3), "-o", dir + "/mesh.vtu",
-                                    "--threads", std::to_string(c.threads), "-q"},
-                                   dir + "/report.json");
-    const Json rep = read_json(dir + "/report.json");
-    auto count_of = [&](const char* key) -> std::string {  // the final mesh: after sliver removal
-      for (const char* stage : {"sliver_removal", "adaptation"})
-        if (const Json* q = rep.find(stage))
-          if (const Json* v = q->find(key)) return num(v->as_number(), 0);
-      return "-";
-    };
-    const Volume<std::int32_t> ras = convert_volume<std::int32_t>(read_volume(dir + "/mesh_labels.nii.gz"));
-    const std::vector<LabelScore> ls = label_scores(ras, truth);
-    const std::vector<LabelScore> ts = label_scores(head_truth_tissues(ras), truth_t);
-    double fsum = 0, wsum = 0, wtot = 0, worst = 1;
-    int n = 0;
-    std::string worst_name;
-    for (const LabelScore& s : ls) {
-      if (s.in_b == 0) continue;
-      per_label.rows.push_back({num(L, 2), std::to_string(s.label), head_label_name(HeadLabel(s.label)),
-                                std::to_string(s.in_b), num(s.precision, 4), num(s.recall, 4), num(s.f_measure, 4)});
-      wsum += s.f_measure * double(s.in_b), wtot += double(s.in_b);
-      if (s.label == 0) continue;
-      fsum += s.f_measure, ++n;
-      if (s.f_measure < worst) worst = s.f_measure, worst_name = head_label_name(HeadLabel(s.label));
-    }
-    const double fs = f_of(ts, 1), fb = f_of(ts, 2), fm = n ? fsum / n : kNaN;
-    summary.rows.push_back({num(L, 2), count_of("vertices"), count_of("tets"), num(fs, 4), num(fb, 4), num(fm, 4),
-                            num(wtot > 0 ? wsum / wtot : kNaN, 4), worst_name + " " + num(worst, 3), num(wall, 1)});
-    s_soft.x.push_back(L), s_soft.y.push_back(fs);
-    s_bone.x.push_back(L), s_bone.y.push_back(fb);
-    s_mean.x.push_back(L), s_mean.y.push_back(fm);
-    s_worst.x.push_back(L), s_worst.y.push_back(worst);
-    if (std::fabs(L - 1.5) < 1e-9) f_soft_15 = fs, f_bone_15 = fb, l_15 = L;
-    if (L == lmins.front() || L == lmins.back()) kept_labels.push_back(ras), kept_dirs.push_back(dir);
+    return std::string(tag);
+  };
+  std::vector<std::function<void()>> tasks;
+  std::vector<double> cost;
+  for (std::size_t li = 0; li < lmins.size(); ++li) {
+    tasks.push_back([&, li] {
+      const double L = lmins[li];
+      LResult& res = results[li];
+      const std::string tag = dir_of(L);
+      const std::string dir = work + "/" + tag;
+      make_dirs(dir);
+      const double wall = c.vseg_run("segmented", "segmented/mesh_" + tag,
+                                     {"mesh", labels_path, "--labels", "--L_min", num(L, 3), "-o", dir + "/mesh.vtu",
+                                      "--threads", std::to_string(c.threads), "-q"},
+                                     dir + "/report.json");
+      const Json rep = read_json(dir + "/report.json");
+      auto count_of = [&](const char* key) -> std::string {  // the final mesh: after sliver removal
+        for (const char* stage : {"sliver_removal", "adaptation"})
+          if (const Json* q = rep.find(stage))
+            if (const Json* v = q->find(key)) return num(v->as_number(), 0);
+        return "-";
+      };
+      const Volume<std::int32_t> ras = convert_volume<std::int32_t>(read_volume(dir + "/mesh_labels.nii.gz"));
+      const std::vector<LabelScore> ls = label_scores(ras, truth);
+      const std::vector<LabelScore> ts = label_scores(head_truth_tissues(ras), truth_t);
+      double fsum = 0, wsum = 0, wtot = 0, worst = 1;
+      int n = 0;
+      std::string worst_name;
+      for (const LabelScore& s : ls) {
+        if (s.in_b == 0) continue;
+        res.per_label.push_back({num(L, 2), std::to_string(s.label), head_label_name(HeadLabel(s.label)),
+                                 std::to_string(s.in_b), num(s.precision, 4), num(s.recall, 4), num(s.f_measure, 4)});
+        wsum += s.f_measure * double(s.in_b), wtot += double(s.in_b);
+        if (s.label == 0) continue;
+        fsum += s.f_measure, ++n;
+        if (s.f_measure < worst) worst = s.f_measure, worst_name = head_label_name(HeadLabel(s.label));
+      }
+      res.fs = f_of(ts, 1), res.fb = f_of(ts, 2), res.fm = n ? fsum / n : kNaN, res.worst = worst;
+      res.summary = {num(L, 2), count_of("vertices"), count_of("tets"), num(res.fs, 4), num(res.fb, 4), num(res.fm, 4),
+                     num(wtot > 0 ? wsum / wtot : kNaN, 4), worst_name + " " + num(worst, 3), num(wall, 1)};
+    });
+    cost.push_back(c.quick ? 2.0 : 10.0 + 1.0 / lmins[li]);  // rough CPU seconds: smaller L_min, more tets
+  }
+  c.map(tasks, cost);
+  for (std::size_t li = 0; li < lmins.size(); ++li) {
+    const double L = lmins[li];
+    const LResult& res = results[li];
+    per_label.rows.insert(per_label.rows.end(), res.per_label.begin(), res.per_label.end());
+    summary.rows.push_back(res.summary);
+    s_soft.x.push_back(L), s_soft.y.push_back(res.fs);
+    s_bone.x.push_back(L), s_bone.y.push_back(res.fb);
+    s_mean.x.push_back(L), s_mean.y.push_back(res.fm);
+    s_worst.x.push_back(L), s_worst.y.push_back(res.worst);
+    if (std::fabs(L - 1.5) < 1e-9) f_soft_15 = res.fs, f_bone_15 = res.fb, l_15 = L;
+    if (L == lmins.front() || L == lmins.back()) kept_dirs.push_back(work + "/" + dir_of(L));
   }
   write_table(c, "segmented_per_label", per_label);
   write_table(c, "segmented_f_vs_lmin", summary);
@@ -181,7 +206,11 @@ Section run_segmented_part(Context& c) {
             num(fb, 3) + "; from L_min " + num(lmins.front(), 2) + " to " + num(lmins.back(), 2) + " mm soft " + num(fs0, 3) +
             " -> " + num(fs1, 3) + ", bone " + num(fb0, 3) + " -> " + num(fb1, 3);
   const double lo = std::min(fs, fb);
-  cl.verdict = !std::isfinite(lo) ? "not measured" : lo > 0.96 ? "beaten (above the band)" : lo >= 0.92 ? "reproduced" : "not reproduced";
+  auto where = [](double f) { return f > 0.96 ? "above" : f >= 0.92 ? "in" : "below"; };
+  cl.verdict = !std::isfinite(lo) ? "not measured"
+               : lo > 0.96        ? "beaten (above the band)"
+               : lo >= 0.92       ? "reproduced"
+                                  : "not reproduced (soft " + std::string(where(fs)) + " the band, bone " + where(fb) + " it)";
   c.claims.push_back(cl);
   return sec;
 }

@@ -50,6 +50,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // from the classification, as bench_mesher measures it.
 constexpr int kM = 4;
 const char* kMethods[kM] = {"VSeg", "MC+Taubin", "MC+HC", "VSeg mesh, exact labels"};
+// A sliver, for the claims table: a tet whose min dihedral is below this (deg).
+constexpr double kSliverDeg = 10.0;
 
 struct Err {
   std::size_t faces = 0;
@@ -98,6 +100,7 @@ struct Row {  // one budget of one input
   // quality of VSeg's tet mesh
   std::size_t tets = 0;
   double min_dihedral = kNaN, frac30 = kNaN;
+  std::size_t slivers = 0, slivers_near = 0;  // tets below 10 deg; of them, centroid within 1 voxel of the surface
   TriMesh surf[kM];  // kept for the renders of the chosen budgets only
 };
 
@@ -195,15 +198,21 @@ Section run_surface_part(Context& c) {
     c.notes.push_back("6.1: the bunny was skipped: " + bunny_src + " is missing (tools/get_sample_data fetches it)");
   }
   if (c.quick) c.notes.push_back("6.1 --quick: three of the six solids (box, cone, sphere) and the bunny");
-  std::vector<Row> rows;
-  // pooled quality at the mid budget: (distance of the tet centroid to the surface in voxels, min dihedral)
-  std::vector<std::pair<double, double>> near;
-  std::map<std::string, std::vector<double>> mid_dihedrals;
-  TriMesh cut;
-  std::vector<double> cut_scalars;
-  std::string cut_name;
-
-  for (const Input& in : inputs) {
+  // One task per input (its budgets run one after the other: each budget's max_vertices is
+  // fitted from the runs before it); the inputs run side by side on the job pool.
+  struct InputResult {
+    std::vector<Row> rows;
+    // quality at the mid budget: (distance of the tet centroid to the surface in voxels, min dihedral)
+    std::vector<std::pair<double, double>> near;
+    std::vector<double> mid_dihedral;
+    bool has_mid = false;
+    TriMesh cut;  // box and bunny only
+    std::vector<double> cut_scalars;
+  };
+  std::vector<InputResult> results(inputs.size());
+  auto run_input = [&](std::size_t ii) {
+    const Input& in = inputs[ii];
+    InputResult& res = results[ii];
     const std::string vol = work + "/" + in.name + ".nii.gz";
     c.vseg_run("surface", "surface/phantom_" + in.name,
                {"phantom", in.spec, "--size", std::to_string(N), "-o", vol, "--seed", std::to_string(c.seed), "-q"});
@@ -315,18 +324,47 @@ Section run_surface_part(Context& c) {
       std::size_t good = 0;
       for (double a : q.min_dihedral) mn = std::min(mn, a), good += a >= 30.0;
       r.min_dihedral = mn, r.frac30 = r.tets ? double(good) / double(r.tets) : kNaN;
+      for (std::size_t ti = 0; ti < r.tets; ++ti)
+        if (q.min_dihedral[ti] < kSliverDeg) ++r.slivers, r.slivers_near += centroid_d[ti] < 1.0;
       if (b == mid) {
-        for (std::size_t ti = 0; ti < r.tets; ++ti) near.push_back({centroid_d[ti], q.min_dihedral[ti]});
-        mid_dihedrals[in.name] = q.min_dihedral;
-        if (!in.solid || (cut_name.empty() && in.name == "box")) {
+        for (std::size_t ti = 0; ti < r.tets; ++ti) res.near.push_back({centroid_d[ti], q.min_dihedral[ti]});
+        res.mid_dihedral = q.min_dihedral;
+        res.has_mid = true;
+        if (!in.solid || in.name == "box") {
           double lo = 1e300, hi = -1e300;
           for (std::size_t v = 0; v < tm.num_points(); ++v) lo = std::min(lo, tm.points[v].x), hi = std::max(hi, tm.points[v].x);
-          cut = cut_mesh(tm, q.min_dihedral, 0.5 * (lo + hi), cut_scalars);
-          cut_name = in.name;
+          res.cut = cut_mesh(tm, q.min_dihedral, 0.5 * (lo + hi), res.cut_scalars);
         }
       }
-      rows.push_back(std::move(r));
+      res.rows.push_back(std::move(r));
     }
+  };
+  {
+    std::vector<std::function<void()>> tasks;
+    std::vector<double> cost;
+    for (std::size_t ii = 0; ii < inputs.size(); ++ii) {
+      tasks.push_back([&run_input, ii] { run_input(ii); });
+      // rough CPU seconds (the solids' chains ~140 s at 128^3, the bunny's a little less): the
+      // longest tasks of the whole run, started first
+      cost.push_back(double(N) * double(N) * double(N) / (inputs[ii].solid ? 15000.0 : 16000.0));
+    }
+    c.map(tasks, cost);
+  }
+  // merged in input order: the same tables and figures whatever the order the tasks ended in
+  std::vector<Row> rows;
+  std::vector<std::pair<double, double>> near;
+  std::map<std::string, std::vector<double>> mid_dihedrals;
+  TriMesh cut;
+  std::vector<double> cut_scalars;
+  std::string cut_name;
+  for (std::size_t ii = 0; ii < inputs.size(); ++ii) {
+    InputResult& res = results[ii];
+    for (Row& r : res.rows) rows.push_back(std::move(r));
+    near.insert(near.end(), res.near.begin(), res.near.end());
+    if (res.has_mid) mid_dihedrals[inputs[ii].name] = std::move(res.mid_dihedral);
+    // the bunny's cut if there is one, else the box's
+    if (res.cut.num_faces() > 0 && (cut_name.empty() || !inputs[ii].solid))
+      cut = std::move(res.cut), cut_scalars = std::move(res.cut_scalars), cut_name = inputs[ii].name;
   }
 
   // ---- tables -----------------------------------------------------------------------------
@@ -568,8 +606,10 @@ Section run_surface_part(Context& c) {
   // ---- claims ----------------------------------------------------------------------------------
   {
     int below_n = 0, below_win = 0, above_n = 0, above_lose = 0, oracle_win = 0, oracle_n = 0;
+    std::size_t most_faces = 0;
     for (const Row& r : rows) {
       if (r.err[0].faces == 0) continue;
+      most_faces = std::max(most_faces, r.err[0].faces);
       const double best = std::min(r.err[1].mean, r.err[2].mean);
       if (r.err[0].faces < 20000) ++below_n, below_win += r.err[0].mean < best;
       if (r.err[0].faces >= 35000) ++above_n, above_lose += r.err[0].mean > best;
@@ -580,8 +620,10 @@ Section run_surface_part(Context& c) {
     cl.thesis = "beats MC+Taubin and MC+HC up to 20k faces; above 35k worse than MC+HC";
     cl.ours = "below 20k faces VSeg's mean error is lower than the better baseline's in " + std::to_string(below_win) + " of " +
               std::to_string(below_n) + " runs; at 35k faces and more it is higher in " +
-              (above_n ? std::to_string(above_lose) + " of " + std::to_string(above_n) : std::string("- (not measured)")) +
-              " runs. VSeg's mesh with exact labels (the mesher alone) beats the better baseline in " + std::to_string(oracle_win) +
+              (above_n ? std::to_string(above_lose) + " of " + std::to_string(above_n) + " runs"
+                       : "- runs (not measured: VSeg's surfaces reached at most " + std::to_string(most_faces) +
+                             " faces, whatever the budget)") +
+              ". VSeg's mesh with exact labels (the mesher alone) beats the better baseline in " + std::to_string(oracle_win) +
               " of " + std::to_string(oracle_n) + " runs";
     const bool wins_below = below_n > 0 && 2 * below_win > below_n;
     if (below_n == 0)
@@ -595,42 +637,63 @@ Section run_surface_part(Context& c) {
     c.claims.push_back(cl);
   }
   {
+    // the inputs with sharp edges against the smooth ones (sphere, bunny): is VSeg's larger
+    // maximum an effect of the edges, or is it as large without them?
     int n = 0, worse = 0;
-    std::vector<double> ratio;
+    std::vector<double> ratio, smooth_ratio;
     std::string sharp;
     for (const Row& r : rows) {
       if (r.err[0].faces == 0) continue;
+      const double best = std::min(r.err[1].max, r.err[2].max);
+      if (r.input == "sphere" || r.input == "bunny") smooth_ratio.push_back(r.err[0].max / best);
       if (r.input != "box" && r.input != "pyramid" && r.input != "cone") continue;
       if (sharp.find(r.input) == std::string::npos) sharp += (sharp.empty() ? "" : ", ") + r.input;
-      const double best = std::min(r.err[1].max, r.err[2].max);
       ++n, worse += r.err[0].max > best;
       ratio.push_back(r.err[0].max / best);
     }
+    const double rs = median(ratio), rm = median(smooth_ratio);
     Claim cl;
     cl.claim = "VSeg's maximum error is worse than the baselines', at sharp edges (Fig. 6.3)";
     cl.thesis = "larger maximum error along sharp edges (isotropic tets, L_min)";
     cl.ours = sharp + ": VSeg's maximum error above the better baseline's in " + std::to_string(worse) + " of " +
-              std::to_string(n) + " runs (median ratio " + num(median(ratio), 2) + ")";
-    cl.verdict = n == 0 ? "not measured" : 2 * worse > n ? "reproduced" : "not reproduced (VSeg's maximum is not worse)";
+              std::to_string(n) + " runs (median ratio " + num(rs, 2) + "); on the smooth inputs (sphere, bunny) the median "
+              "ratio is " + num(rm, 2);
+    if (n == 0)
+      cl.verdict = "not measured";
+    else if (2 * worse <= n)
+      cl.verdict = "not reproduced (VSeg's maximum is not worse)";
+    else if (std::isfinite(rm) && rm >= rs)
+      cl.verdict = "reproduced in part (VSeg's maximum is worse, but as much on smooth inputs: not an effect of the edges)";
+    else
+      cl.verdict = "reproduced";
     c.claims.push_back(cl);
   }
   {
     double mn = 180;
-    std::size_t good = 0, total = 0;
+    std::size_t good = 0, total = 0, slivers = 0, slivers_near = 0;
     for (const Row& r : rows) {
       mn = std::min(mn, r.min_dihedral);
       good += std::size_t(std::lround(r.frac30 * double(r.tets))), total += r.tets;
+      slivers += r.slivers, slivers_near += r.slivers_near;
     }
     double qnear = kNaN, qfar = kNaN;
     if (!smean.y.empty()) qnear = smean.y.front(), qfar = smean.y.back();
     Claim cl;
     cl.claim = "slivers remain near boundaries; tet quality falls near them (Fig. 6.4)";
     cl.thesis = "poorly shaped tets and slivers close to the boundary; no guaranteed smallest dihedral";
-    cl.ours = "worst tet of all " + std::to_string(rows.size()) + " meshes " + num(mn, 2) + " deg, " +
-              pct(total ? double(good) / double(total) : kNaN, 2) + " of tets >= 30 deg; mean min dihedral " + num(qnear, 1) +
-              " deg within 0.5 voxel of the surface, " + num(qfar, 1) + " deg far from it";
-    cl.verdict = mn < 10 ? "reproduced" : "beaten (no slivers; quality " +
-                                              std::string(qnear < qfar ? "still lower" : "not lower") + " near boundaries)";
+    cl.ours = "worst tet of all " + std::to_string(rows.size()) + " meshes " + num(mn, 2) + " deg; " + std::to_string(slivers) +
+              " tet(s) below " + num(kSliverDeg, 0) + " deg in " + std::to_string(total) + ", " + std::to_string(slivers_near) +
+              " of them within 1 voxel of the surface; " + pct(total ? double(good) / double(total) : kNaN, 2) +
+              " of tets >= 30 deg; mean min dihedral " + num(qnear, 1) + " deg within 0.5 voxel of the surface, " +
+              num(qfar, 1) + " deg far from it";
+    const std::string lower = qnear < qfar ? "quality still lower" : "quality not lower";
+    if (slivers == 0)
+      cl.verdict = "beaten (no tet below " + num(kSliverDeg, 0) + " deg; " + lower + " near boundaries)";
+    else if (2 * slivers_near > slivers)
+      cl.verdict = "reproduced (" + std::string(double(slivers) < 1e-4 * double(total) ? "rare: " : "") +
+                   std::to_string(slivers) + " of " + std::to_string(total) + " tets, most near the surface)";
+    else
+      cl.verdict = "not reproduced (the few slivers are not near the boundaries)";
     c.claims.push_back(cl);
   }
   {

@@ -7,10 +7,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "core/error.hpp"
 #include "core/file_util.hpp"
@@ -18,6 +22,11 @@
 #include "io/png.hpp"
 
 namespace vseg::experiment {
+
+namespace {
+// The run records of the task this thread is running (null outside a task).
+thread_local std::vector<RunRecord>* tl_task_runs = nullptr;
+}  // namespace
 
 std::string num(double v, int decimals) {
   if (!std::isfinite(v)) return "-";
@@ -117,6 +126,9 @@ double Context::vseg_run(const std::string& part, const std::string& log, const 
     }
     const std::string t = std::to_string(threads);
     setenv("OMP_NUM_THREADS", t.c_str(), 1);
+    // idle OpenMP threads sleep instead of spinning: on a loaded machine a spinning 2-thread team
+    // took a 128^3 cone run 7.4 s wall / 4.9 s CPU against 2.5 s / 1.4 s passive (load 8)
+    setenv("OMP_WAIT_POLICY", "passive", 0);
     std::vector<char*> argv;
     argv.push_back(const_cast<char*>(vseg.c_str()));
     for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -138,8 +150,108 @@ double Context::vseg_run(const std::string& part, const std::string& log, const 
     const Json j = read_json(report_json);
     if (const Json* s = j.find("stage_seconds")) r.stage_seconds = *s;
   }
-  runs.push_back(r);
+  (tl_task_runs ? *tl_task_runs : runs).push_back(r);
   return wall;
+}
+
+// ---- the job pool ------------------------------------------------------------------------
+
+namespace {
+struct Batch {
+  std::size_t left = 0;
+  std::condition_variable done;
+};
+struct Item {
+  const std::function<void()>* fn = nullptr;
+  double cost = 0;
+  std::uint64_t seq = 0;
+  Batch* batch = nullptr;
+  std::vector<RunRecord> runs;
+  std::exception_ptr error;
+};
+}  // namespace
+
+struct JobPool::Impl {
+  std::mutex mu;
+  std::condition_variable work;
+  std::vector<Item*> queue;  // picked by largest cost, then smallest seq
+  std::uint64_t next_seq = 0;
+  bool stop = false;
+  std::vector<std::thread> workers;
+
+  void loop() {
+    for (;;) {
+      Item* it = nullptr;
+      {
+        std::unique_lock<std::mutex> lk(mu);
+        work.wait(lk, [&] { return stop || !queue.empty(); });
+        if (queue.empty()) return;
+        auto best = std::min_element(queue.begin(), queue.end(), [](const Item* a, const Item* b) {
+          return a->cost != b->cost ? a->cost > b->cost : a->seq < b->seq;
+        });
+        it = *best;
+        queue.erase(best);
+      }
+      tl_task_runs = &it->runs;
+      try {
+        (*it->fn)();
+      } catch (...) {
+        it->error = std::current_exception();
+      }
+      tl_task_runs = nullptr;
+      std::lock_guard<std::mutex> lk(mu);
+      if (--it->batch->left == 0) it->batch->done.notify_all();
+    }
+  }
+};
+
+JobPool::JobPool(int workers) : impl_(std::make_unique<Impl>()) {
+  for (int i = 0; i < std::max(1, workers); ++i) impl_->workers.emplace_back([this] { impl_->loop(); });
+}
+
+JobPool::~JobPool() {
+  {
+    std::lock_guard<std::mutex> lk(impl_->mu);
+    impl_->stop = true;
+  }
+  impl_->work.notify_all();
+  for (std::thread& t : impl_->workers) t.join();
+}
+
+void Context::map(const std::vector<std::function<void()>>& tasks, const std::vector<double>& cost) {
+  if (cost.size() != tasks.size()) throw Error("map: one cost per task");
+  std::vector<Item> items(tasks.size());
+  if (!pool || tl_task_runs) {  // no pool, or inside a task (a worker waiting on the pool could deadlock it)
+    for (std::size_t i = 0; i < tasks.size(); ++i) {
+      std::vector<RunRecord>* outer = tl_task_runs;
+      tl_task_runs = &items[i].runs;
+      try {
+        tasks[i]();
+      } catch (...) {
+        items[i].error = std::current_exception();
+      }
+      tl_task_runs = outer;
+      if (items[i].error) break;
+    }
+  } else {
+    Batch batch;
+    batch.left = tasks.size();
+    JobPool::Impl& p = *pool->impl_;
+    {
+      std::lock_guard<std::mutex> lk(p.mu);
+      for (std::size_t i = 0; i < tasks.size(); ++i) {
+        items[i].fn = &tasks[i], items[i].cost = cost[i], items[i].seq = p.next_seq++, items[i].batch = &batch;
+        p.queue.push_back(&items[i]);
+      }
+    }
+    p.work.notify_all();
+    std::unique_lock<std::mutex> lk(p.mu);
+    batch.done.wait(lk, [&] { return batch.left == 0; });
+  }
+  std::vector<RunRecord>& dst = tl_task_runs ? *tl_task_runs : runs;
+  for (Item& it : items) dst.insert(dst.end(), it.runs.begin(), it.runs.end());
+  for (Item& it : items)
+    if (it.error) std::rethrow_exception(it.error);
 }
 
 }  // namespace vseg::experiment
