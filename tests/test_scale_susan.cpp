@@ -126,3 +126,53 @@ TEST_CASE("susan_3d: box phantoms, the corners found in a band around the Canny 
   Volume<std::uint8_t> wrong(8, 8, 7, 1);
   CHECK_THROWS_AS(susan_3d(v, {}, &wrong), Error);
 }
+
+TEST_CASE("susan_3d: without the response volume (shape test on demand) the corners are the same") {
+  // Box phantoms with noise (many raw responses along the edges that fail the shape test),
+  // isotropic and anisotropic, over every voxel and in a band, 1 and 2 threads.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (unsigned trial = 0; trial < 4; ++trial) {
+    CAPTURE(trial);
+    const Vec3 sp = trial % 2 ? Vec3{0.7, 0.7, 1.2} : Vec3{1, 1, 1};
+    testing::Box box{{6 + 3 * u(rng), 6 + 3 * u(rng), 7 + 3 * u(rng)}, {22 + 4 * u(rng), 22 + 4 * u(rng), 30 + 4 * u(rng)}};
+    Volume<float> v = testing::rasterize(box, 36, 36, 30, sp, 10.f, 110.f, 6, 8.f, 20 + trial);
+    testing::Ball ball{{14 + 2 * u(rng), 15, 16}, 3.5};
+    const Volume<float> b = testing::rasterize(ball, 36, 36, 30, sp, 0.f, -60.f, 4, 0.f, 3);
+    for (std::size_t n = 0; n < v.data.size(); ++n) v.data[n] += b.data[n];
+    SusanParams p;
+    p.radius_mm = 3.5;
+    p.t = 30;
+    p.min_response_fraction = trial < 2 ? 0.1 : 0.0;
+    const CannyResult edges = canny_3d(v, {1.0, 8, 20});
+    const Volume<std::uint8_t> band = susan_band(edges.edges, 1.5);
+    for (const Volume<std::uint8_t>* where : {(const Volume<std::uint8_t>*)nullptr, &band}) {
+      CAPTURE(where != nullptr);
+      const SusanResult full = susan_3d(v, p, where);
+      SusanParams q = p;
+      q.with_response = false;
+      omp_set_num_threads(1);
+      const SusanResult one = susan_3d(v, q, where);
+      omp_set_num_threads(2);
+      const SusanResult two = susan_3d(v, q, where);
+      CHECK(full.voxel.size() >= 8);
+      CHECK(one.response.data.empty());
+      for (const SusanResult* r : {&one, &two}) {
+        CHECK(r->voxel == full.voxel);
+        CHECK(r->corners.x == full.corners.x);
+        CHECK(r->corners.y == full.corners.y);
+        CHECK(r->corners.z == full.corners.z);
+        CHECK(r->strength == full.strength);
+      }
+      // The full response had voxels that the shape test dropped (the test is exercised).
+      const Volume<float> raw = [&] {
+        SusanParams off = p;
+        off.min_compactness = 0;
+        return susan_3d(v, off, where).response;
+      }();
+      std::size_t dropped = 0;
+      for (std::size_t n = 0; n < raw.data.size(); ++n) dropped += raw.data[n] > 0 && full.response.data[n] == 0;
+      CHECK(dropped > 0);
+    }
+  }
+}

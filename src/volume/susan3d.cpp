@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -344,69 +345,104 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p, const Volume
   std::vector<float>().swap(mn);
   std::vector<float>().swap(mx);
 
-  // USAN shape test on the voxels with a response: the c-weighted covariance of the mask
-  // offsets (mm) of a corner's USAN (about an octant) is nearly isotropic, that of an edge
-  // or of a thin partial-volume line along an edge is elongated. Keep the response only where
-  // lambda_min / lambda_max >= min_compactness.
-  if (p.min_compactness > 0) {
-    std::vector<std::uint32_t> pos;
-    for (std::size_t n = 0; n < in.num_voxels(); ++n)
-      if (resp[n] > 0) pos.push_back(std::uint32_t(n));
-    std::vector<std::uint8_t> drop(pos.size(), 0);
+  // USAN shape test: the c-weighted covariance of the mask offsets (mm) of a corner's USAN
+  // (about an octant) is nearly isotropic, that of an edge or of a thin partial-volume line
+  // along an edge is elongated. A voxel keeps its response only where lambda_min /
+  // lambda_max >= min_compactness. The test of candidate c (cand ascending, raw response > 0)
+  // is remembered in shape[c] (0 not yet run, 1 passes, 2 fails); with the response volume
+  // every candidate is tested up front, else on demand (header). The test is a function of
+  // the voxel alone, so threads that run the same one store the same value.
+  std::vector<std::uint32_t> cand;
+  for (std::size_t n = 0; n < in.num_voxels(); ++n)
+    if (resp[n] > 0) cand.push_back(std::uint32_t(n));
+  std::vector<std::atomic<std::uint8_t>> shape(cand.size());
+  auto passes = [&](std::size_t c) {
+    if (!(p.min_compactness > 0)) return true;
+    std::uint8_t s = shape[c].load(std::memory_order_relaxed);
+    if (s == 0) {
+      s = usan_compact(in, mk, cand[c], p.min_compactness) ? 1 : 2;
+      shape[c].store(s, std::memory_order_relaxed);
+    }
+    return s == 1;
+  };
+  auto slot = [&](std::size_t m) {
+    return std::size_t(std::lower_bound(cand.begin(), cand.end(), std::uint32_t(m)) - cand.begin());
+  };
+  // The response after the shape test, of voxel m.
+  auto tested = [&](std::size_t m) { return resp[m] > 0 && passes(slot(m)) ? resp[m] : 0.f; };
+  if (p.with_response && p.min_compactness > 0) {
 #pragma omp parallel for schedule(dynamic, 16)
-    for (std::int64_t c = 0; c < std::int64_t(pos.size()); ++c)
-      if (!usan_compact(in, mk, pos[std::size_t(c)], p.min_compactness)) drop[std::size_t(c)] = 1;
-    for (std::size_t c = 0; c < pos.size(); ++c)
-      if (drop[c]) resp[pos[c]] = 0;
+    for (std::int64_t c = 0; c < std::int64_t(cand.size()); ++c) (void)passes(std::size_t(c));
   }
 
-  // Non-maximum suppression within the NMS radius, then the weighted centroid.
+  // The strongest response that passes: candidates by decreasing raw response.
+  float best = 0;
+  {
+    std::vector<std::uint32_t> order(cand.size());
+    for (std::size_t c = 0; c < cand.size(); ++c) order[c] = std::uint32_t(c);
+    std::sort(order.begin(), order.end(), [&](std::uint32_t x, std::uint32_t y) {
+      return resp[cand[x]] > resp[cand[y]] || (resp[cand[x]] == resp[cand[y]] && x < y);
+    });
+    for (std::uint32_t c : order)
+      if (passes(c)) {
+        best = resp[cand[c]];
+        break;
+      }
+  }
+
+  // Non-maximum suppression within the NMS radius (of the tested response).
   const double rn = p.nms_radius_mm > 0 ? p.nms_radius_mm : p.radius_mm;
   int Rn[3];
   for (int a = 0; a < 3; ++a) Rn[a] = int(std::floor(rn / in.spacing[a] + 1e-9));
-  std::vector<std::uint32_t> cand;
-  float best = 0;
-  for (std::size_t n = 0; n < in.num_voxels(); ++n)
-    if (resp[n] > 0) {
-      cand.push_back(std::uint32_t(n));
-      best = std::max(best, resp[n]);
-    }
+  auto in_ball = [&](std::int64_t di, std::int64_t dj, std::int64_t dk) {
+    return std::pow(di * in.spacing.x, 2) + std::pow(dj * in.spacing.y, 2) + std::pow(dk * in.spacing.z, 2) <=
+           rn * rn * (1 + 1e-12);
+  };
   const float floor_resp = float(p.min_response_fraction) * best;
   std::vector<std::uint8_t> keep(cand.size(), 0);
-  std::vector<Vec3> cen(cand.size());
 #pragma omp parallel for schedule(dynamic, 16)
   for (std::int64_t c = 0; c < std::int64_t(cand.size()); ++c) {
     const std::uint32_t n0 = cand[std::size_t(c)];
     const float r0 = resp[n0];
-    if (r0 < floor_resp) continue;
+    if (r0 < floor_resp || !passes(std::size_t(c))) continue;
     const std::int64_t i = n0 % nx, j = (n0 / nx) % ny, k = n0 / (nx * ny);
     bool is_max = true;
-    double wsum = 0;
-    Vec3 acc{0, 0, 0};
     for (std::int64_t dk = -Rn[2]; dk <= Rn[2] && is_max; ++dk)
       for (std::int64_t dj = -Rn[1]; dj <= Rn[1] && is_max; ++dj)
         for (std::int64_t di = -Rn[0]; di <= Rn[0]; ++di) {
           const std::int64_t ii = i + di, jj = j + dj, kk = k + dk;
           if (ii < 0 || jj < 0 || kk < 0 || ii >= nx || jj >= ny || kk >= nz) continue;
-          if (std::pow(di * in.spacing.x, 2) + std::pow(dj * in.spacing.y, 2) + std::pow(dk * in.spacing.z, 2) >
-              rn * rn * (1 + 1e-12))
-            continue;
+          if (!in_ball(di, dj, dk)) continue;
           const std::size_t m = std::size_t(ii + nx * (jj + ny * kk));
           const float rm = resp[m];
-          if (rm > r0 || (rm == r0 && m < n0)) {
+          // A larger raw response suppresses n0 when it passes the shape test (else it is 0).
+          if ((rm > r0 || (rm == r0 && m < n0)) && passes(slot(m))) {
             is_max = false;
             break;
           }
+        }
+    if (is_max) keep[std::size_t(c)] = 1;
+  }
+  // The response-weighted centroid (voxel units) of the tested response in the NMS ball of a
+  // corner; summed in the same order as the ball is scanned above.
+  auto centroid = [&](std::uint32_t n0) {
+    const std::int64_t i = n0 % nx, j = (n0 / nx) % ny, k = n0 / (nx * ny);
+    double wsum = 0;
+    Vec3 acc{0, 0, 0};
+    for (std::int64_t dk = -Rn[2]; dk <= Rn[2]; ++dk)
+      for (std::int64_t dj = -Rn[1]; dj <= Rn[1]; ++dj)
+        for (std::int64_t di = -Rn[0]; di <= Rn[0]; ++di) {
+          const std::int64_t ii = i + di, jj = j + dj, kk = k + dk;
+          if (ii < 0 || jj < 0 || kk < 0 || ii >= nx || jj >= ny || kk >= nz) continue;
+          if (!in_ball(di, dj, dk)) continue;
+          const float rm = tested(std::size_t(ii + nx * (jj + ny * kk)));
           if (rm > 0) {
             wsum += rm;
             acc += double(rm) * Vec3{double(ii), double(jj), double(kk)};
           }
         }
-    if (is_max) {
-      keep[std::size_t(c)] = 1;
-      cen[std::size_t(c)] = acc / wsum;
-    }
-  }
+    return acc / wsum;
+  };
   // Sub-voxel position: the point closest, in the least-squares sense, to the tangent planes
   // of all voxels q within the mask around the corner (Foerstner's corner locator):
   //   x* = argmin_x sum_q |g_q|^2 (u_q . (x - q))^2,  i.e.  (sum g g^T) x = sum g g^T q,
@@ -429,7 +465,8 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p, const Volume
       const double gdq = gx * q.x + gy * q.y + gz * q.z;
       b[0] += gx * gdq; b[1] += gy * gdq; b[2] += gz * gdq;
     }
-    Vec3 pos_mm{cen[c].x * in.spacing.x, cen[c].y * in.spacing.y, cen[c].z * in.spacing.z};
+    Vec3 pos_mm;
+    bool located = false;
     const std::array<double, 3> ev = sym3_eigenvalues(S[0], S[1], S[2], S[3], S[4], S[5]);
     if (ev[2] > 0 && ev[0] >= 1e-3 * ev[2]) {
       Mat3 M;
@@ -437,7 +474,11 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p, const Volume
       const Vec3 x = inverse(M) * Vec3{b[0], b[1], b[2]};
       // Accept only a point within the mask radius of the detected voxel.
       const Vec3 p0{double(i) * in.spacing.x, double(j) * in.spacing.y, double(k) * in.spacing.z};
-      if (norm(x - p0) <= p.radius_mm) pos_mm = x;
+      if (norm(x - p0) <= p.radius_mm) pos_mm = x, located = true;
+    }
+    if (!located) {
+      const Vec3 cen = centroid(n0);
+      pos_mm = {cen.x * in.spacing.x, cen.y * in.spacing.y, cen.z * in.spacing.z};
     }
     // Kept inside the image box (the domain the mesher tessellates): near the border the
     // tangent planes may meet beyond it.
@@ -447,6 +488,12 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p, const Volume
     res.voxel.push_back(n0);
     res.corners.push_back(A * idx + in.origin);
     res.strength.push_back(resp[n0]);
+  }
+  if (!p.with_response) {
+    res.response = Volume<float>();
+  } else if (p.min_compactness > 0) {
+    for (std::size_t c = 0; c < cand.size(); ++c)
+      if (!passes(c)) resp[cand[c]] = 0;
   }
   return res;
 }
