@@ -237,6 +237,13 @@ TEST_CASE("control_space: 1 thread and 2 threads give identical output") {
   CHECK(a.medial.data == b.medial.data);
   CHECK(a.lfs == b.lfs);
   CHECK(a.h.data == b.h.data);
+  // Intermediates released (the pipeline's form): the same field.
+  p.keep_intermediates = false;
+  ControlSpace c = control_space(e, p);
+  CHECK(c.h.data == a.h.data);
+  CHECK(c.lfs == a.lfs);
+  CHECK(c.edge_distance.data.empty());
+  CHECK(c.h_raw.data.empty());
 }
 
 TEST_CASE("sizing_field_eq45: slab-parallel queue gives identical output on 1 and 2 threads, within the bound") {
@@ -320,6 +327,13 @@ TEST_CASE("sizing_field_eq45 seeded by the nearest edge voxel: the brute-force m
       }
       CHECK(out_of_bound == 0);
       CHECK(double(exact) >= 0.99 * double(ref.size()));
+      // The map taken over (released once the voxels are seeded): the same field.
+      std::vector<std::uint32_t> taken = nearest;
+      SizingStats s3;
+      const Volume<float> c = sizing_field_eq45(g, ev, lfs, K, std::move(taken), &s3);
+      CHECK(c.data == a.data);
+      CHECK(s3.pushes == s1.pushes);
+      CHECK(taken.empty());
     }
   }
 }

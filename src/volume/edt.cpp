@@ -109,76 +109,91 @@ void line_x(const std::uint8_t* f, double* d, std::uint32_t* id, std::int64_t nx
   }
 }
 
-// Lower-envelope pass over `cols` (<= BLOCK) x-adjacent columns of n samples at `stride`,
-// starting at base / ibase: gather into the scratch block, one envelope per column, then
-// store(q, c, value, index) for every sample (the caller decides where the result goes).
-template <bool WithIdx, class Store>
-void block_pass(const double* base, const std::uint32_t* ibase, std::int64_t n, std::int64_t stride,
-                std::int64_t cols, double w, Scratch& s, Store&& store) {
-  for (std::int64_t q = 0; q < n; ++q)
-    for (std::int64_t c = 0; c < cols; ++c) {
-      s.fin[std::size_t(q * BLOCK + c)] = base[q * stride + c];
-      if constexpr (WithIdx) s.iin[std::size_t(q * BLOCK + c)] = ibase[q * stride + c];
-    }
-  for (std::int64_t c = 0; c < cols; ++c)
-    envelope_pass<WithIdx>(s.fin.data() + c, BLOCK, s.fout.data() + c, BLOCK, n, w,
-                           WithIdx ? s.iin.data() + c : nullptr, WithIdx ? s.iout.data() + c : nullptr, s);
+// Lower-envelope pass over `cols` (<= BLOCK) x-adjacent columns of n samples: gather(q, c,
+// value, index) fills the scratch block, one envelope per column, then store(q, c, value,
+// index) for every sample (the caller decides where the samples come from and go).
+template <class Gather, class Store>
+void block_pass(std::int64_t n, std::int64_t cols, double w, Scratch& s, Gather&& gather, Store&& store) {
   for (std::int64_t q = 0; q < n; ++q)
     for (std::int64_t c = 0; c < cols; ++c)
-      store(q, c, s.fout[std::size_t(q * BLOCK + c)], WithIdx ? s.iout[std::size_t(q * BLOCK + c)] : 0u);
+      gather(q, c, s.fin[std::size_t(q * BLOCK + c)], s.iin[std::size_t(q * BLOCK + c)]);
+  for (std::int64_t c = 0; c < cols; ++c)
+    envelope_pass<true>(s.fin.data() + c, BLOCK, s.fout.data() + c, BLOCK, n, w, s.iin.data() + c, s.iout.data() + c, s);
+  for (std::int64_t q = 0; q < n; ++q)
+    for (std::int64_t c = 0; c < cols; ++c)
+      store(q, c, s.fout[std::size_t(q * BLOCK + c)], s.iout[std::size_t(q * BLOCK + c)]);
 }
 
-// x and y passes fused per z-slice: a slice of doubles (512 KB for 256^2) stays in L2
-// between the x pass that writes it and the y pass that reads and rewrites it, so D goes
-// to memory once for both axes.
-template <bool WithIdx>
-void pass_xy(const Volume<std::uint8_t>& F, double* D, std::uint32_t* I) {
+// The squared distance after the x and y passes of voxel (x, y) of a slice whose nearest
+// feature in the slice is f (in-slice index; NO_FEATURE: +inf), recomputed from the indices
+// with the operations of the passes (wx (t t) by line_x, then wy (dq dq) + that by the y
+// envelope), so bit for bit the value they computed.
+inline double xy_value(std::int64_t x, std::int64_t y, std::uint32_t f, std::int64_t nx, double wx, double wy) {
+  if (f == NO_FEATURE) return INF;
+  const std::int64_t fy = std::int64_t(f) / nx, fx = std::int64_t(f) - fy * nx;
+  const double t = double(x - fx), dq = double(y - fy);
+  return wy * (dq * dq) + wx * (t * t);
+}
+
+// x and y passes fused per z-slice: the x pass writes a slice of doubles (per thread, 2 MB
+// for 512^2, in L2/L3) that the y pass reads; only the nearest-feature index goes to I, the
+// squared distance is recomputed from it where it is needed (xy_value). So the transform
+// holds 4 bytes a voxel (I) besides its output instead of 12 (a double D and I).
+void pass_xy(const Volume<std::uint8_t>& F, std::uint32_t* I) {
   const std::int64_t nx = F.nx(), ny = F.ny(), nz = F.nz(), slice = nx * ny;
   const double wx = F.spacing.x * F.spacing.x, wy = F.spacing.y * F.spacing.y;
   const std::int64_t nblocks = (nx + BLOCK - 1) / BLOCK;
 #pragma omp parallel
   {
-    Scratch s(ny > 1 ? ny : 0, WithIdx);
+    Scratch s(ny > 1 ? ny : 0, true);
+    std::vector<double> d(static_cast<std::size_t>(slice));
 #pragma omp for schedule(static)
     for (std::int64_t k = 0; k < nz; ++k) {
-      double* d = D + k * slice;
-      std::uint32_t* id = WithIdx ? I + k * slice : nullptr;
+      std::uint32_t* id = I + k * slice;
       for (std::int64_t j = 0; j < ny; ++j)
-        line_x<WithIdx>(F.data.data() + k * slice + j * nx, d + j * nx, WithIdx ? id + j * nx : nullptr, nx, wx,
-                        k * slice + j * nx);
+        line_x<true>(F.data.data() + k * slice + j * nx, d.data() + j * nx, id + j * nx, nx, wx, k * slice + j * nx);
       if (ny < 2) continue;
       for (std::int64_t b = 0; b < nblocks; ++b) {
         const std::int64_t x0 = b * BLOCK, cols = std::min<std::int64_t>(BLOCK, nx - x0);
-        double* base = d + x0;
-        std::uint32_t* ibase = WithIdx ? id + x0 : nullptr;
-        block_pass<WithIdx>(base, ibase, ny, nx, cols, wy, s, [&](std::int64_t q, std::int64_t c, double v, std::uint32_t r) {
-          base[q * nx + c] = v;
-          if constexpr (WithIdx) ibase[q * nx + c] = r;
-        });
+        const double* base = d.data() + x0;
+        std::uint32_t* ibase = id + x0;
+        block_pass(
+            ny, cols, wy, s,
+            [&](std::int64_t q, std::int64_t c, double& v, std::uint32_t& r) {
+              v = base[q * nx + c];
+              r = ibase[q * nx + c];
+            },
+            [&](std::int64_t q, std::int64_t c, double, std::uint32_t r) { ibase[q * nx + c] = r; });
       }
     }
   }
 }
 
-// z pass: columns of nz samples at stride nx*ny, BLOCK x-adjacent columns at a time;
-// out(n, D^2) receives every result (in place into D, or sqrt into a float volume).
-template <bool WithIdx, class Out>
-void pass_z(double* D, std::uint32_t* I, std::int64_t nx, std::int64_t ny, std::int64_t nz, double w, Out&& out) {
+// z pass: columns of nz samples at stride nx*ny, BLOCK x-adjacent columns at a time, their
+// inputs recomputed from I; out(n, D^2) receives every result, and I the final index.
+template <class Out>
+void pass_z(std::uint32_t* I, std::int64_t nx, std::int64_t ny, std::int64_t nz, double wx, double wy, double w,
+            Out&& out) {
   const std::int64_t nblocks = (nx + BLOCK - 1) / BLOCK, slice = nx * ny;
 #pragma omp parallel
   {
-    Scratch s(nz, WithIdx);
+    Scratch s(nz, true);
 #pragma omp for schedule(static)
     for (std::int64_t t = 0; t < ny * nblocks; ++t) {
       const std::int64_t j = t / nblocks, b = t % nblocks;
       const std::int64_t x0 = b * BLOCK, cols = std::min<std::int64_t>(BLOCK, nx - x0);
       const std::int64_t first = j * nx + x0;
-      block_pass<WithIdx>(D + first, WithIdx ? I + first : nullptr, nz, slice, cols, w, s,
-                          [&](std::int64_t q, std::int64_t c, double v, std::uint32_t r) {
-                            const std::size_t n = std::size_t(first + q * slice + c);
-                            out(n, v);
-                            if constexpr (WithIdx) I[n] = r;
-                          });
+      block_pass(
+          nz, cols, w, s,
+          [&](std::int64_t q, std::int64_t c, double& v, std::uint32_t& r) {
+            r = I[first + q * slice + c];
+            v = xy_value(x0 + c, j, r == NO_FEATURE ? r : std::uint32_t(std::int64_t(r) - q * slice), nx, wx, wy);
+          },
+          [&](std::int64_t q, std::int64_t c, double v, std::uint32_t r) {
+            const std::size_t n = std::size_t(first + q * slice + c);
+            out(n, v);
+            I[n] = r;
+          });
     }
   }
 }
@@ -190,27 +205,27 @@ void check_features(const Volume<std::uint8_t>& features) {
     throw Error("edt_squared: volume of " + std::to_string(features.num_voxels()) + " voxels exceeds 32-bit indices");
 }
 
-// The whole transform; out(n, D^2) receives the final squared distance of voxel n.
-template <bool WithIdx, class Out>
-void edt_run(const Volume<std::uint8_t>& F, double* D, std::uint32_t* I, Out&& out) {
-  const std::int64_t nx = F.nx(), ny = F.ny(), nz = F.nz();
-  pass_xy<WithIdx>(F, D, I);
-  if (nz > 1) {
-    pass_z<WithIdx>(D, I, nx, ny, nz, F.spacing.z * F.spacing.z, out);
-  } else {
-    const std::int64_t n = nx * ny;
-#pragma omp parallel for schedule(static)
-    for (std::int64_t q = 0; q < n; ++q) out(std::size_t(q), D[q]);
-  }
-}
-
+// The whole transform; out(n, D^2) receives the final squared distance of voxel n, and
+// `nearest` (or a scratch map when null) the nearest feature's index.
 template <class Out>
-void edt_dispatch(const Volume<std::uint8_t>& F, double* D, std::vector<std::uint32_t>* nearest, Out&& out) {
+void edt_run(const Volume<std::uint8_t>& F, std::vector<std::uint32_t>* nearest, Out&& out) {
+  VoxelVector<std::uint32_t> scratch;
+  std::uint32_t* I;
   if (nearest) {
     nearest->resize(F.num_voxels());
-    edt_run<true>(F, D, nearest->data(), out);
+    I = nearest->data();
   } else {
-    edt_run<false>(F, D, nullptr, out);
+    scratch.resize(F.num_voxels());  // unwritten (VoxelAllocator); first touched by pass_xy
+    I = scratch.data();
+  }
+  const std::int64_t nx = F.nx(), ny = F.ny(), nz = F.nz();
+  const double wx = F.spacing.x * F.spacing.x, wy = F.spacing.y * F.spacing.y;
+  pass_xy(F, I);
+  if (nz > 1) {
+    pass_z(I, nx, ny, nz, wx, wy, F.spacing.z * F.spacing.z, out);
+  } else {
+#pragma omp parallel for schedule(static)
+    for (std::int64_t q = 0; q < nx * ny; ++q) out(std::size_t(q), xy_value(q % nx, q / nx, I[q], nx, wx, wy));
   }
 }
 
@@ -226,7 +241,7 @@ void edt_squared(const Volume<std::uint8_t>& features, Volume<double>& D, std::v
     return;
   }
   double* d = D.data.data();
-  edt_dispatch(features, d, nearest, [d](std::size_t n, double v) { d[n] = v; });
+  edt_run(features, nearest, [d](std::size_t n, double v) { d[n] = v; });
 }
 
 Volume<double> edt_squared(const Volume<std::uint8_t>& features, std::vector<std::uint32_t>* nearest) {
@@ -242,13 +257,11 @@ Volume<float> edt(const Volume<std::uint8_t>& features, std::vector<std::uint32_
     if (nearest) nearest->clear();
     return d;
   }
-  // The squared distances of the x and y passes stay in double (exactness, see edt.hpp); the
-  // z pass writes sqrt straight into the float output, so D^2 is never stored in full and
-  // re-read. Together with the fused x+y pass and unwritten allocations this cut the time of
-  // edt() (figures: paper/measurements_from_code_comments.md).
-  VoxelVector<double> D(features.num_voxels());
+  // The z pass writes sqrt straight into the float output, so D^2 is never stored in full
+  // (and with the indices in place of the x+y passes' doubles, the transform needs 4 bytes a
+  // voxel besides its output: issue 19's memory at clinical sizes).
   float* o = d.data.data();
-  edt_dispatch(features, D.data(), nearest, [o](std::size_t n, double v) { o[n] = float(std::sqrt(v)); });
+  edt_run(features, nearest, [o](std::size_t n, double v) { o[n] = float(std::sqrt(v)); });
   return d;
 }
 

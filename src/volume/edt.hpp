@@ -14,10 +14,14 @@
 // oracle in the tests, so results agree bit for bit.
 //
 // Layout: the x pass works on contiguous lines and is fused with the y pass per z-slice (the
-// slice of doubles stays in cache between the two); the y and z passes gather 16 neighbouring
-// columns (x-adjacent, one cache line of 16 u32 / two of doubles) into a small block so every
-// cache line fetched is used in full, run the 1-D pass per column and scatter back; edt()
-// takes the square root as the z pass scatters, into the float output.
+// slice of doubles stays in cache between the two, in a per-thread buffer); only the
+// nearest-feature index of the x+y passes is stored for the whole volume, and the z pass
+// recomputes each input D^2 from it with the same operations (bit for bit), so the
+// transform holds 4 bytes a voxel besides its output (issue 19: memory at clinical sizes).
+// The y and z passes gather 16 neighbouring columns (x-adjacent, one cache line of 16 u32)
+// into a small block so every cache line fetched is used in full, run the 1-D pass per
+// column and scatter back; edt() takes the square root as the z pass scatters, into the
+// float output.
 // OpenMP over slices/blocks; results do not depend on the number of threads.
 #pragma once
 #include <cstdint>

@@ -3,6 +3,10 @@
 #include "volume/sizing.hpp"
 
 #include <omp.h>
+#ifdef __linux__
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -48,6 +52,21 @@ void sort_voxel_indices(std::vector<std::uint32_t>& v, std::vector<std::uint32_t
 namespace {
 
 constexpr std::uint32_t NONE = std::numeric_limits<std::uint32_t>::max();
+
+// Gives the whole pages inside [p, p + bytes) back to the system: for a buffer that is only
+// freed afterwards, never read again (its pages would read as zeros). Keeps the peak memory
+// of a copy out of a big buffer near the size of the larger of the two (Linux; elsewhere a
+// no-op).
+void release_pages(void* p, std::size_t bytes) {
+#ifdef __linux__
+  const std::uintptr_t page = std::uintptr_t(sysconf(_SC_PAGESIZE));
+  const std::uintptr_t a = (std::uintptr_t(p) + page - 1) / page * page;
+  const std::uintptr_t b = (std::uintptr_t(p) + bytes) / page * page;
+  if (b > a) madvise(reinterpret_cast<void*>(a), b - a, MADV_DONTNEED);
+#else
+  (void)p, (void)bytes;
+#endif
+}
 
 // rho = max over directions of (shortest 26-path length) / (Euclidean length): the path
 // uses min(|a|,|b|,|c|) body diagonals, then face diagonals, then axis steps.
@@ -283,6 +302,7 @@ struct Propagator {
         S.outbox.clear();
       }
     };
+    constexpr std::size_t PARALLEL_ROUND = 16384;  // queue entries of a round worth two threads
     std::size_t nbuckets = 0;
     for (const Slab& S : slabs) nbuckets = std::max(nbuckets, S.buckets.size());
     for (std::size_t b = 0; b < nbuckets; ++b) {
@@ -290,8 +310,15 @@ struct Propagator {
         bool any = false;
         for (const Slab& S : slabs) any = any || S.has(b);
         if (!any) break;
+        // A round with little work runs its phases on one thread: most rounds re-drain a few
+        // re-insertions, and there the fork and the barrier of a parallel phase (threads that
+        // spin while waiting) cost more CPU time than the work. The phases' result does not
+        // depend on the number of threads, so neither does the field.
+        std::size_t work = 0;
+        for (const Slab& S : slabs) work += S.has(b) ? S.buckets[b].size() : 0;
+        const bool parallel = nt > 1 && work >= PARALLEL_ROUND;
         for (int parity = 0; parity < 2; ++parity) {
-#pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nt) if (parallel)
           for (std::int64_t s = parity; s < NS; s += 2) drain(slabs[std::size_t(s)], b, s);
           deliver();
         }
@@ -307,9 +334,13 @@ struct Propagator {
 
 }  // namespace
 
-Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
-                                const std::vector<float>& lfs, double K, SizingStats* stats,
-                                const std::vector<std::uint32_t>* nearest_edge) {
+namespace {
+
+// sizing_field_eq45, with the nearest-edge map released (when release_nearest) once the
+// voxels are seeded.
+Volume<float> eq45(const Grid& g, const std::vector<std::uint32_t>& edge_voxels, const std::vector<float>& lfs,
+                   double K, SizingStats* stats, const std::vector<std::uint32_t>* nearest_edge,
+                   std::vector<std::uint32_t>* release_nearest) {
   if (edge_voxels.size() != lfs.size())
     throw Error("sizing_field: " + std::to_string(edge_voxels.size()) + " edge voxels but " +
                 std::to_string(lfs.size()) + " lfs values");
@@ -334,28 +365,30 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
     if (nearest_edge->size() != nv)
       throw Error("sizing_field: nearest-edge map has " + std::to_string(nearest_edge->size()) + " voxels, expected " +
                   std::to_string(nv));
-    // Seed every non-edge voxel with the edge number of its nearest edge voxel (the one
-    // kept above for that voxel; edge voxels are final: their source is themselves). The
-    // edge numbers are read before any voxel is seeded: `seed` holds them, so no voxel reads
-    // a cell that another thread writes.
-    VoxelVector<std::uint32_t> seed(nv);
-#pragma omp parallel for schedule(static)
-    for (std::int64_t n = 0; n < std::int64_t(nv); ++n) {
-      const std::uint32_t f = (*nearest_edge)[std::size_t(n)];
-      seed[std::size_t(n)] = C[std::size_t(n)].src != NONE || f == NONE || f >= nv ? NONE : C[f].src;
-    }
+    // Seed every non-edge voxel n with the edge number of its nearest edge voxel f (the one
+    // kept above for that voxel; edge voxels are final: their source is themselves). In
+    // place, without a copy of the edge numbers: a cell is written only when it has no
+    // source yet and its f is a source of the transform (nearest[f] == f) with a source
+    // cell; such an f never has nearest[f] != f, and a cell with nearest[n] == n is never
+    // written (its own source, NONE, is what it would read), so no thread reads a cell that
+    // another one writes.
+    const std::uint32_t* F = nearest_edge->data();
 #pragma omp parallel for schedule(static)
     for (std::int64_t k = 0; k < nz; ++k)
       for (std::int64_t j = 0; j < ny; ++j)
         for (std::int64_t i = 0; i < nx; ++i) {
           const std::size_t n = std::size_t(i + nx * (j + ny * k));
-          const std::uint32_t e = seed[n];
+          if (C[n].src != NONE) continue;
+          const std::uint32_t f = F[n];
+          if (f == NONE || f >= nv || F[f] != f) continue;
+          const std::uint32_t e = C[f].src;
           if (e == NONE) continue;
           const double dx = ep[e].x - double(i) * g.spacing.x, dy = ep[e].y - double(j) * g.spacing.y,
                        dz = ep[e].z - double(k) * g.spacing.z;
           C[n] = {float(K * std::sqrt(dx * dx + dy * dy + dz * dz) + ep[e].lfs), e};
         }
   }
+  if (release_nearest) std::vector<std::uint32_t>().swap(*release_nearest);
   Propagator P{nx, ny, nz, g.spacing.x, g.spacing.y, g.spacing.z, K, ep.data(), C.data(), nearest_edge != nullptr};
   const double hmin = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
   // Improvements below tol = 1e-3 * (smallest spacing) are not propagated: near-ties between
@@ -367,14 +400,36 @@ Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>&
   // (figures: paper/measurements_from_code_comments.md).
   if (ne > 0) P.run(std::max(K, 0.05) * hmin, 1e-3 * hmin);
 
+  // h out of the cells, block by block; each block of cells is given back to the system
+  // once copied (release_pages), so the copy adds no 4 bytes a voxel to the peak.
   Volume<float> h(g, uninitialized);
+  constexpr std::int64_t BLOCK = std::int64_t(1) << 18;  // cells: 2 MiB
+  const std::int64_t nblocks = (std::int64_t(nv) + BLOCK - 1) / BLOCK;
 #pragma omp parallel for schedule(static)
-  for (std::int64_t n = 0; n < std::int64_t(nv); ++n) h.data[std::size_t(n)] = C[std::size_t(n)].h;
+  for (std::int64_t b = 0; b < nblocks; ++b) {
+    const std::int64_t n0 = b * BLOCK, n1 = std::min<std::int64_t>(std::int64_t(nv), n0 + BLOCK);
+    for (std::int64_t n = n0; n < n1; ++n) h.data[std::size_t(n)] = C[std::size_t(n)].h;
+    release_pages(C.data() + n0, std::size_t(n1 - n0) * sizeof(Cell));
+  }
   if (stats) {
     stats->pushes = P.pushes;
     stats->rho = chamfer26_ratio(g.spacing);
   }
   return h;
+}
+
+}  // namespace
+
+Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
+                                const std::vector<float>& lfs, double K, SizingStats* stats,
+                                const std::vector<std::uint32_t>* nearest_edge) {
+  return eq45(g, edge_voxels, lfs, K, stats, nearest_edge, nullptr);
+}
+
+Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
+                                const std::vector<float>& lfs, double K, std::vector<std::uint32_t>&& nearest_edge,
+                                SizingStats* stats) {
+  return eq45(g, edge_voxels, lfs, K, stats, &nearest_edge, &nearest_edge);
 }
 
 CoarseSizingGrid coarse_sizing_grid(const Grid& g, double cell_mm) {
@@ -554,7 +609,9 @@ ControlSpace control_space(const Volume<std::uint8_t>& edges, const SizingParams
     cs.h_raw = p.coarse_cell_mm > 0
                    ? sizing_field_eq45_coarse(edges.grid(), cs.edge_voxels, cs.lfs, p.K, p.coarse_cell_mm, &cs.stats,
                                               &nearest)
-                   : sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest);
+                   : p.keep_intermediates
+                         ? sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest)
+                         : sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, std::move(nearest), &cs.stats);
   }
   if (p.keep_intermediates)
     cs.h = cs.h_raw;

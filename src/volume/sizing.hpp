@@ -41,6 +41,11 @@ struct SizingStats {
 Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
                                 const std::vector<float>& lfs, double K, SizingStats* stats = nullptr,
                                 const std::vector<std::uint32_t>* nearest_edge = nullptr);
+// The same with the nearest-edge map taken over and released once every voxel is seeded
+// (4 bytes a voxel less during the propagation); same field.
+Volume<float> sizing_field_eq45(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
+                                const std::vector<float>& lfs, double K, std::vector<std::uint32_t>&& nearest_edge,
+                                SizingStats* stats = nullptr);
 
 // Eq. 4.5 from a coarse propagation (sizing_field_eq45_coarse). The coarse nodes are the
 // voxels whose index is a multiple of f = (fx, fy, fz) on every axis, f_a = round(cell_mm /
@@ -102,8 +107,8 @@ struct SizingParams {
   MedialAxisParams medial;
   // false: control_space releases each intermediate volume once the next step no longer
   // needs it (edge_distance after the medial axis, medial after lfs) and moves h_raw into h,
-  // so they come back empty (the pipeline's memory at clinical sizes: ~9 bytes a voxel less
-  // at the peak of eq. 4.5 and no copy of h).
+  // so they come back empty, and eq. 4.5 releases the nearest-edge map once it has seeded
+  // the voxels (the pipeline's memory at clinical sizes).
   bool keep_intermediates = true;
 };
 

@@ -5,6 +5,9 @@
 #include <filesystem>
 #include <type_traits>
 #include <variant>
+#ifdef __GLIBC__
+#include <malloc.h>  // malloc_trim (sizing_stage)
+#endif
 
 #include "core/error.hpp"
 #include "core/file_util.hpp"
@@ -223,13 +226,13 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
     sp.radius_mm = p.susan_radius_mm;
     sp.t = p.susan_t;
     sp.mask_spacing_mm = std::min(p.susan_mask_spacing_mm, p.susan_radius_mm);
+    sp.with_response = false;  // not needed downstream: no response volume, the shape test on demand
     if (p.susan_band_mm >= 0) {
       const Volume<std::uint8_t> band = susan_band(f.edges.edges, p.susan_band_mm);
       f.corners = susan_3d(filtered, sp, &band);
     } else {
       f.corners = susan_3d(filtered, sp);
     }
-    f.corners.response = Volume<float>();  // not needed downstream: 4 bytes a voxel released
   }
   return f;
 }
@@ -251,6 +254,11 @@ void FeatureStage::write(const Outputs& out) const {
 
 SizingStage sizing_stage(const Volume<std::uint8_t>& edges, const PipelineParams& p) {
   StageTimer t("sizing field");
+#ifdef __GLIBC__
+  // The stage's buffers come on top of what is resident: first give back the heap memory
+  // that earlier stages freed and malloc still holds (issue 19, the peak of a clinical-size run).
+  malloc_trim(0);
+#endif
   SizingParams sp;
   sp.K = p.K;
   sp.T_avg = p.T_avg;
