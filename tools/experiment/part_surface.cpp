@@ -638,32 +638,35 @@ Section run_surface_part(Context& c) {
   }
   {
     // the inputs with sharp edges against the smooth ones (sphere, bunny): is VSeg's larger
-    // maximum an effect of the edges, or is it as large without them?
+    // maximum an effect of the edges? Its own maximum (in voxels, the same voxel everywhere)
+    // should then be larger on the sharp inputs than on the smooth ones.
     int n = 0, worse = 0;
-    std::vector<double> ratio, smooth_ratio;
+    std::vector<double> ratio, sharp_max, smooth_max;
     std::string sharp;
     for (const Row& r : rows) {
       if (r.err[0].faces == 0) continue;
-      const double best = std::min(r.err[1].max, r.err[2].max);
-      if (r.input == "sphere" || r.input == "bunny") smooth_ratio.push_back(r.err[0].max / best);
+      if (r.input == "sphere" || r.input == "bunny") smooth_max.push_back(r.err[0].max);
       if (r.input != "box" && r.input != "pyramid" && r.input != "cone") continue;
       if (sharp.find(r.input) == std::string::npos) sharp += (sharp.empty() ? "" : ", ") + r.input;
+      const double best = std::min(r.err[1].max, r.err[2].max);
       ++n, worse += r.err[0].max > best;
       ratio.push_back(r.err[0].max / best);
+      sharp_max.push_back(r.err[0].max);
     }
-    const double rs = median(ratio), rm = median(smooth_ratio);
+    const double ms = median(sharp_max), mm = median(smooth_max);
     Claim cl;
     cl.claim = "VSeg's maximum error is worse than the baselines', at sharp edges (Fig. 6.3)";
     cl.thesis = "larger maximum error along sharp edges (isotropic tets, L_min)";
     cl.ours = sharp + ": VSeg's maximum error above the better baseline's in " + std::to_string(worse) + " of " +
-              std::to_string(n) + " runs (median ratio " + num(rs, 2) + "); on the smooth inputs (sphere, bunny) the median "
-              "ratio is " + num(rm, 2);
+              std::to_string(n) + " runs (median ratio " + num(median(ratio), 2) + "); VSeg's median maximum " + num(ms, 2) +
+              " voxels on these, " + num(mm, 2) + " on the smooth inputs (sphere, bunny)";
     if (n == 0)
       cl.verdict = "not measured";
     else if (2 * worse <= n)
       cl.verdict = "not reproduced (VSeg's maximum is not worse)";
-    else if (std::isfinite(rm) && rm >= rs)
-      cl.verdict = "reproduced in part (VSeg's maximum is worse, but as much on smooth inputs: not an effect of the edges)";
+    else if (std::isfinite(mm) && mm >= ms)
+      cl.verdict = "reproduced in part (VSeg's maximum is worse, but no smaller on the smooth inputs: not an effect of "
+                   "the edges)";
     else
       cl.verdict = "reproduced";
     c.claims.push_back(cl);
