@@ -127,7 +127,7 @@ TEST_CASE("susan_3d: box phantoms, the corners found in a band around the Canny 
   CHECK_THROWS_AS(susan_3d(v, {}, &wrong), Error);
 }
 
-TEST_CASE("susan_3d: without the response volume (shape test on demand) the corners are the same") {
+TEST_CASE("susan_3d: without the response volume the corners are the same") {
   // Box phantoms with noise (many raw responses along the edges that fail the shape test),
   // isotropic and anisotropic, over every voxel and in a band, 1 and 2 threads.
   std::mt19937 rng(11);

@@ -23,10 +23,14 @@ Volume<std::uint8_t> medial_axis(const Volume<float>& dist, const std::vector<st
   const double cos_t = std::cos(params.theta_deg * M_PI / 180.0);
   const float rmin = float(params.min_radius_vox * std::max({sx, sy, sz}));
   const float* D = dist.data.data();
-  // Vector from voxel (i,j,k) to voxel index n, in mm.
+  // Vector from voxel (i,j,k) to voxel index n, in mm. The index is split in 32-bit
+  // arithmetic (n < 2^32 by edt's contract): two divisions instead of three 64-bit ones, the
+  // main cost of this pass over every voxel at clinical sizes.
+  const std::uint32_t unx = std::uint32_t(nx), uny = std::uint32_t(ny);
   auto vec_to = [&](std::int64_t i, std::int64_t j, std::int64_t k, std::uint32_t n) {
-    const std::int64_t a = std::int64_t(n) % nx, b = (std::int64_t(n) / nx) % ny, c = std::int64_t(n) / (nx * ny);
-    return Vec3{double(a - i) * sx, double(b - j) * sy, double(c - k) * sz};
+    const std::uint32_t row = n / unx, c = row / uny;
+    const std::uint32_t a = n - row * unx, b = row - c * uny;
+    return Vec3{double(std::int64_t(a) - i) * sx, double(std::int64_t(b) - j) * sy, double(std::int64_t(c) - k) * sz};
   };
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::int64_t k = 0; k < nz; ++k)

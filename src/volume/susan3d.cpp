@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -176,9 +175,9 @@ const SimilarityTable& similarity_table() {
 }
 
 // n(p0) of voxel (i, j, k), summed in mask order; stops once n >= stop (pass +inf for the
-// whole sum).
+// whole sum). w (optional, N entries): receives each term c(v) summed, in mask order.
 float usan_area(const Volume<float>& in, const SusanMask& mk, std::int64_t i, std::int64_t j, std::int64_t k,
-                float stop) {
+                float stop, float* w = nullptr) {
   const std::int64_t nx = in.nx(), ny = in.ny(), nz = in.nz();
   const SimilarityTable& table = similarity_table();
   const float* d = in.data.data();
@@ -191,7 +190,11 @@ float usan_area(const Volume<float>& in, const SusanMask& mk, std::int64_t i, st
     const float* c = d + n0;
     for (std::size_t m = 0; m < M;) {
       const std::size_t end = std::min(M, m + kChunk);
-      for (; m < end; ++m) n += table(std::abs(c[mk.lin[m]] - I0) * mk.scale);
+      if (w) {
+        for (; m < end; ++m) n += (w[m] = table(std::abs(c[mk.lin[m]] - I0) * mk.scale));
+      } else {
+        for (; m < end; ++m) n += table(std::abs(c[mk.lin[m]] - I0) * mk.scale);
+      }
       if (n >= stop) break;
     }
   } else {
@@ -202,12 +205,34 @@ float usan_area(const Volume<float>& in, const SusanMask& mk, std::int64_t i, st
         const std::int64_t ii = std::clamp<std::int64_t>(i + o[0], 0, nx - 1);
         const std::int64_t jj = std::clamp<std::int64_t>(j + o[1], 0, ny - 1);
         const std::int64_t kk = std::clamp<std::int64_t>(k + o[2], 0, nz - 1);
-        n += table(std::abs(d[ii + nx * (jj + ny * kk)] - I0) * mk.scale);
+        const float c = table(std::abs(d[ii + nx * (jj + ny * kk)] - I0) * mk.scale);
+        if (w) w[m] = c;
+        n += c;
       }
       if (n >= stop) break;
     }
   }
   return n;
+}
+
+// The USAN shape test from the N weights c(v) of a voxel's mask, in mask order (as
+// usan_compact below sums them): lambda_min / lambda_max >= min_compactness.
+bool usan_compact_from(const SusanMask& mk, const float* wts, double min_compactness) {
+  double m0 = 0, m1[3] = {0, 0, 0}, m2[6] = {0, 0, 0, 0, 0, 0};
+  for (std::size_t m = 0; m < mk.off.size(); ++m) {
+    const double w = wts[m];
+    if (w == 0) continue;
+    const double x = mk.mm[3 * m], y = mk.mm[3 * m + 1], z = mk.mm[3 * m + 2];
+    m0 += w;
+    m1[0] += w * x; m1[1] += w * y; m1[2] += w * z;
+    m2[0] += w * x * x; m2[1] += w * y * y; m2[2] += w * z * z;
+    m2[3] += w * x * y; m2[4] += w * x * z; m2[5] += w * y * z;
+  }
+  const double mx0 = m1[0] / m0, my0 = m1[1] / m0, mz0 = m1[2] / m0;
+  const std::array<double, 3> ev = sym3_eigenvalues(m2[0] / m0 - mx0 * mx0, m2[1] / m0 - my0 * my0,
+                                                    m2[2] / m0 - mz0 * mz0, m2[3] / m0 - mx0 * my0,
+                                                    m2[4] / m0 - mx0 * mz0, m2[5] / m0 - my0 * mz0);
+  return ev[0] >= min_compactness * ev[2];
 }
 
 // The USAN shape test of voxel n0 (header): lambda_min / lambda_max of the c-weighted
@@ -327,122 +352,83 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p, const Volume
   if (!where) box_min_max(in, mk.R, mn, mx);
   float* resp = res.response.data.data();
   const std::uint8_t* in_band = where ? where->data.data() : nullptr;
+  const bool shape_test = p.min_compactness > 0;
 
-#pragma omp parallel for schedule(dynamic, 8)
-  for (std::int64_t q = 0; q < ny * nz; ++q) {
-    const std::int64_t j = q % ny, k = q / ny;
-    for (std::int64_t i = 0; i < nx; ++i) {
-      const std::size_t n0 = std::size_t(i + nx * q);
-      if (in_band) {
-        if (!in_band[n0]) continue;
-      } else if (!(mx[n0] - mn[n0] > skip_range)) {
-        continue;  // response exactly 0 (see header)
+  // The response, and the USAN shape test of every voxel with a response, from the weights
+  // its area sum has just computed (a voxel with n < g summed all N terms): the c-weighted
+  // covariance of the mask offsets (mm) of a corner's USAN (about an octant) is nearly
+  // isotropic, that of an edge or of a thin partial-volume line along an edge is elongated.
+  // A response that fails (lambda_min / lambda_max < min_compactness) is stored negated:
+  // -resp marks it for the end (0 in the response volume), and as a value <= 0 it is no
+  // candidate and suppresses nothing below.
+#pragma omp parallel
+  {
+    std::vector<float> wts(shape_test ? off.size() : 0);
+#pragma omp for schedule(dynamic, 8)
+    for (std::int64_t q = 0; q < ny * nz; ++q) {
+      const std::int64_t j = q % ny, k = q / ny;
+      for (std::int64_t i = 0; i < nx; ++i) {
+        const std::size_t n0 = std::size_t(i + nx * q);
+        if (in_band) {
+          if (!in_band[n0]) continue;
+        } else if (!(mx[n0] - mn[n0] > skip_range)) {
+          continue;  // response exactly 0 (see header)
+        }
+        const float n = usan_area(in, mk, i, j, k, g, shape_test ? wts.data() : nullptr);
+        if (n < g) resp[n0] = !shape_test || usan_compact_from(mk, wts.data(), p.min_compactness) ? g - n : -(g - n);
       }
-      const float n = usan_area(in, mk, i, j, k, g);
-      if (n < g) resp[n0] = g - n;
     }
   }
   std::vector<float>().swap(mn);
   std::vector<float>().swap(mx);
 
-  // USAN shape test: the c-weighted covariance of the mask offsets (mm) of a corner's USAN
-  // (about an octant) is nearly isotropic, that of an edge or of a thin partial-volume line
-  // along an edge is elongated. A voxel keeps its response only where lambda_min /
-  // lambda_max >= min_compactness. The test of candidate c (cand ascending, raw response > 0)
-  // is remembered in shape[c] (0 not yet run, 1 passes, 2 fails); with the response volume
-  // every candidate is tested up front, else on demand (header). The test is a function of
-  // the voxel alone, so threads that run the same one store the same value.
-  std::vector<std::uint32_t> cand;
-  for (std::size_t n = 0; n < in.num_voxels(); ++n)
-    if (resp[n] > 0) cand.push_back(std::uint32_t(n));
-  std::vector<std::atomic<std::uint8_t>> shape(cand.size());
-  auto passes = [&](std::size_t c) {
-    if (!(p.min_compactness > 0)) return true;
-    std::uint8_t s = shape[c].load(std::memory_order_relaxed);
-    if (s == 0) {
-      s = usan_compact(in, mk, cand[c], p.min_compactness) ? 1 : 2;
-      shape[c].store(s, std::memory_order_relaxed);
-    }
-    return s == 1;
-  };
-  auto slot = [&](std::size_t m) {
-    return std::size_t(std::lower_bound(cand.begin(), cand.end(), std::uint32_t(m)) - cand.begin());
-  };
-  // The response after the shape test, of voxel m.
-  auto tested = [&](std::size_t m) { return resp[m] > 0 && passes(slot(m)) ? resp[m] : 0.f; };
-  if (p.with_response && p.min_compactness > 0) {
-#pragma omp parallel for schedule(dynamic, 16)
-    for (std::int64_t c = 0; c < std::int64_t(cand.size()); ++c) (void)passes(std::size_t(c));
-  }
-
-  // The strongest response that passes: candidates by decreasing raw response.
-  float best = 0;
-  {
-    std::vector<std::uint32_t> order(cand.size());
-    for (std::size_t c = 0; c < cand.size(); ++c) order[c] = std::uint32_t(c);
-    std::sort(order.begin(), order.end(), [&](std::uint32_t x, std::uint32_t y) {
-      return resp[cand[x]] > resp[cand[y]] || (resp[cand[x]] == resp[cand[y]] && x < y);
-    });
-    for (std::uint32_t c : order)
-      if (passes(c)) {
-        best = resp[cand[c]];
-        break;
-      }
-  }
-
-  // Non-maximum suppression within the NMS radius (of the tested response).
+  // Non-maximum suppression within the NMS radius, then the weighted centroid.
   const double rn = p.nms_radius_mm > 0 ? p.nms_radius_mm : p.radius_mm;
   int Rn[3];
   for (int a = 0; a < 3; ++a) Rn[a] = int(std::floor(rn / in.spacing[a] + 1e-9));
-  auto in_ball = [&](std::int64_t di, std::int64_t dj, std::int64_t dk) {
-    return std::pow(di * in.spacing.x, 2) + std::pow(dj * in.spacing.y, 2) + std::pow(dk * in.spacing.z, 2) <=
-           rn * rn * (1 + 1e-12);
-  };
+  std::vector<std::uint32_t> cand;
+  float best = 0;
+  for (std::size_t n = 0; n < in.num_voxels(); ++n)
+    if (resp[n] > 0) {
+      cand.push_back(std::uint32_t(n));
+      best = std::max(best, resp[n]);
+    }
   const float floor_resp = float(p.min_response_fraction) * best;
   std::vector<std::uint8_t> keep(cand.size(), 0);
+  std::vector<Vec3> cen(cand.size());
 #pragma omp parallel for schedule(dynamic, 16)
   for (std::int64_t c = 0; c < std::int64_t(cand.size()); ++c) {
     const std::uint32_t n0 = cand[std::size_t(c)];
     const float r0 = resp[n0];
-    if (r0 < floor_resp || !passes(std::size_t(c))) continue;
+    if (r0 < floor_resp) continue;
     const std::int64_t i = n0 % nx, j = (n0 / nx) % ny, k = n0 / (nx * ny);
     bool is_max = true;
+    double wsum = 0;
+    Vec3 acc{0, 0, 0};
     for (std::int64_t dk = -Rn[2]; dk <= Rn[2] && is_max; ++dk)
       for (std::int64_t dj = -Rn[1]; dj <= Rn[1] && is_max; ++dj)
         for (std::int64_t di = -Rn[0]; di <= Rn[0]; ++di) {
           const std::int64_t ii = i + di, jj = j + dj, kk = k + dk;
           if (ii < 0 || jj < 0 || kk < 0 || ii >= nx || jj >= ny || kk >= nz) continue;
-          if (!in_ball(di, dj, dk)) continue;
+          if (std::pow(di * in.spacing.x, 2) + std::pow(dj * in.spacing.y, 2) + std::pow(dk * in.spacing.z, 2) >
+              rn * rn * (1 + 1e-12))
+            continue;
           const std::size_t m = std::size_t(ii + nx * (jj + ny * kk));
           const float rm = resp[m];
-          // A larger raw response suppresses n0 when it passes the shape test (else it is 0).
-          if ((rm > r0 || (rm == r0 && m < n0)) && passes(slot(m))) {
+          if (rm > r0 || (rm == r0 && m < n0)) {
             is_max = false;
             break;
           }
-        }
-    if (is_max) keep[std::size_t(c)] = 1;
-  }
-  // The response-weighted centroid (voxel units) of the tested response in the NMS ball of a
-  // corner; summed in the same order as the ball is scanned above.
-  auto centroid = [&](std::uint32_t n0) {
-    const std::int64_t i = n0 % nx, j = (n0 / nx) % ny, k = n0 / (nx * ny);
-    double wsum = 0;
-    Vec3 acc{0, 0, 0};
-    for (std::int64_t dk = -Rn[2]; dk <= Rn[2]; ++dk)
-      for (std::int64_t dj = -Rn[1]; dj <= Rn[1]; ++dj)
-        for (std::int64_t di = -Rn[0]; di <= Rn[0]; ++di) {
-          const std::int64_t ii = i + di, jj = j + dj, kk = k + dk;
-          if (ii < 0 || jj < 0 || kk < 0 || ii >= nx || jj >= ny || kk >= nz) continue;
-          if (!in_ball(di, dj, dk)) continue;
-          const float rm = tested(std::size_t(ii + nx * (jj + ny * kk)));
           if (rm > 0) {
             wsum += rm;
             acc += double(rm) * Vec3{double(ii), double(jj), double(kk)};
           }
         }
-    return acc / wsum;
-  };
+    if (is_max) {
+      keep[std::size_t(c)] = 1;
+      cen[std::size_t(c)] = acc / wsum;
+    }
+  }
   // Sub-voxel position: the point closest, in the least-squares sense, to the tangent planes
   // of all voxels q within the mask around the corner (Foerstner's corner locator):
   //   x* = argmin_x sum_q |g_q|^2 (u_q . (x - q))^2,  i.e.  (sum g g^T) x = sum g g^T q,
@@ -465,8 +451,7 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p, const Volume
       const double gdq = gx * q.x + gy * q.y + gz * q.z;
       b[0] += gx * gdq; b[1] += gy * gdq; b[2] += gz * gdq;
     }
-    Vec3 pos_mm;
-    bool located = false;
+    Vec3 pos_mm{cen[c].x * in.spacing.x, cen[c].y * in.spacing.y, cen[c].z * in.spacing.z};
     const std::array<double, 3> ev = sym3_eigenvalues(S[0], S[1], S[2], S[3], S[4], S[5]);
     if (ev[2] > 0 && ev[0] >= 1e-3 * ev[2]) {
       Mat3 M;
@@ -474,11 +459,7 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p, const Volume
       const Vec3 x = inverse(M) * Vec3{b[0], b[1], b[2]};
       // Accept only a point within the mask radius of the detected voxel.
       const Vec3 p0{double(i) * in.spacing.x, double(j) * in.spacing.y, double(k) * in.spacing.z};
-      if (norm(x - p0) <= p.radius_mm) pos_mm = x, located = true;
-    }
-    if (!located) {
-      const Vec3 cen = centroid(n0);
-      pos_mm = {cen.x * in.spacing.x, cen.y * in.spacing.y, cen.z * in.spacing.z};
+      if (norm(x - p0) <= p.radius_mm) pos_mm = x;
     }
     // Kept inside the image box (the domain the mesher tessellates): near the border the
     // tangent planes may meet beyond it.
@@ -491,9 +472,9 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p, const Volume
   }
   if (!p.with_response) {
     res.response = Volume<float>();
-  } else if (p.min_compactness > 0) {
-    for (std::size_t c = 0; c < cand.size(); ++c)
-      if (!passes(c)) resp[cand[c]] = 0;
+  } else if (shape_test) {
+#pragma omp parallel for schedule(static)
+    for (std::int64_t n = 0; n < std::int64_t(in.num_voxels()); ++n) resp[n] = std::max(resp[n], 0.f);
   }
   return res;
 }

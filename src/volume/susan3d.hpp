@@ -44,15 +44,11 @@
 // full-volume one (tests: against susan_response_reference; and the corners of box phantoms
 // found from the band equal those found over every voxel).
 //
-// Shape test on demand (issue 19; exact): a corner needs the test of itself and of the
-// voxels that would suppress it, never of the others. With with_response = false the test
-// runs (once per voxel, remembered) only for: the voxels in decreasing order of the raw
-// response until the first that passes (the strongest corner, hence the floor); each voxel
-// at or above the floor; within its NMS ball, the voxels of larger raw response (or equal and
-// a lower index), which suppress it exactly when they pass; and, for a corner whose tangent
-// planes do not locate it, the voxels of its ball (the centroid). A voxel that fails has
-// response 0 and suppresses nothing, so the maxima, the floor and the centroids are those of
-// the tested response (test: the corners with and without the response volume agree).
+// Shape test from the area's own weights (issue 19; exact): a voxel whose area sum ends
+// below g has computed all N terms c(v); they are kept (a per-thread buffer) and the shape
+// test's moments are summed from them in the same order as the test over the image would,
+// so the test costs no second pass of look-ups over the mask (tests: against
+// susan_response_reference, bit for bit).
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -70,8 +66,8 @@ struct SusanParams {
   double min_response_fraction = 0.1;  // drop corners weaker than this fraction of the strongest
   double min_compactness = 0.3;        // USAN shape test, lambda_min / lambda_max (0 = off)
   double mask_spacing_mm = 0;          // > 0: mask offsets on a lattice of stride floor(this / spacing_a) (below)
-  // false: SusanResult::response comes back empty and the USAN shape test runs only where it
-  // can decide a corner (below); the corners are the same.
+  // false: SusanResult::response comes back empty (the pipeline: 4 bytes a voxel released
+  // inside the call); the corners are the same.
   bool with_response = true;
 };
 
