@@ -18,20 +18,31 @@ constexpr int LUT_N = 2048;
 constexpr float LUT_UMAX = 2.f;
 
 struct SimilarityTable {
-  std::array<float, LUT_N + 2> c{};
+  // Per entry q: c(q) and the slope c(q + 1) - c(q) (the same float difference the
+  // interpolation would take), side by side: one look-up per term.
+  struct Entry {
+    float c, d;
+  };
+  std::array<Entry, LUT_N + 2> e{};
   SimilarityTable() {
+    std::array<float, LUT_N + 2> c{};
     for (int q = 0; q <= LUT_N + 1; ++q) {
       const double u = double(q) * LUT_UMAX / LUT_N;
       c[std::size_t(q)] = q > LUT_N ? 0.f : float(std::exp(-std::pow(u, 6)));
     }
     c[LUT_N] = 0.f;  // |u| >= 2: exp(-64) taken as 0
+    for (int q = 0; q <= LUT_N + 1; ++q)
+      e[std::size_t(q)] = {c[std::size_t(q)], q <= LUT_N ? c[std::size_t(q) + 1] - c[std::size_t(q)] : 0.f};
   }
-  // c for |u| = |I - I0| / t, given as a = |u| * LUT_N / LUT_UMAX.
+  // c for |u| = |I - I0| / t, given as a = |u| * LUT_N / LUT_UMAX. Without a branch: a >=
+  // LUT_N (or NaN) reads entry LUT_N, c = 0 and slope 0, so the result is +0 as by a test,
+  // and the terms across an edge (about half of a mask there) cost no mispredicted branch.
   float operator()(float a) const {
-    if (!(a < float(LUT_N))) return 0.f;
-    const int q = int(a);
-    const float f = a - float(q);
-    return c[std::size_t(q)] + f * (c[std::size_t(q) + 1] - c[std::size_t(q)]);
+    const float x = a < float(LUT_N) ? a : float(LUT_N);
+    const int q = int(x);
+    const float f = x - float(q);
+    const Entry& t = e[std::size_t(q)];
+    return t.c + f * t.d;
   }
 };
 
