@@ -327,3 +327,35 @@ TEST_CASE("append_box_points: a uniform field gives the lattice of its level on 
   append_box_points(fine, 1.0, e);
   CHECK(e.from_box == 8);
 }
+
+TEST_CASE("append_box_points: a box edge keeps its lattice points next to a dense point off the box") {
+  // h = 16 mm on a 40 x 30 x 20 mm box (level 10: the lattice 0, 10, ... on each axis), but
+  // 2 mm around p = (20, 5, 5), which is too far from the faces (5 > h(p)) to get feet. The
+  // lattice points within h / 2 = 8 of p are (20, 0, 0) on the box edge y = z = 0, (20, 0, 10)
+  // and (20, 10, 0) on the faces y = 0 and z = 0, and (20, 10, 10) inside. The box is
+  // tessellated by its own points, so the three on the box are kept; the one inside is
+  // thinned by p as before.
+  Grid g;
+  g.dims = {41, 31, 21};
+  g.spacing = {1, 1, 1};
+  Volume<float> h(g, 16.0f);
+  for (std::int64_t k = 4; k <= 6; ++k)
+    for (std::int64_t j = 4; j <= 6; ++j)
+      for (std::int64_t i = 19; i <= 21; ++i) h(i, j, k) = 2.0f;
+  CandidatePoints c;
+  c.points.push_back({20, 5, 5});
+  append_box_points(h, 1.0, c);
+  const auto has = [&](Vec3 q) {
+    for (std::size_t i = 0; i < c.points.size(); ++i)
+      if (c.points[i] == q) return true;
+    return false;
+  };
+  CHECK(has({20, 0, 0}));
+  CHECK(has({20, 0, 10}));
+  CHECK(has({20, 10, 0}));
+  CHECK_FALSE(has({20, 10, 10}));
+  // every box edge along x has its five lattice points, corners included
+  for (double y : {0.0, 30.0})
+    for (double z : {0.0, 20.0})
+      for (double x = 0; x <= 40; x += 10) CHECK(has({x, y, z}));
+}

@@ -3,8 +3,9 @@
 // definition (closed and open), the ring dynamic programme against an enumeration of every triangulation, the
 // 2-3 and 3-2 flips on hand cases, the constraints' projections, and improve_mesh on
 // Delaunay meshes of random points in a box: still a conforming tessellation of the box
-// (exact orientations, volumes, hull faces on the box), box vertices on their faces, the
-// worst tet never worse and the number of tets below 30 degrees lower.
+// (exact orientations, volumes, hull faces on the box), box vertices on their faces, vertices
+// inserted on hull edges exactly on the box, the worst tet never worse and the number of tets
+// below 30 degrees lower.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -377,10 +378,20 @@ TEST_CASE("improve_mesh: Delaunay meshes of random points stay tessellations of 
     CHECK(inserted > 0);
     CHECK(new_points <= inserted);
     CHECK(double(inserted) <= 0.1 * double(c.size()) + 1);
-    std::size_t box_vertices = 0;
+    std::size_t box_vertices = 0, inserted_on_box = 0;
     for (std::size_t v = 0; v < m.num_points(); ++v) {
       const std::uint32_t was = r.kept_vertices[v];
-      if (was == MutableTets::kNone || c.box[was] == MoveConstraints::kFree) continue;  // inserted: interior
+      if (was == MutableTets::kNone) {  // inserted: inside the box or exactly on its planes
+        int on = 0;
+        for (int a = 0; a < 3; ++a) {
+          CHECK((m.points[v][a] >= 0 && m.points[v][a] <= side));
+          on += m.points[v][a] == 0 || m.points[v][a] == side;
+        }
+        CHECK(on < 3);  // never a second vertex at a box corner
+        inserted_on_box += on > 0;
+        continue;
+      }
+      if (c.box[was] == MoveConstraints::kFree) continue;
       ++box_vertices;
       int on = 0;
       for (int a = 0; a < 3; ++a) on += m.points[v][a] == 0 || m.points[v][a] == side;
@@ -388,8 +399,9 @@ TEST_CASE("improve_mesh: Delaunay meshes of random points stay tessellations of 
       for (int a = 0; a < 3; ++a)  // on the same faces as before
         if (c.origin[was][a] == 0 || c.origin[was][a] == side) CHECK(m.points[v][a] == c.origin[was][a]);
     }
+    CHECK(inserted_on_box > 0);  // hull edges are split too (on the box planes their ends share)
     CHECK(box_vertices == std::size_t(std::count_if(c.box.begin(), c.box.end(), [](std::uint8_t b) { return b != 0; })));
-    MESSAGE("seed ", seed, ": min dihedral ", min_of(before.min_dihedral), " -> ", min_of(after.min_dihedral),
+    MESSAGE("seed ", seed, ": ", inserted_on_box, " of ", new_points, " inserted vertices on the box; min dihedral ", min_of(before.min_dihedral), " -> ", min_of(after.min_dihedral),
             ", tets below 30 deg ", below(before.min_dihedral, 30), " -> ", below(after.min_dihedral, 30), " of ",
             m.num_tets());
   }

@@ -257,38 +257,61 @@ void append_box_points_impl(const SizingView& hv, double L_min, CandidatePoints&
   const Volume<float>& h = hv.h;
   const std::size_t before = c.points.size();
   const std::int64_t n[3] = {h.nx(), h.ny(), h.nz()};
-  for (int k = 0; k < 8; ++k)
-    c.points.push_back(h.index_to_world({double((k & 1) * (n[0] - 1)), double(((k >> 1) & 1) * (n[1] - 1)),
-                                         double(((k >> 2) & 1) * (n[2] - 1))}));
+  // The box points, each with the box planes it lies on (bit 2a: index axis a at 0,
+  // bit 2a + 1: at its end), in a hash grid. The spacing of box points is measured among the
+  // points of one box feature: a point on a face against the points on that face (its edges
+  // and corners included), a point on a box edge against the points on that edge. The hull
+  // of the mesh is the box, so a box edge is tessellated by its own vertices alone: a vertex
+  // that lies off it, however near, does not split it (Cranium, 244 mm box edges next to the
+  // scalp's edge points, had no vertex between their corners, and the flat tets along them
+  // were the mesh's worst).
+  const double cell = 4 * std::max(L_min, 1e-3);
+  std::unordered_map<std::uint64_t, std::vector<std::pair<std::uint32_t, std::uint8_t>>> on_box;  // cell -> (id, planes)
+  const auto key = [&](Vec3 p) {
+    std::uint64_t k = 0;
+    for (int a = 0; a < 3; ++a) k = k * 2097152u + std::uint64_t(std::int64_t(std::floor(p[a] / cell)) + 1048576);
+    return k;
+  };
+  const auto add_box_point = [&](Vec3 w, std::uint8_t planes) {
+    on_box[key(w)].push_back({std::uint32_t(c.points.size()), planes});
+    c.points.push_back(w);
+  };
+  // A box point on (at least) `planes` strictly within r of p.
+  const auto near_on_feature = [&](Vec3 p, double r, std::uint8_t planes) {
+    const std::int64_t reach = std::int64_t(std::ceil(r / cell));
+    for (std::int64_t dk = -reach; dk <= reach; ++dk)
+      for (std::int64_t dj = -reach; dj <= reach; ++dj)
+        for (std::int64_t di = -reach; di <= reach; ++di) {
+          const auto it = on_box.find(key(p + Vec3{double(di) * cell, double(dj) * cell, double(dk) * cell}));
+          if (it == on_box.end()) continue;
+          for (const auto& [q, on] : it->second)
+            if ((on & planes) == planes && norm2(c.points[q] - p) < r * r) return true;
+        }
+    return false;
+  };
+  const auto planes_at = [&](const Vec3& q) {  // q in index coordinates, on the box up to rounding
+    std::uint8_t m = 0;
+    for (int a = 0; a < 3; ++a) {
+      if (n[a] < 2) continue;
+      const double hi = double(n[a] - 1), tol = 1e-9 * std::max(1.0, hi);
+      if (std::fabs(q[a]) <= tol) m |= std::uint8_t(1u << (2 * a));
+      else if (std::fabs(q[a] - hi) <= tol) m |= std::uint8_t(1u << (2 * a + 1));
+    }
+    return m;
+  };
+  for (int k = 0; k < 8; ++k) {  // the corners (voxel centres), always
+    const Vec3 q{double((k & 1) * (n[0] - 1)), double(((k >> 1) & 1) * (n[1] - 1)), double(((k >> 2) & 1) * (n[2] - 1))};
+    add_box_point(h.index_to_world(q), planes_at(q));
+  }
   // Projections onto the box of the points near it: a point within max(L_min, h(p)) of a box
   // face gets its foot on that face (and, near two faces, on their edge), kept when no point
-  // lies strictly within L_min and no box point (corner or foot) within max(L_min, h / 2)
-  // at the foot. Where tissue meets the box the box is then sampled as densely as the
-  // tissue's edges next to it (a sparse face under dense edge points leaves flat tets
-  // between them).
+  // lies strictly within L_min and no box point of the foot's feature (above) within
+  // max(L_min, h / 2) at the foot. Where tissue meets the box the box is then sampled as
+  // densely as the tissue's edges next to it (a sparse face under dense edge points leaves
+  // flat tets between them).
   {
     const std::size_t existing = c.points.size();
     const KdTree kept(c.points);
-    const double cell = 4 * std::max(L_min, 1e-3);
-    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> added;  // hash grid of the new feet
-    const auto key = [&](Vec3 p) {
-      std::uint64_t k = 0;
-      for (int a = 0; a < 3; ++a) k = k * 2097152u + std::uint64_t(std::int64_t(std::floor(p[a] / cell)) + 1048576);
-      return k;
-    };
-    const auto near_added = [&](Vec3 p, double r) {
-      const std::int64_t reach = std::int64_t(std::ceil(r / cell));
-      for (std::int64_t dk = -reach; dk <= reach; ++dk)
-        for (std::int64_t dj = -reach; dj <= reach; ++dj)
-          for (std::int64_t di = -reach; di <= reach; ++di) {
-            const auto it = added.find(key(p + Vec3{double(di) * cell, double(dj) * cell, double(dk) * cell}));
-            if (it == added.end()) continue;
-            for (std::uint32_t q : it->second)
-              if (norm2(c.points[q] - p) < r * r) return true;
-          }
-      return false;
-    };
-    for (std::size_t i = before; i < existing; ++i) added[key(c.points[i])].push_back(std::uint32_t(i));  // the corners
     const double sp[3] = {h.grid().spacing.x, h.grid().spacing.y, h.grid().spacing.z};
     for (std::size_t i = 0; i < existing; ++i) {
       const Vec3 p = c.points[i];
@@ -328,9 +351,9 @@ void append_box_points_impl(const SizingView& hv, double L_min, CandidatePoints&
         const double hw = sizing_at(hv, w);
         const double r = std::max(L_min, 0.5 * (std::isfinite(hw) ? hw : L_min));
         const double l = std::max(L_min, 1e-3);
-        if (kept.nearest(w).d2 < l * l || near_added(w, r)) continue;
-        added[key(w)].push_back(std::uint32_t(c.points.size()));
-        c.points.push_back(w);
+        const std::uint8_t planes = planes_at(feet[f]);
+        if (kept.nearest(w).d2 < l * l || near_on_feature(w, r, planes)) continue;
+        add_box_point(w, planes);
       }
     }
   }
@@ -338,12 +361,14 @@ void append_box_points_impl(const SizingView& hv, double L_min, CandidatePoints&
   // ceil(extent / s) equal steps (so its points include the box's faces, edges and corners);
   // a point is kept on the level that matches the field there, s <= h(p) < 2 s (the coarsest
   // level keeps every h(p) >= s), and when no point kept so far lies strictly within
-  // max(L_min, h(p) / 2). Levels stop above 2 L_min: finer sizes occur only near the image
-  // edges, which the edge points already sample.
+  // max(L_min, h(p) / 2) (for a point on the box: no point within L_min, and no box point of
+  // its feature within max(L_min, h(p) / 2), as above). Levels stop above 2 L_min: finer
+  // sizes occur only near the image edges, which the edge points already sample.
   const double mm[3] = {double(n[0] - 1) * h.grid().spacing.x, double(n[1] - 1) * h.grid().spacing.y,
                         double(n[2] - 1) * h.grid().spacing.z};
   const double s_max = std::max({mm[0], mm[1], mm[2]});
   const double s_min = 2 * std::max(L_min, 1e-3);
+  const double l_min = std::max(L_min, 1e-3);
   for (double s = s_max; s >= s_min; s *= 0.5) {
     const KdTree kept(c.points);
     std::int64_t steps[3];
@@ -353,18 +378,26 @@ void append_box_points_impl(const SizingView& hv, double L_min, CandidatePoints&
         for (std::int64_t i = 0; i <= steps[0]; ++i) {
           const std::int64_t at[3] = {i, j, k};
           bool corner = true;
+          std::uint8_t planes = 0;
           Vec3 q;
           for (int a = 0; a < 3; ++a) {
             q[a] = steps[a] ? double(at[a]) * double(n[a] - 1) / double(steps[a]) : 0.0;
             corner = corner && (at[a] == 0 || at[a] == steps[a]);
+            if (steps[a] && at[a] == 0) planes |= std::uint8_t(1u << (2 * a));
+            if (steps[a] && at[a] == steps[a]) planes |= std::uint8_t(1u << (2 * a + 1));
           }
           if (corner) continue;  // the 8 corners are in already
           const Vec3 p = h.index_to_world(q);
           const double hp = sizing_at(hv, p);
           if (!(hp >= s) || (s < s_max && !(hp < 2 * s))) continue;  // not this level (NaN: none)
           const double r = std::max(L_min, 0.5 * hp);
-          if (!kept.empty() && kept.nearest(p).d2 < r * r) continue;
-          c.points.push_back(p);
+          if (planes == 0) {
+            if (!kept.empty() && kept.nearest(p).d2 < r * r) continue;
+            c.points.push_back(p);
+          } else {
+            if (kept.nearest(p).d2 < l_min * l_min || near_on_feature(p, r, planes)) continue;
+            add_box_point(p, planes);
+          }
         }
   }
   c.from_box = c.points.size() - before;

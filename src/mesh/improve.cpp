@@ -339,7 +339,7 @@ class Improver {
     push_constraint(x, 1, 0, c_.surface_point[ref], c_.surface_normal[ref], off, off);
     const std::uint32_t mid = std::uint32_t(m_.num_vertices());
     m_.add_vertex(x);
-    const double new_min = split_and_smooth(a, b, mid, ring, old_slots, old_tets);
+    const double new_min = split_and_smooth(a, b, mid, ring, true, old_slots, old_tets);
     if (new_min == -kNoTet) return false;
     if (!(new_min >= bar)) return undo_insert(mid, m_.tets_of(mid), old_tets, true);
     return true;
@@ -348,11 +348,11 @@ class Improver {
   // just added: every tet around the edge in two, then mid smoothed. Returns the worst key
   // of mid's tets, or -inf (nothing changed, mid retired) when a new tet is not positive.
   double split_and_smooth(std::uint32_t a, std::uint32_t b, std::uint32_t mid, const std::vector<std::uint32_t>& ring,
-                          const std::vector<std::uint32_t>& old_slots, const std::vector<Tet>& old_tets) {
+                          bool closed, const std::vector<std::uint32_t>& old_slots, const std::vector<Tet>& old_tets) {
     changed_.push_back(clock_);
     smoothed_at_.push_back(0);
     std::vector<Tet> split;
-    for (std::size_t i = 0; i < ring.size(); ++i) {
+    for (std::size_t i = 0; i + (closed ? 0 : 1) < ring.size(); ++i) {
       const std::uint32_t c = ring[i], d = ring[(i + 1) % ring.size()];
       split.push_back({a, mid, c, d});  // (a, b, c, d) positive, mid on the segment ab
       split.push_back({mid, b, c, d});
@@ -514,9 +514,13 @@ class Improver {
   }
 
   // Vertex insertion, the last resort for tet t: a new vertex m at the midpoint of t's longest
-  // (interior) edge ab splits every tet around the edge in two, then moves to raise the worst
-  // of its tets (smooth); kept when the worst tet of the region got better, else undone. m's
-  // constraints come from a's and b's (append_constraint), or the edge is not split.
+  // edge ab splits every tet around the edge in two, then moves to raise the worst of its
+  // tets (smooth); kept when the worst tet of the region got better, else undone. m's
+  // constraints come from a's and b's (append_constraint), or the edge is not split. An edge
+  // on the hull (an open ring) lies on the box: m goes on the box planes a and b share (a
+  // box face, or the box edge of two), and slides on them only. Without this the worst tets
+  // of a mesh whose sizing field is coarse at the box (Cranium: a 244 mm box edge with no
+  // vertex between its corners) are flat tets on the box that nothing else can reach.
   bool insert_on_longest_edge(std::uint32_t t, ImprovePass& stats) {
     const Tet tt = m_.tet(t);
     std::uint32_t a = 0, b = 0;
@@ -526,8 +530,13 @@ class Improver {
       if (l > longest) longest = l, a = tt[std::size_t(e[0])], b = tt[std::size_t(e[1])];
     }
     if (c_.side[a] * c_.side[b] < 0) return false;  // the edge crosses a surface
-    if (double(m_.num_vertices() - inputs_) >= p_.max_insert_fraction * double(inputs_)) return false;  // budget spent
-    if (!m_.edge_ring(a, b, ring_, ring_tets_)) return false;  // hull edges: not here
+    // The budget counts the insertions kept: an undone one leaves its vertex in no tet (it is
+    // dropped with the other unused vertices at the end) and costs nothing.
+    if (double(inserted_) >= p_.max_insert_fraction * double(inputs_)) return false;  // budget spent
+    bool closed = false;
+    if (!m_.edge_ring(a, b, ring_, ring_tets_, closed)) return false;
+    const std::uint8_t hull_planes = closed ? 0 : std::uint8_t(c_.box_planes[a] & c_.box_planes[b]);
+    if (!closed && hull_planes == 0) return false;  // a hull edge off the box (not the mesher's)
     double old_min = kNoTet;
     for (std::uint32_t r : ring_tets_) old_min = std::min(old_min, q_[r]);
     const std::vector<std::uint32_t> old_slots = ring_tets_;
@@ -538,13 +547,19 @@ class Improver {
     const std::uint32_t mid = std::uint32_t(m_.num_vertices());
     const double* pa = m_.point(a);
     const double* pb = m_.point(b);
-    const Vec3 x{0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1]), 0.5 * (pa[2] + pb[2])};
+    Vec3 x{0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1]), 0.5 * (pa[2] + pb[2])};
     if (!append_constraint(a, b, x)) return false;
+    if (!closed) {
+      c_.set_box_planes(mid, hull_planes);
+      c_.project(mid, x);  // onto the box planes exactly (the midpoint is on them up to rounding)
+      c_.origin[mid] = x;
+    }
     m_.add_vertex(x);
-    const double new_min = split_and_smooth(a, b, mid, ring, old_slots, old_tets);
+    const double new_min = split_and_smooth(a, b, mid, ring, closed, old_slots, old_tets);
     if (new_min == -kNoTet) return false;
     if (!(new_min > old_min + kImprovement)) return undo_insert(mid, m_.tets_of(mid), old_tets, true);
     ++stats.insertions;
+    ++inserted_;
     return true;
   }
   // Puts back the tets the insertion replaced; the inserted vertex stays, in no tet.
@@ -717,6 +732,7 @@ class Improver {
   std::vector<std::uint64_t> smoothed_at_;
   std::uint64_t clock_ = 1;
   std::size_t inputs_;  // vertices of the input mesh; later ids were inserted
+  std::size_t inserted_ = 0;  // insertions kept (insert_on_longest_edge)
   std::vector<std::uint32_t> ring_, ring_tets_, around_, old_;
   std::vector<std::uint64_t> link_a_, link_b_, link_ab_;
   std::vector<Tet> tri_a_;

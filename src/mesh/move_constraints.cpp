@@ -35,6 +35,19 @@ Vec3 MoveConstraints::project_direction(std::uint32_t v, Vec3 d) const {
   }
 }
 
+void MoveConstraints::set_box_planes(std::uint32_t v, std::uint8_t planes) {
+  bool on[3];
+  int count = 0;
+  for (int a = 0; a < 3; ++a) on[a] = (planes >> (2 * a) & 3) != 0, count += on[a];
+  box_planes[v] = planes;
+  box[v] = count == 0 ? kFree : count == 1 ? kPlane : count == 2 ? kLine : kFixed;
+  axis[v] = Vec3{};
+  for (int a = 0; a < 3; ++a) {
+    if (count == 2 && !on[a]) axis[v] = axis_dir[a];
+    if (count == 1 && on[a]) axis[v] = normalized(cross(axis_dir[(a + 1) % 3], axis_dir[(a + 2) % 3]));
+  }
+}
+
 bool MoveConstraints::project(std::uint32_t v, Vec3& x) const {
   const Vec3 o = origin[v];
   const auto onto_box = [&](Vec3& p) {
@@ -107,8 +120,7 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
   c.move_radius_mm = params.move_radius_mm > 0 ? params.move_radius_mm : voxel;
   const double side_radius = params.side_radius_mm > 0 ? params.side_radius_mm : std::numeric_limits<double>::infinity();
   // World directions of the index axes (columns of the index-to-world matrix, normalised).
-  Vec3 axis_dir[3];
-  for (int a = 0; a < 3; ++a) axis_dir[a] = normalized(grid.direction.col(a));
+  for (int a = 0; a < 3; ++a) c.axis_dir[a] = normalized(grid.direction.col(a));
   c.slack_mm = slack;
   c.edge_tree = std::make_shared<const KdTree>(edge_points);
   {
@@ -121,23 +133,14 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
     const Vec3 p = mesh.points[v];
     c.origin[v] = p;
     const Vec3 q = grid.world_to_index(p);
-    bool on[3];
-    int count = 0;
+    std::uint8_t planes = 0;
     for (int a = 0; a < 3; ++a) {
       const double hi = double(grid.dims[std::size_t(a)] - 1);
       const double tol = 1e-9 * std::max(1.0, hi);
       const bool low = std::fabs(q[a]) <= tol, high = std::fabs(q[a] - hi) <= tol;
-      on[a] = low || high;
-      count += on[a];
-      c.box_planes[v] |= std::uint8_t((low ? 1 : 0) << (2 * a) | (high ? 1 : 0) << (2 * a + 1));
+      planes |= std::uint8_t((low ? 1 : 0) << (2 * a) | (high ? 1 : 0) << (2 * a + 1));
     }
-    if (count == 3) c.box[v] = MoveConstraints::kFixed;
-    if (count == 2)
-      for (int a = 0; a < 3; ++a)
-        if (!on[a]) c.box[v] = MoveConstraints::kLine, c.axis[v] = axis_dir[a];
-    if (count == 1)
-      for (int a = 0; a < 3; ++a)
-        if (on[a]) c.box[v] = MoveConstraints::kPlane, c.axis[v] = normalized(cross(axis_dir[(a + 1) % 3], axis_dir[(a + 2) % 3]));
+    c.set_box_planes(std::uint32_t(v), planes);
     if (tree.empty()) continue;
     const Neighbor e = tree.nearest(p);
     const double d = std::sqrt(e.d2);

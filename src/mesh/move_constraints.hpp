@@ -66,6 +66,7 @@ struct MoveConstraints {
   std::vector<Vec3> surface_normal;    // #V: its unit normal
   std::vector<double> lo, hi;          // #V: allowed offset along surface_normal, mm (hi = +inf
                                        // or lo = -inf for near vertices)
+  Vec3 axis_dir[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};  // the grid's index axes in world space (unit)
   double move_radius_mm = 0;
   double slack_mm = 0;                          // surface_slack_mm as resolved
   std::shared_ptr<const KdTree> edge_tree;      // the edge points (null: no crossing test)
@@ -85,6 +86,10 @@ struct MoveConstraints {
   bool can_replace(std::uint32_t gone, std::uint32_t keep, Vec3 keep_position) const;
   // The part of a direction vertex v may move along (projected onto its box plane or line).
   Vec3 project_direction(std::uint32_t v, Vec3 d) const;
+  // Puts vertex v on the box planes of `planes` (box_planes bits): the box kind and axis of a
+  // vertex on those planes (one plane: kPlane with its normal; two: kLine along their common
+  // edge; three: kFixed; none: kFree).
+  void set_box_planes(std::uint32_t v, std::uint8_t planes);
 };
 
 // Constraints for the vertices of `mesh` on `grid`'s box and near the image edges
