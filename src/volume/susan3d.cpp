@@ -226,8 +226,8 @@ float usan_area(const Volume<float>& in, const SusanMask& mk, std::int64_t i, st
   return n;
 }
 
-// The USAN shape test from the N weights c(v) of a voxel's mask, in mask order (as
-// usan_compact below sums them): lambda_min / lambda_max >= min_compactness.
+// The USAN shape test from the N weights c(v) of a voxel's mask, in mask order:
+// lambda_min / lambda_max of their offsets' (mm) covariance >= min_compactness.
 bool usan_compact_from(const SusanMask& mk, const float* wts, double min_compactness) {
   double m0 = 0, m1[3] = {0, 0, 0}, m2[6] = {0, 0, 0, 0, 0, 0};
   for (std::size_t m = 0; m < mk.off.size(); ++m) {
@@ -246,41 +246,23 @@ bool usan_compact_from(const SusanMask& mk, const float* wts, double min_compact
   return ev[0] >= min_compactness * ev[2];
 }
 
-// The USAN shape test of voxel n0 (header): lambda_min / lambda_max of the c-weighted
-// covariance of the mask offsets (mm) >= min_compactness.
+// The USAN shape test of voxel n0 (header), its weights read from the image (the slow
+// twin's form; susan_3d keeps the weights of the area sum instead).
 bool usan_compact(const Volume<float>& in, const SusanMask& mk, std::uint32_t n0, double min_compactness) {
   const std::int64_t nx = in.nx(), ny = in.ny(), nz = in.nz();
   const SimilarityTable& table = similarity_table();
   const float* d = in.data.data();
-  const float scale = mk.scale;
   const std::int64_t i = n0 % nx, j = (n0 / nx) % ny, k = n0 / (nx * ny);
   const float I0 = d[n0];
-  const bool inner = i >= mk.R[0] && i + mk.R[0] < nx && j >= mk.R[1] && j + mk.R[1] < ny && k >= mk.R[2] && k + mk.R[2] < nz;
-  double m0 = 0, m1[3] = {0, 0, 0}, m2[6] = {0, 0, 0, 0, 0, 0};
+  std::vector<float> w(mk.off.size());
   for (std::size_t m = 0; m < mk.off.size(); ++m) {
-    std::size_t at;
-    if (inner) {
-      at = std::size_t(std::int64_t(n0) + mk.lin[m]);
-    } else {
-      const auto& o = mk.off[m];
-      const std::int64_t ii = std::clamp<std::int64_t>(i + o[0], 0, nx - 1);
-      const std::int64_t jj = std::clamp<std::int64_t>(j + o[1], 0, ny - 1);
-      const std::int64_t kk = std::clamp<std::int64_t>(k + o[2], 0, nz - 1);
-      at = std::size_t(ii + nx * (jj + ny * kk));
-    }
-    const double w = table(std::abs(d[at] - I0) * scale);
-    if (w == 0) continue;
-    const double x = mk.mm[3 * m], y = mk.mm[3 * m + 1], z = mk.mm[3 * m + 2];
-    m0 += w;
-    m1[0] += w * x; m1[1] += w * y; m1[2] += w * z;
-    m2[0] += w * x * x; m2[1] += w * y * y; m2[2] += w * z * z;
-    m2[3] += w * x * y; m2[4] += w * x * z; m2[5] += w * y * z;
+    const auto& o = mk.off[m];
+    const std::int64_t ii = std::clamp<std::int64_t>(i + o[0], 0, nx - 1);
+    const std::int64_t jj = std::clamp<std::int64_t>(j + o[1], 0, ny - 1);
+    const std::int64_t kk = std::clamp<std::int64_t>(k + o[2], 0, nz - 1);
+    w[m] = table(std::abs(d[ii + nx * (jj + ny * kk)] - I0) * mk.scale);
   }
-  const double mx0 = m1[0] / m0, my0 = m1[1] / m0, mz0 = m1[2] / m0;
-  const std::array<double, 3> ev = sym3_eigenvalues(m2[0] / m0 - mx0 * mx0, m2[1] / m0 - my0 * my0,
-                                                    m2[2] / m0 - mz0 * mz0, m2[3] / m0 - mx0 * my0,
-                                                    m2[4] / m0 - mx0 * mz0, m2[5] / m0 - my0 * mz0);
-  return ev[0] >= min_compactness * ev[2];
+  return usan_compact_from(mk, w.data(), min_compactness);
 }
 
 }  // namespace
