@@ -130,7 +130,8 @@ void block_pass(std::int64_t n, std::int64_t cols, double w, Scratch& s, Gather&
 // envelope), so bit for bit the value they computed.
 inline double xy_value(std::int64_t x, std::int64_t y, std::uint32_t f, std::int64_t nx, double wx, double wy) {
   if (f == NO_FEATURE) return INF;
-  const std::int64_t fy = std::int64_t(f) / nx, fx = std::int64_t(f) - fy * nx;
+  const std::uint32_t uy = f / std::uint32_t(nx);  // 32-bit: cheaper than a 64-bit division
+  const std::int64_t fy = std::int64_t(uy), fx = std::int64_t(f) - fy * nx;
   const double t = double(x - fx), dq = double(y - fy);
   return wy * (dq * dq) + wx * (t * t);
 }
