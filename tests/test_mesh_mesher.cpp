@@ -48,9 +48,14 @@ TEST_CASE("run_mesher: the final mesh tessellates the box, meets the vertex targ
     CHECK(a.rounds == b.rounds);
     const auto miss = [&](std::size_t n) { return std::fabs(double(n) - double(target)) / double(target); };
     MESSAGE("target ", target, ": ", a.mesh.num_points(), " vertices in ", a.rounds, " round(s)");
-    // the first round by hand: the adaptation, then the sliver removal
+    // the first round by hand: the adaptation, then the sliver removal, whose insertions
+    // stop at 9% above the target
     TetMesh first = adapt_mesh(s.cs.h, s.edges, s.corners.corners, p, 1).tri.to_tet_mesh();
-    remove_slivers(first, s.image.grid(), s.edges);
+    const std::size_t adapted = first.num_points();
+    ImproveParams ip;
+    ip.max_vertices = std::size_t(std::floor(1.09 * double(target)));
+    remove_slivers(first, s.image.grid(), s.edges, ip);
+    CHECK(first.num_points() <= std::max(adapted, ip.max_vertices));
     if (miss(first.num_points()) <= 0.1) {
       CHECK(a.rounds == 1);  // on target: no second round
       CHECK(a.mesh.tet == first.tet);

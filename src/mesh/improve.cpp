@@ -250,6 +250,7 @@ class Improver {
       if (!positive(n)) return false;  // rounding made a near-flat tet look positive
     replace(best_old, best_new);
     (kind == 1 ? stats.edge_removals : kind == 2 ? stats.flips23 : stats.contractions) += 1;
+    contracted_ += kind == 3;
     return true;
   }
 
@@ -533,6 +534,7 @@ class Improver {
     // The budget counts the insertions kept: an undone one leaves its vertex in no tet (it is
     // dropped with the other unused vertices at the end) and costs nothing.
     if (double(inserted_) >= p_.max_insert_fraction * double(inputs_)) return false;  // budget spent
+    if (p_.max_vertices > 0 && inputs_ + inserted_ >= p_.max_vertices + contracted_) return false;  // the mesh is full
     bool closed = false;
     if (!m_.edge_ring(a, b, ring_, ring_tets_, closed)) return false;
     const std::uint8_t hull_planes = closed ? 0 : std::uint8_t(c_.box_planes[a] & c_.box_planes[b]);
@@ -732,7 +734,8 @@ class Improver {
   std::vector<std::uint64_t> smoothed_at_;
   std::uint64_t clock_ = 1;
   std::size_t inputs_;  // vertices of the input mesh; later ids were inserted
-  std::size_t inserted_ = 0;  // insertions kept (insert_on_longest_edge)
+  std::size_t inserted_ = 0;    // insertions kept (insert_on_longest_edge)
+  std::size_t contracted_ = 0;  // contractions applied (each removes a vertex)
   std::vector<std::uint32_t> ring_, ring_tets_, around_, old_;
   std::vector<std::uint64_t> link_a_, link_b_, link_ab_;
   std::vector<Tet> tri_a_;

@@ -74,6 +74,8 @@ struct ImproveParams {
   int smooth_steps = 6;     // line searches per vertex and pass
   double contract_ratio = 0.5;  // contract only edges at most this fraction of the tet's longest
   double max_insert_fraction = 0.1;  // insert at most this fraction of the input's vertices
+  std::size_t max_vertices = 0;      // and none once the mesh has this many vertices (0: no cap;
+                                     // the mesher's --max-vertices mode: mesher.cpp)
   bool conform = true;               // the conformity step (header)
   double conform_floor_deg = 15;     // how low the conformity step may take a region's worst tet
   bool keep_sides = true;            // topological operations add no tet crossing a surface

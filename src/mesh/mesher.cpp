@@ -9,8 +9,12 @@ namespace vseg {
 
 namespace {
 
+// One adaptation and its sliver removal. With a vertex target (the user's --max-vertices,
+// `target`), the sliver removal's insertions stop at 9% above it: each stage may insert a
+// tenth of its input's vertices, and without the cap that drift alone could miss the
+// target's +-10% and cost a second round (the labelled mode at 69.5k vertices, 2026-12-24).
 MesherResult one_round(const Triangulation* initial, const Grid& grid, const Volume<float>& h, const CannyResult& edges,
-                       const Points& corners, const MeshParams& params, int threads) {
+                       const Points& corners, const MeshParams& params, std::size_t target, int threads) {
   MesherResult r;
   {
     StageTimer t("adaptation");
@@ -19,7 +23,9 @@ MesherResult one_round(const Triangulation* initial, const Grid& grid, const Vol
   }
   r.mesh = r.adapt.tri.to_tet_mesh();
   StageTimer t("sliver removal");
-  r.slivers = remove_slivers(r.mesh, grid, edges);
+  ImproveParams ip;
+  if (target > 0) ip.max_vertices = std::size_t(std::floor(1.09 * double(target)));
+  r.slivers = remove_slivers(r.mesh, grid, edges, ip);
   return r;
 }
 
@@ -83,13 +89,13 @@ namespace {
 
 MesherResult run_axis_aligned(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
                               const CannyResult& edges, const Points& corners, const MeshParams& params, int threads) {
-  MesherResult first = one_round(initial, grid, h, edges, corners, params, threads);
   const std::size_t target = params.max_vertices > 0 ? std::size_t(params.max_vertices) : 0;
+  MesherResult first = one_round(initial, grid, h, edges, corners, params, target, threads);
   if (target == 0 || first.mesh.num_points() == 0 || miss(first.mesh.num_points(), target) <= 0.1) return first;
   MeshParams again = params;
   again.max_vertices =
       std::uint64_t(std::max(1.0, std::round(double(target) * double(target) / double(first.mesh.num_points()))));
-  MesherResult second = one_round(nullptr, grid, h, edges, corners, again, threads);
+  MesherResult second = one_round(nullptr, grid, h, edges, corners, again, target, threads);
   second.rounds = 2;
   if (miss(second.mesh.num_points(), target) < miss(first.mesh.num_points(), target)) return second;
   first.rounds = 2;
