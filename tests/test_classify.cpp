@@ -472,6 +472,44 @@ TEST_CASE("segment_mesh: a two-material block on an oblique anisotropic grid giv
   }
 }
 
+TEST_CASE("segment_mesh: min_region_mm3 gives an island of one class below it to the region around it") {
+  // Soft tissue (40 HU) with a bone cube (1000 HU) of 6^3 voxels of 1 mm (216 mm^3), noise
+  // 20 HU; the mesh conforms to the cube (lattice planes at its faces). By default the cube is
+  // a region of its own, bone; with min_region_mm3 = 300 it is unclassified and joins the soft
+  // tissue, the only region left.
+  Grid g;
+  g.dims = {20, 20, 20};
+  Volume<float> img(g);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<float> noise(0, 20);
+  const auto in_cube = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return i >= 6 && i <= 11 && j >= 6 && j <= 11 && k >= 6 && k <= 11;
+  };
+  for (std::int64_t k = 0; k < 20; ++k)
+    for (std::int64_t j = 0; j < 20; ++j)
+      for (std::int64_t i = 0; i < 20; ++i) img.data[g.index(i, j, k)] = (in_cube(i, j, k) ? 1000.f : 40.f) + noise(rng);
+  Points p;
+  for (double x : {0.0, 3.0, 5.5, 8.5, 11.5, 15.0, 19.0})
+    for (double y : {0.0, 3.0, 5.5, 8.5, 11.5, 15.0, 19.0})
+      for (double z : {0.0, 3.0, 5.5, 8.5, 11.5, 15.0, 19.0}) p.push_back({x, y, z});
+  const TetMesh mesh = Triangulation(p).to_tet_mesh();
+  SegmentParams sp;
+  sp.classify.classes = 2;
+  sp.min_part_volume_mm3 = 1;
+  const auto bone_voxels = [](const MeshSegmentation& r) {
+    return std::count(r.tissues.data.begin(), r.tissues.data.end(), kTissueBone);
+  };
+  const MeshSegmentation kept = segment_mesh(mesh, img, sp);
+  CHECK(bone_voxels(kept) == 216);
+  CHECK(kept.regions.num_regions() == 2);
+  sp.min_region_mm3 = 300;
+  const MeshSegmentation joined = segment_mesh(mesh, img, sp);
+  CHECK(bone_voxels(joined) == 0);
+  CHECK(joined.regions.num_regions() == 1);
+  sp.min_region_mm3 = 200;  // below the cube's volume: kept
+  CHECK(bone_voxels(segment_mesh(mesh, img, sp)) == 216);
+}
+
 TEST_CASE("surface filters: the copies of a pinched vertex come apart, so STL keeps the surface a 2-manifold") {
   // Two tets of one region sharing only vertex 3 (a bowtie): one surface vertex per umbrella.
   TetMesh m;

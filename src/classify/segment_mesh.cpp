@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <string>
 
 #include "core/error.hpp"
@@ -46,6 +47,7 @@ Json SegmentParams::to_json() const {
     j.set("bone_above_hu", bone_above_hu);
   }
   j.set("min_part_volume_mm3", min_part_volume_mm3);
+  j.set("min_region_mm3", min_region_mm3 < 0 ? min_part_volume_mm3 : min_region_mm3);
   j.set("min_part_fraction", min_part_fraction);
   j.set("spike_angle_deg", spike_angle_deg);
   return j;
@@ -139,7 +141,17 @@ MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, c
     s.seconds_features += since(t0);
   }
   s.classes = classify_tets(s.features, &graph, p.classify, s.texture.d > 0 ? &s.texture : nullptr);
-  s.regions = merge_regions(s.features, graph.graph, s.classes.cls, p.merge, p.mixed_unclassified ? &s.classes.mixed : nullptr);
+  MergeParams mp = p.merge;
+  {
+    const Grid& g = image.grid();
+    const double voxel_mm3 = std::fabs(determinant(g.direction)) * g.spacing.x * g.spacing.y * g.spacing.z;
+    const double mm3 = p.min_region_mm3 < 0 ? p.min_part_volume_mm3 : p.min_region_mm3;
+    if (mm3 > 0 && voxel_mm3 > 0) {
+      const double n = std::ceil(mm3 / voxel_mm3);
+      mp.min_region_voxels = std::max(mp.min_region_voxels, n >= 4e9 ? 4000000000u : std::uint32_t(n));
+    }
+  }
+  s.regions = merge_regions(s.features, graph.graph, s.classes.cls, mp, p.mixed_unclassified ? &s.classes.mixed : nullptr);
   const std::size_t R = s.regions.num_regions();
   s.region_tissue.resize(R);
   for (std::size_t r = 0; r < R; ++r) {

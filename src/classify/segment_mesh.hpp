@@ -37,6 +37,19 @@ struct SegmentParams {
   double air_below_hu = -400;
   double bone_above_hu = 300;
   double min_part_volume_mm3 = 100;  // surface parts enclosing less are removed (0: keep all)
+  // Regions (connected same-class tets) of less volume are unclassified: the merging's step 1
+  // gives them to the adjacent segment of closest mean, as it gives single small tets
+  // (merge.hpp; the count in voxels raises merge.min_region_voxels). 0: off; < 0:
+  // min_part_volume_mm3, so that the label volumes hold no island the surfaces drop. The
+  // gate S_sigma >= 0.8 keeps every island of a few homogeneous tets inside a textured region
+  // (a 10-voxel tet of std 15 HU in bone of std 200 HU: S_sigma ~ 0.006), so that without
+  // this labels.nii.gz has many regions: 1,728 with max-flow on the head phantom, most of
+  // 9-11 voxels, against 49 at 100 mm^3. Off by default because the islands are often right:
+  // at 100 mm^3, bench_segment (2026-12-24) lost bone F on every variant but noise 10, with
+  // max-flow 0.9235 -> 0.9234 (default), 0.9237 -> 0.9161 (noise 40), 0.9233 -> 0.9169 (thin
+  // skull) and 0.9024 -> 0.8299 (0.5 x 0.5 x 2 mm voxels: 200 voxels a region), thin bone
+  // between straddling tets taken by the soft tissue around it.
+  double min_region_mm3 = 0;
   double min_part_fraction = 0.01;   // ... and parts enclosing less than this fraction of the largest
   double spike_angle_deg = 180;      // surface vertices with a smaller cone angle are flattened (0: off);
                                      // 180 deg: the tip of one tet standing out of a plane

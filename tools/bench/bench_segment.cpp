@@ -110,6 +110,7 @@ int main(int argc, char** argv) {
         if (w.name == "bone") w.window.gamma = std::atof(next().c_str());
     } else if (a == "--coarse") p.sizing_coarse_mm = std::atof(next().c_str());
     else if (a == "--no-mixed") p.segment.mixed_unclassified = false;
+    else if (a == "--min-region-volume") p.segment.min_region_mm3 = std::atof(next().c_str());
     else if (a == "--std-feature") p.segment.classify.use_std = true;
     else {
       std::fprintf(stderr, "bench_segment: unknown argument %s\n", a.c_str());

@@ -54,6 +54,7 @@ int run_run(cli::Args& a) {
   sp.air_below_hu = a.take_double("--air-below");
   sp.bone_above_hu = a.take_double("--bone-above");
   sp.min_part_volume_mm3 = a.take_double("--min-part-volume");
+  sp.min_region_mm3 = a.take_double("--min-region-volume");
   sp.min_part_fraction = a.take_double("--min-part-fraction");
   sp.spike_angle_deg = a.take_double("--spike-angle");
   if (!(sp.spike_angle_deg >= 0 && sp.spike_angle_deg < 360)) throw Error("--spike-angle: must be in [0, 360)");
@@ -163,6 +164,8 @@ std::vector<cli::Option> run_options() {
       cli::option("--bone-above", "HU", cli::num(kPipeline.segment.bone_above_hu), "CT: regions brighter are bone"),
       cli::option("--min-part-volume", "MM3", cli::num(kPipeline.segment.min_part_volume_mm3),
                   "surfaces: parts enclosing less are removed"),
+      cli::option("--min-region-volume", "MM3", cli::num(kPipeline.segment.min_region_mm3),
+                  "merging: regions of less volume join the neighbour of closest mean (0: off; < 0: --min-part-volume)"),
       cli::option("--spike-angle", "DEG", cli::num(kPipeline.segment.spike_angle_deg),
                   "surfaces: vertices whose faces' angles sum to less are flattened (Fig. 5.6); 0: off"),
       cli::option("--min-part-fraction", "X", cli::num(kPipeline.segment.min_part_fraction),
