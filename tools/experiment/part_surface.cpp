@@ -607,13 +607,19 @@ Section run_surface_part(Context& c) {
   {
     int below_n = 0, below_win = 0, above_n = 0, above_lose = 0, oracle_win = 0, oracle_n = 0;
     std::size_t most_faces = 0;
+    std::string no_surface;  // runs whose brightest region has no face (left out of the counts)
+    int no_surface_n = 0;
     for (const Row& r : rows) {
-      if (r.err[0].faces == 0) continue;
-      most_faces = std::max(most_faces, r.err[0].faces);
       const double best = std::min(r.err[1].mean, r.err[2].mean);
+      if (r.err[3].faces > 0) ++oracle_n, oracle_win += r.err[3].mean < best;
+      if (r.err[0].faces == 0) {
+        no_surface += std::string(no_surface_n++ ? ", " : "") + r.input + " at " + std::to_string(r.budget) + " (" +
+                      std::to_string(r.regions) + " regions)";
+        continue;
+      }
+      most_faces = std::max(most_faces, r.err[0].faces);
       if (r.err[0].faces < 20000) ++below_n, below_win += r.err[0].mean < best;
       if (r.err[0].faces >= 35000) ++above_n, above_lose += r.err[0].mean > best;
-      if (r.err[3].faces > 0) ++oracle_n, oracle_win += r.err[3].mean < best;
     }
     Claim cl;
     cl.claim = "VSeg's mean surface error beats the smoothing baselines below 20k faces and loses above 35k (Fig. 6.2)";
@@ -624,7 +630,10 @@ Section run_surface_part(Context& c) {
                        : "- runs (not measured: VSeg's surfaces reached at most " + std::to_string(most_faces) +
                              " faces, whatever the budget)") +
               ". VSeg's mesh with exact labels (the mesher alone) beats the better baseline in " + std::to_string(oracle_win) +
-              " of " + std::to_string(oracle_n) + " runs";
+              " of " + std::to_string(oracle_n) + " runs" +
+              (no_surface_n ? ". Left out: " + std::to_string(no_surface_n) + " run(s) where VSeg's brightest region has no "
+                              "surface (the merging left many regions): " + no_surface
+                            : std::string(""));
     const bool wins_below = below_n > 0 && 2 * below_win > below_n;
     if (below_n == 0)
       cl.verdict = "not measured";
