@@ -274,6 +274,12 @@ struct Propagator {
         const std::size_t ncur = S.cur.size();
         for (std::size_t t = 0; t < ncur; ++t) {
           if (t + PREFETCH < ncur) prefetch_around(S.cur[t + PREFETCH]);
+          // The edge point of a pop a few entries ahead (its cell was prefetched above):
+          // sources are scattered over #E x 32 bytes.
+          if (t + PREFETCH / 2 < ncur) {
+            const std::uint32_t e = C[S.cur[t + PREFETCH / 2]].src;
+            if (e != NONE) __builtin_prefetch(ep + e);
+          }
           const std::uint32_t q = S.cur[t];
           const Cell cq = C[q];
           if (bucket_of(cq.h) != b) continue;  // improved since it was queued here: stale entry
