@@ -359,3 +359,24 @@ TEST_CASE("append_box_points: a box edge keeps its lattice points next to a dens
     for (double z : {0.0, 20.0})
       for (double x = 0; x <= 40; x += 10) CHECK(has({x, y, z}));
 }
+
+TEST_CASE("append_box_points: points closer than L_min / 2 to a box face go onto it, not onto a corner") {
+  Grid g;
+  g.dims = {41, 31, 21};
+  g.spacing = {1, 1, 1};
+  g.origin = {-3, 5, 7};
+  const Volume<float> h(g, 4.0f);
+  CandidatePoints c;
+  for (Vec3 q : {Vec3{0.3, 10, 10}, Vec3{0.6, 20, 10}, Vec3{10, 0.2, 19.9}, Vec3{0.2, 0.2, 0.2}, Vec3{39.8, 15, 5}})
+    c.points.push_back(h.index_to_world(q));
+  append_box_points(h, 1.0, c);  // L_min / 2 = 0.5 mm
+  CHECK(c.points[0] == h.index_to_world({0, 10, 10}));   // onto the face x = 0
+  CHECK(c.points[1] == h.index_to_world({0.6, 20, 10}));  // 0.6 mm away: stays
+  CHECK(c.points[2] == h.index_to_world({10, 0, 20}));    // onto the box edge y = 0, z = 20
+  CHECK(c.points[3] == h.index_to_world({0.2, 0.2, 0.2}));  // a corner would be a duplicate: stays
+  CHECK(c.points[4] == h.index_to_world({40, 15, 5}));    // onto the face x = 40
+  // and the box points after the 8 corners (always there) are spaced around the moved
+  // ones: none within L_min of them
+  for (std::size_t i = 5 + 8; i < c.points.size(); ++i)
+    for (std::size_t k = 0; k < 5; ++k) CHECK(norm2(c.points[i] - c.points[k]) >= 1.0);
+}

@@ -257,6 +257,27 @@ void append_box_points_impl(const SizingView& hv, double L_min, CandidatePoints&
   const Volume<float>& h = hv.h;
   const std::size_t before = c.points.size();
   const std::int64_t n[3] = {h.nx(), h.ny(), h.nz()};
+  // The points of c closer than L_min / 2 to a box face go onto it (onto the edge or
+  // corner for two or three faces): the box is a boundary of the mesh, and a vertex that
+  // near it makes the tets between it and the face flat (Cranium, where the head rest
+  // meets the last slice: vertices 0.01-0.8 mm above the face z = 0; the worst tets after
+  // the sliver removal were 11.7 deg, 16.0 deg with this rule).
+  {
+    const double sp[3] = {h.grid().spacing.x, h.grid().spacing.y, h.grid().spacing.z};
+    for (std::size_t i = 0; i < before; ++i) {
+      Vec3 q = h.world_to_index(c.points[i]);
+      int moved = 0, on = 0;
+      for (int a = 0; a < 3; ++a) {
+        if (n[a] < 2) continue;
+        const double hi = double(n[a] - 1);
+        if (q[a] > 0 && q[a] * sp[a] < 0.5 * L_min) q[a] = 0, ++moved;
+        else if (q[a] < hi && (hi - q[a]) * sp[a] < 0.5 * L_min) q[a] = hi, ++moved;
+        on += q[a] == 0 || q[a] == hi;
+      }
+      // Not onto a box corner, which is a point of its own below.
+      if (moved > 0 && on < 3) c.points.set(i, h.index_to_world(q));
+    }
+  }
   // The box points, each with the box planes it lies on (bit 2a: index axis a at 0,
   // bit 2a + 1: at its end), in a hash grid. The spacing of box points is measured among the
   // points of one box feature: a point on a face against the points on that face (its edges

@@ -7,7 +7,8 @@
 //      r(p) = max(L_min, h(p)), h sampled at the voxel nearest p (index rounded half away
 //      from zero, clamped to the grid); a NaN h gives L_min, an infinite h rejects p as soon
 //      as anything is kept;
-//   3. points of the image box (append_box_points): its 8 corners (voxel centres), always,
+//   3. points of the image box (append_box_points): the points kept so far within L_min / 2
+//      of a box face are moved onto it; then its 8 corners (voxel centres), always,
 //      then lattice points on its faces, edges and in its interior at the sizing field's
 //      density, so that the tets tessellate the whole box with sizes that follow h there
 //      too (issue 13's covering).
@@ -67,7 +68,8 @@ class CandidateIndex {
 CandidatePoints candidate_points_grid(const Volume<float>& h, const Points& corners,
                                       const Points& edge_points, double L_min);
 
-// Step 3 of the rule: appends the box's 8 corners, then the feet on the box of the points
+// Step 3 of the rule: first moves every point of c closer than L_min / 2 to a box face onto
+// that face (index coordinate set to the face's), then appends the box's 8 corners, the feet on the box of the points
 // of c within max(L_min, h) of a box face (on each near face, and on the edge of two near
 // faces) where no point lies strictly within L_min and no box point strictly within
 // max(L_min, h / 2), then, level by level from the box's largest extent down to 2 L_min
