@@ -4,11 +4,15 @@
 // Stanford bunny, scaled so that its voxel is 1 mm too, voxelised (`vseg phantom
 // NAME|mesh:bunny_mm.off --size N`, partial volume, intensity = inside fraction 0..1),
 // N = 128 (--quick: 64).
-// VSeg: `vseg run IN --not-ct --window 0:1 --classes 2 --max-vertices V`, the whole method
-// (image stages, mesher, classification, merging, surface filters); its surface is that of
-// the brightest region. V is chosen per face budget from the runs before it: faces ~ V^beta,
-// beta fitted in log-log through the last two runs (0.75 before there are two), clamped to
-// [0.4, 1.2]; the face counts obtained are reported, not the budgets.
+// VSeg: `vseg run IN --not-ct --window 0:1 --classes 2 --regions 2 --max-vertices V`, the
+// whole method (image stages, mesher, classification, merging, surface filters); its surface
+// is that of the brightest region. --regions 2: the merging runs to the number of segments a
+// solid in air has (the thesis's "required number of segments", §5.3); with the ratio stop
+// it left 3-52 regions, the brightest one at times a sliver of the solid or empty (pyramid
+// at ~5k faces: mean error 0.60 voxel with 21 regions, 0.21 with 2). V is chosen per face
+// budget from the runs before it: faces ~ V^beta, beta fitted in log-log through the last
+// two runs (0.75 before there are two), clamped to [0.4, 1.2]; the face counts obtained are
+// reported, not the budgets.
 // Baselines: marching cubes of the same volume at 0.5 (closed), then Taubin (10 steps,
 // lambda 0.5, mu -0.53) or HC (one pass, alpha 0, beta 0.5), then QEM decimation to VSeg's
 // face count of the same budget: the methods are compared at equal face counts.
@@ -268,7 +272,7 @@ Section run_surface_part(Context& c) {
       r.max_vertices = std::size_t(std::lround(V));
       const std::string dir = work + "/" + in.name + "_" + std::to_string(b);
       r.vseg_wall = c.vseg_run("surface", "surface/run_" + in.name + "_" + std::to_string(b),
-                               {"run", vol, "-o", dir, "--not-ct", "--window", "0:1", "--classes", "2", "--no-volumes",
+                               {"run", vol, "-o", dir, "--not-ct", "--window", "0:1", "--classes", "2", "--regions", "2", "--no-volumes",
                                 "--max-vertices", std::to_string(r.max_vertices), "--seed", std::to_string(c.seed), "-q"},
                                dir + "/report.json");
       const Json rep = read_json(dir + "/report.json");
@@ -382,7 +386,7 @@ Section run_surface_part(Context& c) {
   // ---- Fig. 6.1: error histograms of the bunny at two budgets ---------------------------------
   d.heading(2, "6.1 Surface accuracy");
   d.paragraph(std::to_string(kinds.size()) + " solids and the Stanford bunny (scaled to a 1 mm voxel) rasterised at " + std::to_string(N) + "^3 with partial volume (`vseg phantom`). "
-              "**VSeg** is the whole method (`vseg run --not-ct --window 0:1 --classes 2 --max-vertices V`), its surface that of "
+              "**VSeg** is the whole method (`vseg run --not-ct --window 0:1 --classes 2 --regions 2 --max-vertices V`), its surface that of "
               "the brightest region; **MC+Taubin** and **MC+HC** are marching cubes at 0.5, smoothed, then QEM-decimated to VSeg's "
               "face count of the same budget, so every comparison is at equal face count. **VSeg mesh, exact labels** is "
               "VSeg's final tet mesh with every tet labelled by the exact inside test at its centroid: the mesher apart from "
