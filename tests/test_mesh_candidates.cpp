@@ -129,6 +129,15 @@ void check_all(const Volume<float>& h, const Points& corners, const Points& edge
   CHECK(brute.from_edges < edges.size());
 }
 
+// A 40 x 30 x 20 mm box of 1 mm voxels, off the origin.
+Grid box_40x30x20() {
+  Grid g;
+  g.dims = {41, 31, 21};
+  g.spacing = {1, 1, 1};
+  g.origin = {-3, 5, 7};
+  return g;
+}
+
 }  // namespace
 
 TEST_CASE("candidates: random clouds with a varying sizing volume equal the brute-force twin") {
@@ -284,10 +293,7 @@ TEST_CASE("append_box_points: a uniform field gives the lattice of its level on 
   // h = 4 mm on a 40 x 30 x 20 mm box, L_min 1: the levels are 40, 20, 10, 5, 2.5 mm; h = 4
   // matches 2.5 (2.5 <= 4 < 5): 16 x 12 x 8 steps of 2.5 mm, every lattice point kept (the
   // thinning radius max(1, 4 / 2) = 2 < 2.5).
-  Grid g;
-  g.dims = {41, 31, 21};
-  g.spacing = {1, 1, 1};
-  g.origin = {-3, 5, 7};
+  const Grid g = box_40x30x20();
   const Volume<float> h(g, 4.0f);
   CandidatePoints c;
   append_box_points(h, 1.0, c);
@@ -361,10 +367,7 @@ TEST_CASE("append_box_points: a box edge keeps its lattice points next to a dens
 }
 
 TEST_CASE("append_box_points: points closer than L_min / 2 to a box face go onto it, not onto a corner") {
-  Grid g;
-  g.dims = {41, 31, 21};
-  g.spacing = {1, 1, 1};
-  g.origin = {-3, 5, 7};
+  const Grid g = box_40x30x20();
   const Volume<float> h(g, 4.0f);
   CandidatePoints c;
   for (Vec3 q : {Vec3{0.3, 10, 10}, Vec3{0.6, 20, 10}, Vec3{10, 0.2, 19.9}, Vec3{0.2, 0.2, 0.2}, Vec3{39.8, 15, 5}})
