@@ -53,6 +53,22 @@ Volume<float> random_image(const Grid& g, std::uint64_t seed) {
   return v;
 }
 
+// The path graph 0 - 1 - ... - (n-1) in the max-flow layout (unit weights): arc 2e goes from
+// e to e + 1, arc 2e + 1 back; each node's arcs in arc order.
+cluster::PairedGraph chain_graph(std::uint32_t n) {
+  cluster::PairedGraph g;
+  g.n = n;
+  for (std::uint32_t e = 0; e + 1 < n; ++e) {
+    g.head.push_back(e + 1);
+    g.head.push_back(e);
+    g.w.push_back(1);
+  }
+  g.first = {0};
+  for (std::uint32_t v = 0; v < n; ++v) g.first.push_back(g.first.back() + (v == 0 || v + 1 == n ? 1 : 2));
+  for (std::uint32_t a = 0; a < 2 * (n - 1); ++a) g.out.push_back(a);
+  return g;
+}
+
 }  // namespace
 
 TEST_CASE("tet features: count, mean, variance, min, max equal a brute-force scan of every voxel") {
@@ -277,15 +293,7 @@ TEST_CASE("merge: eq. 5.2 merges the pair of largest C first, pools moments exac
     f.volume_voxels.push_back(counts[t]);
     f.small.push_back(0);
   }
-  cluster::PairedGraph g;
-  g.n = 5;
-  for (std::uint32_t e = 0; e < 4; ++e) {
-    g.head.push_back(e + 1);
-    g.head.push_back(e);
-    g.w.push_back(1);
-  }
-  g.first = {0, 1, 3, 5, 7, 8};
-  g.out = {0, 1, 2, 3, 4, 5, 6, 7};
+  cluster::PairedGraph g = chain_graph(5);
   const std::vector<std::int32_t> cls{0, 1, 2, 3, 4};
   MergeParams p;
   p.rho = 50;
@@ -338,15 +346,7 @@ TEST_CASE("merge: a small tet joins the neighbour of closest mean, not the small
     f.volume_voxels.push_back(counts[t]);
     f.small.push_back(counts[t] < 2);
   }
-  cluster::PairedGraph g;
-  g.n = 3;
-  for (std::uint32_t e = 0; e < 2; ++e) {
-    g.head.push_back(e + 1);
-    g.head.push_back(e);
-    g.w.push_back(1);
-  }
-  g.first = {0, 1, 3, 4};
-  g.out = {0, 1, 2, 3};
+  cluster::PairedGraph g = chain_graph(3);
   MergeParams p;  // rho 500
   p.min_s_sigma = 1.1;  // no classified merges: the two segments stay apart
   const MergeResult r = merge_regions(f, g, {0, 0, 1}, p);
@@ -370,15 +370,7 @@ TEST_CASE("merge: small tets join the adjacent segment of closest mean, through 
     f.volume_voxels.push_back(counts[t] ? counts[t] : 0.5);
     f.small.push_back(counts[t] < 2);
   }
-  cluster::PairedGraph g;
-  g.n = 4;
-  for (std::uint32_t e = 0; e < 3; ++e) {
-    g.head.push_back(e + 1);
-    g.head.push_back(e);
-    g.w.push_back(1);
-  }
-  g.first = {0, 1, 3, 5, 6};
-  g.out = {0, 1, 2, 3, 4, 5};
+  cluster::PairedGraph g = chain_graph(4);
   MergeParams p;
   p.rho = 50;
   const MergeResult r = merge_regions(f, g, {0, 0, 1, 1}, p);
