@@ -55,18 +55,32 @@ Volume<float> random_image(const Grid& g, std::uint64_t seed) {
 
 // The path graph 0 - 1 - ... - (n-1) in the max-flow layout (unit weights): arc 2e goes from
 // e to e + 1, arc 2e + 1 back; each node's arcs in arc order.
-cluster::PairedGraph chain_graph(std::uint32_t n) {
+// The graph of n nodes and the given edges (u, v), in the layout of the tet face graph:
+// arc 2e runs u -> v, arc 2e + 1 runs v -> u.
+cluster::PairedGraph edge_graph(std::uint32_t n, const std::vector<std::pair<std::uint32_t, std::uint32_t>>& edges) {
   cluster::PairedGraph g;
   g.n = n;
-  for (std::uint32_t e = 0; e + 1 < n; ++e) {
-    g.head.push_back(e + 1);
-    g.head.push_back(e);
+  std::vector<std::vector<std::uint32_t>> arcs(n);
+  for (const auto& [u, v] : edges) {
+    arcs[u].push_back(std::uint32_t(g.head.size()));
+    g.head.push_back(v);
+    arcs[v].push_back(std::uint32_t(g.head.size()));
+    g.head.push_back(u);
     g.w.push_back(1);
   }
   g.first = {0};
-  for (std::uint32_t v = 0; v < n; ++v) g.first.push_back(g.first.back() + (v == 0 || v + 1 == n ? 1 : 2));
-  for (std::uint32_t a = 0; a < 2 * (n - 1); ++a) g.out.push_back(a);
+  for (std::uint32_t v = 0; v < n; ++v) {
+    g.out.insert(g.out.end(), arcs[v].begin(), arcs[v].end());
+    g.first.push_back(std::uint32_t(g.out.size()));
+  }
   return g;
+}
+
+// A path 0 - 1 - ... - n-1.
+cluster::PairedGraph chain_graph(std::uint32_t n) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> e;
+  for (std::uint32_t v = 0; v + 1 < n; ++v) e.emplace_back(v, v + 1);
+  return edge_graph(n, e);
 }
 
 }  // namespace
@@ -377,8 +391,67 @@ TEST_CASE("merge: small tets join the adjacent segment of closest mean, through 
   CHECK(r.unclassified == 2);
   CHECK(r.merges_unclassified == 2);
   CHECK(r.num_regions() == 2);
-  // Tet 2 joins 3 (mean 95 vs 100); then tet 1, now between 0 and {2,3} (mean ~99.95), joins {2,3}.
+  // Tet 2 joins 3 (mean 95 vs 100); then tet 1, now between 0 and {2,3} (core mean 100), joins {2,3}.
   CHECK(r.region == std::vector<std::int32_t>{0, 1, 1, 1});
+}
+
+namespace {
+
+// Tets with the given means and counts, one region each; unclassified where `single`.
+TetFeatures merge_features(const std::vector<double>& means, const std::vector<std::uint32_t>& counts,
+                           const std::vector<std::uint8_t>& single) {
+  TetFeatures f;
+  for (std::size_t t = 0; t < means.size(); ++t) {
+    f.count.push_back(counts[t]);
+    f.mean.push_back(means[t]);
+    f.variance.push_back(single[t] ? 0 : 1);
+    f.min.push_back(means[t]);
+    f.max.push_back(means[t]);
+    f.volume_voxels.push_back(counts[t]);
+    f.small.push_back(single[t]);
+  }
+  return f;
+}
+
+}  // namespace
+
+TEST_CASE("merge: unclassified tets are judged against a segment's own mean, not the mean it has after absorbing others") {
+  // A (class 0, mean 0, 10 voxels), B (class 1, mean 100, 10 voxels); u1 (mean 20, 100
+  // voxels) touches A only, u2 (mean 55) touches A and B. u1 joins A first (closest pair),
+  // which pulls A's mean to 18.2: against that mean u2 would join A (36.8 < 45), against
+  // A's own tets' mean 0 it joins B (45 < 55), the tissue it is nearer to.
+  const TetFeatures f = merge_features({0, 20, 55, 100}, {10, 100, 1, 10}, {0, 1, 1, 0});
+  const cluster::PairedGraph g = edge_graph(4, {{0, 1}, {0, 2}, {2, 3}});
+  MergeParams p;
+  p.min_s_sigma = 1.1;  // the two segments stay apart
+  const MergeResult r = merge_regions(f, g, {0, 0, 0, 1}, p);
+  CHECK(r.merges_unclassified == 2);
+  REQUIRE(r.num_regions() == 2);
+  CHECK(r.region == std::vector<std::int32_t>{0, 0, 1, 1});
+  CHECK(r.mean[0] == doctest::Approx(2000.0 / 110));  // the statistics still pool every voxel
+}
+
+TEST_CASE("merge: a mixed tet with voxel values joins the segment that fits most of its voxels (L1), not the closest mean") {
+  // A (mean 0) - m - B (mean 70); m holds voxels 0, 0, 0, 100, 100: mean 40, nearer B's 70
+  // than A's 0, but three of its five voxels are A's. Mean absolute deviation: 40 from A,
+  // 54 from B: it joins A. Without the values it joins B by the mean.
+  const TetFeatures f = merge_features({0, 40, 70}, {10, 5, 10}, {0, 1, 0});
+  const cluster::PairedGraph g = chain_graph(3);
+  MergeParams p;
+  p.min_s_sigma = 1.1;
+  const std::vector<std::uint8_t> mixed{0, 1, 0};
+  TetValues v;
+  v.begin = {0, 0, 5, 5};
+  v.value = {0, 0, 0, 100, 100};
+  const MergeResult with = merge_regions(f, g, {0, 0, 1}, p, &mixed, &v);
+  CHECK(with.region == std::vector<std::int32_t>{0, 0, 1});
+  const MergeResult without = merge_regions(f, g, {0, 0, 1}, p, &mixed);
+  CHECK(without.region == std::vector<std::int32_t>{0, 1, 1});
+  // The brute-force check of the criterion: the mean absolute deviations.
+  double da = 0, db = 0;
+  for (float x : v.value) da += std::fabs(x - 0.0), db += std::fabs(x - 70.0);
+  CHECK(da / 5 == doctest::Approx(40));
+  CHECK(db / 5 == doctest::Approx(54));
 }
 
 TEST_CASE("surface filters: small shells go, spikes are flattened, the rest stays closed and oriented") {

@@ -106,7 +106,7 @@ struct Entry {
 }  // namespace
 
 MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, const std::vector<std::int32_t>& cls,
-                          const MergeParams& p, const std::vector<std::uint8_t>* mixed) {
+                          const MergeParams& p, const std::vector<std::uint8_t>* mixed, const TetValues* values) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t T = f.num_tets();
   if (cls.size() != T || g.n != T) throw Error("merge: classes, features and graph disagree on the number of tets");
@@ -114,6 +114,8 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
     if (c < 0) throw Error("merge: negative class");
   if (!(p.rho > 0)) throw Error("merge: rho must be > 0");
   if (mixed && mixed->size() != T) throw Error("merge: the mixed flags disagree on the number of tets");
+  if (values && (values->begin.size() != T + 1 || values->begin[T] != values->value.size()))
+    throw Error("merge: the voxel values disagree on the number of tets");
   // Unclassified tets: small, or (when given) mixed.
   std::vector<std::uint8_t> single(f.small.begin(), f.small.end());
   if (mixed)
@@ -182,7 +184,23 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
   // neighbour, and with rho large against the intensity differences (the toolkit's 500 on an
   // image of 0..1) S_mu is 1 for every pair and the size decides alone: on the clean box of
   // bench_mesher every straddling tet joined the box, F 0.82 against 0.99 by the closest mean.
-  const auto closeness = [&](std::uint32_t a, std::uint32_t b) { return -std::fabs(mom[a].mean - mom[b].mean); };
+  std::vector<double> core_mean(R);
+  for (std::uint32_t r = 0; r < R; ++r) core_mean[r] = mom[r].mean;
+  // A region that is one tet with voxel values: its tet.
+  std::vector<std::uint32_t> tet_of(R, ~0u);
+  if (values) {
+    std::vector<std::uint32_t> n(R, 0);
+    for (std::size_t t = 0; t < T; ++t) ++n[rid[t]];
+    for (std::size_t t = 0; t < T; ++t)
+      if (n[rid[t]] == 1 && values->begin[t + 1] > values->begin[t]) tet_of[rid[t]] = std::uint32_t(t);
+  }
+  const auto closeness = [&](std::uint32_t a, std::uint32_t b) {
+    const std::uint32_t t = tet_of[a];
+    if (t == ~0u) return -std::fabs(mom[a].mean - core_mean[b]);
+    double s = 0;
+    for (std::uint64_t i = values->begin[t]; i < values->begin[t + 1]; ++i) s += std::fabs(double(values->value[i]) - core_mean[b]);
+    return -s / double(values->begin[t + 1] - values->begin[t]);
+  };
   std::priority_queue<Entry> q;
   for (std::uint32_t u = 0; u < R; ++u) {
     if (classified[u]) continue;

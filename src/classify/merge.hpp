@@ -8,7 +8,11 @@
 // min_region_voxels voxels; small and mixed tets never join a component, they stay single.
 // A mixed tet's mean lies between those of the tissues it holds, in proportion: it joins the
 // adjacent segment of closest mean (largest S_mu), which is the tissue filling most of it
-// when the two neighbours are the two tissues. Each region keeps its voxel count N, mean mu and
+// when the two neighbours are the two tissues. With its voxel values (TetValues), a single
+// unclassified tet joins the adjacent segment that fits its voxels best instead: the least
+// mean absolute deviation of its voxels from the segment's mean (an L1 fit: a tet of three
+// soft-tissue voxels and two of bright cortex goes to the soft tissue even when its mean is
+// nearer a bone segment's, whose mean the blur of a thin cortical table lowers). Each region keeps its voxel count N, mean mu and
 // variance s^2 (population variance of its voxels, pooled exactly from the tets' counts,
 // means and variances by Chan's formula; a tet with no voxel centre weighs its volume in
 // voxels so that it still has a weight).
@@ -29,7 +33,9 @@
 //   1. every unclassified region joins the adjacent classified region of closest mean ("to
 //      assign nonclassified, small tetrahedra into already known segments"; the pair of
 //      smallest |mu_i - mu_j| first, ties by the smaller ids; not by C, whose size factor
-//      would send it to its smallest neighbour whatever the means); an unclassified
+//      would send it to its smallest neighbour whatever the means; mu_j is the segment's
+//      mean before step 1, of its own classified tets: the straddling tets it takes in do
+//      not move the mean the next ones are judged against); an unclassified
 //      region with only unclassified neighbours waits until one of them has joined a
 //      segment. Unclassified regions with no classified region reachable (a mesh of small
 //      tets only) become classified.
@@ -82,9 +88,16 @@ struct MergeResult {
 // cls: #T class ids >= 0 (tet_classify); graph: the tet face graph (its edges are the
 // adjacency); mixed (optional, #T): tets that straddle a boundary (TetClassification::mixed),
 // unclassified like the small ones. Throws Error on size mismatches or a negative class.
+// The voxel values of some tets (CSR over all tets: tet t's values are value[begin[t] ..
+// begin[t + 1]), empty ranges allowed), for step 1's L1 fit of unclassified single tets.
+struct TetValues {
+  std::vector<std::uint64_t> begin;  // #T + 1
+  std::vector<float> value;
+};
+
 MergeResult merge_regions(const TetFeatures& features, const cluster::PairedGraph& graph,
                           const std::vector<std::int32_t>& cls, const MergeParams& params,
-                          const std::vector<std::uint8_t>* mixed = nullptr);
+                          const std::vector<std::uint8_t>* mixed = nullptr, const TetValues* values = nullptr);
 
 // The statistics of a union (Chan et al.): for tests and callers that pool regions.
 struct Moments {

@@ -151,7 +151,18 @@ MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, c
       mp.min_region_voxels = std::max(mp.min_region_voxels, n >= 4e9 ? 4000000000u : std::uint32_t(n));
     }
   }
-  s.regions = merge_regions(s.features, graph.graph, s.classes.cls, mp, p.mixed_unclassified ? &s.classes.mixed : nullptr);
+  TetValues values;  // the voxels of the mixed tets, for the merging's L1 fit (merge.hpp)
+  if (p.mixed_unclassified) {
+    const std::size_t T = mesh.num_tets();
+    values.begin.assign(T + 1, 0);
+    for (std::size_t t = 0; t < T; ++t) values.begin[t + 1] = values.begin[t] + (s.classes.mixed[t] ? tv.count(t) : 0);
+    values.value.resize(values.begin[T]);
+    for (std::size_t t = 0; t < T; ++t)
+      if (s.classes.mixed[t])
+        for (std::uint64_t a = tv.begin[t], o = values.begin[t]; a < tv.begin[t + 1]; ++a, ++o) values.value[o] = image.data[tv.voxel[a]];
+  }
+  s.regions = merge_regions(s.features, graph.graph, s.classes.cls, mp, p.mixed_unclassified ? &s.classes.mixed : nullptr,
+                            p.mixed_unclassified ? &values : nullptr);
   const std::size_t R = s.regions.num_regions();
   s.region_tissue.resize(R);
   for (std::size_t r = 0; r < R; ++r) {

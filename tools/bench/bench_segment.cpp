@@ -8,6 +8,8 @@
 // stage of the mesher (the Delaunay of the candidates, the adaptation loop, the sliver
 // removal), with the bone surface's distance to the image edges' tangent planes and every
 // vertex's: where along the mesher the fidelity is won or lost.
+// VSEG_BENCH_VERBOSE=1: per classification, the class models, the large regions and where the
+// bone errors are (voxels of pure, mixed and small tets; by the tet's mean).
 // Variants: default (176^3, noise 20 HU), noise10, noise40, thin (skull 1.0 voxel at the
 // temporal squamae instead of 1.5), aniso (0.5 x 0.5 x 2 mm voxels); --quick: default only.
 // Each variant is meshed once by the pipeline's stages with their default parameters; the
@@ -211,7 +213,7 @@ int main(int argc, char** argv) {
         // through edge points has them all at ~0.
         const KdTree edges(features.edges.position);
         std::vector<double> d;
-        for (std::size_t v = 0; v < rs[0].mesh.num_points(); ++v) d.push_back(std::sqrt(edges.nearest(rs[0].mesh.points[v]).d2));
+        for (std::size_t q = 0; q < rs[0].mesh.num_points(); ++q) d.push_back(std::sqrt(edges.nearest(rs[0].mesh.points[q]).d2));
         std::sort(d.begin(), d.end());
         const double vox = h.hu.spacing.x;
         std::size_t within = 0;
@@ -265,11 +267,35 @@ int main(int argc, char** argv) {
             for (std::size_t k = 0; k < c.class_mean.size(); ++k)
               std::printf("    class %zu: mean %.1f sigma %.1f weight %.4f\n", k, c.class_mean[k],
                           k < c.class_sigma.size() ? c.class_sigma[k] : 0.0, k < c.class_weight.size() ? c.class_weight[k] : 0.0);
-            const MergeResult& m = seg.seg.regions;
-            for (std::size_t r = 0; r < m.num_regions(); ++r)
-              if (m.voxels[r] > 2000)
-                std::printf("    region %zu: mean %.1f std %.1f voxels %.0f class %d tissue %d\n", r, m.mean[r],
-                            std::sqrt(m.variance[r]), m.voxels[r], m.majority_class[r], seg.seg.region_tissue[r]);
+            {
+              // Where the bone errors are: wrong voxels by the kind of their tet.
+              const Volume<std::int32_t> tt = head_truth_tissues(truth);
+              const TetVoxels tv = rasterize(adapted.mesh, tt.grid());
+              const char* kinds[] = {"pure", "mixed", "small"};
+              double fp[3] = {0, 0, 0}, fn[3] = {0, 0, 0}, vox[3] = {0, 0, 0};
+              double fpm[8] = {0}, fnm[8] = {0};
+              for (std::size_t t = 0; t < tv.num_tets(); ++t) {
+                const int k = seg.seg.features.small[t] ? 2 : c.mixed[t] ? 1 : 0;
+                const bool bone = seg.seg.tet_tissue[t] == 2;
+                int mb = int(std::clamp(seg.seg.features.mean[t] / 250.0, 0.0, 7.0));
+                for (std::uint64_t a = tv.begin[t]; a < tv.begin[t + 1]; ++a) {
+                  const bool tb = tt.data[tv.voxel[a]] == 2;
+                  vox[k] += 1;
+                  if (bone && !tb) fp[k] += 1, fpm[mb] += 1;
+                  if (!bone && tb) fn[k] += 1, fnm[mb] += 1;
+                }
+              }
+              for (int k = 0; k < 3; ++k)
+                std::printf("    %s tets: %.0f voxels, bone FP %.0f FN %.0f\n", kinds[k], vox[k], fp[k], fn[k]);
+              std::printf("    bone FP / FN by tet mean (250 HU bins):");
+              for (int b = 0; b < 8; ++b) std::printf(" [%d] %.0f/%.0f", b * 250, fpm[b], fnm[b]);
+              std::printf("\n");
+            }
+            const MergeResult& mr = seg.seg.regions;
+            for (std::size_t r = 0; r < mr.num_regions(); ++r)
+              if (mr.voxels[r] > 2000)
+                std::printf("    region %zu: mean %.1f std %.1f voxels %.0f class %d tissue %d\n", r, mr.mean[r],
+                            std::sqrt(mr.variance[r]), mr.voxels[r], mr.majority_class[r], seg.seg.region_tissue[r]);
           }
           std::fflush(stdout);
         }
