@@ -10,6 +10,12 @@
 
 #include "volume/gradient.hpp"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#elif defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
 namespace vseg {
 
 namespace {
@@ -37,8 +43,23 @@ struct SimilarityTable {
   // c for |u| = |I - I0| / t, given as a = |u| * LUT_N / LUT_UMAX. Without a branch: a >=
   // LUT_N (or NaN) reads entry LUT_N, c = 0 and slope 0, so the result is +0 as by a test,
   // and the terms across an edge (about half of a mask there) cost no mispredicted branch.
+  // The clamp is one MINSS (x86-64): g++ 12 compiled the conditional as a branch, which
+  // mispredicts on the masks across an edge (CPU time of the area sums at 512 x 512 x 216:
+  // tools/bench/bench_pipeline, paper/bench_pipeline_2026-12-24d.txt). MINSS(a, L) is
+  // a < L ? a : L, NaN included, so the value is reference()'s bit for bit.
   float operator()(float a) const {
+#if defined(__SSE__)
+    const float x = _mm_cvtss_f32(_mm_min_ss(_mm_set_ss(a), _mm_set_ss(float(LUT_N))));
+#else
     const float x = a < float(LUT_N) ? a : float(LUT_N);
+#endif
+    return at(x);
+  }
+  // The same with the clamp written out (the slow twin's form).
+  float reference(float a) const { return at(a < float(LUT_N) ? a : float(LUT_N)); }
+
+ private:
+  float at(float x) const {
     const int q = int(x);
     const float f = x - float(q);
     const Entry& t = e[std::size_t(q)];
@@ -147,6 +168,7 @@ struct SusanMask {
   std::vector<std::array<int, 3>> off;
   std::vector<std::int64_t> lin;
   std::vector<double> mm;  // 3 per offset: the offset in mm (a * sx, b * sy, c * sz)
+  std::vector<double> lanes;  // 10 per offset: (1, x), (y, z), (x, y), (z, y), (z, z) of mm (usan_compact_from_fast)
   float g = 0, scale = 0;
 };
 
@@ -175,6 +197,12 @@ SusanMask make_mask(const Volume<float>& in, const SusanParams& p) {
     mk.mm[3 * m + 1] = mk.off[m][1] * in.spacing.y;
     mk.mm[3 * m + 2] = mk.off[m][2] * in.spacing.z;
   }
+  mk.lanes.resize(10 * mk.off.size());
+  for (std::size_t m = 0; m < mk.off.size(); ++m) {
+    const double x = mk.mm[3 * m], y = mk.mm[3 * m + 1], z = mk.mm[3 * m + 2];
+    const double l[10] = {1, x, y, z, x, y, z, y, z, z};
+    std::copy(l, l + 10, mk.lanes.begin() + std::ptrdiff_t(10 * m));
+  }
   mk.g = float(p.g_fraction * double(mk.off.size()));
   mk.scale = float(LUT_N / LUT_UMAX / p.t);
   return mk;
@@ -187,14 +215,20 @@ const SimilarityTable& similarity_table() {
 
 // n(p0) of voxel (i, j, k), summed in mask order; stops once n >= stop (pass +inf for the
 // whole sum). w (optional, N entries): receives each term c(v) summed, in mask order.
+// Reference: the table's clamp written out (the slow twin); the same value bit for bit.
+template <bool Reference = false>
 float usan_area(const Volume<float>& in, const SusanMask& mk, std::int64_t i, std::int64_t j, std::int64_t k,
                 float stop, float* w = nullptr) {
   const std::int64_t nx = in.nx(), ny = in.ny(), nz = in.nz();
   const SimilarityTable& table = similarity_table();
+  auto sim = [&table](float a) { return Reference ? table.reference(a) : table(a); };
   const float* d = in.data.data();
   const std::size_t n0 = std::size_t(i + nx * (j + ny * k));
   const float I0 = d[n0];
   const std::size_t M = mk.off.size();
+  // Locals: the stores into w would otherwise make the compiler reload them every term.
+  const std::int64_t* lin = mk.lin.data();
+  const float scale = mk.scale;
   constexpr std::size_t kChunk = 32;  // terms between two checks of the early stop
   float n = 0;
   if (i >= mk.R[0] && i + mk.R[0] < nx && j >= mk.R[1] && j + mk.R[1] < ny && k >= mk.R[2] && k + mk.R[2] < nz) {
@@ -202,9 +236,9 @@ float usan_area(const Volume<float>& in, const SusanMask& mk, std::int64_t i, st
     for (std::size_t m = 0; m < M;) {
       const std::size_t end = std::min(M, m + kChunk);
       if (w) {
-        for (; m < end; ++m) n += (w[m] = table(std::abs(c[mk.lin[m]] - I0) * mk.scale));
+        for (; m < end; ++m) n += (w[m] = sim(std::abs(c[lin[m]] - I0) * scale));
       } else {
-        for (; m < end; ++m) n += table(std::abs(c[mk.lin[m]] - I0) * mk.scale);
+        for (; m < end; ++m) n += sim(std::abs(c[lin[m]] - I0) * scale);
       }
       if (n >= stop) break;
     }
@@ -216,7 +250,7 @@ float usan_area(const Volume<float>& in, const SusanMask& mk, std::int64_t i, st
         const std::int64_t ii = std::clamp<std::int64_t>(i + o[0], 0, nx - 1);
         const std::int64_t jj = std::clamp<std::int64_t>(j + o[1], 0, ny - 1);
         const std::int64_t kk = std::clamp<std::int64_t>(k + o[2], 0, nz - 1);
-        const float c = table(std::abs(d[ii + nx * (jj + ny * kk)] - I0) * mk.scale);
+        const float c = sim(std::abs(d[ii + nx * (jj + ny * kk)] - I0) * scale);
         if (w) w[m] = c;
         n += c;
       }
@@ -246,6 +280,47 @@ bool usan_compact_from(const SusanMask& mk, const float* wts, double min_compact
   return ev[0] >= min_compactness * ev[2];
 }
 
+// usan_compact_from with the ten sums in five pairs of SSE2 lanes: each lane does the scalar
+// form's multiplications and additions in the same order ((w x) y, added in mask order), so
+// the moments and the answer are the same bit for bit. The scalar form skips w = 0; here
+// those terms add +-0, which leaves every sum as it is (the sums start at +0 and the terms
+// are finite), and no branch mispredicts on the masks across an edge, where about half the
+// weights are 0 in no regular order. mk.lanes holds per offset (1, x), (y, z), (x, y),
+// (z, y), (z, z), mm.
+bool usan_compact_from_fast(const SusanMask& mk, const float* wts, double min_compactness) {
+#if defined(__SSE2__)
+  __m128d a01 = _mm_setzero_pd(), a23 = _mm_setzero_pd();  // (m0, m1x), (m1y, m1z)
+  __m128d b01 = _mm_setzero_pd(), b23 = _mm_setzero_pd(), b45 = _mm_setzero_pd();  // (xx, yy), (zz, xy), (xz, yz)
+  const double* L = mk.lanes.data();
+  const std::size_t M = mk.off.size();
+  for (std::size_t m = 0; m < M; ++m, L += 10) {
+    const __m128d w = _mm_set1_pd(double(wts[m]));
+    const __m128d v01 = _mm_mul_pd(w, _mm_loadu_pd(L));      // (w, w x)
+    const __m128d v23 = _mm_mul_pd(w, _mm_loadu_pd(L + 2));  // (w y, w z)
+    a01 = _mm_add_pd(a01, v01);
+    a23 = _mm_add_pd(a23, v23);
+    const __m128d wxy = _mm_shuffle_pd(v01, v23, 1);  // (w x, w y)
+    const __m128d wzx = _mm_shuffle_pd(v23, v01, 3);  // (w z, w x)
+    b01 = _mm_add_pd(b01, _mm_mul_pd(wxy, _mm_loadu_pd(L + 4)));  // (w x x, w y y)
+    b23 = _mm_add_pd(b23, _mm_mul_pd(wzx, _mm_loadu_pd(L + 6)));  // (w z z, w x y)
+    b45 = _mm_add_pd(b45, _mm_mul_pd(wxy, _mm_loadu_pd(L + 8)));  // (w x z, w y z)
+  }
+  double a[4], b[6];
+  _mm_storeu_pd(a, a01);
+  _mm_storeu_pd(a + 2, a23);
+  _mm_storeu_pd(b, b01);
+  _mm_storeu_pd(b + 2, b23);
+  _mm_storeu_pd(b + 4, b45);
+  const double m0 = a[0], mx0 = a[1] / m0, my0 = a[2] / m0, mz0 = a[3] / m0;
+  const std::array<double, 3> ev = sym3_eigenvalues(b[0] / m0 - mx0 * mx0, b[1] / m0 - my0 * my0,
+                                                    b[2] / m0 - mz0 * mz0, b[3] / m0 - mx0 * my0,
+                                                    b[4] / m0 - mx0 * mz0, b[5] / m0 - my0 * mz0);
+  return ev[0] >= min_compactness * ev[2];
+#else
+  return usan_compact_from(mk, wts, min_compactness);
+#endif
+}
+
 // The USAN shape test of voxel n0 (header), its weights read from the image (the slow
 // twin's form; susan_3d keeps the weights of the area sum instead).
 bool usan_compact(const Volume<float>& in, const SusanMask& mk, std::uint32_t n0, double min_compactness) {
@@ -260,7 +335,7 @@ bool usan_compact(const Volume<float>& in, const SusanMask& mk, std::uint32_t n0
     const std::int64_t ii = std::clamp<std::int64_t>(i + o[0], 0, nx - 1);
     const std::int64_t jj = std::clamp<std::int64_t>(j + o[1], 0, ny - 1);
     const std::int64_t kk = std::clamp<std::int64_t>(k + o[2], 0, nz - 1);
-    w[m] = table(std::abs(d[ii + nx * (jj + ny * kk)] - I0) * mk.scale);
+    w[m] = table.reference(std::abs(d[ii + nx * (jj + ny * kk)] - I0) * mk.scale);
   }
   return usan_compact_from(mk, w.data(), min_compactness);
 }
@@ -315,7 +390,7 @@ Volume<float> susan_response_reference(const Volume<float>& in, const SusanParam
   for (std::int64_t k = 0; k < in.nz(); ++k)
     for (std::int64_t j = 0; j < in.ny(); ++j)
       for (std::int64_t i = 0; i < in.nx(); ++i) {
-        const float n = usan_area(in, mk, i, j, k, std::numeric_limits<float>::infinity());
+        const float n = usan_area<true>(in, mk, i, j, k, std::numeric_limits<float>::infinity());
         if (n < mk.g) resp(i, j, k) = mk.g - n;
       }
   if (p.min_compactness > 0)
@@ -368,7 +443,7 @@ SusanResult susan_3d(const Volume<float>& in, const SusanParams& p, const Volume
           continue;  // response exactly 0 (see header)
         }
         const float n = usan_area(in, mk, i, j, k, g, shape_test ? wts.data() : nullptr);
-        if (n < g) resp[n0] = !shape_test || usan_compact_from(mk, wts.data(), p.min_compactness) ? g - n : -(g - n);
+        if (n < g) resp[n0] = !shape_test || usan_compact_from_fast(mk, wts.data(), p.min_compactness) ? g - n : -(g - n);
       }
     }
   }
