@@ -219,3 +219,37 @@ TEST_CASE("control_space with coarse cells: within the bound of the full-resolut
   CHECK(double(below) <= 0.01 * double(cs.h_raw.data.size()));
   CHECK(mean / double(cs.h.data.size()) == doctest::Approx(20).epsilon(1e-4));
 }
+
+TEST_CASE("auto coarse cell: L_min where the finest spacing is at most L_min / 2, else full resolution") {
+  Grid g;
+  g.dims = {40, 40, 20};
+  g.spacing = {0.48, 0.48, 0.75};
+  CHECK(auto_sizing_cell_mm(g, 1.5) == 1.5);  // clinical CT: cells of 3 x 3 x 2 voxels
+  const CoarseSizingGrid cg = coarse_sizing_grid(g, auto_sizing_cell_mm(g, 1.5));
+  CHECK(cg.factor[0] == 3);
+  CHECK(cg.factor[2] == 2);
+  g.spacing = {0.957, 0.957, 1.5};
+  CHECK(auto_sizing_cell_mm(g, 1.5) == 0);  // Cranium as scanned: every voxel
+  g.spacing = {0.75, 1.2, 2.0};
+  CHECK(auto_sizing_cell_mm(g, 1.5) == 1.5);  // the finest axis decides
+  CHECK(auto_sizing_cell_mm(g, 1.4) == 0);
+  CHECK(auto_sizing_cell_mm(g, 0) == 0);  // no minimal edge length: nothing to match
+
+  // control_space with coarse_cell_mm < 0 is the field of the cell the rule picks.
+  Volume<std::uint8_t> e(30, 26, 14, 0);
+  for (std::int64_t k = 0; k < e.nz(); ++k)
+    for (std::int64_t j = 0; j < e.ny(); ++j)
+      for (std::int64_t i = 0; i < e.nx(); ++i) e(i, j, k) = (i == 9 && j > 3 && j < 20) || (k == 6 && i > 14);
+  for (const Vec3 sp : {Vec3{0.5, 0.5, 0.7}, Vec3{1, 1, 1}}) {
+    CAPTURE(sp.x);
+    e.spacing = sp;
+    SizingParams p;
+    p.coarse_cell_mm = -1;
+    const ControlSpace a = control_space(e, p);
+    p.coarse_cell_mm = auto_sizing_cell_mm(e.grid(), p.L_min);
+    CHECK(p.coarse_cell_mm == (sp.x == 0.5 ? p.L_min : 0.0));
+    const ControlSpace b = control_space(e, p);
+    CHECK(a.stats.coarse_diagonal == b.stats.coarse_diagonal);
+    CHECK(std::vector<float>(a.h.data.begin(), a.h.data.end()) == std::vector<float>(b.h.data.begin(), b.h.data.end()));
+  }
+}

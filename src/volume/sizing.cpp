@@ -453,6 +453,11 @@ CoarseSizingGrid coarse_sizing_grid(const Grid& g, double cell_mm) {
   return c;
 }
 
+double auto_sizing_cell_mm(const Grid& g, double L_min) {
+  const double s = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+  return L_min > 0 && s <= 0.5 * L_min ? L_min : 0.0;
+}
+
 Volume<float> sizing_field_eq45_coarse(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
                                        const std::vector<float>& lfs, double K, double cell_mm, SizingStats* stats,
                                        const std::vector<std::uint32_t>* nearest_edge) {
@@ -612,9 +617,9 @@ ControlSpace control_space(const Volume<std::uint8_t>& edges, const SizingParams
   if (!p.keep_intermediates) cs.medial = Volume<std::uint8_t>();
   {
     StageTimer t("sizing eq. 4.5");
-    cs.h_raw = p.coarse_cell_mm > 0
-                   ? sizing_field_eq45_coarse(edges.grid(), cs.edge_voxels, cs.lfs, p.K, p.coarse_cell_mm, &cs.stats,
-                                              &nearest)
+    const double cell = p.coarse_cell_mm < 0 ? auto_sizing_cell_mm(edges.grid(), p.L_min) : p.coarse_cell_mm;
+    cs.h_raw = cell > 0
+                   ? sizing_field_eq45_coarse(edges.grid(), cs.edge_voxels, cs.lfs, p.K, cell, &cs.stats, &nearest)
                    : p.keep_intermediates
                          ? sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, &cs.stats, &nearest)
                          : sizing_field_eq45(edges.grid(), cs.edge_voxels, cs.lfs, p.K, std::move(nearest), &cs.stats);

@@ -82,6 +82,16 @@ struct CoarseSizingGrid {
   double diagonal = 0;  // c, mm
 };
 CoarseSizingGrid coarse_sizing_grid(const Grid& g, double cell_mm);
+// The coarse cell of SizingParams::coarse_cell_mm < 0 (auto): L_min when the finest voxel
+// spacing is at most L_min / 2, else 0 (full resolution). The mesher asks for no edge
+// shorter than L_min, so nodes about L_min apart resolve every length it can use, and a
+// voxel of half that or less leaves at least a factor 2 to gain on one axis (clinical CT,
+// 0.48 x 0.48 x 0.75 mm at L_min 1.5: cells of 3 x 3 x 2 voxels, 18 times fewer nodes);
+// coarser voxels keep the full-resolution field. On the Cranium CT resampled to
+// 512 x 512 x 216 (edge mask of the pipeline, 2.49M edge voxels) against the full
+// resolution: eq. 4.5 20.0 -> 2.9 s on 1 thread, mean |difference| 0.019 mm for a mean raw
+// field of 17.3 mm, max 0.90 mm (load 3.6-4.7).
+double auto_sizing_cell_mm(const Grid& g, double L_min);
 Volume<float> sizing_field_eq45_coarse(const Grid& g, const std::vector<std::uint32_t>& edge_voxels,
                                        const std::vector<float>& lfs, double K, double cell_mm,
                                        SizingStats* stats = nullptr,
@@ -102,7 +112,7 @@ struct SizingParams {
   double T_avg = 50;     // mm, desired average edge length (<= 0: keep the relative field)
   double L_min = 1.5;    // mm, minimal edge length
   // > 0: eq. 4.5 by sizing_field_eq45_coarse with coarse cells of about this size (mm);
-  // 0: sizing_field_eq45 at full resolution.
+  // 0: sizing_field_eq45 at full resolution; < 0: auto_sizing_cell_mm(grid, L_min) decides.
   double coarse_cell_mm = 0;
   MedialAxisParams medial;
   // false: control_space releases each intermediate volume once the next step no longer
