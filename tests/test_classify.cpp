@@ -575,6 +575,68 @@ TEST_CASE("segment_mesh: min_region_mm3 gives an island of one class below it to
   CHECK(bone_voxels(segment_mesh(mesh, img, sp)) == 216);
 }
 
+TEST_CASE("segment_mesh: the tets of a boundary's partial-volume layer (edge voxels) join the tissue that fits them") {
+  // Soft tissue (40 HU) for i <= 7, a layer of 600 HU at i = 8..10 (voxels about a third
+  // cortical bone: soft tissue by majority), cortical bone (1650 HU) for i >= 11; noise 20 HU.
+  // The mesh's lattice planes bound the layer, so its tets hold layer voxels only (about 15
+  // each): a low spread, not mixed. With 3 classes the layer is a class of its own, named bone by its mean
+  // (> 300 HU); given the edge mask (the layer, where Canny's edges lie), its tets are
+  // unclassified and join the soft tissue, whose mean fits their voxels better (L1: 560 against
+  // 1050).
+  Grid g;
+  g.dims = {20, 12, 12};
+  Volume<float> img(g);
+  Volume<std::uint8_t> edges(g);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<float> noise(0, 20);
+  for (std::int64_t k = 0; k < 12; ++k)
+    for (std::int64_t j = 0; j < 12; ++j)
+      for (std::int64_t i = 0; i < 20; ++i) {
+        img.data[g.index(i, j, k)] = (i <= 7 ? 40.f : i <= 10 ? 600.f : 1650.f) + noise(rng);
+        edges.data[g.index(i, j, k)] = i >= 8 && i <= 10;
+      }
+  Points p;
+  for (double x : {0.0, 3.0, 7.5, 10.5, 14.0, 19.0})
+    for (double y : {0.0, 5.5, 11.0})
+      for (double z : {0.0, 5.5, 11.0}) p.push_back({x, y, z});
+  const TetMesh mesh = Triangulation(p).to_tet_mesh();
+  SegmentParams sp;
+  sp.classify.classes = 3;
+  sp.classify.method = TetMethod::fcm;  // FCM's three centres are the three levels (this GMM's start puts two at 1650)
+  sp.min_part_volume_mm3 = 1;
+  const auto bone_voxels = [](const MeshSegmentation& r) {
+    return std::count(r.tissues.data.begin(), r.tissues.data.end(), kTissueBone);
+  };
+  const MeshSegmentation plain = segment_mesh(mesh, img, sp);
+  REQUIRE(plain.classes.class_mean.size() == 3);
+  CHECK(plain.classes.class_mean[1] == doctest::Approx(600).epsilon(0.02));
+  CHECK(bone_voxels(plain) == 12 * 144);
+  CHECK(plain.edge_tets == 0);
+  const MeshSegmentation with = segment_mesh(mesh, img, sp, &edges);
+  CHECK(with.edge_tets > 0);
+  CHECK(bone_voxels(with) == 9 * 144);
+  for (std::int64_t k = 0; k < 12; ++k)
+    for (std::int64_t j = 0; j < 12; ++j)
+      for (std::int64_t i = 0; i < 20; ++i) CHECK(with.tissues.data[g.index(i, j, k)] == (i <= 10 ? kTissueSoft : kTissueBone));
+  // Edge voxels on one of the layer's three voxel planes: a third of each layer tet's voxels,
+  // below edge_tet_fraction (one half): the tets keep their class.
+  Volume<std::uint8_t> thin_edges(g);
+  for (std::int64_t k = 0; k < 12; ++k)
+    for (std::int64_t j = 0; j < 12; ++j) thin_edges.data[g.index(9, j, k)] = 1;
+  const MeshSegmentation few = segment_mesh(mesh, img, sp, &thin_edges);
+  CHECK(few.edge_tets == 0);
+  CHECK(bone_voxels(few) == 12 * 144);
+  sp.edge_tet_fraction = 0;  // any edge voxel
+  CHECK(segment_mesh(mesh, img, sp, &thin_edges).edge_tets > 0);
+  sp.edge_tet_fraction = 0.5;
+  sp.edge_tets_unclassified = false;  // the switch: as without the mask
+  CHECK(bone_voxels(segment_mesh(mesh, img, sp, &edges)) == 12 * 144);
+  Grid other = g;
+  other.dims = {20, 12, 11};
+  const Volume<std::uint8_t> wrong(other);
+  CHECK_THROWS_AS(segment_mesh(mesh, img, sp, &wrong), Error);
+}
+
 TEST_CASE("surface filters: the copies of a pinched vertex come apart, so STL keeps the surface a 2-manifold") {
   // Two tets of one region sharing only vertex 3 (a bowtie): one surface vertex per umbrella.
   TetMesh m;

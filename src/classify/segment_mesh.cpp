@@ -36,6 +36,8 @@ Json SegmentParams::to_json() const {
   j.set("merging", merge.to_json());
   j.set("small_voxels", (unsigned long long)small_voxels);
   j.set("mixed_unclassified", mixed_unclassified);
+  j.set("edge_tets_unclassified", edge_tets_unclassified);
+  if (edge_tets_unclassified) j.set("edge_tet_fraction", edge_tet_fraction);
   Json tx = Json::array();
   if (texture.ring) tx.push_back("ring");
   if (texture.glcm) tx.push_back("glcm");
@@ -59,6 +61,7 @@ Json MeshSegmentation::report() const {
   fe.set("tets", (unsigned long long)features.num_tets());
   fe.set("small_tets", (unsigned long long)features.num_small);
   fe.set("tets_without_voxel", (unsigned long long)features.num_empty);
+  fe.set("edge_tets_unclassified", (unsigned long long)edge_tets);
   j.set("features", fe);
   // Histograms: voxels by tet mean (64 equal bins over the means' range), tets by voxel count
   // (bin k: counts in [2^k - 1, 2^(k+1) - 1), so bin 0 holds the tets without a voxel).
@@ -123,8 +126,10 @@ Json MeshSegmentation::report() const {
   return j;
 }
 
-MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, const SegmentParams& p) {
+MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, const SegmentParams& p,
+                              const Volume<std::uint8_t>* edges) {
   MeshSegmentation s;
+  if (edges && edges->dims != image.dims) throw Error("segment_mesh: the edge mask and the image differ in size");
   auto t0 = Clock::now();
   const TetVoxels tv = rasterize(mesh, image.grid());
   s.seconds_rasterise = since(t0);
@@ -149,6 +154,17 @@ MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, c
     if (mm3 > 0 && voxel_mm3 > 0) {
       const double n = std::ceil(mm3 / voxel_mm3);
       mp.min_region_voxels = std::max(mp.min_region_voxels, n >= 4e9 ? 4000000000u : std::uint32_t(n));
+    }
+  }
+  if (edges && p.mixed_unclassified && p.edge_tets_unclassified) {
+    for (std::size_t t = 0; t < mesh.num_tets(); ++t) {
+      if (s.classes.mixed[t] || tv.count(t) == 0) continue;
+      std::uint64_t on = 0;
+      for (std::uint64_t a = tv.begin[t]; a < tv.begin[t + 1]; ++a) on += edges->data[tv.voxel[a]] != 0;
+      if (on > 0 && double(on) >= p.edge_tet_fraction * double(tv.count(t))) {
+        s.classes.mixed[t] = 1;
+        ++s.edge_tets;
+      }
     }
   }
   TetValues values;  // the voxels of the mixed tets, for the merging's L1 fit (merge.hpp)

@@ -32,6 +32,20 @@ struct SegmentParams {
   MergeParams merge;
   std::uint32_t small_voxels = 1;  // tets with fewer voxel centres are small (unclassified)
   bool mixed_unclassified = true;  // tets straddling a boundary are assigned by the merging too
+  // ... and so are the tets whose voxels are mostly (edge_tet_fraction of them, at least one)
+  // voxels of the edge mask given to segment_mesh: a small tet inside the partial-volume layer
+  // of a boundary has a low spread and a mean between the two tissues' (at a thin cortical
+  // table, that of diploe: a class of its own, named bone by its mean), so the spread alone
+  // does not find it. The merging gives it to the neighbour segment that fits its voxels best
+  // (merge.hpp). A large tet with a few edge voxels keeps its class (the spread finds those
+  // that straddle). bench_segment (2026-12-24), max-flow bone F of the head phantom's
+  // variants at T_avg 28 mm (~115k vertices, where the small tets of the layer are most of
+  // the error): default 0.9374 -> 0.9520, noise 10 HU 0.9370 -> 0.9526 (every edge voxel
+  // counted), noise 40 HU 0.9215 -> 0.9518, thin skull 0.9578 -> 0.9577, 0.5 x 0.5 x 2 mm
+  // 0.9239 -> 0.9239; at the default T_avg within +-0.001. Counting a tet with any edge voxel
+  // (fraction 0) lost 0.006 soft-tissue F on the anisotropic variant's large tets.
+  bool edge_tets_unclassified = true;
+  double edge_tet_fraction = 0.5;
   TextureOptions texture;          // optional features of the fit (1-ring, GLCM, LBP)
   bool ct = true;
   double air_below_hu = -400;
@@ -78,11 +92,15 @@ struct MeshSegmentation {
   Volume<std::int32_t> labels;              // 1..R on the image grid (0 where no tet: none for a covering mesh)
   Volume<std::int32_t> tissues;             // 0..2 (CT) or the labels
   std::vector<TissueSurface> surfaces;      // CT: soft, bone; else one per region
+  std::size_t edge_tets = 0;                // tets unclassified for their edge voxels (and not mixed by their spread)
   double seconds_rasterise = 0, seconds_features = 0, seconds_graph = 0, seconds_surfaces = 0;
   Json report() const;
 };
 
 // image: the volume the features are taken from, on the grid the mesh covers.
-MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, const SegmentParams& params);
+// edges (optional): the image's edge mask (nonzero at edge voxels, the grid of `image`), for
+// edge_tets_unclassified. Throws Error when its dims differ from the image's.
+MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, const SegmentParams& params,
+                              const Volume<std::uint8_t>* edges = nullptr);
 
 }  // namespace vseg

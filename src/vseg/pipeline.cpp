@@ -83,10 +83,13 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   steps.mark("adapted mesh");
   // The edges and the sizing field have done their work: reported now, released before the
   // segmentation rasterises the mesh (~5 bytes a voxel and the edge points).
+  // The edge mask (1 byte a voxel) stays: tets mostly of edge voxels are left to the merging
+  // (SegmentParams::edge_tets_unclassified).
   const Json image_report = image_stages_report(features, sizing);
+  const Volume<std::uint8_t> edge_mask = std::move(features.edges.edges);
   features = FeatureStage();
   sizing = SizingStage();
-  const SegmentationStage segmentation = segmentation_stage(adapted, filtered.filtered, in, p);
+  const SegmentationStage segmentation = segmentation_stage(adapted, filtered.filtered, in, p, &edge_mask);
   steps.mark("mesh segmentation");
   segmentation.write(out);
   steps.mark("write segmentation");

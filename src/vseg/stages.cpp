@@ -410,13 +410,14 @@ Json truth_scores(const Volume<std::int32_t>& ours, const Volume<std::int32_t>& 
 }
 
 SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volume<float>& image,
-                                     const InputStage& input, const PipelineParams& p) {
+                                     const InputStage& input, const PipelineParams& p,
+                                     const Volume<std::uint8_t>* edges) {
   const Volume<std::int32_t>& truth = input.truth;
   StageTimer timer("mesh segmentation");
   SegmentationStage s;
   s.params = p.segment;
   s.params.classify.seed = p.seed;
-  s.seg = segment_mesh(adapted.mesh, image, s.params);
+  s.seg = segment_mesh(adapted.mesh, image, s.params, edges);
   s.mesh.points = adapted.mesh.points;
   s.mesh.tet = adapted.mesh.tet;
   const std::size_t T = s.mesh.num_tets();

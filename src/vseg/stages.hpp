@@ -170,9 +170,11 @@ struct SegmentationStage {
   Json report() const;
   void write(const Outputs& out) const;  // mesh.vtu, mesh.msh, labels.nii.gz, tissues.nii.gz, <tissue>.stl
 };
-// The adapted mesh classified over `image` (the filtered volume the edges came from).
+// The adapted mesh classified over `image` (the filtered volume the edges came from); edges:
+// the Canny mask, for SegmentParams::edge_tets_unclassified (none: that rule is off).
 SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volume<float>& image,
-                                     const InputStage& input, const PipelineParams& p);
+                                     const InputStage& input, const PipelineParams& p,
+                                     const Volume<std::uint8_t>* edges = nullptr);
 
 // The head phantom's labels as CT tissues (0 air and sinus air, 1 soft tissue, fat, CSF and
 // brain, 2 cortical and cancellous bone), and P / R / F per tissue of `tissues` against them.

@@ -3,7 +3,7 @@
 // (F-measure, eq. 6.1) against the phantom's truth.
 //
 //   bench_segment [--quick] [--variants a,b,...] [--classes K] [--lambda W] [--cut-rho I]
-//                 [--std-feature] [--oracle-only] [--stage-oracle] ...
+//                 [--std-feature] [--oracle-only] [--stage-oracle] [--no-edge-tets] ...
 // --stage-oracle: the oracle (each tet its majority truth tissue) of the mesh after each
 // stage of the mesher (the Delaunay of the candidates, the adaptation loop, the sliver
 // removal), with the bone surface's distance to the image edges' tangent planes and every
@@ -112,6 +112,7 @@ int main(int argc, char** argv) {
         if (w.name == "bone") w.window.gamma = std::atof(next().c_str());
     } else if (a == "--coarse") p.sizing_coarse_mm = std::atof(next().c_str());
     else if (a == "--no-mixed") p.segment.mixed_unclassified = false;
+    else if (a == "--no-edge-tets") p.segment.edge_tets_unclassified = false;
     else if (a == "--min-region-volume") p.segment.min_region_mm3 = std::atof(next().c_str());
     else if (a == "--std-feature") p.segment.classify.use_std = true;
     else {
@@ -257,7 +258,7 @@ int main(int argc, char** argv) {
           q.segment.classify.method = m;
           q.segment.classify.lambda = lambda;
           const double s0 = bench::now_seconds();
-          const SegmentationStage seg = segmentation_stage(adapted, filtered.filtered, in, q);
+          const SegmentationStage seg = segmentation_stage(adapted, filtered.filtered, in, q, &features.edges.edges);
           const double s = bench::now_seconds() - s0;
           std::printf("%-8s %3d %6.2f %-9s %7.4f %7.4f %7.4f %8zu %6zu %8.2f\n", v.name.c_str(), int(K), lambda,
                       tet_method_name(m), f_of(seg.scores, "air"), f_of(seg.scores, "soft"), f_of(seg.scores, "bone"),

@@ -42,6 +42,7 @@ int run_run(cli::Args& a) {
   sp.classify.rho = a.take_double("--cut-rho");
   sp.classify.use_std = a.take_flag("--std-feature");
   sp.mixed_unclassified = !a.take_flag("--classify-mixed");
+  sp.edge_tets_unclassified = !a.take_flag("--classify-edge-tets");
   sp.texture.ring = a.take_flag("--ring-features");
   sp.texture.glcm = sp.texture.lbp = a.take_flag("--texture-features");
   sp.merge.rho = a.take_double("--rho");
@@ -152,6 +153,7 @@ std::vector<cli::Option> run_options() {
                   "maxflow: similarity scale in intensity units; 0: the voxels' noise level"),
       cli::flag("--std-feature", "classify on (mean, standard deviation) of the tets instead of the mean"),
       cli::flag("--classify-mixed", "tets straddling a boundary keep their class (default: the merging assigns them)"),
+      cli::flag("--classify-edge-tets", "tets holding an edge voxel keep their class unless their spread makes them mixed (default: the merging assigns them)"),
       cli::flag("--ring-features", "add the mean and standard deviation of each tet's face 1-ring to its features"),
       cli::flag("--texture-features", "add GLCM contrast and homogeneity and a 3-D LBP histogram to the features"),
       cli::option("--rho", "I", cli::num(kPipeline.segment.merge.rho), "merging: rho of S_mu, eq. 5.3"),
