@@ -48,8 +48,10 @@ struct SimilarityTable {
   // tools/bench/bench_pipeline, paper/bench_pipeline_2026-12-24d.txt). MINSS(a, L) is
   // a < L ? a : L, NaN included, so the value is reference()'s bit for bit.
   float operator()(float a) const {
-#if defined(__SSE__)
-    const float x = _mm_cvtss_f32(_mm_min_ss(_mm_set_ss(a), _mm_set_ss(float(LUT_N))));
+#if defined(__SSE__) && (defined(__x86_64__) || defined(__i386__))
+    // MINSS in place: the intrinsics' _mm_set_ss took the value through a general register.
+    float x = a;
+    asm("minss %1, %0" : "+x"(x) : "x"(float(LUT_N)));
 #else
     const float x = a < float(LUT_N) ? a : float(LUT_N);
 #endif
