@@ -16,6 +16,8 @@
 #include <set>
 #include <vector>
 
+#include <omp.h>
+
 #include "delaunay/predicates.hpp"
 #include "delaunay/quality.hpp"
 #include "delaunay/triangulation.hpp"
@@ -405,6 +407,28 @@ TEST_CASE("improve_mesh: Delaunay meshes of random points stay tessellations of 
             ", tets below 30 deg ", below(before.min_dihedral, 30), " -> ", below(after.min_dihedral, 30), " of ",
             m.num_tets());
   }
+}
+
+TEST_CASE("improve_mesh: the smoothing's colour classes run in parallel, and 1 and 2 threads give the same mesh bit for bit") {
+  // A mesh large enough for classes of more than 64 vertices (the parallel loop's threshold).
+  const double side = 10;
+  const TetMesh input = random_box_mesh(4000, 5, side);
+  const MoveConstraints c = move_constraints(input, box_grid(side), {}, {});
+  const int threads = omp_get_max_threads();
+  TetMesh one = input, two = input;
+  omp_set_num_threads(1);
+  const ImproveResult r1 = improve_mesh(one, c);
+  omp_set_num_threads(2);
+  const ImproveResult r2 = improve_mesh(two, c);
+  omp_set_num_threads(threads);
+  REQUIRE(r1.passes.size() == r2.passes.size());
+  for (std::size_t i = 0; i < r1.passes.size(); ++i) CHECK(r1.passes[i].smoothed == r2.passes[i].smoothed);
+  CHECK(r1.passes.front().smoothed > 100);
+  CHECK(one.tet == two.tet);
+  REQUIRE(one.num_points() == two.num_points());
+  for (std::size_t v = 0; v < one.num_points(); ++v)
+    for (int a = 0; a < 3; ++a) CHECK(one.points[v][a] == two.points[v][a]);
+  check_box_tessellation(two, side);
 }
 
 TEST_CASE("improve_mesh: an edge surface is kept: surface vertices stay in its band, near ones on their side, no new crossing tets") {

@@ -388,22 +388,25 @@ class Improver {
 
   // Moves vertex v to raise the worst of its tets (line searches along the common ascent
   // direction); true when it moved.
-  bool smooth(std::uint32_t v) {
+  // One vertex's smoothing (the header), attempted at clock `stamp`; the caller records a move
+  // (finish_move). Reads the positions of v's neighbours, writes only v's position and the keys
+  // of v's tets: vertices that share no tet can be smoothed at once (smooth_all).
+  bool smooth_at(std::uint32_t v, std::uint64_t stamp) {
     if (c_.box[v] == MoveConstraints::kFixed) return false;
     if (smoothed_at_[v] > changed_[v]) return false;  // nothing changed since the last attempt
-    smoothed_at_[v] = ++clock_;
-    around_ = m_.tets_of(v);
-    if (around_.empty()) return false;
+    smoothed_at_[v] = stamp;
+    const std::vector<std::uint32_t>& around = m_.tets_of(v);
+    if (around.empty()) return false;
     Vec3 at{m_.point(v)[0], m_.point(v)[1], m_.point(v)[2]};
     double shortest = kNoTet;
-    for (std::uint32_t t : around_)
+    for (std::uint32_t t : around)
       for (std::uint32_t w : m_.tet(t))
         if (w != v) {
           const double* pw = m_.point(w);
           shortest = std::min(shortest, norm(Vec3{pw[0], pw[1], pw[2]} - at));
         }
     double current = kNoTet;
-    for (std::uint32_t t : around_) current = std::min(current, q_[t]);
+    for (std::uint32_t t : around) current = std::min(current, q_[t]);
     bool moved = false;
     for (int step = 0; step < p_.smooth_steps; ++step) {
       // Gradients of the active tets' keys (those within a degree of the worst), by central
@@ -412,13 +415,13 @@ class Improver {
       Vec3 g[16];
       int k = 0;
       const double h = 1e-5 * shortest;
-      for (std::size_t i = 0; i < around_.size() && k < 16; ++i) {
-        if (q_[around_[i]] > active) continue;
+      for (std::size_t i = 0; i < around.size() && k < 16; ++i) {
+        if (q_[around[i]] > active) continue;
         Vec3 grad;
         for (int a = 0; a < 3; ++a) {
           Vec3 plus = at, minus = at;
           plus[a] += h, minus[a] -= h;
-          grad[a] = (key_with(around_[i], v, plus) - key_with(around_[i], v, minus)) / (2 * h);
+          grad[a] = (key_with(around[i], v, plus) - key_with(around[i], v, minus)) / (2 * h);
         }
         g[k++] = c_.project_direction(v, grad);
       }
@@ -435,7 +438,7 @@ class Improver {
         Vec3 x = at + dir * s;
         if (!c_.project(v, x)) continue;
         const double bar = std::max(current + kImprovement, found);
-        const double qn = min_key_with(v, x, bar);
+        const double qn = min_key_with(around, v, x, bar);
         if (qn > bar) {
           found = qn, target = x;
         } else if (found > -kNoTet) {
@@ -447,22 +450,76 @@ class Improver {
       const Vec3 old = at;
       set_point(v, target);
       bool ok = true;
-      for (std::uint32_t t : around_) ok = ok && positive(m_.tet(t));
+      for (std::uint32_t t : around) ok = ok && positive(m_.tet(t));
       if (!ok) {
         set_point(v, old);
         break;
       }
       at = target;
       current = kNoTet;
-      for (std::uint32_t t : around_) q_[t] = key(m_.tet(t)), current = std::min(current, q_[t]);
+      for (std::uint32_t t : around) q_[t] = key(m_.tet(t)), current = std::min(current, q_[t]);
       moved = true;
     }
-    if (moved) {
-      ++clock_;
-      for (std::uint32_t t : around_) touch(m_.tet(t));
-      smoothed_at_[v] = clock_ + 1;  // v's own move is no reason to try v again
-    }
     return moved;
+  }
+  // A move of v recorded at clock `stamp`: its tets' corners changed then, and v's own move is
+  // no reason to try v again.
+  void finish_move(std::uint32_t v, std::uint64_t stamp) {
+    for (std::uint32_t t : m_.tets_of(v))
+      for (std::uint32_t w : m_.tet(t)) changed_[w] = stamp;
+    smoothed_at_[v] = stamp + 1;
+  }
+  bool smooth(std::uint32_t v) {
+    const std::uint64_t stamp = ++clock_;
+    const bool moved = smooth_at(v, stamp);
+    if (moved) finish_move(v, stamp + 1);
+    clock_ = stamp + 2;
+    return moved;
+  }
+
+  // The smoothing of a pass: the vertices of `order` in colour classes (greedy colouring in
+  // that order: each vertex takes the smallest colour no vertex sharing a tet with it has
+  // taken), the classes in order, the vertices of a class at once (OpenMP: they share no tet,
+  // so none reads what another writes). The result is that of smoothing the classes one after
+  // the other, whatever the thread count. Returns the vertices moved.
+  std::size_t smooth_all(const std::vector<std::uint32_t>& order) {
+    constexpr std::uint32_t kNoColour = ~0u;
+    colour_.resize(m_.num_vertices(), kNoColour);
+    std::vector<std::uint32_t> colour(order.size());
+    std::vector<std::uint8_t> used;
+    std::uint32_t colours = 0;
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      const std::uint32_t v = order[i];
+      used.assign(colours + 1, 0);
+      for (std::uint32_t t : m_.tets_of(v))
+        for (std::uint32_t w : m_.tet(t))
+          if (w != v && colour_[w] != kNoColour) used[colour_[w]] = 1;
+      std::uint32_t c = 0;
+      while (used[c]) ++c;
+      colour_[v] = colour[i] = c;
+      colours = std::max(colours, c + 1);
+    }
+    for (std::uint32_t v : order) colour_[v] = kNoColour;
+    // The classes, each in the order's order (a counting sort).
+    std::vector<std::uint32_t> start(colours + 1, 0), by_colour(order.size());
+    for (std::uint32_t c : colour) ++start[c + 1];
+    for (std::uint32_t c = 0; c < colours; ++c) start[c + 1] += start[c];
+    {
+      std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
+      for (std::size_t i = 0; i < order.size(); ++i) by_colour[next[colour[i]]++] = order[i];
+    }
+    std::size_t moved_total = 0;
+    std::vector<std::uint8_t> moved(order.size());
+    for (std::uint32_t c = 0; c < colours; ++c) {
+      const std::uint64_t stamp = ++clock_;
+      const std::int64_t b = start[c], e = start[c + 1];
+#pragma omp parallel for schedule(dynamic, 16) if (e - b > 64)
+      for (std::int64_t i = b; i < e; ++i) moved[std::size_t(i)] = smooth_at(by_colour[std::size_t(i)], stamp);
+      for (std::int64_t i = b; i < e; ++i)
+        if (moved[std::size_t(i)]) finish_move(by_colour[std::size_t(i)], stamp + 1), ++moved_total;
+      clock_ = stamp + 2;
+    }
+    return moved_total;
   }
 
  private:
@@ -482,9 +539,9 @@ class Improver {
   }
   // The worst key around v with v at x; stops early (returning a key <= bar) as soon as one
   // tet is no better than bar.
-  double min_key_with(std::uint32_t v, Vec3 x, double bar) const {
+  double min_key_with(const std::vector<std::uint32_t>& around, std::uint32_t v, Vec3 x, double bar) const {
     double worst = kNoTet;
-    for (std::uint32_t t : around_) {
+    for (std::uint32_t t : around) {
       worst = std::min(worst, key_with(t, v, x));
       if (worst <= bar) break;
     }
@@ -736,7 +793,8 @@ class Improver {
   std::size_t inputs_;  // vertices of the input mesh; later ids were inserted
   std::size_t inserted_ = 0;    // insertions kept (insert_on_longest_edge)
   std::size_t contracted_ = 0;  // contractions applied (each removes a vertex)
-  std::vector<std::uint32_t> ring_, ring_tets_, around_, old_;
+  std::vector<std::uint32_t> ring_, ring_tets_, old_;
+  std::vector<std::uint32_t> colour_;  // per vertex, kNoColour outside smooth_all's colouring
   std::vector<std::uint64_t> link_a_, link_b_, link_ab_;
   std::vector<Tet> tri_a_;
   std::vector<Tet> plan_;
@@ -807,7 +865,7 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
     for (std::uint32_t t : im.bad_tets())
       for (std::uint32_t v : m.tet(t))
         if (!queued[v]) queued[v] = 1, order.push_back(v);
-    for (std::uint32_t v : order) s.smoothed += im.smooth(v);
+    s.smoothed += im.smooth_all(order);
     im.summary(s.min_dihedral_deg, s.below_30, s.tets);
     s.seconds = wall_seconds() - t0;
     r.passes.push_back(s);

@@ -49,7 +49,11 @@
 // at least min(conform_floor_deg, its worst before, target_deg); up to four rounds.
 // Passes of (topological operations on every tet below target_deg, worst first; smoothing of
 // every vertex of such a tet) repeat until a pass no longer improves the worst tet or the
-// number of tets below target_deg. Sequential, so the result depends only on the input.
+// number of tets below target_deg. The topological operations run one at a time; a pass's
+// smoothing runs in colour classes (greedy, in the pass's order: no two vertices of a class
+// share a tet), the vertices of a class at once on the OpenMP threads, so the result depends
+// only on the input, not on the thread count (Cranium, 2 threads: the sliver removal 5.1 ->
+// 3.5 s; head phantom 5.9 -> 4.1 s, min dihedral 25.8 -> 24.7 deg from the new order).
 // The improved mesh is no longer Delaunay; every later stage (rasterisation, region surfaces,
 // features) takes any conforming tet mesh.
 #pragma once
