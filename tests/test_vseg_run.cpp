@@ -16,6 +16,7 @@
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
 #include "volume/volume.hpp"
+#include "vseg/stages.hpp"
 
 namespace fs = std::filesystem;
 using namespace vseg;
@@ -322,4 +323,23 @@ TEST_CASE("vseg run and vseg mesh: a NaN voxel is refused by name, before any ou
   }
   CHECK_FALSE(fs::exists(kDir / "nan_run"));
   CHECK_FALSE(fs::exists(kDir / "nan_mesh.vtu"));
+}
+
+TEST_CASE("sizing stage: the automatic coarse cell is L_min on voxels of at most L_min / 2, every voxel otherwise") {
+  for (double spacing : {0.5, 0.75, 1.0}) {
+    CAPTURE(spacing);
+    Grid g;
+    g.dims = {24, 24, 24};
+    g.spacing = {spacing, spacing, spacing};
+    Volume<std::uint8_t> edges(g);
+    for (std::int64_t k = 0; k < 24; ++k)
+      for (std::int64_t j = 0; j < 24; ++j) edges.data[g.index(11, j, k)] = 1;  // a plane of edge voxels
+    PipelineParams p;  // sizing_coarse_mm < 0: automatic; L_min 1.5 mm
+    REQUIRE(p.sizing_coarse_mm < 0);
+    const SizingStage s = sizing_stage(edges, p);
+    CHECK(s.coarse_cell_mm == (spacing <= 0.75 ? p.L_min : 0.0));
+    CHECK(s.report().at("sizing_coarse_cell_mm").as_number() == s.coarse_cell_mm);
+    p.sizing_coarse_mm = 0;  // every voxel, whatever the spacing
+    CHECK(sizing_stage(edges, p).coarse_cell_mm == 0);
+  }
 }

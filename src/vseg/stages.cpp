@@ -263,9 +263,11 @@ SizingStage sizing_stage(const Volume<std::uint8_t>& edges, const PipelineParams
   sp.K = p.K;
   sp.T_avg = p.T_avg;
   sp.L_min = p.L_min;
-  sp.coarse_cell_mm = p.sizing_coarse_mm;
+  sp.coarse_cell_mm = p.sizing_coarse_mm < 0 ? auto_sizing_cell_mm(edges.grid(), p.L_min) : p.sizing_coarse_mm;
   sp.keep_intermediates = false;  // only h goes on (the mesher's control space)
-  return {control_space(edges, sp)};
+  SizingStage s{control_space(edges, sp)};
+  s.coarse_cell_mm = sp.coarse_cell_mm;
+  return s;
 }
 
 Json SizingStage::report() const {
@@ -275,6 +277,7 @@ Json SizingStage::report() const {
   j.set("sizing_min_mm", lo);
   j.set("sizing_max_mm", hi);
   j.set("sizing_mean_mm", sum / double(cs.h.data.size()));
+  j.set("sizing_coarse_cell_mm", coarse_cell_mm);
   return j;
 }
 

@@ -57,7 +57,11 @@ struct PipelineParams {
   double T_avg = 50;              // mm
   double L_min = 1.5;             // mm
   std::uint64_t max_vertices = 0;  // the mesher grows the mesh to this count; 0: the sizing field decides
-  double sizing_coarse_mm = 0;     // > 0: eq. 4.5 on coarse cells of this size (SizingParams::coarse_cell_mm); 0: every voxel
+  // > 0: eq. 4.5 on coarse cells of this size (SizingParams::coarse_cell_mm); 0: every voxel;
+  // < 0 (default): auto_sizing_cell_mm, cells of L_min where the finest spacing is <= L_min / 2
+  // (clinical 0.5 mm CT: eq. 4.5 20.0 -> 2.9 s at 512x512x216), every voxel otherwise (Cranium
+  // at 0.96 mm, the head phantom at 1.22 mm: unchanged).
+  double sizing_coarse_mm = -1;
   // mesh segmentation (§5.3); classes also sets the voxel FCM baseline's
   SegmentParams segment;
   // baselines
@@ -129,6 +133,7 @@ void require_edges(const FeatureStage& features, const std::string& input);
 
 struct SizingStage {
   ControlSpace cs;  // h, edge_voxels, lfs and stats (edge_distance, medial, h_raw released)
+  double coarse_cell_mm = 0;  // the cell eq. 4.5 ran on (0: every voxel)
   Json report() const;                   // merged into "image_stages"
   void write(const Outputs& out) const;  // sizing.nii.gz (intermediates)
 };

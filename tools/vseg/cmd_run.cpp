@@ -1,5 +1,6 @@
 // vseg run IN -o OUTDIR [options]: the whole pipeline as far as it is built (see
 // src/vseg/pipeline.hpp), with a short summary on stdout and OUTDIR/report.json.
+#include <cmath>
 #include <cstdio>
 
 #include "cli.hpp"
@@ -22,7 +23,7 @@ int run_run(cli::Args& a) {
   p.T_avg = a.take_double("--T_avg");
   p.L_min = a.take_double("--L_min");
   p.sizing_coarse_mm = a.take_double("--sizing-coarse");
-  if (!(p.sizing_coarse_mm >= 0)) throw Error("--sizing-coarse: must be >= 0");
+  if (!std::isfinite(p.sizing_coarse_mm)) throw Error("--sizing-coarse: must be a number");
   const long long max_vertices = a.take_int("--max-vertices");
   if (max_vertices < 0) throw Error("--max-vertices: must be >= 0, got " + std::to_string(max_vertices));
   p.max_vertices = std::uint64_t(max_vertices);
@@ -133,7 +134,8 @@ std::vector<cli::Option> run_options() {
       cli::option("--T_avg", "MM", cli::num(kPipeline.T_avg), "desired mean edge length, eq. 5.1"),
       cli::option("--L_min", "MM", cli::num(kPipeline.L_min), "minimal edge length, eq. 5.1"),
       cli::option("--sizing-coarse", "MM", cli::num(kPipeline.sizing_coarse_mm),
-                  "eq. 4.5 on coarse cells of about MM (its error bound: src/volume/sizing.hpp); 0: every voxel"),
+                  "eq. 4.5 on coarse cells of about MM (its error bound: src/volume/sizing.hpp); 0: every voxel; "
+                  "< 0: cells of L_min when the finest spacing is <= L_min / 2, else every voxel"),
       cli::option("--max-vertices", "N", cli::num(kPipeline.max_vertices),
                   "grow the mesh to N vertices (+-10 %, §5.2's predefined limit); 0: the sizing field decides"),
       cli::option("--susan-band", "MM", cli::num(kPipeline.susan_band_mm),
