@@ -454,6 +454,52 @@ TEST_CASE("merge: a mixed tet with voxel values joins the segment that fits most
   CHECK(db / 5 == doctest::Approx(54));
 }
 
+TEST_CASE("tet GMM: the grouped-voxel EM recovers each tissue's mean and its voxel noise from tet moments") {
+  // Tets of four tissues with voxel noise 20 around -1000 (air: 3000 tets of 1 to 2000 voxels,
+  // most of the weight), -90 (fat), 40 (soft: tets of 5 to 200) and 1500 (bone: 40 tets of 10
+  // to 40 voxels). A tet mean's spread is 20 / sqrt(n), the within-tet variance 400 (n-1)/n:
+  // the grouped EM's voxel-level model has every class at sigma 20 (within-tet variance and
+  // the spread of the means pooled), and labels every tet by its tissue.
+  TetFeatures f;
+  std::mt19937_64 rng(11);
+  auto add = [&](int count, int n_lo, int n_hi, double mu) {
+    std::uniform_int_distribution<int> size(n_lo, n_hi);
+    for (int i = 0; i < count; ++i) {
+      const int n = size(rng);
+      std::normal_distribution<double> mean_noise(0, 20 / std::sqrt(double(n)));
+      const double m = mu + mean_noise(rng);
+      f.count.push_back(std::uint32_t(n));
+      f.mean.push_back(m);
+      f.variance.push_back(400.0 * (n - 1) / n);
+      f.min.push_back(m - 40);
+      f.max.push_back(m + 40);
+      f.volume_voxels.push_back(n);
+      f.small.push_back(0);
+    }
+  };
+  add(3000, 1, 2000, -1000);
+  add(400, 5, 200, -90);
+  add(600, 5, 200, 40);
+  add(40, 10, 40, 1500);
+  TetClassifyParams p;
+  p.method = TetMethod::gmm;
+  p.classes = 4;
+  p.max_fit_std = 1;  // every tet is fitted
+  p.fit_min_voxels = 1;
+  const TetClassification g = classify_tets(f, nullptr, p);
+  REQUIRE(g.class_mean.size() == 4);
+  const double mu[4] = {-1000, -90, 40, 1500};
+  for (int k = 0; k < 4; ++k) {
+    CHECK(g.class_mean[std::size_t(k)] == doctest::Approx(mu[k]).epsilon(0.01));
+    CHECK(g.class_sigma[std::size_t(k)] == doctest::Approx(20).epsilon(0.05));
+  }
+  double wsum = 0;
+  for (double w : g.class_weight) wsum += w;
+  CHECK(wsum == doctest::Approx(1));
+  CHECK(g.class_weight[3] < 1e-3);  // bone: ~1000 of ~3.1M voxels
+  for (std::size_t t = 0; t < f.num_tets(); ++t) CHECK(g.cls[t] == (t < 3000 ? 0 : t < 3400 ? 1 : t < 4000 ? 2 : 3));
+}
+
 TEST_CASE("surface filters: small shells go, spikes are flattened, the rest stays closed and oriented") {
   // Two closed tets (an octahedron-free check): a big one and a tiny one far away.
   TriMesh m;

@@ -312,7 +312,7 @@ TEST_CASE("vseg run and vseg mesh: a NaN voxel is refused by name, before any ou
   fs::create_directories(kDir);
   const fs::path in = kDir / "nan_voxel.nii";
   write_volume(in.string(), v);
-  for (const std::string cmd : {"run " + in.string() + " -o " + (kDir / "nan_run").string(),
+  for (const std::string& cmd : {"run " + in.string() + " -o " + (kDir / "nan_run").string(),
                                 "mesh " + in.string() + " -o " + (kDir / "nan_mesh.vtu").string()}) {
     CAPTURE(cmd);
     const auto r = run_vseg(cmd);

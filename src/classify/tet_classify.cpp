@@ -73,6 +73,7 @@ Json TetClassifyParams::to_json() const {
   j.set("rho", rho);
   j.set("fit_min_voxels", (unsigned long long)fit_min_voxels);
   j.set("max_fit_std", max_fit_std);
+  j.set("grouped_em", grouped_em);
   j.set("seed", (unsigned long long)seed);
   return j;
 }
@@ -88,6 +89,7 @@ Json TetClassification::report() const {
   for (unsigned long long v : counts) c.push_back(v);
   j.set("tets_per_class", c);
   j.set("iterations", iterations);
+  if (!class_sigma.empty()) j.set("gmm_reseeded", gmm_reseeded);
   j.set("fit_tets", (unsigned long long)fit_tets);
   j.set("noise_level", noise_level);
   if (!class_sigma.empty()) {
@@ -113,6 +115,148 @@ Json TetClassification::report() const {
   j.set("seconds_fit", seconds_fit);
   return j;
 }
+
+namespace {
+
+// The voxel-level mixture refitted by EM over the fitted tets as groups of voxels (one
+// feature): tet t holds n_t voxels of mean m_t and variance v_t that share one class, so
+//   log p(t | k) = n_t [ log pi_k - log sigma_k - ((m_t - mu_k)^2 + v_t) / (2 sigma_k^2) ] + const,
+// and the M-step pools the voxels: pi_k = W_k / W, mu_k = sum r n m / W_k,
+// sigma_k^2 = sum r n ((m - mu_k)^2 + v) / W_k. EM on the tet means alone sees each tet's mean
+// with the spread sigma / sqrt(n_t), different for every tet size: a large homogeneous tissue
+// (air, 80% of the head phantom's voxels) is then a heavy-tailed mixture of narrow
+// Gaussians and takes two components, and none is left for a small distinct one (cortical
+// bone). Here air's within-tet variance makes one component of sigma ~ the noise fit it.
+// Components that still coincide (means closer than half the sum of their sigmas) are merged
+// and the freed one restarts at the tet the mixture explains worst (lowest log-likelihood
+// per voxel), kept when the log-likelihood rises (a split-and-merge step, after Ueda et al.
+// 2000). Sums over fixed blocks of tets, added in block order: the same result for any
+// thread count. Returns the EM iterations; `reseeded` counts the restarts kept.
+struct GroupedFit {
+  std::vector<double> pi, mu, var;
+  double loglik = -1e300;
+};
+
+int grouped_em(const TetFeatures& f, const std::vector<std::size_t>& fit, GroupedFit& g, double var_floor, int max_iter) {
+  const int K = int(g.mu.size());
+  constexpr std::size_t kBlocks = 64;
+  const std::size_t n = fit.size();
+  int it = 0;
+  double last = -1e300;
+  std::vector<double> blk(kBlocks * std::size_t(3 * K + 1));
+  for (; it < max_iter; ++it) {
+    std::fill(blk.begin(), blk.end(), 0.0);
+    std::vector<double> lp(static_cast<std::size_t>(K)), ls(static_cast<std::size_t>(K));
+    for (int k = 0; k < K; ++k) lp[std::size_t(k)] = std::log(std::max(g.pi[std::size_t(k)], 1e-300)), ls[std::size_t(k)] = 0.5 * std::log(g.var[std::size_t(k)]);
+    // E-step and the M-step's sums: block b holds (W_k, S1_k, S2_k) and the log-likelihood.
+#pragma omp parallel for schedule(static)
+    for (std::size_t b = 0; b < kBlocks; ++b) {
+      double* acc = &blk[b * std::size_t(3 * K + 1)];
+      double a[64];
+      for (std::size_t i = b * n / kBlocks; i < (b + 1) * n / kBlocks; ++i) {
+        const std::size_t t = fit[i];
+        const double nt = double(f.count[t]), m = f.mean[t], v = f.variance[t];
+        double mx = -1e300;
+        for (int k = 0; k < K; ++k) {
+          const double d = m - g.mu[std::size_t(k)];
+          a[k] = nt * (lp[std::size_t(k)] - ls[std::size_t(k)] - (d * d + v) / (2 * g.var[std::size_t(k)]));
+          mx = std::max(mx, a[k]);
+        }
+        double z = 0;
+        for (int k = 0; k < K; ++k) z += std::exp(a[k] - mx);
+        acc[3 * K] += mx + std::log(z);
+        for (int k = 0; k < K; ++k) {
+          const double rn = std::exp(a[k] - mx) / z * nt;
+          acc[3 * k] += rn, acc[3 * k + 1] += rn * m, acc[3 * k + 2] += rn * (m * m + v);
+        }
+      }
+    }
+    std::vector<double> sum(std::size_t(3 * K + 1), 0.0);
+    for (std::size_t b = 0; b < kBlocks; ++b)
+      for (std::size_t c = 0; c < sum.size(); ++c) sum[c] += blk[b * sum.size() + c];
+    g.loglik = sum[std::size_t(3 * K)];
+    double Wsum = 0;
+    for (int k = 0; k < K; ++k) Wsum += sum[std::size_t(3 * k)];
+    for (int k = 0; k < K; ++k) {
+      const double W = sum[std::size_t(3 * k)];
+      if (!(W > 0)) continue;  // an empty component keeps its parameters
+      const double mu = sum[std::size_t(3 * k + 1)] / W;
+      g.mu[std::size_t(k)] = mu;
+      g.var[std::size_t(k)] = std::max(var_floor, sum[std::size_t(3 * k + 2)] / W - mu * mu);
+      g.pi[std::size_t(k)] = W / Wsum;
+    }
+    if (it > 0 && std::fabs(g.loglik - last) <= 1e-10 * std::fabs(last)) break;
+    last = g.loglik;
+  }
+  return it + 1;
+}
+
+int refit_grouped(const TetFeatures& f, const std::vector<std::size_t>& fit, std::vector<double>& weight,
+                  std::vector<double>& mean, std::vector<double>& sigma, double var_floor, int& reseeded) {
+  const int K = int(mean.size());
+  GroupedFit g;
+  g.pi = weight, g.mu = mean, g.var.resize(std::size_t(K));
+  for (int k = 0; k < K; ++k) g.var[std::size_t(k)] = std::max(var_floor, sigma[std::size_t(k)] * sigma[std::size_t(k)]);
+  int iterations = grouped_em(f, fit, g, var_floor, 200);
+  reseeded = 0;
+  for (int attempt = 0; attempt < K; ++attempt) {
+    int a = -1, b = -1;
+    for (int i = 0; i < K && a < 0; ++i)  // an empty component (weight below 1e-6): b, merged into nothing
+      if (g.pi[std::size_t(i)] < 1e-6) a = b = i;
+    for (int i = 0; i < K && a < 0; ++i)
+      for (int j = i + 1; j < K && a < 0; ++j)
+        if (std::fabs(g.mu[std::size_t(i)] - g.mu[std::size_t(j)]) <
+            0.5 * (std::sqrt(g.var[std::size_t(i)]) + std::sqrt(g.var[std::size_t(j)])))
+          a = i, b = j;
+    if (a < 0) break;
+    // The tet of the lowest log-likelihood per voxel under the mixture.
+    std::size_t worst = fit.front();
+    double worst_ll = 1e300;
+    for (std::size_t t : fit) {
+      double mx = -1e300, z = 0, lv[64];
+      for (int k = 0; k < K; ++k) {
+        const double d = f.mean[t] - g.mu[std::size_t(k)];
+        lv[k] = std::log(std::max(g.pi[std::size_t(k)], 1e-300)) - 0.5 * std::log(g.var[std::size_t(k)]) -
+                (d * d + f.variance[t]) / (2 * g.var[std::size_t(k)]);
+        mx = std::max(mx, lv[k]);
+      }
+      for (int k = 0; k < K; ++k) z += std::exp(lv[k] - mx);
+      const double ll = mx + std::log(z);
+      if (ll < worst_ll) worst_ll = ll, worst = t;
+    }
+    GroupedFit next = g;
+    const std::size_t A = std::size_t(a), B = std::size_t(b);
+    double pooled = 0;
+    for (int k = 0; k < K; ++k) pooled += g.pi[std::size_t(k)] * g.var[std::size_t(k)];
+    if (A != B) {
+      const double wa = g.pi[A], wb = g.pi[B], w = wa + wb;
+      const double mu = (wa * g.mu[A] + wb * g.mu[B]) / w;
+      next.mu[A] = mu;
+      next.var[A] = (wa * (g.var[A] + (g.mu[A] - mu) * (g.mu[A] - mu)) + wb * (g.var[B] + (g.mu[B] - mu) * (g.mu[B] - mu))) / w;
+      next.pi[B] = 0.5 * std::min(wa, wb);
+      next.pi[A] = w - next.pi[B];
+    } else {
+      next.pi[B] = 1e-3;  // the others keep theirs (the M-step renormalises)
+    }
+    next.mu[B] = f.mean[worst];
+    next.var[B] = std::max(var_floor, pooled);
+    iterations += grouped_em(f, fit, next, var_floor, 200);
+    if (!(next.loglik > g.loglik + 1e-9 * std::fabs(g.loglik))) break;
+    g = std::move(next);
+    ++reseeded;
+  }
+  // Back in increasing order of the means.
+  std::vector<int> order(static_cast<std::size_t>(K));
+  for (int k = 0; k < K; ++k) order[std::size_t(k)] = k;
+  std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return g.mu[std::size_t(x)] < g.mu[std::size_t(y)]; });
+  for (int k = 0; k < K; ++k) {
+    const std::size_t o = std::size_t(order[std::size_t(k)]);
+    mean[std::size_t(k)] = g.mu[o], sigma[std::size_t(k)] = std::sqrt(g.var[o]), weight[std::size_t(k)] = std::max(g.pi[o], 1e-12);
+  }
+  return iterations;
+}
+
+}  // namespace
 
 double tet_noise_level(const TetFeatures& f) {
   std::vector<std::pair<double, double>> v;  // (variance, weight)
@@ -300,6 +444,12 @@ TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, con
     r.class_mean[c] = m;
     r.class_sigma[c] = std::sqrt(v);
     r.class_weight[c] = std::max(W[c] / Wsum, 1e-12);
+  }
+  if (p.grouped_em && d == 1 && K <= 64) {
+    std::vector<std::size_t> fit;
+    for (std::size_t t = 0; t < T; ++t)
+      if (w[t] > 0 && f.count[t] > 0) fit.push_back(t);
+    if (!fit.empty()) r.iterations += refit_grouped(f, fit, r.class_weight, r.class_mean, r.class_sigma, var_floor, r.gmm_reseeded);
   }
   // D_t(l) = n_t [ (mu_t - mu_l)^2 / (2 sigma^2) - log pi_l ]: the likelihood of the tet's mean
   // under class l with one pooled voxel variance sigma^2 (the classes' weighted mean), n_t the

@@ -62,6 +62,7 @@ struct TetClassifyParams {
   double rho = 0;        // max-flow similarity scale (intensity units); <= 0: the pooled class sigma
   std::uint32_t fit_min_voxels = 8;  // the clusters are fitted to the tets of at least this many voxels
   double max_fit_std = 0.05;         // ... whose standard deviation is at most this fraction of the range of means
+  bool grouped_em = true;            // GMM, max-flow, one feature: refit the voxel-level model by the grouped EM (tet_classify.cpp)
   std::uint64_t seed = 1;
   Json to_json() const;
 };
@@ -78,6 +79,7 @@ struct TetClassification {
   std::size_t fit_tets = 0;          // tets the clusters were fitted to
   double noise_level = 0;            // tet_noise_level of the features
   int iterations = 0;                // FCM / EM iterations
+  int gmm_reseeded = 0;              // GMM, max-flow: components restarted off a duplicate (tet_classify.cpp)
   int cycles = 0, moves = 0;         // α-expansion
   double seconds_fit = 0, seconds_graph = 0, seconds_cut = 0;
   Json report() const;
