@@ -14,7 +14,10 @@
 //   fcm      fuzzy C-means (cluster/fcm.hpp, m = 1.5), label = the largest membership;
 //   gmm      Gaussian mixture by EM (cluster/gmm_em.hpp) on the fitted tets; from its
 //            responsibilities a voxel-level model of each class l: weight pi_l, mean mu_l and
-//            voxel variance sigma_l^2 (within-tet variance plus the spread of the tet means);
+//            voxel variance sigma_l^2 (within-tet variance plus the spread of the tet means),
+//            with one feature refitted by EM over the tets as groups of voxels sharing a class
+//            (grouped_em; tet_classify.cpp: EM on tet means splits a large tissue whose tets'
+//            means spread as sigma / sqrt(n_t), and misses a small one);
 //            label = argmin_l D_t(l) with
 //              D_t(l) = n_t [ (mu_t - mu_l)^2 / (2 sigma^2) - log pi_l ],
 //            sigma^2 = sum_l pi_l sigma_l^2 pooled (n_t: the volume in voxels for a tet that
