@@ -16,6 +16,8 @@
 # Every run appends one line to tests/fuzz/runs.tsv (date, harness, seconds fuzzed,
 # executions, coverage edges, features, corpus files, findings); `--table` sums them.
 #
+# The script runs in a session of its own whose autogroup is at nice 19 (below), so that the
+# fuzzers yield to work in other sessions too.
 # Environment: VSEG_FUZZ_BUILD (default <repo>/build-fuzz), FUZZ_RSS_MB (default 1024),
 # FUZZ_TIMEOUT (seconds per input, default 10), FUZZ_CORPUS_KB and FUZZ_CORPUS_FILES (the
 # committed corpus per reader, default 8 KB and 50 files).
@@ -34,6 +36,17 @@ if [[ "${1:-}" == "--table" ]]; then
     END { printf "| harness | seconds | executions | cov (edges) | findings |\n|---|---:|---:|---:|---:|\n";
           for (i = 1; i <= n; ++i) { h = order[i]; printf "| fuzz_%s | %d | %d | %d | %d |\n", h, s[h], e[h], c[h], f[h] } }' "$runs"
   exit 0
+fi
+
+# A session of its own, its autogroup at nice 19: the kernel shares the CPU between autogroups
+# (one per session) before it looks at nice, so a nice-19 fuzzer in the caller's session still
+# took one of the two cores from a benchmark started in another session (2026-12-24: a 2-thread
+# loop ran at one thread's speed beside two fuzzers). VSEG_FUZZ_SAME_SESSION=1 keeps the caller's.
+if [[ -z "${VSEG_FUZZ_SAME_SESSION:-}" && -z "${VSEG_FUZZ_OWN_SESSION:-}" ]] && command -v setsid >/dev/null; then
+  VSEG_FUZZ_OWN_SESSION=1 exec setsid --wait "$0" "$@"
+fi
+if [[ -n "${VSEG_FUZZ_OWN_SESSION:-}" && -w /proc/self/autogroup ]]; then
+  echo 19 > /proc/self/autogroup 2>/dev/null || true
 fi
 
 seconds="${1:-60}"
