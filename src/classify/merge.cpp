@@ -215,10 +215,9 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
     q.pop();
     const std::uint32_t u = uf.find(e.a), v = uf.find(e.b);
     if (u == v || classified[u] || !classified[v]) continue;  // u joined some segment already
-    if (u != e.a || v != e.b || stamp[u] != e.sa || stamp[v] != e.sb) {
-      q.push({closeness(u, v), u, v, stamp[u], stamp[v]});
-      continue;
-    }
+    // No re-evaluation of entries queued before a segment grew: closeness(u, v) does not change
+    // in step 1 (v is judged by its mean before step 1, u is a region no other one joins), so
+    // every entry still holds its value (u == e.a and v == e.b here).
     waiting.clear();
     for (std::uint32_t x : nbr[u])
       if (!classified[x]) waiting.push_back(x);
