@@ -155,7 +155,7 @@ std::vector<cli::Option> run_options() {
                   "maxflow: similarity scale in intensity units; 0: the voxels' noise level"),
       cli::flag("--std-feature", "classify on (mean, standard deviation) of the tets instead of the mean"),
       cli::flag("--classify-mixed", "tets straddling a boundary keep their class (default: the merging assigns them)"),
-      cli::flag("--classify-edge-tets", "tets holding an edge voxel keep their class unless their spread makes them mixed (default: the merging assigns them)"),
+      cli::flag("--classify-edge-tets", "tets mostly of edge voxels keep their class unless their spread makes them mixed (default: the merging assigns them)"),
       cli::flag("--ring-features", "add the mean and standard deviation of each tet's face 1-ring to its features"),
       cli::flag("--texture-features", "add GLCM contrast and homogeneity and a 3-D LBP histogram to the features"),
       cli::option("--rho", "I", cli::num(kPipeline.segment.merge.rho), "merging: rho of S_mu, eq. 5.3"),
