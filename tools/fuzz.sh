@@ -58,7 +58,14 @@ if [[ ! -f "$build/CMakeCache.txt" ]]; then
   CC=clang CXX=clang++ cmake -S "$here" -B "$build" -DVSEG_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DVSEG_BUILD_TESTS=OFF -DVSEG_BUILD_BENCH=OFF >/dev/null
 fi
-nice -n 10 cmake --build "$build" -j2 --target fuzz_all make_fuzz_corpus >/dev/null
+# Two instances side by side share the build folder: one builds at a time (flock), the other
+# waits and then finds nothing to do.
+mkdir -p "$build"
+if command -v flock >/dev/null; then
+  flock "$build/.build.lock" nice -n 10 cmake --build "$build" -j2 --target fuzz_all make_fuzz_corpus >/dev/null
+else
+  nice -n 10 cmake --build "$build" -j2 --target fuzz_all make_fuzz_corpus >/dev/null
+fi
 
 harnesses=("$@")
 if [[ ${#harnesses[@]} -eq 0 ]]; then
