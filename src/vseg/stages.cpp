@@ -52,6 +52,7 @@ Json PipelineParams::to_json() const {
     }
     j.set("windows", w);
   }
+  j.set("edge_midlevel", edge_midlevel);
   j.set("susan_radius_mm", susan_radius_mm);
   j.set("susan_t", susan_t);
   j.set("susan_band_mm", susan_band_mm);
@@ -220,6 +221,10 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
     StageTimer t("tissue edges");
     f.edges = tissue_edges(filtered, p.windows.empty() ? tissue_presets(p.tissues) : p.windows);
   }
+  if (p.edge_midlevel) {
+    StageTimer t("edge mid-level");
+    f.midlevel = relocate_edges_to_midlevel(f.edges, filtered);
+  }
   {
     StageTimer t("susan corners");
     SusanParams sp;
@@ -240,6 +245,14 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
 Json FeatureStage::report() const {
   Json j = Json::object();
   j.set("edge_voxels", (unsigned long long)edges.voxel.size());
+  if (midlevel.moved + midlevel.kept) {
+    Json m = Json::object();
+    m.set("moved", (unsigned long long)midlevel.moved);
+    m.set("kept", (unsigned long long)midlevel.kept);
+    m.set("mean_shift_mm", midlevel.mean_shift_mm);
+    m.set("mean_signed_shift_mm", midlevel.mean_signed_shift_mm);
+    j.set("edge_midlevel", m);
+  }
   j.set("corners", (unsigned long long)corners.corners.size());
   return j;
 }

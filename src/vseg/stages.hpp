@@ -28,6 +28,7 @@
 #include "mesh/mesher.hpp"
 #include "io/json.hpp"
 #include "volume/canny3d.hpp"
+#include "volume/edge_level.hpp"
 #include "volume/sizing.hpp"
 #include "volume/susan3d.hpp"
 #include "volume/tissue_edges.hpp"
@@ -48,6 +49,7 @@ struct PipelineParams {
   // edges and corners
   std::string tissues = "bone,soft";
   std::vector<TissueWindow> windows;  // when not empty: these windows instead of `tissues`
+  bool edge_midlevel = true;      // edge points moved to the mid-level of their ramp (volume/edge_level.hpp)
   double susan_radius_mm = 4;
   double susan_t = 150;           // HU
   double susan_band_mm = 1;       // SUSAN evaluated within this distance of the edge voxels (susan_band); < 0: every voxel
@@ -122,6 +124,7 @@ FilterStage filter_stage(const Volume<float>& image, const PipelineParams& p);
 
 struct FeatureStage {
   CannyResult edges;
+  EdgeLevelStats midlevel;               // PipelineParams::edge_midlevel
   SusanResult corners;
   Json report() const;                   // merged into "image_stages"
   void write(const Outputs& out) const;  // edges.nii.gz, edges.xyz, corners.xyz (intermediates)

@@ -11,7 +11,9 @@
 // VSEG_BENCH_VERBOSE=1: per classification, the class models, the large regions and where the
 // bone errors are (voxels of pure, mixed and small tets; by the tet's mean).
 // Variants: default (176^3, noise 20 HU), noise10, noise40, thin (skull 1.0 voxel at the
-// temporal squamae instead of 1.5), aniso (0.5 x 0.5 x 2 mm voxels); --quick: default only.
+// temporal squamae instead of 1.5), aniso (the default head sampled at 0.5 x 0.5 x 2 mm),
+// aniso-thin (0.5 x 0.5 x 2 mm, skull 1.5 voxels of 0.5 mm, tight field of view); --quick:
+// default only.
 // Each variant is meshed once by the pipeline's stages with their default parameters; the
 // three classifications then run on that mesh with the given classification parameters.
 #include <algorithm>
@@ -55,10 +57,22 @@ std::vector<Variant> all_variants() {
   HeadPhantomParams thin = base;
   thin.min_skull_thickness_vox = 1.0;
   v.push_back({"thin", thin});
+  // aniso: the default head (same skull in mm, same field of view) sampled at 0.5 x 0.5 x 2 mm.
+  // The phantom's skull thickness is given in voxels of x spacing, so it is rescaled to stay
+  // 1.5 default voxels (1.83 mm); the dims keep the default field of view (215 mm).
+  const Grid g0 = head_phantom_grid(base);
   HeadPhantomParams an = base;
   an.spacing = {0.5, 0.5, 2.0};
-  an.dims = {0, 0, 0};
+  const double s0[3] = {g0.spacing.x, g0.spacing.y, g0.spacing.z}, s1[3] = {0.5, 0.5, 2.0};
+  for (std::size_t a = 0; a < 3; ++a) an.dims[a] = std::llround(double(g0.dims[a]) * s0[a] / s1[a]);
+  an.min_skull_thickness_vox = base.min_skull_thickness_vox * s0[0] / s1[0];
   v.push_back({"aniso", an});
+  // aniso-thin (an extra, harder case; until 2026-12-24 it was the "aniso" variant): the
+  // skull 1.5 voxels of 0.5 mm (0.75 mm, half of L_min), the field of view fitted to the head.
+  HeadPhantomParams at = base;
+  at.spacing = {0.5, 0.5, 2.0};
+  at.dims = {0, 0, 0};
+  v.push_back({"aniso-thin", at});
   return v;
 }
 
@@ -113,6 +127,7 @@ int main(int argc, char** argv) {
     } else if (a == "--coarse") p.sizing_coarse_mm = std::atof(next().c_str());
     else if (a == "--no-mixed") p.segment.mixed_unclassified = false;
     else if (a == "--no-edge-tets") p.segment.edge_tets_unclassified = false;
+    else if (a == "--no-midlevel") p.edge_midlevel = false;
     else if (a == "--min-region-volume") p.segment.min_region_mm3 = std::atof(next().c_str());
     else if (a == "--std-feature") p.segment.classify.use_std = true;
     else {

@@ -28,6 +28,7 @@ int run_run(cli::Args& a) {
   if (max_vertices < 0) throw Error("--max-vertices: must be >= 0, got " + std::to_string(max_vertices));
   p.max_vertices = std::uint64_t(max_vertices);
   p.windows = cli::take_edge_options(a);  // --tissue / --window / --sigma / --low / --high
+  p.edge_midlevel = !a.take_flag("--detector-positions");
   p.bone_iso = a.take_double("--bone-iso");
   p.susan_band_mm = a.take_double("--susan-band");
   p.susan_mask_spacing_mm = a.take_double("--susan-mask-spacing");
@@ -138,6 +139,7 @@ std::vector<cli::Option> run_options() {
                   "< 0: cells of L_min when the finest spacing is <= L_min / 2, else every voxel"),
       cli::option("--max-vertices", "N", cli::num(kPipeline.max_vertices),
                   "grow the mesh to N vertices (+-10 %, §5.2's predefined limit); 0: the sizing field decides"),
+      cli::flag("--detector-positions", cli::kDetectorPositionsHelp),
       cli::option("--susan-band", "MM", cli::num(kPipeline.susan_band_mm),
                   "SUSAN corners evaluated within MM of the edge voxels (corners lie where edges meet); -1: every voxel"),
       cli::option("--susan-mask-spacing", "MM", cli::num(kPipeline.susan_mask_spacing_mm),

@@ -16,6 +16,11 @@ namespace vseg::cli {
 // Reads any volume as float (with its geometry).
 inline Volume<float> read_float_volume(const std::string& path) { return convert_volume<float>(read_volume(path)); }
 
+// vseg run / vseg mesh: the switch of PipelineParams::edge_midlevel.
+inline constexpr const char* kDetectorPositionsHelp =
+    "edge points stay at the detector's gradient maxima (default: moved along their normal to the mid-level of their "
+    "intensity ramp, where the voxel is half one tissue and half the other; src/volume/edge_level.hpp)";
+
 // The edge-detection options of edges, sizing (and their table rows): "--tissue bone,soft"
 // and/or repeated "--window lo:hi:gamma" (gamma optional), with "--sigma MM --low T --high T"
 // overriding the Canny parameters of every window. Without any: --tissue bone,soft.

@@ -1,0 +1,129 @@
+// Edge localisation at the mid-level of the intensity ramp (edge_level.hpp).
+#include "volume/edge_level.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "core/error.hpp"
+
+namespace vseg {
+
+namespace {
+
+// Trilinear interpolation at continuous index (x, y, z), clamped to the grid.
+double sample(const Volume<float>& v, double x, double y, double z) {
+  const std::int64_t nx = v.nx(), ny = v.ny(), nz = v.nz();
+  x = std::clamp(x, 0.0, double(nx - 1));
+  y = std::clamp(y, 0.0, double(ny - 1));
+  z = std::clamp(z, 0.0, double(nz - 1));
+  const std::int64_t i0 = std::min<std::int64_t>(std::int64_t(x), nx - 1);
+  const std::int64_t j0 = std::min<std::int64_t>(std::int64_t(y), ny - 1);
+  const std::int64_t k0 = std::min<std::int64_t>(std::int64_t(z), nz - 1);
+  const std::int64_t i1 = std::min(i0 + 1, nx - 1), j1 = std::min(j0 + 1, ny - 1), k1 = std::min(k0 + 1, nz - 1);
+  const double fx = x - double(i0), fy = y - double(j0), fz = z - double(k0);
+  auto at = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return double(v.data[v.index(i, j, k)]); };
+  const double c00 = at(i0, j0, k0) * (1 - fx) + at(i1, j0, k0) * fx;
+  const double c10 = at(i0, j1, k0) * (1 - fx) + at(i1, j1, k0) * fx;
+  const double c01 = at(i0, j0, k1) * (1 - fx) + at(i1, j0, k1) * fx;
+  const double c11 = at(i0, j1, k1) * (1 - fx) + at(i1, j1, k1) * fx;
+  return (c00 * (1 - fy) + c10 * fy) * (1 - fz) + (c01 * (1 - fy) + c11 * fy) * fz;
+}
+
+constexpr double kStep = 0.25;      // samples per voxel: 4
+constexpr double kPlateau = 0.05;   // a walk stops where the slope is below this fraction of the peak's
+constexpr double kRegrowth = 0.10;  // or where it has grown again by this fraction of the peak's
+
+}  // namespace
+
+double edge_midlevel_offset(const Volume<float>& image, Vec3 p, Vec3 n, const EdgeLevelParams& prm) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // The normal in index coordinates, scaled so that one unit is one voxel along its dominant axis.
+  Vec3 d = inverse(image.direction) * n;
+  d = {d.x / image.spacing.x, d.y / image.spacing.y, d.z / image.spacing.z};
+  const double dmax = std::max({std::fabs(d.x), std::fabs(d.y), std::fabs(d.z)});
+  if (!(dmax > 0) || !std::isfinite(dmax)) return nan;
+  const Vec3 u = d / dmax;
+  const double mm_per_unit = 1.0 / dmax;  // |A u| = |n| / dmax
+  const int K = std::max(2, int(std::lround(prm.max_walk / kStep)));
+  const Vec3 q = image.world_to_index(p);
+  std::vector<double> S(std::size_t(2 * K + 1)), D(std::size_t(2 * K + 1), 0.0);
+  auto s_at = [&](int k) -> double& { return S[std::size_t(k + K)]; };
+  auto d_at = [&](int k) -> double& { return D[std::size_t(k + K)]; };
+  for (int k = -K; k <= K; ++k) {
+    const Vec3 x = q + (k * kStep) * u;
+    s_at(k) = sample(image, x.x, x.y, x.z);
+  }
+  for (int k = -K + 1; k <= K - 1; ++k) d_at(k) = s_at(k + 1) - s_at(k - 1);
+  // The steepest point of the ramp through p: the largest slope within max_shift voxels of p
+  // that is joined to p by rising samples (no sign change of the slope between them). A search
+  // rather than a climb: the trilinear profile has a constant slope within a grid cell.
+  if (!(d_at(0) > 0)) return nan;
+  const int reach = std::min(K - 1, int(std::floor(prm.max_shift / kStep)));
+  int k0 = 0;
+  for (int dir : {+1, -1})
+    for (int k = dir; std::abs(k) <= reach && d_at(k) > 0; k += dir)
+      if (d_at(k) > d_at(k0)) k0 = k;
+  const double d0 = d_at(k0);
+  // Walk up and down the ramp (header).
+  auto walk = [&](int dir) {
+    int j = k0;
+    double dmin = d0;
+    while (true) {
+      const int next = j + dir;
+      if (next < -K + 1 || next > K - 1) break;
+      const double dn = d_at(next);
+      if (dn <= kPlateau * d0 || dn > dmin + kRegrowth * d0) break;
+      dmin = std::min(dmin, dn);
+      j = next;
+    }
+    return j + dir;  // the sample beyond the last rising centre difference
+  };
+  const int top = walk(+1), bottom = walk(-1);
+  const double hi = s_at(top), lo = s_at(bottom);
+  if (!(hi - lo >= prm.min_contrast)) return nan;
+  const double level = 0.5 * (lo + hi);
+  // The crossing nearest k0 between the two stops.
+  double best = nan, best_dist = std::numeric_limits<double>::infinity();
+  for (int m = bottom; m < top; ++m) {
+    const double a = s_at(m), b = s_at(m + 1);
+    if (!((a <= level && level < b) || (b <= level && level < a))) continue;
+    const double t = (level - a) / (b - a);
+    const double s = (m + t) * kStep;  // in voxel units along u
+    const double dist = std::fabs(s - k0 * kStep);
+    if (dist < best_dist) best_dist = dist, best = s;
+  }
+  if (!std::isfinite(best) || std::fabs(best) > prm.max_shift) return nan;
+  return best * mm_per_unit;
+}
+
+EdgeLevelStats relocate_edges_to_midlevel(CannyResult& edges, const Volume<float>& image, const EdgeLevelParams& prm) {
+  if (edges.edges.dims != image.dims)
+    throw Error("relocate_edges_to_midlevel: the edges and the image have different grid sizes");
+  const std::size_t ne = edges.position.size();
+  std::vector<double> offset(ne);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t e = 0; e < std::int64_t(ne); ++e)
+    offset[std::size_t(e)] = edge_midlevel_offset(image, edges.position[std::size_t(e)], edges.normal[std::size_t(e)], prm);
+  EdgeLevelStats st;
+  double sum_abs = 0, sum = 0;
+  for (std::size_t e = 0; e < ne; ++e) {
+    const double s = offset[e];
+    if (!std::isfinite(s)) {
+      ++st.kept;
+      continue;
+    }
+    ++st.moved;
+    sum_abs += std::fabs(s), sum += s;
+    // Kept inside the image box, like the detector's positions.
+    Vec3 q = image.world_to_index(edges.position[e] + s * edges.normal[e]);
+    q = {std::clamp(q.x, 0.0, double(image.nx() - 1)), std::clamp(q.y, 0.0, double(image.ny() - 1)),
+         std::clamp(q.z, 0.0, double(image.nz() - 1))};
+    edges.position.set(e, image.index_to_world(q));
+  }
+  if (st.moved) st.mean_shift_mm = sum_abs / double(st.moved), st.mean_signed_shift_mm = sum / double(st.moved);
+  return st;
+}
+
+}  // namespace vseg

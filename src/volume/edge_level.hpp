@@ -1,0 +1,56 @@
+// Edge localisation at the mid-level of the intensity ramp: where, across a detected edge, the
+// image is halfway between the two tissues it separates.
+//
+// The tissue-selective Canny detector (tissue_edges.hpp) finds an edge where the gradient of a
+// window's power-law contrast is largest. That detects faint and thin structures well, but it
+// does not place them: a window clips the ramp (the soft window, -200..200 HU, sees a soft
+// tissue / bone ramp of 40 -> 1650 HU only at its foot), gamma < 1 moves the steepest point to
+// the dark end, and the gradient maxima of a layer thinner than the blur move apart. On the
+// head phantom (1.22 mm voxels, 0.6 mm PSF) the bone boundary came out ~1/2 voxel outside
+// the true one: 95% of the false-positive bone voxels lay in the first voxel shell outside.
+//
+// For a step between intensities lo and hi blurred by a symmetric point-spread function, the
+// interface is where the profile crosses (lo + hi) / 2; this is also where a voxel is half one
+// tissue and half the other (the partial-volume fraction 1/2). For each edge point p with
+// unit normal n (towards brighter), the profile S(p + s n) of the image the edges came from is
+// sampled at quarter-voxel steps (a voxel measured along n's dominant grid axis) within
+// max_walk voxels each way. From the steepest sample near p it walks up while the profile
+// keeps rising with a slope that does not grow again (the next ramp, say scalp then skull,
+// begins where the slope has a local minimum) and down likewise; the values where the walks
+// stop are hi and lo. The point moves along n to the crossing of (lo + hi) / 2 between the two
+// stops (linear between samples), by at most max_shift voxels. Points whose ramp has less
+// contrast than min_contrast (image units) stay where they are.
+//
+// Positions and counts change, nothing else: the edge voxels, normals and magnitudes stay the
+// detector's. Every point is independent: OpenMP over points, the same result for any thread
+// count.
+#pragma once
+#include <cstddef>
+
+#include "volume/canny3d.hpp"
+#include "volume/volume.hpp"
+
+namespace vseg {
+
+struct EdgeLevelParams {
+  double max_walk = 3;       // voxels each way along the normal
+  double max_shift = 1;      // voxels: the largest move
+  double min_contrast = 20;  // image units (HU for CT): lower ramps keep the detector's position
+};
+
+struct EdgeLevelStats {
+  std::size_t moved = 0, kept = 0;  // points moved / left (low contrast or no crossing)
+  double mean_shift_mm = 0;         // mean |move| of the moved points
+  double mean_signed_shift_mm = 0;  // mean move along the normal (> 0: towards brighter)
+};
+
+// The profile walk for one point (header): the signed distance s (mm, along n) of the
+// mid-level crossing from p, or NaN when the point is kept. Exposed for the tests.
+double edge_midlevel_offset(const Volume<float>& image, Vec3 p, Vec3 n, const EdgeLevelParams& params = {});
+
+// Moves every edge point of `edges` (detected on a contrast of `image`) to its mid-level
+// crossing in `image`. Throws Error when the two do not share a grid size.
+EdgeLevelStats relocate_edges_to_midlevel(CannyResult& edges, const Volume<float>& image,
+                                          const EdgeLevelParams& params = {});
+
+}  // namespace vseg
