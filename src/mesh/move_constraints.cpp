@@ -114,7 +114,11 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
   const std::size_t nv = mesh.num_points();
   MoveConstraints c = free_constraints(nv);
   const double voxel = std::min({grid.spacing.x, grid.spacing.y, grid.spacing.z});
-  const double radius = params.surface_radius_mm > 0 ? params.surface_radius_mm : voxel;
+  // Edge points sample a surface once per voxel it crosses, so neighbouring ones can be as far
+  // apart as the largest spacing (a 2 mm slice): a vertex on the surface between them is
+  // within that of one of them.
+  const double largest = std::max({grid.spacing.x, grid.spacing.y, grid.spacing.z});
+  const double radius = params.surface_radius_mm > 0 ? params.surface_radius_mm : largest;
   const double slack = params.surface_slack_mm > 0 ? params.surface_slack_mm : 0.25 * voxel;
   const double band = params.surface_band_mm >= 0 ? params.surface_band_mm : 0.02 * voxel;
   c.move_radius_mm = params.move_radius_mm > 0 ? params.move_radius_mm : voxel;
