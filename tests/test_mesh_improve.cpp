@@ -618,3 +618,59 @@ TEST_CASE("improve_mesh: the conformity step removes an edge that pierces the su
     CHECK(straddling(m) == 4);
   }
 }
+
+TEST_CASE("improve_mesh: a labelled mesh (region per tet) keeps its labels apart: fixed interface vertices, exact per-label volumes") {
+  const double side = 10;
+  TetMesh m = random_box_mesh(1500, 11, side);
+  // Labels by the side of the plane x + 0.3 y = 5 where the centroid lies: the interface is
+  // the faces between the two sets, a jagged surface.
+  const std::size_t T = m.num_tets();
+  m.region.resize(T);
+  for (std::size_t t = 0; t < T; ++t) {
+    Vec3 c{};
+    for (int k = 0; k < 4; ++k) c += m.points[m.tet[4 * t + std::size_t(k)]];
+    c = c / 4.0;
+    m.region[t] = c.x + 0.3 * c.y < 5 ? 3 : 7;
+  }
+  auto volumes = [](const TetMesh& mm) {
+    double v3 = 0, v7 = 0;
+    for (std::size_t t = 0; t < mm.num_tets(); ++t) {
+      const double v = tet_signed_volume(mm.points[mm.tet[4 * t]], mm.points[mm.tet[4 * t + 1]], mm.points[mm.tet[4 * t + 2]],
+                                         mm.points[mm.tet[4 * t + 3]]);
+      (mm.region[t] == 3 ? v3 : v7) += v;
+    }
+    return std::array<double, 2>{v3, v7};
+  };
+  const auto before = volumes(m);
+  // Every vertex on the interface fixed (box vertices keep their box constraints).
+  MoveConstraints c = move_constraints(m, box_grid(side), {}, {});
+  const TetAdjacency adj = tet_adjacency(m);
+  std::size_t fixed = 0;
+  for (std::size_t t = 0; t < T; ++t)
+    for (int i = 0; i < 4; ++i) {
+      const std::int32_t u = adj(t, i);
+      if (u < 0 || m.region[std::size_t(u)] == m.region[t]) continue;
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = m.tet[4 * t + std::size_t(kTetFace[i][k])];
+        fixed += c.box[v] != MoveConstraints::kFixed;
+        c.box[v] = MoveConstraints::kFixed;
+      }
+    }
+  REQUIRE(fixed > 50);
+  const TetMeshQuality q0 = tet_mesh_quality(m);
+  TetMesh unlabelled = m;
+  unlabelled.region.clear();
+  improve_mesh(unlabelled, c);
+  const ImproveResult r = improve_mesh(m, c);
+  REQUIRE(m.region.size() == m.num_tets());
+  for (std::int32_t l : m.region) CHECK((l == 3 || l == 7));
+  const auto after = volumes(m);
+  CHECK(after[0] == doctest::Approx(before[0]).epsilon(1e-12));
+  CHECK(after[1] == doctest::Approx(before[1]).epsilon(1e-12));
+  check_box_tessellation(m, side);
+  const TetMeshQuality q1 = tet_mesh_quality(m), qu = tet_mesh_quality(unlabelled);
+  MESSAGE("min dihedral " << min_of(q0.min_dihedral) << " -> " << min_of(q1.min_dihedral) << " labelled, "
+                          << min_of(qu.min_dihedral) << " unlabelled; tets " << T << " -> " << m.num_tets());
+  CHECK(min_of(q1.min_dihedral) > min_of(q0.min_dihedral));
+  CHECK(r.passes.size() > 0);
+}

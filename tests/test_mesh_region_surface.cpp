@@ -522,3 +522,29 @@ TEST_CASE("region_surfaces from mesh.region, and input errors") {
   const TetAdjacency adj = tet_adjacency(m);
   CHECK_THROWS_AS(region_surfaces(m, adj, std::vector<std::int32_t>(3, 0)), Error);
 }
+
+TEST_CASE("label_interface_points: the vertices of the faces between labels, normals towards the larger label") {
+  // Two tets sharing the face (0, 1, 2) in the plane z = 0: apex 3 above (label 5), 4 below (label 2).
+  TetMesh m;
+  m.points.push_back({0, 0, 0});
+  m.points.push_back({1, 0, 0});
+  m.points.push_back({0, 1, 0});
+  m.points.push_back({0.2, 0.2, 1});
+  m.points.push_back({0.2, 0.2, -1});
+  m.tet = {0, 1, 2, 3, 0, 2, 1, 4};
+  const TetAdjacency adj = tet_adjacency(m);
+  std::vector<std::int32_t> labels{5, 2};
+  const LabelInterfacePoints ip = label_interface_points(m, adj, labels);
+  REQUIRE(ip.vertex == std::vector<std::uint32_t>{0, 1, 2});
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK(ip.points.position[i] == m.points[ip.vertex[i]]);
+    CHECK(ip.points.normal[i].z == doctest::Approx(1.0));  // up, into the tet of label 5
+  }
+  labels = {1, 2};
+  const LabelInterfacePoints down = label_interface_points(m, adj, labels);
+  for (std::size_t i = 0; i < 3; ++i) CHECK(down.points.normal[i].z == doctest::Approx(-1.0));
+  labels = {4, 4};
+  CHECK(label_interface_points(m, adj, labels).vertex.empty());
+  labels = {4};
+  CHECK_THROWS(label_interface_points(m, adj, labels));
+}

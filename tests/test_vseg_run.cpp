@@ -183,7 +183,11 @@ TEST_CASE("vseg run: the mesh segmentation writes labels, tissues, surfaces and 
   for (const Json& v : hist.at("tet_mean").at("voxels").items()) voxels += v.as_number();
   for (const Json& v : hist.at("tets_by_voxel_count_log2").items()) tets += v.as_number();
   CHECK(voxels == 64.0 * 64 * 64);
-  CHECK(tets == double(count(r.at("adapted_mesh").at("sliver_removal"), "tets")));
+  // The classification ran on the mesh the adaptation left; its slivers were removed after it,
+  // keeping the tissue interfaces (remove_slivers_keeping_segmentation).
+  CHECK(r.at("adapted_mesh").at("sliver_removal_surfaces").as_string() == "tissue interfaces");
+  CHECK(tets == double(count(r.at("adapted_mesh").at("sliver_removal"), "initial_tets")));
+  CHECK(s.find("relabel_after_sliver_removal") != nullptr);
   const TetMesh mesh = read_tet_mesh((d / "mesh.msh").string());
   CHECK(mesh.num_tets() == count(r.at("adapted_mesh").at("sliver_removal"), "tets"));
   REQUIRE(mesh.region.size() == mesh.num_tets());

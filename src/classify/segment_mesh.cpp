@@ -62,6 +62,12 @@ Json MeshSegmentation::report() const {
   fe.set("small_tets", (unsigned long long)features.num_small);
   fe.set("tets_without_voxel", (unsigned long long)features.num_empty);
   fe.set("edge_tets_unclassified", (unsigned long long)edge_tets);
+  if (relabelled) {
+    Json rl = Json::object();
+    rl.set("mixed_tets", (unsigned long long)relabel_mixed_tets);
+    rl.set("minority_voxels", (unsigned long long)relabel_minority_voxels);
+    j.set("relabel_after_sliver_removal", rl);
+  }
   j.set("features", fe);
   // Histograms: voxels by tet mean (64 equal bins over the means' range), tets by voxel count
   // (bin k: counts in [2^k - 1, 2^(k+1) - 1), so bin 0 holds the tets without a voxel).
@@ -125,6 +131,44 @@ Json MeshSegmentation::report() const {
   j.set("seconds", sec);
   return j;
 }
+
+namespace {
+
+// The surfaces of the tissues (CT: soft, bone; else one per region 1..R) with the filters of
+// Fig. 5.6.
+std::vector<TissueSurface> tissue_surfaces(const TetMesh& mesh, const TetAdjacency& adj,
+                                           const std::vector<std::int32_t>& tet_tissue, std::size_t R,
+                                           const SegmentParams& p) {
+  std::vector<TissueSurface> out;
+  std::vector<std::int32_t> wanted;
+  if (p.ct) {
+    wanted = {kTissueSoft, kTissueBone};
+  } else {
+    for (std::size_t r = 0; r < R; ++r) wanted.push_back(std::int32_t(r + 1));
+  }
+  RegionSurfaceOptions ro;
+  ro.labels = wanted;
+  std::vector<RegionSurface> rs = region_surfaces(mesh, adj, tet_tissue, ro);
+  for (RegionSurface& r : rs) {
+    TissueSurface ts;
+    ts.tissue = r.label;
+    ts.name = p.ct ? ct_tissue_name(r.label) : "region_" + std::to_string(r.label);
+    ts.surface = std::move(r.mesh);
+    ts.surface.face_label.clear();
+    ts.separated_copies = separate_copies(ts.surface, r.mesh_vertex, 1e-3);
+    const PartsRemoved pr = remove_small_parts(ts.surface, p.min_part_volume_mm3, p.min_part_fraction);
+    ts.components_before = pr.components_before;
+    ts.components = pr.components_after;
+    ts.removed_faces = pr.faces_removed;
+    ts.part_volumes = pr.volumes;
+    ts.spikes = remove_spikes(ts.surface, p.spike_angle_deg, 5);
+    ts.closed_manifold = analyze_topology(ts.surface).closed_manifold();
+    out.push_back(std::move(ts));
+  }
+  return out;
+}
+
+}  // namespace
 
 MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, const SegmentParams& p,
                               const Volume<std::uint8_t>* edges) {
@@ -200,33 +244,88 @@ MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, c
   s.tissues = labels_to_volume(s.tet_tissue, tv, image.grid(), 0);
 
   t0 = Clock::now();
-  std::vector<std::int32_t> wanted;
-  if (p.ct) {
-    wanted = {kTissueSoft, kTissueBone};
-  } else {
-    for (std::size_t r = 0; r < R; ++r) wanted.push_back(std::int32_t(r + 1));
-  }
-  RegionSurfaceOptions ro;
-  ro.labels = wanted;
-  std::vector<RegionSurface> rs = region_surfaces(mesh, adj, s.tet_tissue, ro);
-  for (RegionSurface& r : rs) {
-    TissueSurface ts;
-    ts.tissue = r.label;
-    ts.name = p.ct ? ct_tissue_name(r.label) : "region_" + std::to_string(r.label);
-    ts.surface = std::move(r.mesh);
-    ts.surface.face_label.clear();
-    ts.separated_copies = separate_copies(ts.surface, r.mesh_vertex, 1e-3);
-    const PartsRemoved pr = remove_small_parts(ts.surface, p.min_part_volume_mm3, p.min_part_fraction);
-    ts.components_before = pr.components_before;
-    ts.components = pr.components_after;
-    ts.removed_faces = pr.faces_removed;
-    ts.part_volumes = pr.volumes;
-    ts.spikes = remove_spikes(ts.surface, p.spike_angle_deg, 5);
-    ts.closed_manifold = analyze_topology(ts.surface).closed_manifold();
-    s.surfaces.push_back(std::move(ts));
-  }
+  s.surfaces = tissue_surfaces(mesh, adj, s.tet_tissue, R, p);
   s.seconds_surfaces = since(t0);
   return s;
+}
+
+void relabel_segmentation(MeshSegmentation& s, const TetMesh& mesh, const Grid& grid, const SegmentParams& p) {
+  if (s.labels.dims != grid.dims) throw Error("relabel_segmentation: the label volume and the grid differ in size");
+  auto t0 = Clock::now();
+  const TetVoxels tv = rasterize(mesh, grid);
+  s.seconds_rasterise += since(t0);
+  // Tissue first, then region: the sliver removal kept the tissue interfaces, not the
+  // interfaces between regions of one tissue, so a tet may hold several regions of its tissue.
+  const TetLabels nearest = majority_labels(tv, s.labels, mesh);  // for the tets without voxels
+  const std::size_t T = mesh.num_tets(), R = s.region_tissue.size();
+  if (R == 0) throw Error("relabel_segmentation: no regions");
+  const bool given = mesh.region.size() == T;
+  const auto tissue_of = [&](std::int32_t l) { return s.region_tissue[std::size_t(std::clamp<std::int32_t>(l, 1, std::int32_t(R)) - 1)]; };
+  std::vector<std::int32_t> label1(T);
+  s.regions.region.assign(T, 0);
+  s.tet_tissue.assign(T, 0);
+  std::size_t mixed = 0, minority = 0;
+#pragma omp parallel reduction(+ : mixed, minority)
+  {
+    std::vector<std::pair<std::int32_t, std::size_t>> tally;
+#pragma omp for schedule(dynamic, 1024)
+    for (std::int64_t ti = 0; ti < std::int64_t(T); ++ti) {
+      const std::size_t t = std::size_t(ti);
+      std::int32_t l = nearest.label[t];
+      if (tv.count(t) > 0) {
+        auto vote = [&](std::int32_t key) {
+          for (auto& [k, c] : tally)
+            if (k == key) return void(++c);
+          tally.emplace_back(key, 1);
+        };
+        auto best = [&]() {  // most votes; ties: the smallest key
+          std::pair<std::int32_t, std::size_t> b{0, 0};
+          for (const auto& [k, c] : tally)
+            if (c > b.second || (c == b.second && k < b.first)) b = {k, c};
+          return b;
+        };
+        tally.clear();
+        for (std::uint64_t a = tv.begin[t]; a < tv.begin[t + 1]; ++a) vote(tissue_of(s.labels.data[tv.voxel[a]]));
+        auto [tissue, votes] = best();
+        if (given) {  // the tet's own tissue (mesh.region), kept by the sliver removal
+          tissue = mesh.region[t];
+          votes = 0;
+          for (const auto& [k, c] : tally)
+            if (k == tissue) votes = c;
+        }
+        mixed += votes < tv.count(t);
+        minority += tv.count(t) - votes;
+        tally.clear();
+        for (std::uint64_t a = tv.begin[t]; a < tv.begin[t + 1]; ++a) {
+          const std::int32_t r = s.labels.data[tv.voxel[a]];
+          if (tissue_of(r) == tissue) vote(r);
+        }
+        if (votes > 0) l = best().first;
+      }
+      if (given && (tv.count(t) == 0 || tissue_of(l) != mesh.region[t])) {
+        // No voxel of its own tissue: the region of that tissue nearest in label order is
+        // not meaningful, so the first region of the tissue stands in.
+        for (std::size_t r = 0; r < R; ++r)
+          if (s.region_tissue[r] == mesh.region[t]) {
+            if (tissue_of(l) != mesh.region[t]) l = std::int32_t(r + 1);
+            break;
+          }
+      }
+      l = std::clamp<std::int32_t>(l, 1, std::int32_t(R));
+      label1[t] = l;
+      s.regions.region[t] = l - 1;
+      s.tet_tissue[t] = given ? mesh.region[t] : s.region_tissue[std::size_t(l - 1)];
+    }
+  }
+  s.relabelled = true;
+  s.relabel_mixed_tets = mixed;
+  s.relabel_minority_voxels = minority;
+  s.labels = labels_to_volume(label1, tv, grid, 0);
+  s.tissues = labels_to_volume(s.tet_tissue, tv, grid, 0);
+  t0 = Clock::now();
+  const TetAdjacency adj = tet_adjacency(mesh);
+  s.surfaces = tissue_surfaces(mesh, adj, s.tet_tissue, R, p);
+  s.seconds_surfaces += since(t0);
 }
 
 }  // namespace vseg

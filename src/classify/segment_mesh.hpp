@@ -93,6 +93,10 @@ struct MeshSegmentation {
   Volume<std::int32_t> tissues;             // 0..2 (CT) or the labels
   std::vector<TissueSurface> surfaces;      // CT: soft, bone; else one per region
   std::size_t edge_tets = 0;                // tets unclassified for their edge voxels (and not mixed by their spread)
+  // relabel_segmentation: tets of the new mesh whose voxel centres carry several tissues of
+  // the classified label volume, and those voxels' count outside each tet's majority tissue.
+  bool relabelled = false;
+  std::size_t relabel_mixed_tets = 0, relabel_minority_voxels = 0;
   double seconds_rasterise = 0, seconds_features = 0, seconds_graph = 0, seconds_surfaces = 0;
   Json report() const;
 };
@@ -102,5 +106,15 @@ struct MeshSegmentation {
 // edge_tets_unclassified. Throws Error when its dims differ from the image's.
 MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, const SegmentParams& params,
                               const Volume<std::uint8_t>* edges = nullptr);
+
+// After the mesh of a segmentation has been changed (the sliver removal of `vseg run`, which
+// keeps the tissue interfaces: vseg/stages.hpp): each tet of `mesh` takes the majority tissue
+// of s.labels' regions over its voxel centres, and among the voxels of that tissue the
+// majority region (ties: the smaller; the nearest voxel's region for a tet that holds none);
+// when mesh.region has a value per tet it is the tet's tissue (a labelled sliver removal kept
+// it), and only the region within that tissue is chosen by its voxels; s.regions.region, s.tet_tissue, s.labels, s.tissues and
+// s.surfaces are rebuilt on `mesh` (grid: the image grid of s.labels). The classification's
+// features, classes and region statistics stay those of the mesh that was classified.
+void relabel_segmentation(MeshSegmentation& s, const TetMesh& mesh, const Grid& grid, const SegmentParams& p);
 
 }  // namespace vseg

@@ -202,6 +202,7 @@ class Improver {
       // face), which then swaps its diagonal: the chord from the first to the last ring
       // vertex becomes the new hull edge.
       if (!closed && orient3d(m_.point(a), m_.point(b), m_.point(ring_.front()), m_.point(ring_.back())) != 0) continue;
+      if (mixes(ring_tets_)) continue;
       double old_min = kNoTet;
       for (std::uint32_t r : ring_tets_) old_min = std::min(old_min, q_[r]);
       const double new_min = remove_edge_plan(a, b, std::max(old_min, best), plan_);
@@ -223,7 +224,7 @@ class Improver {
       // face's interior, which the orientations test).
       const Tet n0{f0, f1, apex_t, apex_u}, n1{f1, f2, apex_t, apex_u}, n2{f2, f0, apex_t, apex_u};
       const double new_min = std::min({key(n0), key(n1), key(n2)});
-      if (new_min > std::min(q_[t], q_[u]) + kImprovement && new_min > best &&
+      if (new_min > std::min(q_[t], q_[u]) + kImprovement && new_min > best && !mixes({t, u}) &&
           !adds_crossings({t, u}, {n0, n1, n2})) {
         best = new_min, kind = 2, best_new = {n0, n1, n2}, best_old = {t, u};
       }
@@ -240,7 +241,7 @@ class Improver {
         const std::uint32_t gone = dir ? a : b, keep = dir ? b : a;
         double old_min = 0;
         const double new_min = contraction_plan(gone, keep, best, old_min, old_, plan_);
-        if (new_min > old_min + kImprovement && new_min > best && !adds_crossings(old_, plan_)) {
+        if (new_min > old_min + kImprovement && new_min > best && !mixes(old_) && !adds_crossings(old_, plan_)) {
           best = new_min, kind = 3, best_new = plan_, best_old = old_;
         }
       }
@@ -286,6 +287,7 @@ class Improver {
       const std::uint32_t a = e[0], b = e[1];
       bool closed = false;
       if (!m_.edge_ring(a, b, ring_, ring_tets_, closed) || !closed) continue;  // gone, or on the hull
+      if (mixes(ring_tets_)) continue;
       // Only an edge through a ring of surface vertices: its removal makes surface faces of
       // the ring's triangles. (Rings with off-surface vertices, between close or multiple
       // surfaces, were measured to cost more tet quality than they gain: bench_mesher.)
@@ -594,6 +596,7 @@ class Improver {
     if (p_.max_vertices > 0 && inputs_ + inserted_ >= p_.max_vertices + contracted_) return false;  // the mesh is full
     bool closed = false;
     if (!m_.edge_ring(a, b, ring_, ring_tets_, closed)) return false;
+    if (mixes(ring_tets_)) return false;
     const std::uint8_t hull_planes = closed ? 0 : std::uint8_t(c_.box_planes[a] & c_.box_planes[b]);
     if (!closed && hull_planes == 0) return false;  // a hull edge off the box (not the mesher's)
     double old_min = kNoTet;
@@ -765,15 +768,27 @@ class Improver {
     return true;
   }
 
+  // A labelled mesh (its region per tet): an operation over tets of different labels would
+  // move the interface between them, so none is tried (the tets of one operation share a label,
+  // and the tets it makes inherit it).
+  bool mixes(const std::vector<std::uint32_t>& tets) const {
+    if (!m_.labelled() || tets.empty()) return false;
+    const std::int32_t l = m_.label(tets.front());
+    for (std::uint32_t t : tets)
+      if (m_.label(t) != l) return true;
+    return false;
+  }
+
   void replace(const std::vector<std::uint32_t>& old_tets, const std::vector<Tet>& new_tets) {
     ++clock_;
+    const std::int32_t label = old_tets.empty() ? 0 : m_.label(old_tets.front());
     for (std::uint32_t t : old_tets) {
       touch(m_.tet(t));
       m_.remove_tet(t);
       q_[t] = kNoTet;
     }
     for (const Tet& n : new_tets) {
-      const std::uint32_t s = m_.add_tet(n);
+      const std::uint32_t s = m_.add_tet(n, label);
       if (s >= q_.size()) q_.resize(s + 1, kNoTet), tried_.resize(s + 1, 0);
       q_[s] = key(n);
       tried_[s] = 0;

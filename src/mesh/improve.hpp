@@ -132,7 +132,12 @@ RingTriangulation best_ring_triangulation(int n, const std::function<double(int,
 
 // Improves `mesh` in place (its tets; its points move within `constraints`, which must have
 // one entry per point, and contractions remove some: kept_vertices maps the new points to
-// the old). Cell fields are dropped (the tets change).
+// the old). Cell fields are dropped (the tets change), except `region` when it has a value
+// per tet: then no operation spans tets of different regions (flips, edge removals,
+// contractions and insertions work inside one region, whose label the new tets take), so the
+// interfaces between regions change only as their vertices move (within `constraints`), and
+// the improved mesh keeps a region per tet (`vseg run` removes the slivers of its classified
+// mesh this way: vseg/stages.hpp, remove_slivers_keeping_segmentation).
 ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, const ImproveParams& params = {});
 
 // The mesher's sliver removal: improve_mesh with the constraints of the image box (`grid`)

@@ -14,7 +14,7 @@ namespace {
 // tenth of its input's vertices, and without the cap that drift alone could miss the
 // target's +-10% and cost a second round (the labelled mode at 69.5k vertices, 2026-12-24).
 MesherResult one_round(const Triangulation* initial, const Grid& grid, const Volume<float>& h, const CannyResult& edges,
-                       const Points& corners, const MeshParams& params, std::size_t target, int threads) {
+                       const Points& corners, const MeshParams& params, std::size_t target, int threads, bool slivers) {
   MesherResult r;
   {
     StageTimer t("adaptation");
@@ -22,6 +22,7 @@ MesherResult one_round(const Triangulation* initial, const Grid& grid, const Vol
                       : adapt_mesh(h, edges, corners, params, threads);
   }
   r.mesh = r.adapt.tri.to_tet_mesh();
+  if (!slivers) return r;
   StageTimer t("sliver removal");
   ImproveParams ip;
   if (target > 0) ip.max_vertices = std::size_t(std::floor(1.09 * double(target)));
@@ -38,7 +39,8 @@ double miss(std::size_t count, std::size_t target) {
 namespace {
 
 MesherResult run_axis_aligned(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
-                              const CannyResult& edges, const Points& corners, const MeshParams& params, int threads);
+                              const CannyResult& edges, const Points& corners, const MeshParams& params, int threads,
+                              bool slivers);
 
 // World mm -> the grid's own frame (origin at voxel 0, axes along the grid's) and back: a
 // rigid map, so Delaunay tets and angles are the same in both.
@@ -48,8 +50,10 @@ Vec3 to_world(const Grid& g, Vec3 q) { return g.origin + g.direction * q; }
 }  // namespace
 
 MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
-                        const CannyResult& edges, const Points& corners, const MeshParams& params, int threads) {
-  if (grid.direction == Mat3::identity()) return run_axis_aligned(initial, grid, h, edges, corners, params, threads);
+                        const CannyResult& edges, const Points& corners, const MeshParams& params, int threads,
+                        bool sliver_removal) {
+  if (grid.direction == Mat3::identity())
+    return run_axis_aligned(initial, grid, h, edges, corners, params, threads, sliver_removal);
   // An oblique grid: its box faces are not planes in world coordinates (index_to_world rounds
   // the points of a face off it), so the mesher runs in the grid's frame, where the box is
   // axis-aligned and exact, and the mesh is mapped back.
@@ -80,7 +84,7 @@ MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Vo
   Points c_local = corners;
   for (std::size_t i = 0; i < corners.size(); ++i) c_local.set(i, into_box(to_frame(grid, corners[i])));
   (void)initial;  // the caller's triangulation is in world mm: rebuilt in the frame
-  MesherResult r = run_axis_aligned(nullptr, local, h_local, e_local, c_local, params, threads);
+  MesherResult r = run_axis_aligned(nullptr, local, h_local, e_local, c_local, params, threads, sliver_removal);
   for (std::size_t v = 0; v < r.mesh.num_points(); ++v) r.mesh.points.set(v, to_world(grid, r.mesh.points[v]));
   return r;
 }
@@ -88,14 +92,15 @@ MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Vo
 namespace {
 
 MesherResult run_axis_aligned(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
-                              const CannyResult& edges, const Points& corners, const MeshParams& params, int threads) {
+                              const CannyResult& edges, const Points& corners, const MeshParams& params, int threads,
+                              bool slivers) {
   const std::size_t target = params.max_vertices > 0 ? std::size_t(params.max_vertices) : 0;
-  MesherResult first = one_round(initial, grid, h, edges, corners, params, target, threads);
+  MesherResult first = one_round(initial, grid, h, edges, corners, params, target, threads, slivers);
   if (target == 0 || first.mesh.num_points() == 0 || miss(first.mesh.num_points(), target) <= 0.1) return first;
   MeshParams again = params;
   again.max_vertices =
       std::uint64_t(std::max(1.0, std::round(double(target) * double(target) / double(first.mesh.num_points()))));
-  MesherResult second = one_round(nullptr, grid, h, edges, corners, again, target, threads);
+  MesherResult second = one_round(nullptr, grid, h, edges, corners, again, target, threads, slivers);
   second.rounds = 2;
   if (miss(second.mesh.num_points(), target) < miss(first.mesh.num_points(), target)) return second;
   first.rounds = 2;
@@ -103,5 +108,37 @@ MesherResult run_axis_aligned(const Triangulation* initial, const Grid& grid, co
 }
 
 }  // namespace
+
+ImproveResult remove_slivers_on_grid(TetMesh& mesh, const Grid& grid, const CannyResult& surfaces,
+                                     std::uint64_t max_vertices) {
+  StageTimer t("sliver removal");
+  ImproveParams ip;
+  if (max_vertices > 0) ip.max_vertices = std::size_t(std::floor(1.09 * double(max_vertices)));
+  if (grid.direction == Mat3::identity()) return remove_slivers(mesh, grid, surfaces, ip);
+  // An oblique grid: in its frame (run_mesher), the box vertices exactly on their planes again.
+  Grid local = grid;
+  local.direction = Mat3::identity();
+  local.origin = {0, 0, 0};
+  const double extent[3] = {double(grid.dims[0] - 1) * grid.spacing.x, double(grid.dims[1] - 1) * grid.spacing.y,
+                            double(grid.dims[2] - 1) * grid.spacing.z};
+  const auto into_box = [&](Vec3 p) {
+    for (int a = 0; a < 3; ++a) {
+      const double tol = 1e-9 * std::max(1.0, extent[a]);
+      p[a] = std::clamp(p[a], 0.0, extent[a]);
+      if (p[a] < tol) p[a] = 0;
+      if (p[a] > extent[a] - tol) p[a] = extent[a];
+    }
+    return p;
+  };
+  CannyResult s_local = surfaces;
+  for (std::size_t i = 0; i < surfaces.position.size(); ++i) {
+    s_local.position.set(i, into_box(to_frame(grid, surfaces.position[i])));
+    s_local.normal.set(i, transpose(grid.direction) * surfaces.normal[i]);
+  }
+  for (std::size_t v = 0; v < mesh.num_points(); ++v) mesh.points.set(v, into_box(to_frame(grid, mesh.points[v])));
+  ImproveResult r = remove_slivers(mesh, local, s_local, ip);
+  for (std::size_t v = 0; v < mesh.num_points(); ++v) mesh.points.set(v, to_world(grid, mesh.points[v]));
+  return r;
+}
 
 }  // namespace vseg

@@ -31,7 +31,19 @@ struct MesherResult {
 // in the grid's own frame, where the box is axis-aligned and its faces exact planes, and the
 // mesh is mapped back to world mm (a rigid map: the same tets and angles); `initial` is then
 // not used, and adapt.tri stays in that frame.
+// sliver_removal false: the mesh as the adaptation loop left it (Delaunay), for a caller that
+// removes the slivers later against other surfaces (remove_slivers_on_grid: `vseg run` does,
+// against the interfaces of the segmentation); the vertex target is then judged on it.
 MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
-                        const CannyResult& edges, const Points& corners, const MeshParams& params, int threads = 0);
+                        const CannyResult& edges, const Points& corners, const MeshParams& params, int threads = 0,
+                        bool sliver_removal = true);
+
+// The mesher's sliver removal (remove_slivers, mesh/improve.hpp) of a mesh of `grid`'s box
+// against the surfaces sampled by `surfaces` (positions and normals, world mm: an image's
+// edges, or label_interface_points of a labelled mesh). On an oblique grid it runs in the
+// grid's frame, as run_mesher does, and maps the mesh back. max_vertices: the vertex target
+// (MeshParams::max_vertices; 0: none), whose insertions stop 9% above it.
+ImproveResult remove_slivers_on_grid(TetMesh& mesh, const Grid& grid, const CannyResult& surfaces,
+                                     std::uint64_t max_vertices = 0);
 
 }  // namespace vseg

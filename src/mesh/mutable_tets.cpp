@@ -15,19 +15,24 @@ MutableTets::MutableTets(const TetMesh& mesh) {
   incident_.resize(nv);
   const std::size_t nt = mesh.num_tets();
   tets_.reserve(nt + nt / 8);
+  labelled_ = nt > 0 && mesh.region.size() == nt;
+  if (labelled_) label_.reserve(nt + nt / 8);
   for (std::size_t t = 0; t < nt; ++t)
-    add_tet({mesh.tet[4 * t], mesh.tet[4 * t + 1], mesh.tet[4 * t + 2], mesh.tet[4 * t + 3]});
+    add_tet({mesh.tet[4 * t], mesh.tet[4 * t + 1], mesh.tet[4 * t + 2], mesh.tet[4 * t + 3]},
+            labelled_ ? mesh.region[t] : 0);
 }
 
-std::uint32_t MutableTets::add_tet(const Tet& t) {
+std::uint32_t MutableTets::add_tet(const Tet& t, std::int32_t label) {
   std::uint32_t slot;
   if (!free_.empty()) {
     slot = free_.back();
     free_.pop_back();
     tets_[slot] = t;
+    if (labelled_) label_[slot] = label;
   } else {
     slot = std::uint32_t(tets_.size());
     tets_.push_back(t);
+    if (labelled_) label_.push_back(label);
   }
   for (std::uint32_t v : t) incident_[v].push_back(slot);
   return slot;
@@ -141,9 +146,11 @@ TetMesh MutableTets::to_tet_mesh(std::vector<std::uint32_t>* kept) const {
     if (kept) kept->push_back(std::uint32_t(v));
   }
   m.tet.reserve(4 * num_tets());
-  for (const Tet& q : tets_)
-    if (q[0] != kNone)
-      for (std::uint32_t v : q) m.tet.push_back(id[v]);
+  for (std::size_t t = 0; t < tets_.size(); ++t)
+    if (tets_[t][0] != kNone) {
+      for (std::uint32_t v : tets_[t]) m.tet.push_back(id[v]);
+      if (labelled_) m.region.push_back(label_[t]);
+    }
   return m;
 }
 

@@ -35,7 +35,11 @@ class MutableTets {
   const double* point(std::uint32_t v) const { return xyz.data() + 3 * std::size_t(v); }
   const std::vector<std::uint32_t>& tets_of(std::uint32_t v) const { return incident_[v]; }
 
-  std::uint32_t add_tet(const Tet& t);
+  std::uint32_t add_tet(const Tet& t, std::int32_t label = 0);
+  // Per-tet labels (the input mesh's region, when it has one per tet): kept by every
+  // operation, written back by to_tet_mesh. labelled() false: no labels (all 0).
+  bool labelled() const { return labelled_; }
+  std::int32_t label(std::uint32_t t) const { return labelled_ ? label_[t] : 0; }
   // A new vertex (in no tet yet); returns its id.
   std::uint32_t add_vertex(Vec3 p);
   void remove_tet(std::uint32_t t);
@@ -59,14 +63,16 @@ class MutableTets {
   std::uint32_t neighbor(std::uint32_t t, int k) const;
 
   // The alive tets, in slot order, over the vertices some tet still holds (in id order; an
-  // edge contraction leaves its removed vertex in no tet). kept, if given, receives for each
-  // output point its vertex id.
+  // edge contraction leaves its removed vertex in no tet), with their labels as region when
+  // labelled. kept, if given, receives for each output point its vertex id.
   TetMesh to_tet_mesh(std::vector<std::uint32_t>* kept = nullptr) const;
 
   std::vector<double> xyz;  // 3 #V, moved in place by the smoothing
 
  private:
   std::vector<Tet> tets_;
+  std::vector<std::int32_t> label_;  // per slot, when labelled_
+  bool labelled_ = false;
   std::vector<std::uint32_t> free_;
   std::vector<std::vector<std::uint32_t>> incident_;
 };

@@ -388,4 +388,34 @@ RegionSurface interface_surface(const TetMesh& mesh, const TetAdjacency& adjacen
   return rs;
 }
 
+LabelInterfacePoints label_interface_points(const TetMesh& mesh, const TetAdjacency& adjacency,
+                                            std::span<const std::int32_t> labels) {
+  const std::size_t T = mesh.num_tets(), V = mesh.num_points();
+  if (labels.size() != T || adjacency.num_tets() != T)
+    throw Error("label_interface_points: " + std::to_string(labels.size()) + " labels and " +
+                std::to_string(adjacency.num_tets()) + " adjacency entries for " + std::to_string(T) + " tets");
+  std::vector<Vec3> sum(V, Vec3{});
+  std::vector<std::uint8_t> on(V, 0);
+  for (std::size_t t = 0; t < T; ++t)
+    for (int i = 0; i < 4; ++i) {
+      const std::int32_t u = adjacency(t, i);
+      if (u < 0 || std::size_t(u) < t || labels[std::size_t(u)] == labels[t]) continue;  // each face once
+      const std::uint32_t a = mesh.tet[4 * t + std::size_t(kTetFace[i][0])], b = mesh.tet[4 * t + std::size_t(kTetFace[i][1])],
+                          c = mesh.tet[4 * t + std::size_t(kTetFace[i][2])];
+      // Outward from t (positively oriented tets); towards the larger label.
+      Vec3 n = cross(mesh.points[b] - mesh.points[a], mesh.points[c] - mesh.points[a]);
+      if (labels[std::size_t(u)] < labels[t]) n = -n;
+      for (std::uint32_t v : {a, b, c}) sum[v] += n, on[v] = 1;
+    }
+  LabelInterfacePoints r;
+  for (std::size_t v = 0; v < V; ++v) {
+    if (!on[v]) continue;
+    r.vertex.push_back(std::uint32_t(v));
+    r.points.position.push_back(mesh.points[v]);
+    const double len = norm(sum[v]);
+    r.points.normal.push_back(len > 0 ? sum[v] / len : Vec3{});
+  }
+  return r;
+}
+
 }  // namespace vseg

@@ -70,6 +70,7 @@
 
 #include "core/mesh.hpp"
 #include "mesh/tet_adjacency.hpp"
+#include "volume/canny3d.hpp"
 
 namespace vseg {
 
@@ -114,6 +115,19 @@ std::vector<RegionSurface> region_surfaces(const TetMesh& mesh, const TetAdjacen
 // Same with labels = mesh.region and the adjacency built here.
 std::vector<RegionSurface> region_surfaces(const TetMesh& mesh, const RegionSurfaceOptions& options = {},
                                            RegionSurfaceStats* stats = nullptr);
+
+// The interfaces between differently labelled tets as surface samples for the sliver removal
+// (remove_slivers_on_grid, mesh/mesher.hpp), in CannyResult's layout: position = every vertex
+// on such a face, once, ascending vertex id; normal = the sum of its interface faces' area
+// normals, each oriented towards the tet of the larger label, normalised (a vertex where
+// three labels meet gets a compromise). edges, voxel and magnitude stay empty. Hull faces are
+// no interface. Throws vseg::Error when the sizes disagree.
+struct LabelInterfacePoints {
+  CannyResult points;
+  std::vector<std::uint32_t> vertex;  // the mesh vertex of each point
+};
+LabelInterfacePoints label_interface_points(const TetMesh& mesh, const TetAdjacency& adjacency,
+                                            std::span<const std::int32_t> labels);
 
 // The faces between a tet labelled a and a tet labelled b, oriented out of region a (each
 // such triangle once), welded as above; face_label is b. Throws vseg::Error if a == b.

@@ -78,8 +78,11 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   const InitialMeshStage initial = initial_mesh_stage(sizing, features, p);
   initial.write(out);
   steps.mark("initial mesh");
-  const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p);
-  adapted.write(out);
+  // With slivers_after_segmentation the sliver removal waits for the classification (it then
+  // keeps the tissue interfaces, not the image edges), and the adapted mesh is written after it.
+  const bool later = p.slivers_after_segmentation;
+  AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p, !later);
+  if (!later) adapted.write(out);
   steps.mark("adapted mesh");
   // The edges and the sizing field have done their work: reported now, released before the
   // segmentation rasterises the mesh (~5 bytes a voxel and the edge points).
@@ -89,8 +92,14 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   const Volume<std::uint8_t> edge_mask = std::move(features.edges.edges);
   features = FeatureStage();
   sizing = SizingStage();
-  const SegmentationStage segmentation = segmentation_stage(adapted, filtered.filtered, in, p, &edge_mask);
+  SegmentationStage segmentation = segmentation_stage(adapted, filtered.filtered, in, p, &edge_mask);
   steps.mark("mesh segmentation");
+  if (later) {
+    remove_slivers_keeping_segmentation(adapted, segmentation, in.image.grid(), in, p);
+    steps.mark("sliver removal");
+    adapted.write(out);
+    steps.mark("write adapted mesh");
+  }
   segmentation.write(out);
   steps.mark("write segmentation");
 

@@ -16,6 +16,8 @@
 #include "io/mesh_io.hpp"
 #include "io/nifti.hpp"
 #include "io/volume_io.hpp"
+#include "mesh/region_surface.hpp"
+#include "mesh/tet_adjacency.hpp"
 #include "surface/decimate.hpp"
 #include "surface/marching_cubes.hpp"
 #include "surface/mesh_topology.hpp"
@@ -53,6 +55,7 @@ Json PipelineParams::to_json() const {
     j.set("windows", w);
   }
   j.set("edge_midlevel", edge_midlevel);
+  j.set("slivers_after_segmentation", slivers_after_segmentation);
   j.set("susan_radius_mm", susan_radius_mm);
   j.set("susan_t", susan_t);
   j.set("susan_band_mm", susan_band_mm);
@@ -344,14 +347,15 @@ void InitialMeshStage::write(const Outputs& out) const {
 }
 
 AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const SizingStage& sizing,
-                                    const FeatureStage& features, const PipelineParams& p) {
+                                    const FeatureStage& features, const PipelineParams& p, bool sliver_removal) {
   AdaptedMeshStage m;
   m.params.K = p.K;
   m.params.T_avg = p.T_avg;
   m.params.L_min = p.L_min;
   m.params.max_vertices = p.max_vertices;
   MesherResult r = run_mesher(&initial.tri, sizing.cs.h.grid(), sizing.cs.h, features.edges, features.corners.corners,
-                              m.params);
+                              m.params, 0, sliver_removal);
+  if (!sliver_removal) m.slivers_against = "none yet";
   m.adapt = std::move(r.adapt);
   m.slivers = std::move(r.slivers);
   m.mesh = std::move(r.mesh);
@@ -365,6 +369,7 @@ Json AdaptedMeshStage::report() const {
   Json j = adapt.report();
   j.set("mesh_parameters", params.to_json());
   j.set("sliver_removal", slivers.report());
+  j.set("sliver_removal_surfaces", slivers_against);
   j.set("min_dihedral_deg", min_dihedral.min);
   j.set("median_min_dihedral_deg", min_dihedral.p50);
   const double n = double(std::max<std::size_t>(1, min_dihedral.count));
@@ -428,14 +433,21 @@ Json truth_scores(const Volume<std::int32_t>& ours, const Volume<std::int32_t>& 
 SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volume<float>& image,
                                      const InputStage& input, const PipelineParams& p,
                                      const Volume<std::uint8_t>* edges) {
-  const Volume<std::int32_t>& truth = input.truth;
   StageTimer timer("mesh segmentation");
   SegmentationStage s;
   s.params = p.segment;
   s.params.classify.seed = p.seed;
   s.seg = segment_mesh(adapted.mesh, image, s.params, edges);
-  s.mesh.points = adapted.mesh.points;
-  s.mesh.tet = adapted.mesh.tet;
+  s.finish(adapted.mesh, input);
+  return s;
+}
+
+void SegmentationStage::finish(const TetMesh& classified, const InputStage& input) {
+  SegmentationStage& s = *this;
+  const Volume<std::int32_t>& truth = input.truth;
+  s.mesh = TetMesh();
+  s.mesh.points = classified.points;
+  s.mesh.tet = classified.tet;
   const std::size_t T = s.mesh.num_tets();
   s.mesh.region.resize(T);
   ScalarField label{"label", std::vector<double>(T)}, tissue{"tissue", std::vector<double>(T)};
@@ -449,9 +461,35 @@ SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volu
     if (input.truth_is_head && s.params.ct)
       s.scores = tissue_scores(s.seg.tissues, head_truth_tissues(truth));
     else if (!input.truth_is_head)
-      s.truth_scores = truth_scores(s.params.ct ? s.seg.tissues : s.seg.labels, truth);
+      s.truth_scores = vseg::truth_scores(s.params.ct ? s.seg.tissues : s.seg.labels, truth);
   }
-  return s;
+}
+
+void remove_slivers_keeping_segmentation(AdaptedMeshStage& adapted, SegmentationStage& s, const Grid& grid,
+                                         const InputStage& input, const PipelineParams& p) {
+  TetMesh mesh;
+  mesh.points = std::move(adapted.mesh.points);
+  mesh.tet = std::move(adapted.mesh.tet);
+  adapted.mesh = TetMesh();
+  LabelInterfacePoints iface;
+  {
+    const TetAdjacency adj = tet_adjacency(mesh);
+    iface = label_interface_points(mesh, adj, s.seg.tet_tissue);
+  }
+  // The tets carry their tissue through the removal: no operation mixes tissues (improve.hpp).
+  mesh.region.assign(s.seg.tet_tissue.begin(), s.seg.tet_tissue.end());
+  adapted.slivers = remove_slivers_on_grid(mesh, grid, iface.points, p.max_vertices);
+  adapted.slivers_against = "tissue interfaces";
+  {
+    StageTimer t("relabel after sliver removal");
+    relabel_segmentation(s.seg, mesh, grid, s.params);
+    mesh.region.clear();
+    s.finish(mesh, input);
+  }
+  adapted.mesh = std::move(mesh);
+  const TetMeshQuality q = tet_mesh_quality(adapted.mesh);
+  add_quality_fields(adapted.mesh, q);
+  adapted.min_dihedral = summarize(q.min_dihedral, {10, 20, 30});
 }
 
 Json SegmentationStage::report() const {

@@ -49,6 +49,7 @@ struct PipelineParams {
   // edges and corners
   std::string tissues = "bone,soft";
   std::vector<TissueWindow> windows;  // when not empty: these windows instead of `tissues`
+  bool slivers_after_segmentation = true;  // remove_slivers_keeping_segmentation (false: against the image edges, before)
   bool edge_midlevel = true;      // edge points moved to the mid-level of their ramp (volume/edge_level.hpp)
   double susan_radius_mm = 4;
   double susan_t = 150;           // HU
@@ -158,6 +159,7 @@ struct AdaptedMeshStage {
   MeshParams params;                          // what adapt_mesh ran with
   AdaptResult adapt;
   ImproveResult slivers;                      // the sliver removal after the loop (mesh/improve.hpp)
+  std::string slivers_against = "image edges";  // the surfaces it kept (remove_slivers_keeping_segmentation)
   TetMesh mesh;                               // improved; with the quality cell arrays (min_dihedral, ...)
   QualitySummary min_dihedral;                // degrees, over the tets
   Json report() const;                        // the mesher's parameters, iterations, quality
@@ -165,8 +167,10 @@ struct AdaptedMeshStage {
 };
 // The mesher's adaptation loop (mesh/adapt.hpp, §5.2) from the initial triangulation, with
 // the pipeline's K, T_avg, L_min and the other MeshParams at their defaults.
+// sliver_removal false: the mesh the loop left (Delaunay); remove_slivers_keeping_segmentation
+// removes the slivers after the classification.
 AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const SizingStage& sizing,
-                                    const FeatureStage& features, const PipelineParams& p);
+                                    const FeatureStage& features, const PipelineParams& p, bool sliver_removal = true);
 
 struct SegmentationStage {
   static constexpr const char* key = "segmentation";
@@ -177,12 +181,26 @@ struct SegmentationStage {
   Json truth_scores = Json::array();  // per label of a user's truth (--truth)
   Json report() const;
   void write(const Outputs& out) const;  // mesh.vtu, mesh.msh, labels.nii.gz, tissues.nii.gz, <tissue>.stl
+  // mesh (with its cell arrays) and the scores from seg over `classified` (seg's tets).
+  void finish(const TetMesh& classified, const InputStage& input);
 };
 // The adapted mesh classified over `image` (the filtered volume the edges came from); edges:
 // the Canny mask, for SegmentParams::edge_tets_unclassified (none: that rule is off).
 SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volume<float>& image,
                                      const InputStage& input, const PipelineParams& p,
                                      const Volume<std::uint8_t>* edges = nullptr);
+
+// The sliver removal after the classification (PipelineParams::slivers_after_segmentation):
+// adapted.mesh (as the loop left it, adapted_mesh_stage(.., false)) is improved by
+// remove_slivers_on_grid against the interfaces between its tissues (label_interface_points
+// of s.seg.tet_tissue: their vertices slide within them, every other vertex keeps its side),
+// not against the image edges: the segmentation's boundary is then what the removal keeps,
+// rather than edge surfaces the classification may not follow. The improved mesh's tets take
+// the majority region of the classified label volume (relabel_segmentation); adapted (its
+// mesh, quality and sliver report) and s (mesh, labels, tissues, surfaces, scores) describe
+// the improved mesh afterwards. grid: the image grid.
+void remove_slivers_keeping_segmentation(AdaptedMeshStage& adapted, SegmentationStage& s, const Grid& grid,
+                                         const InputStage& input, const PipelineParams& p);
 
 // The head phantom's labels as CT tissues (0 air and sinus air, 1 soft tissue, fat, CSF and
 // brain, 2 cortical and cancellous bone), and P / R / F per tissue of `tissues` against them.

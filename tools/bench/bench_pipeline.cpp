@@ -135,7 +135,7 @@ RunResult run_child(const std::string& vseg, const std::string& input, const std
 }
 
 bool is_method_step(const std::string& s) {
-  return s == "initial mesh" || s == "adapted mesh" || s == "mesh segmentation";
+  return s == "initial mesh" || s == "adapted mesh" || s == "mesh segmentation" || s == "sliver removal";
 }
 
 double lookup(const std::vector<std::pair<std::string, double>>& v, const std::string& k, double def = -1) {

@@ -128,6 +128,7 @@ int main(int argc, char** argv) {
     else if (a == "--no-mixed") p.segment.mixed_unclassified = false;
     else if (a == "--no-edge-tets") p.segment.edge_tets_unclassified = false;
     else if (a == "--no-midlevel") p.edge_midlevel = false;
+    else if (a == "--slivers-before") p.slivers_after_segmentation = false;
     else if (a == "--min-region-volume") p.segment.min_region_mm3 = std::atof(next().c_str());
     else if (a == "--std-feature") p.segment.classify.use_std = true;
     else {
@@ -162,7 +163,9 @@ int main(int argc, char** argv) {
     const FeatureStage features = feature_stage(filtered.filtered, p);
     const SizingStage sizing = sizing_stage(features.edges.edges, p);
     const InitialMeshStage initial = initial_mesh_stage(sizing, features, p);
-    const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p);
+    // As vseg run: with slivers_after_segmentation the sliver removal follows each classification.
+    const bool later = p.slivers_after_segmentation;
+    const AdaptedMeshStage adapted = adapted_mesh_stage(initial, sizing, features, p, !later);
     const double mesh_s = bench::now_seconds() - t0;
     std::printf("%-8s stages (s):", v.name.c_str());
     const Json stages = stage_seconds();  // kept alive: members() refers into it
@@ -273,12 +276,12 @@ int main(int argc, char** argv) {
           q.segment.classify.method = m;
           q.segment.classify.lambda = lambda;
           const double s0 = bench::now_seconds();
-          const SegmentationStage seg = segmentation_stage(adapted, filtered.filtered, in, q, &features.edges.edges);
+          SegmentationStage seg = segmentation_stage(adapted, filtered.filtered, in, q, &features.edges.edges);
           const double s = bench::now_seconds() - s0;
-          std::printf("%-8s %3d %6.2f %-9s %7.4f %7.4f %7.4f %8zu %6zu %8.2f\n", v.name.c_str(), int(K), lambda,
-                      tet_method_name(m), f_of(seg.scores, "air"), f_of(seg.scores, "soft"), f_of(seg.scores, "bone"),
-                      seg.seg.regions.num_regions(), adapted.mesh.num_tets(), s);
-          if (std::getenv("VSEG_BENCH_VERBOSE")) {
+          const Json classified_scores = seg.scores;
+          const bool verbose = std::getenv("VSEG_BENCH_VERBOSE") != nullptr;
+          // The breakdown below is of the classified mesh (before a later sliver removal).
+          if (verbose) {
             const TetClassification& c = seg.seg.classes;
             for (std::size_t k = 0; k < c.class_mean.size(); ++k)
               std::printf("    class %zu: mean %.1f sigma %.1f weight %.4f\n", k, c.class_mean[k],
@@ -313,6 +316,25 @@ int main(int argc, char** argv) {
                 std::printf("    region %zu: mean %.1f std %.1f voxels %.0f class %d tissue %d\n", r, mr.mean[r],
                             std::sqrt(mr.variance[r]), mr.voxels[r], mr.majority_class[r], seg.seg.region_tissue[r]);
           }
+          std::size_t tets = adapted.mesh.num_tets();
+          double s_slivers = 0;
+          if (later) {
+            AdaptedMeshStage a2 = adapted;
+            const double s1 = bench::now_seconds();
+            remove_slivers_keeping_segmentation(a2, seg, h.hu.grid(), in, q);
+            s_slivers = bench::now_seconds() - s1;
+            tets = a2.mesh.num_tets();
+            const double n = double(std::max<std::size_t>(1, a2.min_dihedral.count));
+            std::printf("    sliver removal (tissue interfaces kept) %.2f s: %zu vertices, %zu tets, min dihedral %.2f deg, "
+                        "%.3f%% >= 30 deg; F soft / bone of the classified mesh %.4f / %.4f; relabel: %zu tets hold "
+                        "several tissues (%zu voxels outside their majority)\n",
+                        s_slivers, a2.mesh.num_points(), a2.mesh.num_tets(), a2.min_dihedral.min,
+                        100.0 * (1.0 - double(a2.min_dihedral.below[2]) / n), f_of(classified_scores, "soft"),
+                        f_of(classified_scores, "bone"), seg.seg.relabel_mixed_tets, seg.seg.relabel_minority_voxels);
+          }
+          std::printf("%-8s %3d %6.2f %-9s %7.4f %7.4f %7.4f %8zu %6zu %8.2f\n", v.name.c_str(), int(K), lambda,
+                      tet_method_name(m), f_of(seg.scores, "air"), f_of(seg.scores, "soft"), f_of(seg.scores, "bone"),
+                      seg.seg.regions.num_regions(), tets, s + s_slivers);
           std::fflush(stdout);
         }
       std::printf("%-8s %3d %6s %-9s %7.4f %7.4f %7.4f %8s %6s %8s   (mesh built in %.1f s)\n", v.name.c_str(), int(K),

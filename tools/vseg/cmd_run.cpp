@@ -29,6 +29,7 @@ int run_run(cli::Args& a) {
   p.max_vertices = std::uint64_t(max_vertices);
   p.windows = cli::take_edge_options(a);  // --tissue / --window / --sigma / --low / --high
   p.edge_midlevel = !a.take_flag("--detector-positions");
+  p.slivers_after_segmentation = !a.take_flag("--slivers-against-edges");
   p.bone_iso = a.take_double("--bone-iso");
   p.susan_band_mm = a.take_double("--susan-band");
   p.susan_mask_spacing_mm = a.take_double("--susan-mask-spacing");
@@ -140,6 +141,9 @@ std::vector<cli::Option> run_options() {
       cli::option("--max-vertices", "N", cli::num(kPipeline.max_vertices),
                   "grow the mesh to N vertices (+-10 %, §5.2's predefined limit); 0: the sizing field decides"),
       cli::flag("--detector-positions", cli::kDetectorPositionsHelp),
+      cli::flag("--slivers-against-edges",
+                "remove the slivers before the classification, keeping the image edge surfaces (default: after it, "
+                "keeping the interfaces between the tissues found; no operation mixes two tissues)"),
       cli::option("--susan-band", "MM", cli::num(kPipeline.susan_band_mm),
                   "SUSAN corners evaluated within MM of the edge voxels (corners lie where edges meet); -1: every voxel"),
       cli::option("--susan-mask-spacing", "MM", cli::num(kPipeline.susan_mask_spacing_mm),
