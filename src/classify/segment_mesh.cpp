@@ -256,6 +256,7 @@ void relabel_segmentation(MeshSegmentation& s, const TetMesh& mesh, const Grid& 
   s.seconds_rasterise += since(t0);
   // Tissue first, then region: the sliver removal kept the tissue interfaces, not the
   // interfaces between regions of one tissue, so a tet may hold several regions of its tissue.
+  VoxelVector<std::int32_t>().swap(s.tissues.data);  // rebuilt below (4 bytes a voxel less at the peak)
   const TetLabels nearest = majority_labels(tv, s.labels, mesh);  // for the tets without voxels
   const std::size_t T = mesh.num_tets(), R = s.region_tissue.size();
   if (R == 0) throw Error("relabel_segmentation: no regions");
@@ -320,6 +321,7 @@ void relabel_segmentation(MeshSegmentation& s, const TetMesh& mesh, const Grid& 
   s.relabelled = true;
   s.relabel_mixed_tets = mixed;
   s.relabel_minority_voxels = minority;
+  VoxelVector<std::int32_t>().swap(s.labels.data);  // the classified volume is no longer needed
   s.labels = labels_to_volume(label1, tv, grid, 0);
   s.tissues = labels_to_volume(s.tet_tissue, tv, grid, 0);
   t0 = Clock::now();

@@ -89,11 +89,14 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   // The edge mask (1 byte a voxel) stays: tets mostly of edge voxels are left to the merging
   // (SegmentParams::edge_tets_unclassified).
   const Json image_report = image_stages_report(features, sizing);
-  const Volume<std::uint8_t> edge_mask = std::move(features.edges.edges);
+  Volume<std::uint8_t> edge_mask = std::move(features.edges.edges);
   features = FeatureStage();
   sizing = SizingStage();
   SegmentationStage segmentation = segmentation_stage(adapted, filtered.filtered, in, p, &edge_mask);
   steps.mark("mesh segmentation");
+  // The filtered image and the edge mask have done their work (5 bytes a voxel).
+  VoxelVector<float>().swap(filtered.filtered.data);
+  VoxelVector<std::uint8_t>().swap(edge_mask.data);
   if (later) {
     remove_slivers_keeping_segmentation(adapted, segmentation, in.image.grid(), in, p);
     steps.mark("sliver removal");
