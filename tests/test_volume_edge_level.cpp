@@ -34,8 +34,7 @@ Volume<float> planar(std::array<std::int64_t, 3> dims, Vec3 spacing, Vec3 n, dou
   return v;
 }
 
-// The slow twin: the profile sampled every 1/64 voxel, the same walk rules written out plainly
-// over the dense samples' centre differences, the crossing by bisection on the interpolated image.
+// The slow twin: the step of the same area (edge_level.hpp) from a dense sampling of the profile.
 double dense_offset(const Volume<float>& img, Vec3 p, Vec3 n) {
   // Sampling through edge_midlevel_offset's own definition is what we test, so use a direct
   // trilinear evaluation here.
@@ -52,22 +51,15 @@ double dense_offset(const Volume<float>& img, Vec3 p, Vec3 n) {
     }
     return r;
   };
-  // The plateau levels: the extreme values within the walk's range (these profiles are single
-  // ramps; their 5%-slope stops are symmetric, so the level is the same).
-  // The range edge_midlevel_offset walks: 3 voxels along n's dominant grid axis each way.
+  // The range edge_midlevel_offset walks: 3 voxels along n's dominant grid axis each way; the
+  // step of the same area over it, by a dense midpoint sum (these ramps are symmetric and end
+  // in plateaus inside the range, so the fast version's 5%-slope stops cut equal tails).
   const Vec3 d{n.x / img.spacing.x, n.y / img.spacing.y, n.z / img.spacing.z};
   const double range = 3 / std::max({std::fabs(d.x), std::fabs(d.y), std::fabs(d.z)});
-  const double h = range / 3;
-  double lo = 1e300, hi = -1e300;
-  for (double s = -range; s <= range; s += h / 64) lo = std::min(lo, val(s)), hi = std::max(hi, val(s));
-  const double level = 0.5 * (lo + hi);
-  double a = -1.5 * h, b = 1.5 * h;  // bracket around p on the ramp through p
-  while ((val(a) - level) * (val(b) - level) > 0 && b - a < 6 * h) a -= h / 4, b += h / 4;
-  for (int it = 0; it < 60; ++it) {
-    const double m = 0.5 * (a + b);
-    ((val(a) - level) * (val(m) - level) <= 0 ? b : a) = m;
-  }
-  return 0.5 * (a + b);
+  const double lo = val(-range), hi = val(range), ds = range / 4096;
+  double area = 0;
+  for (double s = -range + ds / 2; s < range; s += ds) area += (val(s) - lo) / (hi - lo) * ds;
+  return range - area;
 }
 
 }  // namespace
@@ -118,7 +110,7 @@ TEST_CASE("edge mid-level: anisotropic voxels and an oblique plane, equal to the
       const double s = edge_midlevel_offset(img, p, n);
       REQUIRE(std::isfinite(s));
       CHECK(std::fabs(dot(n, p + s * n) - c) < 0.12);  // 6% of the 2 mm voxel: trilinear between slices
-      CHECK(std::fabs(s - dense_offset(img, p, n)) < 0.04);
+      CHECK(std::fabs(s - dense_offset(img, p, n)) < 0.05);  // 2.5% of the 2 mm voxel: quarter-voxel trapezoids, 5%-slope stops
       ++checked;
     }
   CHECK(checked >= 10);
@@ -126,7 +118,7 @@ TEST_CASE("edge mid-level: anisotropic voxels and an oblique plane, equal to the
 
 TEST_CASE("edge mid-level: a layer thinner than the blur, a step of low contrast, and a second ramp beyond a plateau") {
   const Vec3 n{1, 0, 0};
-  SUBCASE("a 1.8 mm bone layer: both faces from 0.45 mm outside to within 0.3 mm (the layer's peak is 80% of the step)") {
+  SUBCASE("a 1.8 mm bone layer: both faces from 0.45 mm outside to within 0.32 mm (the layer's peak is 80% of the step)") {
     const double w = 1.8, sigma = 0.7, x0 = 20.0;
     const Volume<float> img = planar({40, 8, 8}, {1.0, 1.0, 1.0}, n, x0, [&](double d) {
       return 40 + 1610 * (Phi((d + w / 2) / sigma) - Phi((d - w / 2) / sigma));
@@ -136,8 +128,8 @@ TEST_CASE("edge mid-level: a layer thinner than the blur, a step of low contrast
     const double sr = edge_midlevel_offset(img, {x0 + w / 2 + 0.45, 4, 4}, {-1, 0, 0});
     REQUIRE(std::isfinite(sl));
     REQUIRE(std::isfinite(sr));
-    CHECK(std::fabs(x0 - w / 2 - 0.45 + sl - (x0 - w / 2)) < 0.3);
-    CHECK(std::fabs(x0 + w / 2 + 0.45 - sr - (x0 + w / 2)) < 0.3);
+    CHECK(std::fabs(x0 - w / 2 - 0.45 + sl - (x0 - w / 2)) < 0.32);
+    CHECK(std::fabs(x0 + w / 2 + 0.45 - sr - (x0 + w / 2)) < 0.32);
   }
   SUBCASE("contrast below min_contrast: kept") {
     const Volume<float> img = planar({20, 6, 6}, {1, 1, 1}, n, 10, [&](double d) { return 40 + 12 * Phi(d / 0.7); });
@@ -180,4 +172,21 @@ TEST_CASE("edge mid-level: 1 and 2 threads give the same positions") {
   CHECK(a.position.x == b.position.x);
   CHECK(a.position.y == b.position.y);
   CHECK(a.position.z == b.position.z);
+}
+
+TEST_CASE("edge mid-level: a clean partial-volume step (no blur) is placed at its voxel fraction") {
+  // Voxel centres at x = 0, 1, ..., 19 (1 mm); the solid fills x > 9.5 + f: the voxel at x = 10
+  // holds the fraction 0.5 - f of it. The linear interpolation of 0 | (0.5 - f) c | c crosses
+  // c / 2 off the surface; the step of the same area is on it.
+  for (double f : {-0.3, -0.1, 0.0, 0.2, 0.35}) {
+    const double surface = 9.5 + 0.5 + f;  // x of the interface
+    const Volume<float> img = planar({20, 6, 6}, {1, 1, 1}, {1, 0, 0}, 0, [&](double x) {
+      const double lo = x - 0.5, hi = x + 0.5;  // the voxel's extent along x
+      return 1000 * std::clamp((hi - std::max(lo, surface)) / 1.0, 0.0, 1.0);
+    });
+    const double s = edge_midlevel_offset(img, {10, 3, 3}, {1, 0, 0});
+    REQUIRE(std::isfinite(s));
+    CAPTURE(f);
+    CHECK(10 + s == doctest::Approx(surface).epsilon(1e-9));
+  }
 }

@@ -83,16 +83,34 @@ double edge_midlevel_offset(const Volume<float>& image, Vec3 p, Vec3 n, const Ed
   const int top = walk(+1), bottom = walk(-1);
   const double hi = s_at(top), lo = s_at(bottom);
   if (!(hi - lo >= prm.min_contrast)) return nan;
-  const double level = 0.5 * (lo + hi);
-  // The crossing nearest k0 between the two stops.
-  double best = nan, best_dist = std::numeric_limits<double>::infinity();
-  for (int m = bottom; m < top; ++m) {
-    const double a = s_at(m), b = s_at(m + 1);
-    if (!((a <= level && level < b) || (b <= level && level < a))) continue;
-    const double t = (level - a) / (b - a);
-    const double s = (m + t) * kStep;  // in voxel units along u
-    const double dist = std::fabs(s - k0 * kStep);
-    if (dist < best_dist) best_dist = dist, best = s;
+  // Between two plateaus: the step of the same area, lo up to s*, hi beyond, with integral
+  // (S - lo) over [bottom, top] equal to (top - s*) (hi - lo) (trapezoids between the samples).
+  // For a ramp symmetric about its mid-level this is its mid-level crossing; unlike the
+  // crossing it is also exact for a voxel of partial volume between linearly interpolated
+  // samples (a clean step 0 | f c | c gives the step at the voxel's fraction f). A ramp that
+  // ends in a peak or a valley instead (the profile turns back beyond the stop: a layer thinner
+  // than the blur) has a rounded end whose area would push the step away from it; there the
+  // mid-level crossing nearest the steepest point is taken.
+  const auto turns_back = [&](int stop, int dir) {
+    for (int k = stop; std::abs(k) <= K - 1 && std::abs(k - stop) <= 4; k += dir)
+      if (d_at(k) < -kPlateau * d0) return true;
+    return false;
+  };
+  double best = nan;
+  if (!turns_back(top, +1) && !turns_back(bottom, -1)) {
+    double area = 0;
+    for (int m = bottom; m < top; ++m) area += 0.5 * (s_at(m) + s_at(m + 1)) - lo;
+    best = (top - area / (hi - lo)) * kStep;  // in voxel units along u
+  } else {
+    const double level = 0.5 * (lo + hi);
+    double best_dist = std::numeric_limits<double>::infinity();
+    for (int m = bottom; m < top; ++m) {
+      const double a = s_at(m), b = s_at(m + 1);
+      if (!((a <= level && level < b) || (b <= level && level < a))) continue;
+      const double sm = (m + (level - a) / (b - a)) * kStep;
+      const double dist = std::fabs(sm - k0 * kStep);
+      if (dist < best_dist) best_dist = dist, best = sm;
+    }
   }
   if (!std::isfinite(best) || std::fabs(best) > prm.max_shift) return nan;
   return best * mm_per_unit;
