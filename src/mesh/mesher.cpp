@@ -46,6 +46,19 @@ MesherResult run_axis_aligned(const Triangulation* initial, const Grid& grid, co
 // rigid map, so Delaunay tets and angles are the same in both.
 Vec3 to_frame(const Grid& g, Vec3 p) { return transpose(g.direction) * (p - g.origin); }
 Vec3 to_world(const Grid& g, Vec3 q) { return g.origin + g.direction * q; }
+// A point of the frame clamped into the box and put exactly on a face within 1e-9 of the box's
+// extent (points rotated into the frame land a rounding error off the faces they were on).
+Vec3 into_frame_box(const Grid& g, Vec3 p) {
+  const double extent[3] = {double(g.dims[0] - 1) * g.spacing.x, double(g.dims[1] - 1) * g.spacing.y,
+                            double(g.dims[2] - 1) * g.spacing.z};
+  for (int a = 0; a < 3; ++a) {
+    const double tol = 1e-9 * std::max(1.0, extent[a]);
+    p[a] = std::clamp(p[a], 0.0, extent[a]);
+    if (p[a] < tol) p[a] = 0;
+    if (p[a] > extent[a] - tol) p[a] = extent[a];
+  }
+  return p;
+}
 
 }  // namespace
 
@@ -62,19 +75,7 @@ MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Vo
   local.origin = {0, 0, 0};
   Volume<float> h_local = h;
   static_cast<Grid&>(h_local) = Grid(local);
-  // Points rotated into the frame land a rounding error off the box faces they were on: they
-  // are clamped into the box and put exactly on a face within 1e-9 of the box's extent.
-  const double extent[3] = {double(grid.dims[0] - 1) * grid.spacing.x, double(grid.dims[1] - 1) * grid.spacing.y,
-                            double(grid.dims[2] - 1) * grid.spacing.z};
-  const auto into_box = [&](Vec3 p) {
-    for (int a = 0; a < 3; ++a) {
-      const double tol = 1e-9 * std::max(1.0, extent[a]);
-      p[a] = std::clamp(p[a], 0.0, extent[a]);
-      if (p[a] < tol) p[a] = 0;
-      if (p[a] > extent[a] - tol) p[a] = extent[a];
-    }
-    return p;
-  };
+  const auto into_box = [&](Vec3 p) { return into_frame_box(grid, p); };
   CannyResult e_local = edges;
   for (std::size_t i = 0; i < edges.position.size(); ++i) {
     e_local.position.set(i, into_box(to_frame(grid, edges.position[i])));
@@ -119,17 +120,7 @@ ImproveResult remove_slivers_on_grid(TetMesh& mesh, const Grid& grid, const Cann
   Grid local = grid;
   local.direction = Mat3::identity();
   local.origin = {0, 0, 0};
-  const double extent[3] = {double(grid.dims[0] - 1) * grid.spacing.x, double(grid.dims[1] - 1) * grid.spacing.y,
-                            double(grid.dims[2] - 1) * grid.spacing.z};
-  const auto into_box = [&](Vec3 p) {
-    for (int a = 0; a < 3; ++a) {
-      const double tol = 1e-9 * std::max(1.0, extent[a]);
-      p[a] = std::clamp(p[a], 0.0, extent[a]);
-      if (p[a] < tol) p[a] = 0;
-      if (p[a] > extent[a] - tol) p[a] = extent[a];
-    }
-    return p;
-  };
+  const auto into_box = [&](Vec3 p) { return into_frame_box(grid, p); };
   CannyResult s_local = surfaces;
   for (std::size_t i = 0; i < surfaces.position.size(); ++i) {
     s_local.position.set(i, into_box(to_frame(grid, surfaces.position[i])));

@@ -10,10 +10,7 @@
 
 namespace vseg {
 
-namespace {
-
-// Trilinear interpolation of v at continuous index (x, y, z), clamped to the grid.
-inline float trilinear(const Volume<float>& v, double x, double y, double z) {
+double trilinear_clamped(const Volume<float>& v, double x, double y, double z) {
   const std::int64_t nx = v.nx(), ny = v.ny(), nz = v.nz();
   x = std::clamp(x, 0.0, double(nx - 1));
   y = std::clamp(y, 0.0, double(ny - 1));
@@ -30,8 +27,13 @@ inline float trilinear(const Volume<float>& v, double x, double y, double z) {
   const double c11 = at(i0, j1, k1) * (1 - fx) + at(i1, j1, k1) * fx;
   const double c0 = c00 * (1 - fy) + c10 * fy;
   const double c1 = c01 * (1 - fy) + c11 * fy;
-  return float(c0 * (1 - fz) + c1 * fz);
+  return c0 * (1 - fz) + c1 * fz;
 }
+
+namespace {
+
+// The detector's sampling (trilinear_clamped), in float.
+inline float trilinear(const Volume<float>& v, double x, double y, double z) { return float(trilinear_clamped(v, x, y, z)); }
 
 struct NmsSample {
   Vec3 u;            // unit gradient direction, grid axes

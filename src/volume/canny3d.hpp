@@ -59,6 +59,10 @@ struct CannyResult {
 // volume's border and where grad S = 0.
 double unit_gradient_divergence(const Volume<float>& S, std::int64_t i, std::int64_t j, std::int64_t k);
 
+// Trilinear interpolation of v at continuous index (x, y, z), clamped to the grid: the
+// detector's sampling (stages 3 and 5), also used by edge_level.hpp.
+double trilinear_clamped(const Volume<float>& v, double x, double y, double z);
+
 // Throws Error for low > high, negative thresholds or sigma. 32-bit voxel indices cap the
 // volume at 2^32 - 1 voxels. OpenMP over voxels for stages 1-3 and 5; hysteresis is a
 // sequential flood fill. Output independent of the number of threads.

@@ -12,24 +12,7 @@ namespace vseg {
 
 namespace {
 
-// Trilinear interpolation at continuous index (x, y, z), clamped to the grid.
-double sample(const Volume<float>& v, double x, double y, double z) {
-  const std::int64_t nx = v.nx(), ny = v.ny(), nz = v.nz();
-  x = std::clamp(x, 0.0, double(nx - 1));
-  y = std::clamp(y, 0.0, double(ny - 1));
-  z = std::clamp(z, 0.0, double(nz - 1));
-  const std::int64_t i0 = std::min<std::int64_t>(std::int64_t(x), nx - 1);
-  const std::int64_t j0 = std::min<std::int64_t>(std::int64_t(y), ny - 1);
-  const std::int64_t k0 = std::min<std::int64_t>(std::int64_t(z), nz - 1);
-  const std::int64_t i1 = std::min(i0 + 1, nx - 1), j1 = std::min(j0 + 1, ny - 1), k1 = std::min(k0 + 1, nz - 1);
-  const double fx = x - double(i0), fy = y - double(j0), fz = z - double(k0);
-  auto at = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return double(v.data[v.index(i, j, k)]); };
-  const double c00 = at(i0, j0, k0) * (1 - fx) + at(i1, j0, k0) * fx;
-  const double c10 = at(i0, j1, k0) * (1 - fx) + at(i1, j1, k0) * fx;
-  const double c01 = at(i0, j0, k1) * (1 - fx) + at(i1, j0, k1) * fx;
-  const double c11 = at(i0, j1, k1) * (1 - fx) + at(i1, j1, k1) * fx;
-  return (c00 * (1 - fy) + c10 * fy) * (1 - fz) + (c01 * (1 - fy) + c11 * fy) * fz;
-}
+double sample(const Volume<float>& v, double x, double y, double z) { return trilinear_clamped(v, x, y, z); }
 
 constexpr double kStep = 0.25;      // samples per voxel: 4
 constexpr double kPlateau = 0.05;   // a walk stops where the slope is below this fraction of the peak's
