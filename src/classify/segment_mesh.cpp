@@ -257,7 +257,7 @@ void relabel_segmentation(MeshSegmentation& s, const TetMesh& mesh, const Grid& 
   // Tissue first, then region: the sliver removal kept the tissue interfaces, not the
   // interfaces between regions of one tissue, so a tet may hold several regions of its tissue.
   VoxelVector<std::int32_t>().swap(s.tissues.data);  // rebuilt below (4 bytes a voxel less at the peak)
-  const TetLabels nearest = majority_labels(tv, s.labels, mesh);  // for the tets without voxels
+  const Mat3 inv = inverse(grid.direction);
   const std::size_t T = mesh.num_tets(), R = s.region_tissue.size();
   if (R == 0) throw Error("relabel_segmentation: no regions");
   const bool given = mesh.region.size() == T;
@@ -272,7 +272,9 @@ void relabel_segmentation(MeshSegmentation& s, const TetMesh& mesh, const Grid& 
 #pragma omp for schedule(dynamic, 1024)
     for (std::int64_t ti = 0; ti < std::int64_t(T); ++ti) {
       const std::size_t t = std::size_t(ti);
-      std::int32_t l = nearest.label[t];
+      // A tet without voxel centres: its nearest voxel's region (as majority_labels); the
+      // others take theirs from their voxels below.
+      std::int32_t l = tv.count(t) == 0 ? label_at_centroid(s.labels, mesh, t, inv) : 0;
       if (tv.count(t) > 0) {
         auto vote = [&](std::int32_t key) {
           for (auto& [k, c] : tally)

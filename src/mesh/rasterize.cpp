@@ -522,6 +522,20 @@ Volume<std::int32_t> labels_to_volume(const std::vector<std::int32_t>& tet_label
   return labels_to_volume(tet_labels, tet_of_voxel(tv, grid), outside);
 }
 
+std::int32_t label_at_centroid(const Volume<std::int32_t>& labels, const TetMesh& mesh, std::size_t t, const Mat3& inv) {
+  Vec3 c{0, 0, 0};
+  for (int q = 0; q < 4; ++q) c += mesh.points[mesh.tet[4 * t + std::size_t(q)]];
+  const Vec3 w = inv * (0.25 * c - labels.origin);
+  const double idx[3] = {w.x / labels.spacing.x, w.y / labels.spacing.y, w.z / labels.spacing.z};
+  const std::int64_t n[3] = {labels.nx(), labels.ny(), labels.nz()};
+  std::int64_t ii[3];
+  for (int a = 0; a < 3; ++a) {
+    const double r = std::floor(idx[a] + 0.5);
+    ii[a] = !(r > 0) ? 0 : (r >= double(n[a] - 1) ? n[a] - 1 : std::int64_t(r));
+  }
+  return labels(ii[0], ii[1], ii[2]);
+}
+
 TetLabels majority_labels(const TetVoxels& tv, const Volume<std::int32_t>& labels, const TetMesh& mesh) {
   if (labels.dims != tv.dims) throw Error("majority_labels: label volume dimensions differ from the rasterised grid");
   const std::size_t nt = tv.num_tets();
@@ -530,7 +544,6 @@ TetLabels majority_labels(const TetVoxels& tv, const Volume<std::int32_t>& label
   out.label.resize(nt);
   out.from_nearest.assign(nt, 0);
   const Mat3 inv = inverse(labels.direction);
-  const std::int64_t nx = labels.nx(), ny = labels.ny(), nz = labels.nz();
   std::size_t nearest = 0;
 #pragma omp parallel reduction(+ : nearest)
   {
@@ -539,17 +552,7 @@ TetLabels majority_labels(const TetVoxels& tv, const Volume<std::int32_t>& label
     for (std::size_t t = 0; t < nt; ++t) {
       const std::uint64_t e0 = tv.begin[t], e1 = tv.begin[t + 1];
       if (e0 == e1) {
-        Vec3 c{0, 0, 0};
-        for (int q = 0; q < 4; ++q) c += mesh.points[mesh.tet[4 * t + std::size_t(q)]];
-        const Vec3 w = inv * (0.25 * c - labels.origin);
-        const double idx[3] = {w.x / labels.spacing.x, w.y / labels.spacing.y, w.z / labels.spacing.z};
-        const std::int64_t n[3] = {nx, ny, nz};
-        std::int64_t ii[3];
-        for (int a = 0; a < 3; ++a) {
-          const double r = std::floor(idx[a] + 0.5);
-          ii[a] = !(r > 0) ? 0 : (r >= double(n[a] - 1) ? n[a] - 1 : std::int64_t(r));
-        }
-        out.label[t] = labels(ii[0], ii[1], ii[2]);
+        out.label[t] = label_at_centroid(labels, mesh, t, inv);
         out.from_nearest[t] = 1;
         ++nearest;
         continue;

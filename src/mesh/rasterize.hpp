@@ -155,5 +155,8 @@ struct TetLabels {
 // rasterised (for the centroids, mapped with labels' geometry). Use convert_volume for
 // other label types.
 TetLabels majority_labels(const TetVoxels& tv, const Volume<std::int32_t>& labels, const TetMesh& mesh);
+// The label of tet t's nearest voxel as majority_labels takes it for a tet without voxel
+// centres (inv: inverse(labels.direction)).
+std::int32_t label_at_centroid(const Volume<std::int32_t>& labels, const TetMesh& mesh, std::size_t t, const Mat3& inv);
 
 }  // namespace vseg
