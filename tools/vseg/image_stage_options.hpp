@@ -18,8 +18,9 @@ inline Volume<float> read_float_volume(const std::string& path) { return convert
 
 // vseg run / vseg mesh: the switch of PipelineParams::edge_midlevel.
 inline constexpr const char* kDetectorPositionsHelp =
-    "edge points stay at the detector's gradient maxima (default: moved along their normal to the mid-level of their "
-    "intensity ramp, where the voxel is half one tissue and half the other; src/volume/edge_level.hpp)";
+    "edge points stay at the detector's gradient maxima (default: moved along their normal onto their intensity "
+    "ramp's interface, the step of equal area between two plateaus or the mid-level crossing where the ramp turns "
+    "back; src/volume/edge_level.hpp)";
 
 // The edge-detection options of edges, sizing (and their table rows): "--tissue bone,soft"
 // and/or repeated "--window lo:hi:gamma" (gamma optional), with "--sigma MM --low T --high T"
