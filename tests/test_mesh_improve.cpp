@@ -12,7 +12,10 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <limits>
+#include <memory>
 #include <random>
+#include <utility>
 #include <set>
 #include <vector>
 
@@ -24,6 +27,7 @@
 #include "mesh/improve.hpp"
 #include "mesh/move_constraints.hpp"
 #include "mesh/mutable_tets.hpp"
+#include "mesh/region_surface.hpp"
 #include "mesh/tet_adjacency.hpp"
 
 using namespace vseg;
@@ -96,6 +100,16 @@ void check_box_tessellation(const TetMesh& m, double side) {
       }
       REQUIRE(in_plane);
     }
+}
+
+// m.region[t] = label(centroid of tet t).
+void label_by_centroid(TetMesh& m, const std::function<int(Vec3)>& label) {
+  m.region.resize(m.num_tets());
+  for (std::size_t t = 0; t < m.num_tets(); ++t) {
+    Vec3 c{};
+    for (int k = 0; k < 4; ++k) c += m.points[m.tet[4 * t + std::size_t(k)]];
+    m.region[t] = label(c / 4.0);
+  }
 }
 
 }  // namespace
@@ -625,13 +639,7 @@ TEST_CASE("improve_mesh: a labelled mesh (region per tet) keeps its labels apart
   // Labels by the side of the plane x + 0.3 y = 5 where the centroid lies: the interface is
   // the faces between the two sets, a jagged surface.
   const std::size_t T = m.num_tets();
-  m.region.resize(T);
-  for (std::size_t t = 0; t < T; ++t) {
-    Vec3 c{};
-    for (int k = 0; k < 4; ++k) c += m.points[m.tet[4 * t + std::size_t(k)]];
-    c = c / 4.0;
-    m.region[t] = c.x + 0.3 * c.y < 5 ? 3 : 7;
-  }
+  label_by_centroid(m, [](Vec3 c) { return c.x + 0.3 * c.y < 5 ? 3 : 7; });
   auto volumes = [](const TetMesh& mm) {
     double v3 = 0, v7 = 0;
     for (std::size_t t = 0; t < mm.num_tets(); ++t) {
@@ -673,4 +681,153 @@ TEST_CASE("improve_mesh: a labelled mesh (region per tet) keeps its labels apart
                           << min_of(qu.min_dihedral) << " unlabelled; tets " << T << " -> " << m.num_tets());
   CHECK(min_of(q1.min_dihedral) > min_of(q0.min_dihedral));
   CHECK(r.passes.size() > 0);
+}
+
+TEST_CASE("nearest_on_triangle agrees with its slow twin (plane projection if inside, else the nearest of three segments)") {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  // The slow twin: the foot of the perpendicular on the plane when its barycentric coordinates
+  // are all >= 0 (solved from the 2x2 normal equations), else the best clamped segment point.
+  const auto twin = [](Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
+    const Vec3 e1 = b - a, e2 = c - a, w = p - a;
+    const double g11 = dot(e1, e1), g12 = dot(e1, e2), g22 = dot(e2, e2), det = g11 * g22 - g12 * g12;
+    if (det > 1e-12 * g11 * g22) {
+      const double s = (g22 * dot(w, e1) - g12 * dot(w, e2)) / det, t = (g11 * dot(w, e2) - g12 * dot(w, e1)) / det;
+      if (s >= 0 && t >= 0 && s + t <= 1) return a + e1 * s + e2 * t;
+    }
+    Vec3 best = a;
+    for (const auto& [x, y] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
+      const Vec3 e = y - x;
+      const double l2 = dot(e, e);
+      const Vec3 q = l2 > 0 ? x + e * std::clamp(dot(p - x, e) / l2, 0.0, 1.0) : x;
+      if (norm2(q - p) < norm2(best - p)) best = q;
+    }
+    return best;
+  };
+  int inside = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Vec3 a{u(rng), u(rng), u(rng)}, b{u(rng), u(rng), u(rng)};
+    // Every fifth triangle degenerate (c on the line ab, or c == a).
+    const Vec3 c = i % 5 == 0 ? (i % 10 == 0 ? a : a + (b - a) * 0.3) : Vec3{u(rng), u(rng), u(rng)};
+    const Vec3 p{u(rng), u(rng), u(rng)};
+    const Vec3 q = nearest_on_triangle(p, a, b, c), r = twin(p, a, b, c);
+    REQUIRE(norm(q - p) == doctest::Approx(norm(r - p)).epsilon(1e-9));
+    CHECK(norm(q - r) < 1e-9 * (1 + norm(r - p)) + 1e-9);
+    inside += norm(q - a) > 1e-9 && norm(q - b) > 1e-9 && norm(q - c) > 1e-9;
+  }
+  CHECK(inside > 1000);
+}
+
+TEST_CASE("surface_patches: each point's triangles; a pinned point's patch is the point itself") {
+  Points p;
+  p.push_back({0, 0, 0});
+  p.push_back({1, 0, 0});
+  p.push_back({0, 1, 0});
+  p.push_back({1, 1, 0});
+  SurfaceTriangles s;
+  s.faces = {0, 1, 2, 1, 3, 2};
+  const SurfacePatches a = surface_patches(p, s);
+  REQUIRE(a.begin == std::vector<std::uint32_t>{0, 1, 3, 5, 6});
+  CHECK(norm(a.nearest(0, {0.5, 0.5, 3}) - Vec3{0.5, 0.5, 0}) < 1e-12);   // on the diagonal
+  CHECK(norm(a.nearest(1, {0.9, 0.9, -2}) - Vec3{0.9, 0.9, 0}) < 1e-12);  // point 1 has both
+  CHECK(norm(a.nearest(0, {0.9, 0.9, -2}) - Vec3{0.5, 0.5, 0}) < 1e-12);  // point 0 only the first
+  s.pinned = {0, 1, 0, 0};
+  const SurfacePatches b = surface_patches(p, s);
+  CHECK(norm(b.nearest(1, {0.9, 0.9, -2}) - Vec3{1, 0, 0}) < 1e-12);
+  CHECK(norm(b.nearest(3, {0.9, 0.9, -2}) - Vec3{0.9, 0.9, 0}) < 1e-12);
+  s.faces.push_back(7);
+  CHECK_THROWS(surface_patches(p, s));
+}
+
+TEST_CASE("remove_slivers with the interfaces as patches: interface vertices stay within a tenth of a voxel of the interfaces they started on, junctions within that of their place (first two stages)") {
+  const double side = 10;
+  TetMesh m = random_box_mesh(1500, 23, side);
+  // Three labels by where the centroid lies: below / above the plane x + 0.3 y = 5, the upper
+  // part split by z = 6; the interfaces are jagged surfaces of tet faces meeting along a curve.
+  label_by_centroid(m, [](Vec3 c) { return c.x + 0.3 * c.y < 5 ? 3 : c.z < 6 ? 7 : 9; });
+  const TetAdjacency adj = tet_adjacency(m);
+  const LabelInterfacePoints ip = label_interface_points(m, adj, m.region);
+  std::size_t pinned = 0;
+  for (std::uint8_t f : ip.surface.pinned) pinned += f;
+  REQUIRE(pinned > 5);
+  REQUIRE(ip.surface.faces.size() > 300);
+  // The slow twin of "on the interface": distance to every original interface triangle.
+  const auto distance_to_interface = [&](Vec3 x) {
+    double d = std::numeric_limits<double>::infinity();
+    for (std::size_t f = 0; f < ip.surface.faces.size(); f += 3) {
+      const Vec3 a = ip.points.position[ip.surface.faces[f]], b = ip.points.position[ip.surface.faces[f + 1]],
+                 c = ip.points.position[ip.surface.faces[f + 2]];
+      d = std::min(d, norm(nearest_on_triangle(x, a, b, c) - x));
+    }
+    return d;
+  };
+  const TetMeshQuality q0 = tet_mesh_quality(m);
+  const TetMesh before = m;
+  // Without the third stage, which slides on tangent planes again (improve.cpp).
+  ImproveParams params;
+  params.sides_below_deg = 0;
+  const ImproveResult r = remove_slivers(m, box_grid(side), ip.points, params, &ip.surface);
+  check_box_tessellation(m, side);
+  REQUIRE(m.region.size() == m.num_tets());
+  std::size_t moved = 0;
+  for (std::size_t v = 0; v < m.num_points(); ++v) {
+    const std::uint32_t k = r.kept_vertices[v];
+    if (k == MutableTets::kNone) continue;
+    const auto it = std::lower_bound(ip.vertex.begin(), ip.vertex.end(), k);
+    if (it == ip.vertex.end() || *it != k) continue;  // not an interface vertex
+    const Vec3 x = m.points[v], x0 = before.points[k];
+    CHECK(distance_to_interface(x) <= 0.1 + 1e-9);  // the patch band: a tenth of the 1 mm voxel
+    if (ip.surface.pinned[std::size_t(it - ip.vertex.begin())]) CHECK(norm(x - x0) <= 0.1 + 1e-9);  // a junction: its band
+    moved += norm(x - x0) > 1e-6;
+  }
+  const TetMeshQuality q1 = tet_mesh_quality(m);
+  MESSAGE("interface vertices moved: " << moved << "; min dihedral " << min_of(q0.min_dihedral) << " -> "
+                                       << min_of(q1.min_dihedral));
+  CHECK(moved > 20);
+  CHECK(min_of(q1.min_dihedral) > min_of(q0.min_dihedral));
+}
+
+TEST_CASE("MoveConstraints::project on a patch: within its band of the umbrella and the move radius; on a box face along the umbrella's line") {
+  // Two triangles folded along the x axis (a ridge): z = |y| for y in [-1, 1], x in [0, 2].
+  Points p;
+  p.push_back({0, 0, 0});   // 0: on the ridge, the vertex that moves
+  p.push_back({2, 0, 0});   // 1
+  p.push_back({1, 1, 1});   // 2
+  p.push_back({1, -1, 1});  // 3
+  SurfaceTriangles s;
+  s.faces = {0, 1, 2, 0, 3, 1};
+  MoveConstraints c = free_constraints(1);
+  c.patches = std::make_shared<const SurfacePatches>(surface_patches(p, s));
+  c.surface[0] = 1, c.surface_id = {0};
+  c.origin[0] = p[0];
+  c.move_radius_mm = 1.5, c.patch_band_mm = 0.05;
+  const auto off_patch = [&](Vec3 x) {
+    return std::min(norm(nearest_on_triangle(x, p[0], p[1], p[2]) - x), norm(nearest_on_triangle(x, p[0], p[3], p[1]) - x));
+  };
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  for (int i = 0; i < 2000; ++i) {
+    Vec3 x{u(rng), u(rng), u(rng)};
+    REQUIRE(c.project(0, x));
+    CHECK(off_patch(x) <= 0.05 + 1e-12);
+    CHECK(norm(x - p[0]) <= 1.5 * (1 + 1e-9));
+  }
+  // A point above the ridge goes to the band's edge over the nearer face (z = y): from
+  // (1, 0, 0.5) the foot is (1, 0.25, 0.25), then 0.05 back towards the point.
+  Vec3 x{1, 0, 0.5};
+  REQUIRE(c.project(0, x));
+  CHECK(norm(x - (Vec3{1, 0.25, 0.25} + Vec3{0, -1, 1} * (0.05 / std::sqrt(2.0)))) < 1e-12);
+  // On the box face y = 0, which holds the umbrella's edge 0-1 (the ridge line z = 0).
+  c.set_box_planes(0, 1 << 2);  // index axis 1 at 0: the plane y = 0
+  for (int i = 0; i < 200; ++i) {
+    Vec3 y{u(rng), u(rng), u(rng)};
+    REQUIRE(c.project(0, y));
+    CHECK(y.y == 0);
+    CHECK(std::fabs(y.z) <= 0.05 + 1e-12);  // within the band of the ridge line z = 0
+    CHECK(y.x >= -0.05 - 1e-12);
+  }
+  c.set_box_planes(0, 1 | 1 << 2 | 1 << 4);  // a box corner: stays
+  Vec3 z{0.5, 0.5, 0.5};
+  REQUIRE(c.project(0, z));
+  CHECK(z == p[0]);
 }

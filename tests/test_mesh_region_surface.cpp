@@ -536,6 +536,10 @@ TEST_CASE("label_interface_points: the vertices of the faces between labels, nor
   std::vector<std::int32_t> labels{5, 2};
   const LabelInterfacePoints ip = label_interface_points(m, adj, labels);
   REQUIRE(ip.vertex == std::vector<std::uint32_t>{0, 1, 2});
+  // The interface as one triangle of point ids, none pinned (one label pair).
+  REQUIRE(ip.surface.faces.size() == 3);
+  CHECK(std::set<std::uint32_t>(ip.surface.faces.begin(), ip.surface.faces.end()) == std::set<std::uint32_t>{0, 1, 2});
+  CHECK(ip.surface.pinned == std::vector<std::uint8_t>{0, 0, 0});
   for (std::size_t i = 0; i < 3; ++i) {
     CHECK(ip.points.position[i] == m.points[ip.vertex[i]]);
     CHECK(ip.points.normal[i].z == doctest::Approx(1.0));  // up, into the tet of label 5

@@ -898,8 +898,11 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
   return r;
 }
 
-ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult& edges, const ImproveParams& params) {
-  const MoveConstraints c = move_constraints(mesh, grid, edges.position, edges.normal);
+ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult& edges, const ImproveParams& params,
+                             const SurfaceTriangles* surface) {
+  MoveConstraints c = move_constraints(mesh, grid, edges.position, edges.normal);
+  if (surface)
+    c.patches = std::make_shared<const SurfacePatches>(surface_patches(edges.position, *surface));
   ImproveResult r = improve_mesh(mesh, c, params);
   const auto worst = [&] { return r.passes.empty() ? r.initial_min_dihedral_deg : r.passes.back().min_dihedral_deg; };
   // A later stage (header): improve_mesh on the tets below `target`, with the constraints of
@@ -907,6 +910,16 @@ ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult&
   const auto later_stage = [&](double target, bool keep_sides) {
     MoveConstraints cl = move_constraints(mesh, grid, edges.position, edges.normal);
     cl.edge_tree.reset();
+    // The third stage (keep_sides off) slides on tangent planes again: its tets are the few the
+    // patches left worst (head phantom, 0.5 x 0.5 x 2 mm, patch band 0: min dihedral 8.9 -> 11.2
+    // deg, bone F 0.9526 -> 0.9525). Otherwise a vertex that slid on a patch keeps sliding on the same one
+    // (where it is now need not be an edge point's place).
+    cl.patches = keep_sides ? c.patches : nullptr;
+    for (std::size_t v = 0; cl.patches && v < cl.size(); ++v) {
+      const std::uint32_t k = r.kept_vertices[v];
+      if (k == MutableTets::kNone || c.surface_id[k] == MoveConstraints::kNoPoint) continue;
+      cl.surface[v] = 1, cl.side[v] = 0, cl.surface_id[v] = c.surface_id[k];
+    }
     ImproveParams pl = params;
     pl.target_deg = target;
     pl.conform = false;

@@ -158,7 +158,21 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
 // tets are then the box's (three corners on a box face, big tets of the air around the head),
 // which insertion cannot split (it splits interior edges only). On the clean solids of bench_mesher (box, pyramid, sphere) the
 // test rarely applies: mean distances within 1%, Hausdorff -10% to +15% by row.
+// surface (ids into edges.position, or null): the surfaces as triangles between the edge
+// points, whose vertices then slide on them (within a band: SurfacePatches,
+// mesh/move_constraints.hpp) instead of on tangent planes, in the first two stages; the third
+// slides on tangent planes again. `vseg run` passes the interfaces of its classified mesh
+// (label_interface_points). Measured on the CT head phantom (bench_segment, max-flow; the
+// classified mesh's bone F before the removal 0.9712, on 0.5 x 0.5 x 2 mm voxels 0.9502):
+//                               bone F   aniso bone F   min dihedral (aniso)   >= 30 deg (aniso)
+//   tangent planes              0.9681   0.9496         22.2 (10.9) deg        99.52% (95.36%)
+//   patches, band 0             0.9712   0.9526         15.8 (8.9)             99.02% (94.94%)
+//   patches, band 0.1 voxel     0.9706   0.9521         16.7 (16.0)            99.51% (95.80%)
+//   patches, band 0.25 voxel    0.9662   0.9509         23.0 (15.9)            99.88% (96.81%)
+// (on Cranium, vseg run: 10.3 / 4.8 / 4.9 / 8.4 deg min, 92.7 / 88.5 / 93.0 / 94.6% >= 30 deg;
+// its worst tets lie near the box faces z = 0 and y = 244 mm). The default band is 0.1 voxel.
 ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult& edges,
-                             const ImproveParams& params = {});
+                             const ImproveParams& params = {},
+                             const SurfaceTriangles* surface = nullptr);
 
 }  // namespace vseg

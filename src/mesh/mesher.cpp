@@ -111,11 +111,11 @@ MesherResult run_axis_aligned(const Triangulation* initial, const Grid& grid, co
 }  // namespace
 
 ImproveResult remove_slivers_on_grid(TetMesh& mesh, const Grid& grid, const CannyResult& surfaces,
-                                     std::uint64_t max_vertices) {
+                                     std::uint64_t max_vertices, const SurfaceTriangles* surface) {
   StageTimer t("sliver removal");
   ImproveParams ip;
   if (max_vertices > 0) ip.max_vertices = std::size_t(std::floor(1.09 * double(max_vertices)));
-  if (grid.direction == Mat3::identity()) return remove_slivers(mesh, grid, surfaces, ip);
+  if (grid.direction == Mat3::identity()) return remove_slivers(mesh, grid, surfaces, ip, surface);
   // An oblique grid: in its frame (run_mesher), the box vertices exactly on their planes again.
   Grid local = grid;
   local.direction = Mat3::identity();
@@ -127,7 +127,7 @@ ImproveResult remove_slivers_on_grid(TetMesh& mesh, const Grid& grid, const Cann
     s_local.normal.set(i, transpose(grid.direction) * surfaces.normal[i]);
   }
   for (std::size_t v = 0; v < mesh.num_points(); ++v) mesh.points.set(v, into_box(to_frame(grid, mesh.points[v])));
-  ImproveResult r = remove_slivers(mesh, local, s_local, ip);
+  ImproveResult r = remove_slivers(mesh, local, s_local, ip, surface);
   for (std::size_t v = 0; v < mesh.num_points(); ++v) mesh.points.set(v, to_world(grid, mesh.points[v]));
   return r;
 }

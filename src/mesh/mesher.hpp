@@ -43,7 +43,9 @@ MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Vo
 // edges, or label_interface_points of a labelled mesh). On an oblique grid it runs in the
 // grid's frame, as run_mesher does, and maps the mesh back. max_vertices: the vertex target
 // (MeshParams::max_vertices; 0: none), whose insertions stop 9% above it.
+// surface: remove_slivers'.
 ImproveResult remove_slivers_on_grid(TetMesh& mesh, const Grid& grid, const CannyResult& surfaces,
-                                     std::uint64_t max_vertices = 0);
+                                     std::uint64_t max_vertices = 0,
+                                     const SurfaceTriangles* surface = nullptr);
 
 }  // namespace vseg

@@ -4,6 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#include <string>
+#include <utility>
+
+#include "core/error.hpp"
 #include "spatial/kdtree.hpp"
 
 namespace vseg {
@@ -56,6 +60,32 @@ bool MoveConstraints::project(std::uint32_t v, Vec3& x) const {
     if (box[v] == kPlane) p = p - axis[v] * dot(p - o, axis[v]), snap_plane(o, axis[v], p);
   };
   onto_box(x);
+  if (patches && surface[v] && box[v] != kFree && v < surface_id.size() && surface_id[v] != kNoPoint) {
+    // On a box face and a known surface: along their common line (the patch's points in the
+    // face's plane); on a box edge or corner: where it is.
+    // Off that line (or its start, on a box edge) by patch_band_mm at most, as off a patch.
+    if (box[v] == kFixed) return x = o, true;
+    const Vec3 q = box[v] == kPlane ? patches->nearest_in_plane(surface_id[v], x, o, axis[v]) : o;
+    const double off = norm(x - q);
+    if (off > patch_band_mm) x = q + (x - q) * (patch_band_mm / off);
+    onto_box(x);
+    const double len = norm(x - o);
+    if (len > move_radius_mm) x = o + (x - o) * (move_radius_mm / len), onto_box(x);
+    return norm(x - o) <= move_radius_mm * (1 + 1e-9);
+  }
+  if (on_patch(v)) {
+    // Within patch_band_mm of the patch, and move_radius_mm of the start.
+    const auto onto_patch = [&](Vec3& p) {
+      const Vec3 q = patches->nearest(surface_id[v], p);
+      const double off = norm(p - q);
+      if (off > patch_band_mm) p = q + (p - q) * (patch_band_mm / off);
+    };
+    onto_patch(x);
+    const Vec3 step = x - o;
+    const double len = norm(step);
+    if (len > move_radius_mm) x = o + step * (move_radius_mm / len), onto_patch(x);
+    return norm(x - o) <= move_radius_mm * (1 + 1e-9);
+  }
   if (!surface[v] && !side[v]) return true;
   const Vec3 n = surface_normal[v];
   const double off = dot(x - surface_point[v], n);
@@ -94,6 +124,106 @@ bool MoveConstraints::can_replace(std::uint32_t gone, std::uint32_t keep, Vec3 x
   return off >= lo[gone] && off <= hi[gone];
 }
 
+Vec3 nearest_on_triangle(Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
+  // By the region of the triangle's plane p projects into (Voronoi regions of the corners,
+  // the edges and the face), from the barycentric conditions.
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const auto nearest_on_edges = [&] {
+    Vec3 best = a;
+    for (const auto& [u, w] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
+      const Vec3 q = nearest_on_segment(p, u, w);
+      if (norm2(q - p) < norm2(best - p)) best = q;
+    }
+    return best;
+  };
+  // A flat triangle (collinear corners): its edges; the region tests below assume area.
+  if (!(norm2(cross(ab, ac)) > 1e-24 * norm2(ab) * norm2(ac))) return nearest_on_edges();
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const Vec3 cp = p - c;
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const double sum = va + vb + vc;
+  if (!(sum > 0)) return nearest_on_edges();
+  return a + ab * (vb / sum) + ac * (vc / sum);
+}
+
+Vec3 nearest_on_segment(Vec3 p, Vec3 a, Vec3 b) {
+  const Vec3 e = b - a;
+  const double l2 = dot(e, e);
+  return l2 > 0 ? a + e * std::clamp(dot(p - a, e) / l2, 0.0, 1.0) : a;
+}
+
+Vec3 SurfacePatches::nearest_in_plane(std::uint32_t e, Vec3 x, Vec3 o, Vec3 n) const {
+  Vec3 best = o;
+  double d2 = std::numeric_limits<double>::infinity();
+  if (e + 1 >= begin.size()) return best;
+  for (std::uint32_t t = begin[e]; t < begin[e + 1]; ++t) {
+    // The triangle's points in the plane: its corners on it, and where its edges cross it.
+    Vec3 on[3];
+    int k = 0;
+    for (int i = 0; i < 3 && k < 3; ++i) {
+      const Vec3 u = tri[t][std::size_t(i)], w = tri[t][std::size_t((i + 1) % 3)];
+      const double du = dot(u - o, n), dw = dot(w - o, n);
+      const double tol = 1e-12 * (1 + norm(u - o));
+      if (std::fabs(du) <= tol) on[k++] = u;
+      else if (std::fabs(dw) > tol && (du > 0) != (dw > 0)) on[k++] = u + (w - u) * (du / (du - dw));
+    }
+    for (int i = 0; i < k; ++i)
+      for (int j = i; j < k; ++j) {
+        const Vec3 q = nearest_on_segment(x, on[i], on[j]);
+        if (norm2(q - x) < d2) d2 = norm2(q - x), best = q;
+      }
+  }
+  return best;
+}
+
+Vec3 SurfacePatches::nearest(std::uint32_t e, Vec3 x) const {
+  if (e + 1 >= begin.size() || begin[e] == begin[e + 1]) return x;
+  Vec3 best{};
+  double d2 = std::numeric_limits<double>::infinity();
+  for (std::uint32_t t = begin[e]; t < begin[e + 1]; ++t) {
+    const Vec3 q = nearest_on_triangle(x, tri[t][0], tri[t][1], tri[t][2]);
+    const double d = norm2(q - x);
+    if (d < d2) d2 = d, best = q;
+  }
+  return best;
+}
+
+SurfacePatches surface_patches(const Points& points, const SurfaceTriangles& surface) {
+  const std::size_t n = points.size();
+  const std::vector<std::uint32_t>& triangles = surface.faces;
+  if (triangles.size() % 3 != 0) throw Error("surface_patches: " + std::to_string(triangles.size()) + " ids, not 3 per triangle");
+  if (!surface.pinned.empty() && surface.pinned.size() != n)
+    throw Error("surface_patches: " + std::to_string(surface.pinned.size()) + " pinned flags for " + std::to_string(n) + " points");
+  for (std::uint32_t id : triangles)
+    if (id >= n) throw Error("surface_patches: point id " + std::to_string(id) + " of " + std::to_string(n));
+  const auto pinned = [&](std::size_t e) { return !surface.pinned.empty() && surface.pinned[e] != 0; };
+  SurfacePatches s;
+  s.begin.assign(n + 1, 0);
+  for (std::uint32_t id : triangles) s.begin[id + 1] += pinned(id) ? 0 : 1;
+  for (std::size_t e = 0; e < n; ++e) s.begin[e + 1] += s.begin[e] + (pinned(e) ? 1 : 0);
+  s.tri.resize(s.begin[n]);
+  std::vector<std::uint32_t> fill(s.begin.begin(), s.begin.end() - 1);
+  for (std::size_t e = 0; e < n; ++e)
+    if (pinned(e)) s.tri[fill[e]++] = {points[e], points[e], points[e]};  // the point itself
+  for (std::size_t t = 0; t < triangles.size(); t += 3) {
+    const std::array<Vec3, 3> tri = {points[triangles[t]], points[triangles[t + 1]], points[triangles[t + 2]]};
+    for (int c = 0; c < 3; ++c)
+      if (const std::uint32_t e = triangles[t + std::size_t(c)]; !pinned(e)) s.tri[fill[e]++] = tri;
+  }
+  return s;
+}
+
 MoveConstraints free_constraints(std::size_t nv) {
   MoveConstraints c;
   c.box.assign(nv, MoveConstraints::kFree);
@@ -113,6 +243,7 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
                                  const Points& edge_normals, const MoveConstraintParams& params) {
   const std::size_t nv = mesh.num_points();
   MoveConstraints c = free_constraints(nv);
+  c.surface_id.assign(nv, MoveConstraints::kNoPoint);
   const double voxel = std::min({grid.spacing.x, grid.spacing.y, grid.spacing.z});
   // Edge points sample a surface once per voxel it crosses, so neighbouring ones can be as far
   // apart as the largest spacing (a 2 mm slice): a vertex on the surface between them is
@@ -126,6 +257,7 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
   // World directions of the index axes (columns of the index-to-world matrix, normalised).
   for (int a = 0; a < 3; ++a) c.axis_dir[a] = normalized(grid.direction.col(a));
   c.slack_mm = slack;
+  c.patch_band_mm = params.patch_band_mm >= 0 ? params.patch_band_mm : 0.1 * voxel;
   c.edge_tree = std::make_shared<const KdTree>(edge_points);
   {
     Points unit;
@@ -162,6 +294,7 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
       continue;
     }
     c.surface[v] = 1;
+    if (d == 0) c.surface_id[v] = std::uint32_t(e.id);  // the vertex of a known surface (header)
     c.surface_point[v] = edge_points[e.id];
     c.surface_normal[v] = n;
     c.lo[v] = std::min(-band, off);

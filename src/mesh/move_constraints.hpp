@@ -34,7 +34,17 @@
 //                     across the skull surfaces; smoothing off, it lost none).
 //   other vertices    (no edge point within side_radius_mm, or none at all) free.
 // A vertex can be both (a surface touching the box): both hold.
+//
+// Surface patches (optional, `patches`): when the surface is known as triangles between the
+// edge points (the interfaces of a segmented mesh, label_interface_points), a surface vertex
+// slides on the triangles around its edge point (its umbrella: surface_id) instead of on the
+// tangent plane: it moves within `patch_band_mm` of the umbrella (a tenth of a voxel) and
+// move_radius_mm of its start; on a box face, within that band of the umbrella's line in the
+// face; on a box edge, within it of its start; a box corner stays. The surface's shape then changes only where the new
+// faces cut across the old ones (chords of a curved umbrella), not by a tangent plane lifting
+// off a curved surface by up to (radius^2 x curvature) and tilting the faces across ridges.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -52,7 +62,33 @@ struct MoveConstraintParams {
   double surface_band_mm = -1;   // < 0: a fiftieth of a voxel (how far off the plane it may move)
   double move_radius_mm = 0;     // <= 0: one voxel
   double side_radius_mm = 0;     // <= 0: unbounded (every vertex with an edge point keeps a side)
+  double patch_band_mm = -1;     // < 0: a tenth of a voxel (how far off its patch a vertex may move)
 };
+
+// Per edge point, the surface triangles around it (CSR: the triangles of point e are
+// tri[begin[e] .. begin[e + 1]), three corners each, mm).
+struct SurfacePatches {
+  std::vector<std::uint32_t> begin;
+  std::vector<std::array<Vec3, 3>> tri;
+  // The point of edge point e's triangles nearest to x (x itself when e has none).
+  Vec3 nearest(std::uint32_t e, Vec3 x) const;
+  // The point nearest to x of the part of those triangles in the plane through o with unit
+  // normal n (o when none meets it).
+  Vec3 nearest_in_plane(std::uint32_t e, Vec3 x, Vec3 o, Vec3 n) const;
+};
+// A surface as triangles between edge points: 3 point ids per triangle, and per point (empty:
+// none) whether it is pinned (a point where several surfaces meet: sliding on either would
+// move the other).
+struct SurfaceTriangles {
+  std::vector<std::uint32_t> faces;
+  std::vector<std::uint8_t> pinned;
+};
+// The patches of `surface` over `points`: a pinned point's patch is the point itself.
+SurfacePatches surface_patches(const Points& points, const SurfaceTriangles& surface);
+// The point of triangle (a, b, c) nearest to p (a degenerate triangle: of its edges).
+Vec3 nearest_on_triangle(Vec3 p, Vec3 a, Vec3 b, Vec3 c);
+// The point of segment ab nearest to p.
+Vec3 nearest_on_segment(Vec3 p, Vec3 a, Vec3 b);
 
 struct MoveConstraints {
   enum Kind : std::uint8_t { kFree = 0, kPlane = 1, kLine = 2, kFixed = 3 };
@@ -69,8 +105,17 @@ struct MoveConstraints {
   Vec3 axis_dir[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};  // the grid's index axes in world space (unit)
   double move_radius_mm = 0;
   double slack_mm = 0;                          // surface_slack_mm as resolved
+  double patch_band_mm = 0;                     // how far off its patch a vertex may move
   std::shared_ptr<const KdTree> edge_tree;      // the edge points (null: no crossing test)
   std::shared_ptr<const Points> edge_normals;   // their unit normals
+  std::shared_ptr<const SurfacePatches> patches;  // null: tangent planes only (header)
+  std::vector<std::uint32_t> surface_id;        // per vertex (may be shorter: none), its
+                                                // surface vertex's edge point (kNoPoint: none)
+  static constexpr std::uint32_t kNoPoint = 0xffffffffu;
+  // True when vertex v slides on a patch.
+  bool on_patch(std::uint32_t v) const {
+    return patches && surface[v] && box[v] == kFree && v < surface_id.size() && surface_id[v] != kNoPoint;
+  }
 
   std::size_t size() const { return box.size(); }
   // The point nearest to x that vertex v may take: x projected onto its box face or edge (a

@@ -395,7 +395,9 @@ LabelInterfacePoints label_interface_points(const TetMesh& mesh, const TetAdjace
     throw Error("label_interface_points: " + std::to_string(labels.size()) + " labels and " +
                 std::to_string(adjacency.num_tets()) + " adjacency entries for " + std::to_string(T) + " tets");
   std::vector<Vec3> sum(V, Vec3{});
-  std::vector<std::uint8_t> on(V, 0);
+  std::vector<std::uint8_t> on(V, 0), several(V, 0);
+  std::vector<std::pair<std::int32_t, std::int32_t>> pair(V);  // the first label pair at each vertex
+  LabelInterfacePoints r;
   for (std::size_t t = 0; t < T; ++t)
     for (int i = 0; i < 4; ++i) {
       const std::int32_t u = adjacency(t, i);
@@ -405,16 +407,24 @@ LabelInterfacePoints label_interface_points(const TetMesh& mesh, const TetAdjace
       // Outward from t (positively oriented tets); towards the larger label.
       Vec3 n = cross(mesh.points[b] - mesh.points[a], mesh.points[c] - mesh.points[a]);
       if (labels[std::size_t(u)] < labels[t]) n = -n;
-      for (std::uint32_t v : {a, b, c}) sum[v] += n, on[v] = 1;
+      const std::pair<std::int32_t, std::int32_t> lp = std::minmax(labels[t], labels[std::size_t(u)]);
+      for (std::uint32_t v : {a, b, c}) {
+        if (on[v] && pair[v] != lp) several[v] = 1;
+        sum[v] += n, on[v] = 1, pair[v] = lp;
+      }
+      r.surface.faces.insert(r.surface.faces.end(), {a, b, c});
     }
-  LabelInterfacePoints r;
+  std::vector<std::uint32_t> point_of(V, 0);
   for (std::size_t v = 0; v < V; ++v) {
     if (!on[v]) continue;
+    point_of[v] = std::uint32_t(r.vertex.size());
     r.vertex.push_back(std::uint32_t(v));
+    r.surface.pinned.push_back(several[v]);
     r.points.position.push_back(mesh.points[v]);
     const double len = norm(sum[v]);
     r.points.normal.push_back(len > 0 ? sum[v] / len : Vec3{});
   }
+  for (std::uint32_t& v : r.surface.faces) v = point_of[v];  // mesh vertex -> its point
   return r;
 }
 

@@ -70,6 +70,7 @@
 
 #include "core/mesh.hpp"
 #include "mesh/tet_adjacency.hpp"
+#include "mesh/move_constraints.hpp"
 #include "volume/canny3d.hpp"
 
 namespace vseg {
@@ -125,6 +126,8 @@ std::vector<RegionSurface> region_surfaces(const TetMesh& mesh, const RegionSurf
 struct LabelInterfacePoints {
   CannyResult points;
   std::vector<std::uint32_t> vertex;  // the mesh vertex of each point
+  SurfaceTriangles surface;           // the interface triangles (3 point ids each); pinned: the
+                                      // points on faces of several label pairs
 };
 LabelInterfacePoints label_interface_points(const TetMesh& mesh, const TetAdjacency& adjacency,
                                             std::span<const std::int32_t> labels);

@@ -478,7 +478,7 @@ void remove_slivers_keeping_segmentation(AdaptedMeshStage& adapted, Segmentation
   }
   // The tets carry their tissue through the removal: no operation mixes tissues (improve.hpp).
   mesh.region.assign(s.seg.tet_tissue.begin(), s.seg.tet_tissue.end());
-  adapted.slivers = remove_slivers_on_grid(mesh, grid, iface.points, p.max_vertices);
+  adapted.slivers = remove_slivers_on_grid(mesh, grid, iface.points, p.max_vertices, &iface.surface);
   adapted.slivers_against = "tissue interfaces";
   {
     StageTimer t("relabel after sliver removal");

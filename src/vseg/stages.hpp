@@ -193,7 +193,8 @@ SegmentationStage segmentation_stage(const AdaptedMeshStage& adapted, const Volu
 // The sliver removal after the classification (PipelineParams::slivers_after_segmentation):
 // adapted.mesh (as the loop left it, adapted_mesh_stage(.., false)) is improved by
 // remove_slivers_on_grid against the interfaces between its tissues (label_interface_points
-// of s.seg.tet_tissue: their vertices slide within them, every other vertex keeps its side),
+// of s.seg.tet_tissue, with their triangles: their vertices slide on those triangles, within
+// a tenth of a voxel of them, and every other vertex keeps its side),
 // not against the image edges: the segmentation's boundary is then what the removal keeps,
 // rather than edge surfaces the classification may not follow. The improved mesh's tets take
 // the majority region of the classified label volume (relabel_segmentation); adapted (its
