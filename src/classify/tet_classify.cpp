@@ -369,6 +369,9 @@ TetClassification classify_tets(const TetFeatures& f, const TetGraph* graph, con
       wf.push_back(w[t]);
     }
   const cluster::SampleView sf{xf.data(), wf.data(), wf.size(), d};
+  if (wf.size() < std::size_t(K))
+    throw Error("mesh segmentation: " + std::to_string(wf.size()) + " tet(s) to fit " + std::to_string(K) +
+                " classes on (--classes): the mesh is too small, or its tets hold too few voxels, for that many");
   r.cls.resize(T);
   auto t0 = std::chrono::steady_clock::now();
   if (p.method == TetMethod::fcm) {

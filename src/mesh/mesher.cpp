@@ -44,7 +44,16 @@ MesherResult run_axis_aligned(const Triangulation* initial, const Grid& grid, co
 
 // World mm -> the grid's own frame (origin at voxel 0, axes along the grid's) and back: a
 // rigid map, so Delaunay tets and angles are the same in both.
-Vec3 to_frame(const Grid& g, Vec3 p) { return transpose(g.direction) * (p - g.origin); }
+// The inverse of to_world: the transpose for an orthonormal direction (a rotation), the
+// inverse otherwise (a sheared grid: the frame is then an affine image of the world, and a
+// world -> frame -> world round trip must still give back the points).
+Vec3 to_frame(const Grid& g, Vec3 p) {
+  const Mat3 t = transpose(g.direction), dtd = t * g.direction;
+  double off = 0;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) off = std::max(off, std::fabs(dtd(r, c) - (r == c ? 1.0 : 0.0)));
+  return (off <= 1e-12 ? t : inverse(g.direction)) * (p - g.origin);
+}
 Vec3 to_world(const Grid& g, Vec3 q) { return g.origin + g.direction * q; }
 // A point of the frame clamped into the box and put exactly on a face within 1e-9 of the box's
 // extent (points rotated into the frame land a rounding error off the faces they were on).

@@ -42,6 +42,9 @@ class StepLog {
 
 }  // namespace
 
+static Json run_with_outputs(const std::string& input, const Outputs& out, const PipelineParams& p, StepLog& steps,
+                      InputStage& in, FilterStage& filtered, FeatureStage& features);
+
 Json run_pipeline(const std::string& input, const std::string& outdir, const PipelineParams& p) {
   clear_stage_log();
   // A bad input leaves nothing behind: OUTDIR is created once the input has been read and
@@ -56,6 +59,17 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   steps.mark("edges and corners");
   require_edges(features, input);  // a volume the windows find no edges in: nothing written
   const Outputs out(outdir, p.write_intermediates, p.gzip_level);
+  try {
+    return run_with_outputs(input, out, p, steps, in, filtered, features);
+  } catch (...) {
+    out.discard();  // a failed run leaves no output behind
+    throw;
+  }
+}
+
+// run_pipeline once OUTDIR is open: every stage from the baselines on, and the report.
+static Json run_with_outputs(const std::string& input, const Outputs& out, const PipelineParams& p, StepLog& steps,
+                      InputStage& in, FilterStage& filtered, FeatureStage& features) {
   in.write(out);
   filtered.write(out);
   features.write(out);

@@ -117,12 +117,19 @@ std::vector<std::string> earlier_outputs(const std::filesystem::path& dir) {
 Outputs::Outputs(const std::string& dir, bool intermediates, int gzip_level)
     : dir_(dir), intermediates_(intermediates), gzip_level_(gzip_level) {
   std::error_code ec;
+  created_ = !std::filesystem::exists(dir_, ec);
   std::filesystem::create_directories(dir_, ec);
   if (ec) fail(dir_, "cannot create output directory (" + ec.message() + ")");
   for (const std::string& n : earlier_outputs(dir_)) {
     const std::filesystem::path f = std::filesystem::path(dir_) / n;
     if (std::filesystem::is_regular_file(std::filesystem::symlink_status(f, ec))) std::filesystem::remove(f, ec);
   }
+}
+
+void Outputs::discard() const noexcept {
+  std::error_code ec;
+  for (const std::string& n : written_) std::filesystem::remove(std::filesystem::path(dir_) / n, ec);
+  if (created_ && std::filesystem::is_empty(dir_, ec) && !ec) std::filesystem::remove(dir_, ec);
 }
 
 std::string Outputs::path(const std::string& name) const {
@@ -152,6 +159,13 @@ Json stage_seconds() {
 
 // ---- input ------------------------------------------------------------------------------
 
+void require_solid_grid(const Grid& g, const std::string& path) {
+  if (g.nx() < 2 || g.ny() < 2 || g.nz() < 2)
+    throw Error(path + ": a " + std::to_string(g.nx()) + " x " + std::to_string(g.ny()) + " x " + std::to_string(g.nz()) +
+                " grid is flat: the mesher tessellates the 3-D box of the voxel centres and needs at least 2 voxels "
+                "along each axis");
+}
+
 InputStage load_input(const std::string& input, const PipelineParams& p) {
   StageTimer t("input");
   InputStage in;
@@ -174,6 +188,7 @@ InputStage load_input(const std::string& input, const PipelineParams& p) {
     // Every stage computes in float32: a NaN, infinite or out-of-range voxel is refused here,
     // by name, instead of surfacing as a clustering error far downstream.
     require_float_range(any, input);
+    require_solid_grid(grid_of(any), input);
     in.image = convert_volume<float>(any);
   }
   in.description = input;

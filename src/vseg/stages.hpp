@@ -91,6 +91,9 @@ class Outputs {
   std::string path(const std::string& name) const;
   const std::vector<std::string>& written() const { return written_; }
   bool intermediates() const { return intermediates_; }
+  // A failed run: removes every file path() was asked for, and OUTDIR when this run created
+  // it and it is empty now (issue 16: no half-written output).
+  void discard() const noexcept;
   // OUTDIR/name (a .nii.gz) at the run's compression level, written from the volume's memory.
   template <class T>
   void volume(const std::string& name, const Volume<T>& v) const;
@@ -99,6 +102,7 @@ class Outputs {
   std::string dir_;
   bool intermediates_;
   int gzip_level_;
+  bool created_ = false;  // OUTDIR did not exist before
   mutable std::vector<std::string> written_;
 };
 
@@ -114,7 +118,10 @@ struct InputStage {
   Json report() const;
   void write(const Outputs& out) const;  // input.nii.gz, truth_labels.nii.gz (intermediates)
 };
-// "phantom:head" (p.phantom_size, p.phantom_noise, p.seed) or a volume file / DICOM directory.
+// Throws naming `path` when the grid has fewer than 2 voxels along an axis (no 3-D box to mesh).
+void require_solid_grid(const Grid& g, const std::string& path);
+// "phantom:head" (p.phantom_size, p.phantom_noise, p.seed) or a volume file / DICOM directory
+// (require_solid_grid).
 InputStage load_input(const std::string& input, const PipelineParams& p);
 
 struct FilterStage {

@@ -58,7 +58,8 @@ VoxelFcmResult voxel_fcm(const Volume<float>& volume, int classes, const cluster
       w.push_back(count[b]);
     }
   const cluster::SampleView s{x.data(), w.data(), x.size(), 1};
-  VoxelFcmResult out = label_by_centres(volume, cluster::fcm(s, classes, opt));
+  // A volume of fewer distinct values than classes (a binary mask: two) gets one class each.
+  VoxelFcmResult out = label_by_centres(volume, cluster::fcm(s, std::min<int>(classes, int(x.size())), opt));
   out.samples = x.size();
   return out;
 }

@@ -25,7 +25,8 @@ struct VoxelFcmResult {
   std::size_t samples = 0;      // histogram bins used (non-empty)
 };
 
-// Clusters the voxel intensities into `classes` classes (FCM with opt.m, k-means++ seeds).
+// Clusters the voxel intensities into `classes` classes (FCM with opt.m, k-means++ seeds), or
+// into as many as there are occupied bins when there are fewer (a binary mask: two).
 VoxelFcmResult voxel_fcm(const Volume<float>& volume, int classes, const cluster::FcmOptions& opt = {},
                          std::size_t bins = 65536);
 VoxelFcmResult voxel_fcm_exact(const Volume<float>& volume, int classes, const cluster::FcmOptions& opt = {});

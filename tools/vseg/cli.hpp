@@ -31,8 +31,11 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <vector>
+
+#include "core/error.hpp"
 
 namespace vseg::cli {
 
@@ -40,6 +43,22 @@ namespace vseg::cli {
 struct TableError : std::logic_error {
   using std::logic_error::logic_error;
 };
+
+// f(); a vseg::Error from it whose message does not name `input` is thrown again with
+// "input: " in front, so that the one line a failed command prints names the file it was
+// given (issue 16: an error deep in the method, "delaunay: the points are coplanar", does not).
+template <class F>
+decltype(auto) naming_input(const std::string& input, F&& f) {
+  try {
+    return f();
+  } catch (const Error& e) {
+    // Named already: the input, or a file of the same name but its extensions (the JSON
+    // sidecar of a .raw, the header of a detached pair).
+    const std::size_t slash = input.find_last_of('/'), dot = input.find('.', slash == std::string::npos ? 0 : slash + 1);
+    if (std::string_view(e.what()).find(input.substr(0, dot)) != std::string_view::npos) throw;
+    throw Error(input + ": " + e.what());
+  }
+}
 
 // Pipeline stage a command belongs to: the groups of `vseg --help`, in this order.
 enum class Stage { pipeline, data, image, delaunay, baselines, evaluation };

@@ -103,6 +103,7 @@ int run_labelled(const std::string& in, const std::string& out, const PipelinePa
       description = s.description + " (its labels)";
     } else {
       labels = convert_volume<std::int32_t>(read_volume(in));
+      require_solid_grid(labels.grid(), in);
     }
   }
   const LabelledMesh m = mesh_labels(labels, mp, threads);
@@ -153,6 +154,8 @@ int run_labelled(const std::string& in, const std::string& out, const PipelinePa
   return 0;
 }
 
+int mesh_image(const std::string& in, const std::string& out, const PipelineParams& pp, const MeshParams& mp, int threads);
+
 int run_mesh(cli::Args& a) {
   const std::string in = a.positional("IN");
   const std::string out = a.take_string("--output");
@@ -180,8 +183,11 @@ int run_mesh(cli::Args& a) {
   pp.T_avg = mp.T_avg;
   pp.L_min = mp.L_min;
   clear_stage_log();
-  if (labelled) return run_labelled(in, out, pp, mp, threads);
+  return cli::naming_input(in, [&] { return labelled ? run_labelled(in, out, pp, mp, threads) : mesh_image(in, out, pp, mp, threads); });
+}
 
+// vseg mesh on an image (not --labels): image stages, mesher, outputs.
+int mesh_image(const std::string& in, const std::string& out, const PipelineParams& pp, const MeshParams& mp, int threads) {
   const InputStage input = load_input(in, pp);
   const FilterStage filtered = filter_stage(input.image, pp);
   const FeatureStage features = feature_stage(filtered.filtered, pp);

@@ -68,7 +68,7 @@ int run_run(cli::Args& a) {
     throw Error("--no-volumes and --write-intermediates contradict each other");
   p.gzip_level = parse_compression(a.take_string("--compression"));
   a.finish();
-  Json r = run_pipeline(in, out, p);
+  Json r = cli::naming_input(in, [&] { return run_pipeline(in, out, p); });
   const Json& v = r.at("volume");
   std::printf("vseg run: %s\n", v.at("description").as_string().c_str());
   std::printf("  volume        %g x %g x %g voxels, spacing %g x %g x %g mm\n", v.at("dims")[0].as_number(),
