@@ -69,6 +69,25 @@ Vec3 into_frame_box(const Grid& g, Vec3 p) {
   return p;
 }
 
+// The grid's frame: the same dims and spacing, axis-aligned at the origin.
+Grid frame_grid(const Grid& g) {
+  Grid local = g;
+  local.direction = Mat3::identity();
+  local.origin = {0, 0, 0};
+  return local;
+}
+
+// Edge points (or other surface samples) in the grid's frame: positions into the frame's box,
+// normals by the transpose of the direction (a normal is a covector: n . (D q) = (D^T n) . q).
+CannyResult surfaces_in_frame(const Grid& g, const CannyResult& world) {
+  CannyResult local = world;
+  for (std::size_t i = 0; i < world.position.size(); ++i) {
+    local.position.set(i, into_frame_box(g, to_frame(g, world.position[i])));
+    local.normal.set(i, transpose(g.direction) * world.normal[i]);
+  }
+  return local;
+}
+
 }  // namespace
 
 MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Volume<float>& h,
@@ -79,20 +98,13 @@ MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Vo
   // An oblique grid: its box faces are not planes in world coordinates (index_to_world rounds
   // the points of a face off it), so the mesher runs in the grid's frame, where the box is
   // axis-aligned and exact, and the mesh is mapped back.
-  Grid local = grid;
-  local.direction = Mat3::identity();
-  local.origin = {0, 0, 0};
+  const Grid local = frame_grid(grid);
   Volume<float> h_local = h;
-  static_cast<Grid&>(h_local) = Grid(local);
-  const auto into_box = [&](Vec3 p) { return into_frame_box(grid, p); };
-  CannyResult e_local = edges;
-  for (std::size_t i = 0; i < edges.position.size(); ++i) {
-    e_local.position.set(i, into_box(to_frame(grid, edges.position[i])));
-    e_local.normal.set(i, transpose(grid.direction) * edges.normal[i]);
-  }
-  static_cast<Grid&>(e_local.edges) = Grid(local);
+  static_cast<Grid&>(h_local) = local;
+  CannyResult e_local = surfaces_in_frame(grid, edges);
+  static_cast<Grid&>(e_local.edges) = local;
   Points c_local = corners;
-  for (std::size_t i = 0; i < corners.size(); ++i) c_local.set(i, into_box(to_frame(grid, corners[i])));
+  for (std::size_t i = 0; i < corners.size(); ++i) c_local.set(i, into_frame_box(grid, to_frame(grid, corners[i])));
   (void)initial;  // the caller's triangulation is in world mm: rebuilt in the frame
   MesherResult r = run_axis_aligned(nullptr, local, h_local, e_local, c_local, params, threads, sliver_removal);
   for (std::size_t v = 0; v < r.mesh.num_points(); ++v) r.mesh.points.set(v, to_world(grid, r.mesh.points[v]));
@@ -126,16 +138,9 @@ ImproveResult remove_slivers_on_grid(TetMesh& mesh, const Grid& grid, const Cann
   if (max_vertices > 0) ip.max_vertices = std::size_t(std::floor(1.09 * double(max_vertices)));
   if (grid.direction == Mat3::identity()) return remove_slivers(mesh, grid, surfaces, ip, surface);
   // An oblique grid: in its frame (run_mesher), the box vertices exactly on their planes again.
-  Grid local = grid;
-  local.direction = Mat3::identity();
-  local.origin = {0, 0, 0};
-  const auto into_box = [&](Vec3 p) { return into_frame_box(grid, p); };
-  CannyResult s_local = surfaces;
-  for (std::size_t i = 0; i < surfaces.position.size(); ++i) {
-    s_local.position.set(i, into_box(to_frame(grid, surfaces.position[i])));
-    s_local.normal.set(i, transpose(grid.direction) * surfaces.normal[i]);
-  }
-  for (std::size_t v = 0; v < mesh.num_points(); ++v) mesh.points.set(v, into_box(to_frame(grid, mesh.points[v])));
+  const Grid local = frame_grid(grid);
+  const CannyResult s_local = surfaces_in_frame(grid, surfaces);
+  for (std::size_t v = 0; v < mesh.num_points(); ++v) mesh.points.set(v, into_frame_box(grid, to_frame(grid, mesh.points[v])));
   ImproveResult r = remove_slivers(mesh, local, s_local, ip, surface);
   for (std::size_t v = 0; v < mesh.num_points(); ++v) mesh.points.set(v, to_world(grid, mesh.points[v]));
   return r;
