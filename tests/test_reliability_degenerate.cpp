@@ -22,22 +22,15 @@
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
 #include "mesh/tet_adjacency.hpp"
+#include "scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace vseg;
+using vseg::testing::Scratch;
 using vseg::testing::run_vseg_split;
 using vseg::testing::shell_quote;
 
 namespace {
-
-struct Scratch {
-  fs::path dir = fs::temp_directory_path() / ("vseg_degenerate_" + std::to_string(::getpid()));
-  Scratch() { fs::create_directories(dir); }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-};
 
 // A sphere of 1000 in 0 (radius 0.3 of the grid's smallest side) on a grid of dims n.
 Volume<float> sphere(std::int64_t nx, std::int64_t ny, std::int64_t nz) {
@@ -140,7 +133,7 @@ void check_outcome(const Case& c, const std::string& command, int expected, cons
 }  // namespace
 
 TEST_CASE("vseg mesh and vseg run on degenerate volumes: a valid covering mesh, or exit 2 with one line naming the input") {
-  Scratch s;
+  Scratch s("vseg_degenerate");
   std::vector<Case> cases;
   const auto add = [&](const std::string& name, const fs::path& in, const Grid& g, bool labels, int mesh_code,
                        int run_code, const std::string& why) {

@@ -14,22 +14,15 @@
 #include "cli_runner.hpp"
 #include "core/file_util.hpp"
 #include "io/json.hpp"
+#include "scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace vseg;
+using vseg::testing::Scratch;
 using vseg::testing::run_vseg;
 using vseg::testing::shell_quote;
 
 namespace {
-
-struct Scratch {
-  fs::path dir = fs::temp_directory_path() / ("vseg_determinism_" + std::to_string(::getpid()));
-  Scratch() { fs::create_directories(dir); }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-};
 
 std::string read_text(const fs::path& p) {
   const std::vector<std::uint8_t> b = read_file_bytes(p.string());
@@ -76,7 +69,7 @@ std::set<std::string> files_in(const fs::path& dir) {
 }  // namespace
 
 TEST_CASE("vseg run: the same outputs for 1 and 2 threads, byte for byte, apart from timings") {
-  Scratch tmp;
+  Scratch tmp("vseg_determinism");
   const fs::path one = tmp.dir / "t1", two = tmp.dir / "t2";
   const std::string args = "run phantom:head --size 56 --quiet -o ";
   auto r1 = run_threads(1, args + shell_quote(one.string()));
@@ -104,7 +97,7 @@ TEST_CASE("vseg run: the same outputs for 1 and 2 threads, byte for byte, apart 
 }
 
 TEST_CASE("vseg mesh: the same mesh for 1 and 2 threads") {
-  Scratch tmp;
+  Scratch tmp("vseg_determinism");
   const std::string in = (tmp.dir / "head.nii.gz").string();
   REQUIRE(run_vseg("phantom head --size 64 -q -o " + shell_quote(in)).code == 0);
   for (int t = 1; t <= 2; ++t) {

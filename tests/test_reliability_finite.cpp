@@ -15,24 +15,16 @@
 #include "cluster/samples.hpp"
 #include "error_of.hpp"
 #include "io/volume_io.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
+using vseg::testing::Scratch;
 using vseg::testing::error_of;
 using vseg::testing::run_vseg;
 using vseg::testing::shell_quote;
 namespace fs = std::filesystem;
 
 namespace {
-
-struct Scratch {
-  fs::path dir = fs::temp_directory_path() / ("vseg_finite_" + std::to_string(::getpid()));
-  Scratch() { fs::create_directories(dir); }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-  std::string operator()(const std::string& name) const { return (dir / name).string(); }
-};
 
 void write_text(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
@@ -89,7 +81,7 @@ TEST_CASE("samples near the double range: the clustering methods refuse them up 
 }
 
 TEST_CASE("vseg gmm on samples of 1e308: exit 2 and one line, with --classes, BIC and --incremental") {
-  Scratch tmp;
+  Scratch tmp("vseg_finite");
   std::string rows;
   for (int i = 0; i < 50; ++i) rows += std::string(i % 2 ? "1e308" : "-1e308") + " " + std::to_string(i) + "\n";
   write_text(tmp("big.txt"), rows);
@@ -103,7 +95,7 @@ TEST_CASE("vseg gmm on samples of 1e308: exit 2 and one line, with --classes, BI
 }
 
 TEST_CASE("vseg info: voxels of +-1e308 give finite statistics; a spacing of 1e308 is refused") {
-  Scratch tmp;
+  Scratch tmp("vseg_finite");
   // 256 voxels of 1e308 and 256 of -1e308: mean 0, std 1e308, range -1e308 .. 1e308.
   write_volume(tmp("big.mha"), volume_of([](auto i, auto, auto) { return i < 4 ? 1e308 : -1e308; }));
   auto r = run_vseg("info " + shell_quote(tmp("big.mha")));
@@ -142,7 +134,7 @@ TEST_CASE("check_grid_range: the world box of the grid must keep squared distanc
 }
 
 TEST_CASE("vseg info on a mesh whose area or volume overflows: exit 2, not an infinite area") {
-  Scratch tmp;
+  Scratch tmp("vseg_finite");
   write_text(tmp("big.off"), "OFF\n4 4 0\n0 0 0\n1e308 0 0\n0 1e308 0\n0 0 1e308\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
   auto r = run_vseg("info " + shell_quote(tmp("big.off")));
   CHECK(r.code == 2);
@@ -175,7 +167,7 @@ TEST_CASE("vseg info on a mesh whose area or volume overflows: exit 2, not an in
 }
 
 TEST_CASE("image stages: voxels beyond float32 or NaN are refused by name; an overflowing result is not written") {
-  Scratch tmp;
+  Scratch tmp("vseg_finite");
   write_volume(tmp("big.mha"), cube(1e308));
   auto nanv = cube(1.0);
   nanv(3, 4, 5) = std::nan("");
@@ -218,7 +210,7 @@ TEST_CASE("image stages: voxels beyond float32 or NaN are refused by name; an ov
 }
 
 TEST_CASE("vseg maxflow: a flow beyond the double range is refused; int64 sums that could overflow run in double") {
-  Scratch tmp;
+  Scratch tmp("vseg_finite");
   write_text(tmp("one.max"), "p max 2 1\nn 1 s\nn 2 t\na 1 2 1e308\n");
   auto r = run_vseg("maxflow " + shell_quote(tmp("one.max")));
   CHECK(r.code == 0);
@@ -238,7 +230,7 @@ TEST_CASE("vseg maxflow: a flow beyond the double range is refused; int64 sums t
 }
 
 TEST_CASE("vseg phantom with a spacing of 1e308: exit 2") {
-  Scratch tmp;
+  Scratch tmp("vseg_finite");
   auto r = run_vseg("phantom sphere --size 8 --spacing 1e308 -o " + shell_quote(tmp("p.mha")) + " -q");
   CHECK(r.code == 2);
   CHECK(r.out.find("squared distances overflow") != std::string::npos);

@@ -20,22 +20,14 @@
 #include "io/raw_json.hpp"
 #include "io/volume_io.hpp"
 #include "volume/volume.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
+using vseg::testing::Scratch;
 using vseg::testing::error_of;
 namespace fs = std::filesystem;
 
 namespace {
-
-struct Scratch {
-  fs::path dir = fs::temp_directory_path() / ("vseg_limits_" + std::to_string(::getpid()));
-  Scratch() { fs::create_directories(dir); }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-  std::string operator()(const std::string& name) const { return (dir / name).string(); }
-};
 
 void write_bytes(const std::string& path, const std::vector<std::uint8_t>& b) {
   std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
@@ -63,7 +55,7 @@ std::vector<std::pair<std::string, std::string>> detached_headers(const std::str
 }  // namespace
 
 TEST_CASE("a FIFO, /dev/zero or a directory is refused by name, unopened (no hang, no endless read)") {
-  Scratch tmp;
+  Scratch tmp("vseg_limits");
   const std::string fifo = tmp("fifo.raw");
   REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
   CHECK(error_of([&] { read_file_bytes(fifo); }) == fifo + ": is a FIFO, not a regular file");
@@ -72,7 +64,7 @@ TEST_CASE("a FIFO, /dev/zero or a directory is refused by name, unopened (no han
   CHECK(error_of([&] { read_file_range("/dev/zero", 0, 24); }) == "/dev/zero: is a device, not a regular file");
   CHECK(error_of([&] { read_file_range(fifo, 0, 24); }) == fifo + ": is a FIFO, not a regular file");
 
-  for (const std::string data : {std::string("/dev/zero"), fifo}) {
+  for (const std::string& data : {std::string("/dev/zero"), fifo}) {
     for (const auto& [name, text] : detached_headers(data)) {
       CAPTURE(name);
       write_text(tmp(name), text);
@@ -87,7 +79,7 @@ TEST_CASE("a FIFO, /dev/zero or a directory is refused by name, unopened (no han
 }
 
 TEST_CASE("detached data: only the declared bytes of a regular file are read; short files are truncated") {
-  Scratch tmp;
+  Scratch tmp("vseg_limits");
   std::vector<std::uint8_t> data(24 + 1000);  // the 24 voxels, then bytes nobody declared
   for (std::size_t i = 0; i < data.size(); ++i) data[i] = std::uint8_t(i);
   write_bytes(tmp("d.raw"), data);
@@ -107,7 +99,7 @@ TEST_CASE("detached data: only the declared bytes of a regular file are read; sh
 }
 
 TEST_CASE("headers claiming 2^40 voxels are refused before allocation, in every format with a header") {
-  Scratch tmp;
+  Scratch tmp("vseg_limits");
   // NIfTI: dims 32767 x 32767 x 1024 (2^40 voxels and more) patched into a valid file.
   write_volume(tmp("v.nii"), small_volume());
   std::vector<std::uint8_t> nii = read_file_bytes(tmp("v.nii"));
@@ -150,7 +142,7 @@ TEST_CASE("gzip bombs: inflating stops at the declared size") {
   CHECK(error_of([&] { zlib_decompress(zl.data(), zl.size(), "bomb.zraw", 1000); }) ==
         "bomb.zraw: compressed data inflate beyond the 1000 bytes the header declares");
 
-  Scratch tmp;
+  Scratch tmp("vseg_limits");
   // A .nii.gz whose 24 declared voxels are followed by 50 MiB of zeros in the same stream.
   write_volume(tmp("v.nii"), small_volume());
   std::vector<std::uint8_t> nii = read_file_bytes(tmp("v.nii"));
@@ -172,9 +164,9 @@ TEST_CASE("gzip bombs: inflating stops at the declared size") {
   CHECK(contains(error_of([&] { read_volume(tmp("claim.inr.gz")); }), "compressed bytes cannot hold the"));
   // MetaImage with zlib data: the stream inflates beyond DimSize.
   {
-    std::string h = "ObjectType = Image\nNDims = 3\nDimSize = 4 3 2\nElementType = MET_UCHAR\nCompressedData = True\n"
-                    "ElementDataFile = LOCAL\n";
-    std::vector<std::uint8_t> f = bytes_of(h);
+    std::string mhd = "ObjectType = Image\nNDims = 3\nDimSize = 4 3 2\nElementType = MET_UCHAR\nCompressedData = True\n"
+                      "ElementDataFile = LOCAL\n";
+    std::vector<std::uint8_t> f = bytes_of(mhd);
     f.insert(f.end(), zl.begin(), zl.end());
     write_bytes(tmp("bomb.mha"), f);
     CHECK(contains(error_of([&] { read_volume(tmp("bomb.mha")); }), "inflate beyond the 24 bytes"));
@@ -222,7 +214,7 @@ TEST_CASE("memory ceiling: sizes parse, a request beyond the ceiling is an Error
 }
 
 TEST_CASE("--max-memory: a command whose arrays exceed it exits 2 with the figures and writes nothing") {
-  Scratch tmp;
+  Scratch tmp("vseg_limits");
   const std::string out = tmp("sphere.nii.gz");
   auto r = vseg::testing::run_vseg("phantom sphere --size 256 --max-memory 32M -q -o " + vseg::testing::shell_quote(out));
   CHECK(r.code == 2);
@@ -238,7 +230,7 @@ TEST_CASE("--max-memory: a command whose arrays exceed it exits 2 with the figur
 }
 
 TEST_CASE(".inv3: a gzip'd archive inflating beyond a third of the memory left under the ceiling is refused") {
-  Scratch tmp;
+  Scratch tmp("vseg_limits");
   const std::vector<std::uint8_t> zeros(std::size_t(48) << 20, 0);  // 48 MiB of zeros: ~48 KB compressed
   const std::vector<std::uint8_t> bomb = gzip(zeros.data(), zeros.size(), 9);
   CHECK(bomb.size() < (std::size_t(1) << 20));

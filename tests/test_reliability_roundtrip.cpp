@@ -10,28 +10,20 @@
 
 #include "cli_runner.hpp"
 #include "io/mesh_io.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
+using vseg::testing::Scratch;
 using vseg::testing::run_vseg;
 using vseg::testing::shell_quote;
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Scratch {
-  fs::path dir = fs::temp_directory_path() / ("vseg_roundtrip_" + std::to_string(::getpid()));
-  Scratch() { fs::create_directories(dir); }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-  std::string operator()(const std::string& name) const { return (dir / name).string(); }
-};
-
 }  // namespace
 
 TEST_CASE("vseg convert writes a surface in every readable format; vseg info and vseg convert read it back") {
-  Scratch tmp;
+  Scratch tmp("vseg_roundtrip");
   // A closed octahedron: 6 points, 8 triangles.
   std::ofstream(tmp("o.off")) << "OFF\n6 8 0\n1 0 0\n-1 0 0\n0 1 0\n0 -1 0\n0 0 1\n0 0 -1\n"
                                  "3 0 2 4\n3 2 1 4\n3 1 3 4\n3 3 0 4\n3 2 0 5\n3 1 2 5\n3 3 1 5\n3 0 3 5\n";

@@ -20,20 +20,13 @@
 #include "io/json.hpp"
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
+using vseg::testing::Scratch;
 namespace fs = std::filesystem;
 
 namespace {
-
-struct Scratch {
-  fs::path dir = fs::temp_directory_path() / ("vseg_signals_" + std::to_string(::getpid()));
-  Scratch() { fs::create_directories(dir); }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-};
 
 // Starts vseg with `args` (stdout and stderr to /dev/null); returns its pid.
 pid_t spawn_vseg(const std::vector<std::string>& args) {
@@ -85,7 +78,7 @@ void check_outputs(const fs::path& dir) {
 // Runs `args` (with OUT replaced by the output under a fresh folder) and kills it at each
 // moment; at least one kill must land while it runs, and the last run may finish.
 void kill_at_moments(const std::vector<std::string>& args_tpl, const std::string& out_name) {
-  Scratch tmp;
+  Scratch tmp("vseg_signals");
   int landed = 0, k = 0;
   for (int ms : {40, 150, 400, 900, 1800}) {
     for (int sig : {SIGTERM, SIGINT}) {
@@ -113,7 +106,7 @@ void kill_at_moments(const std::vector<std::string>& args_tpl, const std::string
 }  // namespace
 
 TEST_CASE("AtomicFile: a SIGTERM while a file is open removes its temporary, then ends the process") {
-  Scratch tmp;
+  Scratch tmp("vseg_signals");
   const std::string path = (tmp.dir / "x.bin").string();
   pid_t pid = ::fork();
   REQUIRE(pid >= 0);
