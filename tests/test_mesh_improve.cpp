@@ -29,6 +29,7 @@
 #include "mesh/mutable_tets.hpp"
 #include "mesh/region_surface.hpp"
 #include "mesh/tet_adjacency.hpp"
+#include "surface/surface_distance.hpp"
 
 using namespace vseg;
 
@@ -683,41 +684,6 @@ TEST_CASE("improve_mesh: a labelled mesh (region per tet) keeps its labels apart
   CHECK(r.passes.size() > 0);
 }
 
-TEST_CASE("nearest_on_triangle agrees with its slow twin (plane projection if inside, else the nearest of three segments)") {
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> u(-2.0, 2.0);
-  // The slow twin: the foot of the perpendicular on the plane when its barycentric coordinates
-  // are all >= 0 (solved from the 2x2 normal equations), else the best clamped segment point.
-  const auto twin = [](Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
-    const Vec3 e1 = b - a, e2 = c - a, w = p - a;
-    const double g11 = dot(e1, e1), g12 = dot(e1, e2), g22 = dot(e2, e2), det = g11 * g22 - g12 * g12;
-    if (det > 1e-12 * g11 * g22) {
-      const double s = (g22 * dot(w, e1) - g12 * dot(w, e2)) / det, t = (g11 * dot(w, e2) - g12 * dot(w, e1)) / det;
-      if (s >= 0 && t >= 0 && s + t <= 1) return a + e1 * s + e2 * t;
-    }
-    Vec3 best = a;
-    for (const auto& [x, y] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
-      const Vec3 e = y - x;
-      const double l2 = dot(e, e);
-      const Vec3 q = l2 > 0 ? x + e * std::clamp(dot(p - x, e) / l2, 0.0, 1.0) : x;
-      if (norm2(q - p) < norm2(best - p)) best = q;
-    }
-    return best;
-  };
-  int inside = 0;
-  for (int i = 0; i < 20000; ++i) {
-    const Vec3 a{u(rng), u(rng), u(rng)}, b{u(rng), u(rng), u(rng)};
-    // Every fifth triangle degenerate (c on the line ab, or c == a).
-    const Vec3 c = i % 5 == 0 ? (i % 10 == 0 ? a : a + (b - a) * 0.3) : Vec3{u(rng), u(rng), u(rng)};
-    const Vec3 p{u(rng), u(rng), u(rng)};
-    const Vec3 q = nearest_on_triangle(p, a, b, c), r = twin(p, a, b, c);
-    REQUIRE(norm(q - p) == doctest::Approx(norm(r - p)).epsilon(1e-9));
-    CHECK(norm(q - r) < 1e-9 * (1 + norm(r - p)) + 1e-9);
-    inside += norm(q - a) > 1e-9 && norm(q - b) > 1e-9 && norm(q - c) > 1e-9;
-  }
-  CHECK(inside > 1000);
-}
-
 TEST_CASE("surface_patches: each point's triangles; a pinned point's patch is the point itself") {
   Points p;
   p.push_back({0, 0, 0});
@@ -757,7 +723,7 @@ TEST_CASE("remove_slivers with the interfaces as patches: interface vertices sta
     for (std::size_t f = 0; f < ip.surface.faces.size(); f += 3) {
       const Vec3 a = ip.points.position[ip.surface.faces[f]], b = ip.points.position[ip.surface.faces[f + 1]],
                  c = ip.points.position[ip.surface.faces[f + 2]];
-      d = std::min(d, norm(nearest_on_triangle(x, a, b, c) - x));
+      d = std::min(d, std::sqrt(point_triangle_distance2(x, a, b, c)));
     }
     return d;
   };
@@ -802,7 +768,7 @@ TEST_CASE("MoveConstraints::project on a patch: within its band of the umbrella 
   c.origin[0] = p[0];
   c.move_radius_mm = 1.5, c.patch_band_mm = 0.05;
   const auto off_patch = [&](Vec3 x) {
-    return std::min(norm(nearest_on_triangle(x, p[0], p[1], p[2]) - x), norm(nearest_on_triangle(x, p[0], p[3], p[1]) - x));
+    return std::sqrt(std::min(point_triangle_distance2(x, p[0], p[1], p[2]), point_triangle_distance2(x, p[0], p[3], p[1])));
   };
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-2.0, 2.0);

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <random>
+#include <utility>
 
 #include "surface/marching_cubes.hpp"
 #include "surface/mesh_topology.hpp"
@@ -170,6 +171,43 @@ TEST_CASE("point_triangle_distance2: every Voronoi region against dense sampling
     CHECK(d <= best + 1e-12);
     CHECK(d >= best - 0.02);  // grid resolution
   }
+}
+
+TEST_CASE("point_triangle_distance2 on random and flat triangles agrees with its slow twin (plane projection if inside, else the nearest of three segments)") {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  // The slow twin: the foot of the perpendicular on the plane when its barycentric coordinates
+  // are all >= 0 (solved from the 2x2 normal equations), else the best clamped segment point.
+  const auto twin = [](Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
+    const Vec3 e1 = b - a, e2 = c - a, w = p - a;
+    const double g11 = dot(e1, e1), g12 = dot(e1, e2), g22 = dot(e2, e2), det = g11 * g22 - g12 * g12;
+    if (det > 1e-12 * g11 * g22) {
+      const double s = (g22 * dot(w, e1) - g12 * dot(w, e2)) / det, t = (g11 * dot(w, e2) - g12 * dot(w, e1)) / det;
+      if (s >= 0 && t >= 0 && s + t <= 1) return a + e1 * s + e2 * t;
+    }
+    Vec3 best = a;
+    for (const auto& [x, y] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
+      const Vec3 e = y - x;
+      const double l2 = dot(e, e);
+      const Vec3 q = l2 > 0 ? x + e * std::clamp(dot(p - x, e) / l2, 0.0, 1.0) : x;
+      if (norm2(q - p) < norm2(best - p)) best = q;
+    }
+    return best;
+  };
+  int inside = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Vec3 a{u(rng), u(rng), u(rng)}, b{u(rng), u(rng), u(rng)};
+    // Every fifth triangle degenerate (c on the line ab, or c == a).
+    const Vec3 c = i % 5 == 0 ? (i % 10 == 0 ? a : a + (b - a) * 0.3) : Vec3{u(rng), u(rng), u(rng)};
+    const Vec3 p{u(rng), u(rng), u(rng)};
+    Vec3 q;
+    point_triangle_distance2(p, a, b, c, &q);
+    const Vec3 r = twin(p, a, b, c);
+    REQUIRE(norm(q - p) == doctest::Approx(norm(r - p)).epsilon(1e-9));
+    CHECK(norm(q - r) < 1e-9 * (1 + norm(r - p)) + 1e-9);
+    inside += norm(q - a) > 1e-9 && norm(q - b) > 1e-9 && norm(q - c) > 1e-9;
+  }
+  CHECK(inside > 1000);
 }
 
 TEST_CASE("TriangleBvh: distances equal the brute-force twin on a marching-cubes mesh") {

@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "spatial/kdtree.hpp"
+#include "surface/surface_distance.hpp"
 
 namespace vseg {
 
@@ -124,45 +125,6 @@ bool MoveConstraints::can_replace(std::uint32_t gone, std::uint32_t keep, Vec3 x
   return off >= lo[gone] && off <= hi[gone];
 }
 
-Vec3 nearest_on_triangle(Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
-  // By the region of the triangle's plane p projects into (Voronoi regions of the corners,
-  // the edges and the face), from the barycentric conditions.
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const auto nearest_on_edges = [&] {
-    Vec3 best = a;
-    for (const auto& [u, w] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
-      const Vec3 q = nearest_on_segment(p, u, w);
-      if (norm2(q - p) < norm2(best - p)) best = q;
-    }
-    return best;
-  };
-  // A flat triangle (collinear corners): its edges; the region tests below assume area.
-  if (!(norm2(cross(ab, ac)) > 1e-24 * norm2(ab) * norm2(ac))) return nearest_on_edges();
-  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3 bp = p - b;
-  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const Vec3 cp = p - c;
-  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-  const double sum = va + vb + vc;
-  if (!(sum > 0)) return nearest_on_edges();
-  return a + ab * (vb / sum) + ac * (vc / sum);
-}
-
-Vec3 nearest_on_segment(Vec3 p, Vec3 a, Vec3 b) {
-  const Vec3 e = b - a;
-  const double l2 = dot(e, e);
-  return l2 > 0 ? a + e * std::clamp(dot(p - a, e) / l2, 0.0, 1.0) : a;
-}
-
 Vec3 SurfacePatches::nearest_in_plane(std::uint32_t e, Vec3 x, Vec3 o, Vec3 n) const {
   Vec3 best = o;
   double d2 = std::numeric_limits<double>::infinity();
@@ -192,8 +154,8 @@ Vec3 SurfacePatches::nearest(std::uint32_t e, Vec3 x) const {
   Vec3 best{};
   double d2 = std::numeric_limits<double>::infinity();
   for (std::uint32_t t = begin[e]; t < begin[e + 1]; ++t) {
-    const Vec3 q = nearest_on_triangle(x, tri[t][0], tri[t][1], tri[t][2]);
-    const double d = norm2(q - x);
+    Vec3 q;
+    const double d = point_triangle_distance2(x, tri[t][0], tri[t][1], tri[t][2], &q);
     if (d < d2) d2 = d, best = q;
   }
   return best;

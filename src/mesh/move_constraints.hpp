@@ -85,10 +85,7 @@ struct SurfaceTriangles {
 };
 // The patches of `surface` over `points`: a pinned point's patch is the point itself.
 SurfacePatches surface_patches(const Points& points, const SurfaceTriangles& surface);
-// The point of triangle (a, b, c) nearest to p (a degenerate triangle: of its edges).
-Vec3 nearest_on_triangle(Vec3 p, Vec3 a, Vec3 b, Vec3 c);
-// The point of segment ab nearest to p.
-Vec3 nearest_on_segment(Vec3 p, Vec3 a, Vec3 b);
+// (Nearest points on the triangles: point_triangle_distance2, surface/surface_distance.hpp.)
 
 struct MoveConstraints {
   enum Kind : std::uint8_t { kFree = 0, kPlane = 1, kLine = 2, kFixed = 3 };

@@ -1,17 +1,39 @@
 #include "surface/surface_distance.hpp"
 
+#include <utility>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 
 namespace vseg {
 
+Vec3 nearest_on_segment(Vec3 p, Vec3 a, Vec3 b) {
+  const Vec3 e = b - a;
+  const double l2 = dot(e, e);
+  return l2 > 0 ? a + e * std::clamp(dot(p - a, e) / l2, 0.0, 1.0) : a;
+}
+
 double point_triangle_distance2(Vec3 p, Vec3 a, Vec3 b, Vec3 c, Vec3* closest) {
   // Voronoi regions of the triangle: vertices, edges, interior (by the signs of the
-  // barycentric-coordinate numerators).
+  // barycentric-coordinate numerators). They assume area: a flat triangle (collinear or
+  // coincident corners, e.g. c on the segment ab) takes the nearest point of its three edges.
   Vec3 ab = b - a, ac = c - a, ap = p - a;
-  double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  const auto nearest_on_edges = [&] {
+    Vec3 best = a;
+    for (const auto& [u, w] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
+      const Vec3 e = nearest_on_segment(p, u, w);
+      if (norm2(e - p) < norm2(best - p)) best = e;
+    }
+    return best;
+  };
   Vec3 q;
+  if (!(norm2(cross(ab, ac)) > 1e-24 * norm2(ab) * norm2(ac))) {
+    q = nearest_on_edges();
+    if (closest) *closest = q;
+    return norm2(p - q);
+  }
+  double d1 = dot(ab, ap), d2 = dot(ac, ap);
   if (d1 <= 0 && d2 <= 0) {
     q = a;
   } else {
@@ -32,12 +54,8 @@ double point_triangle_distance2(Vec3 p, Vec3 a, Vec3 b, Vec3 c, Vec3* closest) {
       q = b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
     } else {
       double denom = va + vb + vc;
-      if (!(denom > 0)) {  // degenerate triangle: nearest of its three edges
-        Vec3 e1, e2, e3;
-        double s1 = point_triangle_distance2(p, a, a, b, &e1);
-        double s2 = point_triangle_distance2(p, b, b, c, &e2);
-        double s3 = point_triangle_distance2(p, a, a, c, &e3);
-        q = s1 <= s2 && s1 <= s3 ? e1 : (s2 <= s3 ? e2 : e3);
+      if (!(denom > 0)) {  // flat after all (rounding): the nearest of its three edges
+        q = nearest_on_edges();
       } else {
         double v = vb / denom, w = vc / denom;
         q = a + v * ab + w * ac;

@@ -12,8 +12,11 @@
 namespace vseg {
 
 // Closest point on triangle (a, b, c) to p (exact in real arithmetic; region test on the
-// barycentric coordinates); returns the squared distance and sets *closest.
+// barycentric coordinates; a flat triangle: the nearest of its edges); returns the squared
+// distance and sets *closest.
 double point_triangle_distance2(Vec3 p, Vec3 a, Vec3 b, Vec3 c, Vec3* closest = nullptr);
+// The point of segment ab nearest to p (a when a == b).
+Vec3 nearest_on_segment(Vec3 p, Vec3 a, Vec3 b);
 
 // Axis-aligned BVH over the triangles of a mesh: flat node array, leaves of <= 4 triangles,
 // median split along the longest centroid extent. The mesh must outlive the tree.
