@@ -42,17 +42,18 @@ MesherResult run_axis_aligned(const Triangulation* initial, const Grid& grid, co
                               const CannyResult& edges, const Points& corners, const MeshParams& params, int threads,
                               bool slivers);
 
-// World mm -> the grid's own frame (origin at voxel 0, axes along the grid's) and back: a
-// rigid map, so Delaunay tets and angles are the same in both.
-// The inverse of to_world: the transpose for an orthonormal direction (a rotation), the
-// inverse otherwise (a sheared grid: the frame is then an affine image of the world, and a
-// world -> frame -> world round trip must still give back the points).
-Vec3 to_frame(const Grid& g, Vec3 p) {
+// World mm -> the grid's own frame (origin at voxel 0, axes along the grid's) and back: for an
+// orthonormal direction a rigid map, so Delaunay tets and angles are the same in both.
+// frame_map is the matrix of world -> frame, the inverse of to_world's: the transpose for an
+// orthonormal direction, the inverse otherwise (a sheared grid: the frame is then an affine
+// image of the world, and a world -> frame -> world round trip must still give back the
+// points). Computed once per conversion loop.
+Mat3 frame_map(const Grid& g) {
   const Mat3 t = transpose(g.direction), dtd = t * g.direction;
   double off = 0;
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) off = std::max(off, std::fabs(dtd(r, c) - (r == c ? 1.0 : 0.0)));
-  return (off <= 1e-12 ? t : inverse(g.direction)) * (p - g.origin);
+  return off <= 1e-12 ? t : inverse(g.direction);
 }
 Vec3 to_world(const Grid& g, Vec3 q) { return g.origin + g.direction * q; }
 // A point of the frame clamped into the box and put exactly on a face within 1e-9 of the box's
@@ -68,6 +69,8 @@ Vec3 into_frame_box(const Grid& g, Vec3 p) {
   }
   return p;
 }
+// A world point in g's frame, into the frame's box; m = frame_map(g).
+Vec3 into_frame(const Grid& g, const Mat3& m, Vec3 p) { return into_frame_box(g, m * (p - g.origin)); }
 
 // The grid's frame: the same dims and spacing, axis-aligned at the origin.
 Grid frame_grid(const Grid& g) {
@@ -81,8 +84,9 @@ Grid frame_grid(const Grid& g) {
 // normals by the transpose of the direction (a normal is a covector: n . (D q) = (D^T n) . q).
 CannyResult surfaces_in_frame(const Grid& g, const CannyResult& world) {
   CannyResult local = world;
+  const Mat3 m = frame_map(g);
   for (std::size_t i = 0; i < world.position.size(); ++i) {
-    local.position.set(i, into_frame_box(g, to_frame(g, world.position[i])));
+    local.position.set(i, into_frame(g, m, world.position[i]));
     local.normal.set(i, transpose(g.direction) * world.normal[i]);
   }
   return local;
@@ -104,7 +108,8 @@ MesherResult run_mesher(const Triangulation* initial, const Grid& grid, const Vo
   CannyResult e_local = surfaces_in_frame(grid, edges);
   static_cast<Grid&>(e_local.edges) = local;
   Points c_local = corners;
-  for (std::size_t i = 0; i < corners.size(); ++i) c_local.set(i, into_frame_box(grid, to_frame(grid, corners[i])));
+  const Mat3 m = frame_map(grid);
+  for (std::size_t i = 0; i < corners.size(); ++i) c_local.set(i, into_frame(grid, m, corners[i]));
   (void)initial;  // the caller's triangulation is in world mm: rebuilt in the frame
   MesherResult r = run_axis_aligned(nullptr, local, h_local, e_local, c_local, params, threads, sliver_removal);
   for (std::size_t v = 0; v < r.mesh.num_points(); ++v) r.mesh.points.set(v, to_world(grid, r.mesh.points[v]));
@@ -140,7 +145,8 @@ ImproveResult remove_slivers_on_grid(TetMesh& mesh, const Grid& grid, const Cann
   // An oblique grid: in its frame (run_mesher), the box vertices exactly on their planes again.
   const Grid local = frame_grid(grid);
   const CannyResult s_local = surfaces_in_frame(grid, surfaces);
-  for (std::size_t v = 0; v < mesh.num_points(); ++v) mesh.points.set(v, into_frame_box(grid, to_frame(grid, mesh.points[v])));
+  const Mat3 m = frame_map(grid);
+  for (std::size_t v = 0; v < mesh.num_points(); ++v) mesh.points.set(v, into_frame(grid, m, mesh.points[v]));
   ImproveResult r = remove_slivers(mesh, local, s_local, ip, surface);
   for (std::size_t v = 0; v < mesh.num_points(); ++v) mesh.points.set(v, to_world(grid, mesh.points[v]));
   return r;

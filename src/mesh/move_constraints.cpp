@@ -61,30 +61,26 @@ bool MoveConstraints::project(std::uint32_t v, Vec3& x) const {
     if (box[v] == kPlane) p = p - axis[v] * dot(p - o, axis[v]), snap_plane(o, axis[v], p);
   };
   onto_box(x);
-  if (patches && surface[v] && box[v] != kFree && v < surface_id.size() && surface_id[v] != kNoPoint) {
-    // On a box face and a known surface: along their common line (the patch's points in the
-    // face's plane); on a box edge or corner: where it is.
-    // Off that line (or its start, on a box edge) by patch_band_mm at most, as off a patch.
+  if (has_patch(v)) {
+    // Within patch_band_mm of the allowed set and move_radius_mm of the start. The set: the
+    // patch; on a box face, the patch's points in the face's plane (their common line); on a
+    // box edge, the start; a box corner stays.
     if (box[v] == kFixed) return x = o, true;
-    const Vec3 q = box[v] == kPlane ? patches->nearest_in_plane(surface_id[v], x, o, axis[v]) : o;
-    const double off = norm(x - q);
-    if (off > patch_band_mm) x = q + (x - q) * (patch_band_mm / off);
-    onto_box(x);
-    const double len = norm(x - o);
-    if (len > move_radius_mm) x = o + (x - o) * (move_radius_mm / len), onto_box(x);
-    return norm(x - o) <= move_radius_mm * (1 + 1e-9);
-  }
-  if (on_patch(v)) {
-    // Within patch_band_mm of the patch, and move_radius_mm of the start.
-    const auto onto_patch = [&](Vec3& p) {
-      const Vec3 q = patches->nearest(surface_id[v], p);
+    const auto into_band = [&](Vec3& p) {
+      const Vec3 q = box[v] == kFree    ? patches->nearest(surface_id[v], p)
+                     : box[v] == kPlane ? patches->nearest_in_plane(surface_id[v], p, o, axis[v])
+                                        : o;
       const double off = norm(p - q);
       if (off > patch_band_mm) p = q + (p - q) * (patch_band_mm / off);
     };
-    onto_patch(x);
-    const Vec3 step = x - o;
-    const double len = norm(step);
-    if (len > move_radius_mm) x = o + step * (move_radius_mm / len), onto_patch(x);
+    into_band(x);
+    onto_box(x);
+    const double len = norm(x - o);
+    if (len > move_radius_mm) {
+      x = o + (x - o) * (move_radius_mm / len);
+      if (box[v] == kFree) into_band(x);  // on the box, the scaled point stays on its line
+      onto_box(x);
+    }
     return norm(x - o) <= move_radius_mm * (1 + 1e-9);
   }
   if (!surface[v] && !side[v]) return true;

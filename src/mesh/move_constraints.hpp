@@ -109,9 +109,9 @@ struct MoveConstraints {
   std::vector<std::uint32_t> surface_id;        // per vertex (may be shorter: none), its
                                                 // surface vertex's edge point (kNoPoint: none)
   static constexpr std::uint32_t kNoPoint = 0xffffffffu;
-  // True when vertex v slides on a patch.
-  bool on_patch(std::uint32_t v) const {
-    return patches && surface[v] && box[v] == kFree && v < surface_id.size() && surface_id[v] != kNoPoint;
+  // True when vertex v is a surface vertex with a patch to slide on (header).
+  bool has_patch(std::uint32_t v) const {
+    return patches && surface[v] && v < surface_id.size() && surface_id[v] != kNoPoint;
   }
 
   std::size_t size() const { return box.size(); }
