@@ -417,8 +417,16 @@ TEST_CASE("improve_mesh: Delaunay meshes of random points stay tessellations of 
         if (c.origin[was][a] == 0 || c.origin[was][a] == side) CHECK(m.points[v][a] == c.origin[was][a]);
     }
     CHECK(inserted_on_box > 0);  // hull edges are split too (on the box planes their ends share)
-    CHECK(box_vertices == std::size_t(std::count_if(c.box.begin(), c.box.end(), [](std::uint8_t b) { return b != 0; })));
-    MESSAGE("seed ", seed, ": ", inserted_on_box, " of ", new_points, " inserted vertices on the box; min dihedral ", min_of(before.min_dihedral), " -> ", min_of(after.min_dihedral),
+    // Box vertices are contracted too (into a vertex on every box plane of theirs, under the
+    // link condition of the mesh closed by a ghost vertex), but never a box corner.
+    const std::size_t box_before =
+        std::size_t(std::count_if(c.box.begin(), c.box.end(), [](std::uint8_t b) { return b != 0; }));
+    std::size_t corners = 0;
+    for (std::uint32_t was : r.kept_vertices) corners += was != MutableTets::kNone && c.box[was] == MoveConstraints::kFixed;
+    CHECK(corners == 8);
+    CHECK(box_vertices < box_before);
+    CHECK(box_vertices >= box_before / 2);
+    MESSAGE("seed ", seed, ": ", inserted_on_box, " of ", new_points, " inserted vertices on the box, ", box_before - box_vertices, " of ", box_before, " box vertices contracted; min dihedral ", min_of(before.min_dihedral), " -> ", min_of(after.min_dihedral),
             ", tets below 30 deg ", below(before.min_dihedral, 30), " -> ", below(after.min_dihedral, 30), " of ",
             m.num_tets());
   }

@@ -684,7 +684,6 @@ class Improver {
   // the contraction is not allowed (constraints, link condition) or no better than `bar`.
   double contraction_plan(std::uint32_t gone, std::uint32_t keep, double bar, double& old_min,
                           std::vector<std::uint32_t>& old, std::vector<Tet>& out) {
-    if (c_.box[gone] != MoveConstraints::kFree) return -kNoTet;
     if (!c_.can_replace(gone, keep, Vec3{m_.point(keep)[0], m_.point(keep)[1], m_.point(keep)[2]})) return -kNoTet;
     old = m_.tets_of(gone);
     old_min = kNoTet;
@@ -705,8 +704,26 @@ class Improver {
     return worst;
   }
 
-  // Lk(a) & Lk(b) == Lk(ab) for an interior vertex a: the vertices, edges and triangles that
-  // both links hold are exactly those of the edge's link (its ring vertices and ring edges).
+  // The star of v as tets of the closed complex: v's tets, and for each of their hull faces
+  // through v the virtual tet joining that face to a ghost vertex (kGhost) outside the mesh,
+  // which makes the link of a vertex on the hull a closed surface like an interior vertex's.
+  static constexpr std::uint32_t kGhost = 0xfffffffeu;
+  void closed_star(std::uint32_t v, std::vector<Tet>& out) const {
+    out.clear();
+    for (std::uint32_t t : m_.tets_of(v)) {
+      const Tet& q = m_.tet(t);
+      out.push_back(q);
+      for (int k = 0; k < 4; ++k)
+        if (q[std::size_t(k)] != v && m_.neighbor(t, k) == MutableTets::kNone)
+          out.push_back({q[std::size_t(kTetFace[k][0])], q[std::size_t(kTetFace[k][1])],
+                         q[std::size_t(kTetFace[k][2])], kGhost});
+    }
+  }
+
+  // Lk(a) & Lk(b) == Lk(ab) in the closed complex (closed_star): the vertices, edges and
+  // triangles that both links hold are exactly those of the edge's link (its ring vertices and
+  // ring edges). With the ghost vertex this is the condition for a vertex on the hull too
+  // (Dey et al. 1999): the contraction then also keeps the hull a manifold surface.
   bool link_condition(std::uint32_t a, std::uint32_t b) {
     const auto sorted = [](std::uint32_t x, std::uint32_t y) {
       return x < y ? std::uint64_t(x) << 32 | y : std::uint64_t(y) << 32 | x;
@@ -718,8 +735,8 @@ class Improver {
     };
     link_a_.clear(), link_b_.clear(), link_ab_.clear();
     tri_a_.clear();
-    for (std::uint32_t t : m_.tets_of(a)) {
-      const Tet& q = m_.tet(t);
+    closed_star(a, star_);
+    for (const Tet& q : star_) {
       std::uint32_t o[3], n = 0;
       bool has_b = false;
       for (std::uint32_t v : q)
@@ -737,8 +754,8 @@ class Improver {
       std::sort(o, o + 3);
       tri_a_.push_back({o[0], o[1], o[2], 0});
     }
-    for (std::uint32_t t : m_.tets_of(b)) {
-      const Tet& q = m_.tet(t);
+    closed_star(b, star_);
+    for (const Tet& q : star_) {
       std::uint32_t o[3], n = 0;
       bool has_a = false;
       for (std::uint32_t v : q)
@@ -812,6 +829,7 @@ class Improver {
   std::vector<std::uint32_t> colour_;  // per vertex, kNoColour outside smooth_all's colouring
   std::vector<std::uint64_t> link_a_, link_b_, link_ab_;
   std::vector<Tet> tri_a_;
+  std::vector<Tet> star_;
   std::vector<Tet> plan_;
 };
 
@@ -934,9 +952,15 @@ ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult&
     }
     r.kept_vertices = std::move(kept);
   };
-  // The second stage; the third, whose flips may add tets crossing a surface, only after it.
-  if (!(params.release_below_deg > 0) || worst() >= params.release_below_deg) return r;
-  later_stage(params.release_below_deg, params.keep_sides);
+  // The second stage, repeated while it pays (header); the third, whose flips may add tets
+  // crossing a surface, only after it.
+  const auto below_30 = [&] { return r.passes.empty() ? r.initial_below_30 : r.passes.back().below_30; };
+  for (int stage = 0; stage < params.release_stages; ++stage) {
+    if (!(params.release_below_deg > 0) || worst() >= params.release_below_deg) return r;
+    const std::size_t before = below_30();
+    later_stage(params.release_below_deg, params.keep_sides);
+    if (double(below_30()) > (1 - params.release_gain) * double(before)) break;
+  }
   if (params.sides_below_deg > 0 && worst() < params.sides_below_deg) later_stage(params.sides_below_deg, false);
   return r;
 }

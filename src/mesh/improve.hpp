@@ -17,14 +17,17 @@
 //                    ring vertices) is removed the same way, the face's diagonal swapped.
 //   2-3 flip         the two tets sharing a face are replaced by the three around the edge
 //                    joining their apexes.
-//   contraction      an interior vertex b of a short edge ab (at most contract_ratio of the
-//                    bad tet's longest edge; tried only when no flip helps the tet) merges
-//                    into a (which stays where it is): the tets around the edge vanish, b's
-//                    other tets take a instead;
-//                    only when the mesh stays a manifold tessellation (the link condition,
-//                    Lk(a) & Lk(b) = Lk(ab), Dey et al. 1999) and a meets b's constraints (b on
-//                    no box face; for a surface vertex b, a within b's surface slab), so no
-//                    box feature and no surface is lost.
+//   contraction      a vertex b of a short edge ab (at most contract_ratio of the bad tet's
+//                    longest edge; tried only when no flip helps the tet) merges into a
+//                    (which stays where it is): the tets around the edge vanish, b's other
+//                    tets take a instead; only when the mesh stays a manifold tessellation
+//                    (the link condition, Lk(a) & Lk(b) = Lk(ab), Dey et al. 1999, in the
+//                    mesh closed by a ghost vertex joined to every hull face, so that it holds
+//                    for vertices on the box too) and a meets b's constraints (a on every box
+//                    plane b is on; for a surface vertex b, a within b's surface slab), so no
+//                    box feature and no surface is lost. (Box vertices too: on Cranium the
+//                    tets with a corner on the box were 8% of the tets and 42% of those
+//                    below 30 deg while their vertices could not be merged.)
 //   insertion        the last resort for a tet no flip or contraction helps: a vertex at the
 //                    midpoint of its longest interior edge splits the tets around the edge,
 //                    then is smoothed; kept only if the region's worst tet got better. At most
@@ -85,6 +88,8 @@ struct ImproveParams {
   bool keep_sides = true;            // topological operations add no tet crossing a surface
   double release_below_deg = 32;     // remove_slivers: tets still below this get a second stage
                                      // without the crossing test (0: none; header)
+  int release_stages = 6;            // remove_slivers: the second stage at most this many times,
+  double release_gain = 0.1;         // again while a run cuts the tets below 30 deg by this fraction
   double sides_below_deg = 15;       // remove_slivers: tets still below this get a third stage
                                      // that may add tets crossing a surface (0: none; header)
 };
@@ -152,7 +157,12 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
 //   crossing test alone                       23.0 /  6.7 deg, 99.43% / 95.14%,          F bone 0.9324
 //   crossing test, release at 20              23.0 /  6.7 deg, 99.43% / 95.12%,          F bone 0.9324
 //   crossing test, release at 32 (default)    26.8 / 10.0 deg, 99.93% / 97.99%,          F bone 0.9315
-// (soft F 0.9682 -> 0.9693). A third stage works on the tets still below sides_below_deg
+// (soft F 0.9682 -> 0.9693). The second stage runs again, on constraints taken afresh from
+// the mesh it left (each vertex's nearest edge point and tangent plane where it now is, its
+// move radius and the insertion budget anew), while a run cuts the tets below 30 deg by at
+// least release_gain, at most release_stages times: on Cranium 1941 -> 930 -> 679 -> 546 ->
+// 464 tets below 30 deg (97.98 -> 99.62% >= 30 deg, min 10.5 -> 15.1 deg, 19.4k -> 22.3k
+// vertices; with box contractions). A third stage works on the tets still below sides_below_deg
 // with keep_sides off (flips and insertions may then add tets crossing a surface): Cranium
 // 10.0 -> 13.0 deg (97.99% >= 30 deg either way); the head phantom never gets there. Its worst
 // tets are then the box's (three corners on a box face, big tets of the air around the head),
