@@ -63,7 +63,7 @@ function(vseg_module name)
 endfunction()
 
 vseg_module(core     DEPS OpenMP::OpenMP_CXX)
-vseg_module(volume   DEPS vseg_core)
+vseg_module(volume   DEPS vseg_core vseg_spatial)
 vseg_module(spatial  DEPS vseg_core)
 vseg_module(delaunay DEPS vseg_core)
 vseg_module(surface  DEPS vseg_core vseg_volume)

@@ -398,7 +398,7 @@ class Improver {
     if (smoothed_at_[v] > changed_[v]) return false;  // nothing changed since the last attempt
     smoothed_at_[v] = stamp;
     const std::vector<std::uint32_t>& around = m_.tets_of(v);
-    if (around.empty()) return false;
+    if (around.empty() || off_box_hull(v)) return false;
     Vec3 at{m_.point(v)[0], m_.point(v)[1], m_.point(v)[2]};
     double shortest = kNoTet;
     for (std::uint32_t t : around)
@@ -682,8 +682,22 @@ class Improver {
   // The contraction of edge (keep, gone) into keep: the tets of `gone` (to `old`, their worst
   // key to old_min) and what replaces them (to `out`). Returns the worst new key, or -inf when
   // the contraction is not allowed (constraints, link condition) or no better than `bar`.
+  // A vertex on the hull of the mesh but on no box plane (a mesh whose domain is not the box,
+  // or a vertex that ended up outside it): moving or removing it would change the domain, so
+  // it stays.
+  bool off_box_hull(std::uint32_t v) const {
+    if (c_.box[v] != MoveConstraints::kFree) return false;
+    for (std::uint32_t t : m_.tets_of(v)) {
+      const Tet& q = m_.tet(t);
+      for (int k = 0; k < 4; ++k)
+        if (q[std::size_t(k)] != v && m_.neighbor(t, k) == MutableTets::kNone) return true;
+    }
+    return false;
+  }
+
   double contraction_plan(std::uint32_t gone, std::uint32_t keep, double bar, double& old_min,
                           std::vector<std::uint32_t>& old, std::vector<Tet>& out) {
+    if (off_box_hull(gone)) return -kNoTet;
     if (!c_.can_replace(gone, keep, Vec3{m_.point(keep)[0], m_.point(keep)[1], m_.point(keep)[2]})) return -kNoTet;
     old = m_.tets_of(gone);
     old_min = kNoTet;

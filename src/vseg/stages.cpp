@@ -55,6 +55,7 @@ Json PipelineParams::to_json() const {
     j.set("windows", w);
   }
   j.set("edge_midlevel", edge_midlevel);
+  j.set("edge_smoothing", edge_smoothing);
   j.set("slivers_after_segmentation", slivers_after_segmentation);
   j.set("susan_radius_mm", susan_radius_mm);
   j.set("susan_t", susan_t);
@@ -243,6 +244,10 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
     StageTimer t("edge mid-level");
     f.midlevel = relocate_edges_to_midlevel(f.edges, filtered);
   }
+  if (p.edge_smoothing) {
+    StageTimer t("edge smoothing");
+    f.smoothing = smooth_edge_points(f.edges);
+  }
   {
     StageTimer t("susan corners");
     SusanParams sp;
@@ -270,6 +275,13 @@ Json FeatureStage::report() const {
     m.set("mean_shift_mm", midlevel.mean_shift_mm);
     m.set("mean_signed_shift_mm", midlevel.mean_signed_shift_mm);
     j.set("edge_midlevel", m);
+  }
+  if (smoothing.moved + smoothing.kept) {
+    Json m = Json::object();
+    m.set("moved", (unsigned long long)smoothing.moved);
+    m.set("kept", (unsigned long long)smoothing.kept);
+    m.set("mean_shift_mm", smoothing.mean_shift_mm);
+    j.set("edge_smoothing", m);
   }
   j.set("corners", (unsigned long long)corners.corners.size());
   return j;

@@ -29,6 +29,7 @@
 #include "io/json.hpp"
 #include "volume/canny3d.hpp"
 #include "volume/edge_level.hpp"
+#include "volume/edge_smoothing.hpp"
 #include "volume/sizing.hpp"
 #include "volume/susan3d.hpp"
 #include "volume/tissue_edges.hpp"
@@ -51,6 +52,7 @@ struct PipelineParams {
   std::vector<TissueWindow> windows;  // when not empty: these windows instead of `tissues`
   bool slivers_after_segmentation = true;  // remove_slivers_keeping_segmentation (false: against the image edges, before)
   bool edge_midlevel = true;      // edge points moved to the mid-level of their ramp (volume/edge_level.hpp)
+  bool edge_smoothing = false;    // then onto the quadric of their neighbours (volume/edge_smoothing.hpp; opt-in)
   double susan_radius_mm = 4;
   double susan_t = 150;           // HU
   double susan_band_mm = 1;       // SUSAN evaluated within this distance of the edge voxels (susan_band); < 0: every voxel
@@ -133,6 +135,7 @@ FilterStage filter_stage(const Volume<float>& image, const PipelineParams& p);
 struct FeatureStage {
   CannyResult edges;
   EdgeLevelStats midlevel;               // PipelineParams::edge_midlevel
+  EdgeSmoothingStats smoothing;          // PipelineParams::edge_smoothing
   SusanResult corners;
   Json report() const;                   // merged into "image_stages"
   void write(const Outputs& out) const;  // edges.nii.gz, edges.xyz, corners.xyz (intermediates)

@@ -6,6 +6,7 @@
 //
 //   build/bin/bench_mesher [--quick] [--runs N] [--samples N] [--cranium PATH] [--no-speed]
 //                          [--no-solids] [--solid NAME]... [--setting K:T_avg:L_min]...
+//                          [--edge-smoothing]
 //
 //   --quick     a smoke run: one solid (sphere), one setting, 50000 samples; no head phantom,
 //               no Cranium, no speed run (their goals print "not measured")
@@ -15,6 +16,8 @@
 //   --no-solids leave out the six solids (quality, covering and speed on the head and Cranium only)
 //   --solid NAME / --setting K:T_avg:L_min   (repeatable) these solids / settings only, and
 //               no head phantom, Cranium or speed run (for exploring the settings)
+//   --edge-smoothing  PipelineParams::edge_smoothing on (volume/edge_smoothing.hpp) for every
+//               input (the speed run: vseg mesh --edge-smoothing)
 //
 // Inputs
 //   The six solids of src/volume/phantom_solids.hpp (box, cylinder, cone, hemisphere,
@@ -411,6 +414,7 @@ std::string find_cranium(const std::string& given) {
 int main(int argc, char** argv) {
   const bool quick = has_arg(argc, argv, "--quick");
   const bool no_speed = has_arg(argc, argv, "--no-speed");
+  const bool edge_smoothing = has_arg(argc, argv, "--edge-smoothing");
   const bool no_solids = has_arg(argc, argv, "--no-solids");
   int runs = quick ? 1 : 3;
   std::size_t samples = quick ? 50000 : 200000;
@@ -518,6 +522,7 @@ int main(int argc, char** argv) {
       taubin_smooth(mc);
 
       PipelineParams p;
+      p.edge_smoothing = edge_smoothing;
       TissueWindow w;
       w.name = "solid";
       w.window = {0.0, 1000.0, 1.0};
@@ -610,7 +615,8 @@ int main(int argc, char** argv) {
   }
   if (!real_inputs.empty()) std::printf("\n== quality: head phantom and Cranium CT (default PipelineParams, bone,soft) ==\n");
   for (const std::string& in : real_inputs) {
-    const PipelineParams p;
+    PipelineParams p;
+    p.edge_smoothing = edge_smoothing;
     clear_stage_log();
     const double t0 = now_seconds();
     const InputStage input = load_input(in, p);
@@ -654,7 +660,8 @@ int main(int argc, char** argv) {
       bool failed = false;
       for (int r = 0; r < runs && dir; ++r) {
         const std::string cmd = "OMP_NUM_THREADS=" + std::to_string(kThreads) + " '" + vseg + "' mesh '" + cranium +
-                                "' --tissue bone,soft -o '" + std::string(dir) + "/cranium.vtu' > '" +
+                                "' --tissue bone,soft" + (edge_smoothing ? " --edge-smoothing" : "") + " -o '" +
+                                std::string(dir) + "/cranium.vtu' > '" +
                                 std::string(dir) + "/log.txt' 2>&1";
         const double t0 = now_seconds();
         const int rc = std::system(cmd.c_str());

@@ -21,6 +21,11 @@ inline constexpr const char* kDetectorPositionsHelp =
     "edge points stay at the detector's gradient maxima (default: moved along their normal onto their intensity "
     "ramp's interface, the step of equal area between two plateaus or the mid-level crossing where the ramp turns "
     "back; src/volume/edge_level.hpp)";
+// vseg run / vseg mesh: the switch of PipelineParams::edge_smoothing.
+inline constexpr const char* kEdgeSmoothingHelp =
+    "move each edge point along its normal onto the least-squares quadric of the edge points within 3 voxels whose "
+    "normals agree with its own (smoother surfaces on clean curved data; off by default: "
+    "src/volume/edge_smoothing.hpp has the measurements)";
 
 // The edge-detection options of edges, sizing (and their table rows): "--tissue bone,soft"
 // and/or repeated "--window lo:hi:gamma" (gamma optional), with "--sigma MM --low T --high T"
