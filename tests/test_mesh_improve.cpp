@@ -805,3 +805,51 @@ TEST_CASE("MoveConstraints::project on a patch: within its band of the umbrella 
   REQUIRE(c.project(0, z));
   CHECK(z == p[0]);
 }
+
+TEST_CASE("improve_mesh: a mesh whose hull is not the box keeps its hull: hull vertices off the box stay, the volume stays") {
+  // Random points in a ball, every vertex free: the hull's vertices lie on no box plane, and
+  // moving one outward (or contracting it) would change the domain.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Points p;
+  while (p.size() < 800) {
+    const Vec3 q{u(rng), u(rng), u(rng)};
+    if (norm2(q) <= 1) p.push_back(q * 5.0);
+  }
+  Triangulation tri;
+  tri.insert_points(p);
+  TetMesh m = tri.to_tet_mesh();
+  const auto volume = [](const TetMesh& mesh) {
+    double v = 0;
+    for (std::size_t t = 0; t < mesh.num_tets(); ++t)
+      v += tet_signed_volume(mesh.points[mesh.tet[4 * t]], mesh.points[mesh.tet[4 * t + 1]],
+                             mesh.points[mesh.tet[4 * t + 2]], mesh.points[mesh.tet[4 * t + 3]]);
+    return v;
+  };
+  const double v0 = volume(m);
+  // The hull's vertices and where they are.
+  std::set<std::uint32_t> hull;
+  {
+    const TetAdjacency adj = tet_adjacency(m);
+    for (std::size_t t = 0; t < m.num_tets(); ++t)
+      for (int f = 0; f < 4; ++f)
+        if (adj(t, f) < 0)
+          for (int i = 0; i < 3; ++i) hull.insert(m.tet[4 * t + std::size_t(kTetFace[f][i])]);
+  }
+  const Points before = m.points;
+  const ImproveResult r = improve_mesh(m, free_constraints(m.num_points()));
+  CHECK(volume(m) == doctest::Approx(v0).epsilon(1e-12));
+  std::size_t kept = 0;
+  for (std::size_t v = 0; v < m.num_points(); ++v) {
+    const std::uint32_t was = r.kept_vertices[v];
+    if (was == MutableTets::kNone || !hull.count(was)) continue;
+    ++kept;
+    CHECK(m.points[v].x == before[was].x);
+    CHECK(m.points[v].y == before[was].y);
+    CHECK(m.points[v].z == before[was].z);
+  }
+  CHECK(kept == hull.size());  // none contracted away
+  CHECK(r.passes.size() > 0);
+  MESSAGE(hull.size(), " hull vertices kept; min dihedral ", r.initial_min_dihedral_deg, " -> ",
+          r.passes.back().min_dihedral_deg);
+}
