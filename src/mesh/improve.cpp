@@ -130,6 +130,20 @@ class Improver {
     for (std::uint32_t t = 0; t < m_.num_slots(); ++t) q_[t] = m_.alive(t) ? key(m_.tet(t)) : kNoTet;
     changed_.assign(m_.num_vertices(), 1);
     smoothed_at_.assign(m_.num_vertices(), 0);
+    // The hull vertices on no box plane (off_box_hull), once: no operation makes or unmakes one
+    // (the hull changes only by flips and insertions on box planes and by box vertices merging).
+    off_hull_.assign(m_.num_vertices(), 0);
+    for (std::uint32_t t = 0; t < m_.num_slots(); ++t) {
+      if (!m_.alive(t)) continue;
+      const Tet& q = m_.tet(t);
+      for (int k = 0; k < 4; ++k) {
+        if (m_.neighbor(t, k) != MutableTets::kNone) continue;
+        for (int i = 0; i < 3; ++i) {
+          const std::uint32_t v = q[std::size_t(kTetFace[k][i])];
+          off_hull_[v] = c_.box[v] == MoveConstraints::kFree;
+        }
+      }
+    }
   }
 
   double key(const Tet& t) const { return tet_key(m_.point(t[0]), m_.point(t[1]), m_.point(t[2]), m_.point(t[3])); }
@@ -354,6 +368,7 @@ class Improver {
                           bool closed, const std::vector<std::uint32_t>& old_slots, const std::vector<Tet>& old_tets) {
     changed_.push_back(clock_);
     smoothed_at_.push_back(0);
+    off_hull_.push_back(0);  // inside, or on a hull edge's box planes
     std::vector<Tet> split;
     for (std::size_t i = 0; i + (closed ? 0 : 1) < ring.size(); ++i) {
       const std::uint32_t c = ring[i], d = ring[(i + 1) % ring.size()];
@@ -685,15 +700,7 @@ class Improver {
   // A vertex on the hull of the mesh but on no box plane (a mesh whose domain is not the box,
   // or a vertex that ended up outside it): moving or removing it would change the domain, so
   // it stays.
-  bool off_box_hull(std::uint32_t v) const {
-    if (c_.box[v] != MoveConstraints::kFree) return false;
-    for (std::uint32_t t : m_.tets_of(v)) {
-      const Tet& q = m_.tet(t);
-      for (int k = 0; k < 4; ++k)
-        if (q[std::size_t(k)] != v && m_.neighbor(t, k) == MutableTets::kNone) return true;
-    }
-    return false;
-  }
+  bool off_box_hull(std::uint32_t v) const { return off_hull_[v] != 0; }
 
   double contraction_plan(std::uint32_t gone, std::uint32_t keep, double bar, double& old_min,
                           std::vector<std::uint32_t>& old, std::vector<Tet>& out) {
@@ -844,6 +851,7 @@ class Improver {
   std::vector<std::uint64_t> link_a_, link_b_, link_ab_;
   std::vector<Tet> tri_a_;
   std::vector<Tet> star_;
+  std::vector<std::uint8_t> off_hull_;  // per vertex: on the hull, on no box plane
   std::vector<Tet> plan_;
 };
 
