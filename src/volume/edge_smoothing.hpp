@@ -29,6 +29,13 @@
 // 0.0218 -> 0.0075, box 0.0022 -> 0.0027 (its faces are exact already; the few points where
 // two faces meet move a little).
 //
+// Opt-in (PipelineParams::edge_smoothing, --edge-smoothing), because what it gains on clean
+// curved surfaces it does not gain on the scans (2026-12-24, bench_mesher / vseg run):
+//   solids, mean distance of the extracted surface: rows <= MC+Taubin+QEM's 15 -> 17 of 24 (sphere
+//     0.0247 -> 0.0136 mm at ~40k faces, MC+Taubin+QEM 0.0132); Hausdorff distances unchanged
+//   head phantom (noise 20 HU, blurred), vseg run: bone F 0.9706 -> 0.9702
+//   Cranium, vseg mesh: 99.57 -> 99.29% of tets >= 30 deg (min 15.1 -> 15.4 deg)
+//
 // Every point is fitted to the positions before smoothing (not to neighbours already moved),
 // so the result does not depend on the order or on the thread count (OpenMP over points).
 // Only positions change: voxels, normals and magnitudes stay.
