@@ -17,14 +17,15 @@ using namespace vseg;
 
 namespace {
 
-// The same fit the slow way: the frame, the weighted design matrix, a QR solve.
+// The same fit the slow way: a tangent frame of its own (Gram-Schmidt from a fixed direction:
+// the quadrics over the tangent plane are the same in any rotated frame, so is the offset),
+// the weighted design matrix, a QR solve.
 double slow_quadric_offset(Vec3 p, Vec3 n, const std::vector<Vec3>& q, double radius) {
-  const Vec3 helper = std::fabs(n.x) <= std::fabs(n.y) && std::fabs(n.x) <= std::fabs(n.z) ? Vec3{1, 0, 0}
-                      : std::fabs(n.y) <= std::fabs(n.z)                                   ? Vec3{0, 1, 0}
-                                                                                           : Vec3{0, 0, 1};
-  Vec3 t1 = cross(n, helper);
+  Vec3 seed{1, 2, 3};
+  if (std::fabs(dot(seed, n)) > 0.9 * norm(seed)) seed = {3, -1, 2};
+  Vec3 t1 = seed - n * dot(seed, n);
   t1 = t1 / norm(t1);
-  const Vec3 t2 = cross(n, t1);
+  const Vec3 t2 = cross(t1, n);
   std::vector<std::array<double, 7>> rows;
   for (const Vec3& x : q) {
     const Vec3 d = x - p;
