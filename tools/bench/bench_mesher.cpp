@@ -6,7 +6,7 @@
 //
 //   build/bin/bench_mesher [--quick] [--runs N] [--samples N] [--cranium PATH] [--no-speed]
 //                          [--no-solids] [--solid NAME]... [--setting K:T_avg:L_min]...
-//                          [--edge-smoothing]
+//                          [--edge-smoothing] [--no-sweep]
 //
 //   --quick     a smoke run: one solid (sphere), one setting, 50000 samples; no head phantom,
 //               no Cranium, no speed run (their goals print "not measured")
@@ -16,6 +16,8 @@
 //   --no-solids leave out the six solids (quality, covering and speed on the head and Cranium only)
 //   --solid NAME / --setting K:T_avg:L_min   (repeatable) these solids / settings only, and
 //               no head phantom, Cranium or speed run (for exploring the settings)
+//   --no-sweep  leave out the head phantom and Cranium at K = 0.7 and 0.9 (info rows beside the
+//               default K = 0.8: how much their quality moves with the sizing field)
 //   --edge-smoothing  PipelineParams::edge_smoothing on (volume/edge_smoothing.hpp) for every
 //               input (the speed run: vseg mesh --edge-smoothing)
 //
@@ -415,6 +417,7 @@ int main(int argc, char** argv) {
   const bool quick = has_arg(argc, argv, "--quick");
   const bool no_speed = has_arg(argc, argv, "--no-speed");
   const bool edge_smoothing = has_arg(argc, argv, "--edge-smoothing");
+  const bool no_sweep = has_arg(argc, argv, "--no-sweep");
   const bool no_solids = has_arg(argc, argv, "--no-solids");
   int runs = quick ? 1 : 3;
   std::size_t samples = quick ? 50000 : 200000;
@@ -642,6 +645,20 @@ int main(int argc, char** argv) {
                 cv.rel_error, cv.inverted, cv.bbox_note(g).c_str());
     std::printf("    quality: min dihedral %.2f deg, %.3f%% of tets >= 30 deg\n", q.min_dihedral, 100 * q.frac30);
     std::fflush(stdout);
+    // How much the figures move with the sizing field (info, not a goal): the same input at
+    // neighbouring K (eq. 5.1's weight of the edge distance).
+    for (double k : no_sweep ? std::vector<double>{} : std::vector<double>{0.7, 0.9}) {
+      PipelineParams pk = p;
+      pk.K = k;
+      clear_stage_log();
+      const SizingStage sk = sizing_stage(features.edges.edges, pk);
+      const InitialMeshStage ik = initial_mesh_stage(sk, features, pk);
+      const AdaptedMeshStage ak = adapted_mesh_stage(ik, sk, features, pk);
+      const Quality qk = quality(ak.mesh);
+      std::printf("    at K = %.2f (info): %zu vertices, min dihedral %.2f deg, %.3f%% of tets >= 30 deg\n", k,
+                  ak.mesh.num_points(), qk.min_dihedral, 100 * qk.frac30);
+      std::fflush(stdout);
+    }
   }
 
   // ---- 3. speed: vseg mesh on Cranium, 2 threads, as a subprocess --------------------------------
