@@ -72,8 +72,16 @@ std::size_t below(const std::vector<double>& v, double t) {
 
 // Every tet positive (exact), the faces conforming (tet_adjacency checks), every hull face on
 // the box, volumes summing to the box's.
-void check_box_tessellation(const TetMesh& m, double side) {
+// The sum of the signed tet volumes.
+double mesh_volume(const TetMesh& m) {
   double volume = 0;
+  for (std::size_t t = 0; t < m.num_tets(); ++t)
+    volume += tet_signed_volume(m.points[m.tet[4 * t]], m.points[m.tet[4 * t + 1]], m.points[m.tet[4 * t + 2]],
+                                m.points[m.tet[4 * t + 3]]);
+  return volume;
+}
+
+void check_box_tessellation(const TetMesh& m, double side) {
   for (std::size_t t = 0; t < m.num_tets(); ++t) {
     const double* p[4];
     double xyz[4][3];
@@ -83,10 +91,8 @@ void check_box_tessellation(const TetMesh& m, double side) {
       p[k] = xyz[k];
     }
     REQUIRE(orient3d(p[0], p[1], p[2], p[3]) > 0);
-    volume += tet_signed_volume(m.points[m.tet[4 * t]], m.points[m.tet[4 * t + 1]], m.points[m.tet[4 * t + 2]],
-                                m.points[m.tet[4 * t + 3]]);
   }
-  CHECK(volume == doctest::Approx(side * side * side).epsilon(1e-12));
+  CHECK(mesh_volume(m) == doctest::Approx(side * side * side).epsilon(1e-12));
   const TetAdjacency adj = tet_adjacency(m);
   for (std::size_t t = 0; t < m.num_tets(); ++t)
     for (int f = 0; f < 4; ++f) {
@@ -819,14 +825,7 @@ TEST_CASE("improve_mesh: a mesh whose hull is not the box keeps its hull: hull v
   Triangulation tri;
   tri.insert_points(p);
   TetMesh m = tri.to_tet_mesh();
-  const auto volume = [](const TetMesh& mesh) {
-    double v = 0;
-    for (std::size_t t = 0; t < mesh.num_tets(); ++t)
-      v += tet_signed_volume(mesh.points[mesh.tet[4 * t]], mesh.points[mesh.tet[4 * t + 1]],
-                             mesh.points[mesh.tet[4 * t + 2]], mesh.points[mesh.tet[4 * t + 3]]);
-    return v;
-  };
-  const double v0 = volume(m);
+  const double v0 = mesh_volume(m);
   // The hull's vertices and where they are.
   std::set<std::uint32_t> hull;
   {
@@ -838,7 +837,7 @@ TEST_CASE("improve_mesh: a mesh whose hull is not the box keeps its hull: hull v
   }
   const Points before = m.points;
   const ImproveResult r = improve_mesh(m, free_constraints(m.num_points()));
-  CHECK(volume(m) == doctest::Approx(v0).epsilon(1e-12));
+  CHECK(mesh_volume(m) == doctest::Approx(v0).epsilon(1e-12));
   std::size_t kept = 0;
   for (std::size_t v = 0; v < m.num_points(); ++v) {
     const std::uint32_t was = r.kept_vertices[v];

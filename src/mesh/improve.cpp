@@ -694,14 +694,14 @@ class Improver {
     return true;
   }
 
-  // The contraction of edge (keep, gone) into keep: the tets of `gone` (to `old`, their worst
-  // key to old_min) and what replaces them (to `out`). Returns the worst new key, or -inf when
-  // the contraction is not allowed (constraints, link condition) or no better than `bar`.
   // A vertex on the hull of the mesh but on no box plane (a mesh whose domain is not the box,
   // or a vertex that ended up outside it): moving or removing it would change the domain, so
   // it stays.
   bool off_box_hull(std::uint32_t v) const { return off_hull_[v] != 0; }
 
+  // The contraction of edge (keep, gone) into keep: the tets of `gone` (to `old`, their worst
+  // key to old_min) and what replaces them (to `out`). Returns the worst new key, or -inf when
+  // the contraction is not allowed (constraints, link condition) or no better than `bar`.
   double contraction_plan(std::uint32_t gone, std::uint32_t keep, double bar, double& old_min,
                           std::vector<std::uint32_t>& old, std::vector<Tet>& out) {
     if (off_box_hull(gone)) return -kNoTet;

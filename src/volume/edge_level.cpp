@@ -118,10 +118,7 @@ EdgeLevelStats relocate_edges_to_midlevel(CannyResult& edges, const Volume<float
     ++st.moved;
     sum_abs += std::fabs(s), sum += s;
     // Kept inside the image box, like the detector's positions.
-    Vec3 q = image.world_to_index(edges.position[e] + s * edges.normal[e]);
-    q = {std::clamp(q.x, 0.0, double(image.nx() - 1)), std::clamp(q.y, 0.0, double(image.ny() - 1)),
-         std::clamp(q.z, 0.0, double(image.nz() - 1))};
-    edges.position.set(e, image.index_to_world(q));
+    edges.position.set(e, image.clamp_to_box(edges.position[e] + s * edges.normal[e]));
   }
   if (st.moved) st.mean_shift_mm = sum_abs / double(st.moved), st.mean_signed_shift_mm = sum / double(st.moved);
   return st;

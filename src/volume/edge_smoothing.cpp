@@ -85,8 +85,9 @@ EdgeSmoothingStats smooth_edge_points(CannyResult& edges, const EdgeSmoothingPar
   const double radius = params.radius_voxels * voxel;
   const double max_shift = params.max_shift_voxels * std::min({s.x, s.y, s.z});
   const double cos_max = std::cos(params.max_angle_deg * 3.14159265358979323846 / 180);
+  // Every fit reads the unmoved positions: the moves are applied after the loop.
   const KdTree tree(edges.position);
-  const Points before = edges.position;
+  const Points& before = edges.position;
   std::vector<double> shift(n, 0);
 #pragma omp parallel
   {
@@ -112,11 +113,7 @@ EdgeSmoothingStats smooth_edge_points(CannyResult& edges, const EdgeSmoothingPar
       continue;
     }
     // Kept inside the image box, like the detector's positions (edge_level.cpp).
-    const Grid& g = edges.edges;
-    Vec3 q = g.world_to_index(before[i] + edges.normal[i] * shift[i]);
-    q = {std::clamp(q.x, 0.0, double(g.nx() - 1)), std::clamp(q.y, 0.0, double(g.ny() - 1)),
-         std::clamp(q.z, 0.0, double(g.nz() - 1))};
-    edges.position.set(i, g.index_to_world(q));
+    edges.position.set(i, edges.edges.clamp_to_box(edges.position[i] + edges.normal[i] * shift[i]));
     ++st.moved;
     sum += std::fabs(shift[i]);
   }

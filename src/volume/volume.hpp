@@ -64,6 +64,13 @@ struct Grid {
     Vec3 q = inverse(direction) * (p - origin);
     return {q.x / spacing.x, q.y / spacing.y, q.z / spacing.z};
   }
+  // A world point clamped, in index space, into the box of the voxel centres (index 0 .. n - 1
+  // along each axis).
+  Vec3 clamp_to_box(Vec3 p) const {
+    const Vec3 q = world_to_index(p);
+    return index_to_world({std::clamp(q.x, 0.0, double(dims[0] - 1)), std::clamp(q.y, 0.0, double(dims[1] - 1)),
+                           std::clamp(q.z, 0.0, double(dims[2] - 1))});
+  }
   // Index -> world as one matrix-vector product: world = A * ijk + origin, A = D * diag(s).
   Mat3 index_to_world_matrix() const {
     Mat3 a = direction;

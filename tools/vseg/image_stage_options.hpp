@@ -24,7 +24,7 @@ inline constexpr const char* kDetectorPositionsHelp =
 // vseg run / vseg mesh: the switch of PipelineParams::edge_smoothing.
 inline constexpr const char* kEdgeSmoothingHelp =
     "move each edge point along its normal onto the least-squares quadric of the edge points within 3 voxels whose "
-    "normals agree with its own (smoother surfaces on clean curved data; off by default: "
+    "normals agree with its own (smoother surfaces on clean curved data, not on the scans: "
     "src/volume/edge_smoothing.hpp has the measurements)";
 
 // The edge-detection options of edges, sizing (and their table rows): "--tissue bone,soft"
