@@ -342,6 +342,23 @@ TEST_CASE("merge: eq. 5.2 merges the pair of largest C first, pools moments exac
   const MergeResult rg = merge_regions(f, g, cls, p);
   CHECK(rg.num_regions() == 5);
   CHECK(rg.stop == "gates");
+  CHECK(rg.merges_ungated == 0);
+  // A requested count is reached past the gates (step 3): the smallest region first, into its
+  // neighbour of closest mean. Region 2 (40 voxels, mean 100) joins 3 (mean 104), not 1 (mean
+  // 10); then of the three of 50 voxels the smallest id, 0, joins its only neighbour, 1.
+  p.regions = 3;
+  const MergeResult rf = merge_regions(f, g, cls, p);
+  CHECK(rf.num_regions() == 3);
+  CHECK(rf.stop == "count");
+  CHECK(rf.merges_ungated == 2);
+  CHECK(rf.region == std::vector<std::int32_t>{0, 0, 1, 1, 2});
+  // Two regions touching nothing cannot be merged: the count is not reached, and says so.
+  const cluster::PairedGraph apart = edge_graph(5, {{0, 1}, {1, 2}, {3, 4}});
+  p.regions = 1;
+  const MergeResult ra = merge_regions(f, apart, cls, p);
+  CHECK(ra.num_regions() == 2);
+  CHECK(ra.stop == "no adjacent pair");
+  CHECK(ra.region == std::vector<std::int32_t>{0, 0, 0, 1, 1});
 }
 
 TEST_CASE("merge: a small tet joins the neighbour of closest mean, not the smallest one") {

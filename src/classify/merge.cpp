@@ -50,6 +50,7 @@ Json MergeResult::report() const {
   j.set("unclassified_regions", (unsigned long long)unclassified);
   j.set("merges_unclassified", (unsigned long long)merges_unclassified);
   j.set("merges_classified", (unsigned long long)merges_classified);
+  j.set("merges_ungated", (unsigned long long)merges_ungated);
   j.set("regions", (unsigned long long)num_regions());
   j.set("stop", stop);
   Json rs = Json::array();
@@ -286,6 +287,35 @@ MergeResult merge_regions(const TetFeatures& f, const cluster::PairedGraph& g, c
     res.merge_c.push_back(e.c);
     last_c = e.c;
     for (std::uint32_t x : nbr[keep]) push_pair(q2, keep, x);
+  }
+
+  // Step 3 (regions > 0 only): the gates passed no pair but more regions than requested remain.
+  // The smallest region joins its adjacent region of closest mean, again until the count (the
+  // header). A region with no neighbour left is skipped (it cannot be merged by adjacency).
+  if (p.regions > 0 && alive > p.regions && res.stop == "gates") {
+    using SizeEntry = std::pair<double, std::uint32_t>;  // (N, region): smallest first, then id
+    std::priority_queue<SizeEntry, std::vector<SizeEntry>, std::greater<>> qs;
+    for (std::uint32_t r = 0; r < R; ++r)
+      if (uf.find(r) == r) qs.push({mom[r].n, r});
+    while (alive > p.regions && !qs.empty()) {
+      const auto [n, r] = qs.top();
+      qs.pop();
+      if (uf.find(r) != r || n != mom[r].n) continue;  // merged, or grown and queued anew
+      clean_neighbours(nbr[r], r, uf);
+      if (nbr[r].empty()) continue;
+      std::uint32_t best = nbr[r][0];
+      for (std::uint32_t x : nbr[r]) {
+        const double dx = std::fabs(mom[x].mean - mom[r].mean), db = std::fabs(mom[best].mean - mom[r].mean);
+        if (dx < db || (dx == db && x < best)) best = x;
+      }
+      const std::uint32_t keep = mom[best].n >= mom[r].n ? best : r, gone = keep == best ? r : best;
+      res.merge_c.push_back(merge_criterion(mom[keep], mom[gone], p.rho));
+      join(keep, gone);
+      ++res.merges_classified;
+      ++res.merges_ungated;
+      qs.push({mom[keep].n, keep});
+    }
+    res.stop = alive <= p.regions ? "count" : "no adjacent pair";
   }
 
   // Output: regions by increasing mean.

@@ -43,6 +43,14 @@
 //      (regions > 0) or, with regions = 0, until the stop criterion: the pair to merge next
 //      has C_t with C_{t-1} / C_t > stop_ratio (a jump: the last merges were of alike
 //      regions, the next would not be), which is then not merged.
+//   3. with regions > 0, when no pair passes the gates and more than `regions` remain: the
+//      smallest region joins its adjacent region of closest mean (ties: the smaller id),
+//      repeatedly, until the count. INTERPRETATION: a requested count is the thesis's
+//      "required number of segments"; the gates judge which pairs are alike, but a region
+//      that passes them with no neighbour (typically a few voxels of low variance inside a
+//      large region of high variance, which the variance gate rejects) must still go
+//      somewhere. Smallest first is C's own order (its size factor 1/N_i + 1/N_j is
+//      dominated by the smaller region); the closest mean picks the neighbour, as in step 1.
 // Queue entries whose regions changed since they were queued are re-evaluated when they
 // reach the top and queued again with their current C; in step 2 every merge also queues
 // the merged region's pairs anew. Ties of C are broken by the smaller region ids, so the
@@ -78,8 +86,11 @@ struct MergeResult {
   std::vector<std::int32_t> majority_class;     // R: the class holding most of its voxels
   std::size_t initial_regions = 0, unclassified = 0;
   std::size_t merges_unclassified = 0, merges_classified = 0;
-  std::vector<double> merge_c;  // C of each step-2 merge, in order
-  std::string stop;             // "count", "ratio", "gates" (no pair passes), "single region"
+  std::size_t merges_ungated = 0;  // of merges_classified: step 3's
+  std::vector<double> merge_c;  // C of each step-2 and step-3 merge, in order
+  // "count", "ratio", "gates" (no pair passes, regions = 0), "single region", "no adjacent
+  // pair" (step 3 could not reach the count: the regions left touch no other)
+  std::string stop;
   double seconds = 0;
   std::size_t num_regions() const { return mean.size(); }
   Json report() const;
