@@ -112,6 +112,27 @@ TEST_CASE("vseg mesh: the image-stage options of vseg edges (--window, --sigma, 
   CHECK(run_vseg("mesh " + vol + " --window 1:0 -o " + out).code == 2);  // hi <= lo
 }
 
+TEST_CASE("vseg mesh: the intensity parameters follow the window's units (--intensity-scale auto)") {
+  // A box of intensity 0..1: SUSAN's t of 150 (HU) exceeds every contrast and finds no corner;
+  // read per 1000 units of the window 0:1 it is 0.15 and finds the box's 8 corners.
+  fs::create_directories(kDir);
+  const std::string vol = (kDir / "box.nii.gz").string(), out = (kDir / "box.vtu").string();
+  REQUIRE(run_vseg("phantom box --size 40 --quiet -o " + vol).code == 0);
+  const std::string common = "mesh " + vol + " --window 0:1 --T_avg 8 --L_min 1 --iterations 1 --quiet -o " + out;
+  REQUIRE(run_vseg(common).code == 0);
+  Json rep = Json::parse(vseg::read_file_text((kDir / "report.json").string()));
+  CHECK(rep.at("image_parameters").at("intensity_scale").as_number() == doctest::Approx(0.001));
+  CHECK(rep.at("image_parameters").at("susan_t").as_number() == doctest::Approx(0.15));
+  CHECK(rep.at("image_parameters").at("diffusion_kappa").as_number() == doctest::Approx(0.03));
+  CHECK(rep.at("image_stages").at("corners").as_number() >= 8);
+  REQUIRE(run_vseg(common + " --intensity-scale 1").code == 0);
+  rep = Json::parse(vseg::read_file_text((kDir / "report.json").string()));
+  CHECK(rep.at("image_parameters").at("susan_t").as_number() == 150);
+  CHECK(rep.at("image_stages").at("corners").as_number() == 0);
+  CHECK(run_vseg(common + " --intensity-scale 0").code == 2);
+  CHECK(run_vseg(common + " --intensity-scale x").code == 2);
+}
+
 TEST_CASE("vseg mesh and vseg run: a volume the windows find no edge in is one line naming it, exit 2, nothing written") {
   fs::create_directories(kDir);
   const std::string flat = (kDir / "flat.nii.gz").string();

@@ -347,3 +347,29 @@ TEST_CASE("sizing stage: the automatic coarse cell is L_min on voxels of at most
     CHECK(sizing_stage(edges, p).coarse_cell_mm == 0);
   }
 }
+
+TEST_CASE("intensity scale: 1 for the CT presets, the first window's width / 1000 otherwise; applied to kappa, t, rho") {
+  CHECK(auto_intensity_scale({}) == 1);
+  CHECK(auto_intensity_scale(tissue_presets("bone,soft")) == 1);
+  CHECK(auto_intensity_scale(tissue_presets("soft")) == 1);
+  TissueWindow w;
+  w.name = "window 0:1";
+  w.window = {0, 1, 1};
+  CHECK(auto_intensity_scale({w}) == doctest::Approx(0.001));
+  w.window = {-50, 250, 1};
+  CHECK(auto_intensity_scale({w, tissue_preset("bone")}) == doctest::Approx(0.3));
+  TissueWindow renamed = tissue_preset("soft");  // a window named like a preset but not one
+  renamed.window.hi = 1800;
+  CHECK(auto_intensity_scale({renamed}) == doctest::Approx(2.0));
+  PipelineParams p;
+  const PipelineParams d;
+  apply_intensity_scale(p, 0.5);
+  apply_intensity_scale(p, 0.01);
+  CHECK(p.intensity_scale == doctest::Approx(0.005));
+  CHECK(p.diffusion_kappa == doctest::Approx(d.diffusion_kappa * 0.005));
+  CHECK(p.susan_t == doctest::Approx(d.susan_t * 0.005));
+  CHECK(p.segment.merge.rho == doctest::Approx(d.segment.merge.rho * 0.005));
+  CHECK(p.K == d.K);  // lengths are not intensities
+  CHECK_THROWS(apply_intensity_scale(p, 0));
+  CHECK_THROWS(apply_intensity_scale(p, std::numeric_limits<double>::infinity()));
+}

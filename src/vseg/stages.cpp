@@ -37,6 +37,7 @@ Json PipelineParams::to_json() const {
   if (!truth.empty()) j.set("truth", truth);
   j.set("max_vertices", (unsigned long long)max_vertices);
   j.set("sizing_coarse_mm", sizing_coarse_mm);
+  j.set("intensity_scale", intensity_scale);
   j.set("diffusion_iterations", diffusion_iterations);
   j.set("diffusion_kappa", diffusion_kappa);
   if (windows.empty()) {
@@ -232,6 +233,25 @@ void FilterStage::write(const Outputs& out) const {
   if (!out.intermediates()) return;
   StageTimer t("write filtered");
   out.volume("filtered.nii.gz", filtered);
+}
+
+double auto_intensity_scale(const std::vector<TissueWindow>& windows) {
+  if (windows.empty()) return 1;
+  const TissueWindow& w = windows[0];
+  if (w.name == "soft" || w.name == "bone") {  // a CT preset (--tissue): HU
+    const IntensityWindow preset = tissue_preset(w.name).window;
+    if (preset.lo == w.window.lo && preset.hi == w.window.hi) return 1;
+  }
+  const double width = std::fabs(w.window.hi - w.window.lo);
+  return width > 0 ? width / 1000.0 : 1;
+}
+
+void apply_intensity_scale(PipelineParams& p, double s) {
+  if (!(s > 0) || !std::isfinite(s)) throw Error("intensity scale: must be a number > 0");
+  p.diffusion_kappa *= s;
+  p.susan_t *= s;
+  p.segment.merge.rho *= s;
+  p.intensity_scale *= s;
 }
 
 FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& p) {

@@ -44,6 +44,11 @@ struct PipelineParams {
   double phantom_noise = 20;      // HU
   std::string truth;              // a label volume on the input's grid to score against (non-phantom input)
   std::uint64_t seed = 1;
+  // Intensity parameters. diffusion_kappa, susan_t and segment.merge.rho are stated in HU, the
+  // units of the CT tissue presets, whose windows span some 400 to 1350 HU; an input of other
+  // units (an MRI, a 0..1 phantom) needs them in its own. intensity_scale is the factor by which
+  // they were multiplied (apply_intensity_scale), echoed in the report.
+  double intensity_scale = 1;
   // preprocessing
   int diffusion_iterations = 5;
   double diffusion_kappa = 30;    // HU per mm
@@ -78,6 +83,16 @@ struct PipelineParams {
 
   Json to_json() const;
 };
+
+// The intensity scale of an input whose edges come from `windows` (PipelineParams::windows):
+// 1 when empty or when the first is a CT tissue preset (HU), else the first window's width /
+// 1000 (the
+// parameters' HU values read per 1000 units of the window of interest: a 0..1 phantom with
+// --window 0:1 gets SUSAN t 0.15 instead of 150, which no contrast of 1 reaches).
+double auto_intensity_scale(const std::vector<TissueWindow>& windows);
+// Multiplies the intensity parameters (PipelineParams::intensity_scale's list) by s > 0 and
+// records s. Throws Error for s <= 0 or not finite.
+void apply_intensity_scale(PipelineParams& p, double s);
 
 // Throws Error when `dir` exists and is not a directory (before any work is done).
 void check_output_dir(const std::string& dir);

@@ -68,6 +68,7 @@ int run_run(cli::Args& a) {
   if (a.take_flag("--no-volumes") && p.write_intermediates)
     throw Error("--no-volumes and --write-intermediates contradict each other");
   p.gzip_level = parse_compression(a.take_string("--compression"));
+  apply_intensity_scale(p, cli::take_intensity_scale(a, p.windows));  // after --rho
   a.finish();
   Json r = cli::naming_input(in, [&] { return run_pipeline(in, out, p); });
   const Json& v = r.at("volume");
@@ -188,6 +189,7 @@ std::vector<cli::Option> run_options() {
       cli::option("--compression", "LEVEL", "fast", "the .nii.gz outputs: fast (zlib 1), best (zlib 9) or none (stored)"),
   };
   for (cli::Option& e : cli::edge_options()) o.push_back(e);
+  o.push_back(cli::intensity_scale_option());
   return o;
 }
 

@@ -10,6 +10,7 @@
 #include "volume/canny3d.hpp"
 #include "volume/diffusion.hpp"
 #include "volume/tissue_edges.hpp"
+#include "vseg/stages.hpp"
 
 namespace vseg::cli {
 
@@ -83,6 +84,20 @@ inline std::vector<TissueWindow> take_edge_options(Args& a) {
     if (high) t.canny.high = number("--high", *high);
   }
   return w;
+}
+
+// vseg run / vseg mesh: --intensity-scale S|auto (PipelineParams::intensity_scale).
+inline Option intensity_scale_option() {
+  return described("--intensity-scale", "S", "auto",
+                   "multiply the intensity parameters stated in HU (diffusion kappa, SUSAN t, merging rho) by S; "
+                   "auto: 1 with the CT tissue presets, the first --window's width / 1000 with --window");
+}
+inline double take_intensity_scale(Args& a, const std::vector<TissueWindow>& windows) {
+  const std::string s = a.take_or("--intensity-scale", "auto");
+  if (s == "auto") return auto_intensity_scale(windows);
+  const std::vector<double> d = parse_numbers(s, "--intensity-scale");
+  if (d.size() != 1 || !(d[0] > 0)) throw Error("--intensity-scale expects 'auto' or a number > 0, got '" + s + "'");
+  return d[0];
 }
 
 // Path of the .xyz file written beside a volume: "out/edges.nii.gz" -> "out/edges.xyz".
