@@ -8,6 +8,8 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
+#include <limits>
 #include <filesystem>
 #include <cmath>
 #include <map>
@@ -22,6 +24,7 @@
 #include "classify/tet_graph.hpp"
 #include "cluster/alpha_expansion.hpp"
 #include "core/error.hpp"
+#include "delaunay/quality.hpp"
 #include "delaunay/triangulation.hpp"
 #include "io/mesh_io.hpp"
 #include "mesh/region_surface.hpp"
@@ -815,4 +818,205 @@ TEST_CASE("tet texture: 1-ring, GLCM and LBP features equal a brute-force scan o
   cp.method = TetMethod::gmm;
   const TetClassification c = classify_tets(f, nullptr, cp, &tx);
   CHECK(c.cls.size() == mesh.num_tets());
+}
+
+namespace {
+
+// The slow twin of remove_appendages: the same two rules written plainly - face neighbours
+// found by matching sorted vertex triples, per-vertex maps of solid-angle sums - one Jacobi
+// pass at a time, until no change.
+std::size_t appendages_twin(const TetMesh& m, std::vector<std::int32_t>& tissue, std::vector<std::int32_t>& region,
+                            int passes, double cone_sr, const AppendageGuard* guard = nullptr) {
+  const std::size_t T = m.num_tets();
+  std::map<std::array<std::uint32_t, 3>, std::vector<std::size_t>> faces;
+  for (std::size_t t = 0; t < T; ++t)
+    for (int f = 0; f < 4; ++f) {
+      std::array<std::uint32_t, 3> key{};
+      int k = 0;
+      for (int c = 0; c < 4; ++c)
+        if (c != f) key[std::size_t(k++)] = m.tet[4 * t + std::size_t(c)];
+      std::sort(key.begin(), key.end());
+      faces[key].push_back(t);
+    }
+  std::vector<std::vector<std::size_t>> nb(T);
+  std::set<std::uint32_t> hull;
+  for (const auto& [key, ts] : faces) {
+    if (ts.size() == 2) {
+      nb[ts[0]].push_back(ts[1]);
+      nb[ts[1]].push_back(ts[0]);
+    } else {
+      hull.insert(key.begin(), key.end());
+    }
+  }
+  std::vector<std::vector<std::pair<std::size_t, double>>> at(m.num_points());  // vertex -> (tet, solid angle)
+  for (std::size_t t = 0; t < T; ++t) {
+    const std::uint32_t* q = &m.tet[4 * t];
+    const auto w = tet_solid_angles(m.points[q[0]], m.points[q[1]], m.points[q[2]], m.points[q[3]]);
+    for (int c = 0; c < 4; ++c) at[q[c]].push_back({t, w[std::size_t(c)]});
+  }
+  auto most_common_region = [&](const std::vector<std::size_t>& ts, std::int32_t b) {
+    std::map<std::int32_t, int> c;
+    for (std::size_t u : ts)
+      if (tissue[u] == b) ++c[region[u]];
+    std::int32_t best = -1;
+    int bc = 0;
+    for (const auto& [r, n] : c)
+      if (n > bc) best = r, bc = n;  // map order: the smaller id wins ties
+    return best;
+  };
+  std::size_t changed = 0;
+  for (int pass = 0; pass < passes; ++pass) {
+    std::vector<double> decided(T, std::numeric_limits<double>::infinity());
+    std::vector<std::int32_t> nt = tissue, nr = region;
+    for (std::size_t t = 0; t < T; ++t) {  // face rule
+      std::map<std::int32_t, int> c;
+      for (std::size_t u : nb[t]) ++c[tissue[u]];
+      if (nb[t].size() < 3 || c[tissue[t]] > 1) continue;
+      for (const auto& [b, n] : c)
+        if (b != tissue[t] && n >= 3) {
+          nt[t] = b;
+          nr[t] = most_common_region(nb[t], b);
+          decided[t] = 0;
+        }
+    }
+    if (cone_sr > 0)
+      for (std::size_t v = 0; v < m.num_points(); ++v) {  // cone rule, vertex by vertex
+        if (hull.count(std::uint32_t(v)) || at[v].empty()) continue;
+        std::map<std::int32_t, double> sum;
+        for (const auto& [t, w] : at[v]) sum[tissue[t]] += w;
+        if (sum.size() < 2) continue;
+        auto lo = sum.begin(), hi = sum.begin();
+        for (auto it = sum.begin(); it != sum.end(); ++it) {
+          if (it->second < lo->second) lo = it;
+          if (it->second > hi->second) hi = it;
+        }
+        if (lo == hi || !(lo->second < cone_sr)) continue;
+        std::vector<std::size_t> ts;
+        for (const auto& e : at[v]) ts.push_back(e.first);
+        const std::int32_t r = most_common_region(ts, hi->first);
+        for (const auto& [t, w] : at[v]) {
+          if (tissue[t] != lo->first || !(lo->second < decided[t])) continue;
+          // ties between corners: the earlier corner of the tet
+          nt[t] = hi->first, nr[t] = r, decided[t] = lo->second;
+        }
+      }
+    if (guard)
+      for (std::size_t t = 0; t < T; ++t) {
+        if (nt[t] == tissue[t]) continue;
+        const double ma = guard->region_mean[region[t]], mb = guard->region_mean[nr[t]], x = guard->tet_mean[t];
+        if (std::fabs(x - ma) < guard->min_shift * std::fabs(mb - ma)) nt[t] = tissue[t], nr[t] = region[t];
+      }
+    std::size_t n = 0;
+    for (std::size_t t = 0; t < T; ++t) n += nt[t] != tissue[t];
+    if (n == 0) break;
+    tissue = nt, region = nr;
+    changed += n;
+  }
+  return changed;
+}
+
+}  // namespace
+
+TEST_CASE("appendages: the face and cone rules equal their slow twin, for any thread count, and clean a ball's surface") {
+  Grid g;
+  g.dims = {20, 20, 20};
+  const TetMesh mesh = random_box_mesh(g, 1500, 11);
+  const TetAdjacency adj = tet_adjacency(mesh);
+  const std::size_t T = mesh.num_tets();
+  const Vec3 c{9.5, 9.5, 9.5};
+  // A ball in tissue 0, its halves x < c and x > c tissues 1 and 2; two regions per tissue
+  // (region = 2 tissue + (y < c)). Then noise: every 23rd tet given the next tissue, so that
+  // appendages of one tet exist on every side.
+  std::vector<std::int32_t> tissue0(T), region0(T);
+  std::vector<std::uint8_t> below(T);
+  for (std::size_t t = 0; t < T; ++t) {
+    Vec3 x{0, 0, 0};
+    for (int k = 0; k < 4; ++k) x = x + mesh.points[mesh.tet[4 * t + std::size_t(k)]];
+    x = x / 4.0;
+    below[t] = x.y < c.y;
+    tissue0[t] = norm(x - c) < 6 ? (x.x < c.x ? 1 : 2) : 0;
+    if (t % 23 == 0) tissue0[t] = (tissue0[t] + 1) % 3;
+    region0[t] = 2 * tissue0[t] + below[t];
+  }
+  // ... and blobs of several tets, which the face rule does not see: the star of every 40th
+  // vertex (the box's corners and faces included) given the other tissue of its first tet.
+  {
+    std::vector<std::vector<std::size_t>> star(mesh.num_points());
+    for (std::size_t t = 0; t < T; ++t)
+      for (int k = 0; k < 4; ++k) star[mesh.tet[4 * t + std::size_t(k)]].push_back(t);
+    for (std::size_t v = 0; v < mesh.num_points(); v += 40) {
+      const std::int32_t other = (tissue0[star[v][0]] + 1) % 3;
+      for (std::size_t t : star[v]) tissue0[t] = other, region0[t] = 2 * other + below[t];
+    }
+  }
+  std::vector<std::size_t> counts;
+  for (double cone : {0.0, 1.0, 2.0}) {
+    CAPTURE(cone);
+    std::vector<std::int32_t> ta = tissue0, ra = region0, tb = tissue0, rb = region0;
+    omp_set_num_threads(1);
+    const std::size_t na = remove_appendages(mesh, adj.neighbor.data(), ta, ra, 8, cone);
+    const std::size_t nb = appendages_twin(mesh, tb, rb, 8, cone);
+    CHECK(na == nb);
+    CHECK(ta == tb);
+    CHECK(ra == rb);
+    std::vector<std::int32_t> tc = tissue0, rc = region0;
+    omp_set_num_threads(2);
+    CHECK(remove_appendages(mesh, adj.neighbor.data(), tc, rc, 8, cone) == na);
+    CHECK(tc == ta);
+    CHECK(rc == ra);
+    CHECK(na > 0);
+    counts.push_back(na);
+    // Every tet keeps a region of its tissue.
+    for (std::size_t t = 0; t < T; ++t) CHECK(ra[t] / 2 == ta[t]);
+  }
+  // The guard: tet means of which some lie near their own region's mean and some between.
+  {
+    const std::vector<double> region_mean{0, 10, 100, 110, 200, 210};
+    std::vector<double> tet_mean(T);
+    for (std::size_t t = 0; t < T; ++t) tet_mean[t] = region_mean[std::size_t(region0[t])] + double(t % 7) * 12.0 - 36.0;
+    const AppendageGuard guard{tet_mean.data(), region_mean.data(), 0.25};
+    std::vector<std::int32_t> ta = tissue0, ra = region0, tb = tissue0, rb = region0, tu = tissue0, ru = region0;
+    const std::size_t na = remove_appendages(mesh, adj.neighbor.data(), ta, ra, 8, 1.0, &guard);
+    CHECK(na == appendages_twin(mesh, tb, rb, 8, 1.0, &guard));
+    CHECK(ta == tb);
+    CHECK(ra == rb);
+    CHECK(na > 0);
+    CHECK(na < remove_appendages(mesh, adj.neighbor.data(), tu, ru, 8, 1.0));  // the guard keeps some
+  }
+  CHECK(counts[0] < counts[1]);  // the cone rule finds what the face rule does not
+  CHECK(counts[1] < counts[2]);
+  // An isolated tet of the other tissue goes; a tet of the ball with its four neighbours in
+  // the ball stays; the ball keeps most of its tets.
+  std::vector<std::int32_t> clean(T), creg(T);
+  std::size_t ball = 0, interior = ~std::size_t(0), lone = ~std::size_t(0);
+  for (std::size_t t = 0; t < T; ++t) {
+    Vec3 x{0, 0, 0};
+    for (int k = 0; k < 4; ++k) x = x + mesh.points[mesh.tet[4 * t + std::size_t(k)]];
+    x = x / 4.0;
+    clean[t] = norm(x - c) < 6 ? 1 : 0;
+    creg[t] = clean[t];
+    ball += clean[t];
+  }
+  for (std::size_t t = 0; t < T && (interior == ~std::size_t(0) || lone == ~std::size_t(0)); ++t) {
+    int in = 0, n = 0;
+    for (int f = 0; f < 4; ++f) {
+      const std::int32_t u = adj.neighbor[4 * t + std::size_t(f)];
+      if (u < 0) continue;
+      ++n;
+      in += clean[std::size_t(u)];
+    }
+    if (clean[t] == 1 && in == 4 && interior == ~std::size_t(0)) interior = t;
+    if (clean[t] == 0 && n == 4 && in == 0 && lone == ~std::size_t(0)) lone = t;
+  }
+  REQUIRE(interior != ~std::size_t(0));
+  REQUIRE(lone != ~std::size_t(0));
+  std::vector<std::int32_t> tt = clean, rr = creg;
+  tt[lone] = 1, rr[lone] = 1;
+  remove_appendages(mesh, adj.neighbor.data(), tt, rr, 8, 1.0);
+  CHECK(tt[lone] == 0);
+  CHECK(rr[lone] == 0);
+  CHECK(tt[interior] == 1);
+  std::size_t kept = 0;
+  for (std::size_t t = 0; t < T; ++t) kept += clean[t] == 1 && tt[t] == 1;
+  CHECK(double(kept) > 0.9 * double(ball));
 }

@@ -4,9 +4,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <array>
+#include <limits>
 #include <string>
 
 #include "core/error.hpp"
+#include "delaunay/quality.hpp"
 #include "mesh/region_surface.hpp"
 #include "mesh/tet_adjacency.hpp"
 #include "surface/mesh_topology.hpp"
@@ -52,6 +55,9 @@ Json SegmentParams::to_json() const {
   j.set("min_region_mm3", min_region_mm3 < 0 ? min_part_volume_mm3 : min_region_mm3);
   j.set("min_part_fraction", min_part_fraction);
   j.set("spike_angle_deg", spike_angle_deg);
+  j.set("appendage_passes", appendage_passes);
+  j.set("appendage_cone_sr", appendage_cone_sr);
+  j.set("appendage_min_shift", appendage_min_shift);
   return j;
 }
 
@@ -121,6 +127,7 @@ Json MeshSegmentation::report() const {
     s.push_back(o);
   }
   j.set("surfaces", s);
+  j.set("appendages", (unsigned long long)appendages);
   Json sec = Json::object();
   sec.set("rasterise", seconds_rasterise);
   sec.set("features", seconds_features);
@@ -130,6 +137,154 @@ Json MeshSegmentation::report() const {
   sec.set("surfaces", seconds_surfaces);
   j.set("seconds", sec);
   return j;
+}
+
+std::size_t remove_appendages(const TetMesh& mesh, const std::int32_t* adj, std::vector<std::int32_t>& tissue,
+                              std::vector<std::int32_t>& region, int passes, double cone_sr, const AppendageGuard* guard) {
+  const std::size_t T = tissue.size();
+  if (region.size() != T || mesh.num_tets() != T)
+    throw Error("remove_appendages: the mesh, tissues and regions disagree on the number of tets");
+  if (passes <= 0 || T == 0) return 0;
+  const std::size_t V = mesh.num_points();
+  // Vertex -> tet corners (CSR, 4 t + corner), each tet's solid angle at each corner, and the
+  // vertices on the hull (their tets do not close around them: the cone rule skips them).
+  std::vector<std::uint32_t> vbegin(V + 1, 0), vtets(4 * T);
+  for (std::size_t i = 0; i < 4 * T; ++i) ++vbegin[mesh.tet[i] + 1];
+  for (std::size_t v = 0; v < V; ++v) vbegin[v + 1] += vbegin[v];
+  {
+    std::vector<std::uint32_t> fill(vbegin.begin(), vbegin.end() - 1);
+    for (std::size_t i = 0; i < 4 * T; ++i) vtets[fill[mesh.tet[i]]++] = std::uint32_t(i);
+  }
+  std::vector<double> angle(cone_sr > 0 ? 4 * T : 0);
+  std::vector<std::uint8_t> hull(V, 0);
+  if (cone_sr > 0) {
+#pragma omp parallel for schedule(static)
+    for (std::int64_t ti = 0; ti < std::int64_t(T); ++ti) {
+      const std::uint32_t* q = &mesh.tet[4 * std::size_t(ti)];
+      const std::array<double, 4> w =
+          tet_solid_angles(mesh.points[q[0]], mesh.points[q[1]], mesh.points[q[2]], mesh.points[q[3]]);
+      for (int k = 0; k < 4; ++k) angle[4 * std::size_t(ti) + std::size_t(k)] = w[std::size_t(k)];
+    }
+    for (std::size_t t = 0; t < T; ++t)
+      for (int f = 0; f < 4; ++f)
+        if (adj[4 * t + std::size_t(f)] < 0)  // face f is opposite corner f
+          for (int k = 0; k < 4; ++k)
+            if (k != f) hull[mesh.tet[4 * t + std::size_t(k)]] = 1;
+  }
+
+  struct Mark {
+    double cone = std::numeric_limits<double>::infinity();  // what decided: 0 the face rule, else the solid angle
+    std::int32_t from = -1, tissue = -1, region = -1;      // the thin tissue, the one it goes to, its region
+  };
+  std::size_t changed = 0;
+  std::vector<Mark> vmark(V), tmark(T);
+  std::vector<std::int32_t> next_tissue, next_region;
+  for (int pass = 0; pass < passes; ++pass) {
+    // Face rule: a tet with at most one neighbour of its tissue and three of another.
+#pragma omp parallel for schedule(static)
+    for (std::int64_t ti = 0; ti < std::int64_t(T); ++ti) {
+      const std::size_t t = std::size_t(ti);
+      tmark[t] = Mark{};
+      std::int32_t nt[4], nr[4];
+      int k = 0, own = 0;
+      for (int f = 0; f < 4; ++f) {
+        const std::int32_t u = adj[4 * t + std::size_t(f)];
+        if (u < 0) continue;
+        nt[k] = tissue[std::size_t(u)];
+        nr[k] = region[std::size_t(u)];
+        own += nt[k] == tissue[t];
+        ++k;
+      }
+      if (own > 1 || k < 3) continue;
+      std::int32_t b = -1;  // the other tissue of at least three neighbours (at most one can be)
+      for (int i = 0; i < k && b < 0; ++i) {
+        if (nt[i] == tissue[t]) continue;
+        int c = 0;
+        for (int j = 0; j < k; ++j) c += nt[j] == nt[i];
+        if (c >= 3) b = nt[i];
+      }
+      if (b < 0) continue;
+      std::int32_t best = -1;  // the region most of the b neighbours have; ties: the smaller id
+      int best_c = 0;
+      for (int i = 0; i < k; ++i) {
+        if (nt[i] != b) continue;
+        int c = 0;
+        for (int j = 0; j < k; ++j) c += nt[j] == b && nr[j] == nr[i];
+        if (c > best_c || (c == best_c && nr[i] < best)) best = nr[i], best_c = c;
+      }
+      tmark[t] = {0.0, tissue[t], b, best};
+    }
+    // Cone rule: at an interior vertex, the tissue whose tets fill the smallest solid angle,
+    // when below cone_sr, goes to the tissue filling the largest one.
+    if (cone_sr > 0) {
+#pragma omp parallel
+      {
+        std::vector<std::pair<std::int32_t, double>> sum;  // tissue -> solid angle
+        std::vector<std::pair<std::int32_t, int>> votes;   // region -> tets
+#pragma omp for schedule(dynamic, 256)
+        for (std::int64_t vi = 0; vi < std::int64_t(V); ++vi) {
+          const std::size_t v = std::size_t(vi);
+          vmark[v] = Mark{};
+          if (hull[v]) continue;
+          sum.clear();
+          for (std::uint32_t a = vbegin[v]; a < vbegin[v + 1]; ++a) {
+            const std::int32_t ts = tissue[vtets[a] / 4];
+            auto it = std::find_if(sum.begin(), sum.end(), [&](const auto& e) { return e.first == ts; });
+            if (it == sum.end()) sum.emplace_back(ts, angle[vtets[a]]);
+            else it->second += angle[vtets[a]];
+          }
+          if (sum.size() < 2) continue;
+          std::size_t lo = 0, hi = 0;
+          for (std::size_t i = 1; i < sum.size(); ++i) {
+            if (sum[i].second < sum[lo].second || (sum[i].second == sum[lo].second && sum[i].first < sum[lo].first)) lo = i;
+            if (sum[i].second > sum[hi].second || (sum[i].second == sum[hi].second && sum[i].first < sum[hi].first)) hi = i;
+          }
+          if (lo == hi || !(sum[lo].second < cone_sr)) continue;
+          votes.clear();
+          for (std::uint32_t a = vbegin[v]; a < vbegin[v + 1]; ++a) {
+            const std::size_t t = vtets[a] / 4;
+            if (tissue[t] != sum[hi].first) continue;
+            auto it = std::find_if(votes.begin(), votes.end(), [&](const auto& e) { return e.first == region[t]; });
+            if (it == votes.end()) votes.emplace_back(region[t], 1);
+            else ++it->second;
+          }
+          std::pair<std::int32_t, int> best{-1, 0};
+          for (const auto& e : votes)
+            if (e.second > best.second || (e.second == best.second && e.first < best.first)) best = e;
+          vmark[v] = {sum[lo].second, sum[lo].first, sum[hi].first, best.first};
+        }
+      }
+    }
+    // Each tet takes the mark that decided with the smallest measure (the face rule first,
+    // then the thinnest cone among its corners; ties: the earlier corner), if the guard lets it.
+    next_tissue = tissue;
+    next_region = region;
+    std::size_t n = 0;
+#pragma omp parallel for schedule(static) reduction(+ : n)
+    for (std::int64_t ti = 0; ti < std::int64_t(T); ++ti) {
+      const std::size_t t = std::size_t(ti);
+      Mark m = tmark[t];
+      if (cone_sr > 0)
+        for (int k = 0; k < 4; ++k) {
+          const Mark& c = vmark[mesh.tet[4 * t + std::size_t(k)]];
+          if (c.from == tissue[t] && c.cone < m.cone) m = c;
+        }
+      if (m.tissue >= 0 && m.tissue != tissue[t] && guard) {
+        const double ma = guard->region_mean[region[t]], mb = guard->region_mean[m.region], x = guard->tet_mean[t];
+        if (!(std::fabs(x - ma) >= guard->min_shift * std::fabs(mb - ma))) m.tissue = -1;
+      }
+      if (m.tissue >= 0 && m.tissue != tissue[t]) {
+        next_tissue[t] = m.tissue;
+        next_region[t] = m.region;
+        ++n;
+      }
+    }
+    if (n == 0) break;
+    tissue.swap(next_tissue);
+    region.swap(next_region);
+    changed += n;
+  }
+  return changed;
 }
 
 namespace {
@@ -235,11 +390,15 @@ MeshSegmentation segment_mesh(const TetMesh& mesh, const Volume<float>& image, c
   }
   const std::size_t T = mesh.num_tets();
   s.tet_tissue.resize(T);
-  std::vector<std::int32_t> label1(T);
-  for (std::size_t t = 0; t < T; ++t) {
-    label1[t] = s.regions.region[t] + 1;
-    s.tet_tissue[t] = s.region_tissue[std::size_t(s.regions.region[t])];
+  for (std::size_t t = 0; t < T; ++t) s.tet_tissue[t] = s.region_tissue[std::size_t(s.regions.region[t])];
+  {
+    // Guarded by the tets' own voxels (the header): the region means of the merging.
+    AppendageGuard guard{s.features.mean.data(), s.regions.mean.data(), p.appendage_min_shift};
+    s.appendages = remove_appendages(mesh, adj.neighbor.data(), s.tet_tissue, s.regions.region, p.appendage_passes,
+                                     p.appendage_cone_sr, &guard);
   }
+  std::vector<std::int32_t> label1(T);
+  for (std::size_t t = 0; t < T; ++t) label1[t] = s.regions.region[t] + 1;
   s.labels = labels_to_volume(label1, tv, image.grid(), 0);
   s.tissues = labels_to_volume(s.tet_tissue, tv, image.grid(), 0);
 
@@ -323,11 +482,12 @@ void relabel_segmentation(MeshSegmentation& s, const TetMesh& mesh, const Grid& 
   s.relabelled = true;
   s.relabel_mixed_tets = mixed;
   s.relabel_minority_voxels = minority;
+  t0 = Clock::now();
+  const TetAdjacency adj = tet_adjacency(mesh);
+  for (std::size_t t = 0; t < T; ++t) label1[t] = s.regions.region[t] + 1;
   VoxelVector<std::int32_t>().swap(s.labels.data);  // the classified volume is no longer needed
   s.labels = labels_to_volume(label1, tv, grid, 0);
   s.tissues = labels_to_volume(s.tet_tissue, tv, grid, 0);
-  t0 = Clock::now();
-  const TetAdjacency adj = tet_adjacency(mesh);
   s.surfaces = tissue_surfaces(mesh, adj, s.tet_tissue, R, p);
   s.seconds_surfaces += since(t0);
 }

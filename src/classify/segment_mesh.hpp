@@ -67,6 +67,12 @@ struct SegmentParams {
   double min_part_fraction = 0.01;   // ... and parts enclosing less than this fraction of the largest
   double spike_angle_deg = 180;      // surface vertices with a smaller cone angle are flattened (0: off);
                                      // 180 deg: the tip of one tet standing out of a plane
+  // Appendages (remove_appendages, below): passes of the tet-level filter that segment_mesh
+  // runs on the merged regions before the label volumes and surfaces are made (0: off; the
+  // guard from the tets' means and the merging's region means).
+  int appendage_passes = 8;
+  double appendage_cone_sr = 1.0;  // the cone rule's solid angle, steradians (0: the face rule only)
+  double appendage_min_shift = 0.1;  // the guard (AppendageGuard::min_shift)
   Json to_json() const;
 };
 
@@ -93,6 +99,7 @@ struct MeshSegmentation {
   Volume<std::int32_t> tissues;             // 0..2 (CT) or the labels
   std::vector<TissueSurface> surfaces;      // CT: soft, bone; else one per region
   std::size_t edge_tets = 0;                // tets unclassified for their edge voxels (and not mixed by their spread)
+  std::size_t appendages = 0;               // tets that remove_appendages gave to their neighbours' tissue
   // relabel_segmentation: tets of the new mesh whose voxel centres carry several tissues of
   // the classified label volume, and those voxels' count outside each tet's majority tissue.
   bool relabelled = false;
@@ -100,6 +107,45 @@ struct MeshSegmentation {
   double seconds_rasterise = 0, seconds_features = 0, seconds_graph = 0, seconds_surfaces = 0;
   Json report() const;
 };
+
+// Appendages: tets that stand out of their tissue or sit in a pit of another, found by two
+// rules and given to the tissue around them (the thesis's spikes, Fig. 5.6, removed from the
+// tets, so that the label volumes, the surfaces and the mesh's cell arrays agree):
+//   face rule: a tet whose tissue at most one of its face neighbours shares while at least
+//     three share another tissue B (hull faces have no neighbour) takes B, and the region
+//     most of those B neighbours have (ties: the smaller id);
+//   cone rule (cone_sr > 0): at a vertex inside the mesh (not on its hull), sum the solid
+//     angles of its tets per tissue; when the smallest sum, of tissue A, is below cone_sr
+//     steradians, the A tets at the vertex take the tissue of the largest sum, B, and the
+//     region most B tets at the vertex have. A spike's tip is such a vertex: the tip of one
+//     regular tet fills 0.55 sr, a cube's corner pi/2 = 1.57 sr, a flat face 2 pi.
+// Measured (vseg run phantom:head, 2026-12-25): of the bone surface's spiky vertices (height
+// over their ring's plane above half the ring's radius) most had 4-5 faces and face angles
+// summing to 180-270 deg (two or three tets standing out together), which the face rule does
+// not see and the surface's cone-angle filter (180 deg) keeps: 30 of them before, 9 after
+// (624 tets changed); bone F 0.9706 -> 0.9712 (precision 0.9567 -> 0.9592), soft 0.9908 ->
+// 0.9911; bench_segment (paper/bench_segment_2026-12-25a.txt): bone F up by 0.0003-0.0009 on
+// five of the six phantom variants, -0.0003 on aniso-thin. Cranium: still one closed skull
+// (18,602 faces), 1,949 tets changed.
+// A tet marked by both takes the face rule, else the thinnest cone among its corners (ties:
+// the earlier corner). Jacobi passes (each decides from the labels the pass began with: the
+// result does not depend on the tet order or the thread count), at most `passes`, until one
+// changes nothing: a spike is eaten from its tip. Returns the number of tets changed (a tet
+// changed twice counts twice). tissue and region: #T each; adj: 4 #T face neighbours, -1 on
+// the hull, face f opposite corner f (mesh/tet_adjacency.hpp).
+// Guard (optional): a tet changes from region a to region b only if its mean intensity x lies
+// at least min_shift of the way from a's mean towards b's, |x - mu_a| >= min_shift |mu_b - mu_a|:
+// a tet whose own voxels are plainly of its tissue keeps it however it stands (a cube's
+// corner meshed by one tet has three faces on the other tissue), while a tet straddling the
+// boundary, whose mean lies between the two, goes with the shape.
+struct AppendageGuard {
+  const double* tet_mean;     // #T
+  const double* region_mean;  // indexed by region id
+  double min_shift = 0.1;
+};
+std::size_t remove_appendages(const TetMesh& mesh, const std::int32_t* adj, std::vector<std::int32_t>& tissue,
+                              std::vector<std::int32_t>& region, int passes, double cone_sr,
+                              const AppendageGuard* guard = nullptr);
 
 // image: the volume the features are taken from, on the grid the mesh covers.
 // edges (optional): the image's edge mask (nonzero at edge voxels, the grid of `image`), for

@@ -62,6 +62,13 @@ int run_run(cli::Args& a) {
   sp.min_region_mm3 = a.take_double("--min-region-volume");
   sp.min_part_fraction = a.take_double("--min-part-fraction");
   sp.spike_angle_deg = a.take_double("--spike-angle");
+  const long long app = a.take_int("--appendage-passes");
+  if (app < 0 || app > 1000) throw Error("--appendage-passes: must be in 0..1000");
+  sp.appendage_passes = int(app);
+  sp.appendage_cone_sr = a.take_double("--appendage-cone");
+  if (!(sp.appendage_cone_sr >= 0 && sp.appendage_cone_sr < 4 * M_PI)) throw Error("--appendage-cone: must be in [0, 4 pi)");
+  sp.appendage_min_shift = a.take_double("--appendage-min-shift");
+  if (!(sp.appendage_min_shift >= 0 && sp.appendage_min_shift <= 1)) throw Error("--appendage-min-shift: must be in 0..1");
   if (!(sp.spike_angle_deg >= 0 && sp.spike_angle_deg < 360)) throw Error("--spike-angle: must be in [0, 360)");
   if (!(sp.min_part_fraction >= 0 && sp.min_part_fraction <= 1)) throw Error("--min-part-fraction: must be in 0..1");
   p.write_intermediates = a.take_flag("--write-intermediates");
@@ -181,6 +188,15 @@ std::vector<cli::Option> run_options() {
                   "merging: regions of less volume join the neighbour of closest mean (0: off; < 0: --min-part-volume)"),
       cli::option("--spike-angle", "DEG", cli::num(kPipeline.segment.spike_angle_deg),
                   "surfaces: vertices whose faces' angles sum to less are flattened (Fig. 5.6); 0: off"),
+      cli::option("--appendage-passes", "N", cli::num(kPipeline.segment.appendage_passes),
+                  "tets standing out of their tissue by one face, or filling a thin cone at a vertex, go to the "
+                  "tissue around them, in up to N passes before the label volumes and surfaces (0: off)"),
+      cli::option("--appendage-cone", "SR", cli::num(kPipeline.segment.appendage_cone_sr),
+                  "the thin cone: a tissue's tets at a vertex filling less than SR steradians (a cube corner: "
+                  "1.57; 0: the face rule only)"),
+      cli::option("--appendage-min-shift", "X", cli::num(kPipeline.segment.appendage_min_shift),
+                  "an appendage tet changes tissue only if its mean lies at least X of the way from its region's "
+                  "mean to the new one's (0: always)"),
       cli::option("--min-part-fraction", "X", cli::num(kPipeline.segment.min_part_fraction),
                   "surfaces: parts enclosing less than X times the largest part are removed (1: the largest only)"),
       cli::flag("--write-intermediates",
