@@ -2,9 +2,9 @@
 #include "classify/segment_mesh.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
-#include <array>
 #include <limits>
 #include <string>
 
@@ -482,12 +482,11 @@ void relabel_segmentation(MeshSegmentation& s, const TetMesh& mesh, const Grid& 
   s.relabelled = true;
   s.relabel_mixed_tets = mixed;
   s.relabel_minority_voxels = minority;
-  t0 = Clock::now();
-  const TetAdjacency adj = tet_adjacency(mesh);
-  for (std::size_t t = 0; t < T; ++t) label1[t] = s.regions.region[t] + 1;
   VoxelVector<std::int32_t>().swap(s.labels.data);  // the classified volume is no longer needed
   s.labels = labels_to_volume(label1, tv, grid, 0);
   s.tissues = labels_to_volume(s.tet_tissue, tv, grid, 0);
+  t0 = Clock::now();
+  const TetAdjacency adj = tet_adjacency(mesh);
   s.surfaces = tissue_surfaces(mesh, adj, s.tet_tissue, R, p);
   s.seconds_surfaces += since(t0);
 }

@@ -86,9 +86,8 @@ struct PipelineParams {
 
 // The intensity scale of an input whose edges come from `windows` (PipelineParams::windows):
 // 1 when empty or when the first is a CT tissue preset (HU), else the first window's width /
-// 1000 (the
-// parameters' HU values read per 1000 units of the window of interest: a 0..1 phantom with
-// --window 0:1 gets SUSAN t 0.15 instead of 150, which no contrast of 1 reaches).
+// 1000 (the parameters' HU values read per 1000 units of the window of interest: a 0..1
+// phantom with --window 0:1 gets SUSAN t 0.15 instead of 150, which no contrast of 1 reaches).
 double auto_intensity_scale(const std::vector<TissueWindow>& windows);
 // Multiplies the intensity parameters (PipelineParams::intensity_scale's list) by s > 0 and
 // records s. Throws Error for s <= 0 or not finite.

@@ -62,6 +62,8 @@ int run_run(cli::Args& a) {
   sp.min_region_mm3 = a.take_double("--min-region-volume");
   sp.min_part_fraction = a.take_double("--min-part-fraction");
   sp.spike_angle_deg = a.take_double("--spike-angle");
+  if (!(sp.spike_angle_deg >= 0 && sp.spike_angle_deg < 360)) throw Error("--spike-angle: must be in [0, 360)");
+  if (!(sp.min_part_fraction >= 0 && sp.min_part_fraction <= 1)) throw Error("--min-part-fraction: must be in 0..1");
   const long long app = a.take_int("--appendage-passes");
   if (app < 0 || app > 1000) throw Error("--appendage-passes: must be in 0..1000");
   sp.appendage_passes = int(app);
@@ -69,8 +71,6 @@ int run_run(cli::Args& a) {
   if (!(sp.appendage_cone_sr >= 0 && sp.appendage_cone_sr < 4 * M_PI)) throw Error("--appendage-cone: must be in [0, 4 pi)");
   sp.appendage_min_shift = a.take_double("--appendage-min-shift");
   if (!(sp.appendage_min_shift >= 0 && sp.appendage_min_shift <= 1)) throw Error("--appendage-min-shift: must be in 0..1");
-  if (!(sp.spike_angle_deg >= 0 && sp.spike_angle_deg < 360)) throw Error("--spike-angle: must be in [0, 360)");
-  if (!(sp.min_part_fraction >= 0 && sp.min_part_fraction <= 1)) throw Error("--min-part-fraction: must be in 0..1");
   p.write_intermediates = a.take_flag("--write-intermediates");
   if (a.take_flag("--no-volumes") && p.write_intermediates)
     throw Error("--no-volumes and --write-intermediates contradict each other");
