@@ -276,6 +276,44 @@ TEST_CASE("maxflow: assign_graph + set_edge_capacity + reset_capacities give the
   std::vector<std::uint32_t> bad_out = out;
   std::swap(bad_out[0], bad_out[2]);  // arc 1 listed under node 0: its tail is node 1
   CHECK_THROWS_AS(g.assign_graph(first, bad_out, head), Error);
+  bad_out = out;
+  bad_out[1] = bad_out[0];  // node 0 lists arc 0 twice and arc 2 not at all
+  CHECK_THROWS_AS(g.assign_graph(first, bad_out, head), Error);
+  std::vector<std::uint32_t> bad_head = head;
+  bad_head[6] = 4;  // arc 6 (2 -> 3) to a node that does not exist
+  CHECK_THROWS_AS(g.assign_graph(first, out, bad_head), Error);
+  std::vector<std::uint32_t> bad_first = first;
+  bad_first[1] = 5, bad_first[2] = 4;  // not ascending
+  CHECK_THROWS_AS(g.assign_graph(bad_first, out, head), Error);
+  // The overload that takes `out` over builds the same graph.
+  cluster::MaxFlow<double> moved;
+  moved.assign_graph(first, UninitVector<std::uint32_t>(out.begin(), out.end()), head);
+  for (std::uint32_t e = 0; e < 4; ++e) moved.set_edge_capacity(e, 1.0 + e, 2.0);
+  cluster::MaxFlow<double> copied;
+  copied.assign_graph(first, out, head);
+  for (std::uint32_t e = 0; e < 4; ++e) copied.set_edge_capacity(e, 1.0 + e, 2.0);
+  moved.add_tweights(0, 5, 0), copied.add_tweights(0, 5, 0);
+  moved.add_tweights(3, 0, 5), copied.add_tweights(3, 0, 5);
+  CHECK(moved.solve() == copied.solve());
+}
+
+TEST_CASE("maxflow: assign_graph checks a node of high degree (the sorted path) as one of low degree") {
+  // A star: node 0 joined to 1..40, so node 0 lists 40 arcs (above the pairwise-check limit).
+  const std::uint32_t k = 40;
+  std::vector<std::uint32_t> head, first{0}, out;
+  for (std::uint32_t j = 1; j <= k; ++j) head.push_back(j), head.push_back(0);  // edge j-1: 0 -> j
+  for (std::uint32_t j = 0; j < k; ++j) out.push_back(2 * j);
+  first.push_back(k);
+  for (std::uint32_t j = 0; j < k; ++j) out.push_back(2 * j + 1), first.push_back(std::uint32_t(out.size()));
+  cluster::MaxFlow<double> g;
+  g.assign_graph(first, out, head);
+  for (std::uint32_t e = 0; e < k; ++e) g.set_edge_capacity(e, 1, 1);
+  g.add_tweights(0, 100, 0);
+  for (std::uint32_t j = 1; j <= k; ++j) g.add_tweights(j, 0, 1);
+  CHECK(g.solve() == doctest::Approx(double(k)));
+  std::vector<std::uint32_t> bad = out;
+  bad[17] = bad[3];  // arc 6 twice in node 0's list, arc 34 missing
+  CHECK_THROWS_AS(g.assign_graph(first, bad, head), Error);
 }
 
 TEST_CASE("merge: eq. 5.2 merges the pair of largest C first, pools moments exactly, stops by count and ratio") {

@@ -14,7 +14,7 @@ TetGraph tet_face_graph(const TetMesh& mesh, const TetAdjacency& adj, bool with_
   if (T >= (std::size_t(1) << 31)) throw Error("tet graph: too many tets");
   const std::int32_t* nb = adj.neighbor.data();
   // Pass 1: edges (faces to a larger neighbour) and arcs (faces to any neighbour) per tet.
-  std::vector<std::uint32_t> ebase(T + 1), abase(T + 1);
+  UninitVector<std::uint32_t> ebase(T + 1), abase(T + 1);  // [0] set below
 #pragma omp parallel for schedule(static)
   for (std::size_t t = 0; t < T; ++t) {
     std::uint32_t up = 0, deg = 0;
@@ -26,6 +26,7 @@ TetGraph tet_face_graph(const TetMesh& mesh, const TetAdjacency& adj, bool with_
     ebase[t + 1] = up;
     abase[t + 1] = deg;
   }
+  ebase[0] = abase[0] = 0;
   for (std::size_t t = 0; t < T; ++t) {
     ebase[t + 1] += ebase[t];
     abase[t + 1] += abase[t];
@@ -41,7 +42,7 @@ TetGraph tet_face_graph(const TetMesh& mesh, const TetAdjacency& adj, bool with_
   pg.head.resize(2 * E);
   if (with_areas) pg.w.resize(E), g.area.resize(E);
   if (with_faces) g.face.resize(E);
-  const std::vector<std::uint32_t>& abase_ = pg.first;
+  const UninitVector<std::uint32_t>& abase_ = pg.first;
   bool asymmetric = false;
   // Pass 2.
 #pragma omp parallel for schedule(static) reduction(|| : asymmetric)

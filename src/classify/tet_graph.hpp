@@ -27,8 +27,8 @@ namespace vseg {
 
 struct TetGraph {
   cluster::PairedGraph graph;       // n = #T; w = area
-  std::vector<std::uint32_t> face;  // #E: 4 t + i of the lower tet t
-  std::vector<double> area;         // #E: mm^2
+  UninitVector<std::uint32_t> face;  // #E: 4 t + i of the lower tet t
+  UninitVector<double> area;         // #E: mm^2
 };
 
 // Throws Error when the adjacency does not belong to the mesh (size) or is not symmetric.

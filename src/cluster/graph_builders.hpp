@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "cluster/maxflow.hpp"
+#include "core/uninit_vector.hpp"
 
 namespace vseg::cluster {
 
@@ -36,12 +37,14 @@ struct EdgeList {
 // whose builder knows the CSR directly (the tet face graph, classify/tet_graph.hpp): edge e
 // joins edge_u(e) = head[2e + 1] and edge_v(e) = head[2e] (arcs 2e: u -> v, 2e + 1: v -> u);
 // out[first[p] .. first[p + 1]) are the arcs leaving node p; w[e] >= 0 its weight.
+// The arrays are UninitVectors (core/uninit_vector.hpp): a builder sizes them unwritten and
+// fills them in parallel.
 struct PairedGraph {
   std::uint32_t n = 0;
-  std::vector<std::uint32_t> first;  // n + 1
-  std::vector<std::uint32_t> out;    // 2 #E arc ids, grouped by tail
-  std::vector<std::uint32_t> head;   // 2 #E
-  std::vector<double> w;             // #E
+  UninitVector<std::uint32_t> first;  // n + 1
+  UninitVector<std::uint32_t> out;    // 2 #E arc ids, grouped by tail
+  UninitVector<std::uint32_t> head;   // 2 #E
+  UninitVector<double> w;             // #E
   std::size_t num_edges() const { return w.size(); }
   std::uint32_t edge_u(std::size_t e) const { return head[2 * e + 1]; }
   std::uint32_t edge_v(std::size_t e) const { return head[2 * e]; }

@@ -92,42 +92,60 @@ void MaxFlow<T, L>::add_arc_capacity(std::uint32_t a, T delta) {
 }
 
 template <class T, NodeLayout L>
-void MaxFlow<T, L>::assign_graph(const std::vector<std::uint32_t>& first, std::vector<std::uint32_t> out,
-                                 const std::vector<std::uint32_t>& head) {
+void MaxFlow<T, L>::check_topology(std::span<const std::uint32_t> first, std::span<const std::uint32_t> out,
+                                   std::span<const std::uint32_t> head) const {
   if (first.empty()) throw Error("MaxFlow::assign_graph: first needs #N + 1 entries");
   const std::size_t n = first.size() - 1, m = head.size();
   if (n >= std::size_t(ORPHAN)) throw Error("MaxFlow::assign_graph: too many nodes");
   if (m % 2 != 0 || m >= std::size_t(1) << 31) throw Error("MaxFlow::assign_graph: bad number of arcs");
   if (out.size() != m || first[0] != 0 || first[n] != m)
     throw Error("MaxFlow::assign_graph: first / out do not cover the arcs");
-  // Every out entry an arc of its node (head[a ^ 1] == u), and no arc twice: with #arcs
-  // entries in all, each arc then appears exactly once. One bit per arc.
-  std::vector<std::uint64_t> seen((m + 63) / 64, 0);
-  bool ok = true;
-  for (std::size_t u = 0; u < n && ok; ++u) {
-    if (first[u] > first[u + 1]) throw Error("MaxFlow::assign_graph: first is not ascending");
-    for (std::uint32_t k = first[u]; k < first[u + 1]; ++k) {
+  // out lists every arc exactly once, under its tail, if (a) every entry of node u's list
+  // is an arc with tail u (head[a ^ 1] == u) and (b) no list names an arc twice: lists of
+  // different nodes then hold different arcs (different tails), so the m entries are m
+  // distinct arcs. Both checks are local to a node, so the loop is parallel.
+  bool ascending = true, listed = true;
+#pragma omp parallel for schedule(dynamic, 4096) reduction(&& : ascending, listed)
+  for (std::size_t u = 0; u < n; ++u) {
+    const std::uint32_t b = first[u], e = first[u + 1];
+    if (b > e || e > m) {
+      ascending = false;
+      continue;
+    }
+    for (std::uint32_t k = b; k < e; ++k) {
       const std::uint32_t a = out[k];
-      const std::uint64_t bit = std::uint64_t(1) << (a & 63);
-      if (a >= m || head[a ^ 1] != u || (seen[a >> 6] & bit)) {
-        ok = false;
-        break;
-      }
-      seen[a >> 6] |= bit;
+      listed = listed && a < m && head[a ^ 1] == u;
+    }
+    if (e - b <= 16) {  // the usual case (a tet has 4 faces): compare the pairs
+      for (std::uint32_t k = b + 1; k < e; ++k)
+        for (std::uint32_t j = b; j < k; ++j) listed = listed && out[j] != out[k];
+    } else {
+      std::vector<std::uint32_t> ids(out.begin() + b, out.begin() + e);
+      std::sort(ids.begin(), ids.end());
+      listed = listed && std::adjacent_find(ids.begin(), ids.end()) == ids.end();
     }
   }
-  if (!ok) throw Error("MaxFlow::assign_graph: out is not every arc once, under its tail");
-  n_ = std::uint32_t(n);
-  nodes_ = Nodes{};
-  nodes_.resize(n_);
-  for (std::size_t u = 0; u <= n; ++u) nodes_.first(std::uint32_t(u)) = first[u];
-  arcs_.clear();
-  arcs_.reserve(m);
-  for (std::size_t a = 0; a < m; ++a) {
-    if (head[a] >= n) throw Error("MaxFlow::assign_graph: arc " + std::to_string(a) + " has a head out of range");
-    arcs_.push_back(Arc{head[a], T(0)});
-  }
-  out_ = std::move(out);
+  if (!ascending) throw Error("MaxFlow::assign_graph: first is not ascending");
+  if (!listed) throw Error("MaxFlow::assign_graph: out is not every arc once, under its tail");
+  std::size_t bad_head = m;
+#pragma omp parallel for schedule(static) reduction(min : bad_head)
+  for (std::size_t a = 0; a < m; ++a)
+    if (head[a] >= n) bad_head = std::min(bad_head, a);
+  if (bad_head < m)
+    throw Error("MaxFlow::assign_graph: arc " + std::to_string(bad_head) + " has a head out of range");
+}
+
+// The checked topology replaces the graph: nodes with their first arc, arcs with zero
+// residual, every other state reset (out_ is set by the caller).
+template <class T, NodeLayout L>
+void MaxFlow<T, L>::adopt_topology(std::span<const std::uint32_t> first, std::span<const std::uint32_t> head) {
+  const std::size_t m = head.size();
+  n_ = std::uint32_t(first.size() - 1);
+  nodes_.assign(first);
+  arcs_ = UninitVector<Arc>();
+  arcs_.resize(m);
+#pragma omp parallel for schedule(static)
+  for (std::size_t a = 0; a < m; ++a) arcs_[a] = Arc{head[a], T(0)};
   orphans_.clear();
   changed_.clear();
   q_head_ = q_tail_ = NONE;
@@ -136,6 +154,25 @@ void MaxFlow<T, L>::assign_graph(const std::vector<std::uint32_t>& first, std::v
   solved_ = false;
   flow_ = 0;
   stats_ = Stats{};
+}
+
+template <class T, NodeLayout L>
+void MaxFlow<T, L>::assign_graph(std::span<const std::uint32_t> first, std::span<const std::uint32_t> out,
+                                 std::span<const std::uint32_t> head) {
+  check_topology(first, out, head);
+  adopt_topology(first, head);
+  out_ = UninitVector<std::uint32_t>();
+  out_.resize(out.size());
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < out.size(); ++k) out_[k] = out[k];
+}
+
+template <class T, NodeLayout L>
+void MaxFlow<T, L>::assign_graph(std::span<const std::uint32_t> first, UninitVector<std::uint32_t>&& out,
+                                 std::span<const std::uint32_t> head) {
+  check_topology(first, out, head);
+  adopt_topology(first, head);
+  out_ = std::move(out);
 }
 
 template <class T, NodeLayout L>

@@ -43,8 +43,11 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <type_traits>
 #include <vector>
+
+#include "core/uninit_vector.hpp"
 
 namespace vseg::cluster {
 
@@ -86,10 +89,14 @@ class MaxFlow {
   // ids by tail (tail(a) = head[a ^ 1]), every arc once. Replaces the graph and all state:
   // #N = first.size() - 1 nodes, every capacity and terminal weight 0, flow 0. Throws Error on
   // inconsistent sizes, a head out of range or an out-list that is not a permutation grouped
-  // by tail.
-  // `out` is taken over (pass it with std::move to avoid a copy).
-  void assign_graph(const std::vector<std::uint32_t>& first, std::vector<std::uint32_t> out,
-                    const std::vector<std::uint32_t>& head);
+  // by tail. The checks, the copies and the node initialisation are OpenMP loops (a graph of
+  // a million tets is assigned in a few milliseconds; the arrays live on huge pages).
+  void assign_graph(std::span<const std::uint32_t> first, std::span<const std::uint32_t> out,
+                    std::span<const std::uint32_t> head);
+  // The same, taking `out` over instead of copying it (the tet graph's builder hands its
+  // array on: one allocation and one pass over it fewer).
+  void assign_graph(std::span<const std::uint32_t> first, UninitVector<std::uint32_t>&& out,
+                    std::span<const std::uint32_t> head);
   // Capacities of edge e (arcs 2e: cap, 2e + 1: rev_cap), both >= 0, on a graph not yet
   // solved since the last reset (or construction).
   void set_edge_capacity(std::uint32_t e, T cap, T rev_cap);
@@ -140,8 +147,16 @@ class MaxFlow {
   };
   // Node storage with identical accessors for both layouts.
   struct PackedNodes {
-    std::vector<PackedNode> v;  // #N + 1 (the last only holds first = #arcs)
+    UninitVector<PackedNode> v;  // #N + 1 (the last only holds first = #arcs)
     void resize(std::size_t n) { v.resize(n + 1, PackedNode{0, NONE, NONE, 0, 0, 0, 0, T(0)}); }
+    // Exactly n + 1 fresh nodes with first(u) = first[u] (parallel first touch).
+    void assign(std::span<const std::uint32_t> first) {
+      const std::size_t n = first.size() - 1;
+      v = UninitVector<PackedNode>();
+      v.resize(n + 1);
+#pragma omp parallel for schedule(static)
+      for (std::size_t u = 0; u <= n; ++u) v[u] = PackedNode{first[u], NONE, NONE, 0, 0, 0, 0, T(0)};
+    }
     std::uint32_t& first(std::uint32_t u) { return v[u].first; }
     std::uint32_t& parent(std::uint32_t u) { return v[u].parent; }
     std::uint32_t& next(std::uint32_t u) { return v[u].next; }
@@ -157,9 +172,9 @@ class MaxFlow {
     std::size_t bytes() const { return v.capacity() * sizeof(PackedNode); }
   };
   struct SplitNodes {
-    std::vector<std::uint32_t> first_, parent_, next_, ts_, dist_;
-    std::vector<std::uint8_t> sink_, marked_;
-    std::vector<T> tr_;
+    UninitVector<std::uint32_t> first_, parent_, next_, ts_, dist_;
+    UninitVector<std::uint8_t> sink_, marked_;
+    UninitVector<T> tr_;
     void resize(std::size_t n) {
       first_.resize(n + 1, 0);
       parent_.resize(n, NONE);
@@ -169,6 +184,21 @@ class MaxFlow {
       sink_.resize(n, 0);
       marked_.resize(n, 0);
       tr_.resize(n, T(0));
+    }
+    void assign(std::span<const std::uint32_t> first) {
+      const std::size_t n = first.size() - 1;
+      *this = SplitNodes{};
+      first_.resize(n + 1), parent_.resize(n), next_.resize(n), ts_.resize(n), dist_.resize(n);
+      sink_.resize(n), marked_.resize(n), tr_.resize(n);
+      first_[n] = first[n];
+#pragma omp parallel for schedule(static)
+      for (std::size_t u = 0; u < n; ++u) {
+        first_[u] = first[u];
+        parent_[u] = next_[u] = NONE;
+        ts_[u] = dist_[u] = 0;
+        sink_[u] = marked_[u] = 0;
+        tr_[u] = T(0);
+      }
     }
     std::uint32_t& first(std::uint32_t u) { return first_[u]; }
     std::uint32_t& parent(std::uint32_t u) { return parent_[u]; }
@@ -189,6 +219,9 @@ class MaxFlow {
   };
   using Nodes = std::conditional_t<L == NodeLayout::packed, PackedNodes, SplitNodes>;
 
+  void check_topology(std::span<const std::uint32_t> first, std::span<const std::uint32_t> out,
+                      std::span<const std::uint32_t> head) const;
+  void adopt_topology(std::span<const std::uint32_t> first, std::span<const std::uint32_t> head);
   void build_csr();
   void init_trees();
   void init_reuse();
@@ -203,8 +236,8 @@ class MaxFlow {
 
   std::uint32_t n_ = 0;
   Nodes nodes_;
-  std::vector<Arc> arcs_;           // 2 * #edges, pair (2e, 2e+1)
-  std::vector<std::uint32_t> out_;  // CSR: out-arc ids grouped by tail
+  UninitVector<Arc> arcs_;           // 2 * #edges, pair (2e, 2e+1)
+  UninitVector<std::uint32_t> out_;  // CSR: out-arc ids grouped by tail
   std::vector<std::uint32_t> orphans_;
   std::vector<std::uint32_t> changed_;  // marked nodes since the last solve
   std::uint32_t q_head_ = NONE, q_tail_ = NONE;

@@ -381,7 +381,9 @@ void bench_maxflow(const std::string& name, const BinaryCut& b, int runs, Csv& c
 // graph of the interior faces with the same capacities (features and terms as tet_cut):
 // ours through classify/tet_graph.hpp's direct construction of the max-flow layout
 // (tet_face_graph, MaxFlow::assign_graph, set_edge_capacity), Kolmogorov's by add_edge per
-// face. Timed: build (graph with capacities, ready to solve) and flow.
+// face, its weights computed inline (computing them first in a parallel pass, as ours are,
+// made its build slower: 0.48 -> 0.57 s at 1M tets, the extra array's page faults).
+// Timed: build (graph with capacities, ready to solve) and flow.
 void bench_tet_graph(const TetMesh& mesh, int runs, Csv& csv) {
   const TetAdjacency adj = tet_adjacency(mesh);
   const std::uint32_t nt = std::uint32_t(mesh.num_tets());
@@ -414,6 +416,7 @@ void bench_tet_graph(const TetMesh& mesh, int runs, Csv& csv) {
       MaxFlow<double> g;
       g.assign_graph(tg.graph.first, std::move(tg.graph.out), tg.graph.head);
       const std::size_t E = tg.graph.head.size() / 2;
+#pragma omp parallel for schedule(static)  // as the classifier sets its weights
       for (std::size_t e = 0; e < E; ++e) {
         const double w = weight(tg.graph.edge_u(e), tg.graph.edge_v(e));
         g.set_edge_capacity(std::uint32_t(e), w, w);
