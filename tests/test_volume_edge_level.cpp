@@ -190,3 +190,65 @@ TEST_CASE("edge mid-level: a clean partial-volume step (no blur) is placed at it
     CHECK(10 + s == doctest::Approx(surface).epsilon(1e-9));
   }
 }
+
+TEST_CASE("edge mid-level: the column rule puts points of a clean partial-volume plane on it, at any orientation") {
+  // Voxel value = 1000 x the fraction of the voxel's cube on the bright side of the plane
+  // n.x = c (index space = world here: unit spacing, identity direction). The fraction of a
+  // cube under a tilted plane, by a 96 x 96 midpoint rule over the cube's face across n's
+  // dominant axis of the length of the bright part of the cube's line through each point.
+  for (const Vec3 n0 : {Vec3{0.3, -0.5, 0.81}, Vec3{1, 1, 1}, Vec3{0.05, 0.9, -0.2}, Vec3{-0.6, 0.1, 0.55}}) {
+    const Vec3 n = normalized(n0);
+    const double c = dot(n, Vec3{12.3, 11.8, 12.1});
+    int a = 0;
+    for (int k = 1; k < 3; ++k)
+      if (std::fabs(n[k]) > std::fabs(n[a])) a = k;
+    const int b0 = (a + 1) % 3, b1 = (a + 2) % 3;
+    Grid g;
+    g.dims = {24, 24, 24};
+    Volume<float> img(g);
+    const int M = 96;
+    for (std::int64_t k = 0; k < 24; ++k)
+      for (std::int64_t j = 0; j < 24; ++j)
+        for (std::int64_t i = 0; i < 24; ++i) {
+          const Vec3 x{double(i), double(j), double(k)};
+          const double d = dot(n, x) - c;
+          double frac = d > 1.8 ? 1.0 : 0.0;
+          if (std::fabs(d) <= 1.8) {
+            frac = 0;
+            for (int u = 0; u < M; ++u)
+              for (int v = 0; v < M; ++v) {
+                Vec3 y = x;
+                y[b0] += (u + 0.5) / M - 0.5, y[b1] += (v + 0.5) / M - 0.5;
+                // bright where n.y > c: along axis a the bright part of [x_a - 1/2, x_a + 1/2]
+                const double cross = (c - (dot(n, y) - n[a] * y[a])) / n[a];  // y_a on the plane
+                const double lo = x[a] - 0.5, hi = x[a] + 0.5;
+                const double len = n[a] > 0 ? hi - std::clamp(cross, lo, hi) : std::clamp(cross, lo, hi) - lo;
+                frac += len / (double(M) * M);
+              }
+          }
+          img.data[g.index(i, j, k)] = float(1000 * frac);
+        }
+    const CannyResult detected = canny_3d(img, {0.8, 100, 300});
+    REQUIRE(detected.position.size() > 200);
+    EdgeLevelParams area_only;
+    area_only.column = false;
+    CannyResult by_column = detected, by_area = detected;
+    const EdgeLevelStats st = relocate_edges_to_midlevel(by_column, img);
+    CHECK(relocate_edges_to_midlevel(by_area, img, area_only).by_column == 0);
+    double worst_column = 0, worst_area = 0;
+    std::size_t inner = 0;
+    for (std::size_t e = 0; e < detected.position.size(); ++e) {
+      const Vec3 idx = detected.position[e];
+      if (idx.x < 5 || idx.y < 5 || idx.z < 5 || idx.x > 18 || idx.y > 18 || idx.z > 18) continue;  // the border cuts columns
+      ++inner;
+      worst_column = std::max(worst_column, std::fabs(dot(n, by_column.position[e]) - c));
+      worst_area = std::max(worst_area, std::fabs(dot(n, by_area.position[e]) - c));
+    }
+    REQUIRE(inner > 100);
+    CHECK(st.by_column >= inner);  // every inner point, and some near the border
+    MESSAGE("normal " << n.x << " " << n.y << " " << n.z << ": worst distance to the plane, column rule " << worst_column
+                      << " voxel, area rule " << worst_area << " (" << inner << " points)");
+    CHECK(worst_column < 1e-5);  // exact up to the image's float values
+    if (std::fabs(n[a]) < 0.99) CHECK(worst_area > 5 * worst_column);  // interpolation along an oblique line is not exact
+  }
+}

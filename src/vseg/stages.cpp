@@ -292,6 +292,7 @@ Json FeatureStage::report() const {
     Json m = Json::object();
     m.set("moved", (unsigned long long)midlevel.moved);
     m.set("kept", (unsigned long long)midlevel.kept);
+    m.set("by_column_rule", (unsigned long long)midlevel.by_column);
     m.set("mean_shift_mm", midlevel.mean_shift_mm);
     m.set("mean_signed_shift_mm", midlevel.mean_signed_shift_mm);
     j.set("edge_midlevel", m);
