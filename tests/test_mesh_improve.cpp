@@ -852,3 +852,36 @@ TEST_CASE("improve_mesh: a mesh whose hull is not the box keeps its hull: hull v
   MESSAGE(hull.size(), " hull vertices kept; min dihedral ", r.initial_min_dihedral_deg, " -> ",
           r.passes.back().min_dihedral_deg);
 }
+
+TEST_CASE("remove_slivers: after its repeated second stage (some undone), the mesh is what the last kept pass reports") {
+  // The second stage repeated up to 12 times whatever it gains, so that a run that leaves more
+  // tets below 30 deg and no better worst tet happens and is undone: the mesh, its vertex map
+  // and the reported passes must then be those from before that run.
+  const double side = 10;
+  std::size_t undone = 0;
+  for (std::uint64_t seed : {3, 11, 19, 27}) {
+    TetMesh m = random_box_mesh(900, seed, side);
+    CannyResult edges;  // the plane z = 4.3 as an edge surface, every 0.5 mm, normal +z
+    for (int i = 0; i <= 20; ++i)
+      for (int j = 0; j <= 20; ++j) edges.position.push_back({0.5 * i, 0.5 * j, 4.3}), edges.normal.push_back({0, 0, 1});
+    ImproveParams params;
+    params.release_stages = 12;
+    params.release_gain = -1e9;
+    params.max_passes = 3;
+    const std::size_t points_before = m.num_points();
+    const ImproveResult r = remove_slivers(m, box_grid(side), edges, params);
+    check_box_tessellation(m, side);
+    REQUIRE(!r.passes.empty());
+    REQUIRE(r.kept_vertices.size() == m.num_points());
+    for (std::uint32_t k : r.kept_vertices) CHECK((k == MutableTets::kNone || k < points_before));
+    const TetMeshQuality q = tet_mesh_quality(m);
+    std::size_t below = 0;
+    for (double a : q.min_dihedral) below += a < 30;
+    CHECK(r.passes.back().below_30 == below);
+    CHECK(r.passes.back().tets == m.num_tets());
+    CHECK(r.passes.back().min_dihedral_deg == doctest::Approx(min_of(q.min_dihedral)).epsilon(1e-12));
+    undone += r.undone_passes;
+  }
+  MESSAGE("passes undone over the four meshes: " << undone);
+  CHECK(undone > 0);
+}

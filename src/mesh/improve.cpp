@@ -887,6 +887,7 @@ Json ImproveResult::report() const {
   }
   j.set("passes", ps);
   j.set("released_passes", (unsigned long long)released_passes);
+  j.set("undone_passes", (unsigned long long)undone_passes);
   return j;
 }
 
@@ -977,10 +978,23 @@ ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult&
   // The second stage, repeated while it pays (header); the third, whose flips may add tets
   // crossing a surface, only after it.
   const auto below_30 = [&] { return r.passes.empty() ? r.initial_below_30 : r.passes.back().below_30; };
+  // A run that leaves more tets below 30 deg and no better worst tet is undone (its operations
+  // are chosen by the local max-min rule, which may trade one bad tet for several less bad):
+  // the mesh and the result as before it, and the repetition ends.
   for (int stage = 0; stage < params.release_stages; ++stage) {
     if (!(params.release_below_deg > 0) || worst() >= params.release_below_deg) return r;
     const std::size_t before = below_30();
+    const double worst_before = worst();
+    TetMesh saved_mesh = mesh;
+    ImproveResult saved = r;
     later_stage(params.release_below_deg, params.keep_sides);
+    if (below_30() > before && !(worst() > worst_before)) {
+      const std::size_t undone = r.passes.size() - saved.passes.size();
+      mesh = std::move(saved_mesh);
+      r = std::move(saved);
+      r.undone_passes += undone;
+      break;
+    }
     if (double(below_30()) > (1 - params.release_gain) * double(before)) break;
   }
   if (params.sides_below_deg > 0 && worst() < params.sides_below_deg) later_stage(params.sides_below_deg, false);

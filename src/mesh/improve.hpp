@@ -115,6 +115,8 @@ struct ImproveResult {
   CrossingEdges crossings;
   std::vector<ImprovePass> passes;
   std::size_t released_passes = 0;           // remove_slivers' second and third stages: their passes (the last ones)
+  std::size_t undone_passes = 0;             // remove_slivers: passes of a repeated second stage undone
+                                             // (more tets below 30 deg, worst tet no better; not in passes)
   std::vector<std::uint32_t> kept_vertices;  // for each point of the improved mesh, its input
                                              // point (0xffffffff: inserted by the removal)
   Json report() const;
@@ -162,7 +164,11 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
 // move radius and the insertion budget anew), while a run cuts the tets below 30 deg by at
 // least release_gain, at most release_stages times: on Cranium 1941 -> 930 -> 679 -> 546 ->
 // 464 tets below 30 deg (97.98 -> 99.62% >= 30 deg, min 10.5 -> 15.1 deg, 19.4k -> 22.3k
-// vertices; with box contractions). A third stage works on the tets still below sides_below_deg
+// vertices; with box contractions). A run that leaves more tets below 30 deg and no better
+// worst tet is undone and ends the repetition (its operations follow the local max-min rule,
+// which may trade one bad tet for several less bad ones: on Cranium with the edge points'
+// column rule, volume/edge_level.hpp, the last run took 552 -> 639 tets below 30 deg at the
+// same minimum, 99.548% -> 99.477% >= 30 deg; undone_passes counts them). A third stage works on the tets still below sides_below_deg
 // with keep_sides off (flips and insertions may then add tets crossing a surface): Cranium
 // 10.0 -> 13.0 deg (97.99% >= 30 deg either way); the head phantom never gets there. Its worst
 // tets are then the box's (three corners on a box face, big tets of the air around the head),
