@@ -56,6 +56,7 @@ Json PipelineParams::to_json() const {
     j.set("windows", w);
   }
   j.set("edge_midlevel", edge_midlevel);
+  j.set("corner_refine", corner_refine);
   j.set("edge_smoothing", edge_smoothing);
   j.set("slivers_after_segmentation", slivers_after_segmentation);
   j.set("susan_radius_mm", susan_radius_mm);
@@ -282,6 +283,10 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
       f.corners = susan_3d(filtered, sp);
     }
   }
+  if (p.corner_refine) {
+    StageTimer t("corner refinement");
+    f.corner_refine = refine_corners(f.corners.corners, f.edges, filtered.grid());
+  }
   return f;
 }
 
@@ -296,6 +301,13 @@ Json FeatureStage::report() const {
     m.set("mean_shift_mm", midlevel.mean_shift_mm);
     m.set("mean_signed_shift_mm", midlevel.mean_signed_shift_mm);
     j.set("edge_midlevel", m);
+  }
+  if (corner_refine.moved + corner_refine.kept) {
+    Json m = Json::object();
+    m.set("moved", (unsigned long long)corner_refine.moved);
+    m.set("kept", (unsigned long long)corner_refine.kept);
+    m.set("mean_move_mm", corner_refine.mean_move_mm);
+    j.set("corner_refine", m);
   }
   if (smoothing.moved + smoothing.kept) {
     Json m = Json::object();

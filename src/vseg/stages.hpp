@@ -28,6 +28,7 @@
 #include "mesh/mesher.hpp"
 #include "io/json.hpp"
 #include "volume/canny3d.hpp"
+#include "volume/corner_refine.hpp"
 #include "volume/edge_level.hpp"
 #include "volume/edge_smoothing.hpp"
 #include "volume/sizing.hpp"
@@ -58,6 +59,7 @@ struct PipelineParams {
   bool slivers_after_segmentation = true;  // remove_slivers_keeping_segmentation (false: against the image edges, before)
   bool edge_midlevel = true;      // edge points moved to the mid-level of their ramp (volume/edge_level.hpp)
   bool edge_smoothing = false;    // then onto the quadric of their neighbours (volume/edge_smoothing.hpp; opt-in)
+  bool corner_refine = false;     // corners on a smooth patch of edge surface onto it (volume/corner_refine.hpp; opt-in)
   double susan_radius_mm = 4;
   double susan_t = 150;           // HU
   double susan_band_mm = 1;       // SUSAN evaluated within this distance of the edge voxels (susan_band); < 0: every voxel
@@ -151,6 +153,7 @@ struct FeatureStage {
   EdgeLevelStats midlevel;               // PipelineParams::edge_midlevel
   EdgeSmoothingStats smoothing;          // PipelineParams::edge_smoothing
   SusanResult corners;
+  CornerRefineStats corner_refine;       // PipelineParams::corner_refine
   Json report() const;                   // merged into "image_stages"
   void write(const Outputs& out) const;  // edges.nii.gz, edges.xyz, corners.xyz (intermediates)
 };

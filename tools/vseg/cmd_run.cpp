@@ -30,6 +30,7 @@ int run_run(cli::Args& a) {
   p.windows = cli::take_edge_options(a);  // --tissue / --window / --sigma / --low / --high
   p.edge_midlevel = !a.take_flag("--detector-positions");
   p.edge_smoothing = a.take_flag("--edge-smoothing");
+  p.corner_refine = a.take_flag("--corner-refine");
   p.slivers_after_segmentation = !a.take_flag("--slivers-against-edges");
   p.bone_iso = a.take_double("--bone-iso");
   p.susan_band_mm = a.take_double("--susan-band");
@@ -150,7 +151,7 @@ std::vector<cli::Option> run_options() {
       cli::option("--max-vertices", "N", cli::num(kPipeline.max_vertices),
                   "grow the mesh to N vertices (+-10 %, §5.2's predefined limit); 0: the sizing field decides"),
       cli::flag("--detector-positions", cli::kDetectorPositionsHelp),
-      cli::flag("--edge-smoothing", cli::kEdgeSmoothingHelp),
+      cli::flag("--edge-smoothing", cli::kEdgeSmoothingHelp), cli::flag("--corner-refine", cli::kCornerRefineHelp),
       cli::flag("--slivers-against-edges",
                 "remove the slivers before the classification, keeping the image edge surfaces (default: after it, "
                 "keeping the interfaces between the tissues found; no operation mixes two tissues)"),

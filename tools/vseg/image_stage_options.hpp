@@ -28,6 +28,12 @@ inline constexpr const char* kEdgeSmoothingHelp =
     "normals agree with its own (smoother surfaces on clean curved data, not on the scans: "
     "src/volume/edge_smoothing.hpp has the measurements)";
 
+// vseg run / vseg mesh: the switch of PipelineParams::corner_refine.
+inline constexpr const char* kCornerRefineHelp =
+    "move each SUSAN corner on a smooth patch of edge surface onto the plane fitted to its edge points (clean "
+    "curved data: the solids' spurious corners onto the surface; not on the scans: src/volume/corner_refine.hpp has "
+    "the measurements)";
+
 // The edge-detection options of edges, sizing (and their table rows): "--tissue bone,soft"
 // and/or repeated "--window lo:hi:gamma" (gamma optional), with "--sigma MM --low T --high T"
 // overriding the Canny parameters of every window. Without any: --tissue bone,soft.
