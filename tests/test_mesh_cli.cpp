@@ -125,10 +125,17 @@ TEST_CASE("vseg mesh: the intensity parameters follow the window's units (--inte
   CHECK(rep.at("image_parameters").at("susan_t").as_number() == doctest::Approx(0.15));
   CHECK(rep.at("image_parameters").at("diffusion_kappa").as_number() == doctest::Approx(0.03));
   CHECK(rep.at("image_stages").at("corners").as_number() >= 8);
+  // The mid-level's contrast floor (20 HU) read as 0.02: the edge points move onto the box's
+  // faces, most by the column rule (the faces are planes).
+  CHECK(rep.at("image_parameters").at("midlevel_min_contrast").as_number() == doctest::Approx(0.02));
+  const Json& ml = rep.at("image_stages").at("edge_midlevel");
+  CHECK(ml.at("moved").as_number() > 0.9 * rep.at("image_stages").at("edge_voxels").as_number());
+  CHECK(ml.at("by_column_rule").as_number() > 0.5 * ml.at("moved").as_number());
   REQUIRE(run_vseg(common + " --intensity-scale 1").code == 0);
   rep = Json::parse(vseg::read_file_text((kDir / "report.json").string()));
   CHECK(rep.at("image_parameters").at("susan_t").as_number() == 150);
   CHECK(rep.at("image_stages").at("corners").as_number() == 0);
+  CHECK(rep.at("image_stages").at("edge_midlevel").at("moved").as_number() == 0);  // every ramp below 20
   CHECK(run_vseg(common + " --intensity-scale 0").code == 2);
   CHECK(run_vseg(common + " --intensity-scale x").code == 2);
 }

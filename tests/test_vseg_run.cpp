@@ -368,6 +368,7 @@ TEST_CASE("intensity scale: 1 for the CT presets, the first window's width / 100
   CHECK(p.intensity_scale == doctest::Approx(0.005));
   CHECK(p.diffusion_kappa == doctest::Approx(d.diffusion_kappa * 0.005));
   CHECK(p.susan_t == doctest::Approx(d.susan_t * 0.005));
+  CHECK(p.midlevel_min_contrast == doctest::Approx(d.midlevel_min_contrast * 0.005));
   CHECK(p.segment.merge.rho == doctest::Approx(d.segment.merge.rho * 0.005));
   CHECK(p.K == d.K);  // lengths are not intensities
   CHECK_THROWS(apply_intensity_scale(p, 0));

@@ -61,6 +61,7 @@ Json PipelineParams::to_json() const {
   j.set("slivers_after_segmentation", slivers_after_segmentation);
   j.set("susan_radius_mm", susan_radius_mm);
   j.set("susan_t", susan_t);
+  j.set("midlevel_min_contrast", midlevel_min_contrast);
   j.set("susan_band_mm", susan_band_mm);
   j.set("susan_mask_spacing_mm", susan_mask_spacing_mm);
   j.set("bone_iso_hu", bone_iso);
@@ -251,6 +252,7 @@ void apply_intensity_scale(PipelineParams& p, double s) {
   if (!(s > 0) || !std::isfinite(s)) throw Error("intensity scale: must be a number > 0");
   p.diffusion_kappa *= s;
   p.susan_t *= s;
+  p.midlevel_min_contrast *= s;
   p.segment.merge.rho *= s;
   p.intensity_scale *= s;
 }
@@ -263,7 +265,9 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
   }
   if (p.edge_midlevel) {
     StageTimer t("edge mid-level");
-    f.midlevel = relocate_edges_to_midlevel(f.edges, filtered);
+    EdgeLevelParams ep;
+    ep.min_contrast = p.midlevel_min_contrast;
+    f.midlevel = relocate_edges_to_midlevel(f.edges, filtered, ep);
   }
   if (p.edge_smoothing) {
     StageTimer t("edge smoothing");

@@ -45,7 +45,7 @@ struct PipelineParams {
   double phantom_noise = 20;      // HU
   std::string truth;              // a label volume on the input's grid to score against (non-phantom input)
   std::uint64_t seed = 1;
-  // Intensity parameters. diffusion_kappa, susan_t and segment.merge.rho are stated in HU, the
+  // Intensity parameters. diffusion_kappa, midlevel_min_contrast, susan_t and segment.merge.rho are stated in HU, the
   // units of the CT tissue presets, whose windows span some 400 to 1350 HU; an input of other
   // units (an MRI, a 0..1 phantom) needs them in its own. intensity_scale is the factor by which
   // they were multiplied (apply_intensity_scale), echoed in the report.
@@ -58,6 +58,7 @@ struct PipelineParams {
   std::vector<TissueWindow> windows;  // when not empty: these windows instead of `tissues`
   bool slivers_after_segmentation = true;  // remove_slivers_keeping_segmentation (false: against the image edges, before)
   bool edge_midlevel = true;      // edge points moved to the mid-level of their ramp (volume/edge_level.hpp)
+  double midlevel_min_contrast = 20;  // HU: ramps of less contrast keep the detector's position (EdgeLevelParams)
   bool edge_smoothing = false;    // then onto the quadric of their neighbours (volume/edge_smoothing.hpp; opt-in)
   bool corner_refine = false;     // corners on a smooth patch of edge surface onto it (volume/corner_refine.hpp; opt-in)
   double susan_radius_mm = 4;
