@@ -89,8 +89,8 @@ class MaxFlow {
   // ids by tail (tail(a) = head[a ^ 1]), every arc once. Replaces the graph and all state:
   // #N = first.size() - 1 nodes, every capacity and terminal weight 0, flow 0. Throws Error on
   // inconsistent sizes, a head out of range or an out-list that is not a permutation grouped
-  // by tail. The checks, the copies and the node initialisation are OpenMP loops (a graph of
-  // a million tets is assigned in a few milliseconds; the arrays live on huge pages).
+  // by tail. The checks, the copies and the node initialisation are OpenMP loops on arrays
+  // on huge pages (a graph of 1.1 million tets: some 25 ms on 2 cores).
   void assign_graph(std::span<const std::uint32_t> first, std::span<const std::uint32_t> out,
                     std::span<const std::uint32_t> head);
   // The same, taking `out` over instead of copying it (the tet graph's builder hands its

@@ -18,10 +18,6 @@ constexpr double kStep = 0.25;      // samples per voxel: 4
 constexpr double kPlateau = 0.05;   // a walk stops where the slope is below this fraction of the peak's
 constexpr double kRegrowth = 0.10;  // or where it has grown again by this fraction of the peak's
 
-}  // namespace
-
-namespace {
-
 // What the walk along n found (edge_midlevel_offset's steps up to the stops).
 struct Ramp {
   double offset = std::numeric_limits<double>::quiet_NaN();  // mm along n, NaN: kept
@@ -163,14 +159,7 @@ Vec3 column_point(const Volume<float>& image, const Ramp& r) {
   return x;
 }
 
-}  // namespace
-
-double edge_midlevel_offset(const Volume<float>& image, Vec3 p, Vec3 n, const EdgeLevelParams& prm) {
-  return analyse_ramp(image, p, n, prm).offset;
-}
-
-namespace {
-
+// The point's new place: the column rule's where it applies, else the walk's.
 struct Moved {
   Vec3 x;              // NaN: kept
   bool column = false; // placed by the column rule
@@ -190,8 +179,8 @@ Moved midlevel_point(const Volume<float>& image, Vec3 p, Vec3 n, const EdgeLevel
 
 }  // namespace
 
-Vec3 edge_midlevel_point(const Volume<float>& image, Vec3 p, Vec3 n, const EdgeLevelParams& prm) {
-  return midlevel_point(image, p, n, prm).x;
+double edge_midlevel_offset(const Volume<float>& image, Vec3 p, Vec3 n, const EdgeLevelParams& prm) {
+  return analyse_ramp(image, p, n, prm).offset;
 }
 
 EdgeLevelStats relocate_edges_to_midlevel(CannyResult& edges, const Volume<float>& image, const EdgeLevelParams& prm) {

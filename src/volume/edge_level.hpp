@@ -62,9 +62,6 @@ struct EdgeLevelStats {
 // The profile walk for one point (header): the signed distance s (mm, along n) of the
 // mid-level crossing from p, or NaN when the point is kept. Exposed for the tests.
 double edge_midlevel_offset(const Volume<float>& image, Vec3 p, Vec3 n, const EdgeLevelParams& params = {});
-// Where the point goes (world mm): p + offset n, or with params.column the column rule's
-// point where it applies; NaN coordinates when the point is kept.
-Vec3 edge_midlevel_point(const Volume<float>& image, Vec3 p, Vec3 n, const EdgeLevelParams& params = {});
 
 // Moves every edge point of `edges` (detected on a contrast of `image`) to its mid-level
 // crossing in `image`. Throws Error when the two do not share a grid size.

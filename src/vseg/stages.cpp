@@ -294,29 +294,33 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
   return f;
 }
 
+namespace {
+// The counts of a stage that moves points (edge mid-level, corner refinement, edge smoothing).
+Json moved_and_kept(std::size_t moved, std::size_t kept) {
+  Json m = Json::object();
+  m.set("moved", (unsigned long long)moved);
+  m.set("kept", (unsigned long long)kept);
+  return m;
+}
+}  // namespace
+
 Json FeatureStage::report() const {
   Json j = Json::object();
   j.set("edge_voxels", (unsigned long long)edges.voxel.size());
   if (midlevel.moved + midlevel.kept) {
-    Json m = Json::object();
-    m.set("moved", (unsigned long long)midlevel.moved);
-    m.set("kept", (unsigned long long)midlevel.kept);
+    Json m = moved_and_kept(midlevel.moved, midlevel.kept);
     m.set("by_column_rule", (unsigned long long)midlevel.by_column);
     m.set("mean_shift_mm", midlevel.mean_shift_mm);
     m.set("mean_signed_shift_mm", midlevel.mean_signed_shift_mm);
     j.set("edge_midlevel", m);
   }
   if (corner_refine.moved + corner_refine.kept) {
-    Json m = Json::object();
-    m.set("moved", (unsigned long long)corner_refine.moved);
-    m.set("kept", (unsigned long long)corner_refine.kept);
+    Json m = moved_and_kept(corner_refine.moved, corner_refine.kept);
     m.set("mean_move_mm", corner_refine.mean_move_mm);
     j.set("corner_refine", m);
   }
   if (smoothing.moved + smoothing.kept) {
-    Json m = Json::object();
-    m.set("moved", (unsigned long long)smoothing.moved);
-    m.set("kept", (unsigned long long)smoothing.kept);
+    Json m = moved_and_kept(smoothing.moved, smoothing.kept);
     m.set("mean_shift_mm", smoothing.mean_shift_mm);
     j.set("edge_smoothing", m);
   }

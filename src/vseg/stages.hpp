@@ -45,10 +45,10 @@ struct PipelineParams {
   double phantom_noise = 20;      // HU
   std::string truth;              // a label volume on the input's grid to score against (non-phantom input)
   std::uint64_t seed = 1;
-  // Intensity parameters. diffusion_kappa, midlevel_min_contrast, susan_t and segment.merge.rho are stated in HU, the
-  // units of the CT tissue presets, whose windows span some 400 to 1350 HU; an input of other
-  // units (an MRI, a 0..1 phantom) needs them in its own. intensity_scale is the factor by which
-  // they were multiplied (apply_intensity_scale), echoed in the report.
+  // Intensity parameters. diffusion_kappa, midlevel_min_contrast, susan_t and segment.merge.rho
+  // are stated in HU, the units of the CT tissue presets, whose windows span some 400 to 1350
+  // HU; an input of other units (an MRI, a 0..1 phantom) needs them in its own. intensity_scale
+  // is the factor by which they were multiplied (apply_intensity_scale), echoed in the report.
   double intensity_scale = 1;
   // preprocessing
   int diffusion_iterations = 5;
