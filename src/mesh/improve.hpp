@@ -168,12 +168,13 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
 // worst tet is undone and ends the repetition (its operations follow the local max-min rule,
 // which may trade one bad tet for several less bad ones: on Cranium with the edge points'
 // column rule, volume/edge_level.hpp, the last run took 552 -> 639 tets below 30 deg at the
-// same minimum, 99.548% -> 99.477% >= 30 deg; undone_passes counts them). A third stage works on the tets still below sides_below_deg
-// with keep_sides off (flips and insertions may then add tets crossing a surface): Cranium
-// 10.0 -> 13.0 deg (97.99% >= 30 deg either way); the head phantom never gets there. Its worst
-// tets are then the box's (three corners on a box face, big tets of the air around the head),
-// which insertion cannot split (it splits interior edges only). On the clean solids of bench_mesher (box, pyramid, sphere) the
-// test rarely applies: mean distances within 1%, Hausdorff -10% to +15% by row.
+// same minimum, 99.548% -> 99.477% >= 30 deg; undone_passes counts them). A third stage
+// works on the tets still below sides_below_deg with keep_sides off (flips and insertions
+// may then add tets crossing a surface): Cranium 10.0 -> 13.0 deg (97.99% >= 30 deg either
+// way); the head phantom never gets there. Its worst tets are then the box's (three corners
+// on a box face, big tets of the air around the head), which insertion cannot split (it
+// splits interior edges only). On the clean solids of bench_mesher (box, pyramid, sphere)
+// the test rarely applies: mean distances within 1%, Hausdorff -10% to +15% by row.
 // surface (ids into edges.position, or null): the surfaces as triangles between the edge
 // points, whose vertices then slide on them (within a band: SurfacePatches,
 // mesh/move_constraints.hpp) instead of on tangent planes, in the first two stages; the third

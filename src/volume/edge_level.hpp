@@ -49,7 +49,7 @@ struct EdgeLevelParams {
   double max_walk = 3;       // voxels each way along the normal
   double max_shift = 1;      // voxels: the largest move
   double min_contrast = 20;  // image units (HU for CT): lower ramps keep the detector's position
-  bool column = true;        // the column rule where it applies (below); false: the area rule only
+  bool column = true;        // the column rule where it applies (header); false: the area rule only
 };
 
 struct EdgeLevelStats {
