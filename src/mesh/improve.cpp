@@ -77,42 +77,6 @@ Vec3 least_norm_in_hull(const Vec3* g, int k) {
 
 }  // namespace
 
-RingTriangulation best_ring_triangulation(int n, const std::function<double(int, int, int)>& triangle_quality) {
-  RingTriangulation r;
-  if (n < 3 || n > kMaxRing) return r;
-  // best[i][j]: the best worst-triangle quality over the triangulations of the sub-polygon
-  // i, i+1, ..., j (closed by the chord j-i); split[i][j]: the apex k of the triangle on
-  // the chord in that triangulation.
-  double best[kMaxRing][kMaxRing];
-  int split[kMaxRing][kMaxRing];
-  for (int i = 0; i + 1 < n; ++i) best[i][i + 1] = kNoTet;
-  for (int len = 2; len < n; ++len)
-    for (int i = 0; i + len < n; ++i) {
-      const int j = i + len;
-      best[i][j] = -kNoTet, split[i][j] = -1;
-      for (int k = i + 1; k < j; ++k) {
-        const double sub = std::min(best[i][k], best[k][j]);
-        if (sub <= best[i][j]) continue;  // cannot win: the triangle only lowers it
-        const double v = std::min(sub, triangle_quality(i, k, j));
-        if (v > best[i][j]) best[i][j] = v, split[i][j] = k;
-      }
-    }
-  if (split[0][n - 1] < 0) return r;
-  r.quality = best[0][n - 1];
-  int stack[2 * kMaxRing][2], top = 0;
-  stack[top][0] = 0, stack[top][1] = n - 1, ++top;
-  while (top > 0) {
-    --top;
-    const int i = stack[top][0], j = stack[top][1];
-    if (j - i < 2) continue;
-    const int k = split[i][j];
-    r.triangles.push_back({i, k, j});
-    stack[top][0] = i, stack[top][1] = k, ++top;
-    stack[top][0] = k, stack[top][1] = j, ++top;
-  }
-  return r;
-}
-
 namespace {
 
 // The improvement's state: the mesh, every tet's quality key, and change stamps that let a
@@ -425,6 +389,10 @@ class Improver {
     double current = kNoTet;
     for (std::uint32_t t : around) current = std::min(current, q_[t]);
     bool moved = false;
+    std::size_t first = 0;  // min_key_with's first tet
+    // The keys of the tets around v at the last trial point and at the best one so far (one
+    // pair per thread: smooth_all smooths a colour class at once).
+    thread_local std::vector<double> trial_keys, best_keys;
     for (int step = 0; step < p_.smooth_steps; ++step) {
       // Gradients of the active tets' keys (those within a degree of the worst), by central
       // differences.
@@ -455,9 +423,10 @@ class Improver {
         Vec3 x = at + dir * s;
         if (!c_.project(v, x)) continue;
         const double bar = std::max(current + kImprovement, found);
-        const double qn = min_key_with(around, v, x, bar);
+        const double qn = min_key_with(around, v, x, bar, first, trial_keys);
         if (qn > bar) {
           found = qn, target = x;
+          best_keys.swap(trial_keys);
         } else if (found > -kNoTet) {
           break;  // past the best step of this direction
         }
@@ -473,8 +442,8 @@ class Improver {
         break;
       }
       at = target;
-      current = kNoTet;
-      for (std::uint32_t t : around) q_[t] = key(m_.tet(t)), current = std::min(current, q_[t]);
+      current = found;  // the keys of the tets at target, as min_key_with computed them
+      for (std::size_t i = 0; i < around.size(); ++i) q_[around[i]] = best_keys[i];
       moved = true;
     }
     return moved;
@@ -556,11 +525,24 @@ class Improver {
   }
   // The worst key around v with v at x; stops early (returning a key <= bar) as soon as one
   // tet is no better than bar.
-  double min_key_with(const std::vector<std::uint32_t>& around, std::uint32_t v, Vec3 x, double bar) const {
+  // `first`: the index in `around` of the tet tried first, updated to the one that stopped the
+  // evaluation (a line search's trials tend to fail on the same tet, and the result does not
+  // depend on the order: the minimum when every tet is better than bar, else some key <= bar).
+  // keys: when every tet is better than bar, their keys (keys[i] of around[i]).
+  double min_key_with(const std::vector<std::uint32_t>& around, std::uint32_t v, Vec3 x, double bar,
+                      std::size_t& first, std::vector<double>& keys) const {
+    const std::size_t n = around.size();
+    if (first >= n) first = 0;
+    keys.resize(n);
     double worst = kNoTet;
-    for (std::uint32_t t : around) {
-      worst = std::min(worst, key_with(t, v, x));
-      if (worst <= bar) break;
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = k == 0 ? first : k <= first ? k - 1 : k;
+      keys[i] = key_with(around[i], v, x);
+      worst = std::min(worst, keys[i]);
+      if (worst <= bar) {
+        first = i;
+        break;
+      }
     }
     return worst;
   }
@@ -883,6 +865,8 @@ Json ImproveResult::report() const {
     o.set("tets_below_30_deg", (unsigned long long)p.below_30);
     o.set("tets", (unsigned long long)p.tets);
     o.set("seconds", p.seconds);
+    o.set("topology_seconds", p.topology_seconds);
+    o.set("smoothing_seconds", p.smoothing_seconds);
     ps.push_back(o);
   }
   j.set("passes", ps);
@@ -915,6 +899,8 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
     ImprovePass s;
     for (std::uint32_t t : im.bad_tets())
       if (im.bad(t)) im.improve_topology(t, s);
+    const double t1 = wall_seconds();
+    s.topology_seconds = t1 - t0;
     // Vertices of the bad tets, those of the worst tets first.
     std::vector<std::uint8_t> queued(m.num_vertices(), 0);
     std::vector<std::uint32_t> order;
@@ -922,6 +908,7 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
       for (std::uint32_t v : m.tet(t))
         if (!queued[v]) queued[v] = 1, order.push_back(v);
     s.smoothed += im.smooth_all(order);
+    s.smoothing_seconds = wall_seconds() - t1;
     im.summary(s.min_dihedral_deg, s.below_30, s.tets);
     s.seconds = wall_seconds() - t0;
     r.passes.push_back(s);

@@ -60,9 +60,9 @@
 // The improved mesh is no longer Delaunay; every later stage (rasterisation, region surfaces,
 // features) takes any conforming tet mesh.
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstddef>
-#include <functional>
 #include <limits>
 #include <vector>
 
@@ -100,6 +100,7 @@ struct ImprovePass {
   std::size_t below_30 = 0;  // tets with min dihedral < 30 deg after the pass
   std::size_t tets = 0;
   double seconds = 0;
+  double topology_seconds = 0, smoothing_seconds = 0;  // of which the topological operations, the smoothing
 };
 
 // The conformity step before the passes (header): edges with endpoints on the two sides of a
@@ -135,7 +136,46 @@ struct RingTriangulation {
   double quality = -std::numeric_limits<double>::infinity();
   std::vector<std::array<int, 3>> triangles;
 };
-RingTriangulation best_ring_triangulation(int n, const std::function<double(int, int, int)>& triangle_quality);
+// (A template, so that the sliver removal's quality function inlines: it runs for every edge
+// of every bad tet tried.)
+template <class Quality>
+RingTriangulation best_ring_triangulation(int n, Quality&& triangle_quality) {
+  constexpr double kNoTet = std::numeric_limits<double>::infinity();
+  RingTriangulation r;
+  if (n < 3 || n > kMaxRing) return r;
+  // best[i][j]: the best worst-triangle quality over the triangulations of the sub-polygon
+  // i, i+1, ..., j (closed by the chord j-i); split[i][j]: the apex k of the triangle on
+  // the chord in that triangulation.
+  double best[kMaxRing][kMaxRing];
+  int split[kMaxRing][kMaxRing];
+  for (int i = 0; i + 1 < n; ++i) best[i][i + 1] = kNoTet;
+  for (int len = 2; len < n; ++len)
+    for (int i = 0; i + len < n; ++i) {
+      const int j = i + len;
+      best[i][j] = -kNoTet, split[i][j] = -1;
+      for (int k = i + 1; k < j; ++k) {
+        const double sub = std::min(best[i][k], best[k][j]);
+        if (sub <= best[i][j]) continue;  // cannot win: the triangle only lowers it
+        const double v = std::min(sub, triangle_quality(i, k, j));
+        if (v > best[i][j]) best[i][j] = v, split[i][j] = k;
+      }
+    }
+  if (split[0][n - 1] < 0) return r;
+  r.quality = best[0][n - 1];
+  int stack[2 * kMaxRing][2], top = 0;
+  stack[top][0] = 0, stack[top][1] = n - 1, ++top;
+  while (top > 0) {
+    --top;
+    const int i = stack[top][0], j = stack[top][1];
+    if (j - i < 2) continue;
+    const int k = split[i][j];
+    r.triangles.push_back({i, k, j});
+    stack[top][0] = i, stack[top][1] = k, ++top;
+    stack[top][0] = k, stack[top][1] = j, ++top;
+  }
+  return r;
+}
+
 
 // Improves `mesh` in place (its tets; its points move within `constraints`, which must have
 // one entry per point, and contractions remove some: kept_vertices maps the new points to
