@@ -190,6 +190,47 @@ TEST_CASE("MutableTets: every edge ring chains its tets positively, and add/remo
   CHECK(m.neighbor(0, 0) == n0);
 }
 
+TEST_CASE("MutableTets::edge_links + chain_ring: the six rings of a tet from three scans are edge_ring's") {
+  const TetMesh mesh = random_box_mesh(300, 5);
+  MutableTets m(mesh);
+  const int edge[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+  std::vector<std::uint32_t> ring, ring_tets, ring2, ring_tets2;
+  MutableTets::EdgeLinks links;
+  std::size_t open = 0, checked = 0;
+  for (std::uint32_t t = 0; t < m.num_slots(); ++t) {
+    const MutableTets::Tet& q = m.tet(t);
+    for (const auto& e : edge) {
+      const int from = e[0], slot = e[1] - e[0] - 1;
+      m.edge_links(q[std::size_t(from)], q.data() + from + 1, 3 - from, links);
+      bool closed = false, closed2 = false;
+      const bool ok = m.edge_ring(q[std::size_t(e[0])], q[std::size_t(e[1])], ring, ring_tets, closed);
+      const bool ok2 = m.chain_ring(links, slot, ring2, ring_tets2, closed2);
+      REQUIRE(ok == ok2);
+      REQUIRE(ok);
+      CHECK(closed == closed2);
+      CHECK(ring == ring2);  // the same ring, from the same start, in the same order
+      CHECK(ring_tets == ring_tets2);
+      open += !closed, ++checked;
+    }
+  }
+  CHECK(checked == 6 * m.num_slots());
+  CHECK(open > 50);
+  // An edge that is not in the mesh: no ring either way.
+  std::uint32_t a = m.tet(0)[0], far = 0;
+  for (std::uint32_t v = 0; v < m.num_vertices(); ++v) {
+    bool shares = false;
+    for (std::uint32_t u : m.tets_of(a))
+      for (std::uint32_t w : m.tet(u)) shares = shares || w == v;
+    if (!shares) far = v;
+  }
+  const std::uint32_t bs[3] = {far, m.tet(0)[1], far};
+  m.edge_links(a, bs, 3, links);
+  bool closed = false;
+  CHECK_FALSE(m.chain_ring(links, 0, ring, ring_tets, closed));
+  CHECK(m.chain_ring(links, 1, ring, ring_tets, closed));
+  CHECK_FALSE(m.chain_ring(links, 2, ring, ring_tets, closed));
+}
+
 TEST_CASE("best_ring_triangulation: the dynamic programme finds the best of every triangulation") {
   // Slow twin: every triangulation of the polygon i..j, recursively (Catalan many).
   std::function<std::vector<std::vector<std::array<int, 3>>>(int, int)> all = [&](int i, int j) {

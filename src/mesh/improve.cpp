@@ -171,10 +171,13 @@ class Improver {
     int kind = 0;  // 1 edge removal, 2 flip 2-3
     std::vector<Tet> best_new;
     std::vector<std::uint32_t> best_old;
-    for (const auto& e : edge) {
-      const std::uint32_t a = tt[std::size_t(e[0])], b = tt[std::size_t(e[1])];
+    // The six edges in `edge`'s order, from three scans: corner 0 with 1, 2, 3; 1 with 2, 3; 2 with 3.
+    for (int e = 0; e < 6; ++e) {
+      const std::uint32_t a = tt[std::size_t(edge[e][0])], b = tt[std::size_t(edge[e][1])];
+      const int from = edge[e][0], slot = edge[e][1] - from - 1;
+      if (slot == 0) m_.edge_links(a, tt.data() + from + 1, 3 - from, links_);
       bool closed = false;
-      if (!m_.edge_ring(a, b, ring_, ring_tets_, closed)) continue;
+      if (!m_.chain_ring(links_, slot, ring_, ring_tets_, closed)) continue;
       if (int(ring_.size()) > std::min(p_.max_ring, kMaxRing) || ring_.size() < 3) continue;
       // An edge on the hull: removable when its two hull faces lie in one plane (a box
       // face), which then swaps its diagonal: the chord from the first to the last ring
@@ -829,6 +832,7 @@ class Improver {
   std::size_t inserted_ = 0;    // insertions kept (insert_on_longest_edge)
   std::size_t contracted_ = 0;  // contractions applied (each removes a vertex)
   std::vector<std::uint32_t> ring_, ring_tets_, old_;
+  MutableTets::EdgeLinks links_;  // improve_topology's edge rings
   std::vector<std::uint32_t> colour_;  // per vertex, kNoColour outside smooth_all's colouring
   std::vector<std::uint64_t> link_a_, link_b_, link_ab_;
   std::vector<Tet> tri_a_;

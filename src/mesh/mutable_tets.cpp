@@ -55,37 +55,44 @@ void MutableTets::remove_tet(std::uint32_t t) {
   free_.push_back(t);
 }
 
-bool MutableTets::edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::uint32_t>& ring,
-                            std::vector<std::uint32_t>& ring_tets, bool& closed) const {
-  // Each tet around the edge as the pair (c, d) with (a, b, c, d) positive.
-  struct Link {
-    std::uint32_t c, d, tet;
-  };
-  Link links[64];
-  int n = 0;
+void MutableTets::edge_links(std::uint32_t a, const std::uint32_t* b, int nb, EdgeLinks& out) const {
+  for (int e = 0; e < nb; ++e) out.count[e] = 0, out.overflow[e] = false;
+  out.edges = nb;
   for (std::uint32_t t : incident_[a]) {
     const Tet& q = tets_[t];
-    int ia = -1, ib = -1;
-    for (int i = 0; i < 4; ++i) {
+    int ia = -1;
+    for (int i = 0; i < 4; ++i)
       if (q[std::size_t(i)] == a) ia = i;
-      if (q[std::size_t(i)] == b) ib = i;
+    for (int e = 0; e < nb; ++e) {
+      int ib = -1;
+      for (int i = 0; i < 4; ++i)
+        if (q[std::size_t(i)] == b[e]) ib = i;
+      if (ib < 0) continue;
+      if (out.count[e] == EdgeLinks::kMax) {
+        out.overflow[e] = true;
+        continue;
+      }
+      int rest[2], r = 0;
+      for (int i = 0; i < 4; ++i)
+        if (i != ia && i != ib) rest[r++] = i;
+      // (ia, ib, rest0, rest1) is an even permutation of (0, 1, 2, 3) iff (a, b, c, d) keeps
+      // the tet's orientation; count inversions.
+      const int perm[4] = {ia, ib, rest[0], rest[1]};
+      int inversions = 0;
+      for (int i = 0; i < 4; ++i)
+        for (int j = i + 1; j < 4; ++j) inversions += perm[i] > perm[j];
+      EdgeLinks::Link l{q[std::size_t(rest[0])], q[std::size_t(rest[1])], t};
+      if (inversions & 1) std::swap(l.c, l.d);
+      out.links[e][out.count[e]++] = l;
     }
-    if (ib < 0) continue;
-    if (n == 64) return false;
-    int rest[2], r = 0;
-    for (int i = 0; i < 4; ++i)
-      if (i != ia && i != ib) rest[r++] = i;
-    // (ia, ib, rest0, rest1) is an even permutation of (0, 1, 2, 3) iff (a, b, c, d) keeps
-    // the tet's orientation; count inversions.
-    const int perm[4] = {ia, ib, rest[0], rest[1]};
-    int inversions = 0;
-    for (int i = 0; i < 4; ++i)
-      for (int j = i + 1; j < 4; ++j) inversions += perm[i] > perm[j];
-    Link l{q[std::size_t(rest[0])], q[std::size_t(rest[1])], t};
-    if (inversions & 1) std::swap(l.c, l.d);
-    links[n++] = l;
   }
-  if (n < 1) return false;
+}
+
+bool MutableTets::chain_ring(const EdgeLinks& in, int e, std::vector<std::uint32_t>& ring,
+                             std::vector<std::uint32_t>& ring_tets, bool& closed) const {
+  const EdgeLinks::Link* links = in.links[e];
+  const int n = in.count[e];
+  if (in.overflow[e] || n < 1) return false;
   ring.clear();
   ring_tets.clear();
   // An open ring starts at the link whose c ends no other link; a closed one at links[0].
@@ -115,6 +122,13 @@ bool MutableTets::edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::u
   if (closed) return false;
   ring.push_back(at);  // the open ring's last vertex
   return true;
+}
+
+bool MutableTets::edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::uint32_t>& ring,
+                            std::vector<std::uint32_t>& ring_tets, bool& closed) const {
+  EdgeLinks links;
+  edge_links(a, &b, 1, links);
+  return chain_ring(links, 0, ring, ring_tets, closed);
 }
 
 std::uint32_t MutableTets::neighbor(std::uint32_t t, int k) const {

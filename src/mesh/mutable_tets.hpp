@@ -52,6 +52,22 @@ class MutableTets {
   // edge is not in the mesh or its tets do not form one chain.
   bool edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::uint32_t>& ring,
                  std::vector<std::uint32_t>& ring_tets, bool& closed) const;
+  // The tets around up to three edges (a, b[0..nb-1]) from one scan of a's tets, as edge_ring
+  // collects them; chain_ring(links, e, ...) then gives exactly what edge_ring(a, b[e], ...)
+  // gives (the sliver removal looks at the six edges of a tet this way: three scans, not six).
+  struct EdgeLinks {
+    static constexpr int kMax = 64;  // tets around one edge (more: edge_ring fails)
+    struct Link {
+      std::uint32_t c, d, tet;  // (a, b, c, d) positively oriented
+    };
+    Link links[3][kMax];
+    int count[3] = {0, 0, 0};
+    bool overflow[3] = {false, false, false};
+    int edges = 0;
+  };
+  void edge_links(std::uint32_t a, const std::uint32_t* b, int nb, EdgeLinks& out) const;
+  bool chain_ring(const EdgeLinks& links, int e, std::vector<std::uint32_t>& ring,
+                  std::vector<std::uint32_t>& ring_tets, bool& closed) const;
   // Only closed rings (interior edges).
   bool edge_ring(std::uint32_t a, std::uint32_t b, std::vector<std::uint32_t>& ring,
                  std::vector<std::uint32_t>& ring_tets) const {
