@@ -455,6 +455,13 @@ Json AdaptIteration::to_json() const {
   j.set("boundary_distance_mm", boundary_distance_mm);
   j.set("min_dihedral_deg", min_dihedral_deg);
   j.set("seconds", seconds);
+  Json parts = Json::object();
+  parts.set("split", split_seconds);
+  parts.set("split_insert", split_insert_seconds);
+  parts.set("variational", variational_seconds);
+  parts.set("refine", refine_seconds);
+  parts.set("measure", measure_seconds);
+  j.set("step_seconds", parts);
   return j;
 }
 
@@ -547,9 +554,13 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
     const std::size_t n0 = r.tri.num_inserted();
     // 1. isotropic edge splitting (§5.2, eq. 4.1-4.3)
     const SplitPoints split = split_mesh_edges(r.tri.xyz.data(), r.tri.edges(), sampler, &image_edges, sp, threads);
+    const double t1 = wall_seconds();
+    it.split_seconds = t1 - t0;
     it.split_candidates = split.points.size();
     it.split_inserted = insert_filtered(r.tri, split.points, sampler, p, limit - std::min(limit, r.tri.num_inserted()),
                                         threads, it.split_rejected_alpha_min);
+    const double t2 = wall_seconds();
+    it.split_insert_seconds = t2 - t1;
     // 2. variational step (eq. 4.4 and the boundary attraction); hull vertices stay
     update_edge_nearest(r.tri, edges.position, nearest, threads);
     const VariationalTargets targets = variational_targets(r.tri, sampler, edges.position, corners, ap, threads,
@@ -561,6 +572,8 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
     it.moved = ids.size();
     if (!ids.empty()) r.tri.relocate(ids, to);
     nearest.valid = false;  // the vertices moved
+    const double t3 = wall_seconds();
+    it.variational_seconds = t3 - t2;
     // 3. boundary refinement (§5.2)
     const RefinementCandidates refine =
         boundary_refinement_points(r.tri, edges.position, edges.edges, std::numeric_limits<double>::infinity(), threads,
@@ -571,12 +584,15 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
     it.refine_inserted = insert_filtered(r.tri, refine.points, sampler, p, limit - std::min(limit, r.tri.num_inserted()),
                                          threads, it.refine_rejected_alpha_min);
 
+    const double t4 = wall_seconds();
+    it.refine_seconds = t4 - t3;
     it.vertices = r.tri.num_inserted();
     it.tets = r.tri.num_tets();
     update_edge_nearest(r.tri, edges.position, nearest, threads);
     it.boundary_distance_mm = boundary_distance(r.tri, edge_tree, nearest, threads);
     it.min_dihedral_deg = min_dihedral_of(r.tri, threads);
     it.seconds = wall_seconds() - t0;
+    it.measure_seconds = it.seconds - (t4 - t0);
     r.iterations.push_back(it);
     bar.advance();
     if (r.tri.num_inserted() >= limit) {

@@ -88,6 +88,11 @@ struct AdaptIteration {
   double boundary_distance_mm = 0;  // mean distance of the boundary vertices to their nearest edge point
   double min_dihedral_deg = 0;
   double seconds = 0;
+  // of which: splitting (crossings and eq. 4.1-4.3), inserting the split points, the
+  // variational step (targets and relocation), the boundary refinement (its points and their
+  // insertion), and the measures after the iteration (boundary distance, min dihedral)
+  double split_seconds = 0, split_insert_seconds = 0, variational_seconds = 0, refine_seconds = 0,
+         measure_seconds = 0;
   Json to_json() const;
 };
 

@@ -432,7 +432,13 @@ int main(int argc, char** argv) {
       for (const GrowthTrial& t : lm.adapt.growth.trials)
         std::printf(" [scale %.4f: %zu -> %zu vertices, %zu it, %.2f s, %s]", t.scale, t.initial_vertices, t.vertices,
                     t.iterations, t.seconds, t.stop.c_str());
-      std::printf("\n");
+      std::printf("\n  vseg adaptation steps, summed over the kept trial's %zu iterations (s):", lm.adapt.iterations.size());
+      double st[5] = {0, 0, 0, 0, 0};
+      for (const AdaptIteration& it : lm.adapt.iterations)
+        st[0] += it.split_seconds, st[1] += it.split_insert_seconds, st[2] += it.variational_seconds,
+            st[3] += it.refine_seconds, st[4] += it.measure_seconds;
+      std::printf(" split %.3f, insert split points %.3f, variational %.3f, refinement %.3f, measures %.3f\n", st[0],
+                  st[1], st[2], st[3], st[4]);
     }
 
     // ---- the same measures for both ----
