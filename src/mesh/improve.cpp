@@ -424,13 +424,18 @@ class Improver {
       Vec3 target;
       for (double s = 0.5 * shortest; s > 1e-4 * shortest; s *= 0.5) {
         Vec3 x = at + dir * s;
-        if (!c_.project(v, x)) continue;
+        // c_.project(v, x), its crossing test (a nearest-edge-point query) only where its
+        // answer matters: a refused point is skipped, so before the first improving step a
+        // point that is no better is skipped either way.
+        if (!c_.project_within(v, x)) continue;
         const double bar = std::max(current + kImprovement, found);
         const double qn = min_key_with(around, v, x, bar, first, trial_keys);
+        if (!(qn > bar) && !(found > -kNoTet)) continue;
+        if (c_.crossing_refused(v, x)) continue;
         if (qn > bar) {
           found = qn, target = x;
           best_keys.swap(trial_keys);
-        } else if (found > -kNoTet) {
+        } else {
           break;  // past the best step of this direction
         }
       }

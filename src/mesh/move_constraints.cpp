@@ -54,6 +54,10 @@ void MoveConstraints::set_box_planes(std::uint32_t v, std::uint8_t planes) {
 }
 
 bool MoveConstraints::project(std::uint32_t v, Vec3& x) const {
+  return project_within(v, x) && !crossing_refused(v, x);
+}
+
+bool MoveConstraints::project_within(std::uint32_t v, Vec3& x) const {
   const Vec3 o = origin[v];
   const auto onto_box = [&](Vec3& p) {
     if (box[v] == kFixed) p = o;
@@ -98,9 +102,7 @@ bool MoveConstraints::project(std::uint32_t v, Vec3& x) const {
   }
   const double after = dot(x - surface_point[v], n);
   const double tol = 1e-9 * std::max(1.0, std::fabs(after));
-  if (!(after >= lo[v] - tol && after <= hi[v] + tol && (!surface[v] || norm(x - o) <= move_radius_mm * (1 + 1e-9))))
-    return false;
-  return !side[v] || !crosses_other_surface(v, x);
+  return after >= lo[v] - tol && after <= hi[v] + tol && (!surface[v] || norm(x - o) <= move_radius_mm * (1 + 1e-9));
 }
 
 bool MoveConstraints::crosses_other_surface(std::uint32_t v, Vec3 x) const {

@@ -119,6 +119,12 @@ struct MoveConstraints {
   // box corner: its origin), its surface offset clamped, its displacement capped. Returns
   // false when the projections cannot all be met (the caller then keeps the vertex).
   bool project(std::uint32_t v, Vec3& x) const;
+  // project is project_within (every constraint but the last, x moved the same way) and then
+  // not crossing_refused (a side vertex off the patches whose x crosses_other_surface): the
+  // smoothing's line search asks the last one, a nearest-edge-point query, only where its
+  // answer matters.
+  bool project_within(std::uint32_t v, Vec3& x) const;
+  bool crossing_refused(std::uint32_t v, Vec3 x) const { return !has_patch(v) && side[v] && crosses_other_surface(v, x); }
   // For a side vertex v at x: true when x's nearest edge point, other than v's own, has x on
   // the other side of its tangent plane than v's start, or within slack_mm of it (header).
   bool crosses_other_surface(std::uint32_t v, Vec3 x) const;
