@@ -20,6 +20,31 @@ namespace vseg {
 
 namespace {
 
+// The edge points the candidates are thinned from: the crease points first (ahead of the
+// faces' points, so that a crease keeps its own vertices: volume/creases.hpp), then the edge
+// points. Without creases, edges.position itself (no copy).
+const Points& edge_candidates(const CannyResult& edges, Points& scratch) {
+  if (edges.creases.size() == 0) return edges.position;
+  scratch = edges.creases;
+  for (std::size_t i = 0; i < edges.position.size(); ++i) scratch.push_back(edges.position[i]);
+  return scratch;
+}
+
+// A vertex exactly at a crease point stays there (volume/creases.hpp: the crease points lie on
+// the crease lines; moved by the surface attraction it would slide onto one face): its target
+// becomes its position.
+void hold_crease_vertices(const Triangulation& tri, const KdTree& creases, VariationalTargets& targets,
+                          int threads) {
+  const std::int64_t n = std::int64_t(tri.num_vertices());
+#pragma omp parallel for schedule(static) num_threads(threads > 0 ? threads : omp_get_max_threads())
+  for (std::int64_t v = 0; v < n; ++v) {
+    double* t = &targets.xyz[3 * std::size_t(v)];
+    const double* x = tri.point(VertexId(v));
+    if (t[0] == x[0] && t[1] == x[1] && t[2] == x[2]) continue;
+    if (creases.nearest(Vec3{x[0], x[1], x[2]}).d2 == 0) t[0] = x[0], t[1] = x[1], t[2] = x[2];
+  }
+}
+
 // Steps 1 and 3 end the same way: candidates filtered against each other and the current
 // vertices (control metric and L_min), then by the alpha_min guard, at most `room` of them
 // kept, inserted. rejected: the filtered points the guard dropped.
@@ -259,12 +284,15 @@ AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResu
   const double s_max = I.empty() ? 1 : std::max(1.0, diagonal / I.h_min());
 
   // One KdTree over the corners and edge points for every probe and trial (candidates.hpp).
-  const CandidateIndex index(corners, edges.position);
+  Points scratch;
+  const CandidateIndex index(corners, edge_candidates(edges, scratch));
   // The loop's tree over the edge points (its distances only: boundary_distance), built
-  // once for every trial; without corners the index's tree holds exactly the edge points.
+  // once for every trial; without corners and creases the index's tree holds exactly the
+  // edge points.
+  const bool other_points = corners.size() > 0 || edges.creases.size() > 0;
   std::optional<KdTree> own_edge_tree;
-  if (corners.size() > 0) own_edge_tree.emplace(edges.position);
-  const KdTree& edge_tree = corners.size() > 0 ? *own_edge_tree : index.tree();
+  if (other_points) own_edge_tree.emplace(edges.position);
+  const KdTree& edge_tree = other_points ? *own_edge_tree : index.tree();
   std::vector<GrowthProbe> probes;
   CandidatePoints probed;  // the candidates of the probe at probed_scale
   double probed_scale = 1;
@@ -483,7 +511,8 @@ InitialMesh initial_mesh(const Volume<float>& h, const CannyResult& edges, const
   CandidatePoints cand;
   {
     StageTimer t("candidate points");
-    cand = candidate_points(h, corners, edges.position, L_min);
+    Points scratch;
+    cand = candidate_points(h, corners, edge_candidates(edges, scratch), L_min);
   }
   return triangulate_candidates(std::move(cand), threads);
 }
@@ -545,6 +574,8 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
     ap.surface.edge_tree = &edge_tree;
   }
 
+  std::optional<KdTree> crease_tree;
+  if (edges.creases.size() > 0) crease_tree.emplace(edges.creases);
   EdgeNearest nearest;
   r.stop = "iterations";
   Progress bar("adaptation", std::uint64_t(p.iterations));
@@ -563,8 +594,9 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
     it.split_insert_seconds = t2 - t1;
     // 2. variational step (eq. 4.4 and the boundary attraction); hull vertices stay
     update_edge_nearest(r.tri, edges.position, nearest, threads);
-    const VariationalTargets targets = variational_targets(r.tri, sampler, edges.position, corners, ap, threads,
-                                                           nearest.valid ? &nearest.near : nullptr);
+    VariationalTargets targets = variational_targets(r.tri, sampler, edges.position, corners, ap, threads,
+                                                     nearest.valid ? &nearest.near : nullptr);
+    if (crease_tree) hold_crease_vertices(r.tri, *crease_tree, targets, threads);
     std::vector<VertexId> ids;
     std::vector<double> to;
     moved_vertices(r.tri, targets, ids, to);

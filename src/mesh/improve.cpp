@@ -938,6 +938,7 @@ ImproveResult improve_mesh(TetMesh& mesh, const MoveConstraints& constraints, co
 ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult& edges, const ImproveParams& params,
                              const SurfaceTriangles* surface) {
   MoveConstraints c = move_constraints(mesh, grid, edges.position, edges.normal);
+  hold_vertices_at(c, mesh, edges.creases);
   if (surface)
     c.patches = std::make_shared<const SurfacePatches>(surface_patches(edges.position, *surface));
   ImproveResult r = improve_mesh(mesh, c, params);
@@ -946,6 +947,7 @@ ImproveResult remove_slivers(TetMesh& mesh, const Grid& grid, const CannyResult&
   // the improved mesh minus the crossing test; its passes and vertex map composed into r's.
   const auto later_stage = [&](double target, bool keep_sides) {
     MoveConstraints cl = move_constraints(mesh, grid, edges.position, edges.normal);
+    hold_vertices_at(cl, mesh, edges.creases);
     cl.edge_tree.reset();
     // The third stage (keep_sides off) slides on tangent planes again: its tets are the few the
     // patches left worst (head phantom, 0.5 x 0.5 x 2 mm, patch band 0: min dihedral 8.9 -> 11.2

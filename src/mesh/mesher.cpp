@@ -89,6 +89,7 @@ CannyResult surfaces_in_frame(const Grid& g, const CannyResult& world) {
     local.position.set(i, into_frame(g, m, world.position[i]));
     local.normal.set(i, transpose(g.direction) * world.normal[i]);
   }
+  for (std::size_t i = 0; i < world.creases.size(); ++i) local.creases.set(i, into_frame(g, m, world.creases[i]));
   return local;
 }
 

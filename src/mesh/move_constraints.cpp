@@ -117,6 +117,7 @@ bool MoveConstraints::crosses_other_surface(std::uint32_t v, Vec3 x) const {
 }
 
 bool MoveConstraints::can_replace(std::uint32_t gone, std::uint32_t keep, Vec3 x) const {
+  if (box[gone] == kFixed) return false;  // a box corner, or a vertex held in place (hold_vertices_at)
   if ((box_planes[gone] & ~box_planes[keep]) != 0) return false;
   if (!surface[gone]) return true;
   const double off = dot(x - surface_point[gone], surface_normal[gone]);
@@ -197,6 +198,16 @@ MoveConstraints free_constraints(std::size_t nv) {
   c.lo.assign(nv, 0);
   c.hi.assign(nv, 0);
   return c;
+}
+
+std::size_t hold_vertices_at(MoveConstraints& c, const TetMesh& mesh, const Points& points) {
+  if (points.size() == 0) return 0;
+  if (c.size() != mesh.num_points()) throw Error("hold_vertices_at: constraints and mesh differ in vertices");
+  const KdTree tree(points);
+  std::size_t held = 0;
+  for (std::size_t v = 0; v < mesh.num_points(); ++v)
+    if (tree.nearest(mesh.points[v]).d2 == 0) c.box[v] = MoveConstraints::kFixed, ++held;
+  return held;
 }
 
 MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Points& edge_points,

@@ -146,5 +146,8 @@ MoveConstraints move_constraints(const TetMesh& mesh, const Grid& grid, const Po
                                  const Points& edge_normals, const MoveConstraintParams& params = {});
 // Every vertex free (tests, meshes without an image).
 MoveConstraints free_constraints(std::size_t num_vertices);
+// The vertices of `mesh` exactly at one of `points` (the crease points, volume/creases.hpp)
+// become kFixed: never moved, never contracted away. Returns how many.
+std::size_t hold_vertices_at(MoveConstraints& c, const TetMesh& mesh, const Points& points);
 
 }  // namespace vseg

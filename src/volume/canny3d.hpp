@@ -51,6 +51,8 @@ struct CannyResult {
   Points position;                     // #E sub-voxel edge positions, world mm
   Points normal;                       // #E unit gradient directions (world frame, towards brighter)
   std::vector<float> magnitude;        // #E |grad S| at the voxel (intensity per mm)
+  Points creases;                      // points on the creases of the edge surface (volume/creases.hpp),
+                                       // world mm; empty unless a caller found them
 };
 
 // The divergence of the unit gradient field u = grad S / |grad S| at voxel (i, j, k) of S,

@@ -57,6 +57,7 @@ Json PipelineParams::to_json() const {
   }
   j.set("edge_midlevel", edge_midlevel);
   j.set("corner_refine", corner_refine);
+  j.set("creases", creases);
   j.set("edge_smoothing", edge_smoothing);
   j.set("slivers_after_segmentation", slivers_after_segmentation);
   j.set("susan_radius_mm", susan_radius_mm);
@@ -291,6 +292,10 @@ FeatureStage feature_stage(const Volume<float>& filtered, const PipelineParams& 
     StageTimer t("corner refinement");
     f.corner_refine = refine_corners(f.corners.corners, f.edges, filtered.grid());
   }
+  if (p.creases) {
+    StageTimer t("crease points");
+    f.edges.creases = crease_points(f.edges, filtered.grid(), {}, &f.creases);
+  }
   return f;
 }
 
@@ -314,6 +319,7 @@ Json FeatureStage::report() const {
     m.set("mean_signed_shift_mm", midlevel.mean_signed_shift_mm);
     j.set("edge_midlevel", m);
   }
+  if (creases.edge_points) j.set("crease_points", (unsigned long long)creases.points);
   if (corner_refine.moved + corner_refine.kept) {
     Json m = moved_and_kept(corner_refine.moved, corner_refine.kept);
     m.set("mean_move_mm", corner_refine.mean_move_mm);

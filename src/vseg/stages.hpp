@@ -29,6 +29,7 @@
 #include "io/json.hpp"
 #include "volume/canny3d.hpp"
 #include "volume/corner_refine.hpp"
+#include "volume/creases.hpp"
 #include "volume/edge_level.hpp"
 #include "volume/edge_smoothing.hpp"
 #include "volume/sizing.hpp"
@@ -61,6 +62,7 @@ struct PipelineParams {
   double midlevel_min_contrast = 20;  // HU: ramps of less contrast keep the detector's position (EdgeLevelParams)
   bool edge_smoothing = false;    // then onto the quadric of their neighbours (volume/edge_smoothing.hpp; opt-in)
   bool corner_refine = false;     // corners on a smooth patch of edge surface onto it (volume/corner_refine.hpp; opt-in)
+  bool creases = false;           // crease points held by the mesher (volume/creases.hpp; opt-in, --creases)
   double susan_radius_mm = 4;
   double susan_t = 150;           // HU
   double susan_band_mm = 1;       // SUSAN evaluated within this distance of the edge voxels (susan_band); < 0: every voxel
@@ -155,6 +157,7 @@ struct FeatureStage {
   EdgeSmoothingStats smoothing;          // PipelineParams::edge_smoothing
   SusanResult corners;
   CornerRefineStats corner_refine;       // PipelineParams::corner_refine
+  CreaseStats creases;                   // PipelineParams::creases (the points: edges.creases)
   Json report() const;                   // merged into "image_stages"
   void write(const Outputs& out) const;  // edges.nii.gz, edges.xyz, corners.xyz (intermediates)
 };

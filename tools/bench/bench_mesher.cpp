@@ -6,7 +6,7 @@
 //
 //   build/bin/bench_mesher [--quick] [--runs N] [--samples N] [--cranium PATH] [--no-speed]
 //                          [--no-solids] [--solid NAME]... [--setting K:T_avg:L_min]...
-//                          [--edge-smoothing] [--corner-refine] [--no-sweep]
+//                          [--edge-smoothing] [--corner-refine] [--creases] [--no-sweep]
 //
 //   --quick     a smoke run: one solid (sphere), one setting, 50000 samples; no head phantom,
 //               no Cranium, no speed run (their goals print "not measured")
@@ -21,6 +21,7 @@
 //   --edge-smoothing  PipelineParams::edge_smoothing on (volume/edge_smoothing.hpp) for every
 //               input (the speed run: vseg mesh --edge-smoothing)
 //   --corner-refine   PipelineParams::corner_refine on (volume/corner_refine.hpp) likewise
+//   --creases         PipelineParams::creases on (volume/creases.hpp) likewise
 //
 // Inputs
 //   The six solids of src/volume/phantom_solids.hpp (box, cylinder, cone, hemisphere,
@@ -419,6 +420,7 @@ int main(int argc, char** argv) {
   const bool no_speed = has_arg(argc, argv, "--no-speed");
   const bool edge_smoothing = has_arg(argc, argv, "--edge-smoothing");
   const bool corner_refine = has_arg(argc, argv, "--corner-refine");
+  const bool creases = has_arg(argc, argv, "--creases");
   const bool no_sweep = has_arg(argc, argv, "--no-sweep");
   const bool no_solids = has_arg(argc, argv, "--no-solids");
   int runs = quick ? 1 : 3;
@@ -529,6 +531,7 @@ int main(int argc, char** argv) {
       PipelineParams p;
       p.edge_smoothing = edge_smoothing;
       p.corner_refine = corner_refine;
+      p.creases = creases;
       TissueWindow w;
       w.name = "solid";
       w.window = {0.0, 1000.0, 1.0};
@@ -624,6 +627,7 @@ int main(int argc, char** argv) {
     PipelineParams p;
     p.edge_smoothing = edge_smoothing;
     p.corner_refine = corner_refine;
+    p.creases = creases;
     clear_stage_log();
     const double t0 = now_seconds();
     const InputStage input = load_input(in, p);
@@ -681,7 +685,7 @@ int main(int argc, char** argv) {
       bool failed = false;
       for (int r = 0; r < runs && dir; ++r) {
         const std::string cmd = "OMP_NUM_THREADS=" + std::to_string(kThreads) + " '" + vseg + "' mesh '" + cranium +
-                                "' --tissue bone,soft" + (edge_smoothing ? " --edge-smoothing" : "") + (corner_refine ? " --corner-refine" : "") + " -o '" +
+                                "' --tissue bone,soft" + (edge_smoothing ? " --edge-smoothing" : "") + (corner_refine ? " --corner-refine" : "") + (creases ? " --creases" : "") + " -o '" +
                                 std::string(dir) + "/cranium.vtu' > '" +
                                 std::string(dir) + "/log.txt' 2>&1";
         const double t0 = now_seconds();

@@ -169,6 +169,7 @@ int run_mesh(cli::Args& a) {
   pp.edge_midlevel = !a.take_flag("--detector-positions");
   pp.edge_smoothing = a.take_flag("--edge-smoothing");
   pp.corner_refine = a.take_flag("--corner-refine");
+  pp.creases = a.take_flag("--creases");
   apply_intensity_scale(pp, cli::take_intensity_scale(a, pp.windows));
   const int threads = int(a.take_int("--threads", 0));
   const bool labelled = a.take_flag("--labels");
@@ -248,6 +249,7 @@ std::vector<cli::Option> mesh_options() {
   o.push_back(cli::flag("--detector-positions", cli::kDetectorPositionsHelp));
   o.push_back(cli::flag("--edge-smoothing", cli::kEdgeSmoothingHelp));
   o.push_back(cli::flag("--corner-refine", cli::kCornerRefineHelp));
+  o.push_back(cli::flag("--creases", cli::kCreasesHelp));
   o.push_back(cli::intensity_scale_option());
   for (const MeshParamField& f : mesh_param_fields()) {
     std::string arg = f.unit[0] ? f.unit : (f.integer ? "N" : "X");

@@ -31,6 +31,7 @@ int run_run(cli::Args& a) {
   p.edge_midlevel = !a.take_flag("--detector-positions");
   p.edge_smoothing = a.take_flag("--edge-smoothing");
   p.corner_refine = a.take_flag("--corner-refine");
+  p.creases = a.take_flag("--creases");
   p.slivers_after_segmentation = !a.take_flag("--slivers-against-edges");
   p.bone_iso = a.take_double("--bone-iso");
   p.susan_band_mm = a.take_double("--susan-band");
@@ -152,6 +153,7 @@ std::vector<cli::Option> run_options() {
                   "grow the mesh to N vertices (+-10 %, §5.2's predefined limit); 0: the sizing field decides"),
       cli::flag("--detector-positions", cli::kDetectorPositionsHelp),
       cli::flag("--edge-smoothing", cli::kEdgeSmoothingHelp), cli::flag("--corner-refine", cli::kCornerRefineHelp),
+      cli::flag("--creases", cli::kCreasesHelp),
       cli::flag("--slivers-against-edges",
                 "remove the slivers before the classification, keeping the image edge surfaces (default: after it, "
                 "keeping the interfaces between the tissues found; no operation mixes two tissues)"),

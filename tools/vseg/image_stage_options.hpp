@@ -34,6 +34,12 @@ inline constexpr const char* kCornerRefineHelp =
     "curved data: the solids' spurious corners onto the surface; not on the scans: src/volume/corner_refine.hpp has "
     "the measurements)";
 
+// vseg run / vseg mesh: the switch of PipelineParams::creases.
+inline constexpr const char* kCreasesHelp =
+    "find points on the creases of the edge surface (where two faces meet at an angle) and keep mesh vertices on "
+    "them (solids: mean surface error down, box 0.095 -> 0.040 mm at 5k faces; not on the scans, whose mesh quality "
+    "drops: src/volume/creases.hpp has the measurements)";
+
 // The edge-detection options of edges, sizing (and their table rows): "--tissue bone,soft"
 // and/or repeated "--window lo:hi:gamma" (gamma optional), with "--sigma MM --low T --high T"
 // overriding the Canny parameters of every window. Without any: --tissue bone,soft.
