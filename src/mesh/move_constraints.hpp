@@ -129,8 +129,9 @@ struct MoveConstraints {
   // the other side of its tangent plane than v's start, or within slack_mm of it (header).
   bool crosses_other_surface(std::uint32_t v, Vec3 x) const;
   // True when vertex `keep` at its place meets every constraint of vertex `gone`: on each box
-  // plane `gone` lies on, and (for a surface vertex) within its surface slab. An edge
-  // contraction that removes `gone` then loses no box corner, edge or face and no surface.
+  // plane `gone` lies on, and (for a surface vertex) within its surface slab; never for a
+  // kFixed `gone` (a box corner, or a vertex held by hold_vertices_at). An edge contraction
+  // that removes `gone` then loses no box corner, edge or face, no surface and no held vertex.
   bool can_replace(std::uint32_t gone, std::uint32_t keep, Vec3 keep_position) const;
   // The part of a direction vertex v may move along (projected onto its box plane or line).
   Vec3 project_direction(std::uint32_t v, Vec3 d) const;
