@@ -1,7 +1,9 @@
 // The iterative adaptation of a Delaunay mesh to the image (thesis §5.2), first version:
 //
-//   candidates: SUSAN corners and edge points thinned by the sizing field, the 8 box
-//               corners (mesh/candidates.hpp): their Delaunay triangulation covers the box
+//   candidates: SUSAN corners and edge points thinned by the sizing field (the crease
+//               points of edges.creases, when there are any, ahead of the edge points:
+//               volume/creases.hpp), the 8 box corners (mesh/candidates.hpp): their
+//               Delaunay triangulation covers the box
 //   repeat until converged (new vertices < tolerance x #V) or the iteration count:
 //     1. isotropic edge splitting: the crossings of every mesh edge with the image edges
 //        (not within alpha of parallel), sub-edges split by eq. 4.1-4.3, new points
@@ -9,8 +11,8 @@
 //        alpha_min guard (below), inserted (mesh/edge_split.hpp);
 //     2. variational step: interior vertices to eq. 4.4's weighted circumcentre average,
 //        boundary vertices attracted by the edge points nearest to them (corners weighted
-//        more), hull (box) vertices fixed; Delaunay restored by Triangulation::relocate
-//        (mesh/variational.hpp);
+//        more), hull (box) vertices and vertices exactly at a crease point fixed; Delaunay
+//        restored by Triangulation::relocate (mesh/variational.hpp);
 //     3. boundary refinement: the closest edge point of every vertex that is not on an
 //        edge, filtered like the split points, inserted.
 //
@@ -138,6 +140,7 @@ struct AdaptResult {
 struct InitialMesh {
   Triangulation tri;
   std::size_t from_corners = 0, from_edges = 0, from_box = 0;  // the candidates kept, by origin
+                                                               // (from_edges: crease points too)
 };
 InitialMesh initial_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners, double L_min,
                          int threads = 0);
