@@ -273,6 +273,32 @@ TEST_CASE("edge_crossings: a planar edge at x = 10.3 is crossed at x = 10.3") {
   CHECK(edge_crossings(e, {2, 5, 5}, {9.2, 5, 5}).empty());
 }
 
+TEST_CASE("edge_crossings: a crease point's voxel gives the crease point itself, in order with the plane crossings") {
+  const Grid g = make_grid(24, 16, 16);
+  CannyResult c = plane_edges(g, {{10, 10.3, {1, 0, 0}}});
+  c.creases.push_back({14.2, 7.1, 6.9});   // in voxel (14, 7, 7)
+  c.creases.push_back({14.4, 7.3, 7.2});   // the same voxel: the first one counts
+  c.creases.push_back({-3, 5, 5});         // outside the grid: ignored
+  const ImageEdges e(c);
+  CHECK(e.crease_of_voxel(g.index(14, 7, 7)) == 0);
+  CHECK(e.crease_of_voxel(g.index(14, 7, 8)) == -1);
+  CHECK(e.crease_of_voxel(g.index(0, 5, 5)) == -1);
+  // through the plane, then through the crease voxel
+  const Vec3 a{4.2, 6.8, 7.1}, b{20.5, 7.2, 6.8};
+  const std::vector<Vec3> x = edge_crossings(e, a, b);
+  REQUIRE(x.size() == 2);
+  CHECK(x[0].x == doctest::Approx(10.3).epsilon(1e-12));
+  CHECK(x[1] == c.creases[0]);  // the point on the crease, not on AB
+  // a segment that misses the crease voxel
+  CHECK(edge_crossings(e, {12, 2, 2}, {20, 2.5, 2}).empty());
+  // near an endpoint (within min_gap): no crossing
+  CHECK(edge_crossings(e, {13.8, 7.1, 6.9}, {20, 7.1, 6.9}).empty());
+  // without creases nothing is looked up
+  const CannyResult plain = plane_edges(g, {{10, 10.3, {1, 0, 0}}});
+  CHECK(ImageEdges(plain).crease_of_voxel(g.index(14, 7, 7)) == -1);
+  CHECK(edge_crossings(ImageEdges(plain), a, b).size() == 1);
+}
+
 TEST_CASE("edge_crossings and the sampler on anisotropic and permuted grids") {
   // Spacing (0.5, 1, 2) mm: the plane x = 10.3 mm lies in column i = 21 ([10.25, 10.75]).
   const Grid g = make_grid(48, 16, 8, {0.5, 1, 2});

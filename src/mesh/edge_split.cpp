@@ -93,6 +93,21 @@ std::vector<Vec3> split_edge(const SizingSampler& h, Vec3 a, Vec3 b, const Split
 
 ImageEdges::ImageEdges(const CannyResult& edges) : edges_(&edges) {
   const std::size_t n = edges.voxel.size();
+  // The crease points by voxel (the walk's second lookup: crossings_impl).
+  if (edges.creases.size() > 0 && edges.edges.data.size() == edges.edges.num_voxels()) {
+    const Grid& g = edges.edges;
+    const std::size_t voxels = edges.edges.data.size();
+    crease_bits_.assign((voxels + 63) / 64, 0);
+    for (std::size_t c = 0; c < edges.creases.size(); ++c) {
+      const Vec3 q = g.world_to_index(edges.creases[c]);
+      const std::int64_t i = std::llround(q.x), j = std::llround(q.y), k = std::llround(q.z);
+      if (i < 0 || j < 0 || k < 0 || i >= g.nx() || j >= g.ny() || k >= g.nz()) continue;
+      const std::size_t v = g.index(i, j, k);
+      crease_voxel_.push_back({v, std::uint32_t(c)});
+      crease_bits_[v >> 6] |= std::uint64_t(1) << (v & 63);
+    }
+    std::sort(crease_voxel_.begin(), crease_voxel_.end());
+  }
   if (edges.position.size() != n || edges.normal.size() != n)
     throw Error("edge split: CannyResult arrays disagree (voxel, position, normal)");
   if (edges.edges.data.size() != edges.edges.num_voxels())
@@ -221,6 +236,19 @@ void crossings_impl(const ImageEdges& edges, Vec3 a, Vec3 b, const CrossingParam
     x_prev = x;
   };
   walk(g, a, b, [&](std::size_t voxel, double t0, double t1) {
+    // A crease point's voxel (volume/creases.hpp): the crossing is the crease point itself,
+    // on the crease line, whichever way AB passes it (near a crease the edge voxels leave a
+    // gap, and AB could go from one side of the surface to the other unsplit).
+    if (const std::int64_t c = edges.crease_of_voxel(voxel); c >= 0) {
+      close_run();
+      const Vec3 x = edges.crease(std::size_t(c));
+      const double t = std::clamp(dot(x - a, ab) / (L * L), 0.0, 1.0);
+      if (t * L < p.min_gap_mm || (1 - t) * L < p.min_gap_mm) return;
+      if (have_prev && (t <= t_prev || norm(x - x_prev) < p.min_gap_mm)) return;
+      out.push_back(x);
+      have_prev = true, t_prev = t, x_prev = x;
+      return;
+    }
     const std::int64_t e = edges.edge_of_voxel(voxel);
     if (e < 0) {
       close_run();

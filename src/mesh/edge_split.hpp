@@ -84,6 +84,7 @@
 //    tested in parallel (independent of the order); the greedy pass over candidates is
 //    sequential, on a KdTree over all candidates with a "kept" flag.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -130,9 +131,18 @@ class ImageEdges {
   std::int64_t edge_of_voxel_search(std::size_t n) const;
   Vec3 position(std::size_t e) const { return edges_->position[e]; }
   Vec3 normal(std::size_t e) const { return edges_->normal[e]; }
+  // The first of CannyResult::creases in voxel n (the voxel its index rounds to), or -1.
+  std::int64_t crease_of_voxel(std::size_t n) const {
+    if (crease_bits_.empty() || n >= size_ || !(crease_bits_[n >> 6] >> (n & 63) & 1)) return -1;
+    const auto it = std::lower_bound(crease_voxel_.begin(), crease_voxel_.end(), std::pair<std::size_t, std::uint32_t>{n, 0});
+    return std::int64_t(it->second);
+  }
+  Vec3 crease(std::size_t c) const { return edges_->creases[c]; }
 
  private:
   const CannyResult* edges_;
+  std::vector<std::uint64_t> crease_bits_;                           // bit n: a crease point in voxel n
+  std::vector<std::pair<std::size_t, std::uint32_t>> crease_voxel_;  // (voxel, crease point), sorted
   std::size_t size_ = 0;              // voxels of the mask
   std::vector<std::uint64_t> bits_;   // bit n: voxel n is in the voxel list (empty: fallback)
   std::vector<std::uint32_t> rank_;   // list entries below the word's first voxel

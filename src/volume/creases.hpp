@@ -43,24 +43,30 @@
 // rim and the curved side near the apex); the sphere has none. With radius 2 the trimmed
 // families were too small and none was found.
 // The mesher (PipelineParams::creases, `--creases` on vseg run / vseg mesh / bench_mesher):
-// the crease points are thinned ahead of the edge points (mesh/adapt.cpp, edge_candidates),
+// the crease points are thinned ahead of the edge points (mesh/adapt.cpp, edge_candidates);
+// a mesh edge that passes through a crease point's voxel is split at that crease point
+// (mesh/edge_split.hpp, ImageEdges::crease_of_voxel: the edge voxels leave a gap along the
+// crease, through which an edge would otherwise join the two sides of the surface unsplit);
 // and a vertex exactly at a crease point is never moved by the variational step nor by the
 // sliver removal, which never contracts it away either (mesh/move_constraints.hpp,
 // hold_vertices_at). bench_mesher --creases, 2026-12-25, mean distance of the solids'
 // surfaces to the true ones (K16_T27 / T18 / T12 / T8, mm; MC + Taubin + QEM's about 0.05,
 // 0.047, 0.034, 0.037, 0.043 for box, cylinder, cone, hemisphere, pyramid):
-//   box         0.0945 0.0506 0.0271 0.0184 -> 0.0400 0.0191 0.0164 0.0118
-//   cylinder    0.0624 0.0360 0.0200 0.0144 -> 0.0478 0.0265 0.0186 0.0132
-//   cone        0.0150 0.0138 0.0140 0.0155 -> 0.0139 0.0122 0.0130 0.0131
-//   hemisphere  0.0140 0.0126 0.0134 0.0150 -> 0.0137 0.0118 0.0123 0.0125
-//   pyramid     0.0194 0.0142 0.0144 0.0179 -> 0.0127 0.0094 0.0086 0.0096
-//   sphere unchanged (no creases); rows <= the baseline's mean 20 -> 21 of 24 (the cylinder
-//   at T27 is left). The Hausdorff distances move both ways (rows <= the baseline's 5 -> 4;
-//   box at T27 5.2 -> 14.6 mm, cone at T18 0.99 -> 0.94): their worst points are vertices
-//   outside the solid that a coarse tet inside it still reaches, near a crease or corner,
-//   which vertices on the creases do not prevent. Opt-in because of the scans: on the Cranium
-//   CT the mesh's tets >= 30 deg drop 99.55 -> 99.40% (min dihedral 18.9 deg either way),
-//   below the goal of 99.5%; the head phantom's mesh is unchanged (27.8 deg, 99.98%).
+//   box         0.0945 0.0506 0.0271 0.0184 -> 0.0272 0.0163 0.0162 0.0102
+//   cylinder    0.0624 0.0360 0.0200 0.0144 -> 0.0404 0.0245 0.0173 0.0125
+//   cone        0.0150 0.0138 0.0140 0.0155 -> 0.0137 0.0121 0.0130 0.0131
+//   hemisphere  0.0140 0.0126 0.0134 0.0150 -> 0.0136 0.0117 0.0123 0.0125
+//   pyramid     0.0194 0.0142 0.0144 0.0179 -> 0.0124 0.0093 0.0084 0.0096
+//   sphere unchanged (no creases); rows <= the baseline's mean 20 -> 22 of 24 (the sphere's
+//   two coarsest are left); without the splitting at crease points the box's were 0.0400
+//   0.0191 0.0164 0.0118 and the cylinder's 0.0478 (above the baseline) 0.0265 0.0186 0.0132.
+//   The Hausdorff distances move both ways (rows <= the baseline's 5 -> 3; box at T27 5.2 ->
+//   5.9 mm, cylinder 5.4 -> 5.0, cone at T18 0.99 -> 0.94, pyramid at T12 0.96 -> 0.97): their
+//   worst points are vertices outside the solid that a coarse tet inside it still reaches,
+//   near a crease or corner, which vertices on the creases do not prevent. Opt-in because of
+//   the scans: on the Cranium CT the mesh's tets >= 30 deg drop 99.55 -> 99.31% (min
+//   dihedral 18.9 -> 17.6 deg), below the goal of 99.5%; the head phantom's mesh is
+//   unchanged (27.8 deg, 99.98%).
 // Independent per edge point: OpenMP, the same points in edge point order for any thread count.
 #pragma once
 #include <cstddef>

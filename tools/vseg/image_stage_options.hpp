@@ -37,7 +37,7 @@ inline constexpr const char* kCornerRefineHelp =
 // vseg run / vseg mesh: the switch of PipelineParams::creases.
 inline constexpr const char* kCreasesHelp =
     "find points on the creases of the edge surface (where two faces meet at an angle) and keep mesh vertices on "
-    "them (solids: mean surface error down, box 0.095 -> 0.040 mm at 5k faces; not on the scans, whose mesh quality "
+    "them (solids: mean surface error down, box 0.095 -> 0.027 mm at 5k faces; not on the scans, whose mesh quality "
     "drops: src/volume/creases.hpp has the measurements)";
 
 // The edge-detection options of edges, sizing (and their table rows): "--tissue bone,soft"
