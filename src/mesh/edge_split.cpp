@@ -93,11 +93,17 @@ std::vector<Vec3> split_edge(const SizingSampler& h, Vec3 a, Vec3 b, const Split
 
 ImageEdges::ImageEdges(const CannyResult& edges) : edges_(&edges) {
   const std::size_t n = edges.voxel.size();
+  if (edges.position.size() != n || edges.normal.size() != n)
+    throw Error("edge split: CannyResult arrays disagree (voxel, position, normal)");
+  if (edges.edges.data.size() != edges.edges.num_voxels())
+    throw Error("edge split: CannyResult edge mask does not match its grid");
+  if (!std::is_sorted(edges.voxel.begin(), edges.voxel.end()))
+    throw Error("edge split: CannyResult voxel list is not sorted");
+  size_ = edges.edges.data.size();
   // The crease points by voxel (the walk's second lookup: crossings_impl).
-  if (edges.creases.size() > 0 && edges.edges.data.size() == edges.edges.num_voxels()) {
+  if (edges.creases.size() > 0) {
     const Grid& g = edges.edges;
-    const std::size_t voxels = edges.edges.data.size();
-    crease_bits_.assign((voxels + 63) / 64, 0);
+    crease_bits_.assign((size_ + 63) / 64, 0);
     for (std::size_t c = 0; c < edges.creases.size(); ++c) {
       const Vec3 q = g.world_to_index(edges.creases[c]);
       const std::int64_t i = std::llround(q.x), j = std::llround(q.y), k = std::llround(q.z);
@@ -108,13 +114,6 @@ ImageEdges::ImageEdges(const CannyResult& edges) : edges_(&edges) {
     }
     std::sort(crease_voxel_.begin(), crease_voxel_.end());
   }
-  if (edges.position.size() != n || edges.normal.size() != n)
-    throw Error("edge split: CannyResult arrays disagree (voxel, position, normal)");
-  if (edges.edges.data.size() != edges.edges.num_voxels())
-    throw Error("edge split: CannyResult edge mask does not match its grid");
-  if (!std::is_sorted(edges.voxel.begin(), edges.voxel.end()))
-    throw Error("edge split: CannyResult voxel list is not sorted");
-  size_ = edges.edges.data.size();
   if (n >= (std::size_t(1) << 32)) return;  // ranks in 32 bits; the search serves beyond
   if (std::adjacent_find(edges.voxel.begin(), edges.voxel.end()) != edges.voxel.end()) return;  // repeated voxels
   const std::size_t words = (size_ + 63) / 64;
@@ -217,6 +216,16 @@ void crossings_impl(const ImageEdges& edges, Vec3 a, Vec3 b, const CrossingParam
     double dist = 0, t_in = 0, t_out = 0;
     Vec3 last_normal{};
   } run;
+  // A crossing x at parameter t of AB is kept when it is min_gap from A, B and the previous
+  // crossing, and beyond it.
+  auto accept = [&](Vec3 x, double t) {
+    if (t * L < p.min_gap_mm || (1 - t) * L < p.min_gap_mm) return;
+    if (have_prev && (t <= t_prev || norm(x - x_prev) < p.min_gap_mm)) return;
+    out.push_back(x);
+    have_prev = true;
+    t_prev = t;
+    x_prev = x;
+  };
   auto close_run = [&] {
     if (run.rep < 0) return;
     const std::size_t e = std::size_t(run.rep);
@@ -227,13 +236,7 @@ void crossings_impl(const ImageEdges& edges, Vec3 a, Vec3 b, const CrossingParam
     double t = dot(n, pe - a) / dot(n, ab);  // AB meets the plane through pe, normal n
     if (!(t >= lo && t <= hi))                // outside the run's reach: project pe instead
       t = std::clamp(dot(pe - a, ab) / (L * L), std::max(run.t_in, 0.0), std::min(run.t_out, 1.0));
-    const Vec3 x = a + t * ab;
-    if (t * L < p.min_gap_mm || (1 - t) * L < p.min_gap_mm) return;
-    if (have_prev && (t <= t_prev || norm(x - x_prev) < p.min_gap_mm)) return;
-    out.push_back(x);
-    have_prev = true;
-    t_prev = t;
-    x_prev = x;
+    accept(a + t * ab, t);
   };
   walk(g, a, b, [&](std::size_t voxel, double t0, double t1) {
     // A crease point's voxel (volume/creases.hpp): the crossing is the crease point itself,
@@ -242,11 +245,7 @@ void crossings_impl(const ImageEdges& edges, Vec3 a, Vec3 b, const CrossingParam
     if (const std::int64_t c = edges.crease_of_voxel(voxel); c >= 0) {
       close_run();
       const Vec3 x = edges.crease(std::size_t(c));
-      const double t = std::clamp(dot(x - a, ab) / (L * L), 0.0, 1.0);
-      if (t * L < p.min_gap_mm || (1 - t) * L < p.min_gap_mm) return;
-      if (have_prev && (t <= t_prev || norm(x - x_prev) < p.min_gap_mm)) return;
-      out.push_back(x);
-      have_prev = true, t_prev = t, x_prev = x;
+      accept(x, std::clamp(dot(x - a, ab) / (L * L), 0.0, 1.0));
       return;
     }
     const std::int64_t e = edges.edge_of_voxel(voxel);

@@ -57,7 +57,6 @@ void MutableTets::remove_tet(std::uint32_t t) {
 
 void MutableTets::edge_links(std::uint32_t a, const std::uint32_t* b, int nb, EdgeLinks& out) const {
   for (int e = 0; e < nb; ++e) out.count[e] = 0, out.overflow[e] = false;
-  out.edges = nb;
   for (std::uint32_t t : incident_[a]) {
     const Tet& q = tets_[t];
     int ia = -1;

@@ -63,7 +63,6 @@ class MutableTets {
     Link links[3][kMax];
     int count[3] = {0, 0, 0};
     bool overflow[3] = {false, false, false};
-    int edges = 0;
   };
   void edge_links(std::uint32_t a, const std::uint32_t* b, int nb, EdgeLinks& out) const;
   bool chain_ring(const EdgeLinks& links, int e, std::vector<std::uint32_t>& ring,

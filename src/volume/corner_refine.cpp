@@ -77,8 +77,7 @@ CornerRefineStats refine_corners(Points& corners, const CannyResult& edges, cons
       Vec3 r{0, 0, 0};  // g - A c = sum n (n . (p - c))
       for (const Neighbor& nb : near) {
         const Vec3 n = edges.normal[nb.id], p = edges.position[nb.id];
-        a[0] += n.x * n.x, a[1] += n.y * n.y, a[2] += n.z * n.z;
-        a[3] += n.x * n.y, a[4] += n.x * n.z, a[5] += n.y * n.z;
+        add_outer(a, n);
         r = r + dot(n, p - c) * n;
       }
       double lambda[3], v[3][3];

@@ -51,6 +51,11 @@ struct CornerRefineStats {
 // The symmetric 3 x 3 matrix (a00, a11, a22, a01, a02, a12): eigenvalues (descending) and unit
 // eigenvectors (columns of v: v[r][k] is component r of vector k), by cyclic Jacobi rotations.
 void sym3_eigen(const double a[6], double lambda[3], double v[3][3]);
+// Adds v v^T to the symmetric matrix a in sym3_eigen's layout.
+inline void add_outer(double a[6], Vec3 v) {
+  a[0] += v.x * v.x, a[1] += v.y * v.y, a[2] += v.z * v.z;
+  a[3] += v.x * v.y, a[4] += v.x * v.z, a[5] += v.y * v.z;
+}
 
 // Moves `corners` (world mm) as described above, against `edges` (positions and normals).
 // grid: the image's, for the voxel-unit parameters and its box (a move that would leave the

@@ -17,15 +17,6 @@ namespace {
 
 constexpr double kDegree = 3.14159265358979323846 / 180;
 
-// The symmetric matrix sum v v^T of the vectors, as sym3_eigen takes it.
-struct Moment {
-  double a[6] = {0, 0, 0, 0, 0, 0};
-  void add(Vec3 v) {
-    a[0] += v.x * v.x, a[1] += v.y * v.y, a[2] += v.z * v.z;
-    a[3] += v.x * v.y, a[4] += v.x * v.z, a[5] += v.y * v.z;
-  }
-};
-
 // A family's plane n . x = d from the positions of its points (step 2 of the header),
 // trimmed; false when it has too few points or its normal is not its points' normal.
 bool fit_plane(std::vector<Vec3>& pts, Vec3 mean_normal, double trim, std::size_t min_points, double min_kept,
@@ -36,10 +27,10 @@ bool fit_plane(std::vector<Vec3>& pts, Vec3 mean_normal, double trim, std::size_
     Vec3 c{0, 0, 0};
     for (Vec3 x : pts) c = c + x;
     c = c / double(pts.size());
-    Moment m;
-    for (Vec3 x : pts) m.add(x - c);
+    double m[6] = {0, 0, 0, 0, 0, 0};
+    for (Vec3 x : pts) add_outer(m, x - c);
     double lambda[3], v[3][3];
-    sym3_eigen(m.a, lambda, v);
+    sym3_eigen(m, lambda, v);
     // Points along one line (a row of edge points beside the crease) leave the plane's
     // normal undetermined: the family must be as wide as it is long, within a factor.
     if (!(lambda[1] >= min_width * min_width * double(pts.size()))) return false;
@@ -86,10 +77,10 @@ Points crease_points(const CannyResult& edges, const Grid& grid, const CreasePar
       tree.radius(q, radius, near);
       if (near.size() < 2 * p.min_points) continue;
       // 1. two families of normals, perpendicular to one direction
-      Moment a;
-      for (const Neighbor& nb : near) a.add(edges.normal[nb.id]);
+      double a[6] = {0, 0, 0, 0, 0, 0};
+      for (const Neighbor& nb : near) add_outer(a, edges.normal[nb.id]);
       double lambda[3], v[3][3];
-      sym3_eigen(a.a, lambda, v);
+      sym3_eigen(a, lambda, v);
       if (!(lambda[1] >= p.min_spread * lambda[0]) || !(lambda[2] <= p.max_flat * lambda[0])) continue;
       // Two means of the normals, from the two most apart along e2 (the normals near the
       // crease lean towards the other face, and a split by the sign of n . e2 puts some of
