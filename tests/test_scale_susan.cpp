@@ -70,16 +70,26 @@ TEST_CASE("susan response: skipping and the early stop give the reference's valu
     for (std::size_t n = 0; n < expect.size(); ++n)
       if (!where.data[n]) expect[n] = 0;
     CHECK(as_vector(banded.response) == expect);
-    // The mask lattice: every offset at lattice 0; at 1.2 mm, strides floor(1.2 / s_a).
+    // The mask lattice: every offset at lattice 0 (and on an axis of spacing >= the lattice);
+    // at 1.2 mm, the nearest voxel of each multiple of 1.2 mm on an axis of finer spacing,
+    // listed here from the lattice points.
     std::size_t expect_n = 0;
     const int R[3] = {int(3 / sp.x + 1e-9), int(3 / sp.y + 1e-9), int(3 / sp.z + 1e-9)};
-    const int S[3] = {std::max(1, int(lattice / sp.x + 1e-9)), std::max(1, int(lattice / sp.y + 1e-9)),
-                      std::max(1, int(lattice / sp.z + 1e-9))};
-    for (int c = -R[2]; c <= R[2]; ++c)
-      for (int b = -R[1]; b <= R[1]; ++b)
-        for (int a = -R[0]; a <= R[0]; ++a)
-          expect_n += a % S[0] == 0 && b % S[1] == 0 && c % S[2] == 0 &&
-                      std::pow(a * sp.x, 2) + std::pow(b * sp.y, 2) + std::pow(c * sp.z, 2) <= 9 * (1 + 1e-12);
+    std::vector<int> axis_offsets[3];
+    for (int ax = 0; ax < 3; ++ax) {
+      const double h = sp[ax];
+      for (int o = -R[ax]; o <= R[ax]; ++o) {
+        bool hit = lattice == 0 || h >= lattice;
+        for (int k = -20; k <= 20 && !hit; ++k) hit = std::fabs(k * lattice / h - o) < 0.5;
+        if (hit) axis_offsets[ax].push_back(o);
+      }
+    }
+    if (lattice > 0 && sp.x == 0.6) CHECK(axis_offsets[0] == std::vector<int>{-4, -2, 0, 2, 4});
+    if (lattice > 0 && sp.x == 1) CHECK(axis_offsets[0] == std::vector<int>{-2, -1, 0, 1, 2});  // 3.6 mm is beyond r
+    for (int oc : axis_offsets[2])
+      for (int ob : axis_offsets[1])
+        for (int oa : axis_offsets[0])
+          expect_n += std::pow(oa * sp.x, 2) + std::pow(ob * sp.y, 2) + std::pow(oc * sp.z, 2) <= 9 * (1 + 1e-12);
     CHECK(fast.mask_size == expect_n);
     }
   }

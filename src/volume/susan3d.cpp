@@ -176,16 +176,23 @@ struct SusanMask {
 
 SusanMask make_mask(const Volume<float>& in, const SusanParams& p) {
   SusanMask mk;
-  int S[3];
+  // Per axis, the lattice step in voxels, L_a = mask_spacing_mm / spacing_a; offset o is on
+  // the lattice when it is the nearest voxel of a lattice point, o = round(k L_a) for an
+  // integer k (every o where L_a <= 1).
+  double L[3];
   for (int a = 0; a < 3; ++a) {
     mk.R[a] = int(std::floor(p.radius_mm / in.spacing[a] + 1e-9));
-    S[a] = std::max(1, int(std::floor(p.mask_spacing_mm / in.spacing[a] + 1e-9)));
+    L[a] = p.mask_spacing_mm / in.spacing[a];
   }
+  auto on_lattice = [&](int o, int a) {
+    if (!(L[a] > 1 + 1e-9)) return true;
+    return std::lround(double(std::lround(double(o) / L[a])) * L[a]) == o;
+  };
   std::vector<std::pair<double, std::array<int, 3>>> o;
   for (int c = -mk.R[2]; c <= mk.R[2]; ++c)
     for (int b = -mk.R[1]; b <= mk.R[1]; ++b)
       for (int a = -mk.R[0]; a <= mk.R[0]; ++a) {
-        if (a % S[0] != 0 || b % S[1] != 0 || c % S[2] != 0) continue;
+        if (!on_lattice(a, 0) || !on_lattice(b, 1) || !on_lattice(c, 2)) continue;
         const double d2 = std::pow(a * in.spacing.x, 2) + std::pow(b * in.spacing.y, 2) + std::pow(c * in.spacing.z, 2);
         if (d2 <= p.radius_mm * p.radius_mm * (1 + 1e-12)) o.push_back({d2, {a, b, c}});
       }
@@ -353,35 +360,49 @@ Volume<std::uint8_t> susan_band(const Volume<std::uint8_t>& mask, double band_mm
 #pragma omp parallel for schedule(static)
   for (std::int64_t n = 0; n < std::int64_t(mask.data.size()); ++n) cur.data[std::size_t(n)] = mask.data[std::size_t(n)] != 0;
   // Separable box dilation: x, then y, then z (a max over the window, borders clipped).
-  const std::int64_t dims[3] = {nx, ny, nz}, stride[3] = {1, nx, nx * ny};
-  for (int a = 0; a < 3; ++a) {
-    if (R[a] == 0) continue;
+  // Along x per line: the distance to the nearest set voxel before and after each position.
+  // Along y and z, whole rows of nx bytes at once: output row q is the OR of the input rows
+  // q - R .. q + R (contiguous, vectorised; a strided walk per line cost 0.5 s at 512 x 512 x
+  // 216, 28x the time at 256 x 256 x 108 for 8x the voxels: paper/bench_pipeline_2026-12-25.txt).
+  if (R[0] > 0) {
     Volume<std::uint8_t> next(mask.grid(), uninitialized);
-    const std::int64_t len = dims[a], st = stride[a];
-    const std::int64_t lines = std::int64_t(mask.data.size()) / len;
 #pragma omp parallel for schedule(static)
-    for (std::int64_t l = 0; l < lines; ++l) {
-      // Line l: the voxels whose coordinate along a varies, the others fixed.
-      std::int64_t base;
-      if (a == 0) base = l * nx;
-      else if (a == 1) base = (l % nx) + (l / nx) * nx * ny;
-      else base = l;
-      const std::uint8_t* src = cur.data.data() + base;
-      std::uint8_t* dst = next.data.data() + base;
-      // Distance to the last set voxel at or before each position, then after it.
+    for (std::int64_t l = 0; l < ny * nz; ++l) {
+      const std::uint8_t* src = cur.data.data() + l * nx;
+      std::uint8_t* dst = next.data.data() + l * nx;
       std::int64_t last = -(std::int64_t(1) << 40);
-      for (std::int64_t q = 0; q < len; ++q) {
-        if (src[q * st]) last = q;
-        dst[q * st] = q - last <= R[a];
+      for (std::int64_t q = 0; q < nx; ++q) {
+        if (src[q]) last = q;
+        dst[q] = q - last <= R[0];
       }
       last = std::int64_t(1) << 40;
-      for (std::int64_t q = len - 1; q >= 0; --q) {
-        if (src[q * st]) last = q;
-        if (last - q <= R[a]) dst[q * st] = 1;
+      for (std::int64_t q = nx - 1; q >= 0; --q) {
+        if (src[q]) last = q;
+        if (last - q <= R[0]) dst[q] = 1;
       }
     }
     cur = std::move(next);
   }
+  // Rows of nx bytes: n rows along the axis, `row` bytes apart, in `groups` groups `gstride` apart.
+  auto rows = [&](std::int64_t n, std::int64_t row, std::int64_t groups, std::int64_t gstride, int r) {
+    if (r == 0) return;
+    Volume<std::uint8_t> next(mask.grid(), uninitialized);
+#pragma omp parallel for schedule(static)
+    for (std::int64_t t = 0; t < groups * n; ++t) {
+      const std::int64_t g = t / n, q = t % n;
+      std::uint8_t* dst = next.data.data() + g * gstride + q * row;
+      const std::uint8_t* base = cur.data.data() + g * gstride;
+      const std::int64_t lo = std::max<std::int64_t>(0, q - r), hi = std::min<std::int64_t>(n - 1, q + r);
+      std::copy(base + lo * row, base + lo * row + row, dst);
+      for (std::int64_t b = lo + 1; b <= hi; ++b) {
+        const std::uint8_t* src = base + b * row;
+        for (std::int64_t i = 0; i < row; ++i) dst[i] |= src[i];
+      }
+    }
+    cur = std::move(next);
+  };
+  rows(ny, nx, nz, nx * ny, R[1]);   // y: rows of one slice
+  rows(nz, nx * ny, 1, 0, R[2]);     // z: whole slices
   return cur;
 }
 

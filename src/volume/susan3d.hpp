@@ -29,12 +29,14 @@
 // is exactly 0 (the nearest offsets are the most similar ones, so a voxel of a face or of a
 // flat region stops after about 0.6 N or 0.3 N terms). OpenMP over rows; deterministic.
 //
-// Mask lattice (issue 19; DEVIATION, off by default): with mask_spacing_mm > 0 the mask holds
-// only the offsets that are multiples of s_a = max(1, floor(mask_spacing_mm / spacing_a)) on
-// every axis, N counts those, and n and g are over them: the USAN volume integral sampled
-// on a lattice of about mask_spacing_mm instead of every voxel, so that a mask in mm costs
-// about the same per voxel at any resolution (the pipeline: 1 mm, i.e. every offset at
-// Cranium's 0.96 mm, every second one in x and y at 0.48 mm).
+// Mask lattice (issue 19; DEVIATION, off by default): with mask_spacing_mm = s > 0 the mask
+// holds, on each axis of spacing h_a < s, only the offsets that are the nearest voxel of a
+// multiple of s, o = round(k s / h_a) for an integer k (every offset on an axis with h_a >= s);
+// N counts those, and n and g are over them: the USAN volume integral sampled on a lattice of
+// about s instead of every voxel, so that a mask in mm costs about the same per voxel at any
+// resolution (the pipeline: 1 mm; every offset at Cranium's 0.96 x 0.96 x 1.5 mm within its 4 mm
+// radius; at 0.48 x 0.48 x 0.75 mm every second one in x and y and z offsets 0, 1, 3, 4, 5;
+// the earlier strides floor(s / h_a) kept every z offset there, 2x Cranium's N).
 //
 // Where (issue 19; DEVIATION from the detector over every voxel): corners lie where edges
 // meet, so the pipeline evaluates the response only within a band around its Canny edge
