@@ -446,6 +446,23 @@ struct SeenSet {
 };
 }  // namespace
 
+TetId Triangulation::locate(const double* p, TetId hint) const {
+  TetId t = (hint != NO_TET && hint < num_slots() && is_live(hint)) ? hint : live_finite_tet(NO_TET);
+  if (t == NO_TET) return NO_TET;
+  if (is_ghost(t)) t = tet_adj[4 * std::size_t(t) + 3] >> 2;
+  // The visibility walk of locate_point, its random first face from a generator of its own
+  // (the same answer whatever the seed: the tet whose closure holds p).
+  std::uint32_t rng = 0x9e3779b9u, entry = 4;
+  for (;;) {
+    const FaceRef next = detail::walk_step(*this, t, entry, p, rng);
+    if (next == ~FaceRef(0)) break;
+    t = next >> 2;
+    entry = next & 3u;
+    if (is_ghost(t)) break;
+  }
+  return t;
+}
+
 bool Triangulation::preview_insertion(const double* p, CavityPreview& out, TetId hint) const {
   out.faces.clear();
   out.tets.clear();
@@ -454,9 +471,8 @@ bool Triangulation::preview_insertion(const double* p, CavityPreview& out, TetId
     if (!coordinate_in_exact_range(p[c]))
       throw Error("delaunay: preview_insertion: coordinate " + std::to_string(c) + " (" + std::to_string(p[c]) +
                   ") is outside the exact range (0 or 2^-100 <= |c| <= 2^100)");
-  TetId t = (hint != NO_TET && hint < num_slots() && is_live(hint)) ? hint : live_finite_tet(NO_TET);
+  TetId t = locate(p, hint);
   if (t == NO_TET) throw Error("delaunay: preview_insertion: the triangulation has no tet");
-  if (is_ghost(t)) t = tet_adj[4 * std::size_t(t) + 3] >> 2;
   // p's place in the perturbation order: after every existing vertex, as for a new batch
   // (only the order of the ids matters, and ids stay below DEAD).
   constexpr std::uint32_t kNewId = ~std::uint32_t(0);
@@ -471,16 +487,6 @@ bool Triangulation::preview_insertion(const double* p, CavityPreview& out, TetId
     return insphere_sos(point(tv[0]), point(tv[1]), point(tv[2]), point(tv[3]), p, sos(tv[0]), sos(tv[1]),
                         sos(tv[2]), sos(tv[3]), kNewId) > 0;
   };
-  // 1. The visibility walk of locate_point, its random first face from a generator of the
-  // preview's own (the same answer whatever the seed: the tet whose closure holds p).
-  std::uint32_t rng = 0x9e3779b9u, entry = 4;
-  for (;;) {
-    const FaceRef next = detail::walk_step(*this, t, entry, p, rng);
-    if (next == ~FaceRef(0)) break;
-    t = next >> 2;
-    entry = next & 3u;
-    if (is_ghost(t)) break;
-  }
   // A duplicate is a corner of the closed tet holding p (insert_vertex's test).
   if (!is_ghost(t))
     for (int k = 0; k < 4; ++k) {

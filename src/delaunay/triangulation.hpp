@@ -188,6 +188,14 @@ class Triangulation {
 
   // True iff vertex q is in conflict with live tet t (the Bowyer-Watson criterion above).
   bool in_conflict(TetId t, VertexId q) const;
+  // The tet whose closure holds p, by the visibility walk of the insertion (exact
+  // orientation tests) from `hint` (any live tet; NO_TET or a dead slot: some live finite
+  // tet): a finite tet, or a ghost tet when p is outside the hull. The same tet for any hint
+  // when p is strictly inside one; on a shared face, edge or corner, one of the tets around
+  // it. Reads only (a generator of its own for the walk's random first face): any number of
+  // threads may locate at once while no thread modifies the triangulation. NO_TET when there
+  // is no tet; p must be in the predicates' exact range (preview_insertion checks it).
+  TetId locate(const double* p, TetId hint = NO_TET) const;
   // The insertion of a point p that is not a vertex yet, previewed (CavityPreview): the
   // cavity and its boundary faces that insert_points({p}) would find, with p given an input
   // id after every existing one (the order of the perturbation, as a new batch gets). Walk

@@ -11,6 +11,7 @@
 #include "core/report.hpp"
 #include "delaunay/quality.hpp"
 #include "mesh/candidates.hpp"
+#include "mesh/depth_refine.hpp"
 #include "mesh/edge_split.hpp"
 #include "mesh/sizing_sampler.hpp"
 #include "mesh/variational.hpp"
@@ -48,14 +49,16 @@ void hold_crease_vertices(const Triangulation& tri, const KdTree& creases, Varia
 // Steps 1 and 3 end the same way: candidates filtered against each other and the current
 // vertices (control metric and L_min), then by the alpha_min guard, at most `room` of them
 // kept, inserted. rejected: the filtered points the guard dropped.
+// min_control < 0: p.min_metric_spacing.
 std::size_t insert_filtered(Triangulation& tri, const Points& candidates, const SizingSampler& h,
-                            const MeshParams& p, std::size_t room, int threads, std::size_t& rejected) {
+                            const MeshParams& p, std::size_t room, int threads, std::size_t& rejected,
+                            double min_control = -1) {
   rejected = 0;
   if (candidates.size() == 0 || room == 0) return 0;
   std::vector<VertexId> ids;
   const KdTree existing(inserted_points(tri, ids));
   FilterParams fp;
-  fp.min_control = p.min_metric_spacing;
+  fp.min_control = min_control >= 0 ? min_control : p.min_metric_spacing;
   fp.L_min = p.L_min;
   std::vector<std::uint32_t> keep = filter_new_points(candidates, existing, h, fp, threads);
   if (p.alpha_min > 0 && !keep.empty()) {
@@ -478,6 +481,10 @@ Json AdaptIteration::to_json() const {
   j.set("refine_candidates", (unsigned long long)refine_candidates);
   j.set("refine_inserted", (unsigned long long)refine_inserted);
   j.set("refine_rejected_alpha_min", (unsigned long long)refine_rejected_alpha_min);
+  j.set("depth_candidates", (unsigned long long)depth_candidates);
+  j.set("depth_inserted", (unsigned long long)depth_inserted);
+  j.set("depth_rejected_alpha_min", (unsigned long long)depth_rejected_alpha_min);
+  j.set("max_depth_mm", max_depth_mm);
   j.set("vertices", (unsigned long long)vertices);
   j.set("tets", (unsigned long long)tets);
   j.set("boundary_distance_mm", boundary_distance_mm);
@@ -488,6 +495,7 @@ Json AdaptIteration::to_json() const {
   parts.set("split_insert", split_insert_seconds);
   parts.set("variational", variational_seconds);
   parts.set("refine", refine_seconds);
+  parts.set("depth", depth_seconds);
   parts.set("measure", measure_seconds);
   j.set("step_seconds", parts);
   return j;
@@ -576,6 +584,8 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
 
   std::optional<KdTree> crease_tree;
   if (edges.creases.size() > 0) crease_tree.emplace(edges.creases);
+  const Vec3 hs = h.grid().spacing;
+  const double depth_mm = p.depth_tolerance * std::min({hs.x, hs.y, hs.z});
   EdgeNearest nearest;
   r.stop = "iterations";
   Progress bar("adaptation", std::uint64_t(p.iterations));
@@ -618,13 +628,26 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
 
     const double t4 = wall_seconds();
     it.refine_seconds = t4 - t3;
+    // 4. depth refinement (mesh/depth_refine.hpp): the deepest edge point of every tet that
+    // the surface enters deeper than the tolerance, filtered by L_min only
+    if (depth_mm > 0) {
+      update_edge_nearest(r.tri, edges.position, nearest, threads);
+      const DepthCandidates deep =
+          deep_edge_points(r.tri, edges.position, nearest.valid ? &nearest.near : nullptr, edges.creases, depth_mm, threads);
+      it.depth_candidates = deep.points.size();
+      it.max_depth_mm = deep.max_depth;
+      it.depth_inserted = insert_filtered(r.tri, deep.points, sampler, p, limit - std::min(limit, r.tri.num_inserted()),
+                                          threads, it.depth_rejected_alpha_min, 0);
+    }
+    const double t5 = wall_seconds();
+    it.depth_seconds = t5 - t4;
     it.vertices = r.tri.num_inserted();
     it.tets = r.tri.num_tets();
     update_edge_nearest(r.tri, edges.position, nearest, threads);
     it.boundary_distance_mm = boundary_distance(r.tri, edge_tree, nearest, threads);
     it.min_dihedral_deg = min_dihedral_of(r.tri, threads);
     it.seconds = wall_seconds() - t0;
-    it.measure_seconds = it.seconds - (t4 - t0);
+    it.measure_seconds = it.seconds - (t5 - t0);
     r.iterations.push_back(it);
     bar.advance();
     if (r.tri.num_inserted() >= limit) {

@@ -14,7 +14,10 @@
 //        more), hull (box) vertices and vertices exactly at a crease point fixed; Delaunay
 //        restored by Triangulation::relocate (mesh/variational.hpp);
 //     3. boundary refinement: the closest edge point of every vertex that is not on an
-//        edge, filtered like the split points, inserted.
+//        edge, filtered like the split points, inserted;
+//     4. depth refinement (MeshParams::depth_tolerance > 0): the deepest edge point of every
+//        tet that holds one deeper than the tolerance inside it, filtered by L_min and the
+//        alpha_min guard, inserted (mesh/depth_refine.hpp).
 //
 // Every step keeps the triangulation Delaunay and its hull the box, so the tets tessellate
 // the box after every iteration. Sliver removal is a later stage.
@@ -86,15 +89,19 @@ struct AdaptIteration {
   std::size_t moved = 0;                                 // step 2
   std::size_t refine_candidates = 0, refine_inserted = 0;  // step 3
   std::size_t refine_rejected_alpha_min = 0;
+  std::size_t depth_candidates = 0, depth_inserted = 0;  // step 4 (mesh/depth_refine.hpp)
+  std::size_t depth_rejected_alpha_min = 0;
+  double max_depth_mm = 0;  // the deepest edge point inside a tet, before step 4's insertions
   std::size_t vertices = 0, tets = 0;                    // after the iteration
   double boundary_distance_mm = 0;  // mean distance of the boundary vertices to their nearest edge point
   double min_dihedral_deg = 0;
   double seconds = 0;
   // of which: splitting (crossings and eq. 4.1-4.3), inserting the split points, the
   // variational step (targets and relocation), the boundary refinement (its points and their
-  // insertion), and the measures after the iteration (boundary distance, min dihedral)
+  // insertion), the depth refinement, and the measures after the iteration (boundary
+  // distance, min dihedral)
   double split_seconds = 0, split_insert_seconds = 0, variational_seconds = 0, refine_seconds = 0,
-         measure_seconds = 0;
+         depth_seconds = 0, measure_seconds = 0;
   Json to_json() const;
 };
 

@@ -40,6 +40,10 @@ const std::vector<MeshParamField>& mesh_param_fields() {
                  "boundary vertices move to the mean of their edge points within this slab of the nearest edge "
                  "point's tangent plane, projected onto it (0: the thesis's distance-weighted mean), §5.2",
                  0, 1e6, false),
+      VSEG_FIELD(depth_tolerance, "voxel",
+                 "a tet holding an edge point deeper than this inside it gets its deepest one as a vertex "
+                 "(mesh/depth_refine.hpp; 0: off)",
+                 0, 1e6, false),
       VSEG_FIELD(iterations, "", "at most this many adaptation iterations, §5.2", 0, 1e6, true),
       VSEG_FIELD(max_vertices, "", "grow the mesh to this many vertices, +-10%, by scaling the sizing field (0: the field decides), §5.2", 0,
                  kMaxCount, true),

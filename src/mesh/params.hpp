@@ -36,6 +36,15 @@ struct MeshParams {
                                // distance 0.112 -> 0.083 mm (5k faces), sphere and cone Hausdorff ~10% lower,
                                // but pyramid mean 0.064 -> 0.106 mm (30k faces: its creases are pulled onto
                                // one face's plane). Mixed, so not the default
+  double depth_tolerance = 0;  // voxels (of the finest spacing); > 0: step 4 of the loop, depth refinement
+                               // (mesh/depth_refine.hpp): a tet holding an edge point deeper than this
+                               // inside it gets its deepest one as a vertex; 0: off. Measured at 0.5
+                               // (bench_mesher, 2026-12-25): the box's mean surface distance at 5k / 12k
+                               // faces 0.0945 / 0.0506 -> 0.0621 / 0.0473 mm (with crease points 0.0275
+                               // -> 0.0185 at 5k), the cylinder's 0.0624 -> 0.0520, the other solids and
+                               // the finer settings unchanged; but on the Cranium CT 7 iterations, 50.0k
+                               // vertices, sliver removal 20 s, min dihedral 5.7 deg, 94.7% >= 30 deg
+                               // (off: 18.9 deg, 99.55%). So off by default
   // loop control
   int iterations = 10;         // at most this many adaptation iterations
   std::uint64_t max_vertices = 0;  // 0: the sizing field decides; else the mesh is grown to this count

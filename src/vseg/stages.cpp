@@ -58,6 +58,7 @@ Json PipelineParams::to_json() const {
   j.set("edge_midlevel", edge_midlevel);
   j.set("corner_refine", corner_refine);
   j.set("creases", creases);
+  j.set("depth_tolerance", depth_tolerance);
   j.set("edge_smoothing", edge_smoothing);
   j.set("slivers_after_segmentation", slivers_after_segmentation);
   j.set("susan_radius_mm", susan_radius_mm);
@@ -427,6 +428,7 @@ AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const Sizin
   m.params.T_avg = p.T_avg;
   m.params.L_min = p.L_min;
   m.params.max_vertices = p.max_vertices;
+  m.params.depth_tolerance = p.depth_tolerance;
   MesherResult r = run_mesher(&initial.tri, sizing.cs.h.grid(), sizing.cs.h, features.edges, features.corners.corners,
                               m.params, 0, sliver_removal);
   if (!sliver_removal) m.slivers_against = "none yet";

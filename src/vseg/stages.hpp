@@ -72,6 +72,7 @@ struct PipelineParams {
   double T_avg = 50;              // mm
   double L_min = 1.5;             // mm
   std::uint64_t max_vertices = 0;  // the mesher grows the mesh to this count; 0: the sizing field decides
+  double depth_tolerance = 0;     // voxels; > 0: the mesher's depth refinement (MeshParams::depth_tolerance; opt-in)
   // > 0: eq. 4.5 on coarse cells of this size (SizingParams::coarse_cell_mm); 0: every voxel;
   // < 0 (default): auto_sizing_cell_mm, cells of L_min where the finest spacing is <= L_min / 2
   // (clinical 0.5 mm CT: eq. 4.5 20.0 -> 2.9 s at 512x512x216), every voxel otherwise (Cranium

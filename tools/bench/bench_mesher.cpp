@@ -6,7 +6,7 @@
 //
 //   build/bin/bench_mesher [--quick] [--runs N] [--samples N] [--cranium PATH] [--no-speed]
 //                          [--no-solids] [--solid NAME]... [--setting K:T_avg:L_min]...
-//                          [--edge-smoothing] [--corner-refine] [--creases] [--no-sweep]
+//                          [--edge-smoothing] [--corner-refine] [--creases] [--depth-tolerance V] [--no-sweep]
 //
 //   --quick     a smoke run: one solid (sphere), one setting, 50000 samples; no head phantom,
 //               no Cranium, no speed run (their goals print "not measured")
@@ -22,6 +22,7 @@
 //               input (the speed run: vseg mesh --edge-smoothing)
 //   --corner-refine   PipelineParams::corner_refine on (volume/corner_refine.hpp) likewise
 //   --creases         PipelineParams::creases on (volume/creases.hpp) likewise
+//   --depth-tolerance V  PipelineParams::depth_tolerance (the mesher's depth refinement, mesh/depth_refine.hpp) likewise
 //
 // Inputs
 //   The six solids of src/volume/phantom_solids.hpp (box, cylinder, cone, hemisphere,
@@ -426,6 +427,7 @@ int main(int argc, char** argv) {
   int runs = quick ? 1 : 3;
   std::size_t samples = quick ? 50000 : 200000;
   std::string cranium_arg;
+  double depth_tolerance = 0;
   std::vector<SolidKind> solids;
   std::vector<Setting> settings;
   for (int i = 1; i + 1 < argc; ++i) {
@@ -433,6 +435,7 @@ int main(int argc, char** argv) {
     if (a == "--runs") runs = std::max(1, std::atoi(argv[i + 1]));
     if (a == "--samples") samples = std::size_t(std::max(1000ll, std::atoll(argv[i + 1])));
     if (a == "--cranium") cranium_arg = argv[i + 1];
+    if (a == "--depth-tolerance") depth_tolerance = std::atof(argv[i + 1]);
     if (a == "--solid") {
       SolidKind k;
       if (!parse_solid_name(argv[i + 1], k)) {
@@ -532,6 +535,7 @@ int main(int argc, char** argv) {
       p.edge_smoothing = edge_smoothing;
       p.corner_refine = corner_refine;
       p.creases = creases;
+      p.depth_tolerance = depth_tolerance;
       TissueWindow w;
       w.name = "solid";
       w.window = {0.0, 1000.0, 1.0};
@@ -628,6 +632,7 @@ int main(int argc, char** argv) {
     p.edge_smoothing = edge_smoothing;
     p.corner_refine = corner_refine;
     p.creases = creases;
+    p.depth_tolerance = depth_tolerance;
     clear_stage_log();
     const double t0 = now_seconds();
     const InputStage input = load_input(in, p);
@@ -685,7 +690,7 @@ int main(int argc, char** argv) {
       bool failed = false;
       for (int r = 0; r < runs && dir; ++r) {
         const std::string cmd = "OMP_NUM_THREADS=" + std::to_string(kThreads) + " '" + vseg + "' mesh '" + cranium +
-                                "' --tissue bone,soft" + (edge_smoothing ? " --edge-smoothing" : "") + (corner_refine ? " --corner-refine" : "") + (creases ? " --creases" : "") + " -o '" +
+                                "' --tissue bone,soft" + (edge_smoothing ? " --edge-smoothing" : "") + (corner_refine ? " --corner-refine" : "") + (creases ? " --creases" : "") + (depth_tolerance > 0 ? " --depth-tolerance " + std::to_string(depth_tolerance) : std::string()) + " -o '" +
                                 std::string(dir) + "/cranium.vtu' > '" +
                                 std::string(dir) + "/log.txt' 2>&1";
         const double t0 = now_seconds();

@@ -32,6 +32,8 @@ int run_run(cli::Args& a) {
   p.edge_smoothing = a.take_flag("--edge-smoothing");
   p.corner_refine = a.take_flag("--corner-refine");
   p.creases = a.take_flag("--creases");
+  p.depth_tolerance = a.take_double("--depth-tolerance");
+  if (!(p.depth_tolerance >= 0)) throw Error("--depth-tolerance: must be >= 0");
   p.slivers_after_segmentation = !a.take_flag("--slivers-against-edges");
   p.bone_iso = a.take_double("--bone-iso");
   p.susan_band_mm = a.take_double("--susan-band");
@@ -154,6 +156,9 @@ std::vector<cli::Option> run_options() {
       cli::flag("--detector-positions", cli::kDetectorPositionsHelp),
       cli::flag("--edge-smoothing", cli::kEdgeSmoothingHelp), cli::flag("--corner-refine", cli::kCornerRefineHelp),
       cli::flag("--creases", cli::kCreasesHelp),
+      cli::option("--depth-tolerance", "VOXEL", cli::num(kPipeline.depth_tolerance),
+                  "> 0: the mesher's depth refinement (src/mesh/depth_refine.hpp): a tet the image edges enter deeper "
+                  "than VOXEL gets a vertex there; 0: off"),
       cli::flag("--slivers-against-edges",
                 "remove the slivers before the classification, keeping the image edge surfaces (default: after it, "
                 "keeping the interfaces between the tissues found; no operation mixes two tissues)"),
