@@ -36,6 +36,23 @@ inline Points random_points(std::size_t n, std::uint64_t seed) {
   return p;
 }
 
+// n points uniform in the cube [lo, hi]^3, drawn from rng (x, y, z of each in turn).
+inline Points random_points(std::size_t n, double lo, double hi, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(lo, hi);
+  Points p;
+  for (std::size_t i = 0; i < n; ++i) p.push_back({u(rng), u(rng), u(rng)});
+  return p;
+}
+
+// The 8 corners of the cube [0, side]^3, then n points uniform in [margin, side - margin]^3.
+inline Points cube_corners_and_random(double side, std::size_t n, double margin, std::mt19937& rng) {
+  Points p;
+  for (int c = 0; c < 8; ++c) p.push_back({c & 1 ? side : 0.0, c & 2 ? side : 0.0, c & 4 ? side : 0.0});
+  const Points inner = random_points(n, margin, side - margin, rng);
+  for (std::size_t i = 0; i < inner.size(); ++i) p.push_back(inner[i]);
+  return p;
+}
+
 // The n^3 integer points of [0, n-1]^3, x fastest.
 inline Points grid_points(int n) {
   Points p;

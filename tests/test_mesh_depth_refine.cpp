@@ -8,6 +8,7 @@
 #include <random>
 
 #include "delaunay/triangulation.hpp"
+#include "delaunay_test_util.hpp"
 #include "mesh/depth_refine.hpp"
 #include "mesh/variational.hpp"
 
@@ -15,12 +16,7 @@ using namespace vseg;
 
 namespace {
 
-Points random_points(std::size_t n, double lo, double hi, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(lo, hi);
-  Points p;
-  for (std::size_t i = 0; i < n; ++i) p.push_back({u(rng), u(rng), u(rng)});
-  return p;
-}
+using testing::random_points;
 
 bool same_points(const Points& a, const Points& b) {
   if (a.size() != b.size()) return false;
@@ -48,11 +44,7 @@ TEST_CASE("depth_in_tet: the distance to the nearest face plane") {
 TEST_CASE("deep_edge_points: the walk's candidates equal the slow twin's, for any hint and thread count") {
   std::mt19937 rng(5);
   Triangulation tri;
-  Points init;
-  for (int k = 0; k < 8; ++k) init.push_back({k & 1 ? 20.0 : 0.0, k & 2 ? 20.0 : 0.0, k & 4 ? 20.0 : 0.0});
-  const Points inner = random_points(150, 1, 19, rng);
-  for (std::size_t i = 0; i < inner.size(); ++i) init.push_back(inner[i]);
-  tri.insert_points(init);
+  tri.insert_points(testing::cube_corners_and_random(20, 150, 1, rng));
   const Points edge_points = random_points(3000, 0.01, 19.99, rng);
   Points extra = random_points(200, 0.01, 19.99, rng);
   extra.push_back({25, 5, 5});  // outside the hull: in no finite tet

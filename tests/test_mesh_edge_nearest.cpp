@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "delaunay/triangulation.hpp"
+#include "delaunay_test_util.hpp"
 #include "mesh/variational.hpp"
 #include "spatial/kdtree.hpp"
 
@@ -16,12 +17,7 @@ using namespace vseg;
 
 namespace {
 
-Points random_points(std::size_t n, double lo, double hi, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(lo, hi);
-  Points p;
-  for (std::size_t i = 0; i < n; ++i) p.push_back({u(rng), u(rng), u(rng)});
-  return p;
-}
+using testing::random_points;
 
 // Slow twin: every edge point against every inserted vertex, (d2, id) lexicographic.
 std::vector<Neighbor> brute(const Triangulation& tri, const Points& edge_points) {
@@ -48,10 +44,7 @@ TEST_CASE("update_edge_nearest: equal to the brute-force nearest after insertion
   std::mt19937 rng(17);
   Triangulation tri;
   // A box of 8 corners and random interior points.
-  Points init;
-  for (int c = 0; c < 8; ++c) init.push_back({c & 1 ? 10.0 : 0.0, c & 2 ? 10.0 : 0.0, c & 4 ? 10.0 : 0.0});
-  const Points inner = random_points(300, 0.5, 9.5, rng);
-  for (std::size_t i = 0; i < inner.size(); ++i) init.push_back(inner[i]);
+  const Points init = testing::cube_corners_and_random(10, 300, 0.5, rng);
   tri.insert_points(init);
   Points edge_points = random_points(2000, 0, 10, rng);
   // Ties: edge points at the same distance from two vertices (the midpoint of two inserted
