@@ -46,10 +46,10 @@ void hold_crease_vertices(const Triangulation& tri, const KdTree& creases, Varia
   }
 }
 
-// Steps 1 and 3 end the same way: candidates filtered against each other and the current
+// Steps 1, 3 and 4 end the same way: candidates filtered against each other and the current
 // vertices (control metric and L_min), then by the alpha_min guard, at most `room` of them
-// kept, inserted. rejected: the filtered points the guard dropped.
-// min_control < 0: p.min_metric_spacing.
+// kept, inserted. rejected: the filtered points the guard dropped. min_control < 0: the
+// control-metric bound is p.min_metric_spacing (steps 1 and 3); step 4 passes 0, L_min only.
 std::size_t insert_filtered(Triangulation& tri, const Points& candidates, const SizingSampler& h,
                             const MeshParams& p, std::size_t room, int threads, std::size_t& rejected,
                             double min_control = -1) {
