@@ -32,6 +32,7 @@
 #include "mesh/tet_adjacency.hpp"
 #include "surface/mesh_topology.hpp"
 #include "surface/surface_filters.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
 
@@ -763,7 +764,7 @@ TEST_CASE("surface filters: the copies of a pinched vertex come apart, so STL ke
   REQUIRE(s.num_points() == 8);  // vertex 3 twice
   REQUIRE(analyze_topology(s).closed_manifold());
   CHECK(separate_copies(s, rs[0].mesh_vertex, 1e-3) == 2);
-  const std::string path = (std::filesystem::temp_directory_path() / "vseg_test_pinch.stl").string();
+  const std::string path = (vseg::testing::temp_path("vseg_test_pinch.stl")).string();
   write_tri_mesh(path, s);
   const TriMesh back = read_tri_mesh(path);
   CHECK(back.num_points() == 8);  // not welded

@@ -10,6 +10,7 @@
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
 #include "phantom_raster.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
 namespace fs = std::filesystem;
@@ -22,7 +23,7 @@ int run(const std::string& args) { return vseg::testing::run_vseg(args + " --qui
 }  // namespace
 
 TEST_CASE("vseg filter/edges/corners/distance/sizing/slice: outputs on the input grid") {
-  const fs::path dir = fs::temp_directory_path() / "vseg_test_cli_image_stages";
+  const fs::path dir = vseg::testing::temp_path("vseg_test_cli_image_stages");
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string in = (dir / "box.mha").string();

@@ -15,6 +15,7 @@
 #include "core/report.hpp"
 #include "core/uninit_vector.hpp"
 #include "core/vec3.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
 
@@ -39,7 +40,7 @@ TEST_CASE("file_extension: compound gzip extensions and case") {
 
 TEST_CASE("AtomicFile: nothing at the final path until commit, temp removed on failure") {
   namespace fs = std::filesystem;
-  fs::path dir = fs::temp_directory_path() / "vseg_test_core";
+  fs::path dir = vseg::testing::temp_path("vseg_test_core");
   fs::create_directories(dir);
   std::string p = (dir / "out.bin").string();
   fs::remove(p);

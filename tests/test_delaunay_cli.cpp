@@ -10,6 +10,7 @@
 
 #include "cli_runner.hpp"
 #include "delaunay_test_util.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
 using namespace vseg::testing;
@@ -35,7 +36,7 @@ std::string read_text(const fs::path& path) {
 }  // namespace
 
 TEST_CASE("vseg delaunay: writes TetGen files and --check passes") {
-  const fs::path dir = fs::temp_directory_path() / "vseg_test_delaunay";
+  const fs::path dir = vseg::testing::temp_path("vseg_test_delaunay");
   fs::create_directories(dir);
   const Points p = random_points(500, 59);
   write_xyz(dir / "pts.xyz", p);
@@ -55,7 +56,7 @@ TEST_CASE("vseg delaunay: writes TetGen files and --check passes") {
 }
 
 TEST_CASE("vseg delaunay: --threads 1 and --threads 2 write the same file") {
-  const fs::path dir = fs::temp_directory_path() / "vseg_test_delaunay_threads";
+  const fs::path dir = vseg::testing::temp_path("vseg_test_delaunay_threads");
   fs::create_directories(dir);
   const Points p = random_points(40000, 61);  // the last round (20k points) runs in parallel
   write_xyz(dir / "pts.xyz", p);

@@ -35,6 +35,7 @@
 #include "io/tar.hpp"
 #include "tar_writer.hpp"
 #include "skip.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
 namespace fs = std::filesystem;
@@ -210,8 +211,11 @@ void write_bytes(const fs::path& p, const std::vector<std::uint8_t>& b) {
   f.write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
 }
 
+// <system temp>/vseg_test_io_dicom_<pid>, removed with everything in it at exit.
+const testing::Scratch kRoot("vseg_test_io_dicom");
+
 fs::path fresh_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("vseg_test_io_dicom_" + std::to_string(::getpid())) / name;
+  fs::path d = kRoot.dir / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

@@ -11,6 +11,7 @@
 #include "core/file_util.hpp"
 #include "io/gzip.hpp"
 #include "io/png.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
 
@@ -59,7 +60,7 @@ TEST_CASE("encode_png: signature, IHDR/IDAT/IEND with valid CRCs, rows decode to
 
 TEST_CASE("write_png: bad sizes throw naming the file, nothing is left behind") {
   namespace fs = std::filesystem;
-  const std::string p = (fs::temp_directory_path() / "vseg_test_png_bad.png").string();
+  const std::string p = (vseg::testing::temp_path("vseg_test_png_bad.png")).string();
   fs::remove(p);
   try {
     write_png(p, 4, 4, 1, std::vector<std::uint8_t>(15));

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include "scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 
@@ -173,7 +174,7 @@ TEST_CASE("layering: each module's CMake links are exactly the modules its code 
 
 TEST_CASE("layering: the checker reports a forbidden include, an unknown module and nothing else") {
   // A small tree of its own: b may include a; a including b is forbidden; c has no row.
-  const fs::path root = fs::temp_directory_path() / "vseg_test_layering";
+  const fs::path root = vseg::testing::temp_path("vseg_test_layering");
   fs::remove_all(root);
   fs::create_directories(root / "a");
   fs::create_directories(root / "b" / "detail");

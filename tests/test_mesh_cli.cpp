@@ -14,13 +14,15 @@
 #include "io/mesh_io.hpp"
 #include "io/volume_io.hpp"
 #include "surface/mesh_topology.hpp"
+#include "scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 using vseg::Json;
 using vseg::testing::run_vseg;
 
 namespace {
-const fs::path kDir = fs::temp_directory_path() / "vseg_test_mesh_cli";
+const vseg::testing::Scratch kScratch("vseg_test_mesh_cli");  // removed at exit
+const fs::path& kDir = kScratch.dir;
 }
 
 TEST_CASE("vseg mesh: a small phantom gives the mesh, report.json, and parameters by precedence") {

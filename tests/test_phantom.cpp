@@ -18,6 +18,7 @@
 #include "surface/voxelize.hpp"
 #include "volume/phantom_head.hpp"
 #include "volume/phantom_solids.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
 
@@ -829,7 +830,7 @@ using vseg::testing::shell_quote;
 
 TEST_CASE("vseg phantom: solids, mesh and head write the volume and <stem>_labels; bad input exits 2") {
   namespace fs = std::filesystem;
-  fs::path dir = fs::temp_directory_path() / "vseg_test_phantom";
+  fs::path dir = vseg::testing::temp_path("vseg_test_phantom");
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string d = dir.string() + "/";

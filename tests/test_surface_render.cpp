@@ -21,6 +21,7 @@
 #include "io/mesh_io.hpp"
 #include "surface/icosphere.hpp"
 #include "surface/render.hpp"
+#include "scratch_dir.hpp"
 
 using namespace vseg;
 using vseg::testing::error_of;
@@ -525,7 +526,7 @@ TEST_CASE("vseg render: writes a PNG that decodes to the library's picture; bad 
   namespace fs = std::filesystem;
   using vseg::testing::run_vseg;
   using vseg::testing::shell_quote;
-  const fs::path dir = fs::temp_directory_path() / "vseg_test_surface_render";
+  const fs::path dir = vseg::testing::temp_path("vseg_test_surface_render");
   fs::remove_all(dir);
   fs::create_directories(dir);
   const TriMesh sphere = icosphere(3, 5, {10, 20, 30}), box = square_y(12, 0, 20, 20, 40);

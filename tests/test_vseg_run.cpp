@@ -17,6 +17,7 @@
 #include "io/volume_io.hpp"
 #include "volume/volume.hpp"
 #include "vseg/stages.hpp"
+#include "scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace vseg;
@@ -24,7 +25,8 @@ using vseg::testing::run_vseg;
 
 namespace {
 
-const fs::path kDir = fs::temp_directory_path() / "vseg_test_run";
+const vseg::testing::Scratch kScratch("vseg_test_run");  // removed at exit
+const fs::path& kDir = kScratch.dir;
 
 Json read_report(const fs::path& dir) {
   const std::vector<std::uint8_t> b = read_file_bytes((dir / "report.json").string());
