@@ -16,7 +16,7 @@ namespace {
 CannyResult random_edges(std::size_t nx, std::size_t ny, std::size_t nz, double fraction, unsigned seed) {
   CannyResult c;
   Grid g;
-  g.dims = {nx, ny, nz};
+  g.dims = {std::int64_t(nx), std::int64_t(ny), std::int64_t(nz)};
   c.edges = Volume<std::uint8_t>(g, 0);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
