@@ -48,17 +48,17 @@ void hold_crease_vertices(const Triangulation& tri, const KdTree& creases, Varia
 
 // Steps 1, 3 and 4 end the same way: candidates filtered against each other and the current
 // vertices (control metric and L_min), then by the alpha_min guard, at most `room` of them
-// kept, inserted. rejected: the filtered points the guard dropped. min_control < 0: the
-// control-metric bound is p.min_metric_spacing (steps 1 and 3); step 4 passes 0, L_min only.
+// kept, inserted. rejected: the filtered points the guard dropped. min_control: the
+// control-metric bound (steps 1 and 3: p.min_metric_spacing; step 4: 0, L_min only).
 std::size_t insert_filtered(Triangulation& tri, const Points& candidates, const SizingSampler& h,
-                            const MeshParams& p, std::size_t room, int threads, std::size_t& rejected,
-                            double min_control = -1) {
+                            const MeshParams& p, double min_control, std::size_t room, int threads,
+                            std::size_t& rejected) {
   rejected = 0;
   if (candidates.size() == 0 || room == 0) return 0;
   std::vector<VertexId> ids;
   const KdTree existing(inserted_points(tri, ids));
   FilterParams fp;
-  fp.min_control = min_control >= 0 ? min_control : p.min_metric_spacing;
+  fp.min_control = min_control;
   fp.L_min = p.L_min;
   std::vector<std::uint32_t> keep = filter_new_points(candidates, existing, h, fp, threads);
   if (p.alpha_min > 0 && !keep.empty()) {
@@ -598,8 +598,9 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
     const double t1 = wall_seconds();
     it.split_seconds = t1 - t0;
     it.split_candidates = split.points.size();
-    it.split_inserted = insert_filtered(r.tri, split.points, sampler, p, limit - std::min(limit, r.tri.num_inserted()),
-                                        threads, it.split_rejected_alpha_min);
+    it.split_inserted = insert_filtered(r.tri, split.points, sampler, p, p.min_metric_spacing,
+                                        limit - std::min(limit, r.tri.num_inserted()), threads,
+                                        it.split_rejected_alpha_min);
     const double t2 = wall_seconds();
     it.split_insert_seconds = t2 - t1;
     // 2. variational step (eq. 4.4 and the boundary attraction); hull vertices stay
@@ -623,8 +624,9 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
     nearest.next = VertexId(r.tri.num_vertices());
     nearest.valid = r.tri.num_inserted() > 0 && nearest.near.size() == edges.position.size();
     it.refine_candidates = refine.points.size();
-    it.refine_inserted = insert_filtered(r.tri, refine.points, sampler, p, limit - std::min(limit, r.tri.num_inserted()),
-                                         threads, it.refine_rejected_alpha_min);
+    it.refine_inserted = insert_filtered(r.tri, refine.points, sampler, p, p.min_metric_spacing,
+                                         limit - std::min(limit, r.tri.num_inserted()), threads,
+                                         it.refine_rejected_alpha_min);
 
     const double t4 = wall_seconds();
     it.refine_seconds = t4 - t3;
@@ -636,8 +638,8 @@ AdaptResult run_loop(Triangulation initial, const Volume<float>& h, const CannyR
           deep_edge_points(r.tri, edges.position, nearest.valid ? &nearest.near : nullptr, edges.creases, depth_mm, threads);
       it.depth_candidates = deep.points.size();
       it.max_depth_mm = deep.max_depth;
-      it.depth_inserted = insert_filtered(r.tri, deep.points, sampler, p, limit - std::min(limit, r.tri.num_inserted()),
-                                          threads, it.depth_rejected_alpha_min, 0);
+      it.depth_inserted = insert_filtered(r.tri, deep.points, sampler, p, 0, limit - std::min(limit, r.tri.num_inserted()),
+                                          threads, it.depth_rejected_alpha_min);
     }
     const double t5 = wall_seconds();
     it.depth_seconds = t5 - t4;
