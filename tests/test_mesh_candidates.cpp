@@ -334,6 +334,20 @@ TEST_CASE("append_box_points: a uniform field gives the lattice of its level on 
   CHECK(e.from_box == 8);
 }
 
+TEST_CASE("append_box_points: a tiny L_min gives the lattice the field asks for, not one finer than the voxels") {
+  // h = 4 mm on the 40 x 30 x 20 mm box of 1 mm voxels: with L_min 1 the level 2.5 mm holds
+  // every point (above). With L_min 0.001 the levels would go down to 0.002 mm, ~3e12 lattice
+  // points to visit; they stop above half the field's minimum (2 mm: no level below holds a
+  // point) and the voxel spacing, so the result is the same lattice, found as fast.
+  const Grid g = box_40x30x20();
+  const Volume<float> h(g, 4.0f);
+  CandidatePoints a, b;
+  append_box_points(h, 1.0, a);
+  append_box_points(h, 0.001, b);
+  CHECK(b.from_box == std::size_t(17 * 13 * 9));
+  CHECK(same(a, b));
+}
+
 TEST_CASE("append_box_points: a box edge keeps its lattice points next to a dense point off the box") {
   // h = 16 mm on a 40 x 30 x 20 mm box (level 10: the lattice 0, 10, ... on each axis), but
   // 2 mm around p = (20, 5, 5), which is too far from the faces (5 > h(p)) to get feet. The

@@ -47,6 +47,9 @@ static Json run_with_outputs(const std::string& input, const Outputs& out, const
 
 Json run_pipeline(const std::string& input, const std::string& outdir, const PipelineParams& p) {
   clear_stage_log();
+  // Parameters the mesher would refuse are refused before any stage runs (an L_min of 0 made
+  // the candidate points' lattices unbounded: mesh/candidates.cpp).
+  mesher_params(p).validate("parameters");
   // A bad input leaves nothing behind: OUTDIR is created once the input has been read and
   // its edges found.
   check_output_dir(outdir);

@@ -421,14 +421,20 @@ void InitialMeshStage::write(const Outputs& out) const {
   write_tet_mesh(out.path("initial_mesh.vtu"), mesh);
 }
 
+MeshParams mesher_params(const PipelineParams& p) {
+  MeshParams m;
+  m.K = p.K;
+  m.T_avg = p.T_avg;
+  m.L_min = p.L_min;
+  m.max_vertices = p.max_vertices;
+  m.depth_tolerance = p.depth_tolerance;
+  return m;
+}
+
 AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const SizingStage& sizing,
                                     const FeatureStage& features, const PipelineParams& p, bool sliver_removal) {
   AdaptedMeshStage m;
-  m.params.K = p.K;
-  m.params.T_avg = p.T_avg;
-  m.params.L_min = p.L_min;
-  m.params.max_vertices = p.max_vertices;
-  m.params.depth_tolerance = p.depth_tolerance;
+  m.params = mesher_params(p);
   MesherResult r = run_mesher(&initial.tri, sizing.cs.h.grid(), sizing.cs.h, features.edges, features.corners.corners,
                               m.params, 0, sliver_removal);
   if (!sliver_removal) m.slivers_against = "none yet";

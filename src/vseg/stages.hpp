@@ -197,8 +197,12 @@ struct AdaptedMeshStage {
   Json report() const;                        // the mesher's parameters, iterations, quality
   void write(const Outputs& out) const;       // adapted_mesh.vtu
 };
+// The mesher's parameters of a pipeline: its K, T_avg, L_min, max_vertices and
+// depth_tolerance, the other MeshParams at their defaults.
+MeshParams mesher_params(const PipelineParams& p);
+
 // The mesher's adaptation loop (mesh/adapt.hpp, §5.2) from the initial triangulation, with
-// the pipeline's K, T_avg, L_min and the other MeshParams at their defaults.
+// mesher_params(p).
 // sliver_removal false: the mesh the loop left (Delaunay); remove_slivers_keeping_segmentation
 // removes the slivers after the classification.
 AdaptedMeshStage adapted_mesh_stage(const InitialMeshStage& initial, const SizingStage& sizing,

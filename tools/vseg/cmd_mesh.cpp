@@ -7,13 +7,13 @@
 //
 // Mesher parameters: defaults < --config FILE (a JSON object of MeshParams keys) < options.
 #include <algorithm>
-#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 
 #include "cli.hpp"
 #include "image_stage_options.hpp"
+#include "mesh_param_options.hpp"
 #include "core/error.hpp"
 #include "core/file_util.hpp"
 #include "core/report.hpp"
@@ -30,17 +30,6 @@
 
 namespace vseg {
 namespace {
-
-// The command-line name of a MeshParams key: the thesis's symbols keep their spelling,
-// the others are kebab-case; eq. 4.2's one-letter T is --split-threshold.
-std::string option_name(const std::string& key) {
-  if (key == "K" || key == "T_avg" || key == "L_min" || key == "alpha" || key == "alpha_min") return "--" + key;
-  if (key == "T") return "--split-threshold";
-  std::string s = "--" + key;
-  for (char& c : s)
-    if (c == '_') c = '-';
-  return s;
-}
 
 // "dir/head.vtu" -> "dir/head" (the stem of the outputs written beside the mesh).
 std::string stem_of(const std::string& out) {
@@ -175,13 +164,7 @@ int run_mesh(cli::Args& a) {
   const bool labelled = a.take_flag("--labels");
   MeshParams mp;
   if (auto cfg = a.take("--config")) mp = MeshParams::from_json(Json::parse(read_file_text(*cfg), *cfg), *cfg);
-  for (const MeshParamField& f : mesh_param_fields())
-    if (auto v = a.take(option_name(f.key))) {
-      // Checked as a JSON value would be (range, integral counts), then set.
-      Json j = Json::object();
-      j.set(f.key, Json::parse(*v, option_name(f.key)));
-      f.set(mp, f.get(MeshParams::from_json(j, option_name(f.key))));
-    }
+  cli::take_mesh_params(a, mp);
   a.finish();
   pp.K = mp.K;
   pp.T_avg = mp.T_avg;
@@ -251,12 +234,7 @@ std::vector<cli::Option> mesh_options() {
   o.push_back(cli::flag("--corner-refine", cli::kCornerRefineHelp));
   o.push_back(cli::flag("--creases", cli::kCreasesHelp));
   o.push_back(cli::intensity_scale_option());
-  for (const MeshParamField& f : mesh_param_fields()) {
-    std::string arg = f.unit[0] ? f.unit : (f.integer ? "N" : "X");
-    for (char& c : arg) c = char(std::toupper(static_cast<unsigned char>(c)));
-    const double v = f.get(mp);
-    o.push_back(cli::described(option_name(f.key), arg, f.integer ? cli::num((long long)v) : cli::num(v), f.meaning));
-  }
+  for (cli::Option& e : cli::mesh_param_options(mp)) o.push_back(e);
   return o;
 }
 

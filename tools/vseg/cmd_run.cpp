@@ -5,11 +5,16 @@
 
 #include "cli.hpp"
 #include "image_stage_options.hpp"
+#include "mesh_param_options.hpp"
 #include "core/error.hpp"
 #include "vseg/pipeline.hpp"
 
 namespace vseg {
 namespace {
+
+// The mesher's parameters vseg run takes (MeshParams' table: the same names, help and ranges
+// as vseg mesh); the others stay at their defaults.
+const std::vector<std::string> kRunMeshKeys = {"K", "T_avg", "L_min", "max_vertices", "depth_tolerance"};
 
 int run_run(cli::Args& a) {
   std::string in = a.positional("IN");
@@ -19,21 +24,22 @@ int run_run(cli::Args& a) {
   p.phantom_noise = a.take_double("--noise");
   p.truth = a.take_or("--truth", "");
   p.seed = std::uint64_t(a.take_int("--seed"));
-  p.K = a.take_double("--K");
-  p.T_avg = a.take_double("--T_avg");
-  p.L_min = a.take_double("--L_min");
+  {
+    MeshParams mp = mesher_params(p);
+    cli::take_mesh_params(a, mp, kRunMeshKeys);
+    p.K = mp.K;
+    p.T_avg = mp.T_avg;
+    p.L_min = mp.L_min;
+    p.max_vertices = mp.max_vertices;
+    p.depth_tolerance = mp.depth_tolerance;
+  }
   p.sizing_coarse_mm = a.take_double("--sizing-coarse");
   if (!std::isfinite(p.sizing_coarse_mm)) throw Error("--sizing-coarse: must be a number");
-  const long long max_vertices = a.take_int("--max-vertices");
-  if (max_vertices < 0) throw Error("--max-vertices: must be >= 0, got " + std::to_string(max_vertices));
-  p.max_vertices = std::uint64_t(max_vertices);
   p.windows = cli::take_edge_options(a);  // --tissue / --window / --sigma / --low / --high
   p.edge_midlevel = !a.take_flag("--detector-positions");
   p.edge_smoothing = a.take_flag("--edge-smoothing");
   p.corner_refine = a.take_flag("--corner-refine");
   p.creases = a.take_flag("--creases");
-  p.depth_tolerance = a.take_double("--depth-tolerance");
-  if (!(p.depth_tolerance >= 0)) throw Error("--depth-tolerance: must be >= 0");
   p.slivers_after_segmentation = !a.take_flag("--slivers-against-edges");
   p.bone_iso = a.take_double("--bone-iso");
   p.susan_band_mm = a.take_double("--susan-band");
@@ -145,20 +151,12 @@ std::vector<cli::Option> run_options() {
       cli::described("--truth", "LABELS", "none",
                      "a label volume on the input's grid: precision, recall, F per label in report.json"),
       cli::option("--seed", "S", cli::num(kPipeline.seed), "phantom noise and clustering seed"),
-      cli::option("--K", "FACTOR", cli::num(kPipeline.K), "gradation of the sizing field, eq. 4.5"),
-      cli::option("--T_avg", "MM", cli::num(kPipeline.T_avg), "desired mean edge length, eq. 5.1"),
-      cli::option("--L_min", "MM", cli::num(kPipeline.L_min), "minimal edge length, eq. 5.1"),
       cli::option("--sizing-coarse", "MM", cli::num(kPipeline.sizing_coarse_mm),
                   "eq. 4.5 on coarse cells of about MM (its error bound: src/volume/sizing.hpp); 0: every voxel; "
                   "< 0: cells of L_min when the finest spacing is <= L_min / 2, else every voxel"),
-      cli::option("--max-vertices", "N", cli::num(kPipeline.max_vertices),
-                  "grow the mesh to N vertices (+-10 %, §5.2's predefined limit); 0: the sizing field decides"),
       cli::flag("--detector-positions", cli::kDetectorPositionsHelp),
       cli::flag("--edge-smoothing", cli::kEdgeSmoothingHelp), cli::flag("--corner-refine", cli::kCornerRefineHelp),
       cli::flag("--creases", cli::kCreasesHelp),
-      cli::option("--depth-tolerance", "VOXEL", cli::num(kPipeline.depth_tolerance),
-                  "> 0: the mesher's depth refinement (src/mesh/depth_refine.hpp): a tet the image edges enter deeper "
-                  "than VOXEL gets a vertex there; 0: off"),
       cli::flag("--slivers-against-edges",
                 "remove the slivers before the classification, keeping the image edge surfaces (default: after it, "
                 "keeping the interfaces between the tissues found; no operation mixes two tissues)"),
@@ -212,6 +210,9 @@ std::vector<cli::Option> run_options() {
       cli::flag("--no-volumes", "no intermediate volumes (the default; kept for scripts)"),
       cli::option("--compression", "LEVEL", "fast", "the .nii.gz outputs: fast (zlib 1), best (zlib 9) or none (stored)"),
   };
+  // The mesher's options after --seed, in the table's order.
+  std::vector<cli::Option> mesher = cli::mesh_param_options(mesher_params(kPipeline), kRunMeshKeys);
+  o.insert(o.begin() + 5, mesher.begin(), mesher.end());
   for (cli::Option& e : cli::edge_options()) o.push_back(e);
   o.push_back(cli::intensity_scale_option());
   return o;
