@@ -7,7 +7,9 @@
 #include "mesh_scene.hpp"
 
 #include <cmath>
+#include <limits>
 
+#include "core/memory.hpp"
 #include "core/report.hpp"
 #include "delaunay/quality.hpp"
 #include "delaunay/validate.hpp"
@@ -77,4 +79,24 @@ TEST_CASE("adapt_mesh: the result is the same for 1 and 2 threads, and max_verti
   CHECK(grown.stop == "max_vertices");
   CHECK(double(grown.tri.num_inserted()) >= 0.9 * double(p.max_vertices));
   CHECK(double(grown.tri.num_inserted()) <= 1.1 * double(p.max_vertices));
+}
+
+TEST_CASE("sizing_vertex_estimate and check_mesh_budget: the integral of max(h, L_min)^-3, refused over the ceiling") {
+  Grid g;
+  g.dims = {10, 10, 10};
+  g.spacing = {1, 1, 2};  // 2 mm^3 voxels
+  Volume<float> h(g, 2.0f);
+  CHECK(sizing_vertex_estimate(h, 1.0) == doctest::Approx(1000 * 2.0 / 8));
+  CHECK(sizing_vertex_estimate(h, 4.0) == doctest::Approx(1000 * 2.0 / 64));  // L_min is the floor
+  h.data[0] = std::numeric_limits<float>::quiet_NaN();                         // no field: nothing
+  h.data[1] = std::numeric_limits<float>::infinity();                          // no vertex asked for
+  CHECK(sizing_vertex_estimate(h, 1.0) == doctest::Approx(998 * 2.0 / 8));
+  const std::uint64_t before = memory_ceiling();
+  set_memory_ceiling(std::uint64_t(1) << 30);  // 1 GiB: about 715k vertices at 1500 bytes
+  CHECK_NOTHROW(check_mesh_budget(7e5, "sizing field", "raise L_min"));
+  CHECK_THROWS_WITH(check_mesh_budget(8e5, "sizing field", "raise L_min"),
+                    doctest::Contains("sizing field: about 8e+05 vertices"));
+  set_memory_ceiling(0);  // no ceiling: never refused
+  CHECK_NOTHROW(check_mesh_budget(1e15, "sizing field", "raise L_min"));
+  set_memory_ceiling(before);
 }

@@ -65,6 +65,19 @@ TEST_CASE("vseg mesh: out-of-range parameters and unknown config keys are one li
   }
 }
 
+TEST_CASE("vseg mesh: a sizing field or a vertex target beyond the memory ceiling is refused before the mesh is built") {
+  fs::create_directories(kDir);
+  const std::string out = (kDir / "huge.vtu").string();
+  for (const std::string& args : {std::string("--L_min 0.01 --T_avg 0.05"), std::string("--max-vertices 100000000000")}) {
+    CAPTURE(args);
+    const auto r = run_vseg("mesh phantom:head --size 40 --quiet " + args + " -o " + out);
+    CHECK(r.code == 2);
+    CHECK(std::count(r.out.begin(), r.out.end(), '\n') == 1);
+    CHECK_MESSAGE(r.out.find("exceed the memory ceiling") != std::string::npos, r.out);
+    CHECK_FALSE(fs::exists(out));
+  }
+}
+
 TEST_CASE("vseg mesh --labels: the labelled mesh, its label volume and one closed surface per label") {
   fs::create_directories(kDir);
   const std::string out = (kDir / "lab.vtu").string();

@@ -5,9 +5,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <optional>
 
+#include "core/error.hpp"
+#include "core/memory.hpp"
 #include "core/report.hpp"
 #include "delaunay/quality.hpp"
 #include "mesh/candidates.hpp"
@@ -275,6 +278,7 @@ InitialMesh triangulate_candidates(CandidatePoints cand, int threads);
 AdaptResult grow(Triangulation* initial, const Volume<float>& h, const CannyResult& edges, const Points& corners,
                  const MeshParams& p, int threads) {
   const std::size_t target = std::size_t(p.max_vertices);
+  check_mesh_budget(double(target), "max_vertices", "ask for fewer vertices");
   const double lo_count = 0.9 * double(target), hi_count = 1.1 * double(target);
   const std::size_t cap = std::max<std::size_t>(2 * target, 16);
   constexpr int kTrials = 8;
@@ -514,8 +518,30 @@ Json AdaptResult::report() const {
   return j;
 }
 
+double sizing_vertex_estimate(const Volume<float>& h, double L_min) {
+  const double voxel = h.spacing.x * h.spacing.y * h.spacing.z, floor = std::max(L_min, 1e-9);
+  double sum = 0;
+  for (float v : h.data) {
+    if (std::isnan(v)) continue;  // no field there
+    const double x = std::max(double(v), floor);
+    if (std::isfinite(x)) sum += 1.0 / (x * x * x);  // +inf: no vertex asked for
+  }
+  return sum * voxel;
+}
+
+void check_mesh_budget(double vertices, const std::string& what, const std::string& hint) {
+  const double ceiling = double(memory_ceiling());
+  if (ceiling <= 0 || !(vertices * kMesherBytesPerVertex > ceiling)) return;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "about %.3g vertices", vertices);
+  throw Error(what + ": " + buf + " (" + format_bytes(std::uint64_t(std::min(vertices * kMesherBytesPerVertex, 1e18))) +
+              " for the mesher) exceed the memory ceiling of " + format_bytes(std::uint64_t(ceiling)) +
+              " (--max-memory); " + hint);
+}
+
 InitialMesh initial_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners, double L_min,
                          int threads) {
+  check_mesh_budget(sizing_vertex_estimate(h, L_min), "sizing field", "raise L_min or T_avg");
   CandidatePoints cand;
   {
     StageTimer t("candidate points");

@@ -152,6 +152,19 @@ struct InitialMesh {
 InitialMesh initial_mesh(const Volume<float>& h, const CannyResult& edges, const Points& corners, double L_min,
                          int threads = 0);
 
+// The mesher's memory guard (issue 16's ceiling, core/memory.hpp, applied to the mesh a
+// sizing field asks for, before it is built). sizing_vertex_estimate: the integral over the
+// box of max(h, L_min)^-3, a vertex count to within a small factor (measured 2026-12-25: the
+// loop's meshes hold 0.7-3.4 times it; the head phantom at L_min 0.8 mm, T_avg 8 mm: 1.75M
+// estimated, 1.69M vertices after the loop, 3.2 GB peak for vseg mesh, ~1.8 KB a vertex).
+// check_mesh_budget throws Error("<what>: ...; <hint>", with the count, the bytes and the ceiling)
+// when `vertices` at kMesherBytesPerVertex exceed the memory ceiling: a field from a tiny
+// L_min or T_avg is refused at once instead of filling the machine. initial_mesh checks its
+// field, the growth to max_vertices its target.
+inline constexpr double kMesherBytesPerVertex = 1500;
+double sizing_vertex_estimate(const Volume<float>& h, double L_min);
+void check_mesh_budget(double vertices, const std::string& what, const std::string& hint);
+
 // Adapts `initial` (its vertices and tets; the candidates of initial_mesh for the same h,
 // edges and corners). h: the sizing field (mm, eq. 5.1, on the image grid); edges: the
 // image edges; corners: the SUSAN corners (world mm). threads <= 0: every OpenMP thread; the
