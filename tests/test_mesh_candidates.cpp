@@ -348,6 +348,19 @@ TEST_CASE("append_box_points: a tiny L_min gives the lattice the field asks for,
   CHECK(same(a, b));
 }
 
+TEST_CASE("append_box_points: a field of kilometres looks at the box points, not at 1e15 empty hash cells") {
+  // h = 1e6 mm: the lattice is the 8 corners; a point 1 mm from the face x = 0 gets a foot
+  // there, which the face's corners, within h / 2, thin away. A query of radius 5e5 mm over
+  // cells of 4 mm used to visit (2.5e5)^3 cells.
+  const Grid g = box_40x30x20();
+  const Volume<float> h(g, 1e6f);
+  CandidatePoints c;
+  c.points.push_back(h.index_to_world({1, 10, 10}));
+  append_box_points(h, 1.0, c);
+  CHECK(c.from_box == 8);
+  CHECK(c.points.size() == 9);
+}
+
 TEST_CASE("append_box_points: a box edge keeps its lattice points next to a dense point off the box") {
   // h = 16 mm on a 40 x 30 x 20 mm box (level 10: the lattice 0, 10, ... on each axis), but
   // 2 mm around p = (20, 5, 5), which is too far from the faces (5 > h(p)) to get feet. The

@@ -55,7 +55,7 @@ TEST_CASE("vseg mesh: out-of-range parameters and unknown config keys are one li
   std::ofstream(kDir / "bad.json") << R"({"Lmin": 1})";
   const std::string out = (kDir / "bad.vtu").string();
   for (const std::string& args : {std::string("--alpha 95"), std::string("--iterations 1.5"), "--config " + (kDir / "bad.json").string(),
-                                  std::string("--split-threshold 0")}) {
+                                  std::string("--split-threshold 0"), std::string("--split-threshold 1e-6")}) {
     CAPTURE(args);
     const auto r = run_vseg("mesh phantom:head --size 24 " + args + " -o " + out);
     CHECK(r.code == 2);

@@ -304,7 +304,15 @@ void append_box_points_impl(const SizingView& hv, double L_min, CandidatePoints&
   };
   // A box point on (at least) `planes` strictly within r of p.
   const auto near_on_feature = [&](Vec3 p, double r, std::uint8_t planes) {
-    const std::int64_t reach = std::int64_t(std::ceil(r / cell));
+    const double cells = std::ceil(r / cell);
+    if (cells * cells * cells > double(on_box.size())) {  // more cells to look at than are occupied
+      // (a field of metres, T_avg 1e6 mm: ~1e15 cells a query): the box points one by one
+      for (const auto& [k, points] : on_box)
+        for (const auto& [q, on] : points)
+          if ((on & planes) == planes && norm2(c.points[q] - p) < r * r) return true;
+      return false;
+    }
+    const std::int64_t reach = std::int64_t(cells);
     for (std::int64_t dk = -reach; dk <= reach; ++dk)
       for (std::int64_t dj = -reach; dj <= reach; ++dj)
         for (std::int64_t di = -reach; di <= reach; ++di) {

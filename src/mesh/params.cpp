@@ -27,7 +27,9 @@ const std::vector<MeshParamField>& mesh_param_fields() {
       VSEG_FIELD(T_avg, "mm", "desired mean edge length, eq. 5.1", 1e-6, kInf, false),
       VSEG_FIELD(L_min, "mm", "minimal edge length, §5.2 (a guard on every new vertex)", 1e-6, kInf, false),
       VSEG_FIELD(alpha, "deg", "edges within alpha of parallel to an image edge are not split, §5.2", 0, 90, false),
-      VSEG_FIELD(T, "", "split threshold of eq. 4.2: sub-edges halved until l_H < T", 1e-6, 1, false),
+      // T >= 0.001: the halving's work per edge grows as 1 / T (0.001: 4x the default's time on
+      // a small phantom; 1e-6 did not finish in two minutes).
+      VSEG_FIELD(T, "", "split threshold of eq. 4.2: sub-edges halved until l_H < T", 1e-3, 1, false),
       VSEG_FIELD(min_metric_spacing, "", "new points closer than this in the control-space metric (eq. 4.1) are dropped",
                  0, kInf, false),
       VSEG_FIELD(alpha_min, "deg",
