@@ -283,12 +283,13 @@ TEST_CASE("vseg run: bad input is one line, exit 2, and no output directory") {
   // The mesher's options are checked by MeshParams' table, as vseg mesh checks them, before
   // any stage runs (an L_min of 0 used to run the image stages and then hang on the
   // candidate points' lattices).
-  for (const char* bad : {"--L_min 0", "--K -1", "--T_avg nan", "--max-vertices 1.5", "--depth-tolerance -1"}) {
+  for (const char* bad : {"--L_min 0", "--K -1", "--T_avg nan", "--max-vertices 1.5", "--depth-tolerance -1",
+                          "--air-below 1000 --bone-above -1000"}) {
     const auto r = run_vseg(std::string("run phantom:head ") + bad + " -o " + d.string());
     CHECK(r.code == 2);
     CHECK(std::count(r.out.begin(), r.out.end(), '\n') == 1);
     const std::string option = std::string(bad).substr(0, std::string(bad).find(' '));
-    CHECK_MESSAGE(r.out.rfind("vseg run: " + option + ": ", 0) == 0, r.out);
+    CHECK_MESSAGE(r.out.rfind("vseg run: " + option, 0) == 0, r.out);  // the line names the option
     CHECK_FALSE(fs::exists(d));
   }
 }

@@ -2,6 +2,7 @@
 
 #include <sys/resource.h>
 
+#include "core/error.hpp"
 #include "core/file_util.hpp"
 #include "core/report.hpp"
 
@@ -50,6 +51,8 @@ Json run_pipeline(const std::string& input, const std::string& outdir, const Pip
   // Parameters the mesher would refuse are refused before any stage runs (an L_min of 0 made
   // the candidate points' lattices unbounded: mesh/candidates.cpp).
   mesher_params(p).validate("parameters");
+  if (p.segment.ct && !(p.segment.air_below_hu < p.segment.bone_above_hu))
+    throw Error("parameters: air_below_hu must be below bone_above_hu (the CT tissues' boundaries)");
   // A bad input leaves nothing behind: OUTDIR is created once the input has been read and
   // its edges found.
   check_output_dir(outdir);

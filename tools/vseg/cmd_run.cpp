@@ -68,6 +68,9 @@ int run_run(cli::Args& a) {
   sp.ct = !a.take_flag("--not-ct");
   sp.air_below_hu = a.take_double("--air-below");
   sp.bone_above_hu = a.take_double("--bone-above");
+  if (sp.ct && !(sp.air_below_hu < sp.bone_above_hu))
+    throw Error("--air-below (" + cli::num(sp.air_below_hu) + " HU) must be below --bone-above (" +
+                cli::num(sp.bone_above_hu) + " HU)");
   sp.min_part_volume_mm3 = a.take_double("--min-part-volume");
   sp.min_region_mm3 = a.take_double("--min-region-volume");
   sp.min_part_fraction = a.take_double("--min-part-fraction");
