@@ -10,6 +10,7 @@
 #include <random>
 #include <vector>
 
+#include "core/error.hpp"
 #include "phantom_raster.hpp"
 #include "volume/canny3d.hpp"
 #include "volume/diffusion.hpp"
@@ -81,6 +82,29 @@ TEST_CASE("gaussian_filter: equals the direct 3-D sum with anisotropic spacing a
     maxerr = std::max(maxerr, double(std::abs(fast.data[n] - slow.data[n])));
   CHECK(maxerr < 2e-6);
   CHECK(fast.same_geometry(v));
+}
+
+TEST_CASE("gaussian_filter: kernels longer than the volume (taps folded onto the borders) equal the direct sum") {
+  Volume<float> v = random_volume(6, 5, 4, {1.0, 0.8, 1.5}, 23);
+  const Vec3 sigma{3.0, 2.0, 6.0};  // voxels 3, 2.5, 4: radii 12, 10, 16, all beyond the dims
+  const Volume<float> fast = gaussian_filter(v, sigma);
+  const Volume<float> slow = gaussian_brute(v, sigma);
+  double maxerr = 0;
+  for (std::size_t n = 0; n < v.data.size(); ++n) maxerr = std::max(maxerr, double(std::abs(fast.data[n] - slow.data[n])));
+  CHECK(maxerr < 2e-6);
+  // A sigma of a kilometre: each line tends to the mean of its two border voxels, at the
+  // cost of the line's length (4 sigma = 4e6 taps used to be walked for every voxel).
+  Grid g;
+  g.dims = {8, 3, 2};
+  g.spacing = {1, 1, 1};
+  Volume<float> ramp(g, 0.0f);
+  for (std::int64_t k = 0; k < 2; ++k)
+    for (std::int64_t j = 0; j < 3; ++j)
+      for (std::int64_t i = 0; i < 8; ++i) ramp(i, j, k) = float(i + 10 * j);
+  const Volume<float> flat = gaussian_filter(ramp, {1e6, 0, 0});
+  for (std::int64_t j = 0; j < 3; ++j)
+    for (std::int64_t i = 0; i < 8; ++i) CHECK(flat(i, j, 1) == doctest::Approx(3.5 + 10 * j).epsilon(1e-4));
+  CHECK_THROWS_AS(gaussian_filter(ramp, {1e9, 0, 0}), Error);  // 4e9 taps: refused
 }
 
 TEST_CASE("gaussian_filter: several row blocks (ny = 70, a partial last block) equal the direct sum, 1 and 2 threads") {

@@ -2,7 +2,8 @@
 //
 //   G_s(t) = exp(-t^2 / (2 s^2)) / Z,  t = -R..R voxels,  s = sigma_mm[a] / spacing[a],
 //   R = floor(4 s + 1/2) (the kernel is truncated at 4 sigma), Z = sum_t exp(-t^2/(2 s^2)),
-// so the discrete kernel sums to one exactly and a constant image stays constant.
+// so the discrete kernel sums to one exactly and a constant image stays constant. Taps
+// beyond a line's length are folded onto its border voxels (gaussian_axis_kernel).
 // Borders replicate the edge voxel (Neumann): I(-1) = I(0), I(n) = I(n-1).
 //
 // Layout of the passes (x fastest, index = i + nx*(j + ny*k)):
@@ -26,26 +27,45 @@ namespace vseg {
 
 namespace {
 
-// Half kernel w[0..R] (w[t] = G(t) = G(-t)), normalised over the full support -R..R.
-std::vector<float> gaussian_half_kernel(double sigma_vox) {
-  const int R = int(std::floor(4.0 * sigma_vox + 0.5));
-  std::vector<double> w(std::size_t(R) + 1);
-  double z = 0;
-  for (int t = 0; t <= R; ++t) {
-    w[std::size_t(t)] = std::exp(-0.5 * double(t) * double(t) / (sigma_vox * sigma_vox));
-    z += (t == 0 ? 1.0 : 2.0) * w[std::size_t(t)];
+// Half kernel w[0..R'] (w[t] = G(t) = G(-t)), normalised over the full support -R..R, for a
+// line of n voxels: R' = min(R, n - 1), and `tail` the summed weight of the taps R' < t <= R
+// of one side. With replicated borders every tap t >= n reads the border voxel for every
+// output voxel of the line (I(i - t) = I(0), I(i + t) = I(n - 1)), so those taps add
+// tail (I(0) + I(n - 1)), as the whole kernel would: a sigma of metres on a few hundred
+// voxels then costs n taps, not 4 sigma (sigma 1e6 mm on 40^3 voxels took 23 s). For R < n
+// the kernel is the full one, float for float. More than 1e8 taps is refused.
+struct AxisKernel {
+  std::vector<float> w{1.f};
+  float tail = 0;
+  bool identity() const { return w.size() == 1 && tail == 0; }
+};
+AxisKernel gaussian_axis_kernel(double sigma_vox, std::int64_t n, int axis) {
+  const double Rd = std::floor(4.0 * sigma_vox + 0.5);
+  if (Rd > 1e8)
+    throw Error("gaussian_filter: sigma of " + std::to_string(sigma_vox) + " voxels along axis " + std::to_string(axis) +
+                ": more than 1e8 kernel taps");
+  const std::int64_t R = std::int64_t(Rd), keep = std::min<std::int64_t>(R, std::max<std::int64_t>(n - 1, 0));
+  std::vector<double> w(std::size_t(keep) + 1);
+  double z = 0, tail = 0;
+  for (std::int64_t t = 0; t <= R; ++t) {
+    const double g = std::exp(-0.5 * double(t) * double(t) / (sigma_vox * sigma_vox));
+    z += (t == 0 ? 1.0 : 2.0) * g;
+    if (t <= keep) w[std::size_t(t)] = g;
+    else tail += g;
   }
-  std::vector<float> out(w.size());
-  for (std::size_t t = 0; t < w.size(); ++t) out[t] = float(w[t] / z);
-  return out;
+  AxisKernel k;
+  k.w.resize(w.size());
+  for (std::size_t t = 0; t < w.size(); ++t) k.w[t] = float(w[t] / z);
+  k.tail = float(tail / z);
+  return k;
 }
 
 // One line of nx floats along x: dst = w * src with replicated borders; `b` is scratch of
 // nx + 2R floats.
-inline void smooth_line_x(const float* src, float* dst, std::int64_t nx, const std::vector<float>& w,
-                          float* scratch) {
+inline void smooth_line_x(const float* src, float* dst, std::int64_t nx, const AxisKernel& k, float* scratch) {
+  const std::vector<float>& w = k.w;
   const int R = int(w.size()) - 1;
-  if (R == 0) {
+  if (k.identity()) {
     std::copy(src, src + nx, dst);
     return;
   }
@@ -63,12 +83,17 @@ inline void smooth_line_x(const float* src, float* dst, std::int64_t nx, const s
     const float* hi = b + t;
     for (std::int64_t i = 0; i < nx; ++i) dst[i] += wt * (lo[i] + hi[i]);
   }
+  if (k.tail != 0) {
+    const float border = k.tail * (src[0] + src[nx - 1]);
+    for (std::int64_t i = 0; i < nx; ++i) dst[i] += border;
+  }
 }
 
 // Output row r (nx floats) of a stack of n rows at base + r*stride, smoothed across rows
 // with clamped row indices.
 inline void smooth_row_across(const float* base, std::int64_t stride, std::int64_t n, std::int64_t r,
-                              float* dst, std::int64_t nx, const std::vector<float>& w) {
+                              float* dst, std::int64_t nx, const AxisKernel& k) {
+  const std::vector<float>& w = k.w;
   const int R = int(w.size()) - 1;
   const float* c = base + r * stride;
   const float w0 = w[0];
@@ -79,25 +104,30 @@ inline void smooth_row_across(const float* base, std::int64_t stride, std::int64
     const float* hi = base + std::min<std::int64_t>(r + t, n - 1) * stride;
     for (std::int64_t i = 0; i < nx; ++i) dst[i] += wt * (lo[i] + hi[i]);
   }
+  if (k.tail != 0) {
+    const float* first = base;
+    const float* last = base + (n - 1) * stride;
+    for (std::int64_t i = 0; i < nx; ++i) dst[i] += k.tail * (first[i] + last[i]);
+  }
 }
 
 // x and y passes fused per z-slice: the x-smoothed slice lives in a per-thread buffer
 // (nx*ny floats, 256 KB for 256^2, in L2), so the volume is read once and written once
 // for both axes, which is cheaper than three separate passes (figures:
 // paper/measurements_from_code_comments.md).
-void smooth_xy(const float* in, float* out, std::int64_t nx, std::int64_t ny, std::int64_t nz,
-               const std::vector<float>& wx, const std::vector<float>& wy) {
+void smooth_xy(const float* in, float* out, std::int64_t nx, std::int64_t ny, std::int64_t nz, const AxisKernel& wx,
+               const AxisKernel& wy) {
 #pragma omp parallel
   {
     std::vector<float> slice(std::size_t(nx * ny));
-    std::vector<float> scratch(std::size_t(nx) + 2 * wx.size());
+    std::vector<float> scratch(std::size_t(nx) + 2 * wx.w.size());
 #pragma omp for schedule(static)
     for (std::int64_t k = 0; k < nz; ++k) {
       const float* src = in + k * nx * ny;
       float* dst = out + k * nx * ny;
-      float* xs = wy.size() > 1 ? slice.data() : dst;
+      float* xs = !wy.identity() ? slice.data() : dst;
       for (std::int64_t j = 0; j < ny; ++j) smooth_line_x(src + j * nx, xs + j * nx, nx, wx, scratch.data());
-      if (wy.size() > 1)
+      if (!wy.identity())
         for (std::int64_t j = 0; j < ny; ++j) smooth_row_across(xs, nx, ny, j, dst + j * nx, nx, wy);
     }
   }
@@ -106,7 +136,7 @@ void smooth_xy(const float* in, float* out, std::int64_t nx, std::int64_t ny, st
 // z pass, in place: for each j the nz rows (j, k) are copied into a per-thread buffer
 // (nz*nx floats) and smoothed back into the volume, so no second volume is allocated and
 // zero-filled (that serial fill was the largest sequential part of the filter).
-void smooth_z_inplace(float* vol, std::int64_t nx, std::int64_t ny, std::int64_t nz, const std::vector<float>& wz) {
+void smooth_z_inplace(float* vol, std::int64_t nx, std::int64_t ny, std::int64_t nz, const AxisKernel& wz) {
 #pragma omp parallel
   {
     std::vector<float> column(std::size_t(nx * nz));
@@ -135,19 +165,20 @@ void gaussian_filter(const Volume<float>& in, Vec3 sigma_mm, Volume<float>& out)
   static_cast<Grid&>(out) = in.grid();
   if (out.data.size() != in.data.size()) out.data.resize(in.data.size());
   if (in.data.empty()) return;
-  std::vector<float> w[3];
+  AxisKernel w[3];
+  const std::int64_t dims[3] = {nx, ny, nz};
   for (int a = 0; a < 3; ++a)
-    w[a] = sigma_mm[a] > 0 ? gaussian_half_kernel(sigma_mm[a] / in.spacing[a]) : std::vector<float>{1.f};
-  // A kernel of size 1 (sigma 0, or < 1/8 voxel so that R = 0) is the identity.
-  if (w[0].size() == 1 && w[1].size() == 1 && w[2].size() == 1) {
+    if (sigma_mm[a] > 0) w[a] = gaussian_axis_kernel(sigma_mm[a] / in.spacing[a], dims[a], a);
+  // A kernel of size 1 without a tail (sigma 0, or < 1/8 voxel so that R = 0) is the identity.
+  if (w[0].identity() && w[1].identity() && w[2].identity()) {
     out.data = in.data;
     return;
   }
-  if (w[0].size() > 1 || w[1].size() > 1)
+  if (!w[0].identity() || !w[1].identity())
     smooth_xy(in.data.data(), out.data.data(), nx, ny, nz, w[0], w[1]);
   else
     out.data = in.data;
-  if (w[2].size() > 1) smooth_z_inplace(out.data.data(), nx, ny, nz, w[2]);
+  if (!w[2].identity()) smooth_z_inplace(out.data.data(), nx, ny, nz, w[2]);
 }
 
 Volume<float> gaussian_filter(const Volume<float>& in, Vec3 sigma_mm) {
