@@ -601,6 +601,8 @@ TEST_CASE("susan_3d: flat image has no response; 1 thread and 2 threads give ide
   CHECK(a.corners.x == b.corners.x);
   CHECK(a.strength == b.strength);
   CHECK_THROWS_AS(susan_3d(v, {0, 50, 0.3}), Error);
+  // A mask of metres is refused at once (its box would be walked offset by offset).
+  CHECK_THROWS_WITH(susan_3d(v, {1e6, 50, 0.3}), doctest::Contains("more than 1e8"));
 }
 
 TEST_CASE("tissue_edges: each window finds its own tissue boundary, the union keeps both") {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <utility>
@@ -179,10 +180,20 @@ SusanMask make_mask(const Volume<float>& in, const SusanParams& p) {
   // Per axis, the lattice step in voxels, L_a = mask_spacing_mm / spacing_a; offset o is on
   // the lattice when it is the nearest voxel of a lattice point, o = round(k L_a) for an
   // integer k (every o where L_a <= 1).
-  double L[3];
+  double L[3], box = 1;
   for (int a = 0; a < 3; ++a) {
-    mk.R[a] = int(std::floor(p.radius_mm / in.spacing[a] + 1e-9));
+    const double Ra = std::floor(p.radius_mm / in.spacing[a] + 1e-9);
+    box *= 2 * Ra + 1;
+    mk.R[a] = int(std::min(Ra, 1e6));
     L[a] = p.mask_spacing_mm / in.spacing[a];
+  }
+  // The mask's box is enumerated: a radius of metres on millimetre voxels (vseg corners
+  // --radius 1e6 did not finish) is refused, not walked.
+  if (box > 1e8) {
+    char msg[160];
+    std::snprintf(msg, sizeof msg, "susan_3d: a mask of radius %g mm spans %.3g voxel offsets (more than 1e8)",
+                  p.radius_mm, box);
+    throw Error(msg);
   }
   auto on_lattice = [&](int o, int a) {
     if (!(L[a] > 1 + 1e-9)) return true;
