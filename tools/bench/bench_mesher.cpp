@@ -51,6 +51,9 @@
 //                      caps and curved parts sampled in closed form; their |sdf| is printed
 //                      as a check) measured against the mesh (sample_distance).
 //     mean = average of the two directions' means, Hausdorff = larger of the two maxima.
+//     Under each row, for the Hausdorff's causes (info): how many of the surface's vertices lie
+//     more than 0.1 / 0.5 mm off the exact surface, and the sliver removal's conformity step
+//     (mesh/improve.hpp): crossing edges found, removed, split, skipped, left.
 //       goal: mean <= baseline's, every row
 //       goal: Hausdorff <= baseline's, every row; <= 0.5 x baseline's on box, pyramid, cone
 //       goal: >= 95% of the surface's triangles have all three angles >= 30 deg
@@ -608,6 +611,24 @@ int main(int argc, char** argv) {
                     stages.c_str(), cv.rel_error, cv.inverted, cv.bbox_note(g).c_str(), qualities.back().second.min_dihedral,
                     100 * qualities.back().second.frac30,
                     hull ? (", " + std::to_string(hull) + " surface faces on the box dropped").c_str() : "");
+        {
+          // Where the Hausdorff comes from: the surface's vertices off the exact surface (a
+          // handful of off-surface corners of tets straddling it), and what the sliver removal's
+          // conformity step did with the mesh edges piercing the edge surfaces.
+          std::vector<std::uint8_t> used(ours.num_points(), 0);
+          for (std::uint32_t v : ours.tri) used[v] = 1;
+          std::size_t n_used = 0, off01 = 0, off05 = 0;
+          for (std::size_t v = 0; v < used.size(); ++v) {
+            if (!used[v]) continue;
+            ++n_used;
+            const double d = std::fabs(signed_distance(solid, ours.points[v]));
+            off01 += d > 0.1, off05 += d > 0.5;
+          }
+          const CrossingEdges& ce = adapted.slivers.crossings;
+          std::printf("    surface vertices off the solid: %zu > 0.1 mm, %zu > 0.5 mm of %zu; conformity step: %zu crossing "
+                      "edges, %zu removed, %zu split, %zu skipped (a ring vertex off the surface), %zu left\n",
+                      off01, off05, n_used, ce.before, ce.removed, ce.split, ce.skipped, ce.after);
+        }
         if (mc_faces < dp.target_faces) std::printf("    (the baseline's MC has only %zu faces: not decimated)\n", mc_faces);
         std::fflush(stdout);
       }
