@@ -337,8 +337,8 @@ TEST_CASE("append_box_points: a uniform field gives the lattice of its level on 
 TEST_CASE("append_box_points: a tiny L_min gives the lattice the field asks for, not one finer than the voxels") {
   // h = 4 mm on the 40 x 30 x 20 mm box of 1 mm voxels: with L_min 1 the level 2.5 mm holds
   // every point (above). With L_min 0.001 the levels would go down to 0.002 mm, ~3e12 lattice
-  // points to visit; they stop above half the field's minimum (2 mm: no level below holds a
-  // point) and the voxel spacing, so the result is the same lattice, found as fast.
+  // points to visit; they stop above the voxel spacing (1 mm), and no level between holds a
+  // point, so the result is the same lattice, found as fast.
   const Grid g = box_40x30x20();
   const Volume<float> h(g, 4.0f);
   CandidatePoints a, b;

@@ -18,7 +18,6 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <unordered_map>
 #include <vector>
 
@@ -398,22 +397,14 @@ void append_box_points_impl(const SizingView& hv, double L_min, CandidatePoints&
   // max(L_min, h(p) / 2) (for a point on the box: no point within L_min, and no box point of
   // its feature within max(L_min, h(p) / 2), as above). Levels stop above 2 L_min: finer
   // sizes occur only near the image edges, which the edge points already sample. They also
-  // stop above half the field's minimum (a level s holds points where s <= h < 2 s: none
-  // below, so the result is the same) and above the voxel spacing (h is read at the nearest
-  // voxel, so a finer lattice only repeats its values; this binds only for L_min below half a
-  // voxel). Every level enumerates its whole lattice: without these bounds L_min = 0.01 mm on
-  // the head phantom asked for levels down to 0.02 mm, ~1e12 lattice points.
+  // stop above the voxel spacing (h is read at the nearest voxel, so a finer lattice only
+  // repeats its values; this binds only for L_min below half a voxel), which bounds a level's
+  // lattice by the voxel count: every level enumerates its whole lattice, and L_min = 0.01 mm
+  // on the head phantom asked for levels down to 0.02 mm, ~1e12 lattice points.
   const double mm[3] = {double(n[0] - 1) * h.grid().spacing.x, double(n[1] - 1) * h.grid().spacing.y,
                         double(n[2] - 1) * h.grid().spacing.z};
   const double s_max = std::max({mm[0], mm[1], mm[2]});
-  double h_min = std::numeric_limits<double>::infinity();
-  for (std::int64_t k = 0; k < n[2]; ++k)
-    for (std::int64_t j = 0; j < n[1]; ++j)
-      for (std::int64_t i = 0; i < n[0]; ++i) {
-        const double v = hv.at(i, j, k);
-        if (v < h_min) h_min = v;  // NaN: skipped
-      }
-  const double s_min = std::max(2 * std::max(L_min, 1e-3), std::min(std::max(0.5 * h_min, min_spacing), s_max));
+  const double s_min = std::max(2 * std::max(L_min, 1e-3), std::min(min_spacing, s_max));
   const double l_min = std::max(L_min, 1e-3);
   for (double s = s_max; s >= s_min; s *= 0.5) {
     const KdTree kept(c.points);

@@ -180,11 +180,10 @@ SusanMask make_mask(const Volume<float>& in, const SusanParams& p) {
   // Per axis, the lattice step in voxels, L_a = mask_spacing_mm / spacing_a; offset o is on
   // the lattice when it is the nearest voxel of a lattice point, o = round(k L_a) for an
   // integer k (every o where L_a <= 1).
-  double L[3], box = 1;
+  double L[3], R[3], box = 1;
   for (int a = 0; a < 3; ++a) {
-    const double Ra = std::floor(p.radius_mm / in.spacing[a] + 1e-9);
-    box *= 2 * Ra + 1;
-    mk.R[a] = int(std::min(Ra, 1e6));
+    R[a] = std::floor(p.radius_mm / in.spacing[a] + 1e-9);
+    box *= 2 * R[a] + 1;
     L[a] = p.mask_spacing_mm / in.spacing[a];
   }
   // The mask's box is enumerated: a radius of metres on millimetre voxels (vseg corners
@@ -195,6 +194,7 @@ SusanMask make_mask(const Volume<float>& in, const SusanParams& p) {
                   p.radius_mm, box);
     throw Error(msg);
   }
+  for (int a = 0; a < 3; ++a) mk.R[a] = int(R[a]);
   auto on_lattice = [&](int o, int a) {
     if (!(L[a] > 1 + 1e-9)) return true;
     return std::lround(double(std::lround(double(o) / L[a])) * L[a]) == o;
